@@ -1,0 +1,516 @@
+//! Evaluation of a design against a reference gait: objective J (thesis eq. 3.5),
+//! per-joint errors, range-of-motion limits, Grashof class of each four-bar loop, and a
+//! whole-revolution assemblability sweep with every dyad's singularity margin and
+//! transmission angle.
+
+use crate::gait::Gait;
+use crate::geom::{Vec2, unwrap_near};
+use crate::kinematics::{KinematicsError, Prepared, SolveFailure};
+use crate::model::{Linkage, Step};
+use serde::Serialize;
+use std::f64::consts::TAU;
+
+/// Default number of crank positions in the feasibility sweep (one every 0.5°).
+pub const DEFAULT_SWEEP_SAMPLES: usize = 720;
+
+/// Precomputed evaluation of linkages against one gait: the sample grid's crank
+/// rotations, the output-to-gait mapping and the range-of-motion weights.
+#[derive(Clone, Debug)]
+pub struct Evaluator<'g> {
+    gait: &'g Gait,
+    /// For each reference sample: rotation (cos, sin) of −2π·phase, applied to e^{iβ}.
+    rotations: Vec<(f64, f64)>,
+    /// For each linkage output: the gait joint it tracks.
+    map: Vec<usize>,
+    /// Weight r_j / Σr of each output (thesis eq. 3.5, typo of eq. 4.17 corrected).
+    weights: Vec<f64>,
+}
+
+/// A linkage output that the gait has no column for.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("output `{output}` has no matching joint in the gait ({available})")]
+pub struct UnmatchedOutput {
+    /// The output's name.
+    pub output: String,
+    /// The gait's joints, comma separated.
+    pub available: String,
+}
+
+/// Reusable buffers for [`Evaluator::objective`], sized for one linkage.
+#[derive(Clone, Debug)]
+pub struct Scratch {
+    pos: Vec<Vec2>,
+    out: Vec<f64>,
+    prev: Vec<f64>,
+}
+
+impl Scratch {
+    /// Buffers for `linkage`.
+    pub fn new(linkage: &Linkage) -> Self {
+        Self {
+            pos: vec![Vec2::ZERO; linkage.joints.len()],
+            out: vec![0.0; linkage.outputs.len()],
+            prev: vec![0.0; linkage.outputs.len()],
+        }
+    }
+}
+
+/// A failed solve at a reference sample, by index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleFailure {
+    /// The reference sample.
+    pub sample: usize,
+    /// The gait phase there.
+    pub phase: f64,
+    /// What failed.
+    pub failure: SolveFailure,
+}
+
+impl<'g> Evaluator<'g> {
+    /// Matches every output of `linkage` to a gait joint of the same name.
+    pub fn new(gait: &'g Gait, linkage: &Linkage) -> Result<Self, UnmatchedOutput> {
+        let mut map = Vec::with_capacity(linkage.outputs.len());
+        for o in &linkage.outputs {
+            let j = gait.joint_index(&o.name).ok_or_else(|| UnmatchedOutput {
+                output: o.name.clone(),
+                available: gait.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "),
+            })?;
+            map.push(j);
+        }
+        let total: f64 = map.iter().map(|&j| gait.range_of_motion(j)).sum();
+        let weights = map
+            .iter()
+            .map(|&j| if total > 0.0 { gait.range_of_motion(j) / total } else { 1.0 / map.len() as f64 })
+            .collect();
+        let rotations = gait
+            .phases
+            .iter()
+            .map(|&s| {
+                let (sn, c) = (-TAU * s).sin_cos();
+                (c, sn)
+            })
+            .collect();
+        Ok(Self {
+            gait,
+            rotations,
+            map,
+            weights,
+        })
+    }
+
+    /// The gait.
+    pub fn gait(&self) -> &'g Gait {
+        self.gait
+    }
+
+    /// Weight of each output in J.
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Objective J (rad²): Σ_j w_j Σ_i (θ_ref − θ_exo)² over the gait's samples.
+    /// The hot path of synthesis: no allocation, no `sin_cos` per sample (the grid's
+    /// rotations are precomputed) and one `atan2` per output per sample.
+    pub fn objective(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<f64, SampleFailure> {
+        let Scratch { pos, out, prev } = scratch;
+        let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        let mut j_sum = 0.0;
+        for (i, &(c, s)) in self.rotations.iter().enumerate() {
+            p.positions_dir(e0.rotate_cs(c, s), pos).map_err(|failure| SampleFailure {
+                sample: i,
+                phase: self.gait.phases[i],
+                failure,
+            })?;
+            p.outputs(pos, out);
+            for (k, ((&v, &gj), pv)) in out.iter().zip(&self.map).zip(prev.iter_mut()).enumerate() {
+                // Follow each output continuously from sample to sample.
+                let v = if i > 0 { unwrap_near(v, *pv) } else { v };
+                *pv = v;
+                let e = self.gait.joints[gj].values_rad[i] - v;
+                j_sum += self.weights[k] * e * e;
+            }
+        }
+        Ok(j_sum)
+    }
+
+    /// Output angles (rad) at each reference sample, followed continuously, with a
+    /// named error on failure.
+    pub fn sample_outputs(&self, p: &Prepared<'_>) -> Result<Vec<Vec<f64>>, KinematicsError> {
+        let lk = p.linkage();
+        let mut pos = vec![Vec2::ZERO; lk.joints.len()];
+        let mut out = vec![0.0; lk.outputs.len()];
+        let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        let mut rows: Vec<Vec<f64>> = Vec::with_capacity(self.rotations.len());
+        for (i, &(c, s)) in self.rotations.iter().enumerate() {
+            p.positions_dir(e0.rotate_cs(c, s), &mut pos)
+                .map_err(|f| p.describe(f, self.gait.phases[i]))?;
+            p.outputs(&pos, &mut out);
+            if let Some(last) = rows.last() {
+                for (v, &pv) in out.iter_mut().zip(last) {
+                    *v = unwrap_near(*v, pv);
+                }
+            }
+            rows.push(out.clone());
+        }
+        Ok(rows)
+    }
+}
+
+/// Extremes of one dyad over the sweep.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct DyadSweep {
+    /// Dyad name, e.g. `I–J–K`.
+    pub dyad: String,
+    /// Link lengths (mm) of the dyad's first and second link.
+    pub lengths_mm: [f64; 2],
+    /// Smallest and largest span |P1P2| seen (mm).
+    pub span_range_mm: [f64; 2],
+    /// Minimum singularity margin min(d − |a−b|, a + b − d) over the cycle (mm);
+    /// negative where the dyad cannot close.
+    pub min_margin_mm: f64,
+    /// Phase of the minimum margin.
+    pub min_margin_phase: f64,
+    /// Smallest and largest transmission angle (rad) — the angle between the dyad's two
+    /// links at its middle joint; π/2 is ideal, 0 or π is singular.
+    pub transmission_angle_range_rad: [f64; 2],
+    /// Samples at which this dyad was reached (earlier dyads closed).
+    pub samples_reached: usize,
+}
+
+/// Result of sweeping the crank through a whole revolution.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Sweep {
+    /// Crank positions sampled.
+    pub samples: usize,
+    /// Samples at which the whole linkage assembled.
+    pub assembled: usize,
+    /// First failure in phase order, with names.
+    #[serde(serialize_with = "ser_failure")]
+    pub first_failure: Option<KinematicsError>,
+    /// Per dyad extremes.
+    pub dyads: Vec<DyadSweep>,
+    /// Per output: (name, min, max) in rad over the assembled samples.
+    pub output_ranges: Vec<(String, [f64; 2])>,
+}
+
+fn ser_failure<S: serde::Serializer>(f: &Option<KinematicsError>, s: S) -> Result<S::Ok, S::Error> {
+    match f {
+        Some(e) => s.serialize_some(&e.to_string()),
+        None => s.serialize_none(),
+    }
+}
+
+impl Sweep {
+    /// True when every sample assembled.
+    pub fn assembles(&self) -> bool {
+        self.assembled == self.samples
+    }
+
+    /// Minimum singularity margin over all dyads (mm).
+    pub fn min_margin_mm(&self) -> f64 {
+        self.dyads.iter().map(|d| d.min_margin_mm).fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Sweeps the crank through one revolution at `n` evenly spaced phases.
+pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
+    let lk = p.linkage();
+    let n = n.max(1);
+    let dyad_steps: Vec<usize> = lk.dyad_steps().map(|(i, _)| i).collect();
+    let mut span = vec![[f64::INFINITY, f64::NEG_INFINITY]; dyad_steps.len()];
+    let mut worst = vec![(f64::INFINITY, 0.0); dyad_steps.len()];
+    let mut reached = vec![0usize; dyad_steps.len()];
+    let mut ranges = vec![[f64::INFINITY, f64::NEG_INFINITY]; lk.outputs.len()];
+    let mut pos = vec![Vec2::ZERO; lk.joints.len()];
+    let mut out = vec![0.0; lk.outputs.len()];
+    let mut prev: Option<Vec<f64>> = None;
+    let mut assembled = 0;
+    let mut first_failure = None;
+    for k in 0..n {
+        let phase = k as f64 / n as f64;
+        let res = p.positions_at(p.crank_angle(phase), &mut pos);
+        let failed_step = res.err().map(|f| f.step);
+        for (di, &st) in dyad_steps.iter().enumerate() {
+            if failed_step.is_some_and(|fs| st > fs) {
+                break;
+            }
+            reached[di] += 1;
+            let (a, b) = p.dyad_lengths(st).unwrap_or((0.0, 0.0));
+            let d = if failed_step == Some(st) {
+                res.err().map_or(0.0, |f| f.span_mm)
+            } else {
+                let Step::Dyad { first, second, .. } = lk.steps[st] else { continue };
+                (pos[second] - pos[first]).norm()
+            };
+            span[di][0] = span[di][0].min(d);
+            span[di][1] = span[di][1].max(d);
+            let m = (d - (a - b).abs()).min(a + b - d);
+            if m < worst[di].0 {
+                worst[di] = (m, phase);
+            }
+        }
+        match res {
+            Ok(()) => {
+                assembled += 1;
+                p.outputs(&pos, &mut out);
+                if let Some(pv) = &prev {
+                    for (v, &q) in out.iter_mut().zip(pv) {
+                        *v = unwrap_near(*v, q);
+                    }
+                }
+                for (r, &v) in ranges.iter_mut().zip(&out) {
+                    r[0] = r[0].min(v);
+                    r[1] = r[1].max(v);
+                }
+                prev = Some(out.clone());
+            }
+            Err(f) => {
+                prev = None;
+                if first_failure.is_none() {
+                    first_failure = Some(p.describe(f, phase));
+                }
+            }
+        }
+    }
+    let dyads = dyad_steps
+        .iter()
+        .enumerate()
+        .map(|(di, &st)| {
+            let (a, b) = p.dyad_lengths(st).unwrap_or((0.0, 0.0));
+            let mu = |d: f64| ((a * a + b * b - d * d) / (2.0 * a * b)).clamp(-1.0, 1.0).acos();
+            let [dmin, dmax] = span[di];
+            DyadSweep {
+                dyad: lk.dyad_name(st),
+                lengths_mm: [a, b],
+                span_range_mm: [dmin, dmax],
+                min_margin_mm: worst[di].0,
+                min_margin_phase: worst[di].1,
+                // μ grows with the span d, so the extremes of d give those of μ.
+                transmission_angle_range_rad: [mu(dmin), mu(dmax)],
+                samples_reached: reached[di],
+            }
+        })
+        .collect();
+    Sweep {
+        samples: n,
+        assembled,
+        first_failure,
+        dyads,
+        output_ranges: lk.outputs.iter().zip(ranges).map(|(o, r)| (o.name.clone(), r)).collect(),
+    }
+}
+
+/// Grashof class of a four-bar loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GrashofClass {
+    /// Grashof, shortest link is the input: the input turns fully, the output rocks.
+    CrankRocker,
+    /// Grashof, shortest link is the ground: both side links turn fully.
+    DoubleCrank,
+    /// Grashof, shortest link is the coupler: both side links rock.
+    DoubleRocker,
+    /// Grashof, shortest link is the output: the output turns fully, the input rocks.
+    RockerCrank,
+    /// s + l = p + q: the linkage can fold flat (change point).
+    ChangePoint,
+    /// s + l > p + q: no link turns fully.
+    NonGrashof,
+}
+
+/// A four-bar loop in the linkage (a dyad between a point on the crank and a ground
+/// pivot) and its Grashof classification.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct FourBar {
+    /// Loop name, e.g. `A–B–C–H`.
+    pub name: String,
+    /// Ground, input (crank), coupler and output lengths (mm).
+    pub ground_mm: f64,
+    /// Input link length (mm): crank pivot to the dyad's joint on the crank.
+    pub input_mm: f64,
+    /// Coupler length (mm).
+    pub coupler_mm: f64,
+    /// Output (rocker) length (mm).
+    pub output_mm: f64,
+    /// Classification.
+    pub class: GrashofClass,
+    /// Thesis eqs. 4.18–4.19: crank-rocker with the input shortest and the coupler longest.
+    pub crank_shortest_coupler_longest: bool,
+}
+
+/// Classifies a four-bar with the given link lengths.
+pub fn grashof(ground: f64, input: f64, coupler: f64, output: f64) -> GrashofClass {
+    let l = [ground, input, coupler, output];
+    let (si, s) = l.iter().copied().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if v < a.1 { (i, v) } else { a });
+    let lmax = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let sum: f64 = l.iter().sum();
+    let pq = sum - s - lmax;
+    let tol = 1e-9 * sum;
+    if (s + lmax - pq).abs() <= tol {
+        GrashofClass::ChangePoint
+    } else if s + lmax > pq {
+        GrashofClass::NonGrashof
+    } else {
+        match si {
+            0 => GrashofClass::DoubleCrank,
+            1 => GrashofClass::CrankRocker,
+            2 => GrashofClass::DoubleRocker,
+            _ => GrashofClass::RockerCrank,
+        }
+    }
+}
+
+/// Finds and classifies every four-bar loop: a dyad with one known joint on the crank
+/// and the other a ground pivot.
+pub fn four_bars(p: &Prepared<'_>) -> Vec<FourBar> {
+    let lk = p.linkage();
+    let (crank_link, pivot, ..) = lk.crank();
+    let pos = p.rigid_positions(p.crank_angle(0.0));
+    let on_crank = |j: usize| j != pivot && lk.links[crank_link].joints.contains(&j);
+    let mut found = Vec::new();
+    for (st, step) in lk.dyad_steps() {
+        let Step::Dyad {
+            first, joint, second, ..
+        } = *step
+        else {
+            continue;
+        };
+        let Some((a, b)) = p.dyad_lengths(st) else { continue };
+        let (crank_j, ground_j, coupler, output) = if on_crank(first) && lk.ground_joints.contains(&second) {
+            (first, second, a, b)
+        } else if on_crank(second) && lk.ground_joints.contains(&first) {
+            (second, first, b, a)
+        } else {
+            continue;
+        };
+        let ground = (pos[ground_j] - pos[pivot]).norm();
+        let input = (pos[crank_j] - pos[pivot]).norm();
+        let class = grashof(ground, input, coupler, output);
+        let shortest = input < ground && input < coupler && input < output;
+        let longest = coupler > ground && coupler > output;
+        found.push(FourBar {
+            name: format!(
+                "{}–{}–{}–{}",
+                lk.joints[pivot], lk.joints[crank_j], lk.joints[joint], lk.joints[ground_j]
+            ),
+            ground_mm: ground,
+            input_mm: input,
+            coupler_mm: coupler,
+            output_mm: output,
+            class,
+            crank_shortest_coupler_longest: class == GrashofClass::CrankRocker && shortest && longest,
+        });
+    }
+    found
+}
+
+/// Per-output fit to the gait.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct OutputFit {
+    /// Output name.
+    pub name: String,
+    /// Weight in J (r_j / Σr).
+    pub weight: f64,
+    /// Reference range of motion (rad).
+    pub reference_rom_rad: f64,
+    /// Largest |θ_ref − θ_exo| over the reference samples (rad).
+    pub max_error_rad: f64,
+    /// RMS of θ_ref − θ_exo over the reference samples (rad).
+    pub rms_error_rad: f64,
+    /// The exoskeleton's range over the whole sweep (rad).
+    pub range_rad: [f64; 2],
+    /// The safety limits (rad).
+    pub limits_rad: [f64; 2],
+    /// True when the whole-cycle range lies strictly inside the limits.
+    pub within_limits: bool,
+}
+
+/// One reference sample.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SamplePoint {
+    /// Gait phase in [0, 1].
+    pub phase: f64,
+    /// Exoskeleton output angles (rad), in output order.
+    pub exo_rad: Vec<f64>,
+    /// Reference angles (rad), in output order.
+    pub reference_rad: Vec<f64>,
+}
+
+/// Everything `exolink analyze` reports about a design.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Evaluation {
+    /// Objective J (rad²); `None` when the linkage fails at a reference sample.
+    pub objective_j: Option<f64>,
+    /// Per-output fit (empty when J is unavailable).
+    pub outputs: Vec<OutputFit>,
+    /// Reference samples (empty when J is unavailable).
+    pub samples: Vec<SamplePoint>,
+    /// The whole-revolution sweep.
+    pub sweep: Sweep,
+    /// Four-bar loops and their Grashof class.
+    pub four_bars: Vec<FourBar>,
+}
+
+impl Evaluation {
+    /// True when the linkage closes over the whole cycle, every four-bar satisfies the
+    /// thesis's crank-rocker conditions and every output stays inside its limits.
+    pub fn feasible(&self, min_margin_mm: f64) -> bool {
+        self.objective_j.is_some()
+            && self.sweep.assembles()
+            && self.sweep.min_margin_mm() > min_margin_mm
+            && self.four_bars.iter().all(|f| f.crank_shortest_coupler_longest)
+            && self.outputs.iter().all(|o| o.within_limits)
+    }
+}
+
+/// Full evaluation of a prepared design against a gait.
+pub fn evaluate(ev: &Evaluator<'_>, p: &Prepared<'_>, sweep_samples: usize) -> Evaluation {
+    let sw = sweep(p, sweep_samples);
+    let four = four_bars(p);
+    let gait = ev.gait();
+    let Ok(rows) = ev.sample_outputs(p) else {
+        return Evaluation {
+            objective_j: None,
+            outputs: Vec::new(),
+            samples: Vec::new(),
+            sweep: sw,
+            four_bars: four,
+        };
+    };
+    let mut j_total = 0.0;
+    let mut outputs = Vec::new();
+    for (k, o) in p.linkage().outputs.iter().enumerate() {
+        let gj = &gait.joints[ev.map[k]];
+        let errs: Vec<f64> = rows.iter().zip(&gj.values_rad).map(|(r, &h)| h - r[k]).collect();
+        let sq: f64 = errs.iter().map(|e| e * e).sum();
+        j_total += ev.weights[k] * sq;
+        let range = sw.output_ranges.get(k).map_or([f64::NAN; 2], |r| r.1);
+        let (lo, hi) = gj.limits_rad;
+        outputs.push(OutputFit {
+            name: o.name.clone(),
+            weight: ev.weights[k],
+            reference_rom_rad: gait.range_of_motion(ev.map[k]),
+            max_error_rad: errs.iter().fold(0.0, |m, e| m.max(e.abs())),
+            rms_error_rad: (sq / errs.len() as f64).sqrt(),
+            range_rad: range,
+            limits_rad: [lo, hi],
+            within_limits: sw.assembles() && range[0] > lo && range[1] < hi,
+        });
+    }
+    let samples = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| SamplePoint {
+            phase: gait.phases[i],
+            exo_rad: r.clone(),
+            reference_rad: ev.map.iter().map(|&gj| gait.joints[gj].values_rad[i]).collect(),
+        })
+        .collect();
+    Evaluation {
+        objective_j: Some(j_total),
+        outputs,
+        samples,
+        sweep: sw,
+        four_bars: four,
+    }
+}

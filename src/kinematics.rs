@@ -1,0 +1,465 @@
+//! Exact position, velocity and acceleration analysis of a [`Linkage`].
+//!
+//! Positions use the trigonometry-free RRR dyad construction: with known joints P1, P2
+//! at distance d and link lengths a, b, the new joint is
+//! `P1 + λ·(P2−P1) ± h·perp(P2−P1)` with `λ = (a² − b² + d²)/(2d²)` and
+//! `h = √(a²/d² − λ²)`. The only transcendental call per cycle sample is the crank's
+//! unit vector (and, on fixed sample grids, not even that: see
+//! [`Prepared::positions_dir`]). Velocities and accelerations come from differentiating
+//! the two circle constraints, a 2×2 linear solve per dyad — analytic, not finite
+//! differences.
+
+use crate::geom::{Vec2, wrap_pi};
+use crate::model::{Direction, GroundAt, JointId, LinkId, Linkage, ParamError, Step};
+use std::f64::consts::TAU;
+
+/// Per-step constants derived from a parameter vector once, so the per-sample loop does
+/// no trigonometry and no lookups.
+#[derive(Clone, Copy, Debug)]
+enum StepConst {
+    Ground(Vec2),
+    Crank { r: f64 },
+    Point { len: f64, cos: f64, sin: f64 },
+    Dyad { a2: f64, a2_minus_b2: f64, sign: f64, a: f64, b: f64 },
+}
+
+/// A linkage with one parameter vector applied: ready to solve at any crank angle.
+#[derive(Clone, Debug)]
+pub struct Prepared<'a> {
+    linkage: &'a Linkage,
+    consts: Vec<StepConst>,
+    output_offsets: Vec<f64>,
+    start_angle: f64,
+}
+
+/// Why the solver stopped at a sample: the failing step and by how much (mm).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveFailure {
+    /// Index into [`Linkage::steps`] of the dyad that failed.
+    pub step: usize,
+    /// The dyad's span |P1P2| (mm).
+    pub span_mm: f64,
+    /// Signed singularity margin (mm): negative when the dyad cannot close.
+    pub margin_mm: f64,
+    /// True when positions closed but the dyad is exactly at a singularity, so
+    /// velocities are unbounded.
+    pub singular: bool,
+}
+
+/// A kinematic failure with names and the gait phase, for people.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum KinematicsError {
+    /// A dyad's two links cannot reach between its known joints.
+    #[error(
+        "dyad {dyad} cannot assemble at {percent:.1} % of the gait cycle: its joints are {span_mm:.3} mm apart but the links {reach}",
+        percent = phase * 100.0
+    )]
+    CannotAssemble {
+        /// Dyad name, e.g. `I–J–K`.
+        dyad: String,
+        /// Gait phase in [0, 1).
+        phase: f64,
+        /// Distance between the dyad's known joints (mm).
+        span_mm: f64,
+        /// Human-readable reach, e.g. "reach only 487.170 mm (396.350 + 90.820)".
+        reach: String,
+    },
+    /// A dyad is exactly at a singular (aligned) configuration; velocities are unbounded.
+    #[error("dyad {dyad} is singular (links aligned) at {percent:.1} % of the gait cycle", percent = phase * 100.0)]
+    Singular {
+        /// Dyad name.
+        dyad: String,
+        /// Gait phase in [0, 1).
+        phase: f64,
+    },
+}
+
+/// Positions, velocities and accelerations of every joint, and angular velocity and
+/// acceleration of every link, at one instant. Lengths in mm, time in s.
+#[derive(Clone, Debug, Default)]
+pub struct Motion {
+    /// Joint positions (mm).
+    pub pos: Vec<Vec2>,
+    /// Joint velocities (mm/s).
+    pub vel: Vec<Vec2>,
+    /// Joint accelerations (mm/s²).
+    pub acc: Vec<Vec2>,
+    /// Link angular velocities (rad/s), by [`LinkId`].
+    pub omega: Vec<f64>,
+    /// Link angular accelerations (rad/s²), by [`LinkId`].
+    pub alpha: Vec<f64>,
+}
+
+impl Linkage {
+    /// Applies a parameter vector (checked: length, finiteness, positive lengths).
+    pub fn prepare(&self, values: &[f64]) -> Result<Prepared<'_>, ParamError> {
+        self.check_values(values)?;
+        let mut ground = vec![Vec2::ZERO; self.joints.len()];
+        let mut consts = Vec::with_capacity(self.steps.len());
+        let mut start_angle = 0.0;
+        for step in &self.steps {
+            let c = match *step {
+                Step::Ground { joint, at } => {
+                    let p = match at {
+                        GroundAt::Fixed { x_mm, y_mm } => Vec2::new(x_mm, y_mm),
+                        GroundAt::Polar { from, length, angle } => {
+                            ground[from] + values[length] * Vec2::from_angle(values[angle])
+                        }
+                    };
+                    ground[joint] = p;
+                    StepConst::Ground(p)
+                }
+                Step::Crank {
+                    length,
+                    start_angle: s,
+                    ..
+                } => {
+                    start_angle = values[s];
+                    StepConst::Crank { r: values[length] }
+                }
+                Step::Point { length, angle, .. } => {
+                    let a = angle.offset_rad + angle.param.map_or(0.0, |p| values[p]);
+                    let (sin, cos) = a.sin_cos();
+                    StepConst::Point {
+                        len: values[length],
+                        cos,
+                        sin,
+                    }
+                }
+                Step::Dyad {
+                    first_length,
+                    second_length,
+                    branch,
+                    ..
+                } => {
+                    let (a, b) = (values[first_length], values[second_length]);
+                    StepConst::Dyad {
+                        a2: a * a,
+                        a2_minus_b2: a * a - b * b,
+                        sign: branch.sign(),
+                        a,
+                        b,
+                    }
+                }
+            };
+            consts.push(c);
+        }
+        let output_offsets = self
+            .outputs
+            .iter()
+            .map(|o| o.offset_rad + o.offset_params.iter().map(|&(p, k)| k * values[p]).sum::<f64>())
+            .collect();
+        Ok(Prepared {
+            linkage: self,
+            consts,
+            output_offsets,
+            start_angle,
+        })
+    }
+}
+
+impl<'a> Prepared<'a> {
+    /// The linkage this was prepared from.
+    pub fn linkage(&self) -> &'a Linkage {
+        self.linkage
+    }
+
+    /// Crank angle φ1 (rad) at gait phase `s`: β − 2π·s (clockwise crank).
+    #[inline]
+    pub fn crank_angle(&self, phase: f64) -> f64 {
+        self.start_angle - TAU * phase
+    }
+
+    /// Gait phase in [0, 1) at crank angle `phi` (inverse of [`Prepared::crank_angle`]).
+    pub fn phase_of(&self, phi: f64) -> f64 {
+        let s = ((self.start_angle - phi) / TAU).rem_euclid(1.0);
+        if s >= 1.0 { 0.0 } else { s }
+    }
+
+    /// Joint positions (mm) with the crank along unit vector `crank_dir`
+    /// (= (cos φ1, sin φ1)). `pos` must hold one entry per joint. The hot path of the
+    /// objective: no allocation and no trigonometry.
+    #[inline]
+    pub fn positions_dir(&self, crank_dir: Vec2, pos: &mut [Vec2]) -> Result<(), SolveFailure> {
+        debug_assert_eq!(pos.len(), self.linkage.joints.len());
+        for (i, (step, c)) in self.linkage.steps.iter().zip(&self.consts).enumerate() {
+            match (*step, *c) {
+                (Step::Ground { joint, .. }, StepConst::Ground(p)) => pos[joint] = p,
+                (Step::Crank { pivot, tip, .. }, StepConst::Crank { r }) => {
+                    pos[tip] = pos[pivot] + r * crank_dir;
+                }
+                (
+                    Step::Point {
+                        joint,
+                        origin,
+                        reference,
+                        ..
+                    },
+                    StepConst::Point { len, cos, sin },
+                ) => {
+                    let d = pos[reference.1] - pos[reference.0];
+                    let n = d.norm();
+                    pos[joint] = pos[origin] + (len / n) * d.rotate_cs(cos, sin);
+                }
+                (
+                    Step::Dyad {
+                        first, joint, second, ..
+                    },
+                    StepConst::Dyad {
+                        a2,
+                        a2_minus_b2,
+                        sign,
+                        a,
+                        b,
+                    },
+                ) => {
+                    let p1 = pos[first];
+                    let d = pos[second] - p1;
+                    let dd = d.norm2();
+                    let lambda = (a2_minus_b2 + dd) / (2.0 * dd);
+                    let h2 = a2 / dd - lambda * lambda;
+                    // `!(h2 >= 0)` also catches NaN from coincident known joints (dd = 0).
+                    if !(h2 >= 0.0) || !(dd > 0.0) {
+                        let span = dd.sqrt();
+                        return Err(SolveFailure {
+                            step: i,
+                            span_mm: span,
+                            margin_mm: (span - (a - b).abs()).min(a + b - span),
+                            singular: false,
+                        });
+                    }
+                    pos[joint] = p1 + lambda * d + (sign * h2.sqrt()) * d.perp();
+                }
+                // Invariant: `consts` is built from `steps` in `prepare`, entry by entry.
+                _ => unreachable!("step constants out of sync with steps"),
+            }
+        }
+        Ok(())
+    }
+
+    /// Joint positions (mm) at crank angle `phi` (rad).
+    pub fn positions_at(&self, phi: f64, pos: &mut [Vec2]) -> Result<(), SolveFailure> {
+        self.positions_dir(Vec2::from_angle(phi), pos)
+    }
+
+    /// Joint positions at gait phase `phase`, as a fresh vector, with a named error.
+    pub fn pose_at_phase(&self, phase: f64) -> Result<Vec<Vec2>, KinematicsError> {
+        let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
+        self.positions_at(self.crank_angle(phase), &mut pos)
+            .map_err(|f| self.describe(f, phase))?;
+        Ok(pos)
+    }
+
+    /// Full motion at crank angle `phi` (rad), crank speed `omega` (rad/s) and crank
+    /// acceleration `alpha` (rad/s²). `m` is resized as needed and reused.
+    pub fn motion(&self, phi: f64, omega: f64, alpha: f64, m: &mut Motion) -> Result<(), SolveFailure> {
+        let nj = self.linkage.joints.len();
+        let nl = self.linkage.links.len();
+        m.pos.resize(nj, Vec2::ZERO);
+        m.vel.resize(nj, Vec2::ZERO);
+        m.acc.resize(nj, Vec2::ZERO);
+        m.omega.resize(nl, 0.0);
+        m.alpha.resize(nl, 0.0);
+        self.positions_at(phi, &mut m.pos)?;
+        let u = Vec2::from_angle(phi);
+        for (i, (step, c)) in self.linkage.steps.iter().zip(&self.consts).enumerate() {
+            match (*step, *c) {
+                (Step::Ground { joint, .. }, _) => {
+                    m.vel[joint] = Vec2::ZERO;
+                    m.acc[joint] = Vec2::ZERO;
+                }
+                (Step::Crank { link, tip, .. }, StepConst::Crank { r }) => {
+                    m.vel[tip] = (r * omega) * u.perp();
+                    m.acc[tip] = (r * alpha) * u.perp() - (r * omega * omega) * u;
+                    m.omega[link] = omega;
+                    m.alpha[link] = alpha;
+                }
+                (Step::Point { joint, link, origin, .. }, _) => {
+                    let r = m.pos[joint] - m.pos[origin];
+                    let (w, al) = (m.omega[link], m.alpha[link]);
+                    m.vel[joint] = m.vel[origin] + w * r.perp();
+                    m.acc[joint] = m.acc[origin] + al * r.perp() - (w * w) * r;
+                }
+                (
+                    Step::Dyad {
+                        first,
+                        joint,
+                        second,
+                        first_link,
+                        second_link,
+                        ..
+                    },
+                    StepConst::Dyad { a, b, .. },
+                ) => {
+                    let q = m.pos[joint];
+                    let r1 = q - m.pos[first];
+                    let r2 = q - m.pos[second];
+                    let det = r1.cross(r2);
+                    // |det| = a·b·sin(transmission angle): zero only when aligned.
+                    if det.abs() <= 1e-12 * a * b {
+                        let span = (m.pos[second] - m.pos[first]).norm();
+                        return Err(SolveFailure {
+                            step: i,
+                            span_mm: span,
+                            margin_mm: (span - (a - b).abs()).min(a + b - span),
+                            singular: true,
+                        });
+                    }
+                    let solve = |b1: f64, b2: f64| Vec2::new((r2.y * b1 - r1.y * b2) / det, (r1.x * b2 - r2.x * b1) / det);
+                    let (v1, v2) = (m.vel[first], m.vel[second]);
+                    let v = solve(r1.dot(v1), r2.dot(v2));
+                    let (dv1, dv2) = (v - v1, v - v2);
+                    let acc = solve(
+                        r1.dot(m.acc[first]) - dv1.norm2(),
+                        r2.dot(m.acc[second]) - dv2.norm2(),
+                    );
+                    m.vel[joint] = v;
+                    m.acc[joint] = acc;
+                    m.omega[first_link] = r1.cross(dv1) / r1.norm2();
+                    m.alpha[first_link] = r1.cross(acc - m.acc[first]) / r1.norm2();
+                    m.omega[second_link] = r2.cross(dv2) / r2.norm2();
+                    m.alpha[second_link] = r2.cross(acc - m.acc[second]) / r2.norm2();
+                }
+                _ => unreachable!("step constants out of sync with steps"),
+            }
+        }
+        Ok(())
+    }
+
+    /// Output angles (rad) from joint positions, each wrapped to (−π, π].
+    #[inline]
+    pub fn outputs(&self, pos: &[Vec2], out: &mut [f64]) {
+        for ((o, off), val) in self.linkage.outputs.iter().zip(&self.output_offsets).zip(out.iter_mut()) {
+            let u = direction_vec(o.direction, pos);
+            let w = direction_vec(o.relative_to, pos);
+            *val = wrap_pi(w.cross(u).atan2(w.dot(u)) + off);
+        }
+    }
+
+    /// Output angular velocities (rad/s) and accelerations (rad/s²) from a [`Motion`].
+    pub fn output_rates(&self, m: &Motion, rate: &mut [f64], accel: &mut [f64]) {
+        for ((o, r), a) in self.linkage.outputs.iter().zip(rate.iter_mut()).zip(accel.iter_mut()) {
+            let (w1, a1) = direction_rates(o.direction, m);
+            let (w0, a0) = direction_rates(o.relative_to, m);
+            *r = w1 - w0;
+            *a = a1 - a0;
+        }
+    }
+
+    /// Position, velocity and acceleration of a point fixed on `link` at `local`
+    /// (mm, in the link's frame: origin at `frame.0`, x toward `frame.1`).
+    pub fn link_point(&self, m: &Motion, link: LinkId, local: Vec2) -> (Vec2, Vec2, Vec2) {
+        let (o, t) = self.linkage.links[link].frame;
+        let d = m.pos[t] - m.pos[o];
+        let n = d.norm();
+        let e = (1.0 / n) * d;
+        let r = local.x * e + local.y * e.perp();
+        let (w, al) = (m.omega[link], m.alpha[link]);
+        (
+            m.pos[o] + r,
+            m.vel[o] + w * r.perp(),
+            m.acc[o] + al * r.perp() - (w * w) * r,
+        )
+    }
+
+    /// Angle (rad, from +x) of a link's frame direction.
+    pub fn link_angle(&self, pos: &[Vec2], link: LinkId) -> f64 {
+        let (o, t) = self.linkage.links[link].frame;
+        (pos[t] - pos[o]).angle()
+    }
+
+    /// Turns a [`SolveFailure`] into an error that names the dyad and phase.
+    pub fn describe(&self, f: SolveFailure, phase: f64) -> KinematicsError {
+        let dyad = self.linkage.dyad_name(f.step);
+        if f.singular {
+            return KinematicsError::Singular { dyad, phase };
+        }
+        let (a, b) = match self.consts.get(f.step) {
+            Some(StepConst::Dyad { a, b, .. }) => (*a, *b),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let reach = if f.span_mm > a + b {
+            format!("reach only {:.3} mm ({a:.3} + {b:.3})", a + b)
+        } else {
+            format!(
+                "cannot fold closer than {:.3} mm (|{a:.3} − {b:.3}|)",
+                (a - b).abs()
+            )
+        };
+        KinematicsError::CannotAssemble {
+            dyad,
+            phase,
+            span_mm: f.span_mm,
+            reach,
+        }
+    }
+
+    /// Lengths (mm) `(first, second)` of the dyad at step `step`, if it is one.
+    pub fn dyad_lengths(&self, step: usize) -> Option<(f64, f64)> {
+        match self.consts.get(step) {
+            Some(StepConst::Dyad { a, b, .. }) => Some((*a, *b)),
+            _ => None,
+        }
+    }
+
+    /// Positions (mm) of the ground pivots and of the joints on the crank with the crank
+    /// at angle `phi`: the part of the linkage that always assembles (for Grashof checks
+    /// on a design that does not close). Other joints are left at zero.
+    pub fn rigid_positions(&self, phi: f64) -> Vec<Vec2> {
+        let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
+        let (crank_link, ..) = self.linkage.crank();
+        let u = Vec2::from_angle(phi);
+        for (step, c) in self.linkage.steps.iter().zip(&self.consts) {
+            match (*step, *c) {
+                (Step::Ground { joint, .. }, StepConst::Ground(p)) => pos[joint] = p,
+                (Step::Crank { pivot, tip, .. }, StepConst::Crank { r }) => pos[tip] = pos[pivot] + r * u,
+                (
+                    Step::Point {
+                        joint,
+                        link,
+                        origin,
+                        reference,
+                        ..
+                    },
+                    StepConst::Point { len, cos, sin },
+                ) if link == crank_link => {
+                    let d = pos[reference.1] - pos[reference.0];
+                    pos[joint] = pos[origin] + (len / d.norm()) * d.rotate_cs(cos, sin);
+                }
+                _ => {}
+            }
+        }
+        pos
+    }
+}
+
+#[inline]
+fn direction_vec(d: Direction, pos: &[Vec2]) -> Vec2 {
+    match d {
+        Direction::GroundX => Vec2::new(1.0, 0.0),
+        Direction::Joints(a, b) => pos[b] - pos[a],
+    }
+}
+
+/// Angular velocity and acceleration of a direction between two joints of one rigid
+/// link: ω = (d × ḋ)/|d|², α = (d × d̈)/|d|² (|d| is constant on a rigid link).
+fn direction_rates(d: Direction, m: &Motion) -> (f64, f64) {
+    match d {
+        Direction::GroundX => (0.0, 0.0),
+        Direction::Joints(a, b) => {
+            let r = m.pos[b] - m.pos[a];
+            let n2 = r.norm2();
+            (r.cross(m.vel[b] - m.vel[a]) / n2, r.cross(m.acc[b] - m.acc[a]) / n2)
+        }
+    }
+}
+
+/// Joint ids of a dyad step: (first, joint, second).
+pub fn dyad_joints(step: &Step) -> Option<(JointId, JointId, JointId)> {
+    match *step {
+        Step::Dyad {
+            first, joint, second, ..
+        } => Some((first, joint, second)),
+        _ => None,
+    }
+}

@@ -1,0 +1,27 @@
+//! exolink — design of one-degree-of-freedom planar linkages that drive several joints
+//! from one motor, above all leg exoskeletons moving hip and knee through a human gait.
+//!
+//! The numerical core (this crate without the `gui` feature) has no GUI dependencies:
+//! - [`model`]: a linkage topology as data — ground pivots, one crank, points on links
+//!   and RRR dyads with explicit branches — compiled into ordered solve steps over one
+//!   flat, named parameter vector;
+//! - [`kinematics`]: exact positions, velocities and accelerations;
+//! - [`gait`]: reference gaits (thesis Table 4.1 embedded) and interpolation;
+//! - [`evaluate`]: objective J, errors, limits, Grashof classes, assemblability sweep;
+//! - [`design`]: designs and their JSON files.
+//!
+//! Conventions (SPEC §2): x forward, y up, origin at the crank pivot; angles in rad,
+//! counter-clockwise from +x; lengths in mm. The crank turns clockwise, one turn per
+//! gait cycle: φ1(s) = β − 2π·s.
+
+pub mod design;
+pub mod evaluate;
+pub mod gait;
+pub mod geom;
+pub mod kinematics;
+pub mod model;
+
+pub use design::Design;
+pub use gait::Gait;
+pub use geom::Vec2;
+pub use model::{Branch, Linkage, LinkageBuilder};
