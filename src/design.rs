@@ -47,12 +47,12 @@ pub struct Design {
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
     /// File system trouble.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The file is larger than [`MAX_FILE_BYTES`].
     #[error("{path}: file is {bytes} bytes; design files are at most {MAX_FILE_BYTES} bytes")]
@@ -84,24 +84,30 @@ pub enum DesignError {
         message: String,
     },
     /// The topology is inconsistent.
-    #[error("design file, {field}: {source}")]
+    #[error("design file, {field}: {error}")]
     Model {
         /// JSON path of the element.
         field: String,
         /// The problem.
-        source: ModelError,
+        error: ModelError,
     },
     /// The parameter values do not fit the topology.
     #[error("design file: {0}")]
-    Params(#[from] ParamError),
+    Params(ParamError),
     /// The linkage cannot assemble somewhere in the cycle.
-    #[error("design `{design}`: {source}")]
+    #[error("design `{design}`: {error}")]
     Assembly {
         /// The design's name.
         design: String,
         /// Which dyad and where.
-        source: KinematicsError,
+        error: KinematicsError,
     },
+}
+
+impl From<ParamError> for DesignError {
+    fn from(e: ParamError) -> Self {
+        DesignError::Params(e)
+    }
 }
 
 // ---- On-disk schema (strings, units in field names) ----
@@ -381,7 +387,10 @@ impl DesignFile {
                         return Err(field_err(at("bounds_rad"), "a length takes bounds_mm"));
                     }
                     if !(v.is_finite() && v > 0.0) {
-                        return Err(field_err(at("length_mm"), format!("must be a positive finite length, got {v}")));
+                        return Err(field_err(
+                            at("length_mm"),
+                            format!("must be a positive finite length, got {v}"),
+                        ));
                     }
                     (Unit::Millimetre, v, p.bounds_mm.unwrap_or([10.0, 600.0]))
                 }
@@ -395,7 +404,10 @@ impl DesignFile {
                     (Unit::Radian, v, p.bounds_rad.unwrap_or([0.0, std::f64::consts::TAU]))
                 }
                 (Some(_), Some(_)) => {
-                    return Err(field_err(at("length_mm"), "give either length_mm or angle_rad, not both"));
+                    return Err(field_err(
+                        at("length_mm"),
+                        "give either length_mm or angle_rad, not both",
+                    ));
                 }
                 (None, None) => {
                     return Err(field_err(
@@ -405,17 +417,17 @@ impl DesignFile {
                 }
             };
             b.param(&p.name, unit, &p.meaning, (bounds[0], bounds[1]), p.fixed)
-                .map_err(|source| DesignError::Model {
+                .map_err(|error| DesignError::Model {
                     field: format!("parameters[{i}]"),
-                    source,
+                    error,
                 })?;
             values.push(value);
         }
         for (i, l) in self.links.iter().enumerate() {
             let joints: Vec<&str> = l.joints.iter().map(String::as_str).collect();
-            b.link(&l.name, &joints).map_err(|source| DesignError::Model {
+            b.link(&l.name, &joints).map_err(|error| DesignError::Model {
                 field: format!("links[{i}]"),
-                source,
+                error,
             })?;
         }
         for (i, s) in self.steps.iter().enumerate() {
@@ -446,13 +458,17 @@ impl DesignFile {
                     },
                 ),
             };
-            r.map_err(|source| DesignError::Model {
+            r.map_err(|error| DesignError::Model {
                 field: format!("steps[{i}]"),
-                source,
+                error,
             })?;
         }
         for (i, o) in self.outputs.iter().enumerate() {
-            let terms: Vec<(&str, f64)> = o.offset_params.iter().map(|t| (t.param.as_str(), t.coefficient)).collect();
+            let terms: Vec<(&str, f64)> = o
+                .offset_params
+                .iter()
+                .map(|t| (t.param.as_str(), t.coefficient))
+                .collect();
             b.output(
                 &o.name,
                 (&o.direction[0], &o.direction[1]),
@@ -460,14 +476,14 @@ impl DesignFile {
                 o.offset_rad,
                 &terms,
             )
-            .map_err(|source| DesignError::Model {
+            .map_err(|error| DesignError::Model {
                 field: format!("outputs[{i}]"),
-                source,
+                error,
             })?;
         }
-        let linkage = b.build().map_err(|source| DesignError::Model {
+        let linkage = b.build().map_err(|error| DesignError::Model {
             field: "topology".into(),
-            source,
+            error,
         })?;
         linkage.check_values(&values)?;
         Ok(Design {
@@ -501,9 +517,9 @@ impl Design {
 
     /// Reads a design file (at most [`MAX_FILE_BYTES`]) and checks it fully.
     pub fn load(path: &Path) -> Result<Design, DesignError> {
-        let io = |source| DesignError::Io {
+        let io = |error| DesignError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         let meta = std::fs::metadata(path).map_err(io)?;
         if meta.len() > MAX_FILE_BYTES {
@@ -564,9 +580,9 @@ impl Design {
         let sw = sweep(&self.prepare(), samples);
         match sw.first_failure {
             None => Ok(()),
-            Some(source) => Err(DesignError::Assembly {
+            Some(error) => Err(DesignError::Assembly {
                 design: self.name.clone(),
-                source,
+                error,
             }),
         }
     }
@@ -718,9 +734,9 @@ fn embedded(text: &str) -> Design {
 /// Writes `bytes` to `path` through a temporary file in the same directory and a
 /// rename, so readers see the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DesignError> {
-    let io = |source| DesignError::Io {
+    let io = |error| DesignError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -729,12 +745,23 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DesignError> {
     let file_name = path
         .file_name()
         .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = dir.join(tmp_name);
+    // A fresh name per attempt: a leftover from a crash or a concurrent save never
+    // blocks this one.
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let mut attempt = 0;
+    let (tmp, mut f) = loop {
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut tmp_name = std::ffi::OsString::from(".");
+        tmp_name.push(file_name);
+        tmp_name.push(format!(".{}-{n}.tmp", std::process::id()));
+        let tmp = dir.join(tmp_name);
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => attempt += 1,
+            Err(e) => return Err(io(e)),
+        }
+    };
     let result = (|| {
-        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
         drop(f);

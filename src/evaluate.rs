@@ -4,9 +4,9 @@
 //! transmission angle.
 
 use crate::gait::Gait;
-use crate::geom::{Vec2, unwrap_near};
-use crate::kinematics::{KinematicsError, Prepared, SolveFailure};
-use crate::model::{Linkage, Step};
+use crate::geom::{Vec2, unwrap_near, wrap_pi};
+use crate::kinematics::{Batch, KinematicsError, Prepared, SolveFailure};
+use crate::model::{Direction, Linkage, Step};
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -22,6 +22,8 @@ pub struct Evaluator<'g> {
     rotations: Vec<(f64, f64)>,
     /// For each linkage output: the gait joint it tracks.
     map: Vec<usize>,
+    /// For each output, for each sample: (cos, sin) of the reference angle.
+    reference_dirs: Vec<Vec<(f64, f64)>>,
     /// Weight r_j / Σr of each output (thesis eq. 3.5, typo of eq. 4.17 corrected).
     weights: Vec<f64>,
 }
@@ -39,20 +41,53 @@ pub struct UnmatchedOutput {
 /// Reusable buffers for [`Evaluator::objective`], sized for one linkage.
 #[derive(Clone, Debug)]
 pub struct Scratch {
-    pos: Vec<Vec2>,
-    out: Vec<f64>,
-    prev: Vec<f64>,
+    batch: Batch,
+    dir_x: Vec<f64>,
+    dir_y: Vec<f64>,
+    t: Vec<f64>,
 }
 
 impl Scratch {
-    /// Buffers for `linkage`.
+    /// Buffers for `linkage` (they grow to fit whatever they are used with).
     pub fn new(linkage: &Linkage) -> Self {
+        let _ = linkage;
         Self {
-            pos: vec![Vec2::ZERO; linkage.joints.len()],
-            out: vec![0.0; linkage.outputs.len()],
-            prev: vec![0.0; linkage.outputs.len()],
+            batch: Batch::new(),
+            dir_x: Vec::new(),
+            dir_y: Vec::new(),
+            t: Vec::new(),
         }
     }
+}
+
+/// x and y coordinates of one joint over a batch.
+type Rows<'b> = (&'b [f64], &'b [f64]);
+
+/// |tan(e/2)| up to which [`atan_small`] is used: |e| ≤ 0.298 rad (17°).
+const FAST_ATAN_LIMIT: f64 = 0.15;
+
+/// atan(t) for |t| ≤ [`FAST_ATAN_LIMIT`] by its Taylor series to t¹⁹: the first omitted
+/// term is below 2e-18·|t|, under half an ulp of the result. Vectorises, unlike libm.
+#[inline]
+fn atan_small(t: f64) -> f64 {
+    const C: [f64; 10] = [
+        1.0,
+        -1.0 / 3.0,
+        1.0 / 5.0,
+        -1.0 / 7.0,
+        1.0 / 9.0,
+        -1.0 / 11.0,
+        1.0 / 13.0,
+        -1.0 / 15.0,
+        1.0 / 17.0,
+        -1.0 / 19.0,
+    ];
+    let s = t * t;
+    let mut p = C[9];
+    for c in C[..9].iter().rev() {
+        p = c + s * p;
+    }
+    t * p
 }
 
 /// A failed solve at a reference sample, by index.
@@ -73,14 +108,38 @@ impl<'g> Evaluator<'g> {
         for o in &linkage.outputs {
             let j = gait.joint_index(&o.name).ok_or_else(|| UnmatchedOutput {
                 output: o.name.clone(),
-                available: gait.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "),
+                available: gait
+                    .joints
+                    .iter()
+                    .map(|j| j.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
             })?;
             map.push(j);
         }
         let total: f64 = map.iter().map(|&j| gait.range_of_motion(j)).sum();
         let weights = map
             .iter()
-            .map(|&j| if total > 0.0 { gait.range_of_motion(j) / total } else { 1.0 / map.len() as f64 })
+            .map(|&j| {
+                if total > 0.0 {
+                    gait.range_of_motion(j) / total
+                } else {
+                    1.0 / map.len() as f64
+                }
+            })
+            .collect();
+        let reference_dirs = map
+            .iter()
+            .map(|&j| {
+                gait.joints[j]
+                    .values_rad
+                    .iter()
+                    .map(|&v| {
+                        let (sn, c) = v.sin_cos();
+                        (c, sn)
+                    })
+                    .collect()
+            })
             .collect();
         let rotations = gait
             .phases
@@ -94,6 +153,7 @@ impl<'g> Evaluator<'g> {
             gait,
             rotations,
             map,
+            reference_dirs,
             weights,
         })
     }
@@ -108,27 +168,78 @@ impl<'g> Evaluator<'g> {
         &self.weights
     }
 
-    /// Objective J (rad²): Σ_j w_j Σ_i (θ_ref − θ_exo)² over the gait's samples.
-    /// The hot path of synthesis: no allocation, no `sin_cos` per sample (the grid's
-    /// rotations are precomputed) and one `atan2` per output per sample.
+    /// Objective J (rad²): Σ_j w_j Σ_i e_ij², e_ij = θ_ref − θ_exo wrapped to (−π, π],
+    /// over the gait's samples. The hot path of synthesis: every sample is solved in one
+    /// structure-of-arrays batch, no allocation once `scratch` has grown, no
+    /// trigonometry per sample (the grid's rotations and the reference directions are
+    /// precomputed; each error angle comes from a complex product and a short series).
     pub fn objective(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<f64, SampleFailure> {
-        let Scratch { pos, out, prev } = scratch;
+        let Scratch { batch, dir_x, dir_y, t } = scratch;
+        let n = self.rotations.len();
         let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        dir_x.clear();
+        dir_y.clear();
+        for &(c, s) in &self.rotations {
+            let u = e0.rotate_cs(c, s);
+            dir_x.push(u.x);
+            dir_y.push(u.y);
+        }
+        p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
+            sample: f.sample,
+            phase: self.gait.phases[f.sample],
+            failure: f.failure,
+        })?;
+        t.resize(n, 0.0);
+        let lk = p.linkage();
         let mut j_sum = 0.0;
-        for (i, &(c, s)) in self.rotations.iter().enumerate() {
-            p.positions_dir(e0.rotate_cs(c, s), pos).map_err(|failure| SampleFailure {
-                sample: i,
-                phase: self.gait.phases[i],
-                failure,
-            })?;
-            p.outputs(pos, out);
-            for (k, ((&v, &gj), pv)) in out.iter().zip(&self.map).zip(prev.iter_mut()).enumerate() {
-                // Follow each output continuously from sample to sample.
-                let v = if i > 0 { unwrap_near(v, *pv) } else { v };
-                *pv = v;
-                let e = self.gait.joints[gj].values_rad[i] - v;
-                j_sum += self.weights[k] * e * e;
+        for (k, o) in lk.outputs.iter().enumerate() {
+            // θ_exo − θ_ref = arg(u · conj(w) · e^{i·offset} · conj(q)), u the measured
+            // direction, w the one it is measured from, q the reference direction.
+            let g = Vec2::from_angle(p.output_offsets()[k]);
+            let q = &self.reference_dirs[k];
+            let dir = |d: Direction| match d {
+                Direction::GroundX => None,
+                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
+            };
+            let (u, w) = (dir(o.direction), dir(o.relative_to));
+            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
+                None => (1.0, 0.0),
+                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
+            };
+            let mut sum = 0.0;
+            let mut slow = false;
+            for i in 0..n {
+                let (ux, uy) = vec_at(&u, i);
+                let (wx, wy) = vec_at(&w, i);
+                let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
+                let (qx, qy) = q[i];
+                let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
+                let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                // tan(e/2) = y / (|z| + x): well conditioned for any |e| < π.
+                let th = y / ((x * x + y * y).sqrt() + x);
+                t[i] = th;
+                let fast = th.abs() <= FAST_ATAN_LIMIT;
+                slow |= !fast;
+                let e = 2.0 * atan_small(th);
+                sum += if fast { e * e } else { 0.0 };
             }
+            if slow {
+                // Large errors (early in a search): exact atan2 where the series is not
+                // valid.
+                for i in 0..n {
+                    if !(t[i].abs() <= FAST_ATAN_LIMIT) {
+                        let (ux, uy) = vec_at(&u, i);
+                        let (wx, wy) = vec_at(&w, i);
+                        let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
+                        let (qx, qy) = q[i];
+                        let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
+                        let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                        let e = y.atan2(x);
+                        sum += e * e;
+                    }
+                }
+            }
+            j_sum += self.weights[k] * sum;
         }
         Ok(j_sum)
     }
@@ -148,6 +259,10 @@ impl<'g> Evaluator<'g> {
             if let Some(last) = rows.last() {
                 for (v, &pv) in out.iter_mut().zip(last) {
                     *v = unwrap_near(*v, pv);
+                }
+            } else {
+                for (v, &gj) in out.iter_mut().zip(&self.map) {
+                    *v = unwrap_near(*v, self.gait.joints[gj].values_rad[0]);
                 }
             }
             rows.push(out.clone());
@@ -239,7 +354,9 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
             let d = if failed_step == Some(st) {
                 res.err().map_or(0.0, |f| f.span_mm)
             } else {
-                let Step::Dyad { first, second, .. } = lk.steps[st] else { continue };
+                let Step::Dyad { first, second, .. } = lk.steps[st] else {
+                    continue;
+                };
                 (pos[second] - pos[first]).norm()
             };
             span[di][0] = span[di][0].min(d);
@@ -296,7 +413,12 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
         assembled,
         first_failure,
         dyads,
-        output_ranges: lk.outputs.iter().zip(ranges).map(|(o, r)| (o.name.clone(), r)).collect(),
+        output_ranges: lk
+            .outputs
+            .iter()
+            .zip(ranges)
+            .map(|(o, r)| (o.name.clone(), r))
+            .collect(),
     }
 }
 
@@ -341,7 +463,11 @@ pub struct FourBar {
 /// Classifies a four-bar with the given link lengths.
 pub fn grashof(ground: f64, input: f64, coupler: f64, output: f64) -> GrashofClass {
     let l = [ground, input, coupler, output];
-    let (si, s) = l.iter().copied().enumerate().fold((0, f64::INFINITY), |a, (i, v)| if v < a.1 { (i, v) } else { a });
+    let (si, s) = l
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::INFINITY), |a, (i, v)| if v < a.1 { (i, v) } else { a });
     let lmax = l.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let sum: f64 = l.iter().sum();
     let pq = sum - s - lmax;
@@ -417,8 +543,9 @@ pub struct OutputFit {
     pub max_error_rad: f64,
     /// RMS of θ_ref − θ_exo over the reference samples (rad).
     pub rms_error_rad: f64,
-    /// The exoskeleton's range over the whole sweep (rad).
-    pub range_rad: [f64; 2],
+    /// The exoskeleton's range over the assembled samples of the sweep (rad); `None`
+    /// when no sample assembled.
+    pub range_rad: Option<[f64; 2]>,
     /// The safety limits (rad).
     pub limits_rad: [f64; 2],
     /// True when the whole-cycle range lies strictly inside the limits.
@@ -481,10 +608,14 @@ pub fn evaluate(ev: &Evaluator<'_>, p: &Prepared<'_>, sweep_samples: usize) -> E
     let mut outputs = Vec::new();
     for (k, o) in p.linkage().outputs.iter().enumerate() {
         let gj = &gait.joints[ev.map[k]];
-        let errs: Vec<f64> = rows.iter().zip(&gj.values_rad).map(|(r, &h)| h - r[k]).collect();
+        let errs: Vec<f64> = rows
+            .iter()
+            .zip(&gj.values_rad)
+            .map(|(r, &h)| wrap_pi(h - r[k]))
+            .collect();
         let sq: f64 = errs.iter().map(|e| e * e).sum();
         j_total += ev.weights[k] * sq;
-        let range = sw.output_ranges.get(k).map_or([f64::NAN; 2], |r| r.1);
+        let range = sw.output_ranges.get(k).map(|r| r.1).filter(|r| r[0] <= r[1]);
         let (lo, hi) = gj.limits_rad;
         outputs.push(OutputFit {
             name: o.name.clone(),
@@ -494,7 +625,7 @@ pub fn evaluate(ev: &Evaluator<'_>, p: &Prepared<'_>, sweep_samples: usize) -> E
             rms_error_rad: (sq / errs.len() as f64).sqrt(),
             range_rad: range,
             limits_rad: [lo, hi],
-            within_limits: sw.assembles() && range[0] > lo && range[1] < hi,
+            within_limits: sw.assembles() && range.is_some_and(|r| r[0] > lo && r[1] < hi),
         });
     }
     let samples = rows
@@ -512,5 +643,19 @@ pub fn evaluate(ev: &Evaluator<'_>, p: &Prepared<'_>, sweep_samples: usize) -> E
         samples,
         sweep: sw,
         four_bars: four,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_atan_matches_libm_to_an_ulp() {
+        for i in -3000..=3000 {
+            let t = FAST_ATAN_LIMIT * f64::from(i) / 3000.0;
+            let (a, b) = (atan_small(t), t.atan());
+            assert!((a - b).abs() <= 2.0 * f64::EPSILON * b.abs(), "t = {t}: {a} vs {b}");
+        }
     }
 }

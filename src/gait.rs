@@ -80,9 +80,7 @@ impl Gait {
             .enumerate()
             .map(|(i, l)| (i + 1, l.trim()))
             .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-        let (hline, header) = rows
-            .next()
-            .ok_or_else(|| GaitError::Table("no header row".into()))?;
+        let (hline, header) = rows.next().ok_or_else(|| GaitError::Table("no header row".into()))?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
         if cols.first() != Some(&"gait_cycle_percent") {
             return Err(GaitError::At {
@@ -177,7 +175,10 @@ impl Gait {
     /// Builds and checks a gait: at least 4 samples, first phase 0, increasing, in [0, 1].
     pub fn new(source: &str, phases: Vec<f64>, joints: Vec<GaitJoint>) -> Result<Gait, GaitError> {
         if phases.len() < 4 {
-            return Err(GaitError::Table(format!("need at least 4 samples, found {}", phases.len())));
+            return Err(GaitError::Table(format!(
+                "need at least 4 samples, found {}",
+                phases.len()
+            )));
         }
         if phases[0] != 0.0 {
             return Err(GaitError::Table("the first sample must be at phase 0".into()));
@@ -187,7 +188,10 @@ impl Gait {
         }
         for j in &joints {
             if j.values_rad.len() != phases.len() || j.values_rad.iter().any(|v| !v.is_finite()) {
-                return Err(GaitError::Table(format!("joint `{}` needs one finite value per phase", j.name)));
+                return Err(GaitError::Table(format!(
+                    "joint `{}` needs one finite value per phase",
+                    j.name
+                )));
             }
         }
         Ok(Gait {
@@ -205,7 +209,9 @@ impl Gait {
     /// Range of motion (rad) of joint `j`: max − min of its samples.
     pub fn range_of_motion(&self, j: usize) -> f64 {
         let v = &self.joints[j].values_rad;
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
         hi - lo
     }
 

@@ -127,11 +127,7 @@ pub fn wrap_pi(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     let w = a - t * ((a + std::f64::consts::PI) / t).floor();
     // floor puts exactly −π at −π; fold it to +π so the range is (−π, π].
-    if w <= -std::f64::consts::PI {
-        w + t
-    } else {
-        w
-    }
+    if w <= -std::f64::consts::PI { w + t } else { w }
 }
 
 /// Returns the angle equal to `a` modulo 2π that is nearest to `near`.

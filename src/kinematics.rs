@@ -18,9 +18,27 @@ use std::f64::consts::TAU;
 #[derive(Clone, Copy, Debug)]
 enum StepConst {
     Ground(Vec2),
-    Crank { r: f64 },
-    Point { len: f64, cos: f64, sin: f64 },
-    Dyad { a2: f64, a2_minus_b2: f64, sign: f64, a: f64, b: f64 },
+    Crank {
+        r: f64,
+    },
+    /// `kc`, `ks`: cos and sin scaled by len/|reference|, valid when `known` (the
+    /// reference pair's distance is a parameter, so no norm is needed per sample).
+    Point {
+        len: f64,
+        cos: f64,
+        sin: f64,
+        kc: f64,
+        ks: f64,
+        known: bool,
+    },
+    /// `half_diff` = (a² − b²)/2.
+    Dyad {
+        a2: f64,
+        half_diff: f64,
+        sign: f64,
+        a: f64,
+        b: f64,
+    },
 }
 
 /// A linkage with one parameter vector applied: ready to solve at any crank angle.
@@ -28,6 +46,8 @@ enum StepConst {
 pub struct Prepared<'a> {
     linkage: &'a Linkage,
     consts: Vec<StepConst>,
+    /// Row of each joint in a [`Batch`]: the index of the step that places it.
+    rows: Vec<usize>,
     output_offsets: Vec<f64>,
     start_angle: f64,
 }
@@ -44,6 +64,36 @@ pub struct SolveFailure {
     /// True when positions closed but the dyad is exactly at a singularity, so
     /// velocities are unbounded.
     pub singular: bool,
+}
+
+/// A failure in [`Prepared::positions_batch`]: the first sample at which a dyad did
+/// not close.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatchFailure {
+    /// Sample index in the batch.
+    pub sample: usize,
+    /// What failed.
+    pub failure: SolveFailure,
+}
+
+/// Reusable structure-of-arrays storage for [`Prepared::positions_batch`].
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    n: usize,
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Batch {
+    /// Empty storage; it grows to fit on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Samples in the last solve.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
 }
 
 /// A kinematic failure with names and the gait phase, for people.
@@ -96,8 +146,13 @@ impl Linkage {
         self.check_values(values)?;
         let mut ground = vec![Vec2::ZERO; self.joints.len()];
         let mut consts = Vec::with_capacity(self.steps.len());
+        let mut rows = vec![0; self.joints.len()];
+        // Distances between joint pairs fixed by a parameter, for points measured along
+        // such a pair.
+        let mut known_len: Vec<(JointId, JointId, f64)> = Vec::with_capacity(2 * self.steps.len());
         let mut start_angle = 0.0;
-        for step in &self.steps {
+        for (i, step) in self.steps.iter().enumerate() {
+            rows[step.placed_joint()] = i;
             let c = match *step {
                 Step::Ground { joint, at } => {
                     let p = match at {
@@ -110,32 +165,57 @@ impl Linkage {
                     StepConst::Ground(p)
                 }
                 Step::Crank {
+                    pivot,
+                    tip,
                     length,
                     start_angle: s,
                     ..
                 } => {
                     start_angle = values[s];
+                    known_len.push((pivot, tip, values[length]));
                     StepConst::Crank { r: values[length] }
                 }
-                Step::Point { length, angle, .. } => {
+                Step::Point {
+                    joint,
+                    origin,
+                    reference: (r0, r1),
+                    length,
+                    angle,
+                    ..
+                } => {
                     let a = angle.offset_rad + angle.param.map_or(0.0, |p| values[p]);
                     let (sin, cos) = a.sin_cos();
+                    let len = values[length];
+                    let reference = known_len
+                        .iter()
+                        .find(|&&(p, q, _)| (p, q) == (r0, r1) || (q, p) == (r0, r1))
+                        .map(|k| k.2);
+                    known_len.push((origin, joint, len));
+                    let scale = reference.map_or(0.0, |r| len / r);
                     StepConst::Point {
-                        len: values[length],
+                        len,
                         cos,
                         sin,
+                        kc: cos * scale,
+                        ks: sin * scale,
+                        known: reference.is_some(),
                     }
                 }
                 Step::Dyad {
+                    first,
+                    joint,
+                    second,
                     first_length,
                     second_length,
                     branch,
                     ..
                 } => {
                     let (a, b) = (values[first_length], values[second_length]);
+                    known_len.push((first, joint, a));
+                    known_len.push((second, joint, b));
                     StepConst::Dyad {
                         a2: a * a,
-                        a2_minus_b2: a * a - b * b,
+                        half_diff: 0.5 * (a * a - b * b),
                         sign: branch.sign(),
                         a,
                         b,
@@ -152,6 +232,7 @@ impl Linkage {
         Ok(Prepared {
             linkage: self,
             consts,
+            rows,
             output_offsets,
             start_angle,
         })
@@ -195,11 +276,22 @@ impl<'a> Prepared<'a> {
                         reference,
                         ..
                     },
-                    StepConst::Point { len, cos, sin },
+                    StepConst::Point {
+                        len,
+                        cos,
+                        sin,
+                        kc,
+                        ks,
+                        known,
+                    },
                 ) => {
                     let d = pos[reference.1] - pos[reference.0];
-                    let n = d.norm();
-                    pos[joint] = pos[origin] + (len / n) * d.rotate_cs(cos, sin);
+                    pos[joint] = pos[origin]
+                        + if known {
+                            d.rotate_cs(kc, ks)
+                        } else {
+                            (len / d.norm()) * d.rotate_cs(cos, sin)
+                        };
                 }
                 (
                     Step::Dyad {
@@ -207,7 +299,7 @@ impl<'a> Prepared<'a> {
                     },
                     StepConst::Dyad {
                         a2,
-                        a2_minus_b2,
+                        half_diff,
                         sign,
                         a,
                         b,
@@ -216,8 +308,9 @@ impl<'a> Prepared<'a> {
                     let p1 = pos[first];
                     let d = pos[second] - p1;
                     let dd = d.norm2();
-                    let lambda = (a2_minus_b2 + dd) / (2.0 * dd);
-                    let h2 = a2 / dd - lambda * lambda;
+                    let inv = 1.0 / dd;
+                    let lambda = 0.5 + half_diff * inv;
+                    let h2 = a2 * inv - lambda * lambda;
                     // `!(h2 >= 0)` also catches NaN from coincident known joints (dd = 0).
                     if !(h2 >= 0.0) || !(dd > 0.0) {
                         let span = dd.sqrt();
@@ -235,6 +328,138 @@ impl<'a> Prepared<'a> {
             }
         }
         Ok(())
+    }
+
+    /// Joint positions (mm) at many crank positions at once: sample `k` has the crank
+    /// along `(dir_x[k], dir_y[k])`, a unit vector. Results are stored by solve step,
+    /// then sample (structure of arrays), so each step is one tight loop over all
+    /// samples that the compiler vectorises; read them with [`Prepared::batch_joint`] or
+    /// [`Prepared::batch_rows`]. The same arithmetic as [`Prepared::positions_dir`].
+    pub fn positions_batch(&self, dir_x: &[f64], dir_y: &[f64], b: &mut Batch) -> Result<(), BatchFailure> {
+        let n = dir_x.len().min(dir_y.len());
+        let rows = self.linkage.steps.len();
+        b.n = n;
+        b.x.resize(rows * n, 0.0);
+        b.y.resize(rows * n, 0.0);
+        let (dir_x, dir_y) = (&dir_x[..n], &dir_y[..n]);
+        for (i, (step, c)) in self.linkage.steps.iter().zip(&self.consts).enumerate() {
+            let (done_x, rest_x) = b.x.split_at_mut(i * n);
+            let (done_y, rest_y) = b.y.split_at_mut(i * n);
+            let (out_x, out_y) = (&mut rest_x[..n], &mut rest_y[..n]);
+            let row = |j: JointId| self.rows[j] * n..self.rows[j] * n + n;
+            match (*step, *c) {
+                (Step::Ground { .. }, StepConst::Ground(p)) => {
+                    out_x.fill(p.x);
+                    out_y.fill(p.y);
+                }
+                (Step::Crank { pivot, .. }, StepConst::Crank { r }) => {
+                    let (px, py) = (&done_x[row(pivot)], &done_y[row(pivot)]);
+                    for k in 0..n {
+                        out_x[k] = px[k] + r * dir_x[k];
+                        out_y[k] = py[k] + r * dir_y[k];
+                    }
+                }
+                (
+                    Step::Point {
+                        origin,
+                        reference: (r0, r1),
+                        ..
+                    },
+                    StepConst::Point {
+                        len,
+                        cos,
+                        sin,
+                        kc,
+                        ks,
+                        known,
+                    },
+                ) => {
+                    let (ox, oy) = (&done_x[row(origin)], &done_y[row(origin)]);
+                    let (ax, ay) = (&done_x[row(r0)], &done_y[row(r0)]);
+                    let (bx, by) = (&done_x[row(r1)], &done_y[row(r1)]);
+                    for k in 0..n {
+                        let (dx, dy) = (bx[k] - ax[k], by[k] - ay[k]);
+                        let (c, s) = if known {
+                            (kc, ks)
+                        } else {
+                            let f = len / (dx * dx + dy * dy).sqrt();
+                            (cos * f, sin * f)
+                        };
+                        out_x[k] = ox[k] + (c * dx - s * dy);
+                        out_y[k] = oy[k] + (s * dx + c * dy);
+                    }
+                }
+                (
+                    Step::Dyad { first, second, .. },
+                    StepConst::Dyad {
+                        a2,
+                        half_diff,
+                        sign,
+                        a,
+                        b,
+                    },
+                ) => {
+                    let (fx, fy) = (&done_x[row(first)], &done_y[row(first)]);
+                    let (sx, sy) = (&done_x[row(second)], &done_y[row(second)]);
+                    let mut ok = true;
+                    for k in 0..n {
+                        let (dx, dy) = (sx[k] - fx[k], sy[k] - fy[k]);
+                        let inv = 1.0 / (dx * dx + dy * dy);
+                        let lambda = 0.5 + half_diff * inv;
+                        let h2 = a2 * inv - lambda * lambda;
+                        // Also false for NaN (coincident known joints).
+                        ok &= h2 >= 0.0;
+                        let h = sign * h2.max(0.0).sqrt();
+                        out_x[k] = fx[k] + lambda * dx - h * dy;
+                        out_y[k] = fy[k] + lambda * dy + h * dx;
+                    }
+                    if !ok {
+                        // Rare path: find the first sample that failed.
+                        for k in 0..n {
+                            let (dx, dy) = (sx[k] - fx[k], sy[k] - fy[k]);
+                            let dd = dx * dx + dy * dy;
+                            let inv = 1.0 / dd;
+                            let lambda = 0.5 + half_diff * inv;
+                            if !(a2 * inv - lambda * lambda >= 0.0) {
+                                let span = dd.sqrt();
+                                return Err(BatchFailure {
+                                    sample: k,
+                                    failure: SolveFailure {
+                                        step: i,
+                                        span_mm: span,
+                                        margin_mm: (span - (a - b).abs()).min(a + b - span),
+                                        singular: false,
+                                    },
+                                });
+                            }
+                        }
+                    }
+                }
+                // Invariant: `consts` is built from `steps` in `prepare`, entry by entry.
+                _ => unreachable!("step constants out of sync with steps"),
+            }
+        }
+        Ok(())
+    }
+
+    /// Position (mm) of `joint` at sample `k` of a batch solved by
+    /// [`Prepared::positions_batch`].
+    #[inline]
+    pub fn batch_joint(&self, b: &Batch, joint: JointId, k: usize) -> Vec2 {
+        let i = self.rows[joint] * b.n + k;
+        Vec2::new(b.x[i], b.y[i])
+    }
+
+    /// The x and y coordinates (mm) of `joint` at every sample of a batch.
+    #[inline]
+    pub fn batch_rows<'b>(&self, b: &'b Batch, joint: JointId) -> (&'b [f64], &'b [f64]) {
+        let r = self.rows[joint] * b.n..(self.rows[joint] + 1) * b.n;
+        (&b.x[r.clone()], &b.y[r])
+    }
+
+    /// Output offsets (rad): the constant plus parameter terms of each output.
+    pub fn output_offsets(&self) -> &[f64] {
+        &self.output_offsets
     }
 
     /// Joint positions (mm) at crank angle `phi` (rad).
@@ -274,7 +499,12 @@ impl<'a> Prepared<'a> {
                     m.omega[link] = omega;
                     m.alpha[link] = alpha;
                 }
-                (Step::Point { joint, link, origin, .. }, _) => {
+                (
+                    Step::Point {
+                        joint, link, origin, ..
+                    },
+                    _,
+                ) => {
                     let r = m.pos[joint] - m.pos[origin];
                     let (w, al) = (m.omega[link], m.alpha[link]);
                     m.vel[joint] = m.vel[origin] + w * r.perp();
@@ -305,14 +535,12 @@ impl<'a> Prepared<'a> {
                             singular: true,
                         });
                     }
-                    let solve = |b1: f64, b2: f64| Vec2::new((r2.y * b1 - r1.y * b2) / det, (r1.x * b2 - r2.x * b1) / det);
+                    let solve =
+                        |b1: f64, b2: f64| Vec2::new((r2.y * b1 - r1.y * b2) / det, (r1.x * b2 - r2.x * b1) / det);
                     let (v1, v2) = (m.vel[first], m.vel[second]);
                     let v = solve(r1.dot(v1), r2.dot(v2));
                     let (dv1, dv2) = (v - v1, v - v2);
-                    let acc = solve(
-                        r1.dot(m.acc[first]) - dv1.norm2(),
-                        r2.dot(m.acc[second]) - dv2.norm2(),
-                    );
+                    let acc = solve(r1.dot(m.acc[first]) - dv1.norm2(), r2.dot(m.acc[second]) - dv2.norm2());
                     m.vel[joint] = v;
                     m.acc[joint] = acc;
                     m.omega[first_link] = r1.cross(dv1) / r1.norm2();
@@ -329,7 +557,13 @@ impl<'a> Prepared<'a> {
     /// Output angles (rad) from joint positions, each wrapped to (−π, π].
     #[inline]
     pub fn outputs(&self, pos: &[Vec2], out: &mut [f64]) {
-        for ((o, off), val) in self.linkage.outputs.iter().zip(&self.output_offsets).zip(out.iter_mut()) {
+        for ((o, off), val) in self
+            .linkage
+            .outputs
+            .iter()
+            .zip(&self.output_offsets)
+            .zip(out.iter_mut())
+        {
             let u = direction_vec(o.direction, pos);
             let w = direction_vec(o.relative_to, pos);
             *val = wrap_pi(w.cross(u).atan2(w.dot(u)) + off);
@@ -381,10 +615,7 @@ impl<'a> Prepared<'a> {
         let reach = if f.span_mm > a + b {
             format!("reach only {:.3} mm ({a:.3} + {b:.3})", a + b)
         } else {
-            format!(
-                "cannot fold closer than {:.3} mm (|{a:.3} − {b:.3}|)",
-                (a - b).abs()
-            )
+            format!("cannot fold closer than {:.3} mm (|{a:.3} − {b:.3}|)", (a - b).abs())
         };
         KinematicsError::CannotAssemble {
             dyad,
@@ -421,7 +652,7 @@ impl<'a> Prepared<'a> {
                         reference,
                         ..
                     },
-                    StepConst::Point { len, cos, sin },
+                    StepConst::Point { len, cos, sin, .. },
                 ) if link == crank_link => {
                     let d = pos[reference.1] - pos[reference.0];
                     pos[joint] = pos[origin] + (len / d.norm()) * d.rotate_cs(cos, sin);

@@ -195,9 +195,7 @@ impl Step {
     /// The joint this step places.
     pub fn placed_joint(&self) -> JointId {
         match *self {
-            Step::Ground { joint, .. } | Step::Point { joint, .. } | Step::Dyad { joint, .. } => {
-                joint
-            }
+            Step::Ground { joint, .. } | Step::Point { joint, .. } | Step::Dyad { joint, .. } => joint,
             Step::Crank { tip, .. } => tip,
         }
     }
@@ -257,6 +255,9 @@ pub struct Linkage {
     pub ground_joints: Vec<JointId>,
 }
 
+/// A link being declared: name, joints, frame once a step sets it.
+type PendingLink = (String, Vec<JointId>, Option<(JointId, JointId)>);
+
 /// A structural problem with a linkage definition, naming the element at fault.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
@@ -314,7 +315,7 @@ pub struct LinkageBuilder {
     param_ids: HashMap<String, ParamId>,
     joints: Vec<String>,
     joint_ids: HashMap<String, JointId>,
-    links: Vec<(String, Vec<JointId>, Option<(JointId, JointId)>)>,
+    links: Vec<PendingLink>,
     link_ids: HashMap<String, LinkId>,
     steps: Vec<Step>,
     placed: Vec<bool>,
@@ -382,10 +383,7 @@ impl LinkageBuilder {
         check_name("link", name)?;
         limit(self.links.len(), "links")?;
         if joints.len() < 2 {
-            return Err(invalid(
-                format!("link `{name}`"),
-                "a link needs at least two joints",
-            ));
+            return Err(invalid(format!("link `{name}`"), "a link needs at least two joints"));
         }
         let mut ids = Vec::with_capacity(joints.len());
         for j in joints {
@@ -463,14 +461,11 @@ impl LinkageBuilder {
     }
 
     fn link_of(&self, ctx: &str, name: &str) -> Result<LinkId, ModelError> {
-        self.link_ids
-            .get(name)
-            .copied()
-            .ok_or_else(|| ModelError::Unknown {
-                context: ctx.into(),
-                kind: "link",
-                name: name.into(),
-            })
+        self.link_ids.get(name).copied().ok_or_else(|| ModelError::Unknown {
+            context: ctx.into(),
+            kind: "link",
+            name: name.into(),
+        })
     }
 
     fn require_on_link(&self, ctx: &str, link: LinkId, joint: JointId) -> Result<(), ModelError> {
@@ -479,10 +474,7 @@ impl LinkageBuilder {
         } else {
             Err(invalid(
                 ctx,
-                format!(
-                    "joint `{}` is not on link `{}`",
-                    self.joints[joint], self.links[link].0
-                ),
+                format!("joint `{}` is not on link `{}`", self.joints[joint], self.links[link].0),
             ))
         }
     }
@@ -535,16 +527,19 @@ impl LinkageBuilder {
         self.ground_joints.push(j);
         self.push_step(Step::Ground {
             joint: j,
-            at: GroundAt::Polar {
-                from: f,
-                length,
-                angle,
-            },
+            at: GroundAt::Polar { from: f, length, angle },
         })
     }
 
     /// Adds the input crank.
-    pub fn crank(&mut self, link: &str, pivot: &str, tip: &str, length: &str, start_angle: &str) -> Result<(), ModelError> {
+    pub fn crank(
+        &mut self,
+        link: &str,
+        pivot: &str,
+        tip: &str,
+        length: &str,
+        start_angle: &str,
+    ) -> Result<(), ModelError> {
         let ctx = format!("crank `{link}`");
         if self.steps.iter().any(|s| matches!(s, Step::Crank { .. })) {
             return Err(invalid(ctx, "a linkage has exactly one crank"));
@@ -674,10 +669,7 @@ impl LinkageBuilder {
         if ja == jb {
             return Err(invalid(ctx, "a direction needs two different joints"));
         }
-        let on_one_link = self
-            .links
-            .iter()
-            .any(|l| l.1.contains(&ja) && l.1.contains(&jb))
+        let on_one_link = self.links.iter().any(|l| l.1.contains(&ja) && l.1.contains(&jb))
             || (self.ground_joints.contains(&ja) && self.ground_joints.contains(&jb));
         if !on_one_link {
             return Err(invalid(
@@ -742,10 +734,7 @@ impl LinkageBuilder {
         let mut links = Vec::with_capacity(self.links.len());
         for (name, joints, frame) in self.links {
             let Some(frame) = frame else {
-                return Err(invalid(
-                    format!("link `{name}`"),
-                    "no crank or dyad step positions it",
-                ));
+                return Err(invalid(format!("link `{name}`"), "no crank or dyad step positions it"));
             };
             links.push(LinkSpec { name, joints, frame });
         }
@@ -771,7 +760,10 @@ impl LinkageBuilder {
                         first_link,
                         second_link,
                         ..
-                    } => (first_link == li && (j == first || j == joint)) || (second_link == li && (j == second || j == joint)),
+                    } => {
+                        (first_link == li && (j == first || j == joint))
+                            || (second_link == li && (j == second || j == joint))
+                    }
                 });
                 if !placed_on_link {
                     return Err(invalid(

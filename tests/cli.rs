@@ -1,0 +1,67 @@
+//! The `exolink` binary, run as a user would.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::Command;
+
+fn exolink(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+#[test]
+fn analyze_json_reports_the_thesis_design() {
+    let out = exolink(&["analyze", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let j = v["objective_j"].as_f64().unwrap();
+    assert!((j - 0.054207).abs() < 5e-6, "{j}");
+    for key in ["hip", "knee"] {
+        assert!(v["max_error_rad"][key].as_f64().unwrap() > 0.0);
+        assert!(v["rms_error_rad"][key].as_f64().unwrap() > 0.0);
+    }
+    assert!(v["min_singularity_margin_mm"].as_f64().unwrap() > 5.0);
+    let loops = v["grashof"].as_array().unwrap();
+    assert_eq!(loops.len(), 2);
+    assert!(loops.iter().all(|l| l["class"] == "crank-rocker"));
+    let samples = v["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), 21);
+    assert_eq!(samples[0]["phase"].as_f64(), Some(0.0));
+    assert!((samples[0]["hip_rad"].as_f64().unwrap() - 0.5785).abs() < 1e-3);
+    assert!(samples[20]["knee_rad"].is_number());
+}
+
+#[test]
+fn analyze_text_and_another_design() {
+    let out = exolink(&["analyze", "assets/designs/fourbar_hip.json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Objective J") && text.contains("hip"), "{text}");
+    assert!(!text.contains("knee exo"));
+}
+
+#[test]
+fn bad_design_files_fail_with_a_clear_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("cut.json");
+    std::fs::write(&p, &exolink::design::THESIS_DESIGN_JSON[..300]).unwrap();
+    let out = exolink(&["analyze", p.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cut.json") && err.contains("line"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn no_arguments_prints_help_or_runs_the_app() {
+    // Without the GUI feature the bare command prints help.
+    if cfg!(not(feature = "gui")) {
+        let out = exolink(&[]);
+        assert!(out.status.success());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("analyze"));
+    }
+    let out = exolink(&["--help"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("analyze"));
+}

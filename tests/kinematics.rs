@@ -1,0 +1,507 @@
+//! Kinematics against physics and the thesis: the published joint positions of D112,
+//! loop closure on random linkages of many topologies, and analytic velocities and
+//! accelerations against central finite differences.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use approx::assert_abs_diff_eq;
+use exolink::evaluate::{Evaluator, Scratch, evaluate};
+use exolink::kinematics::{KinematicsError, Motion};
+use exolink::model::{Step, Unit};
+use exolink::{Branch, Design, Gait, Linkage, LinkageBuilder, Vec2};
+use proptest::prelude::*;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+#[test]
+fn thesis_d112_joint_positions_match_spec_to_a_tenth_of_a_millimetre() {
+    let d = Design::thesis();
+    let pos = d.prepare().pose_at_phase(0.0).expect("D112 assembles at phase 0");
+    let expected = [
+        ("A", 0.0, 0.0),
+        ("B", -22.5, -14.0),
+        ("C", 96.2, 110.3),
+        ("D", 62.0, 24.6),
+        ("E", 81.5, -159.4),
+        ("G", 152.3, -7.6),
+        ("H", 144.2, 36.8),
+        ("I", 188.5, 42.9),
+        ("J", 286.5, -341.1),
+        ("K", 346.5, -273.0),
+    ];
+    for (name, x, y) in expected {
+        let j = d.linkage.joint_id(name).expect("joint exists");
+        let p = pos[j];
+        assert!(
+            (p.x - x).abs() <= 0.05 + 1e-9 && (p.y - y).abs() <= 0.05 + 1e-9,
+            "joint {name}: got ({:.3}, {:.3}), SPEC §3 gives ({x}, {y})",
+            p.x,
+            p.y
+        );
+    }
+}
+
+#[test]
+fn thesis_d112_outputs_follow_the_spec_conventions() {
+    // Hip = thigh H→K from straight down, flexion positive; knee = thigh minus shank
+    // direction minus α5. Computed here from positions independently of `Output`.
+    let d = Design::thesis();
+    let p = d.prepare();
+    let a5 = d.value("alpha5").expect("alpha5");
+    let (h, k, j) = (
+        d.linkage.joint_id("H").expect("H"),
+        d.linkage.joint_id("K").expect("K"),
+        d.linkage.joint_id("J").expect("J"),
+    );
+    let mut out = vec![0.0; 2];
+    for i in 0..40 {
+        let s = i as f64 / 40.0;
+        let pos = p.pose_at_phase(s).expect("assembles");
+        p.outputs(&pos, &mut out);
+        let thigh = (pos[k] - pos[h]).angle();
+        let hip = thigh + FRAC_PI_2;
+        let shank = (pos[k] - pos[j]).angle();
+        let knee = (pos[h] - pos[k]).angle() - shank - a5;
+        let wrap = |a: f64| (a + PI).rem_euclid(TAU) - PI;
+        assert_abs_diff_eq!(wrap(out[0] - hip), 0.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(wrap(out[1] - knee), 0.0, epsilon = 1e-12);
+    }
+}
+
+#[test]
+fn thesis_d112_reproduces_the_reference_gait() {
+    let d = Design::thesis();
+    let gait = Gait::thesis();
+    let ev = Evaluator::new(&gait, &d.linkage).expect("hip and knee are in the gait");
+    let p = d.prepare();
+    let j = ev
+        .objective(&p, &mut Scratch::new(&d.linkage))
+        .expect("closes at all 21 points");
+    // J of the published (rounded) D112 parameters; derived here, not a thesis figure.
+    assert!((j - 0.054207).abs() < 5e-6, "J = {j}");
+    let e = evaluate(&ev, &p, 720);
+    assert_abs_diff_eq!(e.objective_j.unwrap(), j, epsilon = 1e-12);
+    assert!(e.sweep.assembles());
+    assert_eq!(e.samples.len(), 21);
+    // The hip curve tracks within 4.6°, the knee within 6.1° (thesis Fig. 4.8 shape).
+    let hip = &e.outputs[0];
+    let knee = &e.outputs[1];
+    assert_eq!((hip.name.as_str(), knee.name.as_str()), ("hip", "knee"));
+    assert!(
+        hip.max_error_rad < 0.08 && knee.max_error_rad < 0.11,
+        "{hip:?} {knee:?}"
+    );
+    // Both curves peak where the reference does: knee flexion peak near 70 % of the cycle.
+    let peak = e
+        .samples
+        .iter()
+        .max_by(|a, b| a.exo_rad[1].total_cmp(&b.exo_rad[1]))
+        .expect("samples");
+    assert!((peak.phase - 0.70).abs() < 0.051, "knee peak at {}", peak.phase);
+    // Periodic: 0 % and 100 % are the same pose.
+    let first = &e.samples[0];
+    let last = &e.samples[20];
+    for k in 0..2 {
+        assert_abs_diff_eq!(first.exo_rad[k], last.exo_rad[k], epsilon = 1e-9);
+    }
+    assert!(e.feasible(5.0));
+    assert!(e.four_bars.len() == 2 && e.four_bars.iter().all(|f| f.crank_shortest_coupler_longest));
+}
+
+#[test]
+fn a_dyad_that_cannot_close_is_named_with_its_phase() {
+    let mut d = Design::thesis();
+    // IJ + JK = 190 mm cannot reach from I to K (about 400 mm apart).
+    let l10 = d.linkage.param_id("l10").expect("l10");
+    d.set_value(l10, 100.0).expect("positive length");
+    let err = d.prepare().pose_at_phase(0.37);
+    match err {
+        Err(KinematicsError::CannotAssemble { dyad, phase, .. }) => {
+            assert_eq!(dyad, "I–J–K");
+            assert_abs_diff_eq!(phase, 0.37);
+        }
+        other => panic!("expected I–J–K to fail, got {other:?}"),
+    }
+    let sw = exolink::evaluate::sweep(&d.prepare(), 720);
+    assert!(!sw.assembles());
+    let msg = sw.first_failure.expect("fails").to_string();
+    assert!(msg.contains("I–J–K") && msg.contains("% of the gait cycle"), "{msg}");
+}
+
+// ---- Random linkages of many topologies ----
+
+/// splitmix64: a small deterministic generator for building test linkages.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+    fn pick(&mut self, n: usize) -> usize {
+        ((self.next() * n as f64) as usize).min(n - 1)
+    }
+    fn point(&mut self) -> Vec2 {
+        Vec2::new(self.range(-300.0, 300.0), self.range(-300.0, 300.0))
+    }
+}
+
+/// A random 1-DOF linkage built from chosen joint positions at crank angle `phi0`, so
+/// it assembles there by construction: a crank, then `dyads` RRR dyads each joining two
+/// already placed joints on different bodies, some of them with an extra point making a
+/// ternary link. Returns the linkage, its values, `phi0` and the chosen positions.
+struct RandomLinkage {
+    linkage: Linkage,
+    values: Vec<f64>,
+    phi0: f64,
+    chosen: Vec<(String, Vec2)>,
+}
+
+/// A deferred builder call (links must be declared before the steps that use them).
+type BuildStep = Box<dyn FnOnce(&mut LinkageBuilder)>;
+
+fn random_linkage(seed: u64, dyads: usize) -> RandomLinkage {
+    let mut rng = Rng(seed);
+    let mut b = LinkageBuilder::new();
+    let mut values = Vec::new();
+    let mut chosen: Vec<(String, Vec2)> = Vec::new();
+    // (joint name, position, body index; body 0 = ground), and per body its joints.
+    let mut known: Vec<(String, Vec2, usize)> = Vec::new();
+    let mut next_param = 0;
+    let mut param = |b: &mut LinkageBuilder, values: &mut Vec<f64>, unit: Unit, v: f64| {
+        let name = format!("p{next_param}");
+        next_param += 1;
+        let bounds = if unit == Unit::Millimetre {
+            (0.0, 1e4)
+        } else {
+            (-10.0, 10.0)
+        };
+        b.param(&name, unit, "test", bounds, false).expect("param");
+        values.push(v);
+        name
+    };
+    let phi0 = rng.range(0.0, TAU);
+    let beta = param(&mut b, &mut values, Unit::Radian, phi0);
+    let crank_len = rng.range(15.0, 80.0);
+    let l = param(&mut b, &mut values, Unit::Millimetre, crank_len);
+    let a = Vec2::ZERO;
+    let tip = crank_len * Vec2::from_angle(phi0);
+    // Planned links: name → joints; built after the steps are known.
+    let mut links: Vec<(String, Vec<String>)> = vec![("L0".into(), vec!["A".into(), "J0".into()])];
+    let mut steps: Vec<BuildStep> = Vec::new();
+    let (beta2, l2) = (beta.clone(), l.clone());
+    steps.push(Box::new(move |b| b.ground_fixed("A", 0.0, 0.0).expect("A")));
+    steps.push(Box::new(move |b| b.crank("L0", "A", "J0", &l2, &beta2).expect("crank")));
+    known.push(("A".into(), a, 0));
+    known.push(("J0".into(), tip, 1));
+    chosen.push(("A".into(), a));
+    chosen.push(("J0".into(), tip));
+    let mut bodies = 2; // ground and crank
+    let mut joint_no = 1;
+    for _ in 0..dyads {
+        // First joint: on a moving body. Second: on a different body; a new ground
+        // pivot half of the time.
+        let moving: Vec<usize> = (0..known.len()).filter(|&i| known[i].2 != 0).collect();
+        let fi = moving[rng.pick(moving.len())];
+        let (first, pf, bf) = known[fi].clone();
+        let (second, ps) = if rng.next() < 0.5 {
+            let name = format!("G{joint_no}");
+            joint_no += 1;
+            let p = pf + Vec2::new(rng.range(-250.0, 250.0), rng.range(-250.0, 250.0));
+            let (px, py) = (p.x, p.y);
+            let n2 = name.clone();
+            steps.push(Box::new(move |b| b.ground_fixed(&n2, px, py).expect("ground")));
+            known.push((name.clone(), p, 0));
+            chosen.push((name.clone(), p));
+            (name, p)
+        } else {
+            let others: Vec<usize> = (0..known.len())
+                .filter(|&i| known[i].2 != bf && known[i].0 != first && (known[i].1 - pf).norm() > 20.0)
+                .collect();
+            if others.is_empty() {
+                continue;
+            }
+            let si = others[rng.pick(others.len())];
+            (known[si].0.clone(), known[si].1)
+        };
+        let name = format!("J{joint_no}");
+        joint_no += 1;
+        let q = 0.5 * (pf + ps) + rng.point();
+        let (la, lb) = ((q - pf).norm(), (q - ps).norm());
+        let branch = if (ps - pf).cross(q - pf) > 0.0 {
+            Branch::Left
+        } else {
+            Branch::Right
+        };
+        let pa = param(&mut b, &mut values, Unit::Millimetre, la);
+        let pb = param(&mut b, &mut values, Unit::Millimetre, lb);
+        // The first link may already exist (a point on it becomes a ternary link);
+        // here each dyad makes two new links.
+        let (l1, l2) = (format!("L{bodies}"), format!("L{}", bodies + 1));
+        let (b1, b2) = (bodies, bodies + 1);
+        bodies += 2;
+        links.push((l1.clone(), vec![first.clone(), name.clone()]));
+        links.push((l2.clone(), vec![second.clone(), name.clone()]));
+        {
+            let (first, name, second, l1, l2) = (first.clone(), name.clone(), second.clone(), l1.clone(), l2.clone());
+            steps.push(Box::new(move |b| {
+                b.dyad(&first, &name, &second, &l1, &pa, &l2, &pb, branch)
+                    .expect("dyad")
+            }));
+        }
+        known.push((name.clone(), q, b1));
+        chosen.push((name.clone(), q));
+        // The new joint also belongs to the second link.
+        known.push((name.clone(), q, b2));
+        // Sometimes a third joint on one of the new links (a ternary link).
+        if rng.next() < 0.6 {
+            let on_first = rng.next() < 0.5;
+            let (link, origin, po, other, pother, body) = if on_first {
+                (l1.clone(), first.clone(), pf, name.clone(), q, b1)
+            } else {
+                (l2.clone(), name.clone(), q, second.clone(), ps, b2)
+            };
+            let pname = format!("J{joint_no}");
+            joint_no += 1;
+            let p = po + rng.range(40.0, 250.0) * Vec2::from_angle(rng.range(0.0, TAU));
+            let dist = (p - po).norm();
+            let ang = (p - po).angle() - (pother - po).angle();
+            let pl = param(&mut b, &mut values, Unit::Millimetre, dist);
+            let pa = param(&mut b, &mut values, Unit::Radian, ang);
+            let idx = links.iter().position(|(n, _)| *n == link).expect("link");
+            links[idx].1.push(pname.clone());
+            let pn = pname.clone();
+            steps.push(Box::new(move |b| {
+                b.point(&pn, &link, &origin, (&origin, &other), &pl, Some(&pa), 0.0)
+                    .expect("point")
+            }));
+            known.push((pname.clone(), p, body));
+            chosen.push((pname, p));
+        }
+    }
+    for (name, joints) in &links {
+        let js: Vec<&str> = joints.iter().map(String::as_str).collect();
+        b.link(name, &js).expect("link");
+    }
+    for s in steps {
+        s(&mut b);
+    }
+    // One output per moving link after the crank: its frame angle from ground +x.
+    let linkage_links = links.clone();
+    for (name, joints) in &linkage_links {
+        b.output(&format!("out_{name}"), (&joints[0], &joints[1]), None, 0.0, &[])
+            .expect("output");
+    }
+    let linkage = b.build().expect("random linkage is well formed");
+    RandomLinkage {
+        linkage,
+        values,
+        phi0,
+        chosen,
+    }
+}
+
+/// Smallest |sin| of a dyad's transmission angle at `pos`: near 0 the linkage is close
+/// to a singularity, where finite differences are meaningless.
+fn min_transmission_sine(lk: &Linkage, pos: &[Vec2]) -> f64 {
+    lk.dyad_steps()
+        .filter_map(|(_, s)| match *s {
+            Step::Dyad {
+                first, joint, second, ..
+            } => {
+                let (r1, r2) = (pos[joint] - pos[first], pos[joint] - pos[second]);
+                Some((r1.cross(r2) / (r1.norm() * r2.norm())).abs())
+            }
+            _ => None,
+        })
+        .fold(1.0, f64::min)
+}
+
+/// Largest deviation (mm) of any pair of joints on one link from its distance at the
+/// reference pose: the loop-closure residual (every dyad and point closes exactly).
+fn rigidity_residual(lk: &Linkage, reference: &[Vec2], pos: &[Vec2]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for l in &lk.links {
+        for (i, &a) in l.joints.iter().enumerate() {
+            for &b in &l.joints[i + 1..] {
+                let d0 = (reference[b] - reference[a]).norm();
+                let d = (pos[b] - pos[a]).norm();
+                worst = worst.max((d - d0).abs());
+            }
+        }
+    }
+    for &g in &lk.ground_joints {
+        worst = worst.max((pos[g] - reference[g]).norm());
+    }
+    worst
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        max_global_rejects: 4096,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x00e0_1111),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn random_linkages_close_and_their_rates_match_finite_differences(
+        seed in any::<u64>(),
+        dyads in 1usize..=5,
+        dphi in -0.3f64..0.3,
+        omega in -8.0f64..8.0,
+        alpha in -20.0f64..20.0,
+    ) {
+        let r = random_linkage(seed, dyads);
+        let lk = &r.linkage;
+        let p = lk.prepare(&r.values).expect("values fit");
+        let mut pos0 = vec![Vec2::ZERO; lk.joints.len()];
+        p.positions_at(r.phi0, &mut pos0).expect("assembles where it was built");
+        prop_assume!(min_transmission_sine(lk, &pos0) > 0.15);
+        // The solver puts every joint where it was chosen: branches mean what they say.
+        for (name, at) in &r.chosen {
+            let q = pos0[lk.joint_id(name).expect("joint")];
+            prop_assert!((q - *at).norm() < 1e-8, "{name}: {q:?} vs {at:?}");
+        }
+        let phi = r.phi0 + dphi;
+        let mut pos = vec![Vec2::ZERO; lk.joints.len()];
+        prop_assume!(p.positions_at(phi, &mut pos).is_ok());
+        prop_assume!(min_transmission_sine(lk, &pos) > 0.15);
+        // The branch is explicit, so a small crank motion moves every joint a little:
+        // the solver never jumps to the other assembly.
+        let mut m = Motion::default();
+        p.motion(phi, omega, alpha, &mut m).expect("motion");
+        // The batched solver gives the same positions as the one-at-a-time one.
+        let mut batch = exolink::kinematics::Batch::new();
+        let phis = [phi, r.phi0, 0.5 * (phi + r.phi0)];
+        let (dx, dy): (Vec<f64>, Vec<f64>) = phis.iter().map(|f| (f.cos(), f.sin())).unzip();
+        p.positions_batch(&dx, &dy, &mut batch).expect("batch assembles");
+        for (k, &f) in phis.iter().enumerate() {
+            let mut q = vec![Vec2::ZERO; lk.joints.len()];
+            if p.positions_at(f, &mut q).is_ok() {
+                for (jn, qj) in q.iter().enumerate() {
+                    prop_assert!((p.batch_joint(&batch, jn, k) - *qj).norm() < 1e-9);
+                }
+            }
+        }
+        prop_assert!(rigidity_residual(lk, &pos0, &m.pos) < 1e-9, "residual {}", rigidity_residual(lk, &pos0, &m.pos));
+
+        // Central differences in φ: v = P'·ω, a = P''·ω² + P'·α. Fourth-order stencils
+        // at steps h and h/2; their disagreement estimates the truncation error, which
+        // grows along long chains of dyads.
+        let at = |f: f64| {
+            let mut q = vec![Vec2::ZERO; lk.joints.len()];
+            p.positions_at(f, &mut q).map(|_| q)
+        };
+        let stencil = |h: f64| -> Option<[Vec<Vec2>; 4]> {
+            Some([at(phi - 2.0 * h).ok()?, at(phi - h).ok()?, at(phi + h).ok()?, at(phi + 2.0 * h).ok()?])
+        };
+        let h = 1e-3;
+        let (Some(s1), Some(s2)) = (stencil(h), stencil(h / 2.0)) else {
+            return Err(TestCaseError::reject("no room for finite differences"));
+        };
+        let d = |s: &[Vec<Vec2>; 4], h: f64, j: usize| {
+            let [m2, m1, p1, p2] = [s[0][j], s[1][j], s[2][j], s[3][j]];
+            let d1 = (1.0 / (12.0 * h)) * (m2 - p2 + 8.0 * (p1 - m1));
+            let d2 = (1.0 / (12.0 * h * h)) * (-1.0 * p2 + 16.0 * p1 - 30.0 * m.pos[j] + 16.0 * m1 - m2);
+            (d1, d2)
+        };
+        let pscale = m.pos.iter().map(|q| q.norm()).fold(1.0, f64::max);
+        for j in 0..lk.joints.len() {
+            let ((d1, d2), (e1, e2)) = (d(&s2, h / 2.0, j), d(&s1, h, j));
+            let v_fd = omega * d1;
+            let a_fd = (omega * omega) * d2 + alpha * d1;
+            let v_err = omega.abs() * (d1 - e1).norm();
+            let a_err = omega * omega * (d2 - e2).norm() + alpha.abs() * (d1 - e1).norm();
+            let vs = 1.0 + d1.norm() * omega.abs();
+            // Round-off of the second difference grows as ε·|P|/h².
+            let as_ = 1.0 + d2.norm() * omega * omega + d1.norm() * alpha.abs() + 0.1 * pscale * omega * omega;
+            // Where the two step sizes disagree, differences cannot judge the analytic
+            // rates (a chain of dyads close to a singularity): skip the case.
+            prop_assume!(v_err <= 1e-4 * vs && a_err <= 1e-2 * as_);
+            prop_assert!((m.vel[j] - v_fd).norm() <= 1e-8 * vs + 2.0 * v_err, "joint {} vel {:?} vs fd {:?}", lk.joints[j], m.vel[j], v_fd);
+            prop_assert!((m.acc[j] - a_fd).norm() <= 1e-6 * as_ + 2.0 * a_err, "joint {} acc {:?} vs fd {:?}", lk.joints[j], m.acc[j], a_fd);
+        }
+        // Link angular rates against differences of link angles.
+        let unwrap = |a: f64, near: f64| near + (a - near + PI).rem_euclid(TAU) - PI;
+        for (li, _) in lk.links.iter().enumerate() {
+            let a0 = p.link_angle(&m.pos, li);
+            let da = |s: &[Vec<Vec2>; 4], h: f64| {
+                let [am2, am1, ap1, ap2] = [0, 1, 2, 3].map(|k| unwrap(p.link_angle(&s[k], li), a0));
+                ((am2 - ap2 + 8.0 * (ap1 - am1)) / (12.0 * h), (-ap2 + 16.0 * ap1 - 30.0 * a0 + 16.0 * am1 - am2) / (12.0 * h * h))
+            };
+            let ((d1, d2), (e1, e2)) = (da(&s2, h / 2.0), da(&s1, h));
+            let w_fd = omega * d1;
+            let al_fd = omega * omega * d2 + alpha * d1;
+            let w_err = omega.abs() * (d1 - e1).abs();
+            let al_err = omega * omega * (d2 - e2).abs() + alpha.abs() * (d1 - e1).abs();
+            prop_assert!((m.omega[li] - w_fd).abs() <= 1e-8 * (1.0 + w_fd.abs()) + 2.0 * w_err, "link {li} ω {} vs {}", m.omega[li], w_fd);
+            prop_assert!((m.alpha[li] - al_fd).abs() <= 1e-5 * (1.0 + al_fd.abs() + omega * omega) + 2.0 * al_err, "link {li} α {} vs {}", m.alpha[li], al_fd);
+        }
+        // Output k is link k's first-to-second-joint direction from ground +x, so its
+        // rates are that link's (already checked against differences above).
+        let n = lk.outputs.len();
+        let (mut rate, mut acc) = (vec![0.0; n], vec![0.0; n]);
+        p.output_rates(&m, &mut rate, &mut acc);
+        prop_assert_eq!(n, lk.links.len());
+        for k in 0..n {
+            prop_assert!((rate[k] - m.omega[k]).abs() <= 1e-9 * (1.0 + m.omega[k].abs()));
+            prop_assert!((acc[k] - m.alpha[k]).abs() <= 1e-9 * (1.0 + m.alpha[k].abs()));
+        }
+        // Points fixed on a link move with it.
+        for (li, l) in lk.links.iter().enumerate() {
+            let local = Vec2::new(31.0, -17.0);
+            let (x, v, a) = p.link_point(&m, li, local);
+            prop_assert!(x.is_finite() && v.is_finite() && a.is_finite());
+            let (o, t) = l.frame;
+            let e = (m.pos[t] - m.pos[o]).norm();
+            prop_assert!(((x - m.pos[o]).norm() - local.norm()).abs() < 1e-9 * (1.0 + e));
+        }
+    }
+
+    #[test]
+    fn perturbed_thesis_designs_assemble_or_name_the_failing_dyad(
+        scale in proptest::collection::vec(0.8f64..1.2, 18),
+        phase in 0.0f64..1.0,
+    ) {
+        let mut d = Design::thesis();
+        for (i, s) in scale.iter().enumerate() {
+            let v = d.values[i] * s;
+            d.set_value(i, v).expect("finite positive values");
+        }
+        let p = d.prepare();
+        // The batched objective agrees with the sample-by-sample evaluation, whether the
+        // errors are small (series) or large (atan2), and fails where it fails.
+        let gait = Gait::thesis();
+        let ev = Evaluator::new(&gait, &d.linkage).unwrap();
+        let fast = ev.objective(&p, &mut Scratch::new(&d.linkage));
+        let full = evaluate(&ev, &p, 90);
+        match (fast, full.objective_j) {
+            (Ok(a), Some(b)) => prop_assert!((a - b).abs() <= 1e-12 * (1.0 + b), "{a} vs {b}"),
+            (Err(f), None) => prop_assert!(f.sample < 21),
+            (a, b) => prop_assert!(false, "objective {a:?} but evaluate {b:?}"),
+        }
+        match p.pose_at_phase(phase) {
+            Ok(pos) => {
+                // Closure: every dyad's links have their lengths.
+                for (st, s) in d.linkage.dyad_steps() {
+                    let Step::Dyad { first, joint, second, .. } = *s else { continue };
+                    let (a, b) = p.dyad_lengths(st).expect("dyad");
+                    prop_assert!(((pos[joint] - pos[first]).norm() - a).abs() < 1e-9);
+                    prop_assert!(((pos[joint] - pos[second]).norm() - b).abs() < 1e-9);
+                }
+                prop_assert!(pos.iter().all(|q| q.is_finite()));
+            }
+            Err(KinematicsError::CannotAssemble { dyad, phase: ph, span_mm, .. }) => {
+                prop_assert!(["B–C–H", "D–E–G", "I–J–K"].contains(&dyad.as_str()));
+                prop_assert_eq!(ph, phase);
+                prop_assert!(span_mm.is_finite());
+            }
+            Err(e) => prop_assert!(false, "unexpected {e}"),
+        }
+    }
+}
