@@ -10,6 +10,7 @@
 
 use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, sweep};
 use crate::kinematics::{KinematicsError, Prepared};
+use crate::model::DyadSide;
 use crate::model::{
     AngleRef, Branch, Direction, GroundAt, Linkage, LinkageBuilder, ModelError, ParamError, Step, Unit,
 };
@@ -274,6 +275,28 @@ pub struct DyadEntry {
     pub second_length: String,
     /// `left` or `right` of first → second.
     pub branch: BranchEntry,
+    /// Which link (`first` or `second`, default `second`) is the loop's solved output
+    /// link, for the thesis's configuration digits.
+    #[serde(default = "default_solved", skip_serializing_if = "is_second")]
+    pub solved_link: SideEntry,
+}
+
+/// Dyad side spelling in files.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SideEntry {
+    /// See [`DyadSide::First`].
+    First,
+    /// See [`DyadSide::Second`].
+    Second,
+}
+
+fn default_solved() -> SideEntry {
+    SideEntry::Second
+}
+
+fn is_second(s: &SideEntry) -> bool {
+    *s == SideEntry::Second
 }
 
 /// Branch spelling in files.
@@ -444,19 +467,24 @@ impl DesignFile {
                     p.angle.as_deref(),
                     p.angle_offset_rad,
                 ),
-                StepEntry::Dyad(d) => b.dyad(
-                    &d.first,
-                    &d.joint,
-                    &d.second,
-                    &d.first_link,
-                    &d.first_length,
-                    &d.second_link,
-                    &d.second_length,
-                    match d.branch {
-                        BranchEntry::Left => Branch::Left,
-                        BranchEntry::Right => Branch::Right,
-                    },
-                ),
+                StepEntry::Dyad(d) => b
+                    .dyad(
+                        &d.first,
+                        &d.joint,
+                        &d.second,
+                        &d.first_link,
+                        &d.first_length,
+                        &d.second_link,
+                        &d.second_length,
+                        match d.branch {
+                            BranchEntry::Left => Branch::Left,
+                            BranchEntry::Right => Branch::Right,
+                        },
+                    )
+                    .and_then(|()| match d.solved_link {
+                        SideEntry::First => b.dyad_solved_link(&d.joint, DyadSide::First),
+                        SideEntry::Second => Ok(()),
+                    }),
             };
             r.map_err(|error| DesignError::Model {
                 field: format!("steps[{i}]"),
@@ -672,6 +700,7 @@ impl Design {
                     second_link,
                     second_length,
                     branch,
+                    solved,
                 } => StepEntry::Dyad(DyadEntry {
                     first: jn(first),
                     joint: jn(joint),
@@ -683,6 +712,10 @@ impl Design {
                     branch: match branch {
                         Branch::Left => BranchEntry::Left,
                         Branch::Right => BranchEntry::Right,
+                    },
+                    solved_link: match solved {
+                        DyadSide::First => SideEntry::First,
+                        DyadSide::Second => SideEntry::Second,
                     },
                 }),
             })

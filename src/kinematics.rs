@@ -10,7 +10,7 @@
 //! differences.
 
 use crate::geom::{Vec2, wrap_pi};
-use crate::model::{Direction, GroundAt, JointId, LinkId, Linkage, ParamError, Step};
+use crate::model::{Direction, GroundAt, JointId, LinkId, Linkage, ParamError, ParamId, Step};
 use std::f64::consts::TAU;
 
 /// Per-step constants derived from a parameter vector once, so the per-sample loop does
@@ -692,5 +692,199 @@ pub fn dyad_joints(step: &Step) -> Option<(JointId, JointId, JointId)> {
             first, joint, second, ..
         } => Some((first, joint, second)),
         _ => None,
+    }
+}
+
+/// Why a pose cannot be turned into parameter values.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PoseError {
+    /// The pose has the wrong number of joints or a non-finite coordinate.
+    #[error("pose: {0}")]
+    Malformed(String),
+    /// A fixed parameter (e.g. the thigh length) would have to change.
+    #[error("parameter `{param}` is fixed at {fixed}, the pose needs {wanted:.6}")]
+    Fixed {
+        /// The parameter.
+        param: String,
+        /// Its fixed value.
+        fixed: f64,
+        /// The value the pose implies.
+        wanted: f64,
+    },
+    /// A joint fixed to the ground by coordinates was moved.
+    #[error("joint `{joint}` is fixed at ({x:.3}, {y:.3}) mm")]
+    FixedJoint {
+        /// The joint.
+        joint: String,
+        /// Its x (mm).
+        x: f64,
+        /// Its y (mm).
+        y: f64,
+    },
+    /// Two steps share a parameter and the pose gives it two values.
+    #[error("parameter `{param}` is used twice and the pose gives {a:.6} and {b:.6}")]
+    Inconsistent {
+        /// The parameter.
+        param: String,
+        /// First value.
+        a: f64,
+        /// Second value.
+        b: f64,
+    },
+    /// A length would be zero (two joints of one link at one place).
+    #[error("joints `{a}` and `{b}` coincide")]
+    Coincident {
+        /// One joint.
+        a: String,
+        /// The other.
+        b: String,
+    },
+}
+
+impl Linkage {
+    /// Parameter values (and dyad branches) that put every joint where `pose` has it
+    /// with the crank at gait phase 0 — the inverse of solving. Lengths, angles and β
+    /// are measured from the pose; parameters a pose does not determine (output
+    /// offsets) keep their value from `base`. Angles are moved by whole turns into
+    /// their bounds where that is possible. Fails, naming the parameter, when a fixed
+    /// parameter would change.
+    pub fn fit_pose(&self, pose: &[Vec2], base: &[f64]) -> Result<(Linkage, Vec<f64>), PoseError> {
+        if pose.len() != self.joints.len() || base.len() != self.params.len() {
+            return Err(PoseError::Malformed(format!(
+                "{} joints and {} values given, the linkage has {} and {}",
+                pose.len(),
+                base.len(),
+                self.joints.len(),
+                self.params.len()
+            )));
+        }
+        if let Some(j) = pose.iter().position(|p| !p.is_finite()) {
+            return Err(PoseError::Malformed(format!(
+                "joint `{}` is not finite",
+                self.joints[j]
+            )));
+        }
+        let mut values = base.to_vec();
+        let mut set = vec![false; self.params.len()];
+        let mut out = self.clone();
+        let mut assign = |p: ParamId, v: f64| -> Result<(), PoseError> {
+            let spec = &self.params[p];
+            let v = if spec.unit == crate::model::Unit::Radian {
+                let mut a = wrap_pi(v);
+                // Whole turns into the bounds where possible.
+                if a < spec.lower {
+                    a += TAU * ((spec.lower - a) / TAU).ceil();
+                }
+                if a > spec.upper {
+                    a -= TAU * ((a - spec.upper) / TAU).ceil();
+                }
+                if a < spec.lower { wrap_pi(v) } else { a }
+            } else {
+                v
+            };
+            let tol = 1e-9 * (1.0 + v.abs());
+            if spec.fixed && (v - base[p]).abs() > 1e-6 * (1.0 + v.abs()) {
+                return Err(PoseError::Fixed {
+                    param: spec.name.clone(),
+                    fixed: base[p],
+                    wanted: v,
+                });
+            }
+            if set[p] && (values[p] - v).abs() > tol {
+                return Err(PoseError::Inconsistent {
+                    param: spec.name.clone(),
+                    a: values[p],
+                    b: v,
+                });
+            }
+            if !spec.fixed {
+                values[p] = v;
+            }
+            set[p] = true;
+            Ok(())
+        };
+        let dist = |a: JointId, b: JointId| -> Result<f64, PoseError> {
+            let d = (pose[b] - pose[a]).norm();
+            if d > 0.0 {
+                Ok(d)
+            } else {
+                Err(PoseError::Coincident {
+                    a: self.joints[a].clone(),
+                    b: self.joints[b].clone(),
+                })
+            }
+        };
+        for (i, step) in self.steps.iter().enumerate() {
+            match *step {
+                Step::Ground { joint, at } => match at {
+                    GroundAt::Fixed { x_mm, y_mm } => {
+                        if (pose[joint] - Vec2::new(x_mm, y_mm)).norm() > 1e-9 * (1.0 + x_mm.abs() + y_mm.abs()) {
+                            return Err(PoseError::FixedJoint {
+                                joint: self.joints[joint].clone(),
+                                x: x_mm,
+                                y: y_mm,
+                            });
+                        }
+                    }
+                    GroundAt::Polar { from, length, angle } => {
+                        assign(length, dist(from, joint)?)?;
+                        assign(angle, (pose[joint] - pose[from]).angle())?;
+                    }
+                },
+                Step::Crank {
+                    pivot,
+                    tip,
+                    length,
+                    start_angle,
+                    ..
+                } => {
+                    assign(length, dist(pivot, tip)?)?;
+                    assign(start_angle, (pose[tip] - pose[pivot]).angle())?;
+                }
+                Step::Point {
+                    joint,
+                    origin,
+                    reference,
+                    length,
+                    angle,
+                    ..
+                } => {
+                    assign(length, dist(origin, joint)?)?;
+                    let r = pose[reference.1] - pose[reference.0];
+                    let a = (pose[joint] - pose[origin]).angle() - r.angle() - angle.offset_rad;
+                    match angle.param {
+                        Some(p) => assign(p, a)?,
+                        None => {
+                            if wrap_pi(a).abs() > 1e-9 {
+                                return Err(PoseError::Malformed(format!(
+                                    "joint `{}` must lie at a fixed angle on its link; the pose turns it by {a:.6} rad",
+                                    self.joints[joint]
+                                )));
+                            }
+                        }
+                    }
+                }
+                Step::Dyad {
+                    first,
+                    joint,
+                    second,
+                    first_length,
+                    second_length,
+                    ..
+                } => {
+                    assign(first_length, dist(first, joint)?)?;
+                    assign(second_length, dist(second, joint)?)?;
+                    let side = (pose[second] - pose[first]).cross(pose[joint] - pose[first]);
+                    if let Step::Dyad { branch, .. } = &mut out.steps[i] {
+                        if side > 0.0 {
+                            *branch = crate::model::Branch::Left;
+                        } else if side < 0.0 {
+                            *branch = crate::model::Branch::Right;
+                        }
+                    }
+                }
+            }
+        }
+        Ok((out, values))
     }
 }

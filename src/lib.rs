@@ -20,6 +20,8 @@ pub mod gait;
 pub mod geom;
 pub mod kinematics;
 pub mod model;
+pub mod schematic;
+pub mod type_synthesis;
 
 pub use design::Design;
 pub use gait::Gait;

@@ -188,7 +188,19 @@ pub enum Step {
         second_length: ParamId,
         /// Assembly branch.
         branch: Branch,
+        /// The link whose angle the thesis's eq. 3.2 solves for in this loop (its loop's
+        /// output link); it fixes how `branch` reads as a configuration digit.
+        solved: DyadSide,
     },
+}
+
+/// One of a dyad's two links.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DyadSide {
+    /// The link from the first known joint to the middle joint.
+    First,
+    /// The link from the second known joint to the middle joint.
+    Second,
 }
 
 impl Step {
@@ -657,7 +669,23 @@ impl LinkageBuilder {
             second_link: sl,
             second_length: b,
             branch,
+            solved: DyadSide::Second,
         })
+    }
+
+    /// Marks which link of the dyad placing `joint` is its loop's solved (output) link,
+    /// for configuration digits (see [`Linkage::configuration_code`]). The default is
+    /// [`DyadSide::Second`].
+    pub fn dyad_solved_link(&mut self, joint: &str, side: DyadSide) -> Result<(), ModelError> {
+        let ctx = format!("dyad placing `{joint}`");
+        let j = self.placed_joint(&ctx, joint)?;
+        match self.steps.iter_mut().find(|s| s.placed_joint() == j) {
+            Some(Step::Dyad { solved, .. }) => {
+                *solved = side;
+                Ok(())
+            }
+            _ => Err(invalid(ctx, "no dyad places this joint")),
+        }
     }
 
     fn direction(&self, ctx: &str, d: Option<(&str, &str)>) -> Result<Direction, ModelError> {
@@ -892,7 +920,8 @@ impl Linkage {
         unreachable!("a built Linkage always has a crank")
     }
 
-    /// The configuration as one letter per dyad: `L` (left) or `R` (right).
+    /// The configuration as one letter per dyad: `L` (left) or `R` (right) of the line
+    /// from its first to its second known joint.
     pub fn branch_code(&self) -> String {
         self.steps
             .iter()
@@ -904,6 +933,46 @@ impl Linkage {
                 _ => None,
             })
             .collect()
+    }
+
+    /// The configuration in the thesis's notation (Fig. 3.4): one digit per loop, in
+    /// solve order. Digit 1 means the positive square root of eq. 3.2 for the loop's
+    /// solved link, which works out to: the dyad's middle joint lies to the **left** of
+    /// the line from the other link's known joint to the solved link's known joint
+    /// (type D112: C left of B→H, E left of G→D, J right of I→K).
+    pub fn configuration_code(&self) -> String {
+        self.steps
+            .iter()
+            .filter_map(|s| match *s {
+                Step::Dyad { branch, solved, .. } => Some(if digit_for(branch, solved) == 1 { '1' } else { '2' }),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The same linkage with each dyad's branch set from configuration digits (`1`/`2`,
+    /// one per dyad in solve order, as [`Linkage::configuration_code`] prints them).
+    pub fn with_configuration(&self, code: &str) -> Result<Linkage, ModelError> {
+        let dyads = self.dyad_steps().count();
+        let digits: Vec<char> = code.chars().collect();
+        if digits.len() != dyads || digits.iter().any(|c| !matches!(c, '1' | '2')) {
+            return Err(invalid(
+                format!("configuration `{code}`"),
+                format!("needs {dyads} digits, each 1 or 2"),
+            ));
+        }
+        let mut out = self.clone();
+        let mut k = 0;
+        for s in &mut out.steps {
+            if let Step::Dyad { branch, solved, .. } = s {
+                let want = if digits[k] == '1' { 1 } else { 2 };
+                if digit_for(*branch, *solved) != want {
+                    *branch = branch.flipped();
+                }
+                k += 1;
+            }
+        }
+        Ok(out)
     }
 
     /// Checks a parameter vector: right length, finite, lengths positive.
@@ -926,6 +995,14 @@ impl Linkage {
             }
         }
         Ok(())
+    }
+}
+
+/// Configuration digit (1 or 2) of a dyad with `branch` whose solved link is `solved`.
+fn digit_for(branch: Branch, solved: DyadSide) -> u8 {
+    match (solved, branch) {
+        (DyadSide::Second, Branch::Left) | (DyadSide::First, Branch::Right) => 1,
+        _ => 2,
     }
 }
 
@@ -959,5 +1036,217 @@ pub enum ParamError {
 impl fmt::Display for Branch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
+    }
+}
+
+/// A one-to-one correspondence being built between the names of two linkages.
+struct Correspondence {
+    forward: HashMap<usize, usize>,
+    backward: HashMap<usize, usize>,
+}
+
+impl Correspondence {
+    fn new() -> Self {
+        Self {
+            forward: HashMap::new(),
+            backward: HashMap::new(),
+        }
+    }
+
+    fn pair(&mut self, a: usize, b: usize) -> bool {
+        match (self.forward.get(&a), self.backward.get(&b)) {
+            (None, None) => {
+                self.forward.insert(a, b);
+                self.backward.insert(b, a);
+                true
+            }
+            (Some(&x), Some(&y)) => x == b && y == a,
+            _ => false,
+        }
+    }
+}
+
+impl Linkage {
+    /// Checks that `other` is the same linkage up to the names of joints, links and
+    /// parameters: the same solve steps in the same order, the same branches, units,
+    /// fixed parameters and outputs. Returns the first difference.
+    pub fn same_structure(&self, other: &Linkage) -> Result<(), String> {
+        if self.steps.len() != other.steps.len() {
+            return Err(format!("{} steps vs {}", self.steps.len(), other.steps.len()));
+        }
+        if self.params.len() != other.params.len() || self.links.len() != other.links.len() {
+            return Err("different numbers of parameters or links".into());
+        }
+        let (mut j, mut l, mut p) = (Correspondence::new(), Correspondence::new(), Correspondence::new());
+        let param = |p: &mut Correspondence, a: ParamId, b: ParamId| {
+            let (x, y) = (&self.params[a], &other.params[b]);
+            p.pair(a, b) && x.unit == y.unit && x.fixed == y.fixed
+        };
+        for (i, (sa, sb)) in self.steps.iter().zip(&other.steps).enumerate() {
+            let ok = match (*sa, *sb) {
+                (Step::Ground { joint: ja, at: aa }, Step::Ground { joint: jb, at: ab }) => {
+                    j.pair(ja, jb)
+                        && match (aa, ab) {
+                            (GroundAt::Fixed { x_mm: x1, y_mm: y1 }, GroundAt::Fixed { x_mm: x2, y_mm: y2 }) => {
+                                x1 == x2 && y1 == y2
+                            }
+                            (
+                                GroundAt::Polar {
+                                    from: f1,
+                                    length: l1,
+                                    angle: a1,
+                                },
+                                GroundAt::Polar {
+                                    from: f2,
+                                    length: l2,
+                                    angle: a2,
+                                },
+                            ) => j.pair(f1, f2) && param(&mut p, l1, l2) && param(&mut p, a1, a2),
+                            _ => false,
+                        }
+                }
+                (
+                    Step::Crank {
+                        link: l1,
+                        pivot: p1,
+                        tip: t1,
+                        length: n1,
+                        start_angle: s1,
+                    },
+                    Step::Crank {
+                        link: l2,
+                        pivot: p2,
+                        tip: t2,
+                        length: n2,
+                        start_angle: s2,
+                    },
+                ) => {
+                    l.pair(l1, l2) && j.pair(p1, p2) && j.pair(t1, t2) && param(&mut p, n1, n2) && param(&mut p, s1, s2)
+                }
+                (
+                    Step::Point {
+                        joint: j1,
+                        link: l1,
+                        origin: o1,
+                        reference: r1,
+                        length: n1,
+                        angle: a1,
+                    },
+                    Step::Point {
+                        joint: j2,
+                        link: l2,
+                        origin: o2,
+                        reference: r2,
+                        length: n2,
+                        angle: a2,
+                    },
+                ) => {
+                    j.pair(j1, j2)
+                        && l.pair(l1, l2)
+                        && j.pair(o1, o2)
+                        && j.pair(r1.0, r2.0)
+                        && j.pair(r1.1, r2.1)
+                        && param(&mut p, n1, n2)
+                        && a1.offset_rad == a2.offset_rad
+                        && match (a1.param, a2.param) {
+                            (Some(x), Some(y)) => param(&mut p, x, y),
+                            (None, None) => true,
+                            _ => false,
+                        }
+                }
+                (
+                    Step::Dyad {
+                        first: f1,
+                        joint: j1,
+                        second: s1,
+                        first_link: fl1,
+                        first_length: fa1,
+                        second_link: sl1,
+                        second_length: sb1,
+                        branch: b1,
+                        solved: v1,
+                    },
+                    Step::Dyad {
+                        first: f2,
+                        joint: j2,
+                        second: s2,
+                        first_link: fl2,
+                        first_length: fa2,
+                        second_link: sl2,
+                        second_length: sb2,
+                        branch: b2,
+                        solved: v2,
+                    },
+                ) => {
+                    j.pair(f1, f2)
+                        && j.pair(j1, j2)
+                        && j.pair(s1, s2)
+                        && l.pair(fl1, fl2)
+                        && l.pair(sl1, sl2)
+                        && param(&mut p, fa1, fa2)
+                        && param(&mut p, sb1, sb2)
+                        && b1 == b2
+                        && v1 == v2
+                }
+                _ => false,
+            };
+            if !ok {
+                return Err(format!(
+                    "step {i} differs: {} vs {}",
+                    self.step_label(i),
+                    other.step_label(i)
+                ));
+            }
+        }
+        for (la, lb) in self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, x)| (x, &other.links[l.forward.get(&i).copied().unwrap_or(i)]))
+        {
+            let mut mapped: Vec<usize> = la.joints.iter().filter_map(|x| j.forward.get(x).copied()).collect();
+            let mut theirs = lb.joints.clone();
+            mapped.sort_unstable();
+            theirs.sort_unstable();
+            if mapped != theirs {
+                return Err(format!("link {} vs {} carry different joints", la.name, lb.name));
+            }
+        }
+        if self.outputs.len() != other.outputs.len() {
+            return Err("different numbers of outputs".into());
+        }
+        let dir = |d: Direction, j: &Correspondence| match d {
+            Direction::GroundX => Some(Direction::GroundX),
+            Direction::Joints(a, b) => Some(Direction::Joints(*j.forward.get(&a)?, *j.forward.get(&b)?)),
+        };
+        for (oa, ob) in self.outputs.iter().zip(&other.outputs) {
+            // Output-only parameters (offsets) pair up here.
+            let terms_match = oa.offset_params.len() == ob.offset_params.len()
+                && oa
+                    .offset_params
+                    .iter()
+                    .zip(&ob.offset_params)
+                    .all(|(&(qa, ca), &(qb, cb))| ca == cb && param(&mut p, qa, qb));
+            let same = oa.name == ob.name
+                && dir(oa.direction, &j) == Some(ob.direction)
+                && dir(oa.relative_to, &j) == Some(ob.relative_to)
+                && oa.offset_rad == ob.offset_rad
+                && terms_match;
+            if !same {
+                return Err(format!("output {} differs", oa.name));
+            }
+        }
+        Ok(())
+    }
+
+    fn step_label(&self, i: usize) -> String {
+        let s = &self.steps[i];
+        let kind = match s {
+            Step::Ground { .. } => "ground",
+            Step::Crank { .. } => "crank",
+            Step::Point { .. } => "point",
+            Step::Dyad { .. } => "dyad",
+        };
+        format!("{kind} placing {}", self.joints[s.placed_joint()])
     }
 }

@@ -65,3 +65,46 @@ fn no_arguments_prints_help_or_runs_the_app() {
     let out = exolink(&["--help"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("analyze"));
 }
+
+#[test]
+fn types_json_has_the_thesis_counts() {
+    let out = exolink(&["types", "--outputs", "3", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["type_count"], 15);
+    assert_eq!(v["design_count"], 120);
+    let types = v["types"].as_array().unwrap();
+    assert!(
+        types
+            .iter()
+            .all(|t| t["name"].is_string() && t["designs"].as_array().unwrap().len() == 8)
+    );
+    let out = exolink(&["types", "--leg", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["type_count"], 15);
+    assert_eq!(v["design_count"], 54);
+    assert_eq!(v["thesis_leg_subset"]["type_count"], 5);
+    assert_eq!(v["thesis_leg_subset"]["design_count"], 14);
+    let d = v["types"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["name"] == "D")
+        .unwrap();
+    assert!(d["designs"].as_array().unwrap().iter().any(|x| x == "D112"));
+}
+
+#[test]
+fn types_svg_writes_a_catalogue() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exolink(&["types", "--outputs", "2", "--svg", dir.path().to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let index = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    for name in ["SA", "SB", "SC"] {
+        let svg = std::fs::read_to_string(dir.path().join(format!("{name}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        // Three ground pivots' hatching or more, a plate or bar per link, joint letters.
+        assert!(svg.matches("<circle").count() >= 7, "{name}");
+        assert!(index.contains(&format!("{name}.svg")));
+    }
+}
