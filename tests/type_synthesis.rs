@@ -153,7 +153,7 @@ fn design_codes_parse_and_print_both_ways() {
 }
 
 #[test]
-fn three_output_designs_assemble_with_found_dimensions() {
+fn all_120_three_output_designs_assemble_with_found_dimensions() {
     for t in successive(3) {
         let code = t.configurations()[0].clone();
         let lk = t.design(&code).unwrap();
