@@ -16,14 +16,18 @@ pub const DEFAULT_SWEEP_SAMPLES: usize = 720;
 /// Precomputed evaluation of linkages against one gait: the sample grid's crank
 /// rotations, the output-to-gait mapping and the range-of-motion weights.
 #[derive(Clone, Debug)]
-pub struct Evaluator<'g> {
-    gait: &'g Gait,
+pub struct Evaluator {
+    gait: Gait,
     /// For each reference sample: rotation (cos, sin) of −2π·phase, applied to e^{iβ}.
     rotations: Vec<(f64, f64)>,
     /// For each linkage output: the gait joint it tracks.
     map: Vec<usize>,
     /// For each output, for each sample: (cos, sin) of the reference angle.
     reference_dirs: Vec<Vec<(f64, f64)>>,
+    /// Rotations (cos, sin) of −2π·k/n for the whole-revolution check.
+    sweep_rotations: Vec<(f64, f64)>,
+    /// Per output: the middle of its limits and their half-width (rad).
+    windows: Vec<(f64, f64)>,
     /// Weight r_j / Σr of each output (thesis eq. 3.5, typo of eq. 4.17 corrected).
     weights: Vec<f64>,
 }
@@ -63,6 +67,23 @@ impl Scratch {
 /// x and y coordinates of one joint over a batch.
 type Rows<'b> = (&'b [f64], &'b [f64]);
 
+/// Whole-revolution constraint values of one design, from
+/// [`Evaluator::feasibility`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Feasibility {
+    /// Per dyad in solve order: smallest singularity margin over the revolution (mm);
+    /// negative where it cannot close.
+    pub dyad_margins_mm: Vec<f64>,
+    /// Per output: how far (rad) its angle leaves its limits somewhere in the
+    /// revolution; 0 when it stays strictly inside.
+    pub limit_excess_rad: Vec<f64>,
+    /// Per output: the signed distance (rad) of its whole-cycle range from the nearer
+    /// limit; negative when it leaves them.
+    pub limit_slack_rad: Vec<f64>,
+    /// Largest extent (mm) of the moving linkage's joints in x or y over the revolution.
+    pub extent_mm: f64,
+}
+
 /// |tan(e/2)| up to which [`atan_small`] is used: |e| ≤ 0.298 rad (17°).
 const FAST_ATAN_LIMIT: f64 = 0.15;
 
@@ -101,9 +122,9 @@ pub struct SampleFailure {
     pub failure: SolveFailure,
 }
 
-impl<'g> Evaluator<'g> {
+impl Evaluator {
     /// Matches every output of `linkage` to a gait joint of the same name.
-    pub fn new(gait: &'g Gait, linkage: &Linkage) -> Result<Self, UnmatchedOutput> {
+    pub fn new(gait: &Gait, linkage: &Linkage) -> Result<Self, UnmatchedOutput> {
         let mut map = Vec::with_capacity(linkage.outputs.len());
         for o in &linkage.outputs {
             let j = gait.joint_index(&o.name).ok_or_else(|| UnmatchedOutput {
@@ -149,18 +170,33 @@ impl<'g> Evaluator<'g> {
                 (c, sn)
             })
             .collect();
+        let sweep_rotations = (0..DEFAULT_SWEEP_SAMPLES)
+            .map(|k| {
+                let (sn, c) = (-TAU * k as f64 / DEFAULT_SWEEP_SAMPLES as f64).sin_cos();
+                (c, sn)
+            })
+            .collect();
+        let windows = map
+            .iter()
+            .map(|&j| {
+                let (lo, hi) = gait.joints[j].limits_rad;
+                (0.5 * (lo + hi), 0.5 * (hi - lo))
+            })
+            .collect();
         Ok(Self {
-            gait,
+            gait: gait.clone(),
             rotations,
             map,
             reference_dirs,
             weights,
+            sweep_rotations,
+            windows,
         })
     }
 
     /// The gait.
-    pub fn gait(&self) -> &'g Gait {
-        self.gait
+    pub fn gait(&self) -> &Gait {
+        &self.gait
     }
 
     /// Weight of each output in J.
@@ -242,6 +278,117 @@ impl<'g> Evaluator<'g> {
             j_sum += self.weights[k] * sum;
         }
         Ok(j_sum)
+    }
+
+    /// Weighted residuals √w_j · (θ_exo − θ_ref) (rad), output by output, sample by
+    /// sample: J is their sum of squares. For least-squares polishing.
+    pub fn residuals(&self, p: &Prepared<'_>, scratch: &mut Scratch, out: &mut Vec<f64>) -> Result<(), SampleFailure> {
+        let Scratch {
+            batch, dir_x, dir_y, ..
+        } = scratch;
+        let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        dir_x.clear();
+        dir_y.clear();
+        for &(c, s) in &self.rotations {
+            let u = e0.rotate_cs(c, s);
+            dir_x.push(u.x);
+            dir_y.push(u.y);
+        }
+        p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
+            sample: f.sample,
+            phase: self.gait.phases[f.sample],
+            failure: f.failure,
+        })?;
+        out.clear();
+        let n = self.rotations.len();
+        for (k, o) in p.linkage().outputs.iter().enumerate() {
+            let g = Vec2::from_angle(p.output_offsets()[k]);
+            let q = &self.reference_dirs[k];
+            let sw = self.weights[k].sqrt();
+            let dir = |d: Direction| match d {
+                Direction::GroundX => None,
+                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
+            };
+            let (u, w) = (dir(o.direction), dir(o.relative_to));
+            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
+                None => (1.0, 0.0),
+                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
+            };
+            for i in 0..n {
+                let (ux, uy) = vec_at(&u, i);
+                let (wx, wy) = vec_at(&w, i);
+                let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
+                let (qx, qy) = q[i];
+                let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
+                let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                out.push(sw * y.atan2(x));
+            }
+        }
+        Ok(())
+    }
+
+    /// Constraint values over the whole revolution at [`DEFAULT_SWEEP_SAMPLES`] crank
+    /// positions: every dyad's smallest singularity margin (from a relaxed solve that
+    /// never stops, so the values change continuously with the parameters), how far each
+    /// output leaves its limits, and the linkage's extent. Batched like
+    /// [`Evaluator::objective`]: no trigonometry per sample except one `acos` per output.
+    pub fn feasibility(&self, p: &Prepared<'_>, scratch: &mut Scratch, out: &mut Feasibility) {
+        let Scratch {
+            batch, dir_x, dir_y, ..
+        } = scratch;
+        let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        dir_x.clear();
+        dir_y.clear();
+        for &(c, s) in &self.sweep_rotations {
+            let u = e0.rotate_cs(c, s);
+            dir_x.push(u.x);
+            dir_y.push(u.y);
+        }
+        p.positions_batch_relaxed(dir_x, dir_y, batch, &mut out.dyad_margins_mm);
+        let n = dir_x.len();
+        let lk = p.linkage();
+        out.limit_excess_rad.clear();
+        out.limit_slack_rad.clear();
+        for (k, o) in lk.outputs.iter().enumerate() {
+            let (mid, half) = self.windows[k];
+            // arg(u · conj(w) · e^{i(offset − mid)}) is the output's angle from the middle
+            // of its limits: inside them exactly when its cosine is at least cos(half).
+            let g = Vec2::from_angle(p.output_offsets()[k] - mid);
+            let dir = |d: Direction| match d {
+                Direction::GroundX => None,
+                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
+            };
+            let (u, w) = (dir(o.direction), dir(o.relative_to));
+            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
+                None => (1.0, 0.0),
+                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
+            };
+            let mut worst: f64 = 1.0;
+            for i in 0..n {
+                let (ux, uy) = vec_at(&u, i);
+                let (wx, wy) = vec_at(&w, i);
+                let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
+                let x = zx * g.x - zy * g.y;
+                let y = zx * g.y + zy * g.x;
+                let r = (x * x + y * y).sqrt();
+                worst = worst.min(if r > 0.0 { x / r } else { -1.0 });
+            }
+            let slack = half - worst.clamp(-1.0, 1.0).acos();
+            out.limit_slack_rad.push(slack);
+            out.limit_excess_rad.push((-slack).max(0.0));
+        }
+        // Extent of the moving linkage (all joints over all samples).
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        for j in 0..lk.joints.len() {
+            let (xs, ys) = p.batch_rows(batch, j);
+            for (&x, &y) in xs.iter().zip(ys) {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+        out.extent_mm = (x1 - x0).max(y1 - y0);
     }
 
     /// Output angles (rad) at each reference sample, followed continuously, with a
@@ -591,7 +738,7 @@ impl Evaluation {
 }
 
 /// Full evaluation of a prepared design against a gait.
-pub fn evaluate(ev: &Evaluator<'_>, p: &Prepared<'_>, sweep_samples: usize) -> Evaluation {
+pub fn evaluate(ev: &Evaluator, p: &Prepared<'_>, sweep_samples: usize) -> Evaluation {
     let sw = sweep(p, sweep_samples);
     let four = four_bars(p);
     let gait = ev.gait();

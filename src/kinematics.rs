@@ -442,6 +442,104 @@ impl<'a> Prepared<'a> {
         Ok(())
     }
 
+    /// Like [`Prepared::positions_batch`] but never stops: a dyad that cannot close puts
+    /// its middle joint on the line between its known joints (h = 0), so later dyads
+    /// still get positions that move continuously with the parameters. `margins` gets,
+    /// per dyad in solve order, the smallest singularity margin
+    /// min(d − |a − b|, a + b − d) (mm) over all samples — negative where it cannot
+    /// close. For constraint handling in synthesis: the margins give the search a
+    /// gradient toward feasibility.
+    pub fn positions_batch_relaxed(&self, dir_x: &[f64], dir_y: &[f64], b: &mut Batch, margins: &mut Vec<f64>) {
+        let n = dir_x.len().min(dir_y.len());
+        let rows = self.linkage.steps.len();
+        b.n = n;
+        b.x.resize(rows * n, 0.0);
+        b.y.resize(rows * n, 0.0);
+        margins.clear();
+        let (dir_x, dir_y) = (&dir_x[..n], &dir_y[..n]);
+        for (i, (step, c)) in self.linkage.steps.iter().zip(&self.consts).enumerate() {
+            let (done_x, rest_x) = b.x.split_at_mut(i * n);
+            let (done_y, rest_y) = b.y.split_at_mut(i * n);
+            let (out_x, out_y) = (&mut rest_x[..n], &mut rest_y[..n]);
+            let row = |j: JointId| self.rows[j] * n..self.rows[j] * n + n;
+            match (*step, *c) {
+                (Step::Ground { .. }, StepConst::Ground(p)) => {
+                    out_x.fill(p.x);
+                    out_y.fill(p.y);
+                }
+                (Step::Crank { pivot, .. }, StepConst::Crank { r }) => {
+                    let (px, py) = (&done_x[row(pivot)], &done_y[row(pivot)]);
+                    for k in 0..n {
+                        out_x[k] = px[k] + r * dir_x[k];
+                        out_y[k] = py[k] + r * dir_y[k];
+                    }
+                }
+                (
+                    Step::Point {
+                        origin,
+                        reference: (r0, r1),
+                        ..
+                    },
+                    StepConst::Point {
+                        len,
+                        cos,
+                        sin,
+                        kc,
+                        ks,
+                        known,
+                    },
+                ) => {
+                    let (ox, oy) = (&done_x[row(origin)], &done_y[row(origin)]);
+                    let (ax, ay) = (&done_x[row(r0)], &done_y[row(r0)]);
+                    let (bx, by) = (&done_x[row(r1)], &done_y[row(r1)]);
+                    for k in 0..n {
+                        let (dx, dy) = (bx[k] - ax[k], by[k] - ay[k]);
+                        let (c, s) = if known {
+                            (kc, ks)
+                        } else {
+                            let d2 = dx * dx + dy * dy;
+                            // A relaxed solve can collapse a reference pair; keep finite.
+                            let f = if d2 > 0.0 { len / d2.sqrt() } else { 0.0 };
+                            (cos * f, sin * f)
+                        };
+                        out_x[k] = ox[k] + (c * dx - s * dy);
+                        out_y[k] = oy[k] + (s * dx + c * dy);
+                    }
+                }
+                (
+                    Step::Dyad { first, second, .. },
+                    StepConst::Dyad {
+                        a2,
+                        half_diff,
+                        sign,
+                        a,
+                        b,
+                    },
+                ) => {
+                    let (fx, fy) = (&done_x[row(first)], &done_y[row(first)]);
+                    let (sx, sy) = (&done_x[row(second)], &done_y[row(second)]);
+                    let (lo, hi) = ((a - b).abs(), a + b);
+                    let mut worst = f64::INFINITY;
+                    for k in 0..n {
+                        let (dx, dy) = (sx[k] - fx[k], sy[k] - fy[k]);
+                        let dd = dx * dx + dy * dy;
+                        let d = dd.sqrt();
+                        worst = worst.min((d - lo).min(hi - d));
+                        // dd = 0 only if the known joints coincide; keep finite.
+                        let inv = if dd > 0.0 { 1.0 / dd } else { 0.0 };
+                        let lambda = 0.5 + half_diff * inv;
+                        let h = sign * (a2 * inv - lambda * lambda).max(0.0).sqrt();
+                        out_x[k] = fx[k] + lambda * dx - h * dy;
+                        out_y[k] = fy[k] + lambda * dy + h * dx;
+                    }
+                    margins.push(worst);
+                }
+                // Invariant: `consts` is built from `steps` in `prepare`, entry by entry.
+                _ => unreachable!("step constants out of sync with steps"),
+            }
+        }
+    }
+
     /// Position (mm) of `joint` at sample `k` of a batch solved by
     /// [`Prepared::positions_batch`].
     #[inline]
@@ -638,6 +736,12 @@ impl<'a> Prepared<'a> {
     /// on a design that does not close). Other joints are left at zero.
     pub fn rigid_positions(&self, phi: f64) -> Vec<Vec2> {
         let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
+        self.rigid_positions_into(phi, &mut pos);
+        pos
+    }
+
+    /// [`Prepared::rigid_positions`] into a caller's buffer (one entry per joint).
+    pub fn rigid_positions_into(&self, phi: f64, pos: &mut [Vec2]) {
         let (crank_link, ..) = self.linkage.crank();
         let u = Vec2::from_angle(phi);
         for (step, c) in self.linkage.steps.iter().zip(&self.consts) {
@@ -660,7 +764,6 @@ impl<'a> Prepared<'a> {
                 _ => {}
             }
         }
-        pos
     }
 }
 

@@ -20,7 +20,9 @@ pub mod gait;
 pub mod geom;
 pub mod kinematics;
 pub mod model;
+pub mod procedure;
 pub mod schematic;
+pub mod synthesis;
 pub mod type_synthesis;
 
 pub use design::Design;

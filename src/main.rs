@@ -3,6 +3,7 @@
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use exolink::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluation, Evaluator, evaluate};
+use exolink::synthesis::Settings;
 use exolink::{Design, Gait};
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
@@ -50,6 +51,157 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         svg: Option<PathBuf>,
     },
+    /// Dimensional synthesis of one design against a reference gait.
+    Synth(SynthArgs),
+    /// The thesis's design procedure: the hip four-bar first, then every knee
+    /// candidate from type synthesis, ranked like thesis Table 4.3.
+    Procedure(ProcedureArgs),
+    /// Benchmarks of the synthesis (evaluation rate, time to the thesis's J, best J in
+    /// a budget).
+    Bench(BenchArgs),
+}
+
+/// Options of `exolink procedure`.
+#[derive(clap::Args, Debug)]
+struct ProcedureArgs {
+    /// Outputs to synthesise: `hip` (the four-bar only) or `hip,knee`.
+    #[arg(long, default_value = "hip,knee")]
+    outputs: String,
+    /// Try the whole leg family (54 designs) instead of the thesis's 14.
+    #[arg(long)]
+    all: bool,
+    /// Stop at the first acceptable design instead of running every candidate.
+    #[arg(long)]
+    first: bool,
+    /// Time for the hip four-bar.
+    #[arg(long, default_value = "5s", value_parser = parse_duration)]
+    hip_budget: std::time::Duration,
+    /// Time per knee candidate.
+    #[arg(long, default_value = "10s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Largest acceptable max error of the hip (rad).
+    #[arg(long, default_value_t = 0.1)]
+    max_hip_error: f64,
+    /// Largest acceptable max error of the knee (rad).
+    #[arg(long, default_value_t = 0.15)]
+    max_knee_error: f64,
+    /// Singularity margin ξ (mm).
+    #[arg(long, default_value_t = 5.0)]
+    xi: f64,
+    /// Largest link length (mm).
+    #[arg(long)]
+    max_link: Option<f64>,
+    /// The user's thigh length (mm).
+    #[arg(long)]
+    thigh: Option<f64>,
+    /// Reference gait CSV.
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write `results.csv` and one design file per candidate into DIR.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the table as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Options of `exolink bench`.
+#[derive(clap::Args, Debug)]
+struct BenchArgs {
+    /// Seeds for the time-to-target measurement.
+    #[arg(long, default_value_t = 5)]
+    seeds: u64,
+    /// Budget for the best-J measurement.
+    #[arg(long, default_value = "30s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Also run the best-J measurement with links ≤ 400 mm.
+    #[arg(long)]
+    compact: bool,
+}
+
+/// Options of `exolink synth`.
+#[derive(clap::Args, Debug)]
+struct SynthArgs {
+    /// A design code from `exolink types` (e.g. D112) or a design file.
+    #[arg(long, default_value = "D112")]
+    design: String,
+    /// Optimiser: `de` (differential evolution) or `ga` (genetic algorithm).
+    #[arg(long, default_value = "de", value_parser = ["de", "ga"])]
+    method: String,
+    /// Random seed; the same seed gives the same result on any number of threads.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Time budget, e.g. 30s, 500ms, 2m.
+    #[arg(long, default_value = "30s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Stop after this many generations (also).
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Population size.
+    #[arg(long, default_value_t = 48)]
+    population: usize,
+    /// Stop once a feasible design reaches this J (rad²).
+    #[arg(long)]
+    target: Option<f64>,
+    /// Singularity margin ξ (mm).
+    #[arg(long, default_value_t = 5.0)]
+    xi: f64,
+    /// Largest link length (mm).
+    #[arg(long)]
+    max_link: Option<f64>,
+    /// Largest extent of the moving linkage in x or y (mm).
+    #[arg(long)]
+    max_extent: Option<f64>,
+    /// The user's thigh length (mm), for leg designs.
+    #[arg(long)]
+    thigh: Option<f64>,
+    /// Reference gait CSV (default: thesis Table 4.1).
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Nelder–Mead polish evaluations at the end (0 = none).
+    #[arg(long, default_value_t = 3000)]
+    polish: usize,
+    /// Polish the population's best with Levenberg–Marquardt every N generations (0 = never).
+    #[arg(long, default_value_t = Settings::default().local_search_every)]
+    local_search_every: usize,
+    /// Restart the population after N generations without improvement (0 = never).
+    #[arg(long, default_value_t = Settings::default().restart_after)]
+    restart_after: usize,
+    /// Write the result as a design file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the result as JSON instead of the report.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
+    let s = s.trim();
+    let (num, unit) = match s.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => s.split_at(i),
+        None => (s, "s"),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a duration like 30s, 500ms or 2m"))?;
+    let secs = match unit {
+        "ms" => v / 1000.0,
+        "s" => v,
+        "m" | "min" => v * 60.0,
+        "h" => v * 3600.0,
+        _ => return Err(format!("unknown unit `{unit}` in `{s}` (use ms, s, m or h)")),
+    };
+    if !(secs.is_finite() && secs >= 0.0) {
+        return Err(format!("`{s}` is not a usable duration"));
+    }
+    Ok(std::time::Duration::from_secs_f64(secs))
 }
 
 fn main() -> std::process::ExitCode {
@@ -86,6 +238,9 @@ fn run(cli: Cli) -> Result<()> {
             json,
             svg,
         }) => types(outputs, leg, json, svg.as_deref()),
+        Some(Command::Synth(a)) => synth(&a),
+        Some(Command::Procedure(a)) => procedure(&a),
+        Some(Command::Bench(a)) => bench(&a),
     }
 }
 
@@ -442,5 +597,341 @@ fn write_catalogue(dir: &Path, groups: &[(String, Vec<exolink::type_synthesis::L
         groups.iter().map(|g| g.1.len()).sum::<usize>(),
         dir.display()
     );
+    Ok(())
+}
+
+/// A design from a code (`D112`, via type synthesis) or a file.
+fn design_from_arg(arg: &str) -> Result<Design> {
+    let path = Path::new(arg);
+    if path.exists() || arg.ends_with(".json") {
+        return load_design(Some(path));
+    }
+    let (t, lk) = exolink::type_synthesis::parse_design(arg)?;
+    // Synthesis ignores the free values; fixed ones take their bounds.
+    let values = lk
+        .params
+        .iter()
+        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
+        .collect();
+    Ok(Design {
+        name: arg.to_string(),
+        type_name: t.display_name().to_string(),
+        description: t.description.clone(),
+        linkage: lk,
+        values,
+    })
+}
+
+/// `exolink synth`.
+fn synth(a: &SynthArgs) -> Result<()> {
+    use exolink::synthesis::{Method, Problem, ProblemSettings, run};
+    let design = design_from_arg(&a.design)?;
+    let gait = load_gait(a.gait.as_deref())?;
+    let mut fixed = Vec::new();
+    if let Some(t) = a.thigh {
+        let thigh = design
+            .linkage
+            .params
+            .iter()
+            .find(|p| p.fixed && p.meaning.contains("thigh"))
+            .map(|p| p.name.clone())
+            .context("--thigh: this design has no fixed thigh length")?;
+        fixed.push((thigh, t));
+    }
+    let problem = Problem::new(
+        &design,
+        &gait,
+        ProblemSettings {
+            xi_mm: a.xi,
+            max_link_mm: a.max_link,
+            max_extent_mm: a.max_extent,
+            bounds: Vec::new(),
+            fixed,
+        },
+    )?;
+    let settings = Settings {
+        method: if a.method == "ga" {
+            Method::Genetic
+        } else {
+            Method::DifferentialEvolution
+        },
+        population: a.population,
+        generations: a.generations,
+        budget: Some(a.budget),
+        target_j: a.target,
+        seed: a.seed,
+        polish_evaluations: a.polish,
+        local_search_every: a.local_search_every,
+        restart_after: a.restart_after,
+        hints: Vec::new(),
+    };
+    let bar = if a.quiet || a.json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new((a.budget.as_secs_f64() * 1000.0) as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let outcome = run(&problem, &settings, &cancel, |p, _| {
+        bar.set_position((p.elapsed_s * 1000.0) as u64);
+        let errs: Vec<String> = p.best_max_errors.iter().map(|(n, e)| format!("{n} {e:.3}")).collect();
+        bar.set_message(format!(
+            "gen {} | best J {} | max err {} | feasible {:.0} % | {:.0} k eval/s",
+            p.generation,
+            if p.best.feasible() {
+                format!("{:.5}", p.best.j)
+            } else {
+                format!("- (violation {:.2})", p.best.violation)
+            },
+            errs.join(", "),
+            100.0 * p.feasible_fraction,
+            p.evaluations_per_second / 1000.0
+        ));
+    });
+    bar.finish_and_clear();
+    let name = format!("{} (synthesised, seed {})", design.name, a.seed);
+    let result = problem.design(&outcome.best.values, &name);
+    if let Some(out) = &a.out {
+        result
+            .save(out)
+            .with_context(|| format!("cannot write {}", out.display()))?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "feasible": outcome.feasible,
+                "objective_j": outcome.best.fitness.j,
+                "violation": outcome.best.fitness.violation,
+                "generations": outcome.generations,
+                "evaluations": outcome.evaluations,
+                "elapsed_s": outcome.elapsed_s,
+                "stopped": outcome.stopped,
+                "diagnosis": outcome.diagnosis,
+                "history": outcome.history,
+                "design": serde_json::from_str::<Value>(&result.to_json())?,
+            }))?
+        );
+    } else {
+        println!(
+            "{} generations ({} restarts), {} evaluations in {:.2} s ({:.0} evaluations/s); stopped: {:?}",
+            outcome.generations,
+            outcome.restarts,
+            outcome.evaluations,
+            outcome.elapsed_s,
+            outcome.evaluations as f64 / outcome.elapsed_s.max(1e-9),
+            outcome.stopped
+        );
+        if let Some(d) = &outcome.diagnosis {
+            println!("{d}");
+        }
+        let ev = Evaluator::new(&gait, &result.linkage)?;
+        print!(
+            "\n{}",
+            report_text(&result, &gait, &evaluate(&ev, &result.prepare(), DEFAULT_SWEEP_SAMPLES))
+        );
+        if let Some(out) = &a.out {
+            println!("\nwrote {}", out.display());
+        }
+    }
+    anyhow::ensure!(
+        outcome.feasible,
+        "{}",
+        outcome.diagnosis.unwrap_or_else(|| "no feasible design found".into())
+    );
+    Ok(())
+}
+
+/// `exolink procedure`.
+fn procedure(a: &ProcedureArgs) -> Result<()> {
+    use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
+    use exolink::synthesis::ProblemSettings;
+    let hip_only = match a.outputs.replace(' ', "").as_str() {
+        "hip" => true,
+        "hip,knee" | "knee,hip" => false,
+        other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
+    };
+    let gait = load_gait(a.gait.as_deref())?;
+    let settings = ProcedureSettings {
+        hip_budget: a.hip_budget,
+        candidate_budget: a.budget,
+        candidates: if a.all { Candidates::All } else { Candidates::Thesis },
+        stop_at_first_acceptable: a.first,
+        max_error_rad: vec![("hip".into(), a.max_hip_error), ("knee".into(), a.max_knee_error)],
+        problem: ProblemSettings {
+            xi_mm: a.xi,
+            max_link_mm: a.max_link,
+            fixed: a.thigh.map(|t| vec![("l12".to_string(), t)]).unwrap_or_default(),
+            ..ProblemSettings::default()
+        },
+        seed: a.seed,
+        hip_only,
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let quiet = a.json;
+    let result = run_procedure(&gait, &settings, &cancel, |r| {
+        if !quiet {
+            eprintln!(
+                "  {:<8} {} J {}",
+                r.design,
+                if r.acceptable {
+                    "acceptable"
+                } else if r.feasible {
+                    "feasible  "
+                } else {
+                    "infeasible"
+                },
+                r.objective_j.map_or("-".into(), |j| format!("{j:.5}"))
+            );
+        }
+    })?;
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        exolink::design::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
+        for r in std::iter::once(&result.hip).chain(&result.table) {
+            r.result.save(&dir.join(format!("{}.json", r.design)))?;
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+        return Ok(());
+    }
+    println!(
+        "\n{:<8} {:<5} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  status",
+        "design", "type", "J", "hip max", "hip RMS", "knee max", "knee RMS", "margin mm", "largest"
+    );
+    for r in std::iter::once(&result.hip).chain(&result.table) {
+        let e = |n: &str| {
+            r.errors
+                .iter()
+                .find(|e| e.name == n)
+                .map_or(("-".to_string(), "-".to_string()), |e| {
+                    (format!("{:.4}", e.max_rad), format!("{:.4}", e.rms_rad))
+                })
+        };
+        let (hm, hr) = e("hip");
+        let (km, kr) = e("knee");
+        println!(
+            "{:<8} {:<5} {:>10} {hm:>9} {hr:>9} {km:>9} {kr:>9} {:>10.2} {:>9.1}  {}",
+            r.design,
+            r.type_name,
+            r.objective_j.map_or("-".into(), |j| format!("{j:.5}")),
+            r.min_margin_mm,
+            r.largest_link_mm,
+            if r.acceptable {
+                "acceptable"
+            } else if r.feasible {
+                "feasible"
+            } else {
+                "infeasible"
+            }
+        );
+    }
+    if !result.skipped.is_empty() {
+        println!(
+            "not run (an acceptable design was found first): {}",
+            result.skipped.join(" ")
+        );
+    }
+    if let Some(dir) = &a.out {
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// `exolink bench`: synthesis figures for D112 from random starts.
+fn bench(a: &BenchArgs) -> Result<()> {
+    use exolink::synthesis::{Problem, ProblemSettings, run};
+    use std::sync::atomic::AtomicBool;
+    let design = design_from_arg("D112")?;
+    let gait = Gait::thesis();
+    let problem = Problem::new(&design, &gait, ProblemSettings::default())?;
+    println!("threads: {}", rayon::current_num_threads());
+    // Raw evaluation rate: full (whole-revolution) evaluations and cheap ones.
+    let mut s = problem.scratch();
+    let x = problem.genes(&Design::thesis().values);
+    let n = 20_000;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(problem.evaluate(std::hint::black_box(&x), None, &mut s));
+    }
+    let full = n as f64 / t.elapsed().as_secs_f64();
+    let xs: Vec<Vec<f64>> = (0..n).map(|_| x.clone()).collect();
+    let t = std::time::Instant::now();
+    use rayon::prelude::*;
+    let _: Vec<_> = xs
+        .par_iter()
+        .map_init(|| problem.scratch(), |s, x| problem.evaluate(x, None, s))
+        .collect();
+    let full_par = n as f64 / t.elapsed().as_secs_f64();
+    println!("full evaluations (J + 720-sample check): {full:.0}/s on 1 thread, {full_par:.0}/s on all threads");
+    let cancel = AtomicBool::new(false);
+    let mut times = Vec::new();
+    for seed in 1..=a.seeds {
+        let out = run(
+            &problem,
+            &Settings {
+                budget: Some(std::time::Duration::from_secs(20)),
+                target_j: Some(0.0542),
+                seed,
+                polish_evaluations: 0,
+                ..Settings::default()
+            },
+            &cancel,
+            |_, _| {},
+        );
+        println!(
+            "seed {seed}: J {:.5} feasible {} after {:.3} s, {} generations, {:.0} evaluations/s",
+            out.best.fitness.j,
+            out.feasible,
+            out.elapsed_s,
+            out.generations,
+            out.evaluations as f64 / out.elapsed_s
+        );
+        times.push(if out.feasible && out.best.fitness.j <= 0.0542 {
+            out.elapsed_s
+        } else {
+            f64::INFINITY
+        });
+    }
+    times.sort_by(f64::total_cmp);
+    println!("median time to a feasible J ≤ 0.0542: {:.3} s", times[times.len() / 2]);
+    let mut budgets = vec![(None, "links ≤ 600 mm")];
+    if a.compact {
+        budgets.push((Some(400.0), "links ≤ 400 mm"));
+    }
+    for (max_link, label) in budgets {
+        let p = Problem::new(
+            &design,
+            &gait,
+            ProblemSettings {
+                max_link_mm: max_link,
+                ..ProblemSettings::default()
+            },
+        )?;
+        let out = run(
+            &p,
+            &Settings {
+                budget: Some(a.budget),
+                seed: 1,
+                ..Settings::default()
+            },
+            &cancel,
+            |_, _| {},
+        );
+        println!(
+            "best in {:.0} s ({label}, ξ = 5 mm): J {:.6} feasible {} ({} generations, {} restarts, {:.0} evaluations/s)",
+            a.budget.as_secs_f64(),
+            out.best.fitness.j,
+            out.feasible,
+            out.generations,
+            out.restarts,
+            out.evaluations as f64 / out.elapsed_s
+        );
+    }
     Ok(())
 }

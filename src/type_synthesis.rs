@@ -356,6 +356,21 @@ fn knee_dyad(on: usize) -> DyadSpec {
     }
 }
 
+/// The leg's driving four-bar alone (hip only): step one of the thesis's design
+/// procedure (Fig. 3.5, Table 4.2). Its parameters carry the same names (l1–l4, α1, β)
+/// as in every leg type, so its result seeds the knee candidates.
+pub fn leg_fourbar() -> LinkageType {
+    LinkageType {
+        name: "K".into(),
+        thesis_name: None,
+        family: Family::Leg,
+        outputs: 1,
+        dyads: Vec::new(),
+        description: "driving four-bar of the leg: crank, coupler and thigh (hip only)".into(),
+        in_thesis_count: false,
+    }
+}
+
 /// Every enumerated type of both families up to `max_outputs` successive outputs.
 pub fn all_types(max_outputs: usize) -> Vec<LinkageType> {
     let mut t = leg_family();
@@ -731,14 +746,16 @@ fn compile(t: &LinkageType) -> Result<Linkage, ModelError> {
     let mut output_slots = Vec::new();
     if leg {
         output_slots.push(None);
-        let s = slot(
-            &mut slots,
-            Unit::Radian,
-            AngleGroup::Offset,
-            "angle of the shank from KJ (knee offset)".into(),
-            full_turn,
-        );
-        output_slots.push(Some(s));
+        if !t.dyads.is_empty() {
+            let s = slot(
+                &mut slots,
+                Unit::Radian,
+                AngleGroup::Offset,
+                "angle of the shank from KJ (knee offset)".into(),
+                full_turn,
+            );
+            output_slots.push(Some(s));
+        }
     } else {
         for k in 1..=t.outputs {
             let s = slot(
@@ -854,7 +871,17 @@ fn compile(t: &LinkageType) -> Result<Linkage, ModelError> {
             }
         }
     }
-    if leg {
+    if leg && t.dyads.is_empty() {
+        // The driving four-bar alone: the hip from the thigh arm C→H (the thigh's
+        // direction H→K).
+        b.output(
+            "hip",
+            (joints[c].as_str(), joints[pivot].as_str()),
+            None,
+            FRAC_PI_2,
+            &[],
+        )?;
+    } else if leg {
         let (k, m) = match (knee_joint, knee_middle) {
             (Some(k), Some(m)) => (k, m),
             _ => {

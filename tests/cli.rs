@@ -108,3 +108,53 @@ fn types_svg_writes_a_catalogue() {
         assert!(index.contains(&format!("{name}.svg")));
     }
 }
+
+#[test]
+fn synth_writes_a_design_that_analyze_reads() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_file = dir.path().join("d112.json");
+    let out = exolink(&[
+        "synth",
+        "--design",
+        "D112",
+        "--seed",
+        "3",
+        "--generations",
+        "400",
+        "--budget",
+        "60s",
+        "--quiet",
+        "--json",
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["feasible"], true);
+    let j = v["objective_j"].as_f64().unwrap();
+    let a = exolink(&["analyze", out_file.to_str().unwrap(), "--json"]);
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let av: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    assert!((av["objective_j"].as_f64().unwrap() - j).abs() < 1e-9);
+    assert!(av["min_singularity_margin_mm"].as_f64().unwrap() >= 5.0 - 1e-6);
+}
+
+#[test]
+fn synth_that_cannot_succeed_says_why() {
+    let out = exolink(&[
+        "synth",
+        "--max-link",
+        "60",
+        "--generations",
+        "30",
+        "--quiet",
+        "--polish",
+        "0",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no feasible design") && err.contains("I–J–K"), "{err}");
+    let out = exolink(&["synth", "--budget", "soon"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("soon"));
+}

@@ -109,7 +109,7 @@ fn wrong_types_name_the_problem() {
     let msg = err_text(load_value(&v));
     assert!(msg.contains("invalid type") && msg.contains("line"), "{msg}");
     let mut v = thesis_value();
-    v["steps"][5]["dyad"]["branch"] = serde_json::json!("up");
+    v["steps"][4]["dyad"]["branch"] = serde_json::json!("up");
     let msg = err_text(load_value(&v));
     assert!(msg.contains("up") && msg.contains("left"), "{msg}");
 }
@@ -158,9 +158,9 @@ fn unknown_and_missing_elements_are_refused() {
 
     // A step that names a joint no link carries.
     let mut v = thesis_value();
-    v["steps"][5]["dyad"]["second"] = serde_json::json!("Z");
+    v["steps"][4]["dyad"]["second"] = serde_json::json!("Z");
     let msg = err_text(load_value(&v));
-    assert!(msg.contains("steps[5]") && msg.contains('Z'), "{msg}");
+    assert!(msg.contains("steps[4]") && msg.contains('Z'), "{msg}");
 
     // A parameter nobody declared.
     let mut v = thesis_value();

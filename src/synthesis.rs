@@ -1,0 +1,1384 @@
+//! Dimensional synthesis: constrained evolutionary optimisation of a design's
+//! parameters so its outputs follow a reference gait (thesis §3.2.3, §4.3.2).
+//!
+//! Objective J (thesis eq. 3.5) at the gait's reference points. Constraints, each as a
+//! graded violation in millimetres so the search has a gradient toward feasibility:
+//! every crank-driven four-bar a Grashof crank-rocker with the crank shortest and the
+//! coupler longest (4.18–4.19); every dyad closing over the **whole** revolution
+//! (720 crank positions, so no design can hop branches between samples) with a
+//! singularity margin ξ (4.20–4.21, 4.23); every output inside its limits over the
+//! whole revolution (4.22); bounds (4.24) by construction; an optional limit on the
+//! moving linkage's extent. Candidates compare by Deb's feasibility rules: feasible
+//! beats infeasible, feasible ones by J, infeasible ones by violation.
+//!
+//! Optimisers: differential evolution (JADE: current-to-pbest/1 with an archive and
+//! self-adapting F and CR), a real-coded genetic algorithm (the thesis's method:
+//! tournaments, SBX crossover, polynomial mutation, elitism) and a Nelder–Mead polish.
+//! Each generation's candidates are evaluated in parallel (rayon); every random number
+//! is drawn on the driving thread, so a seed gives the same result on any number of
+//! threads. Expensive whole-revolution checks run only for candidates that could win
+//! their comparison.
+
+use crate::design::Design;
+use crate::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
+use crate::gait::Gait;
+use crate::geom::Vec2;
+use crate::model::{Linkage, ParamId, Step, Unit};
+use crate::type_synthesis::find_assembling_values;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Problem settings beyond the design's own bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProblemSettings {
+    /// Singularity margin ξ (mm) every dyad must keep over the whole revolution.
+    pub xi_mm: f64,
+    /// Upper bound for every free length (mm), e.g. 400 for a compact device.
+    pub max_link_mm: Option<f64>,
+    /// Largest extent (mm) of the moving linkage in x or y over the revolution.
+    pub max_extent_mm: Option<f64>,
+    /// Bounds overrides: (parameter, lower, upper) in its unit.
+    pub bounds: Vec<(String, f64, f64)>,
+    /// Fixed inputs overrides: (parameter, value), e.g. the user's thigh length.
+    pub fixed: Vec<(String, f64)>,
+}
+
+impl Default for ProblemSettings {
+    fn default() -> Self {
+        Self {
+            xi_mm: 5.0,
+            max_link_mm: None,
+            max_extent_mm: None,
+            bounds: Vec::new(),
+            fixed: Vec::new(),
+        }
+    }
+}
+
+/// Why synthesis cannot start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SynthError {
+    /// A setting names a parameter the design does not have.
+    #[error("no parameter `{0}` in this design")]
+    UnknownParameter(String),
+    /// Bounds that are not finite or inverted, or a non-positive length.
+    #[error("parameter `{name}`: {message}")]
+    BadBounds {
+        /// The parameter.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The design's outputs do not match the gait.
+    #[error(transparent)]
+    Gait(#[from] UnmatchedOutput),
+    /// Nothing to optimise.
+    #[error("every parameter is fixed")]
+    NothingFree,
+    /// Settings out of range.
+    #[error("settings: {0}")]
+    Settings(String),
+}
+
+/// A crank-driven four-bar loop: lengths come from the rigid part of the linkage.
+#[derive(Clone, Debug)]
+struct Loop {
+    pivot: usize,
+    crank_joint: usize,
+    ground_joint: usize,
+    /// Dyad step; `crank_first`: its first known joint is on the crank.
+    step: usize,
+    crank_first: bool,
+}
+
+/// How good a candidate is: violation (mm-equivalent, 0 = feasible) and J (rad²).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Fitness {
+    /// Total constraint violation; 0 when every constraint holds.
+    pub violation: f64,
+    /// Objective J; infinite when the linkage cannot close at a reference point.
+    pub j: f64,
+}
+
+impl Fitness {
+    /// The worst possible value.
+    pub const WORST: Fitness = Fitness {
+        violation: f64::INFINITY,
+        j: f64::INFINITY,
+    };
+
+    /// All constraints hold.
+    pub fn feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+
+    /// Deb's rules: feasible beats infeasible; feasible by J; infeasible by violation.
+    pub fn better_than(&self, o: &Fitness) -> bool {
+        match (self.feasible(), o.feasible()) {
+            (true, true) => self.j < o.j,
+            (true, false) => true,
+            (false, true) => false,
+            (false, false) => self.violation < o.violation,
+        }
+    }
+
+    fn not_worse_than(&self, o: &Fitness) -> bool {
+        !o.better_than(self)
+    }
+}
+
+/// The optimisation problem for one design and gait.
+#[derive(Clone, Debug)]
+pub struct Problem {
+    /// The topology, with bounds and fixed values as the settings make them.
+    pub linkage: Linkage,
+    /// A full parameter vector: fixed parameters take their values from it.
+    pub base: Vec<f64>,
+    /// Indices of the free parameters: the design vector.
+    pub free: Vec<ParamId>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    periodic: Vec<bool>,
+    evaluator: Evaluator,
+    loops: Vec<Loop>,
+    settings: ProblemSettings,
+    /// Design name and type for results.
+    name: String,
+    type_name: String,
+}
+
+/// Reusable per-thread buffers.
+#[derive(Clone, Debug)]
+pub struct EvalScratch {
+    values: Vec<f64>,
+    scratch: Scratch,
+    feasibility: Feasibility,
+    rigid: Vec<Vec2>,
+}
+
+/// Violations of one candidate, by constraint, for reports.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Violations {
+    /// Per crank-rocker loop (name, mm).
+    pub grashof_mm: Vec<(String, f64)>,
+    /// Per dyad (name, ξ − margin where positive, mm).
+    pub margin_mm: Vec<(String, f64)>,
+    /// Per output (name, rad beyond the limits).
+    pub limits_rad: Vec<(String, f64)>,
+    /// Extent beyond the limit (mm).
+    pub extent_mm: f64,
+}
+
+/// Violations in radians count this many mm each.
+const RAD_TO_MM: f64 = 100.0;
+
+impl Problem {
+    /// Sets up synthesis of `design`'s parameters against `gait`.
+    pub fn new(design: &Design, gait: &Gait, settings: ProblemSettings) -> Result<Problem, SynthError> {
+        if !(settings.xi_mm.is_finite() && settings.xi_mm >= 0.0) {
+            return Err(SynthError::Settings(format!(
+                "ξ must be ≥ 0 mm, got {}",
+                settings.xi_mm
+            )));
+        }
+        let mut linkage = design.linkage.clone();
+        let mut base = design.values.clone();
+        let find = |lk: &Linkage, n: &str| lk.param_id(n).ok_or_else(|| SynthError::UnknownParameter(n.into()));
+        for (name, v) in &settings.fixed {
+            let i = find(&linkage, name)?;
+            let p = &mut linkage.params[i];
+            if !v.is_finite() || (p.unit == Unit::Millimetre && *v <= 0.0) {
+                return Err(SynthError::BadBounds {
+                    name: name.clone(),
+                    message: format!("fixed value {v} is not usable"),
+                });
+            }
+            p.fixed = true;
+            p.lower = *v;
+            p.upper = *v;
+            base[i] = *v;
+        }
+        if let Some(m) = settings.max_link_mm {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(SynthError::Settings(format!("largest link must be positive, got {m}")));
+            }
+            for p in linkage
+                .params
+                .iter_mut()
+                .filter(|p| p.unit == Unit::Millimetre && !p.fixed)
+            {
+                p.upper = p.upper.min(m);
+                p.lower = p.lower.min(p.upper);
+            }
+        }
+        for (name, lo, hi) in &settings.bounds {
+            let i = find(&linkage, name)?;
+            let p = &mut linkage.params[i];
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (p.unit == Unit::Millimetre && *lo <= 0.0) {
+                return Err(SynthError::BadBounds {
+                    name: name.clone(),
+                    message: format!("bounds [{lo}, {hi}] are not usable"),
+                });
+            }
+            p.lower = *lo;
+            p.upper = *hi;
+        }
+        let free: Vec<ParamId> = (0..linkage.params.len())
+            .filter(|&i| !linkage.params[i].fixed)
+            .collect();
+        if free.is_empty() {
+            return Err(SynthError::NothingFree);
+        }
+        for &i in &free {
+            let p = &linkage.params[i];
+            if p.unit == Unit::Millimetre && p.lower <= 0.0 {
+                return Err(SynthError::BadBounds {
+                    name: p.name.clone(),
+                    message: format!("a length's lower bound must be positive, got {}", p.lower),
+                });
+            }
+        }
+        let lower: Vec<f64> = free.iter().map(|&i| linkage.params[i].lower).collect();
+        let upper: Vec<f64> = free.iter().map(|&i| linkage.params[i].upper).collect();
+        let periodic = free
+            .iter()
+            .map(|&i| {
+                let p = &linkage.params[i];
+                p.unit == Unit::Radian && p.upper - p.lower >= std::f64::consts::TAU - 1e-9
+            })
+            .collect();
+        let evaluator = Evaluator::new(gait, &linkage)?;
+        let loops = crank_loops(&linkage);
+        Ok(Problem {
+            base,
+            free,
+            lower,
+            upper,
+            periodic,
+            evaluator,
+            loops,
+            settings,
+            name: design.name.clone(),
+            type_name: design.type_name.clone(),
+            linkage,
+        })
+    }
+
+    /// Number of free parameters.
+    pub fn dimension(&self) -> usize {
+        self.free.len()
+    }
+
+    /// Bounds of the design vector.
+    pub fn bounds(&self) -> (&[f64], &[f64]) {
+        (&self.lower, &self.upper)
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ProblemSettings {
+        &self.settings
+    }
+
+    /// The evaluator (gait, weights).
+    pub fn evaluator(&self) -> &Evaluator {
+        &self.evaluator
+    }
+
+    /// Buffers for [`Problem::evaluate`].
+    pub fn scratch(&self) -> EvalScratch {
+        EvalScratch {
+            values: self.base.clone(),
+            scratch: Scratch::new(&self.linkage),
+            feasibility: Feasibility::default(),
+            rigid: vec![Vec2::ZERO; self.linkage.joints.len()],
+        }
+    }
+
+    /// The full parameter vector for design vector `x`.
+    pub fn values(&self, x: &[f64]) -> Vec<f64> {
+        let mut v = self.base.clone();
+        for (&i, &xi) in self.free.iter().zip(x) {
+            v[i] = xi;
+        }
+        v
+    }
+
+    /// The design vector of a full parameter vector.
+    pub fn genes(&self, values: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&i| values[i]).collect()
+    }
+
+    /// Fitness of design vector `x`. With a `threshold`, the whole-revolution check is
+    /// skipped when the cheap part already shows `x` cannot beat it; the returned
+    /// fitness is then a lower bound and the flag is false.
+    pub fn evaluate(&self, x: &[f64], threshold: Option<&Fitness>, s: &mut EvalScratch) -> (Fitness, bool) {
+        for (&i, &xi) in self.free.iter().zip(x) {
+            s.values[i] = xi;
+        }
+        let Ok(p) = self.linkage.prepare(&s.values) else {
+            return (Fitness::WORST, true);
+        };
+        p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+        let grashof: f64 = self.loops.iter().map(|l| loop_violation(&p, l, &s.rigid)).sum();
+        let j = self.evaluator.objective(&p, &mut s.scratch).unwrap_or(f64::INFINITY);
+        let cheap = Fitness { violation: grashof, j };
+        if let Some(t) = threshold {
+            let hopeless = if t.feasible() {
+                grashof > 0.0 || j >= t.j
+            } else {
+                grashof >= t.violation
+            };
+            if hopeless {
+                return (cheap, false);
+            }
+        }
+        self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+        let f = &s.feasibility;
+        let xi = self.settings.xi_mm;
+        let mut v = grashof;
+        v += f.dyad_margins_mm.iter().map(|&m| (xi - m).max(0.0)).sum::<f64>();
+        v += RAD_TO_MM * f.limit_excess_rad.iter().sum::<f64>();
+        if let Some(e) = self.settings.max_extent_mm {
+            v += (f.extent_mm - e).max(0.0);
+        }
+        // A closing failure at a reference point always shows as a negative margin;
+        // keep such a candidate infeasible even at ξ = 0.
+        if !j.is_finite() && v == 0.0 {
+            v = f64::MIN_POSITIVE;
+        }
+        (Fitness { violation: v, j }, true)
+    }
+
+    /// The violation of each constraint for a full parameter vector.
+    pub fn violations(&self, values: &[f64]) -> Violations {
+        let mut s = self.scratch();
+        s.values.copy_from_slice(values);
+        let Ok(p) = self.linkage.prepare(values) else {
+            return Violations {
+                grashof_mm: Vec::new(),
+                margin_mm: Vec::new(),
+                limits_rad: Vec::new(),
+                extent_mm: 0.0,
+            };
+        };
+        p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+        self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+        let lk = &self.linkage;
+        let names: Vec<String> = lk.dyad_steps().map(|(i, _)| lk.dyad_name(i)).collect();
+        Violations {
+            grashof_mm: self
+                .loops
+                .iter()
+                .map(|l| (loop_name(lk, l), loop_violation(&p, l, &s.rigid)))
+                .collect(),
+            margin_mm: names
+                .into_iter()
+                .zip(&s.feasibility.dyad_margins_mm)
+                .map(|(n, &m)| (n, (self.settings.xi_mm - m).max(0.0)))
+                .collect(),
+            limits_rad: lk
+                .outputs
+                .iter()
+                .zip(&s.feasibility.limit_excess_rad)
+                .map(|(o, &e)| (o.name.clone(), e))
+                .collect(),
+            extent_mm: self
+                .settings
+                .max_extent_mm
+                .map_or(0.0, |e| (s.feasibility.extent_mm - e).max(0.0)),
+        }
+    }
+
+    /// A design with the given full parameter vector.
+    pub fn design(&self, values: &[f64], name: &str) -> Design {
+        Design {
+            name: name.into(),
+            type_name: self.type_name.clone(),
+            description: format!("Synthesised from {} by exolink.", self.name),
+            linkage: self.linkage.clone(),
+            values: values.to_vec(),
+        }
+    }
+
+    /// Puts `x[k]` back inside its bounds: periodic angles wrap, others move halfway
+    /// back from the parent value `from` (keeps the search's direction).
+    fn repair(&self, x: &mut [f64], from: &[f64]) {
+        for k in 0..x.len() {
+            let (lo, hi) = (self.lower[k], self.upper[k]);
+            if self.periodic[k] {
+                let w = hi - lo;
+                x[k] = lo + (x[k] - lo).rem_euclid(w);
+            } else if x[k] < lo {
+                x[k] = 0.5 * (lo + from[k].clamp(lo, hi));
+            } else if x[k] > hi {
+                x[k] = 0.5 * (hi + from[k].clamp(lo, hi));
+            }
+            if !x[k].is_finite() {
+                x[k] = 0.5 * (lo + hi);
+            }
+        }
+    }
+}
+
+fn crank_loops(lk: &Linkage) -> Vec<Loop> {
+    let (crank_link, pivot, ..) = lk.crank();
+    let on_crank = |j: usize| j != pivot && lk.links[crank_link].joints.contains(&j);
+    let ground = |j: usize| lk.ground_joints.contains(&j);
+    lk.dyad_steps()
+        .filter_map(|(st, s)| match *s {
+            Step::Dyad { first, second, .. } if on_crank(first) && ground(second) => Some(Loop {
+                pivot,
+                crank_joint: first,
+                ground_joint: second,
+                step: st,
+                crank_first: true,
+            }),
+            Step::Dyad { first, second, .. } if on_crank(second) && ground(first) => Some(Loop {
+                pivot,
+                crank_joint: second,
+                ground_joint: first,
+                step: st,
+                crank_first: false,
+            }),
+            _ => None,
+        })
+        .collect()
+}
+
+fn loop_name(lk: &Linkage, l: &Loop) -> String {
+    let mid = lk.steps[l.step].placed_joint();
+    format!(
+        "{}–{}–{}–{}",
+        lk.joints[l.pivot], lk.joints[l.crank_joint], lk.joints[mid], lk.joints[l.ground_joint]
+    )
+}
+
+/// Crank-rocker violation (mm) of a loop: crank shortest, coupler longest, Grashof.
+fn loop_violation(p: &crate::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> f64 {
+    loop_slacks(p, l, rigid).iter().map(|s| (-s).max(0.0)).sum()
+}
+
+/// Signed slacks (mm, ≥ 0 when met) of a loop's conditions: crank shortest, coupler
+/// longest, Grashof (s + l ≤ p + q).
+fn loop_slacks(p: &crate::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> [f64; 3] {
+    let Some((a, b)) = p.dyad_lengths(l.step) else {
+        return [0.0; 3];
+    };
+    let (coupler, output) = if l.crank_first { (a, b) } else { (b, a) };
+    let ground = (rigid[l.ground_joint] - rigid[l.pivot]).norm();
+    let input = (rigid[l.crank_joint] - rigid[l.pivot]).norm();
+    let ls = [ground, input, coupler, output];
+    let s = ls.iter().copied().fold(f64::INFINITY, f64::min);
+    let big = ls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    [
+        ground.min(coupler).min(output) - input,
+        coupler - ground.max(output),
+        ls.iter().sum::<f64>() - 2.0 * (s + big),
+    ]
+}
+
+// ---- Random numbers ----
+
+/// splitmix64: small, fast, and the same on every platform.
+#[derive(Clone, Debug)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Rng(seed ^ 0x5DEE_CE66_D1A4_F87B)
+    }
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform integer in 0..n (n > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        ((self.uniform() * n as f64) as usize).min(n.saturating_sub(1))
+    }
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let u1 = self.uniform().max(f64::MIN_POSITIVE);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+    /// Standard Cauchy.
+    pub fn cauchy(&mut self) -> f64 {
+        (std::f64::consts::PI * (self.uniform() - 0.5)).tan()
+    }
+}
+
+// ---- Runs ----
+
+/// Which optimiser.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Differential evolution (JADE).
+    DifferentialEvolution,
+    /// Real-coded genetic algorithm (the thesis's method).
+    Genetic,
+}
+
+/// Run settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// The optimiser.
+    pub method: Method,
+    /// Population size.
+    pub population: usize,
+    /// Stop after this many generations.
+    pub generations: Option<usize>,
+    /// Stop after this much wall time (checked between generations).
+    pub budget: Option<Duration>,
+    /// Stop as soon as a feasible design with J at or below this is found.
+    pub target_j: Option<f64>,
+    /// Random seed.
+    pub seed: u64,
+    /// Polish the best feasible design at the end: Levenberg–Marquardt then
+    /// Nelder–Mead, each with this many evaluations (0 = no polish).
+    pub polish_evaluations: usize,
+    /// Memetic search: every this many generations, polish the population's best
+    /// feasible member with Levenberg–Marquardt and put it back (0 = never).
+    pub local_search_every: usize,
+    /// Restart the population (keeping the best) after this many generations without
+    /// improvement (0 = never).
+    pub restart_after: usize,
+    /// Known good values for some parameters (e.g. a driving four-bar already
+    /// synthesised for the hip): a quarter of the initial population takes them.
+    pub hints: Vec<(String, f64)>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            method: Method::DifferentialEvolution,
+            population: 48,
+            generations: None,
+            budget: Some(Duration::from_secs(30)),
+            target_j: None,
+            seed: 1,
+            polish_evaluations: 3000,
+            local_search_every: 100,
+            restart_after: 300,
+            hints: Vec::new(),
+        }
+    }
+}
+
+/// A candidate: full parameter vector and fitness.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Candidate {
+    /// One value per linkage parameter.
+    pub values: Vec<f64>,
+    /// Its fitness.
+    pub fitness: Fitness,
+}
+
+/// Progress of a run, reported once per generation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Progress {
+    /// Generations done.
+    pub generation: usize,
+    /// Candidate evaluations so far (cheap and full).
+    pub evaluations: u64,
+    /// Best fitness so far.
+    pub best: Fitness,
+    /// Max |error| per output of the best (rad), when it closes at every reference point.
+    pub best_max_errors: Vec<(String, f64)>,
+    /// Fraction of the population that is feasible.
+    pub feasible_fraction: f64,
+    /// Evaluations per second since the start.
+    pub evaluations_per_second: f64,
+    /// Seconds since the start.
+    pub elapsed_s: f64,
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    /// The generation limit.
+    Generations,
+    /// The time budget.
+    Budget,
+    /// The target J was reached.
+    Target,
+    /// Cancelled.
+    Cancelled,
+}
+
+/// The result of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// The best candidate (feasible if `feasible`).
+    pub best: Candidate,
+    /// Whether it meets every constraint.
+    pub feasible: bool,
+    /// Best J of a feasible candidate after each generation (None before the first).
+    pub history: Vec<Option<f64>>,
+    /// Generations run.
+    pub generations: usize,
+    /// Evaluations made.
+    pub evaluations: u64,
+    /// Seconds.
+    pub elapsed_s: f64,
+    /// Why it stopped.
+    pub stopped: StopReason,
+    /// Population restarts after stagnation.
+    pub restarts: usize,
+    /// For an infeasible result: what is still violated, for people.
+    pub diagnosis: Option<String>,
+}
+
+/// Shared state between a running job and whoever watches it.
+#[derive(Debug, Default)]
+struct Shared {
+    progress: Option<Progress>,
+    best: Option<Candidate>,
+    history: Vec<Option<f64>>,
+}
+
+/// Handle to a run on a background thread: progress, best-so-far and cancel.
+#[derive(Debug)]
+pub struct Job {
+    cancel: Arc<AtomicBool>,
+    shared: Arc<Mutex<Shared>>,
+    handle: Option<std::thread::JoinHandle<Outcome>>,
+}
+
+impl Job {
+    /// Starts `settings` on `problem` on a new thread (the population is evaluated on
+    /// rayon's pool).
+    pub fn spawn(problem: Problem, settings: Settings) -> Job {
+        let cancel = Arc::new(AtomicBool::new(false));
+        let shared = Arc::new(Mutex::new(Shared::default()));
+        let (c, sh) = (cancel.clone(), shared.clone());
+        let handle = std::thread::spawn(move || {
+            run(&problem, &settings, &c, |p, best| {
+                if let Ok(mut g) = sh.lock() {
+                    g.history.push(p.best.feasible().then_some(p.best.j));
+                    g.progress = Some(p.clone());
+                    g.best = Some(best.clone());
+                }
+            })
+        });
+        Job {
+            cancel,
+            shared,
+            handle: Some(handle),
+        }
+    }
+
+    /// Asks the run to stop; it returns its best so far at the next generation.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Latest progress.
+    pub fn progress(&self) -> Option<Progress> {
+        self.shared.lock().ok().and_then(|g| g.progress.clone())
+    }
+
+    /// Best candidate so far.
+    pub fn best(&self) -> Option<Candidate> {
+        self.shared.lock().ok().and_then(|g| g.best.clone())
+    }
+
+    /// Best feasible J after each generation so far.
+    pub fn history(&self) -> Vec<Option<f64>> {
+        self.shared.lock().map(|g| g.history.clone()).unwrap_or_default()
+    }
+
+    /// True once the run has ended.
+    pub fn is_finished(&self) -> bool {
+        self.handle.as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Waits for the end. `None` only if the worker thread panicked (a bug).
+    pub fn join(mut self) -> Option<Outcome> {
+        self.handle.take().and_then(|h| h.join().ok())
+    }
+}
+
+impl Drop for Job {
+    fn drop(&mut self) {
+        // A dropped job (window closed) stops promptly instead of running on.
+        self.cancel();
+    }
+}
+
+/// One member of a population.
+#[derive(Clone, Debug)]
+struct Member {
+    x: Vec<f64>,
+    f: Fitness,
+}
+
+/// Runs `settings` on `problem` on this thread (evaluating in parallel), calling
+/// `on_generation` after each generation with the progress and best candidate.
+pub fn run(
+    problem: &Problem,
+    settings: &Settings,
+    cancel: &AtomicBool,
+    mut on_generation: impl FnMut(&Progress, &Candidate),
+) -> Outcome {
+    let start = Instant::now();
+    let mut rng = Rng::new(settings.seed);
+    let np = settings.population.max(8);
+    let mut evaluations: u64 = 0;
+    let mut history = Vec::new();
+
+    let hints: Vec<(usize, f64)> = settings
+        .hints
+        .iter()
+        .filter_map(|(n, v)| {
+            let id = problem.linkage.param_id(n)?;
+            let k = problem.free.iter().position(|&f| f == id)?;
+            Some((k, v.clamp(problem.lower[k], problem.upper[k])))
+        })
+        .collect();
+    let mut xs = initial_population(problem, np, &mut rng);
+    for x in xs.iter_mut().step_by(4) {
+        for &(k, v) in &hints {
+            x[k] = v;
+        }
+    }
+    let fit = evaluate_all(problem, &xs, None);
+    evaluations += xs.len() as u64;
+    let mut pop: Vec<Member> = xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
+
+    let mut generation = 0;
+    let stopped;
+    let mut jade = Jade::new();
+    let mut last_gain: (Option<Fitness>, usize) = (None, 0);
+    let mut restarts = 0usize;
+    loop {
+        let best = best_member(&pop);
+        history.push(best.f.feasible().then_some(best.f.j));
+        let progress = progress_of(problem, &pop, generation, evaluations, start);
+        on_generation(
+            &progress,
+            &Candidate {
+                values: problem.values(&best.x),
+                fitness: best.f,
+            },
+        );
+        if cancel.load(Ordering::Relaxed) {
+            stopped = StopReason::Cancelled;
+            break;
+        }
+        if settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t) {
+            stopped = StopReason::Target;
+            break;
+        }
+        if settings.generations.is_some_and(|g| generation >= g) {
+            stopped = StopReason::Generations;
+            break;
+        }
+        if settings.budget.is_some_and(|b| start.elapsed() >= b) {
+            stopped = StopReason::Budget;
+            break;
+        }
+        evaluations += match settings.method {
+            Method::DifferentialEvolution => jade.generation(problem, &mut pop, &mut rng),
+            Method::Genetic => ga_generation(problem, &mut pop, &mut rng),
+        };
+        generation += 1;
+        let bi = best_index(&pop);
+        let due = settings.local_search_every > 0 && generation % settings.local_search_every == 0;
+        if due && pop[bi].f.feasible() && !cancel.load(Ordering::Relaxed) {
+            let (x, f, n) = levenberg_marquardt(problem, &pop[bi].x, pop[bi].f, 400, cancel);
+            evaluations += n;
+            if f.better_than(&pop[bi].f) {
+                pop[bi] = Member { x, f };
+            }
+        }
+        // Stagnation: keep the best, re-seed everything else.
+        let bf = pop[best_index(&pop)].f;
+        if last_gain
+            .0
+            .is_none_or(|f: Fitness| bf.j < f.j * (1.0 - 1e-6) || (!f.feasible() && bf.better_than(&f)))
+        {
+            last_gain = (Some(bf), generation);
+        }
+        if settings.restart_after > 0
+            && generation - last_gain.1 >= settings.restart_after
+            && !cancel.load(Ordering::Relaxed)
+        {
+            let keep = pop[best_index(&pop)].clone();
+            let fresh = initial_population(problem, np, &mut rng);
+            let fit = evaluate_all(problem, &fresh, None);
+            evaluations += fresh.len() as u64;
+            pop = fresh.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
+            pop[0] = keep;
+            jade = Jade::new();
+            last_gain = (None, generation);
+            restarts += 1;
+        }
+    }
+    let mut best = best_member(&pop).clone();
+    if best.f.feasible() && settings.polish_evaluations > 0 && stopped != StopReason::Cancelled {
+        let (x, f, n) = levenberg_marquardt(problem, &best.x, best.f, settings.polish_evaluations, cancel);
+        evaluations += n;
+        if f.better_than(&best.f) {
+            best = Member { x, f };
+        }
+        let (x, f, n) = nelder_mead(problem, &best.x, best.f, settings.polish_evaluations, cancel);
+        evaluations += n;
+        if f.better_than(&best.f) {
+            best = Member { x, f };
+        }
+        history.push(Some(best.f.j));
+    }
+    let values = problem.values(&best.x);
+    let diagnosis = (!best.f.feasible()).then(|| diagnose(problem, &values));
+    Outcome {
+        best: Candidate {
+            values,
+            fitness: best.f,
+        },
+        feasible: best.f.feasible(),
+        history,
+        generations: generation,
+        evaluations,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        stopped,
+        restarts,
+        diagnosis,
+    }
+}
+
+/// Initial population: half from random poses that assemble at phase 0 (built from
+/// the topology, no thesis values), half uniform in the bounds.
+fn initial_population(problem: &Problem, np: usize, rng: &mut Rng) -> Vec<Vec<f64>> {
+    let d = problem.dimension();
+    let mut xs: Vec<Vec<f64>> = Vec::with_capacity(np);
+    let seeds: Vec<u64> = (0..np / 2).map(|_| rng.next_u64()).collect();
+    let posed: Vec<Option<Vec<f64>>> = seeds
+        .par_iter()
+        .map(|&s| find_assembling_values(&problem.linkage, s, 400, 90, 0.0).map(|v| problem.genes(&v)))
+        .collect();
+    xs.extend(posed.into_iter().flatten());
+    while xs.len() < np {
+        xs.push(
+            (0..d)
+                .map(|k| problem.lower[k] + rng.uniform() * (problem.upper[k] - problem.lower[k]))
+                .collect(),
+        );
+    }
+    xs
+}
+
+/// Names the worst violated constraint of an infeasible candidate.
+fn diagnose(problem: &Problem, values: &[f64]) -> String {
+    let v = problem.violations(values);
+    let mut items: Vec<(f64, String)> = Vec::new();
+    for (n, x) in &v.grashof_mm {
+        if *x > 0.0 {
+            items.push((
+                *x,
+                format!(
+                    "four-bar {n} is {x:.2} mm from a crank-rocker with the crank shortest and the coupler longest"
+                ),
+            ));
+        }
+    }
+    for (n, x) in &v.margin_mm {
+        if *x > 0.0 {
+            let xi = problem.settings.xi_mm;
+            items.push((
+                *x,
+                format!(
+                    "dyad {n} comes within {:.2} mm of a singularity (ξ = {xi} mm) or cannot close",
+                    xi - x
+                ),
+            ));
+        }
+    }
+    for (n, x) in &v.limits_rad {
+        if *x > 0.0 {
+            items.push((RAD_TO_MM * x, format!("output {n} leaves its limits by {x:.3} rad")));
+        }
+    }
+    if v.extent_mm > 0.0 {
+        items.push((v.extent_mm, format!("the linkage is {:.1} mm too large", v.extent_mm)));
+    }
+    items.sort_by(|a, b| b.0.total_cmp(&a.0));
+    if items.is_empty() {
+        "no feasible design found".into()
+    } else {
+        format!(
+            "no feasible design found; the best candidate still violates: {}",
+            items.into_iter().map(|i| i.1).collect::<Vec<_>>().join("; ")
+        )
+    }
+}
+
+fn best_index(pop: &[Member]) -> usize {
+    let mut b = 0;
+    for (i, m) in pop.iter().enumerate().skip(1) {
+        if m.f.better_than(&pop[b].f) {
+            b = i;
+        }
+    }
+    b
+}
+
+fn best_member(pop: &[Member]) -> &Member {
+    let mut b = &pop[0];
+    for m in &pop[1..] {
+        if m.f.better_than(&b.f) {
+            b = m;
+        }
+    }
+    b
+}
+
+fn progress_of(problem: &Problem, pop: &[Member], generation: usize, evaluations: u64, start: Instant) -> Progress {
+    let best = best_member(pop);
+    let values = problem.values(&best.x);
+    let errors = problem
+        .linkage
+        .prepare(&values)
+        .ok()
+        .and_then(|p| problem.evaluator.sample_outputs(&p).ok())
+        .map(|rows| {
+            let g = problem.evaluator.gait();
+            problem
+                .linkage
+                .outputs
+                .iter()
+                .enumerate()
+                .map(|(k, o)| {
+                    let gj = g.joint_index(&o.name).unwrap_or(0);
+                    let e = rows
+                        .iter()
+                        .zip(&g.joints[gj].values_rad)
+                        .map(|(r, &h)| crate::geom::wrap_pi(h - r[k]).abs())
+                        .fold(0.0, f64::max);
+                    (o.name.clone(), e)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let elapsed = start.elapsed().as_secs_f64();
+    Progress {
+        generation,
+        evaluations,
+        best: best.f,
+        best_max_errors: errors,
+        feasible_fraction: pop.iter().filter(|m| m.f.feasible()).count() as f64 / pop.len() as f64,
+        evaluations_per_second: if elapsed > 0.0 {
+            evaluations as f64 / elapsed
+        } else {
+            0.0
+        },
+        elapsed_s: elapsed,
+    }
+}
+
+/// Evaluates every candidate in parallel; `thresholds[i]` allows skipping the expensive
+/// check for candidate i.
+fn evaluate_all(problem: &Problem, xs: &[Vec<f64>], thresholds: Option<&[Fitness]>) -> Vec<(Fitness, bool)> {
+    xs.par_iter()
+        .enumerate()
+        .map_init(
+            || problem.scratch(),
+            |s, (i, x)| problem.evaluate(x, thresholds.map(|t| &t[i]), s),
+        )
+        .collect()
+}
+
+/// JADE state: adaptive means of F and CR, and the archive of replaced parents.
+struct Jade {
+    mu_f: f64,
+    mu_cr: f64,
+    archive: Vec<Vec<f64>>,
+}
+
+impl Jade {
+    fn new() -> Self {
+        Self {
+            mu_f: 0.5,
+            mu_cr: 0.5,
+            archive: Vec::new(),
+        }
+    }
+
+    /// One generation of current-to-pbest/1/bin; returns evaluations made.
+    fn generation(&mut self, problem: &Problem, pop: &mut [Member], rng: &mut Rng) -> u64 {
+        let np = pop.len();
+        let d = problem.dimension();
+        // Rank for p-best: the top 10 % (at least two).
+        let mut order: Vec<usize> = (0..np).collect();
+        order.sort_by(|&a, &b| {
+            if pop[a].f.better_than(&pop[b].f) {
+                std::cmp::Ordering::Less
+            } else if pop[b].f.better_than(&pop[a].f) {
+                std::cmp::Ordering::Greater
+            } else {
+                a.cmp(&b)
+            }
+        });
+        let top = (np / 10).max(2);
+        let mut trials = Vec::with_capacity(np);
+        let mut params = Vec::with_capacity(np);
+        for i in 0..np {
+            let cr = (self.mu_cr + 0.1 * rng.normal()).clamp(0.0, 1.0);
+            let mut f = self.mu_f + 0.1 * rng.cauchy();
+            while f <= 0.0 {
+                f = self.mu_f + 0.1 * rng.cauchy();
+            }
+            let f = f.min(1.0);
+            let pb = order[rng.below(top)];
+            let r1 = loop {
+                let r = rng.below(np);
+                if r != i {
+                    break r;
+                }
+            };
+            let pool = np + self.archive.len();
+            let r2 = loop {
+                let r = rng.below(pool);
+                if r != i && r != r1 {
+                    break r;
+                }
+            };
+            let x2 = if r2 < np { &pop[r2].x } else { &self.archive[r2 - np] };
+            let xi = &pop[i].x;
+            let jrand = rng.below(d);
+            let mut u = xi.clone();
+            for k in 0..d {
+                if k == jrand || rng.uniform() < cr {
+                    u[k] = xi[k] + f * (pop[pb].x[k] - xi[k]) + f * (pop[r1].x[k] - x2[k]);
+                }
+            }
+            problem.repair(&mut u, xi);
+            trials.push(u);
+            params.push((f, cr));
+        }
+        let thresholds: Vec<Fitness> = pop.iter().map(|m| m.f).collect();
+        let fits = evaluate_all(problem, &trials, Some(&thresholds));
+        let (mut sf, mut scr) = (Vec::new(), Vec::new());
+        for (i, ((u, (fit, _full)), (f, cr))) in trials.into_iter().zip(fits).zip(params).enumerate() {
+            if fit.not_worse_than(&pop[i].f) {
+                if fit.better_than(&pop[i].f) {
+                    sf.push(f);
+                    scr.push(cr);
+                    self.archive.push(std::mem::take(&mut pop[i].x));
+                }
+                pop[i] = Member { x: u, f: fit };
+            }
+        }
+        while self.archive.len() > np {
+            let k = rng.below(self.archive.len());
+            self.archive.swap_remove(k);
+        }
+        if !sf.is_empty() {
+            let c = 0.1;
+            self.mu_cr = (1.0 - c) * self.mu_cr + c * scr.iter().sum::<f64>() / scr.len() as f64;
+            let lehmer = sf.iter().map(|f| f * f).sum::<f64>() / sf.iter().sum::<f64>();
+            self.mu_f = (1.0 - c) * self.mu_f + c * lehmer;
+        }
+        np as u64
+    }
+}
+
+/// One generation of the real-coded GA: binary tournaments (Deb's rules), SBX
+/// crossover, polynomial mutation, then the best of parents and children survive.
+fn ga_generation(problem: &Problem, pop: &mut Vec<Member>, rng: &mut Rng) -> u64 {
+    let np = pop.len();
+    let d = problem.dimension();
+    let (eta_c, eta_m, p_c) = (15.0, 20.0, 0.9);
+    let p_m = 1.0 / d as f64;
+    let pick = |rng: &mut Rng, pop: &[Member]| {
+        let (a, b) = (rng.below(pop.len()), rng.below(pop.len()));
+        if pop[a].f.better_than(&pop[b].f) { a } else { b }
+    };
+    let mut children: Vec<Vec<f64>> = Vec::with_capacity(np);
+    while children.len() < np {
+        let (pa, pb) = (pick(rng, pop), pick(rng, pop));
+        let (mut c1, mut c2) = (pop[pa].x.clone(), pop[pb].x.clone());
+        if rng.uniform() < p_c {
+            for k in 0..d {
+                if rng.uniform() < 0.5 {
+                    continue;
+                }
+                let u = rng.uniform();
+                let beta = if u <= 0.5 {
+                    (2.0 * u).powf(1.0 / (eta_c + 1.0))
+                } else {
+                    (1.0 / (2.0 * (1.0 - u))).powf(1.0 / (eta_c + 1.0))
+                };
+                let (x1, x2) = (c1[k], c2[k]);
+                c1[k] = 0.5 * ((1.0 + beta) * x1 + (1.0 - beta) * x2);
+                c2[k] = 0.5 * ((1.0 - beta) * x1 + (1.0 + beta) * x2);
+            }
+        }
+        for c in [&mut c1, &mut c2] {
+            for k in 0..d {
+                if rng.uniform() < p_m {
+                    let u = rng.uniform();
+                    let delta = if u < 0.5 {
+                        (2.0 * u).powf(1.0 / (eta_m + 1.0)) - 1.0
+                    } else {
+                        1.0 - (2.0 * (1.0 - u)).powf(1.0 / (eta_m + 1.0))
+                    };
+                    c[k] += delta * (problem.upper[k] - problem.lower[k]);
+                }
+            }
+        }
+        problem.repair(&mut c1, &pop[pa].x);
+        problem.repair(&mut c2, &pop[pb].x);
+        children.push(c1);
+        if children.len() < np {
+            children.push(c2);
+        }
+    }
+    // A child must beat the population's worst member to survive.
+    let worst = pop
+        .iter()
+        .map(|m| m.f)
+        .fold(None::<Fitness>, |w, f| match w {
+            Some(w) if w.better_than(&f) => Some(f),
+            Some(w) => Some(w),
+            None => Some(f),
+        })
+        .unwrap_or(Fitness::WORST);
+    let thresholds = vec![worst; children.len()];
+    let fits = evaluate_all(problem, &children, Some(&thresholds));
+    let mut all: Vec<Member> = std::mem::take(pop);
+    for (x, (f, full)) in children.into_iter().zip(fits) {
+        if full {
+            all.push(Member { x, f });
+        }
+    }
+    // Stable sort by Deb's rules keeps the result independent of thread timing.
+    all.sort_by(|a, b| {
+        if a.f.better_than(&b.f) {
+            std::cmp::Ordering::Less
+        } else if b.f.better_than(&a.f) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
+        }
+    });
+    all.truncate(np);
+    *pop = all;
+    np as u64
+}
+
+/// Nelder–Mead on J over feasible designs (infeasible points count as worse than any
+/// feasible one), in coordinates scaled by the bounds. Returns the best point, its
+/// fitness and the evaluations made.
+fn nelder_mead(
+    problem: &Problem,
+    x0: &[f64],
+    f0: Fitness,
+    budget: usize,
+    cancel: &AtomicBool,
+) -> (Vec<f64>, Fitness, u64) {
+    let d = x0.len();
+    let scale: Vec<f64> = (0..d).map(|k| problem.upper[k] - problem.lower[k]).collect();
+    let mut s = problem.scratch();
+    let evals = std::cell::Cell::new(0u64);
+    let eval = |x: &mut Vec<f64>, from: &[f64], s: &mut EvalScratch| {
+        problem.repair(x, from);
+        evals.set(evals.get() + 1);
+        problem.evaluate(x, None, s).0
+    };
+    let mut simplex: Vec<(Vec<f64>, Fitness)> = vec![(x0.to_vec(), f0)];
+    for k in 0..d {
+        let mut x = x0.to_vec();
+        x[k] += 0.02 * scale[k];
+        let f = eval(&mut x, x0, &mut s);
+        simplex.push((x, f));
+    }
+    let key = |f: &Fitness| if f.feasible() { f.j } else { f64::INFINITY };
+    while (evals.get() as usize) < budget && !cancel.load(Ordering::Relaxed) {
+        simplex.sort_by(|a, b| key(&a.1).total_cmp(&key(&b.1)));
+        let (fb, fw) = (key(&simplex[0].1), key(&simplex[d].1));
+        if fw.is_finite() && fw - fb <= 1e-12 * (1.0 + fb.abs()) {
+            break;
+        }
+        let centroid: Vec<f64> = (0..d)
+            .map(|k| simplex[..d].iter().map(|p| p.0[k]).sum::<f64>() / d as f64)
+            .collect();
+        let worst = simplex[d].0.clone();
+        let at = |t: f64| -> Vec<f64> { (0..d).map(|k| centroid[k] + t * (worst[k] - centroid[k])).collect() };
+        let mut xr = at(-1.0);
+        let fr = eval(&mut xr, &centroid, &mut s);
+        if key(&fr) < key(&simplex[0].1) {
+            let mut xe = at(-2.0);
+            let fe = eval(&mut xe, &centroid, &mut s);
+            simplex[d] = if key(&fe) < key(&fr) { (xe, fe) } else { (xr, fr) };
+        } else if key(&fr) < key(&simplex[d - 1].1) {
+            simplex[d] = (xr, fr);
+        } else {
+            let mut xc = at(0.5);
+            let fc = eval(&mut xc, &centroid, &mut s);
+            if key(&fc) < key(&simplex[d].1) {
+                simplex[d] = (xc, fc);
+            } else {
+                let best = simplex[0].0.clone();
+                for p in simplex.iter_mut().skip(1) {
+                    let mut x: Vec<f64> = (0..d).map(|k| best[k] + 0.5 * (p.0[k] - best[k])).collect();
+                    let f = eval(&mut x, &best, &mut s);
+                    *p = (x, f);
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| key(&a.1).total_cmp(&key(&b.1)));
+    let (x, f) = simplex.swap_remove(0);
+    (x, f, evals.get())
+}
+
+/// Levenberg–Marquardt on the weighted residuals (J = Σ r²) from a feasible point,
+/// in coordinates scaled by the bounds, with a forward-difference Jacobian. Constraints
+/// enter as log-barrier residuals √μ·ln(s₀/s) on every slack s below s₀, so iterates
+/// stay feasible yet slide along active constraints (singularity margins, limits);
+/// a step is taken only if the result is feasible and the barrier objective falls.
+/// Fast in the long curved valleys where evolutionary searches crawl.
+fn levenberg_marquardt(
+    problem: &Problem,
+    x0: &[f64],
+    f0: Fitness,
+    budget: usize,
+    cancel: &AtomicBool,
+) -> (Vec<f64>, Fitness, u64) {
+    use nalgebra::{DMatrix, DVector};
+    let d = x0.len();
+    let scale: Vec<f64> = (0..d).map(|k| problem.upper[k] - problem.lower[k]).collect();
+    let mut s = problem.scratch();
+    let evals = std::cell::Cell::new(0u64);
+    let mu = 1e-7_f64;
+    let sq_mu = mu.sqrt();
+    // Residuals with barriers; `None` when infeasible or not closing.
+    let residuals = |x: &[f64], s: &mut EvalScratch, out: &mut Vec<f64>| -> Option<f64> {
+        evals.set(evals.get() + 1);
+        for (&i, &xi) in problem.free.iter().zip(x) {
+            s.values[i] = xi;
+        }
+        let p = problem.linkage.prepare(&s.values).ok()?;
+        problem.evaluator.residuals(&p, &mut s.scratch, out).ok()?;
+        let j: f64 = out.iter().map(|r| r * r).sum();
+        p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+        problem.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+        let mut push = |slack: f64, s0: f64| -> bool {
+            if slack <= 0.0 {
+                return false;
+            }
+            out.push(if slack < s0 { sq_mu * (s0 / slack).ln() } else { 0.0 });
+            true
+        };
+        for l in &problem.loops {
+            for sl in loop_slacks(&p, l, &s.rigid) {
+                if !push(sl, 1.0) {
+                    return None;
+                }
+            }
+        }
+        let f = &s.feasibility;
+        for &m in &f.dyad_margins_mm {
+            if !push(m - problem.settings.xi_mm, 1.0) {
+                return None;
+            }
+        }
+        for &sl in &f.limit_slack_rad {
+            if !push(sl, 0.01) {
+                return None;
+            }
+        }
+        if let Some(e) = problem.settings.max_extent_mm {
+            if !push(e - f.extent_mm, 1.0) {
+                return None;
+            }
+        }
+        Some(j)
+    };
+    let (mut r, mut r2) = (Vec::new(), Vec::new());
+    let mut x = x0.to_vec();
+    let mut best = (x.clone(), f0);
+    if residuals(&x, &mut s, &mut r).is_none() {
+        return (best.0, best.1, evals.get());
+    }
+    let mut cost: f64 = r.iter().map(|v| v * v).sum();
+    let mut lambda = 1e-3;
+    let h = 1e-7;
+    'outer: while (evals.get() as usize) < budget && !cancel.load(Ordering::Relaxed) {
+        let m = r.len();
+        let mut jac = DMatrix::<f64>::zeros(m, d);
+        for k in 0..d {
+            let mut xp = x.clone();
+            xp[k] += h * scale[k];
+            if residuals(&xp, &mut s, &mut r2).is_none() || r2.len() != m {
+                // Right at a constraint: difference backwards instead.
+                xp[k] = x[k] - h * scale[k];
+                if residuals(&xp, &mut s, &mut r2).is_none() || r2.len() != m {
+                    break 'outer;
+                }
+                for i in 0..m {
+                    jac[(i, k)] = (r[i] - r2[i]) / h;
+                }
+            } else {
+                for i in 0..m {
+                    jac[(i, k)] = (r2[i] - r[i]) / h;
+                }
+            }
+        }
+        let rv = DVector::from_column_slice(&r);
+        let jtj = jac.transpose() * &jac;
+        let g = jac.transpose() * rv;
+        loop {
+            if lambda > 1e12 || (evals.get() as usize) >= budget {
+                break 'outer;
+            }
+            let mut a = jtj.clone();
+            for k in 0..d {
+                a[(k, k)] += lambda * (jtj[(k, k)] + 1e-12);
+            }
+            let Some(chol) = a.cholesky() else {
+                lambda *= 4.0;
+                continue;
+            };
+            let step = chol.solve(&(-&g));
+            let mut xn: Vec<f64> = (0..d).map(|k| x[k] + step[k] * scale[k]).collect();
+            problem.repair(&mut xn, &x);
+            match residuals(&xn, &mut s, &mut r2) {
+                Some(jn) if r2.len() == m && r2.iter().map(|v| v * v).sum::<f64>() < cost => {
+                    let new_cost: f64 = r2.iter().map(|v| v * v).sum();
+                    let rel = (cost - new_cost) / cost.max(1e-300);
+                    x = xn;
+                    std::mem::swap(&mut r, &mut r2);
+                    cost = new_cost;
+                    lambda = (lambda / 3.0).max(1e-9);
+                    if jn < best.1.j {
+                        let (fx, _) = problem.evaluate(&x, None, &mut s);
+                        if fx.feasible() && fx.j < best.1.j {
+                            best = (x.clone(), fx);
+                        }
+                    }
+                    if rel < 1e-12 {
+                        break 'outer;
+                    }
+                    break;
+                }
+                _ => lambda *= 4.0,
+            }
+        }
+    }
+    (best.0, best.1, evals.get())
+}

@@ -1,0 +1,276 @@
+//! Dimensional synthesis: reaching the thesis's J from random starts with every
+//! constraint met (checked independently), determinism across thread counts, cancel,
+//! and infeasible setups.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use exolink::evaluate::{Evaluator, evaluate};
+use exolink::synthesis::{Job, Method, Problem, ProblemSettings, Settings, StopReason, SynthError, run};
+use exolink::type_synthesis::parse_design;
+use exolink::{Design, Gait};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+/// D112's topology with no thesis values: free parameters at the middle of their
+/// bounds (the search starts from random designs anyway).
+fn d112_blank() -> Design {
+    let (_, lk) = parse_design("D112").unwrap();
+    let values = lk
+        .params
+        .iter()
+        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
+        .collect();
+    Design {
+        name: "D112".into(),
+        type_name: "D".into(),
+        description: String::new(),
+        linkage: lk,
+        values,
+    }
+}
+
+/// Checks a result against the constraints with the independent evaluation code path
+/// (scalar sweep, Grashof classification, output ranges).
+fn assert_feasible(design: &Design, xi: f64) -> f64 {
+    let gait = Gait::thesis();
+    let ev = Evaluator::new(&gait, &design.linkage).unwrap();
+    let e = evaluate(&ev, &design.prepare(), 1440);
+    assert!(e.sweep.assembles(), "{:?}", e.sweep.first_failure);
+    assert!(
+        e.sweep.min_margin_mm() >= xi - 1e-6,
+        "margin {}",
+        e.sweep.min_margin_mm()
+    );
+    assert!(
+        !e.four_bars.is_empty() && e.four_bars.iter().all(|f| f.crank_shortest_coupler_longest),
+        "{:?}",
+        e.four_bars
+    );
+    assert!(e.outputs.iter().all(|o| o.within_limits), "{:?}", e.outputs);
+    for (p, v) in design.linkage.params.iter().zip(&design.values) {
+        assert!(
+            *v >= p.lower - 1e-9 && *v <= p.upper + 1e-9,
+            "{} = {v} outside [{}, {}]",
+            p.name,
+            p.lower,
+            p.upper
+        );
+    }
+    e.objective_j.unwrap()
+}
+
+fn short(method: Method, seed: u64) -> Settings {
+    Settings {
+        method,
+        population: 48,
+        generations: Some(6000),
+        budget: None,
+        target_j: Some(0.0542),
+        seed,
+        polish_evaluations: 0,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn de_reaches_the_thesis_j_from_random_starts() {
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let out = run(
+        &problem,
+        &short(Method::DifferentialEvolution, 1),
+        &AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert_eq!(out.stopped, StopReason::Target, "{out:?}");
+    assert!(out.feasible && out.best.fitness.j <= 0.0542);
+    let j = assert_feasible(&problem.design(&out.best.values, "r"), 5.0);
+    assert!((j - out.best.fitness.j).abs() < 1e-9, "{j} vs {}", out.best.fitness.j);
+}
+
+#[test]
+fn ga_reaches_the_thesis_j_from_random_starts() {
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let out = run(&problem, &short(Method::Genetic, 2), &AtomicBool::new(false), |_, _| {});
+    assert_eq!(out.stopped, StopReason::Target, "{:?}", out.diagnosis);
+    assert!(out.feasible && out.best.fitness.j <= 0.0542);
+    assert_feasible(&problem.design(&out.best.values, "r"), 5.0);
+}
+
+#[test]
+fn the_same_seed_gives_the_same_result_on_one_or_two_threads() {
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    for method in [Method::DifferentialEvolution, Method::Genetic] {
+        let settings = Settings {
+            method,
+            generations: Some(250),
+            budget: None,
+            target_j: None,
+            polish_evaluations: 300,
+            seed: 7,
+            ..Settings::default()
+        };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| run(&problem, &settings, &AtomicBool::new(false), |_, _| {}))
+        };
+        let (a, b) = (on(1), on(2));
+        assert_eq!(a.best.values, b.best.values, "{method:?}");
+        assert_eq!(a.history, b.history);
+        assert_eq!(a.evaluations, b.evaluations);
+    }
+}
+
+#[test]
+fn cancel_returns_promptly_with_the_best_so_far() {
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let job = Job::spawn(
+        problem,
+        Settings {
+            budget: Some(Duration::from_secs(120)),
+            ..Settings::default()
+        },
+    );
+    std::thread::sleep(Duration::from_millis(600));
+    assert!(!job.is_finished());
+    let seen = job.best().expect("best-so-far is readable while running");
+    assert_eq!(seen.values.len(), 18);
+    assert!(job.progress().unwrap().generation > 0);
+    let t = Instant::now();
+    job.cancel();
+    while !job.is_finished() {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let waited = t.elapsed();
+    let out = job.join().unwrap();
+    assert!(waited < Duration::from_millis(100), "cancel took {waited:?}");
+    assert_eq!(out.stopped, StopReason::Cancelled);
+    assert_eq!(out.best.values.len(), 18);
+}
+
+#[test]
+fn an_infeasible_setup_ends_with_a_clear_message() {
+    let gait = Gait::thesis();
+    // With every link at most 60 mm the knee dyad can never reach the knee, 370 mm down
+    // the thigh.
+    let settings = ProblemSettings {
+        max_link_mm: Some(60.0),
+        ..ProblemSettings::default()
+    };
+    let problem = Problem::new(&d112_blank(), &gait, settings).unwrap();
+    let t = Instant::now();
+    let out = run(
+        &problem,
+        &Settings {
+            generations: Some(60),
+            budget: Some(Duration::from_secs(20)),
+            ..Settings::default()
+        },
+        &AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert!(t.elapsed() < Duration::from_secs(20));
+    assert!(!out.feasible);
+    let msg = out.diagnosis.unwrap();
+    assert!(msg.contains("no feasible design") && msg.contains("I–J–K"), "{msg}");
+
+    // Settings that name what does not exist, or make no sense, fail at once.
+    let bad = |s: ProblemSettings| Problem::new(&d112_blank(), &gait, s).unwrap_err();
+    let e = bad(ProblemSettings {
+        bounds: vec![("l99".into(), 10.0, 20.0)],
+        ..ProblemSettings::default()
+    });
+    assert_eq!(e, SynthError::UnknownParameter("l99".into()));
+    let e = bad(ProblemSettings {
+        bounds: vec![("l3".into(), 50.0, 20.0)],
+        ..ProblemSettings::default()
+    });
+    assert!(e.to_string().contains("l3"));
+    let e = bad(ProblemSettings {
+        xi_mm: f64::NAN,
+        ..ProblemSettings::default()
+    });
+    assert!(matches!(e, SynthError::Settings(_)));
+}
+
+#[test]
+fn another_thigh_and_another_gait_are_used() {
+    // A user with a 400 mm thigh and a gait with 10 % more knee flexion.
+    let mut gait = Gait::thesis();
+    for v in &mut gait.joints[1].values_rad {
+        *v *= 1.1;
+    }
+    let settings = ProblemSettings {
+        fixed: vec![("l12".into(), 400.0)],
+        ..ProblemSettings::default()
+    };
+    let problem = Problem::new(&d112_blank(), &gait, settings).unwrap();
+    let out = run(
+        &problem,
+        &Settings {
+            generations: Some(400),
+            budget: None,
+            seed: 3,
+            ..Settings::default()
+        },
+        &AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert!(out.feasible, "{:?}", out.diagnosis);
+    let d = problem.design(&out.best.values, "r");
+    assert_eq!(d.value("l12"), Some(400.0));
+    let ev = Evaluator::new(&gait, &d.linkage).unwrap();
+    let e = evaluate(&ev, &d.prepare(), 720);
+    assert!((e.objective_j.unwrap() - out.best.fitness.j).abs() < 1e-9);
+}
+
+#[test]
+fn the_design_procedure_ranks_candidates_and_can_stop_at_the_first_acceptable() {
+    use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
+    let gait = Gait::thesis();
+    let settings = ProcedureSettings {
+        hip_budget: Duration::from_millis(800),
+        candidate_budget: Duration::from_millis(700),
+        candidates: Candidates::Thesis,
+        stop_at_first_acceptable: true,
+        max_error_rad: vec![("hip".into(), 0.12), ("knee".into(), 0.2)],
+        ..ProcedureSettings::default()
+    };
+    let seen = std::sync::Mutex::new(Vec::new());
+    let r = run_procedure(&gait, &settings, &AtomicBool::new(false), |row| {
+        seen.lock().unwrap().push(row.design.clone())
+    })
+    .unwrap();
+    // Step one: a hip-only four-bar that follows the hip.
+    assert_eq!(r.hip.design, "K1");
+    assert!(
+        r.hip.feasible && r.hip.errors.len() == 1 && r.hip.errors[0].max_rad < 0.12,
+        "{:?}",
+        r.hip
+    );
+    // Candidates ran in thesis order until one was acceptable; the rest were skipped.
+    assert!(
+        r.table.iter().any(|row| row.acceptable),
+        "{:?}",
+        r.table.iter().map(|x| (&x.design, x.objective_j)).collect::<Vec<_>>()
+    );
+    assert_eq!(r.table.len() + r.skipped.len(), 14);
+    assert!(!r.skipped.is_empty());
+    assert!(r.table[0].acceptable);
+    for w in r.table.windows(2) {
+        if w[0].acceptable == w[1].acceptable && w[0].feasible == w[1].feasible {
+            assert!(w[0].objective_j.unwrap_or(f64::INFINITY) <= w[1].objective_j.unwrap_or(f64::INFINITY));
+        }
+    }
+    assert_eq!(seen.lock().unwrap().len(), 1 + r.table.len());
+    // Every acceptable row is a real, feasible design.
+    for row in r.table.iter().filter(|x| x.acceptable) {
+        assert_feasible(&row.result, 5.0);
+    }
+    let csv = table_csv(&r);
+    assert!(csv.starts_with("design,type,feasible"));
+    assert_eq!(csv.lines().count(), 2 + r.table.len());
+}
