@@ -158,6 +158,9 @@ struct SynthArgs {
     /// The user's thigh length (mm), for leg designs.
     #[arg(long)]
     thigh: Option<f64>,
+    /// Bounds override for one parameter, in its unit: NAME=LOW:HIGH (repeatable).
+    #[arg(long = "bound", value_name = "NAME=LOW:HIGH", value_parser = parse_bound)]
+    bounds: Vec<(String, f64, f64)>,
     /// Reference gait CSV (default: thesis Table 4.1).
     #[arg(long)]
     gait: Option<PathBuf>,
@@ -179,6 +182,15 @@ struct SynthArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
+    let err = || format!("`{s}` is not NAME=LOW:HIGH (e.g. l10=100:400)");
+    let (name, range) = s.split_once('=').ok_or_else(err)?;
+    let (lo, hi) = range.split_once(':').ok_or_else(err)?;
+    let lo: f64 = lo.trim().parse().map_err(|_| err())?;
+    let hi: f64 = hi.trim().parse().map_err(|_| err())?;
+    Ok((name.trim().to_string(), lo, hi))
 }
 
 fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
@@ -645,7 +657,7 @@ fn synth(a: &SynthArgs) -> Result<()> {
             xi_mm: a.xi,
             max_link_mm: a.max_link,
             max_extent_mm: a.max_extent,
-            bounds: Vec::new(),
+            bounds: a.bounds.clone(),
             fixed,
         },
     )?;
