@@ -6,7 +6,7 @@
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};
 
 /// A point or vector in the plane. Units are those of the caller (mm in kinematics).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Vec2 {
     /// x component (forward, walking direction).
     pub x: f64,

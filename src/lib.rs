@@ -15,6 +15,7 @@
 //! gait cycle: φ1(s) = β − 2π·s.
 
 pub mod design;
+pub mod dynamics;
 pub mod evaluate;
 pub mod gait;
 pub mod geom;

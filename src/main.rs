@@ -56,6 +56,17 @@ enum Command {
     /// The thesis's design procedure: the hip four-bar first, then every knee
     /// candidate from type synthesis, ranked like thesis Table 4.3.
     Procedure(ProcedureArgs),
+    /// Inverse dynamics over one cycle: motor torque, energy and actuator sizing.
+    Dynamics(DynamicsArgs),
+    /// Optimise clutched springs at hip and knee for minimum motor energy (thesis
+    /// cases none, hip, knee, both).
+    Springs(SpringsArgs),
+    /// The thesis's pendulum-leg study (Chapter 6) at 1/4, 1/2, 3/4 and 1 × speed.
+    Pendulum {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Benchmarks of the synthesis (evaluation rate, time to the thesis's J, best J in
     /// a budget).
     Bench(BenchArgs),
@@ -106,6 +117,56 @@ struct ProcedureArgs {
     /// Print the table as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// Options shared by the dynamics commands.
+#[derive(clap::Args, Debug)]
+struct DynamicsArgs {
+    /// Design file (default: the thesis design D112 with thesis Table 7.2 masses).
+    design: Option<PathBuf>,
+    /// Crank speed as a fraction of normal walking (normal cycle 1.074 s).
+    #[arg(long, default_value_t = 0.25)]
+    speed: f64,
+    /// Samples per cycle.
+    #[arg(long, default_value_t = 720)]
+    samples: usize,
+    /// Viscous friction at every joint (N·m·s/rad).
+    #[arg(long, default_value_t = 0.0)]
+    viscous: f64,
+    /// Coulomb friction torque at every joint (N·m).
+    #[arg(long, default_value_t = 0.0)]
+    coulomb: f64,
+    /// Body mass (kg) for the human-segment model of designs without Table 7.2 masses.
+    #[arg(long, default_value_t = 60.0)]
+    body_mass: f64,
+    /// Battery capacity (W·h) for a runtime estimate.
+    #[arg(long)]
+    battery_wh: Option<f64>,
+    /// Drivetrain efficiency (0–1] for the runtime estimate.
+    #[arg(long, default_value_t = 0.7)]
+    efficiency: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Options of `exolink springs`.
+#[derive(clap::Args, Debug)]
+struct SpringsArgs {
+    #[command(flatten)]
+    dynamics: DynamicsArgs,
+    /// Which case: none, hip, knee, both or all.
+    #[arg(long, default_value = "all", value_parser = ["none", "hip", "knee", "both", "all"])]
+    case: String,
+    /// Unclutched (always engaged) springs instead of clutched ones.
+    #[arg(long)]
+    unclutched: bool,
+    /// Release clutched springs with an exact step instead of the thesis's smooth one.
+    #[arg(long)]
+    step: bool,
+    /// Largest stiffness (N·m/rad), thesis eq. 6.13.
+    #[arg(long, default_value_t = 100.0)]
+    k_max: f64,
 }
 
 /// Options of `exolink bench`.
@@ -253,6 +314,9 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Synth(a)) => synth(&a),
         Some(Command::Procedure(a)) => procedure(&a),
         Some(Command::Bench(a)) => bench(&a),
+        Some(Command::Dynamics(a)) => dynamics(&a),
+        Some(Command::Springs(a)) => springs(&a),
+        Some(Command::Pendulum { json }) => pendulum(json),
     }
 }
 
@@ -943,6 +1007,255 @@ fn bench(a: &BenchArgs) -> Result<()> {
             out.generations,
             out.restarts,
             out.evaluations as f64 / out.elapsed_s
+        );
+    }
+    Ok(())
+}
+
+/// The design and its mass model: thesis Table 7.2 where the topology is type D's,
+/// else links as bars plus the user's thigh and shank (de Leva).
+fn dynamics_setup(
+    a: &DynamicsArgs,
+) -> Result<(
+    Design,
+    exolink::dynamics::MassModel,
+    exolink::dynamics::DynamicsSettings,
+)> {
+    use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction, MassModel, Subject};
+    let design = load_design(a.design.as_deref())?;
+    let mass = match MassModel::thesis_d112(&design.linkage) {
+        Ok(m) if design.linkage.same_structure(&Design::thesis().linkage).is_ok() => m,
+        _ => MassModel::estimate(
+            &design.linkage,
+            &design.prepare(),
+            0.25,
+            Some(&Subject {
+                body_mass_kg: a.body_mass,
+                ..Subject::default()
+            }),
+        )?,
+    };
+    let settings = DynamicsSettings {
+        crank: CrankMotion::Constant {
+            speed_fraction: a.speed,
+        },
+        samples: a.samples,
+        springs: Vec::new(),
+        friction: Friction {
+            viscous_nms: a.viscous,
+            coulomb_nm: a.coulomb,
+        },
+    };
+    Ok((design, mass, settings))
+}
+
+/// `exolink dynamics`.
+fn dynamics(a: &DynamicsArgs) -> Result<()> {
+    use exolink::dynamics::inverse_dynamics;
+    let (design, mass, settings) = dynamics_setup(a)?;
+    let cycle = inverse_dynamics(&design.prepare(), &mass, &settings)?;
+    let z = cycle.sizing();
+    let hours = a.battery_wh.and_then(|c| cycle.battery_hours(c, a.efficiency));
+    if a.json {
+        let samples: Vec<Value> = cycle
+            .samples
+            .iter()
+            .map(|s| json!({"phase": s.phase, "time_s": s.time_s, "torque_nm": s.torque_nm, "power_w": s.power_w}))
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "design": design.name,
+                "speed_fraction": a.speed,
+                "mass_kg": mass.total_kg(),
+                "energy_j": z.energy_j,
+                "net_work_j": z.net_work_j,
+                "peak_torque_nm": z.peak_torque_nm,
+                "rms_torque_nm": z.rms_torque_nm,
+                "peak_power_w": z.peak_power_w,
+                "crank_rpm": z.crank_rpm,
+                "period_s": z.period_s,
+                "battery_hours": hours,
+                "samples": samples,
+            }))?
+        );
+        return Ok(());
+    }
+    println!(
+        "Design {} — {:.3} kg moving ({} mass elements)",
+        design.name,
+        mass.total_kg(),
+        mass.elements.len()
+    );
+    println!(
+        "Speed {:.3} × normal: cycle {:.3} s, crank {:.2} RPM",
+        a.speed, z.period_s, z.crank_rpm
+    );
+    println!(
+        "Motor energy per cycle   {:.4} J   (net work {:.2e} J)",
+        z.energy_j, z.net_work_j
+    );
+    println!(
+        "Peak / RMS torque        {:.3} / {:.3} N·m",
+        z.peak_torque_nm, z.rms_torque_nm
+    );
+    println!("Peak power               {:.3} W", z.peak_power_w);
+    if let Some(h) = hours {
+        println!(
+            "Battery {:.0} W·h at {:.0} % efficiency: {h:.1} h",
+            a.battery_wh.unwrap_or(0.0),
+            100.0 * a.efficiency
+        );
+    }
+    println!("\n phase   torque N·m   power W");
+    let step = (cycle.samples.len() / 20).max(1);
+    for s in cycle.samples.iter().step_by(step) {
+        println!("{:>5.0}%   {:>9.3}   {:>8.3}", s.phase * 100.0, s.torque_nm, s.power_w);
+    }
+    Ok(())
+}
+
+/// `exolink springs`.
+fn springs(a: &SpringsArgs) -> Result<()> {
+    use exolink::dynamics::{SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS, thesis_cases};
+    let (design, mass, settings) = dynamics_setup(&a.dynamics)?;
+    let study = SpringStudy::of_linkage(&design.prepare(), &mass, &settings)?;
+    let kind = if a.unclutched {
+        SpringKind::Unclutched
+    } else {
+        SpringKind::Clutched {
+            smooth_per_s: (!a.step).then_some(THESIS_RELEASE_SHARPNESS),
+        }
+    };
+    let t = std::time::Instant::now();
+    let mut cases = thesis_cases(&study, kind, a.k_max)?;
+    let elapsed = t.elapsed().as_secs_f64();
+    if a.case != "all" {
+        cases.retain(|c| c.case == a.case);
+    }
+    if a.dynamics.json {
+        let out: Vec<Value> = cases
+            .iter()
+            .map(|c| {
+                json!({
+                    "case": c.case,
+                    "energy_j": c.energy_j,
+                    "saving_percent": c.saving_percent,
+                    "peak_torque_nm": c.peak_torque_nm,
+                    "springs": c.springs.iter().map(|s| json!({
+                        "output": s.spring.output,
+                        "k_nm_per_rad": s.spring.k_nm_per_rad,
+                        "t_on": s.t_on,
+                        "t_off": s.t_off,
+                        "engagement": s.spring.engagement,
+                    })).collect::<Vec<_>>(),
+                    "starts_energy_j": c.starts_energy_j,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &json!({"design": design.name, "speed_fraction": a.dynamics.speed, "kind": kind, "cases": out, "elapsed_s": elapsed})
+            )?
+        );
+        return Ok(());
+    }
+    println!(
+        "Design {} at {:.3} × normal speed, {:?} springs (optimised in {:.2} s)",
+        design.name, a.dynamics.speed, kind, elapsed
+    );
+    println!(
+        "{:<6} {:>10} {:>9} {:>10}  springs (k N·m/rad, on–off % of cycle)",
+        "case", "energy J", "saving", "peak N·m"
+    );
+    for c in &cases {
+        let springs: Vec<String> = c
+            .springs
+            .iter()
+            .map(|s| match (s.t_on, s.t_off) {
+                (Some(on), Some(off)) => format!(
+                    "{} k {:.2} {:.1}–{:.1} %",
+                    s.spring.output,
+                    s.spring.k_nm_per_rad,
+                    100.0 * on,
+                    100.0 * off
+                ),
+                _ => format!("{} k {:.2} always on", s.spring.output, s.spring.k_nm_per_rad),
+            })
+            .collect();
+        println!(
+            "{:<6} {:>10.4} {:>8.2}% {:>10.3}  {}",
+            c.case,
+            c.energy_j,
+            c.saving_percent,
+            c.peak_torque_nm,
+            springs.join("; ")
+        );
+    }
+    Ok(())
+}
+
+/// `exolink pendulum`.
+fn pendulum(as_json: bool) -> Result<()> {
+    use exolink::dynamics::{Pendulum, SpringKind, THESIS_RELEASE_SHARPNESS, pendulum_study};
+    let d = Design::thesis();
+    let p = d.prepare();
+    let pend = Pendulum::default();
+    let mut rows = Vec::new();
+    for speed in [0.25, 0.5, 0.75, 1.0] {
+        let st = pendulum_study(&p, &pend, speed, 720)?;
+        let none = st.energy(&[]);
+        let u = st.optimise("hip", &["hip"], SpringKind::Unclutched, 100.0)?;
+        let c = st.optimise(
+            "hip",
+            &["hip"],
+            SpringKind::Clutched {
+                smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+            },
+            100.0,
+        )?;
+        rows.push((speed, none, u, c));
+    }
+    if as_json {
+        let out: Vec<Value> = rows
+            .iter()
+            .map(|(speed, none, u, c)| {
+                json!({
+                    "speed_fraction": speed,
+                    "energy_j": none,
+                    "unclutched": {"energy_j": u.energy_j, "saving_percent": u.saving_percent, "k_nm_per_rad": u.springs[0].spring.k_nm_per_rad, "engagement": u.springs[0].spring.engagement},
+                    "clutched": {"energy_j": c.energy_j, "saving_percent": c.saving_percent, "k_nm_per_rad": c.springs[0].spring.k_nm_per_rad, "t_on": c.springs[0].t_on, "t_off": c.springs[0].t_off},
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({"pendulum": pend, "rows": out}))?
+        );
+        return Ok(());
+    }
+    println!(
+        "Pendulum leg (thesis Table 6.1: {} kg, {} kg·m², {} m) following the D112 hip",
+        pend.mass_kg, pend.inertia_kgm2, pend.length_m
+    );
+    println!(
+        "{:>6} {:>10} | {:>10} {:>7} {:>8} | {:>10} {:>7} {:>8} {:>13}",
+        "speed", "E none J", "E UCSM J", "saving", "k", "E CSM J", "saving", "k", "on–off %"
+    );
+    for (speed, none, u, c) in &rows {
+        println!(
+            "{:>6.2} {:>10.4} | {:>10.4} {:>6.1}% {:>8.2} | {:>10.4} {:>6.1}% {:>8.2} {:>6.1}–{:.1}",
+            speed,
+            none,
+            u.energy_j,
+            u.saving_percent,
+            u.springs[0].spring.k_nm_per_rad,
+            c.energy_j,
+            c.saving_percent,
+            c.springs[0].spring.k_nm_per_rad,
+            100.0 * c.springs[0].t_on.unwrap_or(0.0),
+            100.0 * c.springs[0].t_off.unwrap_or(0.0)
         );
     }
     Ok(())

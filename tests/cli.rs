@@ -158,3 +158,30 @@ fn synth_that_cannot_succeed_says_why() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("soon"));
 }
+
+#[test]
+fn dynamics_springs_and_pendulum_json() {
+    let out = exolink(&["dynamics", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["energy_j"].as_f64().unwrap() > 0.0);
+    assert!(v["peak_torque_nm"].as_f64().unwrap() > 0.0);
+    let out = exolink(&["springs", "--case", "both", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let c = &v["cases"][0];
+    assert_eq!(c["case"], "both");
+    assert!(c["saving_percent"].as_f64().unwrap() > 30.85);
+    for s in c["springs"].as_array().unwrap() {
+        assert!(s["k_nm_per_rad"].as_f64().unwrap() > 0.0);
+        let (on, off) = (s["t_on"].as_f64().unwrap(), s["t_off"].as_f64().unwrap());
+        assert!((0.0..1.0).contains(&on) && (0.0..1.0).contains(&off));
+    }
+    let out = exolink(&["pendulum", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["rows"].as_array().unwrap().len(), 4);
+    let out = exolink(&["dynamics", "--speed", "0"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("speed"));
+}
