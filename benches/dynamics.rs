@@ -36,6 +36,20 @@ fn bench(c: &mut Criterion) {
             .len()
         })
     });
+    g.bench_function("predictive_dynamics_both_springs_multistart", |b| {
+        b.iter(|| {
+            exolink::predictive::predictive_dynamics(
+                black_box(&p),
+                &mass,
+                &exolink::predictive::PdSettings {
+                    springs: vec!["hip".into(), "knee".into()],
+                    ..exolink::predictive::PdSettings::default()
+                },
+            )
+            .unwrap()
+            .energy_j
+        })
+    });
     g.finish();
 }
 

@@ -296,10 +296,90 @@ pub enum Engagement {
 pub struct Spring {
     /// The output it spans.
     pub output: String,
-    /// Stiffness (N·m/rad).
+    /// Stiffness: N·m/rad for a torsional spring, N/m for a linear one.
     pub k_nm_per_rad: f64,
     /// When it acts.
     pub engagement: Engagement,
+    /// Torsional, or a linear extension spring on a strap-on frame.
+    pub geometry: SpringGeometry,
+}
+
+/// How a spring turns the joint angle into torque.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum SpringGeometry {
+    /// Torque −k·Δθ.
+    Torsional,
+    /// An extension spring between points at `r1_m` and `r2_m` from the joint on the
+    /// two segments (thesis Chapter 5, Fig. 5.1): its length is
+    /// d(θ) = √(r1² + r2² − 2·r1·r2·cos(c0 + sense·θ)) (the thesis's eqs. 5.3–5.5 with
+    /// their missing square root); it pulls only while stretched beyond its length at
+    /// engagement, with torque −k·Δl·dd/dθ.
+    Linear {
+        /// Arm on the proximal segment (m).
+        r1_m: f64,
+        /// Arm on the distal segment (m).
+        r2_m: f64,
+        /// Angle offset (rad).
+        c0_rad: f64,
+        /// +1 or −1: how the joint angle opens the spring's angle.
+        sense: f64,
+    },
+}
+
+impl SpringGeometry {
+    /// Thesis Table 5.1 hip spring: l1 = 172.62 mm, l2 = 244.00 mm, α1 = 1.40,
+    /// α2 = 0.36 (eq. 5.5: cos(π − θ_hip − α1 − α2)).
+    pub const THESIS_HIP: SpringGeometry = SpringGeometry::Linear {
+        r1_m: 0.17262,
+        r2_m: 0.244,
+        c0_rad: std::f64::consts::PI - 1.40 - 0.36,
+        sense: -1.0,
+    };
+    /// Thesis Table 5.1 knee spring: l3 = 242.00 mm, l4 = 150.91 mm, α3 = 0.51,
+    /// α4 = 0.58 (eq. 5.4: cos(π + θ_knee − α3 − α4)).
+    pub const THESIS_KNEE: SpringGeometry = SpringGeometry::Linear {
+        r1_m: 0.242,
+        r2_m: 0.15091,
+        c0_rad: std::f64::consts::PI - 0.51 - 0.58,
+        sense: 1.0,
+    };
+
+    /// Spring length (m) at joint angle θ (linear springs; θ itself for torsional).
+    pub fn length(&self, theta: f64) -> f64 {
+        match *self {
+            SpringGeometry::Torsional => theta,
+            SpringGeometry::Linear {
+                r1_m,
+                r2_m,
+                c0_rad,
+                sense,
+            } => (r1_m * r1_m + r2_m * r2_m - 2.0 * r1_m * r2_m * (c0_rad + sense * theta).cos())
+                .max(0.0)
+                .sqrt(),
+        }
+    }
+
+    /// Torque per unit stiffness at θ for a spring engaged at θ_ref.
+    pub fn unit_torque(&self, theta: f64, theta_ref: f64) -> f64 {
+        match *self {
+            SpringGeometry::Torsional => -(theta - theta_ref),
+            SpringGeometry::Linear {
+                r1_m,
+                r2_m,
+                c0_rad,
+                sense,
+            } => {
+                let d = self.length(theta);
+                let stretch = (d - self.length(theta_ref)).max(0.0);
+                if d <= 0.0 || stretch == 0.0 {
+                    return 0.0;
+                }
+                let dd = r1_m * r2_m * sense * (c0_rad + sense * theta).sin() / d;
+                -stretch * dd
+            }
+        }
+    }
 }
 
 /// Joint friction, the same at every revolute pair (default: none).
@@ -509,7 +589,7 @@ pub fn spring_torque_series(s: &Spring, theta: &[f64], period: f64) -> Vec<f64> 
 pub fn spring_torque_at(s: &Spring, theta: &[f64], period: f64, k: usize) -> f64 {
     let n = theta.len();
     match &s.engagement {
-        Engagement::Unclutched { rest_rad } => -s.k_nm_per_rad * (theta[k] - rest_rad),
+        Engagement::Unclutched { rest_rad } => s.k_nm_per_rad * s.geometry.unit_torque(theta[k], *rest_rad),
         Engagement::Clutched { windows, smooth_per_s } => {
             let mut tau = 0.0;
             let t = k as f64 / n as f64;
@@ -539,7 +619,7 @@ pub fn spring_torque_at(s: &Spring, theta: &[f64], period: f64, k: usize) -> f64
                     // Stored from the angle at engagement. The angle history is periodic,
                     // so a window that wraps past the cycle's end measures its deflection
                     // the same way.
-                    tau += -s.k_nm_per_rad * (theta[k] - theta[k_on]) * gate;
+                    tau += s.k_nm_per_rad * s.geometry.unit_torque(theta[k], theta[k_on]) * gate;
                 }
             }
             tau
@@ -918,6 +998,7 @@ impl SpringStudy {
         o: usize,
         base: &[f64],
         kind: SpringKind,
+        geometry: SpringGeometry,
         k_max: f64,
         grid: usize,
     ) -> (Spring, f64, Option<(f64, f64)>) {
@@ -966,6 +1047,7 @@ impl SpringStudy {
                         output: name.clone(),
                         k_nm_per_rad: 1.0,
                         engagement: Engagement::Unclutched { rest_rad: rest },
+                        geometry,
                     };
                     let (k, e) = solve(&h_for(&sp), 1);
                     if e < best.0 {
@@ -977,6 +1059,7 @@ impl SpringStudy {
                         output: name,
                         k_nm_per_rad: best.1,
                         engagement: Engagement::Unclutched { rest_rad: best.2 },
+                        geometry,
                     },
                     best.0,
                     None,
@@ -990,6 +1073,7 @@ impl SpringStudy {
                         windows: vec![(on, off)],
                         smooth_per_s,
                     },
+                    geometry,
                 };
                 let coarse = (n / grid).max(1);
                 let mut best = (f64::INFINITY, 0.0, 0usize, 1usize);
@@ -1047,6 +1131,20 @@ impl SpringStudy {
         kind: SpringKind,
         k_max: f64,
     ) -> Result<SpringCase, DynamicsError> {
+        self.optimise_with(case, outputs, kind, &|_| SpringGeometry::Torsional, k_max)
+    }
+
+    /// [`SpringStudy::optimise`] with each output's spring geometry (e.g. the thesis's
+    /// strap-on linear springs, [`SpringGeometry::THESIS_HIP`]). An output named twice
+    /// gets two springs (two engagement windows per cycle).
+    pub fn optimise_with(
+        &self,
+        case: &str,
+        outputs: &[&str],
+        kind: SpringKind,
+        geometry: &dyn Fn(&str) -> SpringGeometry,
+        k_max: f64,
+    ) -> Result<SpringCase, DynamicsError> {
         let idx: Vec<usize> = outputs
             .iter()
             .map(|n| {
@@ -1082,7 +1180,7 @@ impl SpringStudy {
         match idx.len() {
             0 => Ok(finish(Vec::new(), Vec::new())),
             1 => {
-                let (s, _, _) = self.best_single(idx[0], &self.tau0, kind, k_max, grid);
+                let (s, _, _) = self.best_single(idx[0], &self.tau0, kind, geometry(outputs[0]), k_max, grid);
                 Ok(finish(vec![s], Vec::new()))
             }
             _ => {
@@ -1101,7 +1199,7 @@ impl SpringStudy {
                                 .filter_map(|(_, s)| s.clone())
                                 .collect();
                             let base = self.torque(&others);
-                            let (s, _, _) = self.best_single(idx[b], &base, kind, k_max, grid);
+                            let (s, _, _) = self.best_single(idx[b], &base, kind, geometry(outputs[b]), k_max, grid);
                             springs[b] = Some(s);
                         }
                         let all: Vec<Spring> = springs.iter().flatten().cloned().collect();
@@ -1145,6 +1243,16 @@ fn weighted_median(pts: &mut [(f64, f64)]) -> f64 {
 
 /// The four thesis cases (none, hip, knee, both) with clutched springs.
 pub fn thesis_cases(study: &SpringStudy, kind: SpringKind, k_max: f64) -> Result<Vec<SpringCase>, DynamicsError> {
+    thesis_cases_with(study, kind, &|_| SpringGeometry::Torsional, k_max)
+}
+
+/// [`thesis_cases`] with each output's spring geometry.
+pub fn thesis_cases_with(
+    study: &SpringStudy,
+    kind: SpringKind,
+    geometry: &dyn Fn(&str) -> SpringGeometry,
+    k_max: f64,
+) -> Result<Vec<SpringCase>, DynamicsError> {
     let mut out = Vec::new();
     for (case, outs) in [
         ("none", vec![]),
@@ -1152,7 +1260,7 @@ pub fn thesis_cases(study: &SpringStudy, kind: SpringKind, k_max: f64) -> Result
         ("knee", vec!["knee"]),
         ("both", vec!["hip", "knee"]),
     ] {
-        out.push(study.optimise(case, &outs, kind, k_max)?);
+        out.push(study.optimise_with(case, &outs, kind, geometry, k_max)?);
     }
     Ok(out)
 }

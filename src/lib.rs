@@ -21,6 +21,7 @@ pub mod gait;
 pub mod geom;
 pub mod kinematics;
 pub mod model;
+pub mod predictive;
 pub mod procedure;
 pub mod schematic;
 pub mod synthesis;

@@ -61,6 +61,9 @@ enum Command {
     /// Optimise clutched springs at hip and knee for minimum motor energy (thesis
     /// cases none, hip, knee, both).
     Springs(SpringsArgs),
+    /// Predictive dynamics (thesis Chapters 6–7): B-spline crank motion and spring
+    /// parameters optimised together by SQP with multistart.
+    Pd(PdArgs),
     /// The thesis's pendulum-leg study (Chapter 6) at 1/4, 1/2, 3/4 and 1 × speed.
     Pendulum {
         /// Print one JSON object.
@@ -164,9 +167,33 @@ struct SpringsArgs {
     /// Release clutched springs with an exact step instead of the thesis's smooth one.
     #[arg(long)]
     step: bool,
-    /// Largest stiffness (N·m/rad), thesis eq. 6.13.
-    #[arg(long, default_value_t = 100.0)]
-    k_max: f64,
+    /// Largest stiffness (N·m/rad for torsional, N/m for linear springs; default 100 N·m/rad, thesis eq. 6.13, or 20 000 N/m).
+    #[arg(long)]
+    k_max: Option<f64>,
+    /// Linear extension springs on the strap-on frame of thesis Table 5.1 instead of
+    /// torsional springs.
+    #[arg(long)]
+    linear: bool,
+    /// Clutched springs per joint (engagement windows per cycle): 1 or 2.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    windows: u8,
+}
+
+/// Options of `exolink pd`.
+#[derive(clap::Args, Debug)]
+struct PdArgs {
+    #[command(flatten)]
+    dynamics: DynamicsArgs,
+    /// Springs: none, hip, knee or both.
+    #[arg(long, default_value = "none", value_parser = ["none", "hip", "knee", "both"])]
+    case: String,
+    /// Let the linkage run ahead or behind the reference timing by up to this fraction
+    /// of the cycle (a variable-speed motor); default: the thesis's exact timing.
+    #[arg(long)]
+    timing_tolerance: Option<f64>,
+    /// SQP starts.
+    #[arg(long, default_value_t = 6)]
+    starts: usize,
 }
 
 /// Options of `exolink bench`.
@@ -316,6 +343,7 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Bench(a)) => bench(&a),
         Some(Command::Dynamics(a)) => dynamics(&a),
         Some(Command::Springs(a)) => springs(&a),
+        Some(Command::Pd(a)) => pd(&a),
         Some(Command::Pendulum { json }) => pendulum(json),
     }
 }
@@ -1117,7 +1145,7 @@ fn dynamics(a: &DynamicsArgs) -> Result<()> {
 
 /// `exolink springs`.
 fn springs(a: &SpringsArgs) -> Result<()> {
-    use exolink::dynamics::{SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS, thesis_cases};
+    use exolink::dynamics::{SpringGeometry, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS};
     let (design, mass, settings) = dynamics_setup(&a.dynamics)?;
     let study = SpringStudy::of_linkage(&design.prepare(), &mass, &settings)?;
     let kind = if a.unclutched {
@@ -1127,12 +1155,30 @@ fn springs(a: &SpringsArgs) -> Result<()> {
             smooth_per_s: (!a.step).then_some(THESIS_RELEASE_SHARPNESS),
         }
     };
+    let geometry = |o: &str| match (a.linear, o) {
+        (true, "hip") => SpringGeometry::THESIS_HIP,
+        (true, _) => SpringGeometry::THESIS_KNEE,
+        (false, _) => SpringGeometry::Torsional,
+    };
+    let k_max = a.k_max.unwrap_or(if a.linear { 20_000.0 } else { 100.0 });
     let t = std::time::Instant::now();
-    let mut cases = thesis_cases(&study, kind, a.k_max)?;
+    let mut cases = Vec::new();
+    let w = usize::from(a.windows);
+    for (case, outs) in [
+        ("none", vec![]),
+        ("hip", vec!["hip"; w]),
+        ("knee", vec!["knee"; w]),
+        ("both", [vec!["hip"; w], vec!["knee"; w]].concat()),
+    ] {
+        if a.case == "all" || a.case == case || case == "none" {
+            cases.push(study.optimise_with(case, &outs, kind, &geometry, k_max)?);
+        }
+    }
     let elapsed = t.elapsed().as_secs_f64();
     if a.case != "all" {
         cases.retain(|c| c.case == a.case);
     }
+    let unit = if a.linear { "N/m" } else { "N·m/rad" };
     if a.dynamics.json {
         let out: Vec<Value> = cases
             .iter()
@@ -1166,7 +1212,7 @@ fn springs(a: &SpringsArgs) -> Result<()> {
         design.name, a.dynamics.speed, kind, elapsed
     );
     println!(
-        "{:<6} {:>10} {:>9} {:>10}  springs (k N·m/rad, on–off % of cycle)",
+        "{:<6} {:>10} {:>9} {:>10}  springs (k {unit}, on–off % of cycle)",
         "case", "energy J", "saving", "peak N·m"
     );
     for c in &cases {
@@ -1258,5 +1304,85 @@ fn pendulum(as_json: bool) -> Result<()> {
             100.0 * c.springs[0].t_off.unwrap_or(0.0)
         );
     }
+    Ok(())
+}
+
+/// `exolink pd`.
+fn pd(a: &PdArgs) -> Result<()> {
+    use exolink::dynamics::inverse_dynamics;
+    use exolink::predictive::{PdSettings, predictive_dynamics};
+    let (design, mass, settings) = dynamics_setup(&a.dynamics)?;
+    let p = design.prepare();
+    let id = inverse_dynamics(&p, &mass, &settings)?.sizing();
+    let springs: Vec<String> = match a.case.as_str() {
+        "hip" => vec!["hip".into()],
+        "knee" => vec!["knee".into()],
+        "both" => vec!["hip".into(), "knee".into()],
+        _ => Vec::new(),
+    };
+    if let Some(t) = a.timing_tolerance {
+        anyhow::ensure!(
+            (0.0..0.25).contains(&t),
+            "--timing-tolerance must be in [0, 0.25), got {t}"
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let r = predictive_dynamics(
+        &p,
+        &mass,
+        &PdSettings {
+            speed_fraction: a.dynamics.speed,
+            springs,
+            timing_tolerance: a.timing_tolerance,
+            starts: a.starts,
+            ..PdSettings::default()
+        },
+    )?;
+    let elapsed = t0.elapsed().as_secs_f64();
+    let saving = 100.0 * (id.energy_j - r.energy_j) / id.energy_j;
+    if a.dynamics.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "design": design.name,
+                "case": a.case,
+                "energy_j": r.energy_j,
+                "inverse_dynamics_energy_j": id.energy_j,
+                "saving_percent": saving,
+                "springs": r.springs.iter().map(|(o, on, off, k)| json!({"output": o, "t_on": on, "t_off": off, "k_nm_per_rad": k})).collect::<Vec<_>>(),
+                "max_timing_error": r.max_timing_error,
+                "starts_energy_j": r.starts_energy_j,
+                "control_points_rad": r.control_points,
+                "elapsed_s": elapsed,
+            }))?
+        );
+        return Ok(());
+    }
+    println!(
+        "Predictive dynamics of {} at {:.3} × normal speed ({} starts, {:.2} s)",
+        design.name,
+        a.dynamics.speed,
+        r.starts_energy_j.len(),
+        elapsed
+    );
+    println!(
+        "energy {:.4} J (inverse dynamics, no springs, constant speed: {:.4} J): {saving:.2} % saved",
+        r.energy_j, id.energy_j
+    );
+    for (o, on, off, k) in &r.springs {
+        println!(
+            "  {o} spring: k {k:.2} N·m/rad, on {:.1} % – off {:.1} % of the cycle",
+            100.0 * on,
+            100.0 * off
+        );
+    }
+    println!("largest timing error: {:.2} % of the cycle", 100.0 * r.max_timing_error);
+    println!(
+        "energies from each start: {:?}",
+        r.starts_energy_j
+            .iter()
+            .map(|e| (e * 1e4).round() / 1e4)
+            .collect::<Vec<_>>()
+    );
     Ok(())
 }

@@ -38,11 +38,13 @@ fn energy_balances_for_several_designs_speeds_springs_and_friction() {
     let springs = vec![
         Spring {
             output: "hip".into(),
+            geometry: SpringGeometry::Torsional,
             k_nm_per_rad: 8.0,
             engagement: Engagement::Unclutched { rest_rad: 0.2 },
         },
         Spring {
             output: "knee".into(),
+            geometry: SpringGeometry::Torsional,
             k_nm_per_rad: 30.0,
             engagement: Engagement::Clutched {
                 windows: vec![(0.1, 0.6)],
@@ -221,6 +223,7 @@ fn the_spring_decomposition_matches_full_inverse_dynamics() {
     let springs = vec![
         Spring {
             output: "hip".into(),
+            geometry: SpringGeometry::Torsional,
             k_nm_per_rad: 11.0,
             engagement: Engagement::Clutched {
                 windows: vec![(0.8, 0.3)],
@@ -229,6 +232,7 @@ fn the_spring_decomposition_matches_full_inverse_dynamics() {
         },
         Spring {
             output: "knee".into(),
+            geometry: SpringGeometry::Torsional,
             k_nm_per_rad: 25.0,
             engagement: Engagement::Unclutched { rest_rad: 0.5 },
         },
@@ -299,6 +303,7 @@ fn clutched_springs_meet_or_beat_the_thesis_savings() {
         for k in [2.0, 5.0, 10.0, 20.0, 40.0] {
             let s = Spring {
                 output: "hip".into(),
+                geometry: SpringGeometry::Torsional,
                 k_nm_per_rad: k,
                 engagement: Engagement::Clutched {
                     windows: vec![(a, b)],
@@ -348,4 +353,230 @@ fn bad_mass_models_are_named() {
     let (_, lk) = parse_design("B12").unwrap();
     let e = MassModel::thesis_d112(&lk).unwrap_err();
     assert!(e.to_string().contains("type D"), "{e}");
+}
+
+#[test]
+fn the_reduced_model_is_the_newton_euler_solution() {
+    // τ = M φ̈ + ½ M′ φ̇² + V′ from kinematics alone must equal the Newton–Euler motor
+    // torque: two independent derivations of the same dynamics.
+    use exolink::predictive::reduced_at;
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    for speed in [0.25, 1.0] {
+        let c = inverse_dynamics(
+            &p,
+            &mass,
+            &DynamicsSettings {
+                crank: CrankMotion::Constant { speed_fraction: speed },
+                ..DynamicsSettings::default()
+            },
+        )
+        .unwrap();
+        let mut m = exolink::kinematics::Motion::default();
+        for s in &c.samples {
+            let r = reduced_at(&p, &mass, s.crank_rad, &mut m).unwrap();
+            let tau = 0.5 * r.dm * s.crank_speed * s.crank_speed + r.dv;
+            assert!(
+                (tau - s.torque_nm).abs() < 1e-9 * (1.0 + tau.abs()),
+                "{tau} vs {}",
+                s.torque_nm
+            );
+        }
+    }
+}
+
+#[test]
+fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
+    use exolink::predictive::{BSpline, PdSettings, predictive_dynamics};
+    // The B-spline basis: partition of unity, derivatives against differences.
+    let b = BSpline::clamped_uniform(21, 4, 0.0, 2.0);
+    let q: Vec<f64> = (0..21).map(|i| (i as f64 * 0.7).sin()).collect();
+    for k in 0..50 {
+        let t = 2.0 * k as f64 / 49.0;
+        let sum: f64 = b.basis(t).iter().map(|x| x[0]).sum();
+        assert!((sum - 1.0).abs() < 1e-12);
+        if (0.01..1.99).contains(&t) {
+            let h = 1e-5;
+            let [f, d1, d2] = b.eval(&q, t);
+            let (fp, fm) = (b.eval(&q, t + h)[0], b.eval(&q, t - h)[0]);
+            assert!((d1 - (fp - fm) / (2.0 * h)).abs() < 1e-6 * (1.0 + d1.abs()));
+            let (dp, dm) = (b.eval(&q, t + h)[1], b.eval(&q, t - h)[1]);
+            assert!((d2 - (dp - dm) / (2.0 * h)).abs() < 1e-4 * (1.0 + d2.abs()));
+            let _ = f;
+        }
+    }
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    let id = inverse_dynamics(&p, &mass, &DynamicsSettings::default())
+        .unwrap()
+        .sizing()
+        .energy_j;
+    // No springs, the thesis's equality constraints: the same energy as ID (< 0.1 %).
+    let pd = predictive_dynamics(&p, &mass, &PdSettings::default()).unwrap();
+    assert!((pd.energy_j - id).abs() < 1e-3 * id, "PD {} vs ID {id}", pd.energy_j);
+    assert!(pd.max_timing_error < 1e-9);
+    // A hip spring: PD's SQP with multistart lands where the exhaustive ID search does
+    // (PD windows cannot wrap past the cycle's end, so allow a little).
+    let hip = predictive_dynamics(
+        &p,
+        &mass,
+        &PdSettings {
+            springs: vec!["hip".into()],
+            ..PdSettings::default()
+        },
+    )
+    .unwrap();
+    let study = SpringStudy::of_linkage(&p, &mass, &DynamicsSettings::default()).unwrap();
+    let global = study
+        .optimise(
+            "hip",
+            &["hip"],
+            SpringKind::Clutched {
+                smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+            },
+            100.0,
+        )
+        .unwrap();
+    assert!(
+        hip.energy_j <= 1.02 * global.energy_j,
+        "PD {} vs global {}",
+        hip.energy_j,
+        global.energy_j
+    );
+    assert!(100.0 * (id - hip.energy_j) / id >= 17.59);
+    // Both springs, as the thesis's Chapter 7 PD: at least its 30.85 %.
+    let both = predictive_dynamics(
+        &p,
+        &mass,
+        &PdSettings {
+            springs: vec!["hip".into(), "knee".into()],
+            ..PdSettings::default()
+        },
+    )
+    .unwrap();
+    assert!(100.0 * (id - both.energy_j) / id >= 30.85, "{}", both.energy_j);
+    // Beyond the thesis: a variable-speed crank within 3 % timing error saves energy.
+    let var = predictive_dynamics(
+        &p,
+        &mass,
+        &PdSettings {
+            timing_tolerance: Some(0.03),
+            starts: 1,
+            ..PdSettings::default()
+        },
+    )
+    .unwrap();
+    assert!(var.max_timing_error <= 0.03 + 1e-6, "{}", var.max_timing_error);
+    assert!(var.energy_j < 0.99 * id, "{} vs {id}", var.energy_j);
+    // Its motion is a real cycle: inverse dynamics with that prescribed crank motion
+    // gives the same energy.
+    let n = var.trajectory.len() - 1;
+    let spline = BSpline::clamped_uniform(21, 4, 0.0, var.trajectory[n][0]);
+    let samples: Vec<(f64, f64, f64)> = (0..n)
+        .map(|k| {
+            let t = var.trajectory[n][0] * k as f64 / n as f64;
+            let [a, b, c] = spline.eval(&var.control_points, t);
+            (a, b, c)
+        })
+        .collect();
+    let check = inverse_dynamics(
+        &p,
+        &mass,
+        &DynamicsSettings {
+            crank: CrankMotion::Prescribed {
+                period_s: var.trajectory[n][0],
+                samples,
+            },
+            ..DynamicsSettings::default()
+        },
+    )
+    .unwrap();
+    let e = check.sizing().energy_j;
+    assert!((e - var.energy_j).abs() < 2e-3 * e, "ID {e} vs PD {}", var.energy_j);
+}
+
+#[test]
+fn linear_strap_on_springs_have_the_right_geometry_and_balance_energy() {
+    // Table 5.1 knee spring: attachment points 242 mm up the thigh and 150.91 mm down
+    // the shank, at α3 and α4 off the segment axes; the distance between them, built
+    // point by point, is the spring length of eq. 5.4 (with its square root).
+    let g = SpringGeometry::THESIS_KNEE;
+    let (a3, a4) = (0.51f64, 0.58f64);
+    for knee in [0.0, 0.3, 0.8, 1.2] {
+        // Thigh axis up from the knee (angle π/2), shank axis down rotated by the knee.
+        let thigh_dir = std::f64::consts::FRAC_PI_2;
+        let shank_dir = -std::f64::consts::FRAC_PI_2 - knee;
+        let p1 = 0.242 * Vec2::from_angle(thigh_dir - a3);
+        let p2 = 0.15091 * Vec2::from_angle(shank_dir + a4);
+        assert!(((p2 - p1).norm() - g.length(knee)).abs() < 1e-12, "knee {knee}");
+        // Torque is −k·Δl·dd/dθ: by virtual work, the derivative of the stored energy.
+        let (t, h) = (g.unit_torque(knee, 0.0), 1e-6);
+        let e = |x: f64| 0.5 * (g.length(x) - g.length(0.0)).max(0.0).powi(2);
+        assert!((t + (e(knee + h) - e(knee - h)) / (2.0 * h)).abs() < 1e-6);
+    }
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    let springs = vec![
+        Spring {
+            output: "hip".into(),
+            geometry: SpringGeometry::THESIS_HIP,
+            k_nm_per_rad: 4150.0,
+            engagement: Engagement::Clutched {
+                windows: vec![(0.2, 0.7)],
+                smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+            },
+        },
+        Spring {
+            output: "knee".into(),
+            geometry: SpringGeometry::THESIS_KNEE,
+            k_nm_per_rad: 7350.0,
+            engagement: Engagement::Clutched {
+                windows: vec![(0.5, 0.95), (0.05, 0.3)],
+                smooth_per_s: None,
+            },
+        },
+    ];
+    let c = inverse_dynamics(
+        &p,
+        &mass,
+        &DynamicsSettings {
+            samples: 2880,
+            springs: springs.clone(),
+            ..DynamicsSettings::default()
+        },
+    )
+    .unwrap();
+    assert!(energy_balance(&c) < 2e-3);
+    let study = SpringStudy::of_linkage(&p, &mass, &DynamicsSettings::default()).unwrap();
+    let full = inverse_dynamics(
+        &p,
+        &mass,
+        &DynamicsSettings {
+            springs: springs.clone(),
+            ..DynamicsSettings::default()
+        },
+    )
+    .unwrap();
+    // The fast decomposition holds for linear springs as well.
+    assert!((study.energy(&springs) - full.sizing().energy_j).abs() < 1e-9);
+    // Optimised linear springs save energy too, and two windows do at least as well as one.
+    let geom = |o: &str| {
+        if o == "hip" {
+            SpringGeometry::THESIS_HIP
+        } else {
+            SpringGeometry::THESIS_KNEE
+        }
+    };
+    let kind = SpringKind::Clutched {
+        smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+    };
+    let one = study.optimise_with("knee", &["knee"], kind, &geom, 20_000.0).unwrap();
+    let two = study
+        .optimise_with("knee", &["knee", "knee"], kind, &geom, 20_000.0)
+        .unwrap();
+    assert!(one.saving_percent > 1.0, "{}", one.saving_percent);
+    assert!(two.energy_j <= one.energy_j + 1e-9);
 }
