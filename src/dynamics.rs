@@ -93,14 +93,33 @@ pub struct Subject {
     pub body_mass_kg: f64,
     /// Shank length, knee to ankle (m).
     pub shank_length_m: f64,
+    /// Measured thigh mass (kg), overriding the de Leva fraction of the body mass.
+    pub thigh_kg: Option<f64>,
+    /// Measured shank-and-foot mass (kg), overriding the de Leva fraction.
+    pub shank_kg: Option<f64>,
 }
 
 impl Default for Subject {
-    /// The thesis's subject: 60 kg (thesis §6.3.1), shank 0.42 m (0.246 × 1.71 m).
+    /// The thesis's subject: thigh 8.682 kg and shank 3.540 kg (Table 4.4), 60 kg
+    /// (§6.3.1), shank 0.42 m (0.246 × 1.71 m).
     fn default() -> Self {
         Self {
             body_mass_kg: 60.0,
             shank_length_m: 0.246 * 1.71,
+            thigh_kg: Some(8.682),
+            shank_kg: Some(3.540),
+        }
+    }
+}
+
+impl Subject {
+    /// A subject known only by body mass (de Leva fractions for the segments).
+    pub fn of_body_mass(kg: f64) -> Subject {
+        Subject {
+            body_mass_kg: kg,
+            thigh_kg: None,
+            shank_kg: None,
+            ..Subject::default()
         }
     }
 }
@@ -228,7 +247,7 @@ impl MassModel {
                 };
                 let thigh_len = 1e-3 * (pos[kj] - pos[hj]).norm();
                 let (fm, fc, fr) = THIGH;
-                let m = fm * s.body_mass_kg;
+                let m = s.thigh_kg.unwrap_or(fm * s.body_mass_kg);
                 elements.push(MassElement {
                     name: "thigh".into(),
                     link: thigh,
@@ -245,7 +264,7 @@ impl MassModel {
                 // shank are aligned).
                 let offset = p.output_offsets()[lk.outputs.iter().position(|o| o.name == "knee").unwrap_or(0)];
                 let (fm, fc, fr) = SHANK_FOOT;
-                let m = fm * s.body_mass_kg;
+                let m = s.shank_kg.unwrap_or(fm * s.body_mass_kg);
                 let l = s.shank_length_m;
                 elements.push(MassElement {
                     name: "shank and foot".into(),

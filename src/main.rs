@@ -139,9 +139,10 @@ struct DynamicsArgs {
     /// Coulomb friction torque at every joint (N·m).
     #[arg(long, default_value_t = 0.0)]
     coulomb: f64,
-    /// Body mass (kg) for the human-segment model of designs without Table 7.2 masses.
-    #[arg(long, default_value_t = 60.0)]
-    body_mass: f64,
+    /// Body mass (kg) for the human-segment model (de Leva) of designs without Table 7.2
+    /// masses; default: the thesis's subject (Table 4.4 thigh and shank masses).
+    #[arg(long)]
+    body_mass: Option<f64>,
     /// Battery capacity (W·h) for a runtime estimate.
     #[arg(long)]
     battery_wh: Option<f64>,
@@ -1057,9 +1058,9 @@ fn dynamics_setup(
             &design.linkage,
             &design.prepare(),
             0.25,
-            Some(&Subject {
-                body_mass_kg: a.body_mass,
-                ..Subject::default()
+            Some(&match a.body_mass {
+                Some(kg) => Subject::of_body_mass(kg),
+                None => Subject::default(),
             }),
         )?,
     };
