@@ -17,7 +17,9 @@
 pub mod design;
 pub mod dynamics;
 pub mod evaluate;
+pub mod export;
 pub mod gait;
+pub mod gait_import;
 pub mod geom;
 pub mod kinematics;
 pub mod model;

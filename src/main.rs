@@ -61,6 +61,12 @@ enum Command {
     /// Optimise clutched springs at hip and knee for minimum motor energy (thesis
     /// cases none, hip, knee, both).
     Springs(SpringsArgs),
+    /// Export a design: design JSON, a full cycle as CSV, an SVG drawing, a DXF for
+    /// manufacture, an animated GIF of one cycle, or an HTML report.
+    Export(ExportArgs),
+    /// Reference gaits: import from CSV, OpenSim (.mot/.sto) or C3D.
+    #[command(subcommand)]
+    Gait(GaitCommand),
     /// Predictive dynamics (thesis Chapters 6–7): B-spline crank motion and spring
     /// parameters optimised together by SQP with multistart.
     Pd(PdArgs),
@@ -120,6 +126,84 @@ struct ProcedureArgs {
     /// Print the table as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// Options of `exolink export`.
+#[derive(clap::Args, Debug)]
+struct ExportArgs {
+    /// Design file (default: the thesis design D112).
+    design: Option<PathBuf>,
+    /// What to write.
+    #[arg(long, value_parser = ["json", "csv", "svg", "dxf", "gif", "report"])]
+    format: String,
+    /// Gait phase (0–1) for drawings.
+    #[arg(long, default_value_t = 0.0)]
+    phase: f64,
+    /// Speed (fraction of normal walking) for dynamics in the CSV, GIF and report.
+    #[arg(long, default_value_t = 0.25)]
+    speed: f64,
+    /// Samples per cycle in the CSV.
+    #[arg(long, default_value_t = 360)]
+    samples: usize,
+    /// DXF: width of each link outline (mm).
+    #[arg(long, default_value_t = 20.0)]
+    link_width: f64,
+    /// DXF: hole diameter at the joints (mm).
+    #[arg(long, default_value_t = 6.0)]
+    hole: f64,
+    /// GIF: frames per cycle.
+    #[arg(long, default_value_t = 48)]
+    frames: usize,
+    /// GIF size WIDTHxHEIGHT in pixels.
+    #[arg(long, default_value = "480x400")]
+    size: String,
+    /// Reference gait for the report.
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `exolink gait …`.
+#[derive(Subcommand, Debug)]
+enum GaitCommand {
+    /// Read joint angles, cut one stride, resample to the phase grid, check, show what
+    /// was done, and write an `exolink-gait` JSON file for `analyze`/`synth --gait`.
+    Import {
+        /// CSV (time or phase column, hip and knee columns), .mot/.sto or .c3d.
+        file: PathBuf,
+        /// Which leg.
+        #[arg(long, default_value = "right", value_parser = ["right", "left"])]
+        side: String,
+        /// Hip column (default: found by name).
+        #[arg(long)]
+        hip: Option<String>,
+        /// Knee column (default: found by name).
+        #[arg(long)]
+        knee: Option<String>,
+        /// Angle unit (default: stated in the file or detected).
+        #[arg(long, value_parser = ["deg", "rad"])]
+        units: Option<String>,
+        /// One stride T0:T1 in the file's time (s).
+        #[arg(long, value_name = "T0:T1")]
+        stride: Option<String>,
+        /// Phase points (21 = every 5 %).
+        #[arg(long, default_value_t = 21)]
+        points: usize,
+        /// The subject's thigh length (mm), kept with the gait.
+        #[arg(long)]
+        thigh: Option<f64>,
+        /// The subject's body mass (kg).
+        #[arg(long)]
+        body_mass: Option<f64>,
+        /// The subject's height (m).
+        #[arg(long)]
+        height: Option<f64>,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// Options shared by the dynamics commands.
@@ -345,6 +429,8 @@ fn run(cli: Cli) -> Result<()> {
         Some(Command::Dynamics(a)) => dynamics(&a),
         Some(Command::Springs(a)) => springs(&a),
         Some(Command::Pd(a)) => pd(&a),
+        Some(Command::Gait(g)) => gait_command(g),
+        Some(Command::Export(a)) => export(&a),
         Some(Command::Pendulum { json }) => pendulum(json),
     }
 }
@@ -357,15 +443,23 @@ fn load_design(path: Option<&Path>) -> Result<Design> {
     }
 }
 
-/// Loads a gait CSV, or the embedded thesis gait.
+/// Loads a gait: the embedded thesis gait, a thesis-style table (`gait_cycle_percent,…`),
+/// an `exolink-gait` JSON file, or any file the importer reads (CSV, .mot/.sto, .c3d).
 fn load_gait(path: Option<&Path>) -> Result<Gait> {
-    match path {
-        None => Ok(Gait::thesis()),
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read gait {}", p.display()))?;
-            Gait::from_csv(&text, &p.display().to_string()).with_context(|| format!("cannot use gait {}", p.display()))
+    let Some(p) = path else { return Ok(Gait::thesis()) };
+    let is_csv = p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if is_csv {
+        let text = std::fs::read_to_string(p).with_context(|| format!("cannot read gait {}", p.display()))?;
+        if let Ok(g) = Gait::from_csv(&text, &p.display().to_string()) {
+            return Ok(g);
         }
     }
+    let (gait, report) = exolink::gait_import::import_path(p, &exolink::gait_import::ImportOptions::default())
+        .with_context(|| format!("cannot use gait {}", p.display()))?;
+    for w in &report.warnings {
+        eprintln!("warning: {}: {w}", p.display());
+    }
+    Ok(gait)
 }
 
 fn analyze(design: Option<&Path>, gait: Option<&Path>, samples: usize, as_json: bool) -> Result<()> {
@@ -733,7 +827,15 @@ fn synth(a: &SynthArgs) -> Result<()> {
     let design = design_from_arg(&a.design)?;
     let gait = load_gait(a.gait.as_deref())?;
     let mut fixed = Vec::new();
-    if let Some(t) = a.thigh {
+    // A gait file may carry the user's thigh length.
+    let gait_thigh = a
+        .gait
+        .as_deref()
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")))
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| exolink::gait_import::GaitFile::parse(&t, "gait").ok())
+        .and_then(|f| f.subject.thigh_length_mm);
+    if let Some(t) = a.thigh.or(gait_thigh) {
         let thigh = design
             .linkage
             .params
@@ -1385,5 +1487,138 @@ fn pd(a: &PdArgs) -> Result<()> {
             .map(|e| (e * 1e4).round() / 1e4)
             .collect::<Vec<_>>()
     );
+    Ok(())
+}
+
+/// `exolink gait import`.
+fn gait_command(g: GaitCommand) -> Result<()> {
+    use exolink::gait_import::{AngleUnit, GaitFile, ImportOptions, Side, SubjectData, import_path};
+    let GaitCommand::Import {
+        file,
+        side,
+        hip,
+        knee,
+        units,
+        stride,
+        points,
+        thigh,
+        body_mass,
+        height,
+        out,
+    } = g;
+    let stride = match stride {
+        Some(s) => {
+            let (a, b) = s.split_once(':').context("--stride must be T0:T1")?;
+            Some((
+                a.trim().parse::<f64>().context("--stride T0")?,
+                b.trim().parse::<f64>().context("--stride T1")?,
+            ))
+        }
+        None => None,
+    };
+    let opts = ImportOptions {
+        side: if side == "left" { Side::Left } else { Side::Right },
+        hip,
+        knee,
+        units: units.map(|u| {
+            if u == "deg" {
+                AngleUnit::Degrees
+            } else {
+                AngleUnit::Radians
+            }
+        }),
+        stride,
+        points: Some(points),
+    };
+    let (gait, report) = import_path(&file, &opts).with_context(|| format!("cannot import {}", file.display()))?;
+    println!("Imported {} ({})", file.display(), report.format);
+    println!(
+        "  columns: {} | {} | {}",
+        report.columns[0], report.columns[1], report.columns[2]
+    );
+    println!(
+        "  units: {:?}{}; knee {}",
+        report.units,
+        if report.units_detected { " (detected)" } else { "" },
+        if report.knee_negated {
+            "negated (flexion was negative)"
+        } else {
+            "as is"
+        }
+    );
+    println!(
+        "  stride: {} … {} ({:?}, {}), {} samples",
+        report.stride[0], report.stride[1], report.time_base, report.stride_from, report.samples_in_stride
+    );
+    println!(
+        "  periodicity gap: hip {:+.4} rad, knee {:+.4} rad",
+        report.periodicity_gap_rad[0], report.periodicity_gap_rad[1]
+    );
+    for w in &report.warnings {
+        println!("  warning: {w}");
+    }
+    println!("\n phase      hip rad     knee rad");
+    for (i, ph) in gait.phases.iter().enumerate() {
+        println!(
+            "{:>5.1}%   {:>9.4}   {:>9.4}",
+            100.0 * ph,
+            gait.joints[0].values_rad[i],
+            gait.joints[1].values_rad[i]
+        );
+    }
+    let subject = SubjectData {
+        thigh_length_mm: thigh,
+        body_mass_kg: body_mass,
+        height_m: height,
+    };
+    let f = GaitFile::new(&gait, subject, Some(report));
+    exolink::design::write_atomic(&out, f.to_json().as_bytes())?;
+    println!("\nwrote {}", out.display());
+    Ok(())
+}
+
+/// `exolink export`.
+fn export(a: &ExportArgs) -> Result<()> {
+    use exolink::export::{DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&a.phase),
+        "--phase must be in [0, 1], got {}",
+        a.phase
+    );
+    anyhow::ensure!(
+        a.speed > 0.0 && a.speed.is_finite(),
+        "--speed must be positive, got {}",
+        a.speed
+    );
+    let design = load_design(a.design.as_deref())?;
+    let bytes: Vec<u8> = match a.format.as_str() {
+        "json" => design.to_json().into_bytes(),
+        "csv" => cycle_csv(&design, a.speed, a.samples)?.into_bytes(),
+        "svg" => drawing_svg(&design, a.phase)?.into_bytes(),
+        "dxf" => dxf(
+            &design,
+            a.phase,
+            &DxfOptions {
+                link_width_mm: a.link_width,
+                hole_diameter_mm: a.hole,
+            },
+        )?,
+        "gif" => {
+            let (w, h) = a
+                .size
+                .split_once('x')
+                .context("--size must be WIDTHxHEIGHT, e.g. 480x400")?;
+            gif(
+                &design,
+                a.frames,
+                w.trim().parse().context("--size width")?,
+                h.trim().parse().context("--size height")?,
+                a.speed,
+            )?
+        }
+        _ => report_html(&design, &load_gait(a.gait.as_deref())?, a.speed)?.into_bytes(),
+    };
+    exolink::design::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;
+    println!("wrote {} ({} bytes)", a.out.display(), bytes.len());
     Ok(())
 }

@@ -1,0 +1,707 @@
+//! Exports for real workflows: a full cycle as CSV, drawings (SVG with dimensions, DXF
+//! outlines for laser cutting and CAD), an animated GIF of one cycle and an HTML report.
+
+use crate::design::Design;
+use crate::dynamics::{
+    DynamicsSettings, MassModel, SpringKind, SpringStudy, Subject, THESIS_RELEASE_SHARPNESS, thesis_cases,
+};
+use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
+use crate::gait::Gait;
+use crate::geom::Vec2;
+use crate::kinematics::Motion;
+use crate::schematic::{self, Style, xml_escape};
+use std::fmt::Write;
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The design does not assemble where it must be drawn.
+    #[error("{0}")]
+    Kinematics(#[from] crate::kinematics::KinematicsError),
+    /// Dynamics failed.
+    #[error("{0}")]
+    Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// The DXF writer failed.
+    #[error("DXF: {0}")]
+    Dxf(String),
+    /// The GIF encoder or rasteriser failed.
+    #[error("GIF: {0}")]
+    Gif(String),
+    /// Bad settings.
+    #[error("export: {0}")]
+    Settings(String),
+}
+
+/// The design's mass model: thesis Table 7.2 for type D, else estimated with the
+/// thesis's subject.
+pub fn mass_model(design: &Design) -> Result<MassModel, ExportError> {
+    let thesis = Design::thesis();
+    if design.linkage.same_structure(&thesis.linkage).is_ok() {
+        if let Ok(m) = MassModel::thesis_d112(&design.linkage) {
+            return Ok(m);
+        }
+    }
+    Ok(MassModel::estimate(
+        &design.linkage,
+        &design.prepare(),
+        0.25,
+        Some(&Subject::default()),
+    )?)
+}
+
+/// One cycle as CSV at `samples` instants and speed `speed` (fraction of normal
+/// walking): time, phase, crank angle, every output angle, every joint position, and
+/// motor torque and power without springs and with the optimal clutched springs on
+/// every output that has one (the thesis's hip and knee).
+pub fn cycle_csv(design: &Design, speed: f64, samples: usize) -> Result<String, ExportError> {
+    let p = design.prepare();
+    let lk = &design.linkage;
+    let mass = mass_model(design)?;
+    let settings = DynamicsSettings {
+        crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
+        samples: samples.max(8),
+        ..DynamicsSettings::default()
+    };
+    let study = SpringStudy::of_linkage(&p, &mass, &settings)?;
+    let spring_outputs: Vec<&str> = lk
+        .outputs
+        .iter()
+        .map(|o| o.name.as_str())
+        .filter(|n| *n == "hip" || *n == "knee")
+        .collect();
+    let kind = SpringKind::Clutched {
+        smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+    };
+    let springs = study.optimise("springs", &spring_outputs, kind, 100.0)?;
+    let spring_list: Vec<_> = springs.springs.iter().map(|s| s.spring.clone()).collect();
+    let tau_s = study.torque(&spring_list);
+    let n = study.tau0.len();
+    let mut s = String::from("time_s,phase,crank_rad");
+    for o in &lk.outputs {
+        let _ = write!(s, ",{}_rad", o.name);
+    }
+    for j in &lk.joints {
+        let _ = write!(s, ",{j}_x_mm,{j}_y_mm");
+    }
+    s.push_str(",torque_nm,power_w,torque_with_springs_nm,power_with_springs_w\n");
+    let mut m = Motion::default();
+    for k in 0..n {
+        let phase = k as f64 / n as f64;
+        let phi = p.crank_angle(phase);
+        p.motion(phi, study.omega[k], 0.0, &mut m)
+            .map_err(|f| p.describe(f, phase))?;
+        let _ = write!(s, "{:.6},{phase:.6},{phi:.9}", study.period_s * phase);
+        for o in 0..lk.outputs.len() {
+            let _ = write!(s, ",{:.9}", study.theta[o][k]);
+        }
+        for q in &m.pos {
+            let _ = write!(s, ",{:.6},{:.6}", q.x, q.y);
+        }
+        let w = study.omega[k];
+        let _ = writeln!(
+            s,
+            ",{:.9},{:.9},{:.9},{:.9}",
+            study.tau0[k],
+            study.tau0[k] * w,
+            tau_s[k],
+            tau_s[k] * w
+        );
+    }
+    Ok(s)
+}
+
+/// An SVG drawing of the design at `phase`: the schematic with joint letters and each
+/// link's and ground distance's length written along it (mm).
+pub fn drawing_svg(design: &Design, phase: f64) -> Result<String, ExportError> {
+    let lk = &design.linkage;
+    let pos = design.prepare().pose_at_phase(phase)?;
+    let style = Style {
+        width: 900.0,
+        height: 700.0,
+        labels: true,
+    };
+    let title = format!("{} at {:.0} % of the gait cycle", design.name, phase * 100.0);
+    let base =
+        schematic::svg(lk, &design.values, phase, &title, "lengths in mm", &style).map_err(ExportError::Settings)?;
+    // Same fit as the schematic, to place the dimension texts.
+    let (mut lo, mut hi) = (
+        Vec2::new(f64::INFINITY, f64::INFINITY),
+        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for q in &pos {
+        lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
+        hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+    }
+    let (header, margin) = (50.0, 22.0);
+    let span = Vec2::new((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
+    let scale = ((style.width - 2.0 * margin) / span.x).min((style.height - header - 2.0 * margin) / span.y);
+    let cx = 0.5 * (style.width - scale * span.x);
+    let cy = header + 0.5 * (style.height - header - scale * span.y);
+    let to = |q: Vec2| Vec2::new(cx + scale * (q.x - lo.x), cy + scale * (hi.y - q.y));
+    let mut dims = String::new();
+    let mut dim = |a: Vec2, b: Vec2, colour: &str| {
+        let (pa, pb) = (to(a), to(b));
+        let mid = 0.5 * (pa + pb);
+        let d = pb - pa;
+        let mut ang = d.y.atan2(d.x).to_degrees();
+        if !(-90.0..=90.0).contains(&ang) {
+            ang += 180.0;
+        }
+        let _ = writeln!(
+            dims,
+            r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{colour}" text-anchor="middle" transform="rotate({ang:.1} {:.1} {:.1})" dy="-4">{:.1}</text>"#,
+            mid.x,
+            mid.y,
+            mid.x,
+            mid.y,
+            (b - a).norm()
+        );
+    };
+    for l in &lk.links {
+        for (i, &a) in l.joints.iter().enumerate() {
+            for &b in &l.joints[i + 1..] {
+                dim(pos[a], pos[b], "#1f4e79");
+            }
+        }
+    }
+    let g = &lk.ground_joints;
+    for (i, &a) in g.iter().enumerate() {
+        for &b in &g[i + 1..] {
+            dim(pos[a], pos[b], "#7a3b00");
+        }
+    }
+    Ok(base.replace("</svg>\n", &format!("{dims}</svg>\n")))
+}
+
+/// DXF options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DxfOptions {
+    /// Width of each link's outline (mm).
+    pub link_width_mm: f64,
+    /// Hole diameter at each joint (mm).
+    pub hole_diameter_mm: f64,
+}
+
+impl Default for DxfOptions {
+    fn default() -> Self {
+        Self {
+            link_width_mm: 20.0,
+            hole_diameter_mm: 6.0,
+        }
+    }
+}
+
+/// Layer name of a link.
+pub fn link_layer(name: &str) -> String {
+    format!("LINK_{name}")
+}
+
+/// Closed outline (x, y, bulge) of a link with joints `pts`: the convex hull offset by
+/// `r`, with round ends (arcs as bulges).
+fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
+    let mut hull = convex_hull(pts);
+    if hull.len() < 2 {
+        hull = pts.to_vec();
+    }
+    let m = hull.len();
+    let normal = |i: usize| {
+        let d = hull[(i + 1) % m] - hull[i];
+        let n = d.norm();
+        // Outward for a counter-clockwise hull: to the right of the edge.
+        Vec2::new(d.y / n, -d.x / n)
+    };
+    let mut v = Vec::with_capacity(2 * m);
+    for i in 0..m {
+        let (ni, nj) = (normal(i), normal((i + 1) % m));
+        let a = hull[i] + r * ni;
+        let b = hull[(i + 1) % m] + r * ni;
+        // Arc around the next vertex from n_i to n_{i+1}: bulge = tan(θ/4).
+        let theta = ni.cross(nj).atan2(ni.dot(nj));
+        let theta = if m == 2 { std::f64::consts::PI } else { theta };
+        v.push((a.x, a.y, 0.0));
+        v.push((b.x, b.y, (theta / 4.0).tan()));
+    }
+    v
+}
+
+fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
+    let mut pts = points.to_vec();
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut h: Vec<Vec2> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let it: Vec<Vec2> = if pass == 0 {
+            pts.clone()
+        } else {
+            pts.iter().rev().copied().collect()
+        };
+        for p in it {
+            while h.len() >= start + 2 && (h[h.len() - 1] - h[h.len() - 2]).cross(p - h[h.len() - 2]) <= 0.0 {
+                h.pop();
+            }
+            h.push(p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// A DXF drawing of the design at `phase` for manufacture, true scale in mm: one layer
+/// per link (its outline, closed, with round ends; ternary links as plates; hole
+/// circles at its joints), a `GROUND` layer with the ground pivots' holes, and a
+/// `CENTERLINES` layer with the lines between each link's joints.
+pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, ExportError> {
+    use dxf::LwPolylineVertex;
+    use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
+    use dxf::enums::Units;
+    use dxf::tables::Layer;
+    use dxf::{Drawing, Point};
+    if !(opts.link_width_mm > opts.hole_diameter_mm && opts.hole_diameter_mm > 0.0 && opts.link_width_mm.is_finite()) {
+        return Err(ExportError::Settings(
+            "link width must exceed the hole diameter, both positive".into(),
+        ));
+    }
+    let lk = &design.linkage;
+    let pos = design.prepare().pose_at_phase(phase)?;
+    let mut d = Drawing::new();
+    // R2000 or later: LWPOLYLINE and $INSUNITS exist.
+    d.header.version = dxf::enums::AcadVersion::R2007;
+    d.header.default_drawing_units = Units::Millimeters;
+    let add_layer = |d: &mut Drawing, name: &str| {
+        d.add_layer(Layer {
+            name: name.into(),
+            ..Layer::default()
+        });
+    };
+    let put = |d: &mut Drawing, layer: &str, t: EntityType| {
+        let mut e = Entity::new(t);
+        e.common.layer = layer.into();
+        d.add_entity(e);
+    };
+    add_layer(&mut d, "GROUND");
+    add_layer(&mut d, "CENTERLINES");
+    let r_hole = 0.5 * opts.hole_diameter_mm;
+    for l in &lk.links {
+        let layer = link_layer(&l.name);
+        add_layer(&mut d, &layer);
+        let pts: Vec<Vec2> = l.joints.iter().map(|&j| pos[j]).collect();
+        let mut poly = LwPolyline {
+            vertices: outline(&pts, 0.5 * opts.link_width_mm)
+                .into_iter()
+                .map(|(x, y, bulge)| LwPolylineVertex {
+                    x,
+                    y,
+                    bulge,
+                    ..LwPolylineVertex::default()
+                })
+                .collect(),
+            ..LwPolyline::default()
+        };
+        poly.set_is_closed(true);
+        put(&mut d, &layer, EntityType::LwPolyline(poly));
+        for &j in &l.joints {
+            put(
+                &mut d,
+                &layer,
+                EntityType::Circle(Circle::new(Point::new(pos[j].x, pos[j].y, 0.0), r_hole)),
+            );
+        }
+        for &j in &l.joints[1..] {
+            let (a, b) = (pos[l.joints[0]], pos[j]);
+            put(
+                &mut d,
+                "CENTERLINES",
+                EntityType::Line(Line::new(Point::new(a.x, a.y, 0.0), Point::new(b.x, b.y, 0.0))),
+            );
+        }
+    }
+    for &g in &lk.ground_joints {
+        put(
+            &mut d,
+            "GROUND",
+            EntityType::Circle(Circle::new(Point::new(pos[g].x, pos[g].y, 0.0), r_hole)),
+        );
+    }
+    let mut out = Vec::new();
+    d.save(&mut out).map_err(|e| ExportError::Dxf(e.to_string()))?;
+    Ok(out)
+}
+
+/// An animated GIF of one cycle: `frames` frames of `width`×`height` pixels, links as
+/// round bars (output links in orange), joints as circles, the joints' traces.
+pub fn gif(design: &Design, frames: usize, width: u32, height: u32, speed: f64) -> Result<Vec<u8>, ExportError> {
+    use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Stroke, Transform};
+    if !(16..=4000).contains(&width) || !(16..=4000).contains(&height) || !(2..=720).contains(&frames) {
+        return Err(ExportError::Settings("GIF size 16–4000 px and 2–720 frames".into()));
+    }
+    let p = design.prepare();
+    let lk = &design.linkage;
+    let poses: Vec<Vec<Vec2>> = (0..frames)
+        .map(|k| p.pose_at_phase(k as f64 / frames as f64))
+        .collect::<Result<_, _>>()?;
+    let (mut lo, mut hi) = (
+        Vec2::new(f64::INFINITY, f64::INFINITY),
+        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for q in poses.iter().flatten() {
+        lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
+        hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+    }
+    let (w, h) = (f64::from(width), f64::from(height));
+    let margin = 20.0;
+    let span = Vec2::new((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
+    let scale = ((w - 2.0 * margin) / span.x).min((h - 2.0 * margin) / span.y);
+    let ox = 0.5 * (w - scale * span.x);
+    let oy = 0.5 * (h - scale * span.y);
+    let to = |q: Vec2| ((ox + scale * (q.x - lo.x)) as f32, (oy + scale * (hi.y - q.y)) as f32);
+    let outputs = schematic::output_links(lk);
+    let mut buf = Vec::new();
+    {
+        let mut enc = ::gif::Encoder::new(&mut buf, width as u16, height as u16, &[])
+            .map_err(|e| ExportError::Gif(e.to_string()))?;
+        enc.set_repeat(::gif::Repeat::Infinite)
+            .map_err(|e| ExportError::Gif(e.to_string()))?;
+        let period = crate::dynamics::NORMAL_CYCLE_S / speed.max(1e-3);
+        let delay = ((100.0 * period / frames as f64).round() as u16).max(2);
+        for pose in &poses {
+            let mut pm =
+                Pixmap::new(width, height).ok_or_else(|| ExportError::Gif("cannot allocate the frame".into()))?;
+            pm.fill(Color::WHITE);
+            let mut paint = Paint {
+                anti_alias: true,
+                ..Paint::default()
+            };
+            // Traces of every joint over the cycle.
+            paint.set_color_rgba8(190, 190, 190, 255);
+            for j in 0..lk.joints.len() {
+                let mut pb = PathBuilder::new();
+                for (k, ps) in poses.iter().enumerate() {
+                    let (x, y) = to(ps[j]);
+                    if k == 0 { pb.move_to(x, y) } else { pb.line_to(x, y) }
+                }
+                pb.close();
+                if let Some(path) = pb.finish() {
+                    pm.stroke_path(
+                        &path,
+                        &paint,
+                        &Stroke {
+                            width: 1.0,
+                            ..Stroke::default()
+                        },
+                        Transform::identity(),
+                        None,
+                    );
+                }
+            }
+            for (li, l) in lk.links.iter().enumerate() {
+                if outputs.contains(&li) {
+                    paint.set_color_rgba8(214, 120, 40, 255);
+                } else {
+                    paint.set_color_rgba8(90, 107, 125, 255);
+                }
+                let stroke = Stroke {
+                    width: 6.0,
+                    line_cap: LineCap::Round,
+                    ..Stroke::default()
+                };
+                for (i, &a) in l.joints.iter().enumerate() {
+                    for &b in &l.joints[i + 1..] {
+                        let mut pb = PathBuilder::new();
+                        let (ax, ay) = to(pose[a]);
+                        let (bx, by) = to(pose[b]);
+                        pb.move_to(ax, ay);
+                        pb.line_to(bx, by);
+                        if let Some(path) = pb.finish() {
+                            pm.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+                        }
+                    }
+                }
+            }
+            for (j, q) in pose.iter().enumerate() {
+                let (x, y) = to(*q);
+                let ground = lk.ground_joints.contains(&j);
+                paint.set_color_rgba8(20, 20, 20, 255);
+                if let Some(c) = PathBuilder::from_circle(x, y, if ground { 6.0 } else { 4.0 }) {
+                    pm.fill_path(&c, &paint, FillRule::Winding, Transform::identity(), None);
+                }
+                paint.set_color_rgba8(255, 255, 255, 255);
+                if let Some(c) = PathBuilder::from_circle(x, y, 2.0) {
+                    pm.fill_path(&c, &paint, FillRule::Winding, Transform::identity(), None);
+                }
+            }
+            let mut rgba = pm.data().to_vec();
+            let mut frame = ::gif::Frame::from_rgba_speed(width as u16, height as u16, &mut rgba, 10);
+            frame.delay = delay;
+            enc.write_frame(&frame).map_err(|e| ExportError::Gif(e.to_string()))?;
+        }
+    }
+    Ok(buf)
+}
+
+/// An SVG plot of each output against the reference gait over the cycle.
+fn gait_plot(design: &Design, gait: &Gait) -> Result<String, ExportError> {
+    let p = design.prepare();
+    let lk = &design.linkage;
+    let n = 200;
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(n + 1);
+    let mut out = vec![0.0; lk.outputs.len()];
+    for k in 0..=n {
+        let pose = p.pose_at_phase(k as f64 / n as f64 % 1.0)?;
+        p.outputs(&pose, &mut out);
+        if let Some(prev) = rows.last() {
+            for (v, &q) in out.iter_mut().zip(prev) {
+                *v = crate::geom::unwrap_near(*v, q);
+            }
+        }
+        rows.push(out.clone());
+    }
+    let (w, h, m) = (640.0, 260.0, 40.0);
+    let mut s = String::new();
+    for (oi, o) in lk.outputs.iter().enumerate() {
+        let Some(gj) = gait.joint_index(&o.name) else { continue };
+        let refs: Vec<(f64, f64)> = gait
+            .phases
+            .iter()
+            .zip(&gait.joints[gj].values_rad)
+            .map(|(&a, &b)| (a, b))
+            .collect();
+        let all: Vec<f64> = rows.iter().map(|r| r[oi]).chain(refs.iter().map(|r| r.1)).collect();
+        let (lo, hi) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let pad = 0.1 * (hi - lo).max(0.1);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let x = |ph: f64| m + (w - 2.0 * m) * ph;
+        let y = |v: f64| h - m - (h - 2.0 * m) * (v - lo) / (hi - lo);
+        let _ = writeln!(
+            s,
+            r##"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif"><rect width="100%" height="100%" fill="#fff"/>"##
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{m}" y="20" font-size="14">{} (rad) over the gait cycle: exoskeleton (line) and reference (dots)</text>"##,
+            xml_escape(&o.name)
+        );
+        let _ = writeln!(
+            s,
+            r##"<line x1="{m}" y1="{}" x2="{}" y2="{}" stroke="#999"/>"##,
+            h - m,
+            w - m,
+            h - m
+        );
+        let pts: Vec<String> = rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| format!("{:.1},{:.1}", x(k as f64 / n as f64), y(r[oi])))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polyline points="{}" fill="none" stroke="#c0661a" stroke-width="2"/>"##,
+            pts.join(" ")
+        );
+        for (ph, v) in refs {
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{:.1}" cy="{:.1}" r="3" fill="#1f4e79"/>"##,
+                x(ph),
+                y(v)
+            );
+        }
+        for tick in 0..=4 {
+            let ph = tick as f64 / 4.0;
+            let _ = writeln!(
+                s,
+                r##"<text x="{:.1}" y="{}" font-size="10" text-anchor="middle">{:.0} %</text>"##,
+                x(ph),
+                h - m + 14.0,
+                ph * 100.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            r##"<text x="4" y="{:.1}" font-size="10">{hi:.2}</text><text x="4" y="{:.1}" font-size="10">{lo:.2}</text></svg>"##,
+            y(hi) + 10.0,
+            y(lo)
+        );
+    }
+    Ok(s)
+}
+
+/// One HTML report of a design: parameters, schematic, gait fit plots, errors, constraint
+/// margins, four-bar classes, dynamics at `speed` and the spring cases.
+pub fn report_html(design: &Design, gait: &Gait, speed: f64) -> Result<String, ExportError> {
+    let lk = &design.linkage;
+    let p = design.prepare();
+    let ev = Evaluator::new(gait, lk).map_err(|e| ExportError::Settings(e.to_string()))?;
+    let e = evaluate(&ev, &p, DEFAULT_SWEEP_SAMPLES);
+    let mut h = String::new();
+    let _ = writeln!(
+        h,
+        "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>{}</title>",
+        xml_escape(&design.name)
+    );
+    h.push_str("<style>body{font-family:sans-serif;max-width:980px;margin:24px auto;color:#222} table{border-collapse:collapse;margin:8px 0} td,th{border:1px solid #ccc;padding:3px 8px;text-align:right} th{background:#f3f3f3} td:first-child,th:first-child{text-align:left}</style></head><body>\n");
+    let _ = writeln!(
+        h,
+        "<h1>{}</h1>\n<p>Type {} configuration {} — {}</p>",
+        xml_escape(&design.name),
+        xml_escape(&design.type_name),
+        lk.configuration_code(),
+        xml_escape(&design.description)
+    );
+    let svg = schematic::svg(
+        lk,
+        &design.values,
+        0.0,
+        "",
+        "",
+        &Style {
+            width: 520.0,
+            height: 420.0,
+            labels: true,
+        },
+    )
+    .map_err(ExportError::Settings)?;
+    h.push_str(&svg);
+    h.push_str("<h2>Parameters</h2>\n<table><tr><th>name</th><th>value</th><th>unit</th><th>bounds</th><th>meaning</th></tr>\n");
+    for (ps, v) in lk.params.iter().zip(&design.values) {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{v:.4}</td><td>{}</td><td>{:.3} … {:.3}{}</td><td style=\"text-align:left\">{}</td></tr>",
+            xml_escape(&ps.name),
+            ps.unit.symbol(),
+            ps.lower,
+            ps.upper,
+            if ps.fixed { " (fixed)" } else { "" },
+            xml_escape(&ps.meaning)
+        );
+    }
+    h.push_str("</table>\n<h2>Gait fit</h2>\n");
+    let _ = writeln!(
+        h,
+        "<p>Reference: {}. Objective J = {}</p>",
+        xml_escape(&gait.source),
+        e.objective_j
+            .map_or("— (does not close at every reference point)".into(), |j| format!(
+                "{j:.6} rad²"
+            ))
+    );
+    h.push_str(&gait_plot(design, gait)?);
+    h.push_str("<table><tr><th>output</th><th>max error rad</th><th>RMS error rad</th><th>range over cycle rad</th><th>limits rad</th><th>within</th></tr>\n");
+    for o in &e.outputs {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:.4}</td><td>{:.4}</td><td>{}</td><td>{:.2} … {:.2}</td><td>{}</td></tr>",
+            xml_escape(&o.name),
+            o.max_error_rad,
+            o.rms_error_rad,
+            o.range_rad.map_or("—".into(), |r| format!("{:.3} … {:.3}", r[0], r[1])),
+            o.limits_rad[0],
+            o.limits_rad[1],
+            if o.within_limits { "yes" } else { "NO" }
+        );
+    }
+    h.push_str("</table>\n<h2>Constraint margins</h2>\n<table><tr><th>dyad</th><th>min singularity margin mm</th><th>at phase</th><th>transmission angle °</th></tr>\n");
+    for d in &e.sweep.dyads {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:.2}</td><td>{:.0} %</td><td>{:.1} … {:.1}</td></tr>",
+            xml_escape(&d.dyad),
+            d.min_margin_mm,
+            100.0 * d.min_margin_phase,
+            d.transmission_angle_range_rad[0].to_degrees(),
+            d.transmission_angle_range_rad[1].to_degrees()
+        );
+    }
+    h.push_str("</table>\n<table><tr><th>four-bar</th><th>ground</th><th>input</th><th>coupler</th><th>output</th><th>class</th></tr>\n");
+    for f in &e.four_bars {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:?}{}</td></tr>",
+            xml_escape(&f.name),
+            f.ground_mm,
+            f.input_mm,
+            f.coupler_mm,
+            f.output_mm,
+            f.class,
+            if f.crank_shortest_coupler_longest {
+                ", crank shortest, coupler longest"
+            } else {
+                ""
+            }
+        );
+    }
+    let _ = writeln!(
+        h,
+        "</table>\n<p>Assembly: {} of {} crank positions close{}.</p>",
+        e.sweep.assembled,
+        e.sweep.samples,
+        e.sweep
+            .first_failure
+            .as_ref()
+            .map_or(String::new(), |f| format!(" — {}", xml_escape(&f.to_string())))
+    );
+    if e.sweep.assembles() {
+        let mass = mass_model(design)?;
+        let settings = DynamicsSettings {
+            crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
+            ..DynamicsSettings::default()
+        };
+        let cycle = crate::dynamics::inverse_dynamics(&p, &mass, &settings)?;
+        let z = cycle.sizing();
+        let _ = writeln!(
+            h,
+            "<h2>Dynamics at {speed} × normal speed</h2>\n<p>Moving mass {:.3} kg. Cycle {:.3} s, crank {:.2} RPM. Motor energy per cycle {:.4} J; peak torque {:.3} N·m; RMS torque {:.3} N·m; peak power {:.3} W.</p>",
+            mass.total_kg(),
+            z.period_s,
+            z.crank_rpm,
+            z.energy_j,
+            z.peak_torque_nm,
+            z.rms_torque_nm,
+            z.peak_power_w
+        );
+        let names: Vec<&str> = lk.outputs.iter().map(|o| o.name.as_str()).collect();
+        if names.contains(&"hip") && names.contains(&"knee") {
+            let study = SpringStudy::of_linkage(&p, &mass, &settings)?;
+            let cases = thesis_cases(
+                &study,
+                SpringKind::Clutched {
+                    smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+                },
+                100.0,
+            )?;
+            h.push_str("<h3>Clutched springs (optimised)</h3>\n<table><tr><th>case</th><th>energy J</th><th>saving</th><th>peak torque N·m</th><th>springs</th></tr>\n");
+            for c in &cases {
+                let springs: Vec<String> = c
+                    .springs
+                    .iter()
+                    .map(|s| {
+                        format!(
+                            "{} k {:.2} N·m/rad, on {:.1} % off {:.1} %",
+                            s.spring.output,
+                            s.spring.k_nm_per_rad,
+                            100.0 * s.t_on.unwrap_or(0.0),
+                            100.0 * s.t_off.unwrap_or(0.0)
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    h,
+                    "<tr><td>{}</td><td>{:.4}</td><td>{:.2} %</td><td>{:.3}</td><td style=\"text-align:left\">{}</td></tr>",
+                    c.case,
+                    c.energy_j,
+                    c.saving_percent,
+                    c.peak_torque_nm,
+                    xml_escape(&springs.join("; "))
+                );
+            }
+            h.push_str("</table>\n");
+        }
+    }
+    h.push_str("<p style=\"color:#777\">Generated by exolink.</p></body></html>\n");
+    Ok(h)
+}

@@ -1,0 +1,489 @@
+//! Gait import (CSV, OpenSim, C3D) and design/data export (JSON, CSV, SVG, DXF, GIF,
+//! report), with real files.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use exolink::Gait;
+use exolink::gait_import::{GaitFile, ImportError, ImportOptions, SubjectData, from_csv, from_opensim, import_path};
+use proptest::prelude::*;
+
+const TABLE_4_1: &str = "gait_cycle_percent,hip_1e-2rad,knee_1e-2rad
+0,57.79,12.71
+5,56.32,24.78
+10,51.89,32.04
+15,44.18,32.51
+20,34.21,28.73
+25,23.50,23.20
+30,13.14,17.89
+35,3.60,13.69
+40,-4.86,12.54
+45,-11.45,16.35
+50,-14.52,24.88
+55,-12.14,40.34
+60,-3.24,65.83
+65,11.31,93.66
+70,28.47,109.49
+75,44.05,109.08
+80,54.44,95.26
+85,58.31,67.42
+90,57.26,32.52
+95,55.08,10.44
+100,56.12,11.27
+";
+
+#[test]
+fn the_thesis_table_imports_to_exactly_the_embedded_gait() {
+    let (g, report) = from_csv(TABLE_4_1, "table.csv", &ImportOptions::default()).unwrap();
+    let thesis = Gait::thesis();
+    assert_eq!(g.phases, thesis.phases);
+    for j in 0..2 {
+        assert_eq!(
+            g.joints[j].values_rad, thesis.joints[j].values_rad,
+            "{}",
+            g.joints[j].name
+        );
+        assert_eq!(g.joints[j].limits_rad, thesis.joints[j].limits_rad);
+    }
+    assert_eq!(report.stride_from, "the whole table");
+    assert!(!report.knee_negated);
+}
+
+#[test]
+fn a_csv_in_degrees_is_detected_and_converted() {
+    let thesis = Gait::thesis();
+    let mut text = String::from("phase,hip_flexion_right,knee_flexion_right\n");
+    for (i, p) in thesis.phases.iter().enumerate() {
+        text += &format!(
+            "{},{},{}\n",
+            p,
+            thesis.joints[0].values_rad[i].to_degrees(),
+            thesis.joints[1].values_rad[i].to_degrees()
+        );
+    }
+    let (g, report) = from_csv(&text, "deg.csv", &ImportOptions::default()).unwrap();
+    assert!(report.units_detected);
+    for j in 0..2 {
+        for (a, b) in g.joints[j].values_rad.iter().zip(&thesis.joints[j].values_rad) {
+            assert!((a - b).abs() < 1e-12);
+        }
+    }
+}
+
+/// Two strides of the thesis gait at 200 Hz as an OpenSim motion file (degrees, knee
+/// negative in flexion, left-leg and distracting columns included).
+fn opensim_file() -> String {
+    let thesis = Gait::thesis();
+    let period = 1.074;
+    let mut s = String::from(
+        "Coordinates\nversion=1\nnRows=431\nnColumns=6\ninDegrees=yes\n\nUnits are S.I. units (second, meters, Newtons, ...)\nendheader\n",
+    );
+    s += "time\tpelvis_tilt\thip_flexion_r\thip_adduction_r\tknee_angle_r\thip_flexion_l\n";
+    for i in 0..=430 {
+        let t = i as f64 / 200.0;
+        let ph = t / period;
+        let hip = thesis.interpolate(0, ph).to_degrees();
+        let knee = thesis.interpolate(1, ph).to_degrees();
+        let other = thesis.interpolate(0, ph + 0.5).to_degrees();
+        s += &format!("{t:.6}\t3.0\t{hip:.9}\t2.0\t{:.9}\t{other:.9}\n", -knee);
+    }
+    s
+}
+
+#[test]
+fn an_opensim_motion_file_gives_the_stride_with_opensim_conventions() {
+    let text = opensim_file();
+    let opts = ImportOptions {
+        stride: Some((0.0, 1.074)),
+        ..ImportOptions::default()
+    };
+    let (g, report) = from_opensim(&text, "walk.mot", &opts).unwrap();
+    assert_eq!(report.columns[1], "hip_flexion_r");
+    assert_eq!(report.columns[2], "knee_angle_r");
+    assert!(report.knee_negated, "OpenSim's knee is negative in flexion");
+    assert_eq!(report.units, exolink::gait_import::AngleUnit::Degrees);
+    let thesis = Gait::thesis();
+    for i in 0..20 {
+        for j in 0..2 {
+            let want = thesis.joints[j].values_rad[i];
+            assert!((g.joints[j].values_rad[i] - want).abs() < 2e-4, "phase {i} joint {j}");
+        }
+    }
+    // Without a stride or events the period is found by autocorrelation, with a warning.
+    let (_, r) = from_opensim(&text, "walk.mot", &ImportOptions::default()).unwrap();
+    assert!((r.stride[1] - r.stride[0] - 1.074).abs() < 0.02, "{:?}", r.stride);
+    assert!(r.warnings.iter().any(|w| w.contains("autocorrelation")));
+}
+
+#[test]
+fn a_gait_file_round_trips_and_feeds_the_tools() {
+    let dir = tempfile::tempdir().unwrap();
+    let mot = dir.path().join("walk.mot");
+    std::fs::write(&mot, opensim_file()).unwrap();
+    let (g, report) = import_path(
+        &mot,
+        &ImportOptions {
+            stride: Some((0.0, 1.074)),
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap();
+    let file = GaitFile::new(
+        &g,
+        SubjectData {
+            thigh_length_mm: Some(380.0),
+            ..SubjectData::default()
+        },
+        Some(report),
+    );
+    let path = dir.path().join("gait.json");
+    std::fs::write(&path, file.to_json()).unwrap();
+    let (back, _) = import_path(&path, &ImportOptions::default()).unwrap();
+    assert_eq!(back, g);
+    assert_eq!(GaitFile::parse(&file.to_json(), "x").unwrap(), file);
+    // The CLI uses it.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args(["analyze", "--json", "--gait", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn bad_gait_files_name_line_and_column() {
+    let e = from_csv(
+        "time,hip_deg,knee_deg\n0,1,2\n0.1,x,3\n0.2,1,2\n0.3,1,2\n0.4,1,2\n",
+        "bad.csv",
+        &ImportOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, ImportError::At { line: 3, column: 2, .. }), "{e}");
+    let e = from_csv(
+        "time,hip_deg,ankle_deg\n0,1,2\n0.1,1,3\n0.2,1,2\n0.3,1,2\n",
+        "bad.csv",
+        &ImportOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("knee"), "{e}");
+    let e = from_csv("time,hip_deg,knee_deg\n0,1,2\n", "short.csv", &ImportOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("at least 4"), "{e}");
+    let e = from_csv(
+        "time,hip,knee\n0,1,2\n0.2,1,3\n0.1,1,2\n0.3,1,2\n0.4,1,2\n",
+        "order.csv",
+        &ImportOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, ImportError::At { line: 4, .. }), "{e}");
+    let e = from_opensim(
+        "no header here\ntime\thip_flexion_r\n",
+        "x.mot",
+        &ImportOptions::default(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("endheader"));
+    // Too large: refused before reading.
+    let dir = tempfile::tempdir().unwrap();
+    let huge = dir.path().join("huge.csv");
+    std::fs::File::create(&huge)
+        .unwrap()
+        .set_len(exolink::gait_import::MAX_GAIT_BYTES + 1)
+        .unwrap();
+    let e = import_path(&huge, &ImportOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("at most"), "{e}");
+    // Not a C3D file.
+    let fake = dir.path().join("fake.c3d");
+    std::fs::write(&fake, b"definitely not c3d").unwrap();
+    assert!(import_path(&fake, &ImportOptions::default()).is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_gait_files_never_panic(edits in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..4, any::<u8>()), 1..10)) {
+        for base in [TABLE_4_1.to_string(), opensim_file()] {
+            let mut bytes = base.into_bytes();
+            for (at, kind, b) in &edits {
+                let i = at.index(bytes.len().max(1));
+                match kind {
+                    0 if !bytes.is_empty() => { bytes.remove(i.min(bytes.len() - 1)); }
+                    1 => bytes.insert(i.min(bytes.len()), *b),
+                    2 if !bytes.is_empty() => { let j = i.min(bytes.len() - 1); bytes[j] = *b; }
+                    _ => bytes.truncate(i),
+                }
+            }
+            let text = String::from_utf8_lossy(&bytes);
+            if let Ok((g, _)) = from_csv(&text, "m.csv", &ImportOptions::default()) {
+                prop_assert!(g.joints.iter().all(|j| j.values_rad.iter().all(|v| v.is_finite())));
+            }
+            let _ = from_opensim(&text, "m.mot", &ImportOptions::default());
+            let _ = exolink::gait_import::from_c3d(&bytes, "m.c3d", &ImportOptions::default());
+        }
+    }
+}
+
+#[test]
+fn the_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints() {
+    use exolink::export::{DxfOptions, dxf, link_layer};
+    let d = exolink::Design::thesis();
+    for phase in [0.0, 0.37] {
+        let bytes = dxf(&d, phase, &DxfOptions::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("d.dxf");
+        std::fs::write(&path, &bytes).unwrap();
+        let drawing = ::dxf::Drawing::load_file(&path).unwrap();
+        let layers: Vec<String> = drawing.layers().map(|l| l.name.clone()).collect();
+        for l in &d.linkage.links {
+            assert!(layers.contains(&link_layer(&l.name)), "{layers:?}");
+        }
+        assert!(layers.contains(&"CENTERLINES".to_string()) && layers.contains(&"GROUND".to_string()));
+        assert_eq!(drawing.header.default_drawing_units, ::dxf::enums::Units::Millimeters);
+        let pose = d.prepare().pose_at_phase(phase).unwrap();
+        for l in &d.linkage.links {
+            let layer = link_layer(&l.name);
+            let circles: Vec<(f64, f64, f64)> = drawing
+                .entities()
+                .filter(|e| e.common.layer == layer)
+                .filter_map(|e| match &e.specific {
+                    ::dxf::entities::EntityType::Circle(c) => Some((c.center.x, c.center.y, c.radius)),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(circles.len(), l.joints.len(), "{}", l.name);
+            for &j in &l.joints {
+                let q = pose[j];
+                assert!(
+                    circles
+                        .iter()
+                        .any(|c| (c.0 - q.x).abs() < 1e-6 && (c.1 - q.y).abs() < 1e-6 && (c.2 - 3.0).abs() < 1e-12),
+                    "hole for {} on {}",
+                    d.linkage.joints[j],
+                    l.name
+                );
+            }
+            let outlines: Vec<&::dxf::entities::LwPolyline> = drawing
+                .entities()
+                .filter(|e| e.common.layer == layer)
+                .filter_map(|e| match &e.specific {
+                    ::dxf::entities::EntityType::LwPolyline(p) => Some(p),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(outlines.len(), 1);
+            assert!(outlines[0].is_closed());
+            // Every joint lies inside the outline, at least half the width from its edge
+            // (checked on the straight edges' lines).
+            let v = &outlines[0].vertices;
+            assert!(v.len() >= 4);
+            for &j in &l.joints {
+                let q = pose[j];
+                for k in (0..v.len()).step_by(2) {
+                    let (a, b) = (v[k], v[(k + 1) % v.len()]);
+                    let (ex, ey) = (b.x - a.x, b.y - a.y);
+                    let n = (ex * ex + ey * ey).sqrt();
+                    if n < 1e-9 {
+                        continue;
+                    }
+                    // Signed distance to the left of the edge (inside for a CCW outline).
+                    let dist = (ex * (q.y - a.y) - ey * (q.x - a.x)) / n;
+                    assert!(dist >= 10.0 - 1e-6, "{} {dist}", l.name);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
+    use exolink::export::{cycle_csv, drawing_svg, gif, report_html};
+    let d = exolink::Design::thesis();
+    let svg = drawing_svg(&d, 0.25).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let texts: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .collect();
+    assert!(texts.contains(&"K") && texts.contains(&"370.0"), "{texts:?}");
+    // CSV: a header and one row per sample; its no-spring torque is inverse dynamics'.
+    let csv = cycle_csv(&d, 0.25, 120).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 121);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header.len(), 3 + 2 + 2 * d.linkage.joints.len() + 4);
+    let mass = exolink::dynamics::MassModel::thesis_d112(&d.linkage).unwrap();
+    let id = exolink::dynamics::inverse_dynamics(
+        &d.prepare(),
+        &mass,
+        &exolink::dynamics::DynamicsSettings {
+            samples: 120,
+            ..exolink::dynamics::DynamicsSettings::default()
+        },
+    )
+    .unwrap();
+    let ti = header.iter().position(|h| *h == "torque_nm").unwrap();
+    for (k, line) in lines[1..].iter().enumerate() {
+        let v: f64 = line.split(',').nth(ti).unwrap().parse().unwrap();
+        assert!((v - id.samples[k].torque_nm).abs() < 1e-6);
+    }
+    // GIF: decodes to the frames asked for.
+    let bytes = gif(&d, 12, 200, 160, 0.25).unwrap();
+    let mut opts = ::gif::DecodeOptions::new();
+    opts.set_color_output(::gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(bytes.as_slice()).unwrap();
+    let mut frames = 0;
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert_eq!((f.width, f.height), (200, 160));
+        frames += 1;
+    }
+    assert_eq!(frames, 12);
+    // Report: every section, with the numbers analyze gives.
+    let html = report_html(&d, &Gait::thesis(), 0.25).unwrap();
+    for s in [
+        "Parameters",
+        "Gait fit",
+        "Constraint margins",
+        "Dynamics",
+        "Clutched springs",
+        "0.054207",
+    ] {
+        assert!(html.contains(s), "report lacks {s}");
+    }
+}
+
+#[test]
+fn export_cli_writes_files_atomically() {
+    let dir = tempfile::tempdir().unwrap();
+    for (fmt, name) in [
+        ("json", "d.json"),
+        ("svg", "d.svg"),
+        ("dxf", "d.dxf"),
+        ("report", "d.html"),
+    ] {
+        let out = dir.path().join(name);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
+            .args([
+                "export",
+                "--format",
+                fmt,
+                "--phase",
+                "0.5",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{fmt}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(std::fs::metadata(&out).unwrap().len() > 100);
+    }
+    // The exported design JSON is the design.
+    let back = exolink::Design::load(&dir.path().join("d.json")).unwrap();
+    assert_eq!(back, exolink::Design::thesis());
+    let leftovers = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".tmp"))
+        .count();
+    assert_eq!(leftovers, 0);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args(["export", "--format", "svg", "--phase", "2", "--out", "x.svg"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+}
+
+/// A C3D file with Plug-in-Gait-style angle channels (flexion in x, degrees) for both
+/// legs, written with c3dio.
+fn write_c3d(path: &std::path::Path) {
+    let thesis = Gait::thesis();
+    let mut c = c3dio::C3d::new();
+    for g in [
+        "POINT",
+        "ANALOG",
+        "EVENT",
+        "FORCE_PLATFORM",
+        "TRIAL",
+        "SUBJECTS",
+        "MANUFACTURER",
+        "SEG",
+        "EVENT_CONTEXT",
+    ] {
+        c.parameters.insert_group(g, String::new());
+    }
+    let (rate, frames) = (100.0f32, 216usize);
+    c.points.points = grid::Grid::new(frames, 4);
+    for f in 0..frames {
+        let ph = f as f64 / f64::from(rate) / 1.074;
+        let vals = [
+            thesis.interpolate(0, ph).to_degrees(),
+            thesis.interpolate(1, ph).to_degrees(),
+            thesis.interpolate(0, ph + 0.5).to_degrees(),
+            thesis.interpolate(1, ph + 0.5).to_degrees(),
+        ];
+        for (k, v) in vals.iter().enumerate() {
+            let p = &mut c.points.points[(f, k)];
+            p.point = [*v as f32, 1.0, 2.0];
+            p.residual = 1.0;
+            p.cameras = [true; 7];
+        }
+    }
+    c.points.labels = ["RHipAngles", "RKneeAngles", "LHipAngles", "LKneeAngles"]
+        .map(String::from)
+        .to_vec();
+    c.points.descriptions = vec![String::new(); 4];
+    c.points.frame_rate = rate;
+    c.points.scale_factor = 1.0;
+    c.points.format = c3dio::DataFormat::Float;
+    c.points.first_frame = 1;
+    c.points.last_frame = frames as u16;
+    c.write_path(path.to_path_buf()).unwrap();
+}
+
+#[test]
+fn a_c3d_file_written_by_the_test_imports_per_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.c3d");
+    write_c3d(&path);
+    let thesis = Gait::thesis();
+    for (side, shift) in [
+        (exolink::gait_import::Side::Right, 0.0),
+        (exolink::gait_import::Side::Left, 0.5),
+    ] {
+        let (g, report) = import_path(
+            &path,
+            &ImportOptions {
+                side,
+                stride: Some((0.0, 1.074)),
+                ..ImportOptions::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(report.format, "c3d");
+        for i in 0..20 {
+            let ph = g.phases[i];
+            // Table 4.1 does not close (0 % and 100 % differ): skip the jump.
+            let wrapped = (ph + shift).fract();
+            if !(0.03..0.97).contains(&wrapped) {
+                continue;
+            }
+            for j in 0..2 {
+                let want = thesis.interpolate(j, ph + shift);
+                // Float32 storage and 100 Hz linear resampling.
+                assert!(
+                    (g.joints[j].values_rad[i] - want).abs() < 3e-3,
+                    "{side:?} phase {ph} joint {j}"
+                );
+            }
+        }
+    }
+    // Asking for a channel that is not there names the ones that are.
+    let e = import_path(
+        &path,
+        &ImportOptions {
+            hip: Some("RHipAngle".into()),
+            stride: Some((0.0, 1.0)),
+            ..ImportOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("RHipAngles"), "{e}");
+}
