@@ -67,6 +67,37 @@ impl Scratch {
 /// x and y coordinates of one joint over a batch.
 type Rows<'b> = (&'b [f64], &'b [f64]);
 
+/// The crank's direction at each grid sample: e^{iβ} turned by each rotation.
+#[inline]
+fn crank_dirs(p: &Prepared<'_>, rotations: &[(f64, f64)], dir_x: &mut Vec<f64>, dir_y: &mut Vec<f64>) {
+    let e0 = Vec2::from_angle(p.crank_angle(0.0));
+    dir_x.clear();
+    dir_y.clear();
+    for &(c, s) in rotations {
+        let u = e0.rotate_cs(c, s);
+        dir_x.push(u.x);
+        dir_y.push(u.y);
+    }
+}
+
+/// The two joints' rows of a direction in a batch (`None`: the ground's +x axis).
+#[inline]
+fn direction_rows<'b>(p: &Prepared<'_>, batch: &'b Batch, d: Direction) -> Option<(Rows<'b>, Rows<'b>)> {
+    match d {
+        Direction::GroundX => None,
+        Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
+    }
+}
+
+/// The direction vector at sample `i`.
+#[inline(always)]
+fn vec_at(d: &Option<(Rows<'_>, Rows<'_>)>, i: usize) -> (f64, f64) {
+    match d {
+        None => (1.0, 0.0),
+        Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
+    }
+}
+
 /// Whole-revolution constraint values of one design, from
 /// [`Evaluator::feasibility`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -212,14 +243,7 @@ impl Evaluator {
     pub fn objective(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<f64, SampleFailure> {
         let Scratch { batch, dir_x, dir_y, t } = scratch;
         let n = self.rotations.len();
-        let e0 = Vec2::from_angle(p.crank_angle(0.0));
-        dir_x.clear();
-        dir_y.clear();
-        for &(c, s) in &self.rotations {
-            let u = e0.rotate_cs(c, s);
-            dir_x.push(u.x);
-            dir_y.push(u.y);
-        }
+        crank_dirs(p, &self.rotations, dir_x, dir_y);
         p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
             sample: f.sample,
             phase: self.gait.phases[f.sample],
@@ -233,15 +257,10 @@ impl Evaluator {
             // direction, w the one it is measured from, q the reference direction.
             let g = Vec2::from_angle(p.output_offsets()[k]);
             let q = &self.reference_dirs[k];
-            let dir = |d: Direction| match d {
-                Direction::GroundX => None,
-                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
-            };
-            let (u, w) = (dir(o.direction), dir(o.relative_to));
-            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
-                None => (1.0, 0.0),
-                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
-            };
+            let (u, w) = (
+                direction_rows(p, batch, o.direction),
+                direction_rows(p, batch, o.relative_to),
+            );
             let mut sum = 0.0;
             let mut slow = false;
             for i in 0..n {
@@ -286,14 +305,7 @@ impl Evaluator {
         let Scratch {
             batch, dir_x, dir_y, ..
         } = scratch;
-        let e0 = Vec2::from_angle(p.crank_angle(0.0));
-        dir_x.clear();
-        dir_y.clear();
-        for &(c, s) in &self.rotations {
-            let u = e0.rotate_cs(c, s);
-            dir_x.push(u.x);
-            dir_y.push(u.y);
-        }
+        crank_dirs(p, &self.rotations, dir_x, dir_y);
         p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
             sample: f.sample,
             phase: self.gait.phases[f.sample],
@@ -305,15 +317,10 @@ impl Evaluator {
             let g = Vec2::from_angle(p.output_offsets()[k]);
             let q = &self.reference_dirs[k];
             let sw = self.weights[k].sqrt();
-            let dir = |d: Direction| match d {
-                Direction::GroundX => None,
-                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
-            };
-            let (u, w) = (dir(o.direction), dir(o.relative_to));
-            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
-                None => (1.0, 0.0),
-                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
-            };
+            let (u, w) = (
+                direction_rows(p, batch, o.direction),
+                direction_rows(p, batch, o.relative_to),
+            );
             for i in 0..n {
                 let (ux, uy) = vec_at(&u, i);
                 let (wx, wy) = vec_at(&w, i);
@@ -336,14 +343,7 @@ impl Evaluator {
         let Scratch {
             batch, dir_x, dir_y, ..
         } = scratch;
-        let e0 = Vec2::from_angle(p.crank_angle(0.0));
-        dir_x.clear();
-        dir_y.clear();
-        for &(c, s) in &self.sweep_rotations {
-            let u = e0.rotate_cs(c, s);
-            dir_x.push(u.x);
-            dir_y.push(u.y);
-        }
+        crank_dirs(p, &self.sweep_rotations, dir_x, dir_y);
         p.positions_batch_relaxed(dir_x, dir_y, batch, &mut out.dyad_margins_mm);
         let n = dir_x.len();
         let lk = p.linkage();
@@ -354,24 +354,31 @@ impl Evaluator {
             // arg(u · conj(w) · e^{i(offset − mid)}) is the output's angle from the middle
             // of its limits: inside them exactly when its cosine is at least cos(half).
             let g = Vec2::from_angle(p.output_offsets()[k] - mid);
-            let dir = |d: Direction| match d {
-                Direction::GroundX => None,
-                Direction::Joints(a, b) => Some((p.batch_rows(batch, a), p.batch_rows(batch, b))),
-            };
-            let (u, w) = (dir(o.direction), dir(o.relative_to));
-            let vec_at = |d: &Option<(Rows<'_>, Rows<'_>)>, i: usize| match d {
-                None => (1.0, 0.0),
-                Some(((ax, ay), (bx, by))) => (bx[i] - ax[i], by[i] - ay[i]),
-            };
-            let mut worst: f64 = 1.0;
-            for i in 0..n {
+            let (u, w) = (
+                direction_rows(p, batch, o.direction),
+                direction_rows(p, batch, o.relative_to),
+            );
+            let cos_at = |i: usize| {
                 let (ux, uy) = vec_at(&u, i);
                 let (wx, wy) = vec_at(&w, i);
                 let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
                 let x = zx * g.x - zy * g.y;
                 let y = zx * g.y + zy * g.x;
                 let r = (x * x + y * y).sqrt();
-                worst = worst.min(if r > 0.0 { x / r } else { -1.0 });
+                if r > 0.0 { x / r } else { -1.0 }
+            };
+            let (mut worst, mut worst_i) = (1.0f64, 0);
+            for i in 0..n {
+                let c = cos_at(i);
+                if c < worst {
+                    worst = c;
+                    worst_i = i;
+                }
+            }
+            // The output's extreme can fall between samples: refine it.
+            if n >= 3 {
+                let (a, c) = (cos_at((worst_i + n - 1) % n), cos_at((worst_i + 1) % n));
+                worst = worst.min(crate::kinematics::parabola_min(a, worst, c));
             }
             let slack = half - worst.clamp(-1.0, 1.0).acos();
             out.limit_slack_rad.push(slack);

@@ -199,7 +199,7 @@ pub fn link_layer(name: &str) -> String {
 /// Closed outline (x, y, bulge) of a link with joints `pts`: the convex hull offset by
 /// `r`, with round ends (arcs as bulges).
 fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
-    let mut hull = convex_hull(pts);
+    let mut hull = schematic::hull(pts.to_vec());
     if hull.len() < 2 {
         hull = pts.to_vec();
     }
@@ -222,32 +222,6 @@ fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
         v.push((b.x, b.y, (theta / 4.0).tan()));
     }
     v
-}
-
-fn convex_hull(points: &[Vec2]) -> Vec<Vec2> {
-    let mut pts = points.to_vec();
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let mut h: Vec<Vec2> = Vec::new();
-    for pass in 0..2 {
-        let start = h.len();
-        let it: Vec<Vec2> = if pass == 0 {
-            pts.clone()
-        } else {
-            pts.iter().rev().copied().collect()
-        };
-        for p in it {
-            while h.len() >= start + 2 && (h[h.len() - 1] - h[h.len() - 2]).cross(p - h[h.len() - 2]) <= 0.0 {
-                h.pop();
-            }
-            h.push(p);
-        }
-        h.pop();
-    }
-    h
 }
 
 /// A DXF drawing of the design at `phase` for manufacture, true scale in mm: one layer

@@ -348,46 +348,8 @@ impl<'a> Prepared<'a> {
             let (out_x, out_y) = (&mut rest_x[..n], &mut rest_y[..n]);
             let row = |j: JointId| self.rows[j] * n..self.rows[j] * n + n;
             match (*step, *c) {
-                (Step::Ground { .. }, StepConst::Ground(p)) => {
-                    out_x.fill(p.x);
-                    out_y.fill(p.y);
-                }
-                (Step::Crank { pivot, .. }, StepConst::Crank { r }) => {
-                    let (px, py) = (&done_x[row(pivot)], &done_y[row(pivot)]);
-                    for k in 0..n {
-                        out_x[k] = px[k] + r * dir_x[k];
-                        out_y[k] = py[k] + r * dir_y[k];
-                    }
-                }
-                (
-                    Step::Point {
-                        origin,
-                        reference: (r0, r1),
-                        ..
-                    },
-                    StepConst::Point {
-                        len,
-                        cos,
-                        sin,
-                        kc,
-                        ks,
-                        known,
-                    },
-                ) => {
-                    let (ox, oy) = (&done_x[row(origin)], &done_y[row(origin)]);
-                    let (ax, ay) = (&done_x[row(r0)], &done_y[row(r0)]);
-                    let (bx, by) = (&done_x[row(r1)], &done_y[row(r1)]);
-                    for k in 0..n {
-                        let (dx, dy) = (bx[k] - ax[k], by[k] - ay[k]);
-                        let (c, s) = if known {
-                            (kc, ks)
-                        } else {
-                            let f = len / (dx * dx + dy * dy).sqrt();
-                            (cos * f, sin * f)
-                        };
-                        out_x[k] = ox[k] + (c * dx - s * dy);
-                        out_y[k] = oy[k] + (s * dx + c * dy);
-                    }
+                (Step::Ground { .. } | Step::Crank { .. } | Step::Point { .. }, _) => {
+                    self.batch_rigid_step(step, c, (done_x, done_y), (out_x, out_y), (dir_x, dir_y), n);
                 }
                 (
                     Step::Dyad { first, second, .. },
@@ -447,7 +409,8 @@ impl<'a> Prepared<'a> {
     /// still get positions that move continuously with the parameters. `margins` gets,
     /// per dyad in solve order, the smallest singularity margin
     /// min(d − |a − b|, a + b − d) (mm) over all samples — negative where it cannot
-    /// close. For constraint handling in synthesis: the margins give the search a
+    /// close — refined between samples by a parabola, the samples being taken to cover
+    /// one revolution evenly. For constraint handling in synthesis: the margins give the search a
     /// gradient toward feasibility.
     pub fn positions_batch_relaxed(&self, dir_x: &[f64], dir_y: &[f64], b: &mut Batch, margins: &mut Vec<f64>) {
         let n = dir_x.len().min(dir_y.len());
@@ -463,48 +426,8 @@ impl<'a> Prepared<'a> {
             let (out_x, out_y) = (&mut rest_x[..n], &mut rest_y[..n]);
             let row = |j: JointId| self.rows[j] * n..self.rows[j] * n + n;
             match (*step, *c) {
-                (Step::Ground { .. }, StepConst::Ground(p)) => {
-                    out_x.fill(p.x);
-                    out_y.fill(p.y);
-                }
-                (Step::Crank { pivot, .. }, StepConst::Crank { r }) => {
-                    let (px, py) = (&done_x[row(pivot)], &done_y[row(pivot)]);
-                    for k in 0..n {
-                        out_x[k] = px[k] + r * dir_x[k];
-                        out_y[k] = py[k] + r * dir_y[k];
-                    }
-                }
-                (
-                    Step::Point {
-                        origin,
-                        reference: (r0, r1),
-                        ..
-                    },
-                    StepConst::Point {
-                        len,
-                        cos,
-                        sin,
-                        kc,
-                        ks,
-                        known,
-                    },
-                ) => {
-                    let (ox, oy) = (&done_x[row(origin)], &done_y[row(origin)]);
-                    let (ax, ay) = (&done_x[row(r0)], &done_y[row(r0)]);
-                    let (bx, by) = (&done_x[row(r1)], &done_y[row(r1)]);
-                    for k in 0..n {
-                        let (dx, dy) = (bx[k] - ax[k], by[k] - ay[k]);
-                        let (c, s) = if known {
-                            (kc, ks)
-                        } else {
-                            let d2 = dx * dx + dy * dy;
-                            // A relaxed solve can collapse a reference pair; keep finite.
-                            let f = if d2 > 0.0 { len / d2.sqrt() } else { 0.0 };
-                            (cos * f, sin * f)
-                        };
-                        out_x[k] = ox[k] + (c * dx - s * dy);
-                        out_y[k] = oy[k] + (s * dx + c * dy);
-                    }
+                (Step::Ground { .. } | Step::Crank { .. } | Step::Point { .. }, _) => {
+                    self.batch_rigid_step(step, c, (done_x, done_y), (out_x, out_y), (dir_x, dir_y), n);
                 }
                 (
                     Step::Dyad { first, second, .. },
@@ -520,11 +443,16 @@ impl<'a> Prepared<'a> {
                     let (sx, sy) = (&done_x[row(second)], &done_y[row(second)]);
                     let (lo, hi) = ((a - b).abs(), a + b);
                     let mut worst = f64::INFINITY;
+                    let mut worst_k = 0;
                     for k in 0..n {
                         let (dx, dy) = (sx[k] - fx[k], sy[k] - fy[k]);
                         let dd = dx * dx + dy * dy;
                         let d = dd.sqrt();
-                        worst = worst.min((d - lo).min(hi - d));
+                        let m = (d - lo).min(hi - d);
+                        if m < worst {
+                            worst = m;
+                            worst_k = k;
+                        }
                         // dd = 0 only if the known joints coincide; keep finite.
                         let inv = if dd > 0.0 { 1.0 / dd } else { 0.0 };
                         let lambda = 0.5 + half_diff * inv;
@@ -532,11 +460,83 @@ impl<'a> Prepared<'a> {
                         out_x[k] = fx[k] + lambda * dx - h * dy;
                         out_y[k] = fy[k] + lambda * dy + h * dx;
                     }
+                    // The samples cover one revolution evenly: the true minimum can fall
+                    // between two, so refine it with a parabola through the neighbours.
+                    if n >= 3 {
+                        let m_at = |k: usize| {
+                            let d = ((sx[k] - fx[k]).powi(2) + (sy[k] - fy[k]).powi(2)).sqrt();
+                            (d - lo).min(hi - d)
+                        };
+                        let (a, c) = (m_at((worst_k + n - 1) % n), m_at((worst_k + 1) % n));
+                        worst = worst.min(parabola_min(a, worst, c));
+                    }
                     margins.push(worst);
                 }
                 // Invariant: `consts` is built from `steps` in `prepare`, entry by entry.
                 _ => unreachable!("step constants out of sync with steps"),
             }
+        }
+    }
+
+    /// Batch solve of a step that places a joint rigidly (ground, crank, point on a
+    /// link) at every sample; shared by the strict and relaxed batch solvers.
+    #[inline(always)]
+    fn batch_rigid_step(
+        &self,
+        step: &Step,
+        c: &StepConst,
+        (done_x, done_y): (&[f64], &[f64]),
+        (out_x, out_y): (&mut [f64], &mut [f64]),
+        (dir_x, dir_y): (&[f64], &[f64]),
+        n: usize,
+    ) {
+        let row = |j: JointId| self.rows[j] * n..self.rows[j] * n + n;
+        match (*step, *c) {
+            (Step::Ground { .. }, StepConst::Ground(p)) => {
+                out_x.fill(p.x);
+                out_y.fill(p.y);
+            }
+            (Step::Crank { pivot, .. }, StepConst::Crank { r }) => {
+                let (px, py) = (&done_x[row(pivot)], &done_y[row(pivot)]);
+                for k in 0..n {
+                    out_x[k] = px[k] + r * dir_x[k];
+                    out_y[k] = py[k] + r * dir_y[k];
+                }
+            }
+            (
+                Step::Point {
+                    origin,
+                    reference: (r0, r1),
+                    ..
+                },
+                StepConst::Point {
+                    len,
+                    cos,
+                    sin,
+                    kc,
+                    ks,
+                    known,
+                },
+            ) => {
+                let (ox, oy) = (&done_x[row(origin)], &done_y[row(origin)]);
+                let (ax, ay) = (&done_x[row(r0)], &done_y[row(r0)]);
+                let (bx, by) = (&done_x[row(r1)], &done_y[row(r1)]);
+                for k in 0..n {
+                    let (dx, dy) = (bx[k] - ax[k], by[k] - ay[k]);
+                    let (c, s) = if known {
+                        (kc, ks)
+                    } else {
+                        let d2 = dx * dx + dy * dy;
+                        // A relaxed solve can collapse a reference pair; keep finite.
+                        let f = if d2 > 0.0 { len / d2.sqrt() } else { 0.0 };
+                        (cos * f, sin * f)
+                    };
+                    out_x[k] = ox[k] + (c * dx - s * dy);
+                    out_y[k] = oy[k] + (s * dx + c * dy);
+                }
+            }
+            // Invariant: callers pass only rigid steps with their own constants.
+            _ => unreachable!("not a rigid step"),
         }
     }
 
@@ -795,6 +795,17 @@ pub fn dyad_joints(step: &Step) -> Option<(JointId, JointId, JointId)> {
             first, joint, second, ..
         } => Some((first, joint, second)),
         _ => None,
+    }
+}
+
+/// Lowest value of the parabola through (−1, a), (0, b), (1, c) when b is the least of
+/// the three (else b): a sampled minimum refined to between its samples.
+pub fn parabola_min(a: f64, b: f64, c: f64) -> f64 {
+    let curv = a - 2.0 * b + c;
+    if curv > 0.0 && b <= a && b <= c {
+        b - (a - c) * (a - c) / (8.0 * curv)
+    } else {
+        b
     }
 }
 

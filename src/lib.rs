@@ -25,6 +25,7 @@ pub mod kinematics;
 pub mod model;
 pub mod predictive;
 pub mod procedure;
+pub mod rng;
 pub mod schematic;
 pub mod synthesis;
 pub mod type_synthesis;

@@ -805,20 +805,9 @@ fn design_from_arg(arg: &str) -> Result<Design> {
     if path.exists() || arg.ends_with(".json") {
         return load_design(Some(path));
     }
-    let (t, lk) = exolink::type_synthesis::parse_design(arg)?;
-    // Synthesis ignores the free values; fixed ones take their bounds.
-    let values = lk
-        .params
-        .iter()
-        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
-        .collect();
-    Ok(Design {
-        name: arg.to_string(),
-        type_name: t.display_name().to_string(),
-        description: t.description.clone(),
-        linkage: lk,
-        values,
-    })
+    let split = arg.find(|c: char| c.is_ascii_digit()).unwrap_or(arg.len());
+    let t = exolink::type_synthesis::find_type(&arg[..split])?;
+    Ok(t.blank_design(&arg[split..])?)
 }
 
 /// `exolink synth`.

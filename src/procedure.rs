@@ -167,19 +167,7 @@ fn row(
 }
 
 fn blank_design(t: &LinkageType, code: &str) -> Result<Design, SynthError> {
-    let lk = t.design(code).map_err(|e| SynthError::Settings(e.to_string()))?;
-    let values = lk
-        .params
-        .iter()
-        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
-        .collect();
-    Ok(Design {
-        name: code.into(),
-        type_name: t.display_name().into(),
-        description: t.description.clone(),
-        linkage: lk,
-        values,
-    })
+    t.blank_design(code).map_err(|e| SynthError::Settings(e.to_string()))
 }
 
 /// Runs the procedure. `on_row` is called as each candidate finishes.

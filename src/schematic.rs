@@ -77,7 +77,7 @@ fn wrap(text: &str, width: usize) -> Vec<String> {
 }
 
 /// Convex hull (counter-clockwise) of a few points.
-fn hull(mut pts: Vec<Vec2>) -> Vec<Vec2> {
+pub fn hull(mut pts: Vec<Vec2>) -> Vec<Vec2> {
     pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
     if pts.len() < 3 {
         return pts;

@@ -191,6 +191,24 @@ impl LinkageType {
         self.linkage()?.with_configuration(code).map_err(|_| bad())
     }
 
+    /// A design of this type ready for synthesis: free parameters at the middle of their
+    /// bounds (a search starts from random designs anyway), fixed ones at their value.
+    pub fn blank_design(&self, code: &str) -> Result<crate::design::Design, TypeError> {
+        let linkage = self.design(code)?;
+        let values = linkage
+            .params
+            .iter()
+            .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
+            .collect();
+        Ok(crate::design::Design {
+            name: format!("{}{code}", self.display_name()),
+            type_name: self.display_name().into(),
+            description: self.description.clone(),
+            linkage,
+            values,
+        })
+    }
+
     /// A colour-preserving canonical form of the link graph (links as vertices,
     /// joints as edges; ground, crank and each output link coloured): two types are
     /// isomorphic exactly when their forms are equal.
@@ -942,22 +960,6 @@ fn letter_pool(leg: bool) -> impl Iterator<Item = String> {
 
 // ---- Finding dimensions that assemble ----
 
-/// splitmix64, for reproducible searches.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-}
-
 /// Searches for parameter values (within the bounds) with which `linkage` assembles at
 /// every one of `samples` crank positions with every dyad at least `margin_mm` from a
 /// singularity. Builds random poses with a short crank and well-conditioned dyads on
@@ -1029,7 +1031,7 @@ fn search_assembling(
     wanted: usize,
 ) -> Vec<Vec<f64>> {
     let mut found = Vec::new();
-    let mut rng = Rng(seed);
+    let mut rng = crate::rng::Rng::new(seed);
     let base: Vec<f64> = linkage
         .params
         .iter()

@@ -505,3 +505,13 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_sampled_minimum_is_refined_between_samples() {
+    use exolink::kinematics::parabola_min;
+    // (x − 0.3)² sampled at −1, 0, 1: its minimum 0 lies between the samples.
+    let f = |x: f64| (x - 0.3) * (x - 0.3);
+    assert_abs_diff_eq!(parabola_min(f(-1.0), f(0.0), f(1.0)), 0.0, epsilon = 1e-12);
+    // Not a minimum at the middle sample: unchanged.
+    assert_eq!(parabola_min(0.0, 1.0, 2.0), 1.0);
+}

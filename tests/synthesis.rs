@@ -6,7 +6,6 @@
 
 use exolink::evaluate::{Evaluator, evaluate};
 use exolink::synthesis::{Job, Method, Problem, ProblemSettings, Settings, StopReason, SynthError, run};
-use exolink::type_synthesis::parse_design;
 use exolink::{Design, Gait};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -14,19 +13,10 @@ use std::time::{Duration, Instant};
 /// D112's topology with no thesis values: free parameters at the middle of their
 /// bounds (the search starts from random designs anyway).
 fn d112_blank() -> Design {
-    let (_, lk) = parse_design("D112").unwrap();
-    let values = lk
-        .params
-        .iter()
-        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
-        .collect();
-    Design {
-        name: "D112".into(),
-        type_name: "D".into(),
-        description: String::new(),
-        linkage: lk,
-        values,
-    }
+    exolink::type_synthesis::find_type("D")
+        .unwrap()
+        .blank_design("112")
+        .unwrap()
 }
 
 /// Checks a result against the constraints with the independent evaluation code path
