@@ -207,7 +207,10 @@ impl MassModel {
                     .sum::<f64>()
             };
             let m = kg_per_m * len;
-            let inertia = m * pts.iter().map(|q| (*q - c).norm2()).sum::<f64>() / pts.len() as f64 / 3.0 * 2.0;
+            // A uniform bar: m·L²/12 = m·mean|q − c|²/3; a uniform triangular plate:
+            // m·(a² + b² + c²)/36 = m·mean|q − c|²/4 (used for all plates).
+            let spread = pts.iter().map(|q| (*q - c).norm2()).sum::<f64>() / pts.len() as f64;
+            let inertia = m * spread / if pts.len() == 2 { 3.0 } else { 4.0 };
             let (o, t) = l.frame;
             let arm = c - 1e-3 * pos[o];
             let dir = 1e-3 * (pos[t] - pos[o]);
@@ -461,7 +464,7 @@ pub struct DynSample {
     pub time_s: f64,
     /// Gait phase.
     pub phase: f64,
-    /// Crank angle (rad), speed (rad/s).
+    /// Crank angle (rad).
     pub crank_rad: f64,
     /// Crank speed (rad/s).
     pub crank_speed: f64,
@@ -664,6 +667,12 @@ pub fn inverse_dynamics(
                 e.name
             )));
         }
+        if e.com.from == e.com.toward || !(e.com.r_m.is_finite() && e.com.gamma_rad.is_finite()) {
+            return Err(DynamicsError::MassModel(format!(
+                "element `{}`: its COM needs two different joints and a finite arm",
+                e.name
+            )));
+        }
         if !(e.mass_kg.is_finite() && e.mass_kg >= 0.0 && e.inertia_kgm2.is_finite() && e.inertia_kgm2 >= 0.0) {
             return Err(DynamicsError::MassModel(format!(
                 "element `{}` has a negative or non-finite mass or inertia",
@@ -814,7 +823,9 @@ pub fn inverse_dynamics(
                 }
             }
         }
-        let phase = k as f64 / n as f64;
+        // Gait phase from the crank angle (differs from the time fraction when the
+        // crank speed varies).
+        let phase = p.phase_of(crank[k].0);
         let x = a.clone().lu().solve(&rhs).ok_or(DynamicsError::Singular { phase })?;
         if x.iter().any(|v| !v.is_finite()) {
             return Err(DynamicsError::Singular { phase });
@@ -822,7 +833,7 @@ pub fn inverse_dynamics(
         let tau = x[unknowns - 1];
         let omega = crank[k].1;
         samples.push(DynSample {
-            time_s: period * phase,
+            time_s: period * k as f64 / n as f64,
             phase,
             crank_rad: crank[k].0,
             crank_speed: omega,
@@ -1101,7 +1112,10 @@ impl SpringStudy {
                         let (on, off) = (a as f64 / grid as f64, ((a + len) % grid) as f64 / grid as f64);
                         let (k, e) = solve(&h_step(&make(on, off), coarse), coarse);
                         if e < best.0 {
-                            best = (e, k, a * (n / grid).max(1), len * (n / grid).max(1));
+                            // The grid step's sample on the full grid (rounded).
+                            let on_i = (a * n + grid / 2) / grid % n;
+                            let len_i = ((len * n + grid / 2) / grid).clamp(1, n - 1);
+                            best = (e, k, on_i, len_i);
                         }
                     }
                 }
@@ -1164,6 +1178,11 @@ impl SpringStudy {
         geometry: &dyn Fn(&str) -> SpringGeometry,
         k_max: f64,
     ) -> Result<SpringCase, DynamicsError> {
+        if !(k_max.is_finite() && k_max > 0.0) {
+            return Err(DynamicsError::Settings(format!(
+                "largest stiffness must be positive, got {k_max}"
+            )));
+        }
         let idx: Vec<usize> = outputs
             .iter()
             .map(|n| {

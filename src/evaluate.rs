@@ -111,7 +111,8 @@ pub struct Feasibility {
     /// Per output: the signed distance (rad) of its whole-cycle range from the nearer
     /// limit; negative when it leaves them.
     pub limit_slack_rad: Vec<f64>,
-    /// Largest extent (mm) of the moving linkage's joints in x or y over the revolution.
+    /// Largest extent (mm) in x or y of all joints, ground pivots included, over the
+    /// revolution.
     pub extent_mm: f64,
 }
 
@@ -738,7 +739,7 @@ impl Evaluation {
     pub fn feasible(&self, min_margin_mm: f64) -> bool {
         self.objective_j.is_some()
             && self.sweep.assembles()
-            && self.sweep.min_margin_mm() > min_margin_mm
+            && self.sweep.min_margin_mm() >= min_margin_mm
             && self.four_bars.iter().all(|f| f.crank_shortest_coupler_longest)
             && self.outputs.iter().all(|o| o.within_limits)
     }

@@ -186,6 +186,21 @@ impl Gait {
         if phases.windows(2).any(|w| w[1] <= w[0]) || phases.iter().any(|p| !(0.0..=1.0).contains(p)) {
             return Err(GaitError::Table("phases must increase within [0, 1]".into()));
         }
+        if joints.is_empty() {
+            return Err(GaitError::Table("a gait needs at least one joint".into()));
+        }
+        for (i, j) in joints.iter().enumerate() {
+            if joints[..i].iter().any(|o| o.name == j.name) {
+                return Err(GaitError::Table(format!("joint `{}` appears twice", j.name)));
+            }
+            let (lo, hi) = j.limits_rad;
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(GaitError::Table(format!(
+                    "joint `{}`: limits [{lo}, {hi}] are not usable",
+                    j.name
+                )));
+            }
+        }
         for j in &joints {
             if j.values_rad.len() != phases.len() || j.values_rad.iter().any(|v| !v.is_finite()) {
                 return Err(GaitError::Table(format!(

@@ -66,7 +66,8 @@ pub struct ImportOptions {
     pub knee: Option<String>,
     /// Unit of the angles (default: from the header, else detected by magnitude).
     pub units: Option<AngleUnit>,
-    /// One stride (s): start and end. Default: between the first two heel strikes
+    /// One stride: start and end in the source's own time base (s, %, or fraction).
+    /// Default: between the first two heel strikes
     /// when the source has them, else one period found by autocorrelation.
     pub stride: Option<(f64, f64)>,
     /// Phase points of the result (default 21: 0, 5, …, 100 %).
@@ -345,13 +346,15 @@ fn series_from_table(
     })?;
     let raw_h: Vec<f64> = table.rows.iter().map(|r| r[hi]).collect();
     let raw_k: Vec<f64> = table.rows.iter().map(|r| r[ki]).collect();
-    let named = unit_of(&table.names[hi]).1.or(unit_of(&table.names[ki]).1);
-    let (units, detected) = match opts.units.or(named).or(header_units) {
+    // Each column's unit: stated by the user, its name, the header, or detected.
+    let unit_for = |name: &str, values: &[f64]| match opts.units.or(unit_of(name).1).or(header_units) {
         Some(u) => (u, false),
-        None => (detect_units(&[raw_h.clone(), raw_k.clone()].concat()), true),
+        None => (detect_units(values), true),
     };
-    let s = units.to_rad();
-    let mut knee: Vec<f64> = raw_k.iter().map(|v| v * s).collect();
+    let (hip_unit, hip_detected) = unit_for(&table.names[hi], &raw_h);
+    let (knee_unit, knee_detected) = unit_for(&table.names[ki], &raw_k);
+    let (units, detected) = (hip_unit, hip_detected || knee_detected);
+    let mut knee: Vec<f64> = raw_k.iter().map(|v| v * knee_unit.to_rad()).collect();
     // OpenSim's knee is negative in flexion; a knee that is mostly negative is flipped.
     let mean = knee.iter().sum::<f64>() / knee.len() as f64;
     let negate = negate_knee.unwrap_or(mean < 0.0);
@@ -377,7 +380,7 @@ fn series_from_table(
         units_detected: detected,
         knee_negated: negate,
         t,
-        hip: raw_h.iter().map(|v| v * s).collect(),
+        hip: raw_h.iter().map(|v| v * hip_unit.to_rad()).collect(),
         knee,
         heel_strikes: Vec::new(),
     })
@@ -622,6 +625,15 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
         return Err(data(format!("point frame rate {rate} is not usable")));
     }
     let frames = c3d.points.rows();
+    // Labels and the point grid are read separately: a hostile file can disagree.
+    if hi >= c3d.points.cols() || ki >= c3d.points.cols() {
+        return Err(data(format!(
+            "channels {} and {} are listed but the file holds only {} point columns",
+            labels[hi],
+            labels[ki],
+            c3d.points.cols()
+        )));
+    }
     let units = opts.units.unwrap_or(AngleUnit::Degrees);
     let s = units.to_rad();
     let first = f64::from(c3d.points.first_frame.max(1)) - 1.0;

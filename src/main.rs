@@ -31,6 +31,9 @@ enum Command {
         /// Crank positions in the whole-revolution sweep.
         #[arg(long, default_value_t = DEFAULT_SWEEP_SAMPLES)]
         samples: usize,
+        /// Singularity margin ξ (mm) for the feasibility verdict.
+        #[arg(long, default_value_t = 5.0)]
+        xi: f64,
         /// Print one JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
@@ -386,7 +389,7 @@ fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
     if !(secs.is_finite() && secs >= 0.0) {
         return Err(format!("`{s}` is not a usable duration"));
     }
-    Ok(std::time::Duration::from_secs_f64(secs))
+    std::time::Duration::try_from_secs_f64(secs).map_err(|_| format!("`{s}` is too long a duration"))
 }
 
 fn main() -> std::process::ExitCode {
@@ -415,8 +418,9 @@ fn run(cli: Cli) -> Result<()> {
             design,
             gait,
             samples,
+            xi,
             json,
-        }) => analyze(design.as_deref(), gait.as_deref(), samples, json),
+        }) => analyze(design.as_deref(), gait.as_deref(), samples, xi, json),
         Some(Command::Types {
             outputs,
             leg,
@@ -462,7 +466,8 @@ fn load_gait(path: Option<&Path>) -> Result<Gait> {
     Ok(gait)
 }
 
-fn analyze(design: Option<&Path>, gait: Option<&Path>, samples: usize, as_json: bool) -> Result<()> {
+fn analyze(design: Option<&Path>, gait: Option<&Path>, samples: usize, xi: f64, as_json: bool) -> Result<()> {
+    anyhow::ensure!(xi.is_finite() && xi >= 0.0, "--xi must be ≥ 0 mm, got {xi}");
     anyhow::ensure!(
         (8..=1_000_000).contains(&samples),
         "--samples must be between 8 and 1000000, got {samples}"
@@ -477,7 +482,7 @@ fn analyze(design: Option<&Path>, gait: Option<&Path>, samples: usize, as_json: 
             serde_json::to_string_pretty(&report_json(&design, &gait, &result))?
         );
     } else {
-        print!("{}", report_text(&design, &gait, &result));
+        print!("{}", report_text(&design, &gait, &result, xi));
     }
     Ok(())
 }
@@ -529,7 +534,7 @@ fn report_json(design: &Design, gait: &Gait, e: &Evaluation) -> Value {
 }
 
 /// The readable `analyze` report.
-fn report_text(design: &Design, gait: &Gait, e: &Evaluation) -> String {
+fn report_text(design: &Design, gait: &Gait, e: &Evaluation, xi: f64) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let deg = |r: f64| r.to_degrees();
@@ -647,8 +652,8 @@ fn report_text(design: &Design, gait: &Gait, e: &Evaluation) -> String {
     }
     let _ = writeln!(
         s,
-        "\nFeasible (closes everywhere, margin > 5 mm, crank-rocker loops, joints within limits): {}",
-        if e.feasible(5.0) { "yes" } else { "no" }
+        "\nFeasible (closes everywhere, margin ≥ {xi} mm, crank-rocker loops, joints within limits): {}",
+        if e.feasible(xi) { "yes" } else { "no" }
     );
     s
 }
@@ -815,7 +820,6 @@ fn synth(a: &SynthArgs) -> Result<()> {
     use exolink::synthesis::{Method, Problem, ProblemSettings, run};
     let design = design_from_arg(&a.design)?;
     let gait = load_gait(a.gait.as_deref())?;
-    let mut fixed = Vec::new();
     // A gait file may carry the user's thigh length.
     let gait_thigh = a
         .gait
@@ -824,15 +828,15 @@ fn synth(a: &SynthArgs) -> Result<()> {
         .and_then(|p| std::fs::read_to_string(p).ok())
         .and_then(|t| exolink::gait_import::GaitFile::parse(&t, "gait").ok())
         .and_then(|f| f.subject.thigh_length_mm);
-    if let Some(t) = a.thigh.or(gait_thigh) {
-        let thigh = design
+    let thigh = a.thigh.or(gait_thigh);
+    if a.thigh.is_some()
+        && !design
             .linkage
             .params
             .iter()
-            .find(|p| p.fixed && p.meaning.contains("thigh"))
-            .map(|p| p.name.clone())
-            .context("--thigh: this design has no fixed thigh length")?;
-        fixed.push((thigh, t));
+            .any(|p| p.fixed && p.meaning.contains("thigh"))
+    {
+        anyhow::bail!("--thigh: this design has no fixed thigh length");
     }
     let problem = Problem::new(
         &design,
@@ -842,7 +846,8 @@ fn synth(a: &SynthArgs) -> Result<()> {
             max_link_mm: a.max_link,
             max_extent_mm: a.max_extent,
             bounds: a.bounds.clone(),
-            fixed,
+            fixed: Vec::new(),
+            thigh_mm: thigh,
         },
     )?;
     let settings = Settings {
@@ -928,7 +933,12 @@ fn synth(a: &SynthArgs) -> Result<()> {
         let ev = Evaluator::new(&gait, &result.linkage)?;
         print!(
             "\n{}",
-            report_text(&result, &gait, &evaluate(&ev, &result.prepare(), DEFAULT_SWEEP_SAMPLES))
+            report_text(
+                &result,
+                &gait,
+                &evaluate(&ev, &result.prepare(), DEFAULT_SWEEP_SAMPLES),
+                a.xi
+            )
         );
         if let Some(out) = &a.out {
             println!("\nwrote {}", out.display());
@@ -961,7 +971,7 @@ fn procedure(a: &ProcedureArgs) -> Result<()> {
         problem: ProblemSettings {
             xi_mm: a.xi,
             max_link_mm: a.max_link,
-            fixed: a.thigh.map(|t| vec![("l12".to_string(), t)]).unwrap_or_default(),
+            thigh_mm: a.thigh,
             ..ProblemSettings::default()
         },
         seed: a.seed,
@@ -1012,11 +1022,11 @@ fn procedure(a: &ProcedureArgs) -> Result<()> {
         let (hm, hr) = e("hip");
         let (km, kr) = e("knee");
         println!(
-            "{:<8} {:<5} {:>10} {hm:>9} {hr:>9} {km:>9} {kr:>9} {:>10.2} {:>9.1}  {}",
+            "{:<8} {:<5} {:>10} {hm:>9} {hr:>9} {km:>9} {kr:>9} {:>10} {:>9.1}  {}",
             r.design,
             r.type_name,
             r.objective_j.map_or("-".into(), |j| format!("{j:.5}")),
-            r.min_margin_mm,
+            r.min_margin_mm.map_or("-".into(), |m| format!("{m:.2}")),
             r.largest_link_mm,
             if r.acceptable {
                 "acceptable"
@@ -1041,6 +1051,7 @@ fn procedure(a: &ProcedureArgs) -> Result<()> {
 
 /// `exolink bench`: synthesis figures for D112 from random starts.
 fn bench(a: &BenchArgs) -> Result<()> {
+    anyhow::ensure!(a.seeds >= 1, "--seeds must be at least 1");
     use exolink::synthesis::{Problem, ProblemSettings, run};
     use std::sync::atomic::AtomicBool;
     let design = design_from_arg("D112")?;
@@ -1142,6 +1153,16 @@ fn dynamics_setup(
     exolink::dynamics::DynamicsSettings,
 )> {
     use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction, MassModel, Subject};
+    anyhow::ensure!(
+        (8..=1_000_000).contains(&a.samples),
+        "--samples must be 8 to 1000000, got {}",
+        a.samples
+    );
+    anyhow::ensure!(
+        a.speed.is_finite() && a.speed > 0.0,
+        "--speed must be positive, got {}",
+        a.speed
+    );
     let design = load_design(a.design.as_deref())?;
     let mass = match MassModel::thesis_d112(&design.linkage) {
         Ok(m) if design.linkage.same_structure(&Design::thesis().linkage).is_ok() => m,
@@ -1253,6 +1274,10 @@ fn springs(a: &SpringsArgs) -> Result<()> {
         (false, _) => SpringGeometry::Torsional,
     };
     let k_max = a.k_max.unwrap_or(if a.linear { 20_000.0 } else { 100.0 });
+    anyhow::ensure!(
+        k_max.is_finite() && k_max > 0.0,
+        "--k-max must be positive, got {k_max}"
+    );
     let t = std::time::Instant::now();
     let mut cases = Vec::new();
     let w = usize::from(a.windows);
@@ -1546,14 +1571,17 @@ fn gait_command(g: GaitCommand) -> Result<()> {
     for w in &report.warnings {
         println!("  warning: {w}");
     }
-    println!("\n phase      hip rad     knee rad");
+    print!("\n phase ");
+    for j in &gait.joints {
+        print!(" {:>10}", format!("{} rad", j.name));
+    }
+    println!();
     for (i, ph) in gait.phases.iter().enumerate() {
-        println!(
-            "{:>5.1}%   {:>9.4}   {:>9.4}",
-            100.0 * ph,
-            gait.joints[0].values_rad[i],
-            gait.joints[1].values_rad[i]
-        );
+        print!("{:>5.1}% ", 100.0 * ph);
+        for j in &gait.joints {
+            print!(" {:>10.4}", j.values_rad[i]);
+        }
+        println!();
     }
     let subject = SubjectData {
         thigh_length_mm: thigh,

@@ -29,6 +29,9 @@ pub struct BSpline {
 impl BSpline {
     /// `n` control points, degree `p`, clamped, uniform interior knots on [t0, t1].
     pub fn clamped_uniform(n: usize, p: usize, t0: f64, t1: f64) -> BSpline {
+        // Degree at least 1 and one more control point than the degree.
+        let p = p.max(1);
+        let n = n.max(p + 1);
         let inner = n.saturating_sub(p + 1);
         let mut knots = vec![t0; p + 1];
         for i in 1..=inner {

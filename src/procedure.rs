@@ -86,8 +86,8 @@ pub struct Row {
     pub objective_j: Option<f64>,
     /// Errors per output.
     pub errors: Vec<OutputErrors>,
-    /// Smallest singularity margin of any dyad (mm).
-    pub min_margin_mm: f64,
+    /// Smallest singularity margin of any dyad (mm); `None` when not evaluated.
+    pub min_margin_mm: Option<f64>,
     /// Longest free link length (mm).
     pub largest_link_mm: f64,
     /// Seconds spent.
@@ -158,7 +158,7 @@ fn row(
         acceptable,
         objective_j: e.as_ref().and_then(|e| e.objective_j),
         errors,
-        min_margin_mm: e.as_ref().map_or(f64::NAN, |e| e.sweep.min_margin_mm()),
+        min_margin_mm: e.as_ref().map(|e| e.sweep.min_margin_mm()).filter(|m| m.is_finite()),
         largest_link_mm: largest,
         elapsed_s: out.elapsed_s,
         diagnosis: out.diagnosis.clone(),
@@ -280,13 +280,13 @@ pub fn table_csv(result: &ProcedureResult) -> String {
         let (hm, hr) = err("hip");
         let (km, kr) = err("knee");
         s.push_str(&format!(
-            "{},{},{},{},{},{hm},{hr},{km},{kr},{:.3},{:.3},{:.2}\n",
+            "{},{},{},{},{},{hm},{hr},{km},{kr},{},{:.3},{:.2}\n",
             r.design,
             r.type_name,
             r.feasible,
             r.acceptable,
             r.objective_j.map_or(String::new(), |j| format!("{j:.6}")),
-            r.min_margin_mm,
+            r.min_margin_mm.map_or(String::new(), |m| format!("{m:.3}")),
             r.largest_link_mm,
             r.elapsed_s
         ));

@@ -38,12 +38,16 @@ pub struct ProblemSettings {
     pub xi_mm: f64,
     /// Upper bound for every free length (mm), e.g. 400 for a compact device.
     pub max_link_mm: Option<f64>,
-    /// Largest extent (mm) of the moving linkage in x or y over the revolution.
+    /// Largest extent (mm) in x or y of all joints (ground pivots included) over the
+    /// revolution.
     pub max_extent_mm: Option<f64>,
     /// Bounds overrides: (parameter, lower, upper) in its unit.
     pub bounds: Vec<(String, f64, f64)>,
-    /// Fixed inputs overrides: (parameter, value), e.g. the user's thigh length.
+    /// Fixed inputs overrides: (parameter, value).
     pub fixed: Vec<(String, f64)>,
+    /// The user's thigh length (mm): sets the design's fixed thigh parameter, whatever
+    /// it is called in this type; ignored by designs without one.
+    pub thigh_mm: Option<f64>,
 }
 
 impl Default for ProblemSettings {
@@ -54,6 +58,7 @@ impl Default for ProblemSettings {
             max_extent_mm: None,
             bounds: Vec::new(),
             fixed: Vec::new(),
+            thigh_mm: None,
         }
     }
 }
@@ -186,8 +191,22 @@ impl Problem {
         }
         let mut linkage = design.linkage.clone();
         let mut base = design.values.clone();
+        // Fixed parameters are held at their values whatever their stored bounds say.
+        for (p, v) in linkage.params.iter_mut().zip(&base) {
+            if p.fixed {
+                p.lower = *v;
+                p.upper = *v;
+            }
+        }
         let find = |lk: &Linkage, n: &str| lk.param_id(n).ok_or_else(|| SynthError::UnknownParameter(n.into()));
-        for (name, v) in &settings.fixed {
+        let thigh = settings.thigh_mm.and_then(|t| {
+            linkage
+                .params
+                .iter()
+                .find(|p| p.fixed && p.meaning.contains("thigh"))
+                .map(|p| (p.name.clone(), t))
+        });
+        for (name, v) in settings.fixed.iter().chain(thigh.iter()) {
             let i = find(&linkage, name)?;
             let p = &mut linkage.params[i];
             if !v.is_finite() || (p.unit == Unit::Millimetre && *v <= 0.0) {
@@ -217,6 +236,12 @@ impl Problem {
         for (name, lo, hi) in &settings.bounds {
             let i = find(&linkage, name)?;
             let p = &mut linkage.params[i];
+            if p.fixed {
+                return Err(SynthError::BadBounds {
+                    name: name.clone(),
+                    message: "is fixed (a measured input); set its value instead".into(),
+                });
+            }
             if !(lo.is_finite() && hi.is_finite() && lo <= hi) || (p.unit == Unit::Millimetre && *lo <= 0.0) {
                 return Err(SynthError::BadBounds {
                     name: name.clone(),
@@ -1035,8 +1060,9 @@ impl Jade {
         let thresholds: Vec<Fitness> = pop.iter().map(|m| m.f).collect();
         let fits = evaluate_all(problem, &trials, Some(&thresholds));
         let (mut sf, mut scr) = (Vec::new(), Vec::new());
-        for (i, ((u, (fit, _full)), (f, cr))) in trials.into_iter().zip(fits).zip(params).enumerate() {
-            if fit.not_worse_than(&pop[i].f) {
+        for (i, ((u, (fit, full)), (f, cr))) in trials.into_iter().zip(fits).zip(params).enumerate() {
+            // A lower-bound score (the whole-revolution check skipped) never replaces.
+            if full && fit.not_worse_than(&pop[i].f) {
                 if fit.better_than(&pop[i].f) {
                     sf.push(f);
                     scr.push(cr);

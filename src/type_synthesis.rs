@@ -400,7 +400,12 @@ pub fn all_types(max_outputs: usize) -> Vec<LinkageType> {
 
 /// Finds a type by stable or thesis name (e.g. `KCG` or `D`).
 pub fn find_type(name: &str) -> Result<LinkageType, TypeError> {
-    let outputs = if name.starts_with('S') { name.len().max(1) } else { 0 };
+    // Successive types up to 5 outputs (945 types); longer names are not enumerated.
+    let outputs = if name.starts_with('S') && name.len() <= 5 {
+        name.len().max(1)
+    } else {
+        0
+    };
     let mut pool = leg_family();
     if outputs > 0 {
         pool.extend(successive(outputs));

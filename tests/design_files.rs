@@ -190,12 +190,30 @@ fn a_design_that_cannot_close_names_the_dyad_and_phase() {
     assert!(matches!(e, DesignError::Assembly { .. }), "{msg}");
     assert!(msg.contains("I–J–K") && msg.contains("% of the gait cycle"), "{msg}");
 
-    // Fails only in part of the cycle: the reported phase is where it starts failing.
+    // Fails only in part of the cycle: the reported phase is the first failing sample,
+    // and the sample before it closes.
     let mut v = thesis_value();
     v["parameters"][10]["length_mm"] = serde_json::json!(45.0);
     let e = load_value(&v).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains("I–J–K"), "{msg}");
+    let DesignError::Assembly {
+        error: exolink::kinematics::KinematicsError::CannotAssemble { phase, .. },
+        ..
+    } = e
+    else {
+        panic!("{msg}")
+    };
+    let d = DesignFile::parse(&serde_json::to_string(&v).unwrap())
+        .unwrap()
+        .to_design()
+        .unwrap();
+    let p = d.prepare();
+    assert!(p.pose_at_phase(phase).is_err());
+    assert!(
+        phase > 0.0 && p.pose_at_phase(phase - 1.0 / 720.0).is_ok(),
+        "phase {phase}"
+    );
 }
 
 #[test]

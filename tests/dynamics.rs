@@ -580,3 +580,70 @@ fn linear_strap_on_springs_have_the_right_geometry_and_balance_energy() {
     assert!(one.saving_percent > 1.0, "{}", one.saving_percent);
     assert!(two.energy_j <= one.energy_j + 1e-9);
 }
+
+#[test]
+fn estimated_masses_have_the_inertia_of_uniform_bars() {
+    // A two-joint link of length L and mass m is a uniform bar: I = m·L²/12.
+    let (_, lk) = parse_design("B12").unwrap();
+    let v = find_assembling_values(&lk, 5, 5000, 360, 2.0).unwrap();
+    let p = lk.prepare(&v).unwrap();
+    let mass = MassModel::estimate(&lk, &p, 0.25, None).unwrap();
+    let pose = p.pose_at_phase(0.0).unwrap();
+    let mut bars = 0;
+    for e in mass.elements.iter().filter(|e| e.name.starts_with("link")) {
+        let l = &lk.links[e.link];
+        if l.joints.len() == 2 {
+            let len = 1e-3 * (pose[l.joints[1]] - pose[l.joints[0]]).norm();
+            assert!((e.mass_kg - 0.25 * len).abs() < 1e-12);
+            assert!(
+                (e.inertia_kgm2 - e.mass_kg * len * len / 12.0).abs() < 1e-12,
+                "{}",
+                l.name
+            );
+            bars += 1;
+        }
+    }
+    assert!(bars >= 3);
+}
+
+#[test]
+fn spring_windows_are_global_on_grids_that_do_not_divide_the_samples() {
+    // 100 samples against the 90-step window grid.
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    let study = SpringStudy::of_linkage(
+        &p,
+        &mass,
+        &DynamicsSettings {
+            samples: 100,
+            ..DynamicsSettings::default()
+        },
+    )
+    .unwrap();
+    let kind = SpringKind::Clutched { smooth_per_s: None };
+    let best = study.optimise("knee", &["knee"], kind, 100.0).unwrap();
+    for on in 0..100 {
+        for len in (1..100).step_by(7) {
+            for k in [5.0, 20.0, 40.0, 80.0] {
+                let s = Spring {
+                    output: "knee".into(),
+                    geometry: SpringGeometry::Torsional,
+                    k_nm_per_rad: k,
+                    engagement: Engagement::Clutched {
+                        windows: vec![(on as f64 / 100.0, ((on + len) % 100) as f64 / 100.0)],
+                        smooth_per_s: None,
+                    },
+                };
+                assert!(
+                    study.energy(&[s]) >= best.energy_j - 1e-9,
+                    "window {on}+{len} k {k} beats the optimum"
+                );
+            }
+        }
+    }
+    assert!(matches!(
+        study.optimise("knee", &["knee"], kind, f64::NAN),
+        Err(DynamicsError::Settings(_))
+    ));
+}

@@ -107,8 +107,17 @@ fn malformed_tables_name_line_and_column() {
     assert!(e.contains("furlongs"), "{e}");
     assert!(Gait::from_csv("", "t").is_err());
     assert!(Gait::from_csv("gait_cycle_percent,hip_rad\n", "t").is_err());
-    let nan = "gait_cycle_percent,hip_rad\n0,NaN\n50,0.2\n";
-    assert!(Gait::from_csv(nan, "t").is_err());
+    let nan = "gait_cycle_percent,hip_rad\n0,NaN\n25,0.1\n50,0.2\n75,0.3\n";
+    match Gait::from_csv(nan, "t") {
+        Err(GaitError::At { line, column, message }) => {
+            assert_eq!((line, column), (2, 2));
+            assert!(
+                message.contains("not finite") || message.contains("not a number"),
+                "{message}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]

@@ -384,11 +384,22 @@ fn export_cli_writes_files_atomically() {
         .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".tmp"))
         .count();
     assert_eq!(leftovers, 0);
+    let bad = dir.path().join("x.svg");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
-        .args(["export", "--format", "svg", "--phase", "2", "--out", "x.svg"])
+        .args([
+            "export",
+            "--format",
+            "svg",
+            "--phase",
+            "2",
+            "--out",
+            bad.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--phase"));
+    assert!(!bad.exists());
 }
 
 /// A C3D file with Plug-in-Gait-style angle channels (flexion in x, degrees) for both

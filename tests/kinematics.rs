@@ -382,10 +382,10 @@ proptest! {
         p.positions_batch(&dx, &dy, &mut batch).expect("batch assembles");
         for (k, &f) in phis.iter().enumerate() {
             let mut q = vec![Vec2::ZERO; lk.joints.len()];
-            if p.positions_at(f, &mut q).is_ok() {
-                for (jn, qj) in q.iter().enumerate() {
-                    prop_assert!((p.batch_joint(&batch, jn, k) - *qj).norm() < 1e-9);
-                }
+            // The batch closed at every sample, so the scalar solver must too.
+            prop_assert!(p.positions_at(f, &mut q).is_ok());
+            for (jn, qj) in q.iter().enumerate() {
+                prop_assert!((p.batch_joint(&batch, jn, k) - *qj).norm() < 1e-9);
             }
         }
         prop_assert!(rigidity_residual(lk, &pos0, &m.pos) < 1e-9, "residual {}", rigidity_residual(lk, &pos0, &m.pos));

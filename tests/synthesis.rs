@@ -264,3 +264,47 @@ fn the_design_procedure_ranks_candidates_and_can_stop_at_the_first_acceptable() 
     assert!(csv.starts_with("design,type,feasible"));
     assert_eq!(csv.lines().count(), 2 + r.table.len());
 }
+
+#[test]
+fn the_thigh_length_reaches_every_leg_type() {
+    // The thigh is l8 in one-loop types and l12 in two-loop ones; both get the value.
+    let gait = Gait::thesis();
+    for code in ["B12", "D112"] {
+        let (t, digits) = code.split_at(code.find(|c: char| c.is_ascii_digit()).unwrap());
+        let design = exolink::type_synthesis::find_type(t)
+            .unwrap()
+            .blank_design(digits)
+            .unwrap();
+        let problem = Problem::new(
+            &design,
+            &gait,
+            ProblemSettings {
+                thigh_mm: Some(402.0),
+                ..ProblemSettings::default()
+            },
+        )
+        .unwrap();
+        let thigh = problem
+            .linkage
+            .params
+            .iter()
+            .position(|p| p.fixed && p.meaning.contains("thigh"))
+            .unwrap();
+        assert_eq!(problem.base[thigh], 402.0, "{code}");
+        assert_eq!(
+            (problem.linkage.params[thigh].lower, problem.linkage.params[thigh].upper),
+            (402.0, 402.0)
+        );
+    }
+    // Bounds on a fixed input are refused.
+    let e = Problem::new(
+        &d112_blank(),
+        &gait,
+        ProblemSettings {
+            bounds: vec![("l12".into(), 300.0, 400.0)],
+            ..ProblemSettings::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("fixed"), "{e}");
+}
