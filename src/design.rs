@@ -571,7 +571,28 @@ impl Design {
         self.to_file().to_json()
     }
 
-    /// Applies the values to the topology.
+    /// A design from a topology and values, checked (count, finiteness, positive
+    /// lengths) — the way to build one outside this module.
+    pub fn new(
+        name: &str,
+        type_name: &str,
+        description: &str,
+        linkage: Linkage,
+        values: Vec<f64>,
+    ) -> Result<Design, DesignError> {
+        linkage.check_values(&values)?;
+        Ok(Design {
+            name: name.into(),
+            type_name: type_name.into(),
+            description: description.into(),
+            linkage,
+            values,
+        })
+    }
+
+    /// Applies the values to the topology. The values must fit the linkage, as every
+    /// constructor here ([`Design::new`], files, [`Design::set_value`]) ensures; a
+    /// `Design` assembled field by field with bad values breaks that invariant.
     pub fn prepare(&self) -> Prepared<'_> {
         // Invariant: `values` were checked against `linkage` when the design was built,
         // and `set_value` keeps them valid.
@@ -803,6 +824,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DesignError> {
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(io(e));
+    }
+    // Make the rename itself durable (best effort: not every platform can sync a
+    // directory).
+    if let Ok(d) = std::fs::File::open(&dir) {
+        let _ = d.sync_all();
     }
     Ok(())
 }

@@ -419,6 +419,8 @@ impl Problem {
 
     /// A design with the given full parameter vector.
     pub fn design(&self, values: &[f64], name: &str) -> Design {
+        // Invariant: candidates stay inside the bounds (`repair`), whose length bounds
+        // `Problem::new` checked to be positive, so the values fit the linkage.
         Design {
             name: name.into(),
             type_name: self.type_name.clone(),

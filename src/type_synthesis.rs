@@ -200,12 +200,19 @@ impl LinkageType {
             .iter()
             .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
             .collect();
-        Ok(crate::design::Design {
-            name: format!("{}{code}", self.display_name()),
-            type_name: self.display_name().into(),
-            description: self.description.clone(),
+        crate::design::Design::new(
+            &format!("{}{code}", self.display_name()),
+            self.display_name(),
+            &self.description,
             linkage,
             values,
+        )
+        .map_err(|e| TypeError::Model {
+            type_name: self.name.clone(),
+            error: ModelError::Invalid {
+                context: "default values".into(),
+                message: e.to_string(),
+            },
         })
     }
 

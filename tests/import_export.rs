@@ -498,3 +498,27 @@ fn a_c3d_file_written_by_the_test_imports_per_side() {
     .unwrap_err();
     assert!(e.to_string().contains("RHipAngles"), "{e}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 150, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_c3d_files_never_panic(edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..12), cut in any::<prop::sample::Index>()) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("w.c3d");
+        write_c3d(&path);
+        let mut bytes = std::fs::read(&path).unwrap();
+        for (at, b) in &edits {
+            let i = at.index(bytes.len());
+            bytes[i] = *b;
+        }
+        if cut.index(4) == 0 {
+            let n = cut.index(bytes.len());
+            bytes.truncate(n);
+        }
+        let opts = ImportOptions { stride: Some((0.0, 1.0)), ..ImportOptions::default() };
+        if let Ok((g, _)) = exolink::gait_import::from_c3d(&bytes, "m.c3d", &opts) {
+            prop_assert!(g.joints.iter().all(|j| j.values_rad.iter().all(|v| v.is_finite())));
+        }
+    }
+}
