@@ -50,6 +50,10 @@ pub struct Prepared<'a> {
     rows: Vec<usize>,
     output_offsets: Vec<f64>,
     start_angle: f64,
+    /// Scratch for [`Prepared::update`]: ground pivot positions and joint pairs whose
+    /// distance is a parameter.
+    ground: Vec<Vec2>,
+    known_len: Vec<(JointId, JointId, f64)>,
 }
 
 /// Why the solver stopped at a sample: the failing step and by how much (mm).
@@ -143,15 +147,40 @@ pub struct Motion {
 impl Linkage {
     /// Applies a parameter vector (checked: length, finiteness, positive lengths).
     pub fn prepare(&self, values: &[f64]) -> Result<Prepared<'_>, ParamError> {
-        self.check_values(values)?;
-        let mut ground = vec![Vec2::ZERO; self.joints.len()];
-        let mut consts = Vec::with_capacity(self.steps.len());
-        let mut rows = vec![0; self.joints.len()];
+        let mut p = Prepared {
+            linkage: self,
+            consts: Vec::with_capacity(self.steps.len()),
+            rows: vec![0; self.joints.len()],
+            output_offsets: Vec::with_capacity(self.outputs.len()),
+            start_angle: 0.0,
+            ground: vec![Vec2::ZERO; self.joints.len()],
+            known_len: Vec::with_capacity(2 * self.steps.len()),
+        };
+        p.update(values)?;
+        Ok(p)
+    }
+}
+
+impl<'a> Prepared<'a> {
+    /// Applies a new parameter vector to the same linkage, reusing this value's memory:
+    /// the synthesis hot path prepares once per thread and updates per candidate.
+    pub fn update(&mut self, values: &[f64]) -> Result<(), ParamError> {
+        let lk = self.linkage;
+        lk.check_values(values)?;
+        let Prepared {
+            consts,
+            rows,
+            output_offsets,
+            ground,
+            known_len,
+            ..
+        } = self;
+        consts.clear();
         // Distances between joint pairs fixed by a parameter, for points measured along
         // such a pair.
-        let mut known_len: Vec<(JointId, JointId, f64)> = Vec::with_capacity(2 * self.steps.len());
+        known_len.clear();
         let mut start_angle = 0.0;
-        for (i, step) in self.steps.iter().enumerate() {
+        for (i, step) in lk.steps.iter().enumerate() {
             rows[step.placed_joint()] = i;
             let c = match *step {
                 Step::Ground { joint, at } => {
@@ -224,18 +253,14 @@ impl Linkage {
             };
             consts.push(c);
         }
-        let output_offsets = self
-            .outputs
-            .iter()
-            .map(|o| o.offset_rad + o.offset_params.iter().map(|&(p, k)| k * values[p]).sum::<f64>())
-            .collect();
-        Ok(Prepared {
-            linkage: self,
-            consts,
-            rows,
-            output_offsets,
-            start_angle,
-        })
+        output_offsets.clear();
+        output_offsets.extend(
+            lk.outputs
+                .iter()
+                .map(|o| o.offset_rad + o.offset_params.iter().map(|&(p, k)| k * values[p]).sum::<f64>()),
+        );
+        self.start_angle = start_angle;
+        Ok(())
     }
 }
 

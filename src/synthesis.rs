@@ -157,7 +157,9 @@ pub struct Problem {
 
 /// Reusable per-thread buffers.
 #[derive(Clone, Debug)]
-pub struct EvalScratch {
+pub struct EvalScratch<'a> {
+    /// This problem's linkage with the last candidate's values (updated in place).
+    prepared: Option<crate::kinematics::Prepared<'a>>,
     values: Vec<f64>,
     scratch: Scratch,
     feasibility: Feasibility,
@@ -176,6 +178,10 @@ pub struct Violations {
     /// Extent beyond the limit (mm).
     pub extent_mm: f64,
 }
+
+/// Outputs must stay this far (rad, 0.006°) inside their limits: a synthesised design
+/// sits on an active limit, and a clearance keeps it inside at any sampling.
+pub const LIMIT_CLEARANCE_RAD: f64 = 1e-4;
 
 /// Violations in radians count this many mm each.
 const RAD_TO_MM: f64 = 100.0;
@@ -313,8 +319,9 @@ impl Problem {
     }
 
     /// Buffers for [`Problem::evaluate`].
-    pub fn scratch(&self) -> EvalScratch {
+    pub fn scratch(&self) -> EvalScratch<'_> {
         EvalScratch {
+            prepared: None,
             values: self.base.clone(),
             scratch: Scratch::new(&self.linkage),
             feasibility: Feasibility::default(),
@@ -339,16 +346,27 @@ impl Problem {
     /// Fitness of design vector `x`. With a `threshold`, the whole-revolution check is
     /// skipped when the cheap part already shows `x` cannot beat it; the returned
     /// fitness is then a lower bound and the flag is false.
-    pub fn evaluate(&self, x: &[f64], threshold: Option<&Fitness>, s: &mut EvalScratch) -> (Fitness, bool) {
+    pub fn evaluate<'s>(&'s self, x: &[f64], threshold: Option<&Fitness>, s: &mut EvalScratch<'s>) -> (Fitness, bool) {
         for (&i, &xi) in self.free.iter().zip(x) {
             s.values[i] = xi;
         }
-        let Ok(p) = self.linkage.prepare(&s.values) else {
+        // Reuse the prepared linkage's memory from the last candidate.
+        let ok = match &mut s.prepared {
+            Some(p) if std::ptr::eq(p.linkage(), &self.linkage) => p.update(&s.values).is_ok(),
+            slot => match self.linkage.prepare(&s.values) {
+                Ok(p) => {
+                    *slot = Some(p);
+                    true
+                }
+                Err(_) => false,
+            },
+        };
+        let Some(p) = s.prepared.as_ref().filter(|_| ok) else {
             return (Fitness::WORST, true);
         };
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
-        let grashof: f64 = self.loops.iter().map(|l| loop_violation(&p, l, &s.rigid)).sum();
-        let j = self.evaluator.objective(&p, &mut s.scratch).unwrap_or(f64::INFINITY);
+        let grashof: f64 = self.loops.iter().map(|l| loop_violation(p, l, &s.rigid)).sum();
+        let j = self.evaluator.objective(p, &mut s.scratch).unwrap_or(f64::INFINITY);
         let cheap = Fitness { violation: grashof, j };
         if let Some(t) = threshold {
             let hopeless = if t.feasible() {
@@ -360,12 +378,16 @@ impl Problem {
                 return (cheap, false);
             }
         }
-        self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+        self.evaluator.feasibility(p, &mut s.scratch, &mut s.feasibility);
         let f = &s.feasibility;
         let xi = self.settings.xi_mm;
         let mut v = grashof;
         v += f.dyad_margins_mm.iter().map(|&m| (xi - m).max(0.0)).sum::<f64>();
-        v += RAD_TO_MM * f.limit_excess_rad.iter().sum::<f64>();
+        v += RAD_TO_MM
+            * f.limit_slack_rad
+                .iter()
+                .map(|&sl| (LIMIT_CLEARANCE_RAD - sl).max(0.0))
+                .sum::<f64>();
         if let Some(e) = self.settings.max_extent_mm {
             v += (f.extent_mm - e).max(0.0);
         }
@@ -407,8 +429,8 @@ impl Problem {
             limits_rad: lk
                 .outputs
                 .iter()
-                .zip(&s.feasibility.limit_excess_rad)
-                .map(|(o, &e)| (o.name.clone(), e))
+                .zip(&s.feasibility.limit_slack_rad)
+                .map(|(o, &sl)| (o.name.clone(), (LIMIT_CLEARANCE_RAD - sl).max(0.0)))
                 .collect(),
             extent_mm: self
                 .settings
@@ -1174,8 +1196,8 @@ fn ga_generation(problem: &Problem, pop: &mut Vec<Member>, rng: &mut Rng) -> u64
 /// Nelder–Mead on J over feasible designs (infeasible points count as worse than any
 /// feasible one), in coordinates scaled by the bounds. Returns the best point, its
 /// fitness and the evaluations made.
-fn nelder_mead(
-    problem: &Problem,
+fn nelder_mead<'p>(
+    problem: &'p Problem,
     x0: &[f64],
     f0: Fitness,
     budget: usize,
@@ -1185,7 +1207,7 @@ fn nelder_mead(
     let scale: Vec<f64> = (0..d).map(|k| problem.upper[k] - problem.lower[k]).collect();
     let mut s = problem.scratch();
     let evals = std::cell::Cell::new(0u64);
-    let eval = |x: &mut Vec<f64>, from: &[f64], s: &mut EvalScratch| {
+    let eval = |x: &mut Vec<f64>, from: &[f64], s: &mut EvalScratch<'p>| {
         problem.repair(x, from);
         evals.set(evals.get() + 1);
         problem.evaluate(x, None, s).0
@@ -1243,8 +1265,8 @@ fn nelder_mead(
 /// stay feasible yet slide along active constraints (singularity margins, limits);
 /// a step is taken only if the result is feasible and the barrier objective falls.
 /// Fast in the long curved valleys where evolutionary searches crawl.
-fn levenberg_marquardt(
-    problem: &Problem,
+fn levenberg_marquardt<'p>(
+    problem: &'p Problem,
     x0: &[f64],
     f0: Fitness,
     budget: usize,
@@ -1258,7 +1280,7 @@ fn levenberg_marquardt(
     let mu = 1e-7_f64;
     let sq_mu = mu.sqrt();
     // Residuals with barriers; `None` when infeasible or not closing.
-    let residuals = |x: &[f64], s: &mut EvalScratch, out: &mut Vec<f64>| -> Option<f64> {
+    let residuals = |x: &[f64], s: &mut EvalScratch<'p>, out: &mut Vec<f64>| -> Option<f64> {
         evals.set(evals.get() + 1);
         for (&i, &xi) in problem.free.iter().zip(x) {
             s.values[i] = xi;
@@ -1289,7 +1311,7 @@ fn levenberg_marquardt(
             }
         }
         for &sl in &f.limit_slack_rad {
-            if !push(sl, 0.01) {
+            if !push(sl - LIMIT_CLEARANCE_RAD, 0.01) {
                 return None;
             }
         }
