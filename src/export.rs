@@ -124,20 +124,7 @@ pub fn drawing_svg(design: &Design, phase: f64) -> Result<String, ExportError> {
     let base =
         schematic::svg(lk, &design.values, phase, &title, "lengths in mm", &style).map_err(ExportError::Settings)?;
     // Same fit as the schematic, to place the dimension texts.
-    let (mut lo, mut hi) = (
-        Vec2::new(f64::INFINITY, f64::INFINITY),
-        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-    );
-    for q in &pos {
-        lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
-        hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
-    }
-    let (header, margin) = (50.0, 22.0);
-    let span = Vec2::new((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
-    let scale = ((style.width - 2.0 * margin) / span.x).min((style.height - header - 2.0 * margin) / span.y);
-    let cx = 0.5 * (style.width - scale * span.x);
-    let cy = header + 0.5 * (style.height - header - scale * span.y);
-    let to = |q: Vec2| Vec2::new(cx + scale * (q.x - lo.x), cy + scale * (hi.y - q.y));
+    let to = schematic::fit(&pos, &style, schematic::HEADER);
     let mut dims = String::new();
     let mut dim = |a: Vec2, b: Vec2, colour: &str| {
         let (pa, pb) = (to(a), to(b));

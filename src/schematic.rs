@@ -101,6 +101,28 @@ pub fn hull(mut pts: Vec<Vec2>) -> Vec<Vec2> {
     h
 }
 
+/// Height (px) of a drawing's title block.
+pub const HEADER: f64 = 50.0;
+
+/// The map from linkage coordinates (mm, y up) to drawing coordinates (px, y down) that
+/// fits `pos` into `style`'s canvas below a title block of height `header`.
+pub fn fit(pos: &[Vec2], style: &Style, header: f64) -> impl Fn(Vec2) -> Vec2 + use<> {
+    let (mut lo, mut hi) = (
+        Vec2::new(f64::INFINITY, f64::INFINITY),
+        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+    );
+    for q in pos {
+        lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
+        hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
+    }
+    let margin = 22.0;
+    let span = Vec2::new((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
+    let scale = ((style.width - 2.0 * margin) / span.x).min((style.height - header - 2.0 * margin) / span.y);
+    let cx = 0.5 * (style.width - scale * span.x);
+    let cy = header + 0.5 * (style.height - header - scale * span.y);
+    move |q: Vec2| Vec2::new(cx + scale * (q.x - lo.x), cy + scale * (hi.y - q.y))
+}
+
 /// Draws `linkage` with `values` at gait `phase` as a standalone SVG document.
 pub fn svg(
     linkage: &Linkage,
@@ -112,22 +134,8 @@ pub fn svg(
 ) -> Result<String, String> {
     let p = linkage.prepare(values).map_err(|e| e.to_string())?;
     let pos = p.pose_at_phase(phase).map_err(|e: KinematicsError| e.to_string())?;
-    let (mut lo, mut hi) = (
-        Vec2::new(f64::INFINITY, f64::INFINITY),
-        Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-    );
-    for q in &pos {
-        lo = Vec2::new(lo.x.min(q.x), lo.y.min(q.y));
-        hi = Vec2::new(hi.x.max(q.x), hi.y.max(q.y));
-    }
-    let header = if title.is_empty() { 0.0 } else { 50.0 };
-    let margin = 22.0;
-    let span = Vec2::new((hi.x - lo.x).max(1.0), (hi.y - lo.y).max(1.0));
-    let scale = ((style.width - 2.0 * margin) / span.x).min((style.height - header - 2.0 * margin) / span.y);
-    let cx = 0.5 * (style.width - scale * span.x);
-    let cy = header + 0.5 * (style.height - header - scale * span.y);
-    // SVG's y points down.
-    let to = |q: Vec2| Vec2::new(cx + scale * (q.x - lo.x), cy + scale * (hi.y - q.y));
+    let header = if title.is_empty() { 0.0 } else { HEADER };
+    let to = fit(&pos, style, header);
     let highlight = output_links(linkage);
     let mut s = String::new();
     let _ = writeln!(
