@@ -105,9 +105,6 @@ pub struct Feasibility {
     /// Per dyad in solve order: smallest singularity margin over the revolution (mm);
     /// negative where it cannot close.
     pub dyad_margins_mm: Vec<f64>,
-    /// Per output: how far (rad) its angle leaves its limits somewhere in the
-    /// revolution; 0 when it stays strictly inside.
-    pub limit_excess_rad: Vec<f64>,
     /// Per output: the signed distance (rad) of its whole-cycle range from the nearer
     /// limit; negative when it leaves them.
     pub limit_slack_rad: Vec<f64>,
@@ -348,7 +345,6 @@ impl Evaluator {
         p.positions_batch_relaxed(dir_x, dir_y, batch, &mut out.dyad_margins_mm);
         let n = dir_x.len();
         let lk = p.linkage();
-        out.limit_excess_rad.clear();
         out.limit_slack_rad.clear();
         for (k, o) in lk.outputs.iter().enumerate() {
             let (mid, half) = self.windows[k];
@@ -383,7 +379,6 @@ impl Evaluator {
             }
             let slack = half - worst.clamp(-1.0, 1.0).acos();
             out.limit_slack_rad.push(slack);
-            out.limit_excess_rad.push((-slack).max(0.0));
         }
         // Extent of the moving linkage (all joints over all samples).
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
