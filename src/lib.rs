@@ -8,14 +8,21 @@
 //! - [`kinematics`]: exact positions, velocities and accelerations;
 //! - [`gait`]: reference gaits (thesis Table 4.1 embedded) and interpolation;
 //! - [`evaluate`]: objective J, errors, limits, Grashof classes, assemblability sweep;
-//! - [`design`]: designs and their JSON files.
+//! - [`design`]: designs and their JSON files;
+//! - [`edit`]: the one command path for edits, with undo and redo.
+//!
+//! With the default feature `gui`: `render` (exolink's own wgpu linkage renderer,
+//! egui-free, on-screen and off-screen) and `app` (the eframe desktop app).
 //!
 //! Conventions (SPEC §2): x forward, y up, origin at the crank pivot; angles in rad,
 //! counter-clockwise from +x; lengths in mm. The crank turns clockwise, one turn per
 //! gait cycle: φ1(s) = β − 2π·s.
 
+#[cfg(feature = "gui")]
+pub mod app;
 pub mod design;
 pub mod dynamics;
+pub mod edit;
 pub mod evaluate;
 pub mod export;
 pub mod gait;
@@ -25,6 +32,8 @@ pub mod kinematics;
 pub mod model;
 pub mod predictive;
 pub mod procedure;
+#[cfg(feature = "gui")]
+pub mod render;
 pub mod rng;
 pub mod schematic;
 pub mod synthesis;

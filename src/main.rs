@@ -19,6 +19,29 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Open the desktop app (what `exolink` with no arguments does).
+    Gui {
+        /// Design file to open; the thesis design D112 when omitted.
+        design: Option<PathBuf>,
+    },
+    /// Render a design at a gait phase to a PNG with exolink's wgpu renderer, without a
+    /// window (a GPU, or Mesa's lavapipe on machines without one).
+    Render {
+        /// Design file (JSON); the thesis design D112 when omitted.
+        design: Option<PathBuf>,
+        /// Gait phase in [0, 1).
+        #[arg(long, default_value_t = 0.0)]
+        phase: f64,
+        /// Image size WIDTHxHEIGHT in pixels.
+        #[arg(long, default_value = "800x600")]
+        size: String,
+        /// Output PNG file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Render this many times and report the time per frame.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+    },
     /// Evaluate a design against a reference gait: objective J, joint errors, limits,
     /// Grashof class of each four-bar loop, assembly and singularity margins.
     Analyze {
@@ -408,12 +431,15 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => {
-            use clap::CommandFactory;
-            Cli::command().print_help()?;
-            println!();
-            Ok(())
-        }
+        None => gui(None),
+        Some(Command::Gui { design }) => gui(design),
+        Some(Command::Render {
+            design,
+            phase,
+            size,
+            out,
+            repeat,
+        }) => render(design.as_deref(), phase, &size, &out, repeat),
         Some(Command::Analyze {
             design,
             gait,
@@ -440,6 +466,88 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 /// Loads the design at `path`, or the embedded thesis design.
+/// Opens the desktop app.
+#[cfg(feature = "gui")]
+fn gui(design: Option<PathBuf>) -> Result<()> {
+    use exolink::app::{APP_ID, AppOptions, ExolinkApp};
+    if let Some(p) = &design {
+        // Fail here, in the terminal, rather than in a window that cannot open it.
+        load_design(Some(p))?;
+    }
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title("exolink")
+            .with_app_id(APP_ID)
+            .with_inner_size([1400.0, 900.0])
+            .with_min_inner_size([800.0, 560.0])
+            .with_drag_and_drop(true),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    eframe::run_native(
+        APP_ID,
+        options,
+        Box::new(move |cc| {
+            Ok(Box::new(ExolinkApp::new(
+                cc,
+                AppOptions {
+                    design_path: design,
+                    ..AppOptions::default()
+                },
+            )))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))
+}
+
+#[cfg(not(feature = "gui"))]
+fn gui(_design: Option<PathBuf>) -> Result<()> {
+    anyhow::bail!("this exolink was built without the `gui` feature; run a subcommand (see --help)")
+}
+
+/// `exolink render`.
+#[cfg(feature = "gui")]
+fn render(design: Option<&Path>, phase: f64, size: &str, out: &Path, repeat: usize) -> Result<()> {
+    anyhow::ensure!(phase.is_finite(), "--phase must be a number");
+    let (w, h) = size
+        .split_once('x')
+        .context("--size must be WIDTHxHEIGHT, e.g. 800x600")?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().context("--size width")?,
+        h.trim().parse().context("--size height")?,
+    );
+    let design = load_design(design)?;
+    let t0 = std::time::Instant::now();
+    let gpu = exolink::render::Gpu::new()?;
+    let setup = t0.elapsed();
+    let (scene, view) = exolink::render::design_scene(&design, phase, w, h)?;
+    let mut times = Vec::new();
+    let mut rgba = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let t = std::time::Instant::now();
+        rgba = exolink::render::render_rgba(&gpu, &scene, &view, w, h)?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let png = exolink::render::encode_png(&rgba, w, h).map_err(|e| anyhow::anyhow!("PNG encoding: {e}"))?;
+    exolink::design::write_atomic(out, &png).with_context(|| format!("cannot write {}", out.display()))?;
+    times.sort_by(f64::total_cmp);
+    println!(
+        "wrote {} ({w}×{h}, {} shapes) on {}; device setup {:.0} ms, frame {:.1} ms (median of {})",
+        out.display(),
+        scene.shapes.len(),
+        gpu.adapter_name,
+        setup.as_secs_f64() * 1e3,
+        times[times.len() / 2],
+        times.len()
+    );
+    Ok(())
+}
+
+#[cfg(not(feature = "gui"))]
+fn render(_: Option<&Path>, _: f64, _: &str, _: &Path, _: usize) -> Result<()> {
+    anyhow::bail!("this exolink was built without the `gui` feature, which has the renderer")
+}
+
 fn load_design(path: Option<&Path>) -> Result<Design> {
     match path {
         None => Ok(Design::thesis()),

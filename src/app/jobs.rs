@@ -1,0 +1,248 @@
+//! Background work the app runs off the UI thread: dimensional synthesis (with
+//! generation progress and best-so-far), the design procedure, spring optimisation and
+//! predictive dynamics. At most one job per kind; dropping a job cancels it. No egui.
+
+use crate::design::Design;
+use crate::dynamics::{SpringCase, SpringKind, SpringStudy, thesis_cases};
+use crate::gait::Gait;
+use crate::predictive::{PdResult, PdSettings, predictive_dynamics};
+use crate::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
+use crate::synthesis::{self, Candidate, Problem, ProblemSettings, Progress};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+/// A closure run on its own thread with a cancel flag and a text status it may update.
+pub struct Task<T: Send + 'static> {
+    cancel: Arc<AtomicBool>,
+    status: Arc<Mutex<String>>,
+    handle: Option<JoinHandle<Result<T, String>>>,
+    result: Option<Result<T, String>>,
+    /// What the task does, for the UI.
+    pub title: String,
+}
+
+impl<T: Send + 'static> Task<T> {
+    /// Starts `work` on a new thread.
+    pub fn spawn(
+        title: &str,
+        work: impl FnOnce(&AtomicBool, &Mutex<String>) -> Result<T, String> + Send + 'static,
+    ) -> Task<T> {
+        let cancel = Arc::new(AtomicBool::new(false));
+        let status = Arc::new(Mutex::new(String::new()));
+        let (c, s) = (cancel.clone(), status.clone());
+        let handle = std::thread::spawn(move || work(&c, &s));
+        Task {
+            cancel,
+            status,
+            handle: Some(handle),
+            result: None,
+            title: title.into(),
+        }
+    }
+
+    /// Asks the work to stop.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// True when cancel was asked.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    /// The work's latest status line.
+    pub fn status(&self) -> String {
+        self.status.lock().map(|s| s.clone()).unwrap_or_default()
+    }
+
+    /// Collects the result once the thread has ended; `None` while it runs.
+    pub fn poll(&mut self) -> Option<&Result<T, String>> {
+        if self.result.is_none() && self.handle.as_ref().is_some_and(|h| h.is_finished()) {
+            if let Some(h) = self.handle.take() {
+                self.result = Some(h.join().unwrap_or_else(|_| Err("the job crashed (a bug)".into())));
+            }
+        }
+        self.result.as_ref()
+    }
+
+    /// True while the thread runs.
+    pub fn running(&self) -> bool {
+        self.result.is_none() && self.handle.as_ref().is_some_and(|h| !h.is_finished())
+    }
+}
+
+impl<T: Send + 'static> Drop for Task<T> {
+    fn drop(&mut self) {
+        self.cancel();
+    }
+}
+
+/// A running or finished dimensional synthesis.
+pub struct SynthesisJob {
+    job: Option<synthesis::Job>,
+    /// The problem's linkage and settings, to turn candidates into designs.
+    problem: Problem,
+    /// The final outcome, once finished.
+    pub outcome: Option<synthesis::Outcome>,
+    /// Generation limit, for the progress bar (when set).
+    pub generations: Option<usize>,
+    /// Time budget (s), for the progress bar (when set).
+    pub budget_s: Option<f64>,
+    /// Name given to the result.
+    pub name: String,
+    last_progress: Option<Progress>,
+}
+
+impl SynthesisJob {
+    /// Starts synthesis of `design`'s type against `gait`.
+    pub fn start(
+        design: &Design,
+        gait: &Gait,
+        problem_settings: ProblemSettings,
+        settings: synthesis::Settings,
+    ) -> Result<SynthesisJob, String> {
+        let problem = Problem::new(design, gait, problem_settings).map_err(|e| e.to_string())?;
+        let generations = settings.generations;
+        let budget_s = settings.budget.map(|b| b.as_secs_f64());
+        let job = synthesis::Job::spawn(problem.clone(), settings);
+        Ok(SynthesisJob {
+            job: Some(job),
+            problem,
+            outcome: None,
+            generations,
+            budget_s,
+            name: format!("{} (synthesised)", design.linkage.configuration_code()),
+            last_progress: None,
+        })
+    }
+
+    /// Collects the outcome once the run ended. Returns true when it just finished.
+    pub fn poll(&mut self) -> bool {
+        if let Some(p) = self.job.as_ref().and_then(|j| j.progress()) {
+            self.last_progress = Some(p);
+        }
+        if self.outcome.is_none() && self.job.as_ref().is_some_and(|j| j.is_finished()) {
+            if let Some(j) = self.job.take() {
+                self.outcome = j.join();
+                return true;
+            }
+        }
+        false
+    }
+
+    /// True while it runs.
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Asks it to stop; the best so far becomes the outcome.
+    pub fn cancel(&self) {
+        if let Some(j) = &self.job {
+            j.cancel();
+        }
+    }
+
+    /// Latest progress (the last one reported once the run has ended).
+    pub fn progress(&self) -> Option<Progress> {
+        self.job
+            .as_ref()
+            .and_then(|j| j.progress())
+            .or_else(|| self.last_progress.clone())
+    }
+
+    /// Best candidate so far (or the outcome's).
+    pub fn best(&self) -> Option<Candidate> {
+        match (&self.outcome, &self.job) {
+            (Some(o), _) => Some(o.best.clone()),
+            (None, Some(j)) => j.best(),
+            _ => None,
+        }
+    }
+
+    /// Best feasible J per generation.
+    pub fn history(&self) -> Vec<Option<f64>> {
+        match (&self.outcome, &self.job) {
+            (Some(o), _) => o.history.clone(),
+            (None, Some(j)) => j.history(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The design of a candidate.
+    pub fn design_of(&self, c: &Candidate) -> Design {
+        self.problem.design(&c.values, &self.name)
+    }
+}
+
+/// Starts the optimisation of the thesis's four spring cases (none, hip, knee, both).
+pub fn start_springs(design: &Design, speed: f64, clutched: bool, k_max: f64) -> Task<Vec<SpringCase>> {
+    let design = design.clone();
+    Task::spawn("spring optimisation", move |cancel, status| {
+        if let Ok(mut s) = status.lock() {
+            *s = "inverse dynamics".into();
+        }
+        let mass = crate::export::mass_model(&design).map_err(|e| e.to_string())?;
+        let settings = crate::dynamics::DynamicsSettings {
+            crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
+            ..Default::default()
+        };
+        let study = SpringStudy::of_linkage(&design.prepare(), &mass, &settings).map_err(|e| e.to_string())?;
+        if cancel.load(Ordering::Relaxed) {
+            return Err("cancelled".into());
+        }
+        if let Ok(mut s) = status.lock() {
+            *s = "optimising stiffness and timing".into();
+        }
+        let kind = if clutched {
+            SpringKind::Clutched {
+                smooth_per_s: Some(crate::dynamics::THESIS_RELEASE_SHARPNESS),
+            }
+        } else {
+            SpringKind::Unclutched
+        };
+        thesis_cases(&study, kind, k_max).map_err(|e| e.to_string())
+    })
+}
+
+/// Starts predictive dynamics (B-spline crank trajectory + SQP) with clutched springs
+/// on `springs`.
+pub fn start_pd(design: &Design, speed: f64, springs: Vec<String>) -> Task<PdResult> {
+    let design = design.clone();
+    Task::spawn("predictive dynamics", move |_cancel, status| {
+        if let Ok(mut s) = status.lock() {
+            *s = format!(
+                "SQP, springs: {}",
+                if springs.is_empty() {
+                    "none".into()
+                } else {
+                    springs.join(", ")
+                }
+            );
+        }
+        let mass = crate::export::mass_model(&design).map_err(|e| e.to_string())?;
+        let settings = PdSettings {
+            speed_fraction: speed,
+            springs,
+            ..Default::default()
+        };
+        predictive_dynamics(&design.prepare(), &mass, &settings).map_err(|e| e.to_string())
+    })
+}
+
+/// Starts the thesis's design procedure (hip four-bar, then every candidate type).
+pub fn start_procedure(gait: &Gait, settings: ProcedureSettings) -> Task<ProcedureResult> {
+    let gait = gait.clone();
+    Task::spawn("design procedure", move |cancel, status| {
+        let rows = Mutex::new(0usize);
+        let on_row = |r: &Row| {
+            if let Ok(mut n) = rows.lock() {
+                *n += 1;
+                if let Ok(mut s) = status.lock() {
+                    *s = format!("{} designs done; last {} J = {:?}", *n, r.design, r.objective_j);
+                }
+            }
+        };
+        run_procedure(&gait, &settings, cancel, on_row).map_err(|e| e.to_string())
+    })
+}

@@ -1,0 +1,1279 @@
+//! The desktop app (feature `gui`): eframe shell, design panel, wgpu canvas, timeline,
+//! plots, background jobs, files. Every edit goes through [`crate::edit::History`].
+
+pub mod analysis;
+pub mod canvas;
+pub mod jobs;
+mod panels;
+mod plots;
+
+use crate::design::Design;
+use crate::edit::{Command, Document, History};
+use crate::gait::Gait;
+use crate::geom::Vec2;
+use crate::render::{Palette, Scene, SceneOptions, View};
+use analysis::Analysis;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The app's id: window title, storage folder.
+pub const APP_ID: &str = "exolink";
+/// Most recent files remembered.
+pub const MAX_RECENT: usize = 8;
+/// Seconds between autosaves of unsaved work.
+pub const AUTOSAVE_EVERY_S: f64 = 20.0;
+
+/// Keyboard shortcuts, shown in the menus and handled in one place.
+pub mod keys {
+    use egui::{Key, KeyboardShortcut, Modifiers};
+    /// New design.
+    pub const NEW: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::N);
+    /// Open.
+    pub const OPEN: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::O);
+    /// Save.
+    pub const SAVE: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
+    /// Save as.
+    pub const SAVE_AS: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND.plus(Modifiers::SHIFT), Key::S);
+    /// Undo.
+    pub const UNDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+    /// Redo.
+    pub const REDO: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND.plus(Modifiers::SHIFT), Key::Z);
+    /// Redo (alternative).
+    pub const REDO_Y: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
+    /// Quit.
+    pub const QUIT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::COMMAND, Key::Q);
+    /// Play or pause.
+    pub const PLAY: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::Space);
+    /// One frame back.
+    pub const STEP_BACK: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::ArrowLeft);
+    /// One frame forward.
+    pub const STEP_FORWARD: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::ArrowRight);
+    /// Fit the linkage in the canvas.
+    pub const FIT: KeyboardShortcut = KeyboardShortcut::new(Modifiers::NONE, Key::F);
+}
+
+/// Where time comes from: the wall clock, or a fixed value (tests, so that elapsed
+/// times and rates in snapshots do not change from run to run).
+#[derive(Clone, Copy, Debug)]
+pub enum Clock {
+    /// Real time since the app started.
+    Real(std::time::Instant),
+    /// Always this many seconds.
+    Fixed(f64),
+}
+
+impl Clock {
+    /// Seconds.
+    pub fn now(&self) -> f64 {
+        match self {
+            Clock::Real(t) => t.elapsed().as_secs_f64(),
+            Clock::Fixed(s) => *s,
+        }
+    }
+}
+
+/// How the app starts.
+#[derive(Clone, Debug)]
+pub struct AppOptions {
+    /// The design to open (the thesis design when `None`).
+    pub design_path: Option<PathBuf>,
+    /// Folder for autosave and recovery; `None` disables both.
+    pub data_dir: Option<PathBuf>,
+    /// Time source.
+    pub clock: Clock,
+    /// Read and write settings (theme, recent files) through eframe's storage.
+    pub persist: bool,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        AppOptions {
+            design_path: None,
+            data_dir: eframe::storage_dir(APP_ID),
+            clock: Clock::Real(std::time::Instant::now()),
+            persist: true,
+        }
+    }
+}
+
+/// Settings remembered between runs.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+struct Prefs {
+    dark: bool,
+    recent: Vec<PathBuf>,
+    traces: bool,
+    leg: bool,
+    coms: bool,
+    plot_tab: plots::PlotTab,
+    anim_speed: f64,
+}
+
+impl Default for Prefs {
+    fn default() -> Self {
+        Prefs {
+            dark: false,
+            recent: Vec::new(),
+            traces: true,
+            leg: true,
+            coms: false,
+            plot_tab: plots::PlotTab::Angles,
+            anim_speed: 1.0,
+        }
+    }
+}
+
+/// Animation state.
+#[derive(Clone, Debug)]
+pub struct Animation {
+    /// Gait phase shown, [0, 1).
+    pub phase: f64,
+    /// Running.
+    pub playing: bool,
+    /// Start again at the end.
+    pub looping: bool,
+}
+
+/// A note shown in the corner for a few seconds.
+#[derive(Clone, Debug)]
+pub struct Toast {
+    /// Text.
+    pub text: String,
+    /// An error (red) or information.
+    pub error: bool,
+    /// When it was posted (clock s).
+    pub at: f64,
+}
+
+/// Something waiting for the user to decide about unsaved changes.
+#[derive(Clone, Debug, PartialEq)]
+enum Pending {
+    New,
+    Open(Option<PathBuf>),
+    Quit,
+}
+
+/// A joint being dragged on the canvas.
+#[derive(Clone, Debug)]
+struct JointDrag {
+    joint: usize,
+    gesture: u64,
+    pose: Vec<Vec2>,
+    design: Design,
+    phase: f64,
+}
+
+/// The exolink application.
+pub struct ExolinkApp {
+    history: History,
+    gait: Gait,
+    /// Dynamics speed (fraction of normal walking).
+    speed: f64,
+    analysis: Option<Arc<Analysis>>,
+    good: Design,
+    invalid: Option<String>,
+    analysed: Option<Document>,
+    /// Animation.
+    pub anim: Animation,
+    view: Option<View>,
+    fit_requested: bool,
+    hover: Option<usize>,
+    drag: Option<JointDrag>,
+    gesture_seq: u64,
+    prefs: Prefs,
+    path: Option<PathBuf>,
+    toasts: Vec<Toast>,
+    pending: Option<Pending>,
+    allow_close: bool,
+    clock: Clock,
+    data_dir: Option<PathBuf>,
+    last_autosave: f64,
+    recovery: Option<PathBuf>,
+    persist: bool,
+    render_state: Option<egui_wgpu::RenderState>,
+    panels: panels::PanelState,
+    last_canvas: Option<(egui::Rect, View)>,
+    /// The egui theme in use this frame (the canvas follows it).
+    dark_visuals: bool,
+}
+
+impl ExolinkApp {
+    /// Builds the app for eframe (or egui_kittest): installs the renderer, reads the
+    /// remembered settings, opens the design.
+    pub fn new(cc: &eframe::CreationContext<'_>, options: AppOptions) -> ExolinkApp {
+        let render_state = cc.wgpu_render_state.clone();
+        if let Some(rs) = &render_state {
+            canvas::install_renderer(rs);
+        }
+        let prefs: Prefs = if options.persist {
+            cc.storage
+                .and_then(|s| s.get_string(APP_ID))
+                .and_then(|t| serde_json::from_str(&t).ok())
+                .unwrap_or_default()
+        } else {
+            Prefs::default()
+        };
+        let app = ExolinkApp::headless(options, render_state, prefs);
+        app.apply_theme(&cc.egui_ctx);
+        app
+    }
+
+    fn headless(options: AppOptions, render_state: Option<egui_wgpu::RenderState>, prefs: Prefs) -> ExolinkApp {
+        let design = Design::thesis();
+        let recovery = options
+            .data_dir
+            .as_ref()
+            .map(|d| d.join("autosave.json"))
+            .filter(|p| p.exists());
+        let mut app = ExolinkApp {
+            history: History::new(Document::new(design.clone())),
+            gait: Gait::thesis(),
+            speed: crate::dynamics::DEFAULT_SPEED_FRACTION,
+            analysis: None,
+            good: design,
+            invalid: None,
+            analysed: None,
+            anim: Animation {
+                phase: 0.0,
+                playing: false,
+                looping: true,
+            },
+            view: None,
+            fit_requested: true,
+            hover: None,
+            drag: None,
+            gesture_seq: 0,
+            prefs,
+            path: None,
+            toasts: Vec::new(),
+            pending: None,
+            allow_close: false,
+            clock: options.clock,
+            data_dir: options.data_dir,
+            last_autosave: 0.0,
+            recovery,
+            persist: options.persist,
+            render_state,
+            panels: panels::PanelState::default(),
+            last_canvas: None,
+            dark_visuals: false,
+        };
+        if let Some(p) = options.design_path {
+            app.open_path(&p);
+        }
+        app.refresh();
+        app
+    }
+
+    // ---- The one edit path ----
+
+    /// Applies an edit (one undo step, or merged into the running `gesture`).
+    pub fn edit(&mut self, cmd: Command, gesture: Option<u64>) {
+        match self.history.apply(cmd, gesture) {
+            Ok(_) => self.refresh(),
+            Err(e) => self.toast_error(format!("Edit refused: {e}")),
+        }
+    }
+
+    /// A fresh gesture id for a drag.
+    pub fn new_gesture(&mut self) -> u64 {
+        self.gesture_seq += 1;
+        self.gesture_seq
+    }
+
+    /// Ends the running gesture.
+    pub fn end_gesture(&mut self) {
+        self.history.end_gesture();
+    }
+
+    /// Undo; false when there was nothing to undo.
+    pub fn undo(&mut self) -> bool {
+        let done = self.history.undo();
+        self.refresh();
+        done
+    }
+
+    /// Redo; false when there was nothing to redo.
+    pub fn redo(&mut self) -> bool {
+        let done = self.history.redo();
+        self.refresh();
+        done
+    }
+
+    /// The current document.
+    pub fn doc(&self) -> &Document {
+        self.history.doc()
+    }
+
+    /// The edit history.
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+
+    /// Why the current design does not assemble, if it does not.
+    pub fn invalid(&self) -> Option<&str> {
+        self.invalid.as_deref()
+    }
+
+    /// The last design that assembled (the one drawn).
+    pub fn good_design(&self) -> &Design {
+        &self.good
+    }
+
+    /// The current analysis (of the last good design).
+    pub fn analysis(&self) -> Option<&Analysis> {
+        self.analysis.as_deref()
+    }
+
+    /// Where joint `j` of the drawn design is on screen (points), once the canvas has
+    /// been laid out.
+    pub fn joint_screen_pos(&self, j: usize) -> Option<egui::Pos2> {
+        let (rect, view) = self.last_canvas?;
+        let pose = self.good.prepare().pose_at_phase(self.anim.phase).ok()?;
+        let s = view.to_screen(*pose.get(j)?, [rect.width(), rect.height()]);
+        Some(egui::pos2(rect.min.x + s[0], rect.min.y + s[1]))
+    }
+
+    /// Notes shown in the corner.
+    pub fn toasts(&self) -> &[Toast] {
+        &self.toasts
+    }
+
+    /// Re-analyses the document when it changed. A design that stops closing keeps the
+    /// last good analysis on screen and records why.
+    fn refresh(&mut self) {
+        let doc = self.history.doc();
+        if self.analysed.as_ref() == Some(doc) {
+            return;
+        }
+        match Analysis::of(doc, &self.gait, self.speed) {
+            Ok(a) => {
+                self.analysis = Some(Arc::new(a));
+                self.good = doc.design.clone();
+                self.invalid = None;
+            }
+            Err(e) => self.invalid = Some(e),
+        }
+        self.analysed = Some(doc.clone());
+    }
+
+    fn toast(&mut self, text: impl Into<String>) {
+        let at = self.clock.now();
+        self.toasts.push(Toast {
+            text: text.into(),
+            error: false,
+            at,
+        });
+    }
+
+    fn toast_error(&mut self, text: impl Into<String>) {
+        let at = self.clock.now();
+        self.toasts.push(Toast {
+            text: text.into(),
+            error: true,
+            at,
+        });
+    }
+
+    // ---- Files ----
+
+    /// Opens a design file, replacing the document (nothing to undo afterwards). A bad
+    /// file leaves everything as it was and says why.
+    pub fn open_path(&mut self, path: &Path) -> bool {
+        match Design::load(path) {
+            Ok(d) => {
+                self.history.reset(Document::new(d));
+                self.path = Some(path.to_path_buf());
+                self.add_recent(path);
+                self.fit_requested = true;
+                self.refresh();
+                self.toast(format!("Opened {}", path.display()));
+                true
+            }
+            Err(e) => {
+                self.toast_error(format!("Could not open: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Saves to `path` (atomically). A design that does not assemble is not saved: it
+    /// could not be opened again.
+    pub fn save_to(&mut self, path: &Path) -> bool {
+        if let Some(why) = &self.invalid {
+            let msg = format!("Not saved: the design does not assemble ({why}). Undo or fix the edit first.");
+            self.toast_error(msg);
+            return false;
+        }
+        match self.history.doc().design.save(path) {
+            Ok(()) => {
+                self.history.mark_saved();
+                self.path = Some(path.to_path_buf());
+                self.add_recent(path);
+                self.remove_autosave();
+                self.toast(format!("Saved {}", path.display()));
+                true
+            }
+            Err(e) => {
+                self.toast_error(format!("Could not save: {e}"));
+                false
+            }
+        }
+    }
+
+    fn add_recent(&mut self, path: &Path) {
+        let p = path.to_path_buf();
+        self.prefs.recent.retain(|q| *q != p);
+        self.prefs.recent.insert(0, p);
+        self.prefs.recent.truncate(MAX_RECENT);
+    }
+
+    fn save(&mut self) {
+        match self.path.clone() {
+            Some(p) => {
+                self.save_to(&p);
+            }
+            None => self.save_as(),
+        }
+    }
+
+    fn save_as(&mut self) {
+        let name = format!("{}.json", self.history.doc().design.name.replace(['/', '\\'], "_"));
+        if let Some(p) = rfd::FileDialog::new()
+            .add_filter("exolink design", &["json"])
+            .set_file_name(name)
+            .save_file()
+        {
+            self.save_to(&p);
+        }
+    }
+
+    fn request(&mut self, what: Pending) {
+        if self.history.is_dirty() {
+            self.pending = Some(what);
+        } else {
+            self.carry_out(what);
+        }
+    }
+
+    fn carry_out(&mut self, what: Pending) {
+        match what {
+            Pending::New => {
+                self.history.reset(Document::new(Design::thesis()));
+                self.path = None;
+                self.fit_requested = true;
+                self.refresh();
+            }
+            Pending::Open(Some(p)) => {
+                self.open_path(&p);
+            }
+            Pending::Open(None) => {
+                if let Some(p) = rfd::FileDialog::new()
+                    .add_filter("exolink design", &["json"])
+                    .pick_file()
+                {
+                    self.open_path(&p);
+                }
+            }
+            Pending::Quit => {
+                self.allow_close = true;
+                self.remove_autosave();
+            }
+        }
+    }
+
+    fn autosave_path(&self) -> Option<PathBuf> {
+        self.data_dir.as_ref().map(|d| d.join("autosave.json"))
+    }
+
+    /// Writes unsaved work (the last design that assembled) to the data folder.
+    fn autosave(&mut self) {
+        let now = self.clock.now();
+        if !self.history.is_dirty() || now - self.last_autosave < AUTOSAVE_EVERY_S {
+            return;
+        }
+        self.last_autosave = now;
+        let Some(p) = self.autosave_path() else { return };
+        if let Some(dir) = p.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        if let Err(e) = self.good.save(&p) {
+            self.toast_error(format!("Autosave failed: {e}"));
+        }
+    }
+
+    fn remove_autosave(&mut self) {
+        if let Some(p) = self.autosave_path() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+
+    /// Restores the autosaved design found at start-up (one undo step, unsaved).
+    pub fn recover(&mut self) -> bool {
+        let Some(p) = self.recovery.take() else { return false };
+        match Design::load(&p) {
+            Ok(d) => {
+                self.edit(Command::ReplaceDesign(d), None);
+                self.toast("Recovered the autosaved design");
+                true
+            }
+            Err(e) => {
+                self.toast_error(format!("Could not recover the autosave: {e}"));
+                false
+            }
+        }
+    }
+
+    // ---- Exports ----
+
+    fn export(&mut self, what: panels::Export) {
+        use panels::Export;
+        let d = self.good.clone();
+        let (ext, label) = match what {
+            Export::Png => ("png", "PNG image"),
+            Export::Json => ("json", "exolink design"),
+            Export::Csv => ("csv", "cycle CSV"),
+            Export::Svg => ("svg", "SVG drawing"),
+            Export::Dxf => ("dxf", "DXF outlines"),
+            Export::Gif => ("gif", "GIF animation"),
+            Export::Html => ("html", "HTML report"),
+        };
+        let Some(path) = rfd::FileDialog::new()
+            .add_filter(label, &[ext])
+            .set_file_name(format!("{}.{ext}", d.name.replace(['/', '\\'], "_")))
+            .save_file()
+        else {
+            return;
+        };
+        match self.export_to(what, &path) {
+            Ok(()) => self.toast(format!("Exported {}", path.display())),
+            Err(e) => self.toast_error(format!("Export failed: {e}")),
+        }
+    }
+
+    /// Writes an export of the last good design to `path` (atomically).
+    pub fn export_to(&self, what: panels::Export, path: &Path) -> Result<(), String> {
+        use panels::Export;
+        let d = &self.good;
+        let phase = self.anim.phase;
+        let bytes: Vec<u8> = match what {
+            Export::Png => return self.export_png(path),
+            Export::Json => d.to_json().into_bytes(),
+            Export::Csv => crate::export::cycle_csv(d, self.speed, 360)
+                .map_err(|e| e.to_string())?
+                .into_bytes(),
+            Export::Svg => crate::export::drawing_svg(d, phase)
+                .map_err(|e| e.to_string())?
+                .into_bytes(),
+            Export::Dxf => crate::export::dxf(d, phase, &Default::default()).map_err(|e| e.to_string())?,
+            Export::Gif => crate::export::gif(d, 60, 640, 480, self.speed).map_err(|e| e.to_string())?,
+            Export::Html => crate::export::report_html(d, &self.gait, self.speed)
+                .map_err(|e| e.to_string())?
+                .into_bytes(),
+        };
+        crate::design::write_atomic(path, &bytes).map_err(|e| e.to_string())
+    }
+
+    /// The canvas as a PNG at twice its on-screen size, drawn by the same renderer.
+    fn export_png(&self, path: &Path) -> Result<(), String> {
+        let rs = self.render_state.as_ref().ok_or("no graphics device")?;
+        let gpu = crate::render::Gpu {
+            device: rs.device.clone(),
+            queue: rs.queue.clone(),
+            adapter_name: rs.adapter.get_info().name,
+        };
+        let (rect, view) = self.last_canvas.ok_or("the canvas has not been drawn yet")?;
+        let (w, h) = ((rect.width() * 2.0) as u32, (rect.height() * 2.0) as u32);
+        let mut v = view;
+        v.scale *= 2.0;
+        let scene = self.scene_at(self.anim.phase, None);
+        let rgba = crate::render::render_rgba(&gpu, &scene, &v, w, h).map_err(|e| e.to_string())?;
+        let png = crate::render::encode_png(&rgba, w, h)?;
+        crate::design::write_atomic(path, &png).map_err(|e| e.to_string())
+    }
+
+    // ---- Drawing ----
+
+    fn palette(&self) -> Palette {
+        if self.dark_visuals { Palette::DARK } else { Palette::LIGHT }
+    }
+
+    /// The scene of the last good design at `phase` (or of `preview`, a synthesis's
+    /// best-so-far, when given).
+    fn scene_at(&self, phase: f64, preview: Option<&Design>) -> Scene {
+        let design = preview.unwrap_or(&self.good);
+        let pose = match design.prepare().pose_at_phase(phase) {
+            Ok(p) => p,
+            Err(_) => return Scene::default(),
+        };
+        let traces = match preview {
+            None => self.analysis.as_ref().map(|a| a.traces.clone()),
+            Some(d) => crate::render::Traces::of(d, 120).ok(),
+        };
+        let coms = if self.prefs.coms {
+            coms(design, &pose)
+        } else {
+            Vec::new()
+        };
+        let opt = SceneOptions {
+            palette: self.palette(),
+            traces: self.prefs.traces,
+            leg: self.prefs.leg,
+            coms,
+            highlight: self.drag.as_ref().map(|d| d.joint).or(self.hover),
+        };
+        Scene::linkage(design, &pose, traces.as_ref(), &opt)
+    }
+
+    fn apply_theme(&self, ctx: &egui::Context) {
+        ctx.set_theme(if self.prefs.dark {
+            egui::ThemePreference::Dark
+        } else {
+            egui::ThemePreference::Light
+        });
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        let typing = ctx.egui_wants_keyboard_input();
+        let pressed = |s: &egui::KeyboardShortcut| ctx.input_mut(|i| i.consume_shortcut(s));
+        if pressed(&keys::REDO) || pressed(&keys::REDO_Y) {
+            self.redo();
+        }
+        if pressed(&keys::UNDO) {
+            self.undo();
+        }
+        if pressed(&keys::NEW) {
+            self.request(Pending::New);
+        }
+        if pressed(&keys::OPEN) {
+            self.request(Pending::Open(None));
+        }
+        if pressed(&keys::SAVE_AS) {
+            self.save_as();
+        }
+        if pressed(&keys::SAVE) {
+            self.save();
+        }
+        if pressed(&keys::QUIT) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        if typing {
+            return;
+        }
+        if pressed(&keys::PLAY) {
+            self.anim.playing = !self.anim.playing;
+        }
+        if pressed(&keys::STEP_BACK) {
+            self.step_frame(-1);
+        }
+        if pressed(&keys::STEP_FORWARD) {
+            self.step_frame(1);
+        }
+        if pressed(&keys::FIT) {
+            self.fit_requested = true;
+        }
+    }
+
+    /// Moves the animation by `n` frames of 1/360 of the cycle and pauses it.
+    pub fn step_frame(&mut self, n: i32) {
+        self.anim.playing = false;
+        let k = (self.anim.phase * 360.0).round() + f64::from(n);
+        self.anim.phase = (k / 360.0).rem_euclid(1.0);
+    }
+
+    fn advance(&mut self, dt: f64) {
+        if !self.anim.playing {
+            return;
+        }
+        let period = crate::dynamics::NORMAL_CYCLE_S / self.prefs.anim_speed.max(1e-3);
+        let next = self.anim.phase + dt / period;
+        if next >= 1.0 && !self.anim.looping {
+            self.anim.phase = 0.0;
+            self.anim.playing = false;
+        } else {
+            self.anim.phase = next.rem_euclid(1.0);
+        }
+    }
+
+    fn menu_bar(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                if ui
+                    .add(egui::Button::new("New").shortcut_text(ctx.format_shortcut(&keys::NEW)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.request(Pending::New);
+                }
+                if ui
+                    .add(egui::Button::new("Open…").shortcut_text(ctx.format_shortcut(&keys::OPEN)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.request(Pending::Open(None));
+                }
+                ui.menu_button("Open recent", |ui| {
+                    if self.prefs.recent.is_empty() {
+                        ui.label("(none)");
+                    }
+                    for p in self.prefs.recent.clone() {
+                        if ui.button(p.display().to_string()).clicked() && first_pass(ui) {
+                            self.request(Pending::Open(Some(p)));
+                        }
+                    }
+                });
+                ui.separator();
+                if ui
+                    .add(egui::Button::new("Save").shortcut_text(ctx.format_shortcut(&keys::SAVE)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.save();
+                }
+                if ui
+                    .add(egui::Button::new("Save as…").shortcut_text(ctx.format_shortcut(&keys::SAVE_AS)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.save_as();
+                }
+                ui.menu_button("Export", |ui| {
+                    for (e, label) in panels::Export::ALL {
+                        if ui.button(label).clicked() && first_pass(ui) {
+                            self.export(e);
+                        }
+                    }
+                });
+                ui.separator();
+                if ui
+                    .add(egui::Button::new("Quit").shortcut_text(ctx.format_shortcut(&keys::QUIT)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                let undo = self.history.undo_label().map(|l| format!("Undo {l}"));
+                if ui
+                    .add_enabled(
+                        undo.is_some(),
+                        egui::Button::new(undo.unwrap_or_else(|| "Undo".into()))
+                            .shortcut_text(ctx.format_shortcut(&keys::UNDO)),
+                    )
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.undo();
+                }
+                let redo = self.history.redo_label().map(|l| format!("Redo {l}"));
+                if ui
+                    .add_enabled(
+                        redo.is_some(),
+                        egui::Button::new(redo.unwrap_or_else(|| "Redo".into()))
+                            .shortcut_text(ctx.format_shortcut(&keys::REDO)),
+                    )
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.redo();
+                }
+            });
+            ui.menu_button("View", |ui| {
+                if ui
+                    .add(egui::Button::new("Fit linkage").shortcut_text(ctx.format_shortcut(&keys::FIT)))
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.fit_requested = true;
+                }
+                ui.checkbox(&mut self.prefs.traces, "Joint traces");
+                ui.checkbox(&mut self.prefs.leg, "Leg overlay");
+                ui.checkbox(&mut self.prefs.coms, "Centres of mass");
+                ui.separator();
+                if ui.checkbox(&mut self.prefs.dark, "Dark theme").changed() {
+                    self.apply_theme(&ctx);
+                }
+            });
+            ui.menu_button("Run", |ui| {
+                if ui.button("Dimensional synthesis").clicked() && first_pass(ui) {
+                    self.start_synthesis();
+                }
+                if ui.button("Spring optimisation").clicked() && first_pass(ui) {
+                    self.start_springs();
+                }
+                if ui.button("Predictive dynamics").clicked() && first_pass(ui) {
+                    self.start_pd();
+                }
+                if ui.button("Design procedure (all thesis types)").clicked() && first_pass(ui) {
+                    self.start_procedure();
+                }
+            });
+        });
+    }
+
+    fn status_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let d = &self.history.doc().design;
+            let name = self
+                .path
+                .as_ref()
+                .map_or_else(|| "unsaved".to_string(), |p| p.display().to_string());
+            let dirty = if self.history.is_dirty() { " •" } else { "" };
+            ui.label(format!("{} — {}{dirty}", d.name, name));
+            ui.separator();
+            match &self.invalid {
+                Some(e) => {
+                    ui.colored_label(ui.visuals().error_fg_color, format!("does not assemble: {e}"));
+                }
+                None => {
+                    if let Some(a) = &self.analysis {
+                        let j = a
+                            .evaluation
+                            .objective_j
+                            .map_or_else(|| "—".to_string(), |j| format!("{j:.6}"));
+                        ui.label(format!("J = {j}"));
+                        ui.separator();
+                        ui.label(format!("min margin {:.1} mm", a.evaluation.sweep.min_margin_mm()));
+                    }
+                }
+            }
+            ui.separator();
+            ui.label(format!("gait {:.1} %", self.anim.phase * 100.0));
+            if let Some(h) = self.hover {
+                if let Ok(pose) = self.good.prepare().pose_at_phase(self.anim.phase) {
+                    ui.separator();
+                    ui.label(format!(
+                        "{} ({:.1}, {:.1}) mm",
+                        self.good.linkage.joints[h], pose[h].x, pose[h].y
+                    ));
+                }
+            }
+        });
+    }
+
+    fn timeline(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let label = if self.anim.playing { "Pause" } else { "Play" };
+            if ui
+                .add(egui::Button::new(label).shortcut_text(ui.ctx().format_shortcut(&keys::PLAY)))
+                .on_hover_text("Play or pause the gait cycle")
+                .clicked()
+                && first_pass(ui)
+            {
+                self.anim.playing = !self.anim.playing;
+            }
+            if ui
+                .button("-1 frame")
+                .on_hover_text("One frame (1/360 of the cycle) back: Left arrow")
+                .clicked()
+                && first_pass(ui)
+            {
+                self.step_frame(-1);
+            }
+            if ui
+                .button("+1 frame")
+                .on_hover_text("One frame forward: Right arrow")
+                .clicked()
+                && first_pass(ui)
+            {
+                self.step_frame(1);
+            }
+            ui.checkbox(&mut self.anim.looping, "Loop");
+            let l = ui.label("Speed");
+            ui.add(
+                egui::DragValue::new(&mut self.prefs.anim_speed)
+                    .range(0.05..=2.0)
+                    .speed(0.01)
+                    .fixed_decimals(2)
+                    .suffix(" × walking"),
+            )
+            .labelled_by(l.id)
+            .on_hover_text("Fraction of normal walking speed (cycle 1.074 s at 1.0)");
+            ui.separator();
+            let mut pct = self.anim.phase * 100.0;
+            let w = (ui.available_width() - 80.0).max(100.0);
+            ui.spacing_mut().slider_width = w;
+            if ui
+                .add(
+                    // No fixed decimals: the slider would round the running phase and
+                    // report it as a user change.
+                    egui::Slider::new(&mut pct, 0.0..=100.0).text("gait %"),
+                )
+                .changed()
+            {
+                self.anim.phase = (pct / 100.0).clamp(0.0, 1.0) % 1.0;
+                self.anim.playing = false;
+            }
+        });
+    }
+
+    fn central(&mut self, ui: &mut egui::Ui) {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        let size = [rect.width(), rect.height()];
+        let preview = self.panels.preview_design();
+        let phase = self.anim.phase;
+        let design_for_pose = preview.clone().unwrap_or_else(|| self.good.clone());
+        let pose = design_for_pose.prepare().pose_at_phase(phase).ok();
+        if self.fit_requested || self.view.is_none() {
+            let b = self
+                .analysis
+                .as_ref()
+                .and_then(|a| a.traces.bounds())
+                .unwrap_or((Vec2::new(-200.0, -400.0), Vec2::new(400.0, 100.0)));
+            self.view = Some(View::fit(b.0, b.1, size, 30.0));
+            self.fit_requested = false;
+        }
+        let mut view = self.view.unwrap_or(View {
+            center: Vec2::ZERO,
+            scale: 1.0,
+        });
+        // Zoom about the pointer, pan with the secondary or middle button or on empty space.
+        if response.hovered() {
+            let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+            if let Some(at) = response.hover_pos() {
+                let factor = f64::from(zoom) * (f64::from(scroll) / 200.0).exp();
+                if (factor - 1.0).abs() > 1e-6 {
+                    view.zoom_at(factor, [at.x - rect.min.x, at.y - rect.min.y], size);
+                }
+            }
+        }
+        let pointer = response.hover_pos().or(response.interact_pointer_pos());
+        self.hover = match (&pose, pointer, preview.is_none()) {
+            (Some(p), Some(at), true) if self.drag.is_none() => canvas::joint_at(p, &view, rect, at, 9.0),
+            _ => None,
+        };
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            if let (Some(j), Some(p)) = (self.hover, &pose) {
+                let gesture = self.new_gesture();
+                self.drag = Some(JointDrag {
+                    joint: j,
+                    gesture,
+                    pose: p.clone(),
+                    design: self.good.clone(),
+                    phase,
+                });
+                self.anim.playing = false;
+            }
+        }
+        if response.dragged() {
+            match self.drag.clone() {
+                Some(drag) => {
+                    if let Some(at) = response.interact_pointer_pos() {
+                        self.drag_joint(&drag, canvas::world_at(&view, rect, at));
+                    }
+                }
+                None => {
+                    let d = response.drag_delta();
+                    view.center = Vec2::new(
+                        view.center.x - f64::from(d.x) / view.scale,
+                        view.center.y + f64::from(d.y) / view.scale,
+                    );
+                }
+            }
+        }
+        if response.drag_stopped() {
+            self.drag = None;
+            self.end_gesture();
+        }
+        if response.double_clicked() {
+            self.fit_requested = true;
+        }
+        self.view = Some(view);
+        self.last_canvas = Some((rect, view));
+        let scene = Arc::new(self.scene_at(phase, preview.as_ref()));
+        let painter = ui.painter_at(rect);
+        if self.render_state.is_some() {
+            canvas::paint_scene(&painter, rect, scene, view);
+        } else {
+            painter.rect_filled(rect, 0.0, ui.visuals().extreme_bg_color);
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no wgpu device: the canvas needs the wgpu renderer",
+                egui::FontId::proportional(14.0),
+                ui.visuals().error_fg_color,
+            );
+        }
+        // Labels over the GPU drawing: hovered joint, preview, failure.
+        if let (Some(h), Some(p)) = (self.hover.or(self.drag.as_ref().map(|d| d.joint)), &pose) {
+            let s = view.to_screen(p[h], size);
+            let at = egui::pos2(rect.min.x + s[0] + 10.0, rect.min.y + s[1] - 10.0);
+            let text = format!(
+                "{}  ({:.1}, {:.1}) mm",
+                design_for_pose.linkage.joints[h], p[h].x, p[h].y
+            );
+            painter.text(
+                at,
+                egui::Align2::LEFT_BOTTOM,
+                text,
+                egui::FontId::proportional(13.0),
+                ui.visuals().strong_text_color(),
+            );
+        }
+        if preview.is_some() {
+            painter.text(
+                rect.left_top() + egui::vec2(10.0, 10.0),
+                egui::Align2::LEFT_TOP,
+                "preview: synthesis best so far",
+                egui::FontId::proportional(14.0),
+                ui.visuals().warn_fg_color,
+            );
+        }
+        if self.invalid.is_some() {
+            painter.text(
+                rect.left_top() + egui::vec2(10.0, 30.0),
+                egui::Align2::LEFT_TOP,
+                "The edit does not assemble (see the design panel); showing the last design that does.",
+                egui::FontId::proportional(14.0),
+                ui.visuals().error_fg_color,
+            );
+        }
+    }
+
+    /// Moves joint `drag.joint` to `to` (mm) and refits the parameters to the new pose
+    /// (one undo step for the whole drag).
+    fn drag_joint(&mut self, drag: &JointDrag, to: Vec2) {
+        let mut pose = drag.pose.clone();
+        pose[drag.joint] = to;
+        let lk = &drag.design.linkage;
+        match lk.fit_pose(&pose, &drag.design.values) {
+            Ok((linkage, mut values)) => {
+                // fit_pose reads β as the crank angle of the pose; the pose is at phase
+                // `drag.phase`, where the crank is at β − 2π·phase.
+                let (.., beta) = linkage.crank();
+                values[beta] += std::f64::consts::TAU * drag.phase;
+                let spec = &linkage.params[beta];
+                while values[beta] > spec.upper && values[beta] - std::f64::consts::TAU >= spec.lower {
+                    values[beta] -= std::f64::consts::TAU;
+                }
+                while values[beta] < spec.lower && values[beta] + std::f64::consts::TAU <= spec.upper {
+                    values[beta] += std::f64::consts::TAU;
+                }
+                let cmd = if linkage == *lk {
+                    Command::SetValues(values)
+                } else {
+                    let mut d = drag.design.clone();
+                    d.linkage = linkage;
+                    d.values = values;
+                    Command::ReplaceDesign(d)
+                };
+                self.edit(cmd, Some(drag.gesture));
+            }
+            Err(e) => {
+                if !self.toasts.last().is_some_and(|t| t.text.ends_with(&e.to_string())) {
+                    self.toast_error(format!("Cannot move {}: {e}", lk.joints[drag.joint]));
+                }
+            }
+        }
+    }
+
+    fn toasts_ui(&mut self, ctx: &egui::Context) {
+        let now = self.clock.now();
+        let fixed = matches!(self.clock, Clock::Fixed(_));
+        self.toasts.retain(|t| fixed || now - t.at < 8.0);
+        if self.toasts.is_empty() {
+            return;
+        }
+        egui::Area::new(egui::Id::unique("toasts"))
+            .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-12.0, -40.0))
+            .show(ctx, |ui| {
+                for t in self.toasts.iter().rev().take(4) {
+                    egui::Frame::popup(ui.style()).show(ui, |ui| {
+                        ui.set_max_width(420.0);
+                        if t.error {
+                            ui.colored_label(ui.visuals().error_fg_color, &t.text);
+                        } else {
+                            ui.label(&t.text);
+                        }
+                    });
+                }
+            });
+        if !fixed {
+            ctx.request_repaint_after(std::time::Duration::from_millis(500));
+        }
+    }
+
+    fn modals(&mut self, ctx: &egui::Context) {
+        if let Some(what) = self.pending.clone() {
+            let mut choice = None;
+            egui::Modal::new(egui::Id::unique("unsaved")).show(ctx, |ui| {
+                ui.heading("Unsaved changes");
+                ui.label(format!(
+                    "“{}” has changes that are not saved.",
+                    self.history.doc().design.name
+                ));
+                ui.horizontal(|ui| {
+                    if ui.button("Save").clicked() {
+                        choice = Some(0);
+                    }
+                    if ui.button("Discard").clicked() {
+                        choice = Some(1);
+                    }
+                    if ui.button("Cancel").clicked() {
+                        choice = Some(2);
+                    }
+                });
+            });
+            match choice {
+                Some(0) => {
+                    self.save();
+                    self.pending = None;
+                    if !self.history.is_dirty() {
+                        self.carry_out_and_close(ctx, what);
+                    }
+                }
+                Some(1) => {
+                    self.pending = None;
+                    self.history.mark_saved();
+                    self.carry_out_and_close(ctx, what);
+                }
+                Some(_) => self.pending = None,
+                None => {}
+            }
+        }
+        if self.recovery.is_some() {
+            let mut choice = None;
+            egui::Modal::new(egui::Id::unique("recover")).show(ctx, |ui| {
+                ui.heading("Recover unsaved work?");
+                ui.label("exolink did not close normally last time. An autosaved design was found.");
+                ui.horizontal(|ui| {
+                    if ui.button("Recover").clicked() {
+                        choice = Some(true);
+                    }
+                    if ui.button("Discard").clicked() {
+                        choice = Some(false);
+                    }
+                });
+            });
+            match choice {
+                Some(true) => {
+                    self.recover();
+                }
+                Some(false) => {
+                    self.recovery = None;
+                    self.remove_autosave();
+                }
+                None => {}
+            }
+        }
+    }
+
+    fn carry_out_and_close(&mut self, ctx: &egui::Context, what: Pending) {
+        let quit = what == Pending::Quit;
+        self.carry_out(what);
+        if quit {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    fn handle_close(&mut self, ctx: &egui::Context) {
+        if ctx.input(|i| i.viewport().close_requested()) && !self.allow_close {
+            if self.history.is_dirty() {
+                ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+                self.pending = Some(Pending::Quit);
+            } else {
+                self.allow_close = true;
+                self.remove_autosave();
+            }
+        }
+    }
+
+    fn dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .map(|f| f.path().to_path_buf())
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        });
+        if let Some(p) = dropped.into_iter().next() {
+            self.request(Pending::Open(Some(p)));
+        }
+    }
+}
+
+/// True in the first egui pass of a frame. egui may run a frame twice (a discarded
+/// sizing pass) with the same input; actions that are not idempotent (toggle, step,
+/// undo, open a dialog) act on the first pass only.
+fn first_pass(ui: &egui::Ui) -> bool {
+    ui.ctx().current_pass_index() == 0
+}
+
+/// Centres of mass (mm) of the design's mass elements at `pose`.
+fn coms(design: &Design, pose: &[Vec2]) -> Vec<Vec2> {
+    let Ok(mass) = crate::export::mass_model(design) else {
+        return Vec::new();
+    };
+    mass.elements
+        .iter()
+        .filter_map(|e| {
+            let (a, b) = (*pose.get(e.com.from)?, *pose.get(e.com.toward)?);
+            let d = b - a;
+            let n = d.norm();
+            if !(n > 0.0) {
+                return None;
+            }
+            let (c, s) = (e.com.gamma_rad.cos(), e.com.gamma_rad.sin());
+            Some(a + (1000.0 * e.com.r_m / n) * d.rotate_cs(c, s))
+        })
+        .collect()
+}
+
+impl eframe::App for ExolinkApp {
+    fn logic(&mut self, ctx: &egui::Context, _frame: &mut eframe::Frame) {
+        self.dropped_files(ctx);
+        self.handle_close(ctx);
+        self.shortcuts(ctx);
+        let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
+        self.advance(dt);
+        if self.panels.poll_jobs(ctx) {
+            self.collect_job_results();
+        }
+        self.autosave();
+        if self.anim.playing || self.panels.any_running() {
+            ctx.request_repaint();
+        }
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        self.dark_visuals = ui.visuals().dark_mode;
+        egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
+        egui::Panel::bottom("timeline").show(ui, |ui| self.timeline(ui));
+        egui::Panel::bottom("plots")
+            .resizable(true)
+            .default_size(250.0)
+            .show(ui, |ui| self.plots_ui(ui));
+        egui::Panel::left("design")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.design_panel(ui));
+            });
+        egui::CentralPanel::no_frame().show(ui, |ui| self.central(ui));
+        self.toasts_ui(&ctx);
+        self.modals(&ctx);
+        self.types_window(&ctx);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        if self.persist {
+            if let Ok(t) = serde_json::to_string(&self.prefs) {
+                storage.set_string(APP_ID, t);
+            }
+        }
+    }
+
+    fn on_exit(&mut self) {
+        // Jobs are cancelled when dropped; a clean exit leaves no autosave behind
+        // unless there is unsaved work to recover.
+        self.panels.cancel_all();
+        if !self.history.is_dirty() {
+            self.remove_autosave();
+        }
+    }
+}

@@ -1,0 +1,1109 @@
+//! The left design panel (type, configuration, parameters, subject, springs), the
+//! background-job section and the type picker window.
+
+use super::ExolinkApp;
+use super::jobs::{SynthesisJob, Task, start_pd, start_procedure, start_springs};
+use crate::design::Design;
+use crate::dynamics::SpringCase;
+use crate::edit::{Command, SpringJoint, SpringSetting};
+use crate::geom::Vec2;
+use crate::model::Unit;
+use crate::predictive::PdResult;
+use crate::procedure::{Candidates, ProcedureResult, ProcedureSettings};
+use crate::synthesis::{Method, ProblemSettings, Settings};
+use crate::type_synthesis::{LinkageType, find_assembling_values, find_schematic_values, find_type, leg_family};
+use std::time::Duration;
+
+/// What the Export menu writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Export {
+    /// The canvas, drawn by the wgpu renderer.
+    Png,
+    /// The design file.
+    Json,
+    /// One cycle of kinematics and dynamics.
+    Csv,
+    /// A dimensioned drawing.
+    Svg,
+    /// Link outlines for manufacture.
+    Dxf,
+    /// The animation.
+    Gif,
+    /// A full report.
+    Html,
+}
+
+impl Export {
+    /// Every export with its menu label.
+    pub const ALL: [(Export, &'static str); 7] = [
+        (Export::Png, "Canvas as PNG…"),
+        (Export::Json, "Design JSON…"),
+        (Export::Csv, "Cycle data CSV…"),
+        (Export::Svg, "Drawing SVG…"),
+        (Export::Dxf, "Outlines DXF…"),
+        (Export::Gif, "Animation GIF…"),
+        (Export::Html, "Report HTML…"),
+    ];
+}
+
+/// A type shown in the picker: its name, configurations and a pose for the thumbnail.
+pub struct TypeThumb {
+    ty: LinkageType,
+    /// Joint positions for the drawing (mm).
+    pose: Vec<Vec2>,
+    /// Link joint lists.
+    links: Vec<Vec<usize>>,
+    ground: Vec<usize>,
+}
+
+/// Synthesis settings as the panel edits them.
+#[derive(Clone, Debug)]
+pub struct SynthUi {
+    /// Time budget (s).
+    pub seconds: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Singularity margin ξ (mm).
+    pub xi_mm: f64,
+    /// Largest link (mm), 0 = no limit.
+    pub max_link_mm: f64,
+    /// Genetic algorithm instead of differential evolution.
+    pub genetic: bool,
+    /// Show the best-so-far on the canvas while it runs.
+    pub preview: bool,
+}
+
+/// State of the panels and the background jobs.
+pub struct PanelState {
+    /// Synthesis settings.
+    pub synth_ui: SynthUi,
+    /// The synthesis job.
+    pub synth: Option<SynthesisJob>,
+    synth_started: f64,
+    /// Spring optimisation: clutched springs.
+    pub springs_clutched: bool,
+    /// Spring optimisation: largest stiffness (N·m/rad).
+    pub k_max: f64,
+    /// Spring optimisation job.
+    pub springs: Option<Task<Vec<SpringCase>>>,
+    /// Predictive-dynamics job.
+    pub pd: Option<Task<PdResult>>,
+    /// Design-procedure job.
+    pub procedure: Option<Task<ProcedureResult>>,
+    /// Type picker open.
+    pub show_types: bool,
+    types: Option<Task<Vec<TypeThumb>>>,
+    /// Gesture of the widget being dragged: (widget key, gesture id).
+    drag_gesture: Option<(u64, u64)>,
+}
+
+impl Default for PanelState {
+    fn default() -> Self {
+        PanelState {
+            synth_ui: SynthUi {
+                seconds: 10.0,
+                seed: 1,
+                xi_mm: 5.0,
+                max_link_mm: 0.0,
+                genetic: false,
+                preview: true,
+            },
+            synth: None,
+            synth_started: 0.0,
+            springs_clutched: true,
+            k_max: 200.0,
+            springs: None,
+            pd: None,
+            procedure: None,
+            show_types: false,
+            types: None,
+            drag_gesture: None,
+        }
+    }
+}
+
+impl PanelState {
+    /// The synthesis's best-so-far while it runs and preview is on.
+    pub fn preview_design(&self) -> Option<Design> {
+        let job = self.synth.as_ref()?;
+        if !(job.running() && self.synth_ui.preview) {
+            return None;
+        }
+        let best = job.best()?;
+        let d = job.design_of(&best);
+        d.check_assembly(120).is_ok().then_some(d)
+    }
+
+    /// Polls every job; true when one of them just finished.
+    pub fn poll_jobs(&mut self, _ctx: &egui::Context) -> bool {
+        let mut done = false;
+        if let Some(j) = &mut self.synth {
+            done |= j.poll();
+        }
+        if let Some(t) = &mut self.springs {
+            t.poll();
+        }
+        if let Some(t) = &mut self.pd {
+            t.poll();
+        }
+        if let Some(t) = &mut self.procedure {
+            t.poll();
+        }
+        if let Some(t) = &mut self.types {
+            t.poll();
+        }
+        done
+    }
+
+    /// True while a job runs (the UI keeps repainting to show progress).
+    pub fn any_running(&self) -> bool {
+        self.synth.as_ref().is_some_and(|j| j.running())
+            || self.springs.as_ref().is_some_and(|t| t.running())
+            || self.pd.as_ref().is_some_and(|t| t.running())
+            || self.procedure.as_ref().is_some_and(|t| t.running())
+            || self.types.as_ref().is_some_and(|t| t.running())
+    }
+
+    /// Cancels every job (the window is closing).
+    pub fn cancel_all(&mut self) {
+        if let Some(j) = &self.synth {
+            j.cancel();
+        }
+        self.springs = None;
+        self.pd = None;
+        self.procedure = None;
+        self.types = None;
+    }
+}
+
+/// One undo step per drag of a widget: the gesture id while `r` is dragged.
+fn gesture_for(app: &mut ExolinkApp, key: u64, r: &egui::Response) -> Option<u64> {
+    if r.dragged() || r.drag_started() {
+        if let Some((k, g)) = app.panels.drag_gesture {
+            if k == key {
+                return Some(g);
+            }
+        }
+        let g = app.new_gesture();
+        app.panels.drag_gesture = Some((key, g));
+        Some(g)
+    } else {
+        None
+    }
+}
+
+fn end_drag(app: &mut ExolinkApp, r: &egui::Response) {
+    if r.drag_stopped() {
+        app.panels.drag_gesture = None;
+        app.end_gesture();
+    }
+}
+
+impl ExolinkApp {
+    pub(super) fn design_panel(&mut self, ui: &mut egui::Ui) {
+        ui.add_space(4.0);
+        self.type_section(ui);
+        ui.separator();
+        self.summary_section(ui);
+        ui.separator();
+        egui::CollapsingHeader::new("Dimensions")
+            .default_open(true)
+            .show(ui, |ui| self.parameter_section(ui));
+        egui::CollapsingHeader::new("Subject and speed")
+            .default_open(true)
+            .show(ui, |ui| self.subject_section(ui));
+        egui::CollapsingHeader::new("Springs")
+            .default_open(true)
+            .show(ui, |ui| self.spring_section(ui));
+        egui::CollapsingHeader::new("Background jobs")
+            .default_open(true)
+            .show(ui, |ui| self.jobs_section(ui));
+    }
+
+    fn type_section(&mut self, ui: &mut egui::Ui) {
+        let d = self.doc().design.clone();
+        ui.horizontal(|ui| {
+            ui.heading(&d.name);
+        });
+        ui.horizontal(|ui| {
+            ui.label("Type");
+            ui.strong(if d.type_name.is_empty() { "—" } else { &d.type_name });
+            if ui.button("Choose type…").clicked() {
+                self.panels.show_types = true;
+                if self.panels.types.is_none() {
+                    self.panels.types = Some(Task::spawn("type thumbnails", |_, _| Ok(thumbnails())));
+                }
+            }
+        });
+        let current = d.linkage.configuration_code();
+        let configs = find_type(&d.type_name).map(|t| t.configurations()).unwrap_or_default();
+        ui.horizontal(|ui| {
+            ui.label("Configuration");
+            egui::ComboBox::from_id_salt("configuration")
+                .selected_text(format!("{}{current}", d.type_name))
+                .show_ui(ui, |ui| {
+                    for c in &configs {
+                        if ui
+                            .selectable_label(*c == current, format!("{}{c}", d.type_name))
+                            .clicked()
+                            && *c != current
+                        {
+                            match d.linkage.with_configuration(c) {
+                                Ok(lk) => {
+                                    let mut nd = d.clone();
+                                    nd.linkage = lk;
+                                    nd.name = format!("{}{c}", d.type_name);
+                                    self.edit(Command::ReplaceDesign(nd), None);
+                                }
+                                Err(e) => self.toast_error(format!("Configuration {c}: {e}")),
+                            }
+                        }
+                    }
+                })
+                .response
+                .on_hover_text("Assembly branch of each dyad: 1 = '+' root, 2 = '−' root (thesis eq. 3.2)");
+        });
+    }
+
+    fn summary_section(&mut self, ui: &mut egui::Ui) {
+        if let Some(e) = self.invalid.clone() {
+            egui::Frame::group(ui.style())
+                .fill(ui.visuals().error_fg_color.gamma_multiply(0.15))
+                .show(ui, |ui| {
+                    ui.colored_label(ui.visuals().error_fg_color, "The linkage does not assemble");
+                    ui.label(e);
+                    ui.label(
+                        "The canvas and plots show the last design that did. Undo (Ctrl+Z) or change the value back.",
+                    );
+                });
+            return;
+        }
+        let Some(a) = self.analysis.clone() else { return };
+        let ev = &a.evaluation;
+        egui::Grid::new("summary").num_columns(2).show(ui, |ui| {
+            ui.label("Objective J");
+            ui.label(ev.objective_j.map_or_else(|| "—".into(), |j| format!("{j:.6} rad²")));
+            ui.end_row();
+            for o in &ev.outputs {
+                ui.label(format!("{} max error", o.name));
+                ui.label(format!(
+                    "{:.4} rad ({:.2}°)",
+                    o.max_error_rad,
+                    o.max_error_rad.to_degrees()
+                ));
+                ui.end_row();
+            }
+            ui.label("Min singularity margin");
+            ui.label(format!("{:.2} mm", ev.sweep.min_margin_mm()));
+            ui.end_row();
+            ui.label("Feasible (ξ = 5 mm)");
+            ui.label(if ev.feasible(5.0) { "yes" } else { "no" });
+            ui.end_row();
+        });
+    }
+
+    fn parameter_section(&mut self, ui: &mut egui::Ui) {
+        let d = self.doc().design.clone();
+        egui::Grid::new("params").num_columns(3).striped(true).show(ui, |ui| {
+            for (i, (p, &v)) in d.linkage.params.iter().zip(&d.values).enumerate() {
+                let mut x = v;
+                let (unit, speed) = match p.unit {
+                    Unit::Millimetre => (" mm", 0.2),
+                    Unit::Radian => (" rad", 0.002),
+                };
+                let label = ui.label(&p.name).on_hover_text(format!(
+                    "{}\nbounds {} – {}{unit}{}",
+                    p.meaning,
+                    p.lower,
+                    p.upper,
+                    if p.fixed { "\nfixed (measured on the user)" } else { "" }
+                ));
+                let key = i as u64;
+                let r1 = ui
+                    .add(
+                        egui::DragValue::new(&mut x)
+                            .speed(speed)
+                            .fixed_decimals(if p.unit == Unit::Millimetre { 2 } else { 4 })
+                            .suffix(unit),
+                    )
+                    .labelled_by(label.id);
+                let mut y = x;
+                let r2 = ui
+                    .add(egui::Slider::new(&mut y, p.lower..=p.upper).show_value(false))
+                    .labelled_by(label.id);
+                for (r, val) in [(&r1, x), (&r2, y)] {
+                    if r.changed() && val != v {
+                        let g = gesture_for(self, key, r);
+                        self.edit(Command::SetParam { index: i, value: val }, g);
+                    }
+                    end_drag(self, r);
+                }
+                ui.end_row();
+            }
+        });
+    }
+
+    fn subject_section(&mut self, ui: &mut egui::Ui) {
+        let d = self.doc().design.clone();
+        if let Some(i) = d
+            .linkage
+            .params
+            .iter()
+            .position(|p| p.fixed && p.unit == Unit::Millimetre)
+        {
+            ui.horizontal(|ui| {
+                let l = ui.label("Thigh length (measured)");
+                let mut x = d.values[i];
+                let r = ui
+                    .add(
+                        egui::DragValue::new(&mut x)
+                            .speed(0.5)
+                            .range(200.0..=600.0)
+                            .suffix(" mm"),
+                    )
+                    .labelled_by(l.id);
+                if r.changed() {
+                    let g = gesture_for(self, 10_000, &r);
+                    self.edit(Command::SetParam { index: i, value: x }, g);
+                }
+                end_drag(self, &r);
+            });
+        }
+        ui.horizontal(|ui| {
+            let l = ui.label("Dynamics speed");
+            let mut s = self.speed;
+            let r = ui
+                .add(
+                    egui::DragValue::new(&mut s)
+                        .range(0.05..=1.0)
+                        .speed(0.005)
+                        .fixed_decimals(3)
+                        .suffix(" × walking"),
+                )
+                .labelled_by(l.id);
+            if r.changed() && s != self.speed {
+                self.speed = s;
+                self.analysed = None;
+                self.refresh();
+            }
+        });
+        ui.label(format!(
+            "Cycle {:.3} s at this speed; leg masses from thesis Table 7.2 (type D) or estimated for a 60 kg subject.",
+            crate::dynamics::NORMAL_CYCLE_S / self.speed
+        ));
+    }
+
+    fn spring_section(&mut self, ui: &mut egui::Ui) {
+        for (joint, label, key) in [
+            (SpringJoint::Hip, "Hip", 20_000u64),
+            (SpringJoint::Knee, "Knee", 21_000),
+        ] {
+            let s = match joint {
+                SpringJoint::Hip => self.doc().hip_spring.clone(),
+                SpringJoint::Knee => self.doc().knee_spring.clone(),
+            };
+            let mut n = s.clone();
+            let mut rs = Vec::new();
+            ui.horizontal(|ui| {
+                rs.push(ui.checkbox(&mut n.enabled, format!("{label} spring")));
+                rs.push(ui.checkbox(&mut n.clutched, "clutched"));
+            });
+            ui.add_enabled_ui(n.enabled, |ui| {
+                ui.horizontal(|ui| {
+                    if n.clutched {
+                        let l = ui.label(format!("{label} on"));
+                        rs.push(
+                            ui.add(
+                                egui::DragValue::new(&mut n.t_on_percent)
+                                    .range(0.0..=100.0)
+                                    .speed(0.2)
+                                    .suffix(" %"),
+                            )
+                            .labelled_by(l.id),
+                        );
+                        let l = ui.label("off");
+                        rs.push(
+                            ui.add(
+                                egui::DragValue::new(&mut n.t_off_percent)
+                                    .range(0.0..=100.0)
+                                    .speed(0.2)
+                                    .suffix(" %"),
+                            )
+                            .labelled_by(l.id),
+                        );
+                    } else {
+                        let l = ui.label(format!("{label} rest angle"));
+                        rs.push(
+                            ui.add(egui::DragValue::new(&mut n.rest_rad).speed(0.005).suffix(" rad"))
+                                .labelled_by(l.id),
+                        );
+                    }
+                });
+                ui.horizontal(|ui| {
+                    let kl = ui.label(format!("{label} k"));
+                    rs.push(
+                        ui.add(
+                            egui::DragValue::new(&mut n.k_nm_per_rad)
+                                .range(0.0..=1000.0)
+                                .speed(0.2)
+                                .suffix(" N·m/rad"),
+                        )
+                        .labelled_by(kl.id),
+                    );
+                    rs.push(
+                        ui.add(egui::Slider::new(&mut n.k_nm_per_rad, 0.0..=200.0).show_value(false))
+                            .labelled_by(kl.id),
+                    );
+                });
+            });
+            if n != s {
+                let r = rs.iter().find(|r| r.changed()).cloned();
+                let g = r.as_ref().and_then(|r| gesture_for(self, key, r));
+                self.edit(Command::SetSpring(joint, n), g);
+            }
+            for r in &rs {
+                end_drag(self, r);
+            }
+        }
+        if let Some(Ok(drive)) = self.analysis.as_ref().map(|a| &a.drive) {
+            let e = &drive.energy_cases_j;
+            if let (Some(none), Some(both)) = (e.first(), e.last()) {
+                ui.label(format!(
+                    "Motor energy per cycle: {:.2} J without springs, {:.2} J with these ({:+.1} %)",
+                    none.1,
+                    both.1,
+                    100.0 * (both.1 - none.1) / none.1.max(1e-12)
+                ));
+            }
+        }
+    }
+
+    fn jobs_section(&mut self, ui: &mut egui::Ui) {
+        ui.strong("Dimensional synthesis");
+        let su = &mut self.panels.synth_ui;
+        egui::Grid::new("synth settings").num_columns(2).show(ui, |ui| {
+            let l = ui.label("Time budget");
+            ui.add(egui::DragValue::new(&mut su.seconds).range(1.0..=3600.0).suffix(" s"))
+                .labelled_by(l.id);
+            ui.end_row();
+            let l = ui.label("Seed");
+            ui.add(egui::DragValue::new(&mut su.seed)).labelled_by(l.id);
+            ui.end_row();
+            let l = ui.label("Singularity margin ξ");
+            ui.add(egui::DragValue::new(&mut su.xi_mm).range(0.0..=100.0).suffix(" mm"))
+                .labelled_by(l.id);
+            ui.end_row();
+            let l = ui.label("Largest link (0 = none)");
+            ui.add(
+                egui::DragValue::new(&mut su.max_link_mm)
+                    .range(0.0..=2000.0)
+                    .suffix(" mm"),
+            )
+            .labelled_by(l.id);
+            ui.end_row();
+            ui.label("Method");
+            ui.checkbox(&mut su.genetic, "genetic algorithm (else JADE)");
+            ui.end_row();
+        });
+        ui.checkbox(
+            &mut self.panels.synth_ui.preview,
+            "Preview the best so far on the canvas",
+        );
+        let running = self.panels.synth.as_ref().is_some_and(|j| j.running());
+        ui.horizontal(|ui| {
+            if ui.add_enabled(!running, egui::Button::new("Start synthesis")).clicked() && super::first_pass(ui) {
+                self.start_synthesis();
+            }
+            if ui.add_enabled(running, egui::Button::new("Cancel")).clicked() {
+                if let Some(j) = &self.panels.synth {
+                    j.cancel();
+                }
+            }
+        });
+        if self.panels.synth.is_some() {
+            let state = if running { "running" } else { "finished" };
+            if ui
+                .link(format!("Synthesis {state}: progress, result and convergence in the Synthesis tab"))
+                .clicked()
+            {
+                self.prefs.plot_tab = super::plots::PlotTab::Synthesis;
+            }
+        }
+        ui.separator();
+        ui.strong("Springs (thesis cases)");
+        ui.horizontal(|ui| {
+            ui.checkbox(&mut self.panels.springs_clutched, "clutched");
+            let l = ui.label("largest k");
+            ui.add(
+                egui::DragValue::new(&mut self.panels.k_max)
+                    .range(1.0..=5000.0)
+                    .suffix(" N·m/rad"),
+            )
+            .labelled_by(l.id);
+        });
+        let running = self.panels.springs.as_ref().is_some_and(|t| t.running());
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(!running, egui::Button::new("Optimise springs"))
+                .clicked()
+                && super::first_pass(ui)
+            {
+                self.start_springs();
+            }
+            if running {
+                ui.spinner();
+                ui.label(self.panels.springs.as_ref().map(|t| t.status()).unwrap_or_default());
+            }
+        });
+        self.springs_result(ui);
+        ui.separator();
+        ui.strong("Predictive dynamics (both springs)");
+        let running = self.panels.pd.as_ref().is_some_and(|t| t.running());
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(!running, egui::Button::new("Run predictive dynamics"))
+                .clicked()
+                && super::first_pass(ui)
+            {
+                self.start_pd();
+            }
+            if running {
+                ui.spinner();
+                ui.label(self.panels.pd.as_ref().map(|t| t.status()).unwrap_or_default());
+            }
+        });
+        self.pd_result(ui);
+        ui.separator();
+        ui.strong("Design procedure (thesis types)");
+        let running = self.panels.procedure.as_ref().is_some_and(|t| t.running());
+        ui.horizontal(|ui| {
+            if ui.add_enabled(!running, egui::Button::new("Run procedure")).clicked() && super::first_pass(ui) {
+                self.start_procedure();
+            }
+            if running {
+                if ui.button("Cancel").clicked() {
+                    if let Some(t) = &self.panels.procedure {
+                        t.cancel();
+                    }
+                }
+                ui.spinner();
+                ui.label(self.panels.procedure.as_ref().map(|t| t.status()).unwrap_or_default());
+            }
+        });
+        self.procedure_result(ui);
+    }
+
+    pub(super) fn synthesis_status(&mut self, ui: &mut egui::Ui) {
+        let Some(job) = &self.panels.synth else { return };
+        let elapsed = self.clock.now() - self.panels.synth_started;
+        let progress = job.progress();
+        let frac = match (job.generations, job.budget_s, &progress) {
+            _ if !job.running() => 1.0,
+            (Some(g), _, Some(p)) => p.generation as f64 / g.max(1) as f64,
+            (_, Some(b), _) => elapsed / b.max(1e-9),
+            _ => 0.0,
+        };
+        let text = if job.running() { "running" } else { "finished" };
+        let running = job.running();
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::ProgressBar::new(frac.clamp(0.0, 1.0) as f32)
+                    .desired_width(260.0)
+                    .text(format!("synthesis {text} {:.0} %", frac * 100.0)),
+            );
+            if running && ui.button("Cancel synthesis").clicked() {
+                if let Some(j) = &self.panels.synth {
+                    j.cancel();
+                }
+            }
+        });
+        let Some(job) = &self.panels.synth else { return };
+        if let Some(p) = progress {
+            let rate = if elapsed > 0.0 {
+                p.evaluations as f64 / elapsed
+            } else {
+                p.evaluations_per_second
+            };
+            ui.label(format!(
+                "generation {}, {} evaluations, {:.0} evaluations/s, {:.1} s",
+                p.generation,
+                p.evaluations,
+                rate,
+                elapsed.max(0.0)
+            ));
+            ui.label(format!(
+                "best J {} ({}), {:.0} % of the population feasible",
+                if p.best.j.is_finite() {
+                    format!("{:.6}", p.best.j)
+                } else {
+                    "—".into()
+                },
+                if p.best.feasible() { "feasible" } else { "infeasible" },
+                100.0 * p.feasible_fraction
+            ));
+        }
+        let outcome = job
+            .outcome
+            .as_ref()
+            .map(|o| (o.feasible, o.best.fitness.j, o.diagnosis.clone()));
+        if let Some((feasible, j, diagnosis)) = outcome {
+            if feasible {
+                ui.label(format!("Result: feasible, J = {j:.6}"));
+            } else {
+                ui.colored_label(
+                    ui.visuals().warn_fg_color,
+                    format!(
+                        "No feasible design found{}",
+                        diagnosis.map(|d| format!(": {d}")).unwrap_or_default()
+                    ),
+                );
+            }
+            if ui
+                .add_enabled(feasible, egui::Button::new("Apply result"))
+                .on_hover_text("Replace the design's dimensions with the result (one undo step)")
+                .clicked()
+            {
+                self.apply_synthesis();
+            }
+        }
+    }
+
+    /// Starts dimensional synthesis of the current design's type with the panel's
+    /// settings (one synthesis at a time).
+    pub fn start_synthesis(&mut self) {
+        let su = self.panels.synth_ui.clone();
+        let problem = ProblemSettings {
+            xi_mm: su.xi_mm,
+            max_link_mm: (su.max_link_mm > 0.0).then_some(su.max_link_mm),
+            ..ProblemSettings::default()
+        };
+        let settings = Settings {
+            method: if su.genetic {
+                Method::Genetic
+            } else {
+                Method::DifferentialEvolution
+            },
+            budget: Some(Duration::from_secs_f64(su.seconds)),
+            seed: su.seed,
+            ..Settings::default()
+        };
+        self.start_synthesis_with(problem, settings);
+    }
+
+    /// Starts synthesis with explicit settings.
+    pub fn start_synthesis_with(&mut self, problem: ProblemSettings, settings: Settings) {
+        if self.panels.synth.as_ref().is_some_and(|j| j.running()) {
+            self.toast_error("A synthesis is already running");
+            return;
+        }
+        match SynthesisJob::start(&self.good, &self.gait, problem, settings) {
+            Ok(j) => {
+                self.panels.synth = Some(j);
+                self.panels.synth_started = self.clock.now();
+                self.prefs.plot_tab = super::plots::PlotTab::Synthesis;
+            }
+            Err(e) => self.toast_error(format!("Cannot start synthesis: {e}")),
+        }
+    }
+
+    /// True while the synthesis runs.
+    pub fn synthesis_running(&self) -> bool {
+        self.panels.synth.as_ref().is_some_and(|j| j.running())
+    }
+
+    /// True when the finished synthesis found a feasible design.
+    pub fn synthesis_feasible(&self) -> bool {
+        self.panels
+            .synth
+            .as_ref()
+            .and_then(|j| j.outcome.as_ref())
+            .is_some_and(|o| o.feasible)
+    }
+
+    /// Replaces the design by the synthesis result (one undo step).
+    pub fn apply_synthesis(&mut self) {
+        let Some(job) = &self.panels.synth else { return };
+        let Some(o) = &job.outcome else { return };
+        if !o.feasible {
+            self.toast_error("The synthesis found no feasible design; nothing applied");
+            return;
+        }
+        let d = job.design_of(&o.best);
+        self.edit(Command::ReplaceDesign(d), None);
+        self.fit_requested = true;
+    }
+
+    pub(super) fn collect_job_results(&mut self) {
+        if let Some(o) = self.panels.synth.as_ref().and_then(|j| j.outcome.as_ref()) {
+            let msg = if o.feasible {
+                format!(
+                    "Synthesis finished: J = {:.6} after {} generations",
+                    o.best.fitness.j, o.generations
+                )
+            } else {
+                "Synthesis finished without a feasible design".to_string()
+            };
+            self.toast(msg);
+        }
+    }
+
+    /// Starts the spring optimisation of the last good design.
+    pub fn start_springs(&mut self) {
+        if self.panels.springs.as_ref().is_some_and(|t| t.running()) {
+            return;
+        }
+        self.panels.springs = Some(start_springs(
+            &self.good,
+            self.speed,
+            self.panels.springs_clutched,
+            self.panels.k_max,
+        ));
+    }
+
+    fn springs_result(&mut self, ui: &mut egui::Ui) {
+        let Some(t) = &mut self.panels.springs else { return };
+        let cases = match t.poll() {
+            None => return,
+            Some(Err(e)) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
+                return;
+            }
+            Some(Ok(c)) => c.clone(),
+        };
+        let mut apply = None;
+        egui::Grid::new("spring cases")
+            .num_columns(4)
+            .striped(true)
+            .show(ui, |ui| {
+                ui.strong("case");
+                ui.strong("energy");
+                ui.strong("saving");
+                ui.label("");
+                ui.end_row();
+                for (i, c) in cases.iter().enumerate() {
+                    ui.label(&c.case);
+                    ui.label(format!("{:.2} J", c.energy_j));
+                    ui.label(format!("{:.1} %", c.saving_percent));
+                    if c.springs.is_empty() {
+                        ui.label("");
+                    } else if ui.button("Apply").on_hover_text(spring_text(c)).clicked() {
+                        apply = Some(i);
+                    }
+                    ui.end_row();
+                }
+            });
+        if let Some(i) = apply {
+            let (h, k) = settings_of(&cases[i], self.doc());
+            self.edit(Command::SetSprings(h, k), None);
+        }
+    }
+
+    /// Starts predictive dynamics with clutched springs at hip and knee.
+    pub fn start_pd(&mut self) {
+        if self.panels.pd.as_ref().is_some_and(|t| t.running()) {
+            return;
+        }
+        let outs: Vec<String> = ["hip", "knee"]
+            .into_iter()
+            .filter(|n| self.good.linkage.outputs.iter().any(|o| o.name == *n))
+            .map(String::from)
+            .collect();
+        self.panels.pd = Some(start_pd(&self.good, self.speed, outs));
+    }
+
+    fn pd_result(&mut self, ui: &mut egui::Ui) {
+        let Some(t) = &mut self.panels.pd else { return };
+        let r = match t.poll() {
+            None => return,
+            Some(Err(e)) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
+                return;
+            }
+            Some(Ok(r)) => r.clone(),
+        };
+        ui.label(format!(
+            "Energy {:.2} J per cycle; timing error {:.2} % of the cycle",
+            r.energy_j,
+            100.0 * r.max_timing_error
+        ));
+        for (o, on, off, k) in &r.springs {
+            ui.label(format!(
+                "{o}: k = {k:.2} N·m/rad, on {:.1} %, off {:.1} %",
+                on * 100.0,
+                off * 100.0
+            ));
+        }
+        if !r.springs.is_empty() && ui.button("Apply these springs").clicked() {
+            let doc = self.doc().clone();
+            let mut h = doc.hip_spring.clone();
+            let mut kn = doc.knee_spring.clone();
+            for (o, on, off, k) in &r.springs {
+                let s = if o == "hip" { &mut h } else { &mut kn };
+                *s = SpringSetting {
+                    enabled: true,
+                    clutched: true,
+                    t_on_percent: on * 100.0,
+                    t_off_percent: off * 100.0,
+                    k_nm_per_rad: *k,
+                    rest_rad: 0.0,
+                };
+            }
+            self.edit(Command::SetSprings(h, kn), None);
+        }
+    }
+
+    /// Starts the design procedure over the thesis's candidate types.
+    pub fn start_procedure(&mut self) {
+        if self.panels.procedure.as_ref().is_some_and(|t| t.running()) {
+            return;
+        }
+        let settings = ProcedureSettings {
+            candidates: Candidates::Thesis,
+            hip_budget: Duration::from_secs(3),
+            candidate_budget: Duration::from_secs(5),
+            ..ProcedureSettings::default()
+        };
+        self.panels.procedure = Some(start_procedure(&self.gait, settings));
+    }
+
+    fn procedure_result(&mut self, ui: &mut egui::Ui) {
+        let Some(t) = &mut self.panels.procedure else { return };
+        let r = match t.poll() {
+            None => return,
+            Some(Err(e)) => {
+                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
+                return;
+            }
+            Some(Ok(r)) => r.clone(),
+        };
+        let mut open = None;
+        egui::Grid::new("procedure")
+            .num_columns(3)
+            .striped(true)
+            .show(ui, |ui| {
+                for (i, row) in r.table.iter().enumerate() {
+                    ui.label(&row.design);
+                    ui.label(row.objective_j.map_or_else(|| "—".into(), |j| format!("J {j:.4}")));
+                    if ui
+                        .add_enabled(
+                            row.feasible,
+                            egui::Button::new(if row.acceptable { "Open (acceptable)" } else { "Open" }),
+                        )
+                        .clicked()
+                    {
+                        open = Some(i);
+                    }
+                    ui.end_row();
+                }
+            });
+        if let Some(i) = open {
+            self.edit(Command::ReplaceDesign(r.table[i].result.clone()), None);
+            self.fit_requested = true;
+        }
+    }
+
+    pub(super) fn types_window(&mut self, ctx: &egui::Context) {
+        if !self.panels.show_types {
+            return;
+        }
+        let mut open = true;
+        let mut chosen: Option<(LinkageType, String)> = None;
+        egui::Window::new("Linkage types (leg family)")
+            .open(&mut open)
+            .default_width(560.0)
+            .show(ctx, |ui| {
+                ui.label("Types from the Assur-group synthesis; (thesis) marks the five the thesis counts.");
+                let Some(task) = &mut self.panels.types else { return };
+                let thumbs = match task.poll() {
+                    None => {
+                        ui.spinner();
+                        return;
+                    }
+                    Some(Err(e)) => {
+                        ui.label(e.clone());
+                        return;
+                    }
+                    Some(Ok(t)) => t,
+                };
+                egui::ScrollArea::vertical().max_height(480.0).show(ui, |ui| {
+                    egui::Grid::new("types").num_columns(4).show(ui, |ui| {
+                        for (i, t) in thumbs.iter().enumerate() {
+                            ui.vertical(|ui| {
+                                let (rect, resp) =
+                                    ui.allocate_exact_size(egui::vec2(120.0, 90.0), egui::Sense::click());
+                                draw_thumb(ui, rect, t, resp.hovered());
+                                ui.label(format!(
+                                    "{}{}",
+                                    t.ty.display_name(),
+                                    if t.ty.in_thesis_count { " (thesis)" } else { "" }
+                                ));
+                                ui.horizontal_wrapped(|ui| {
+                                    for c in t.ty.configurations() {
+                                        if ui.small_button(&c).clicked() {
+                                            chosen = Some((t.ty.clone(), c));
+                                        }
+                                    }
+                                });
+                                if resp.on_hover_text(&t.ty.description).clicked() {
+                                    if let Some(c) = t.ty.configurations().first() {
+                                        chosen = Some((t.ty.clone(), c.clone()));
+                                    }
+                                }
+                            });
+                            if i % 4 == 3 {
+                                ui.end_row();
+                            }
+                        }
+                    });
+                });
+            });
+        if let Some((t, code)) = chosen {
+            match design_of_type(&t, &code) {
+                Ok(d) => {
+                    self.edit(Command::ReplaceDesign(d), None);
+                    self.fit_requested = true;
+                    self.toast(format!(
+                        "{}{code}: dimensions that assemble; run synthesis to fit the gait",
+                        t.display_name()
+                    ));
+                    open = false;
+                }
+                Err(e) => self.toast_error(e),
+            }
+        }
+        self.panels.show_types = open;
+    }
+}
+
+fn spring_text(c: &SpringCase) -> String {
+    c.springs
+        .iter()
+        .map(|s| {
+            format!(
+                "{}: k {:.2} N·m/rad{}",
+                s.spring.output,
+                s.spring.k_nm_per_rad,
+                match (s.t_on, s.t_off) {
+                    (Some(a), Some(b)) => format!(", on {:.1} %, off {:.1} %", a * 100.0, b * 100.0),
+                    _ => String::new(),
+                }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The spring settings a case stands for (springs the case leaves out are turned off).
+fn settings_of(c: &SpringCase, doc: &crate::edit::Document) -> (SpringSetting, SpringSetting) {
+    let mut h = SpringSetting {
+        enabled: false,
+        ..doc.hip_spring.clone()
+    };
+    let mut k = SpringSetting {
+        enabled: false,
+        ..doc.knee_spring.clone()
+    };
+    for s in &c.springs {
+        let target = if s.spring.output == "hip" { &mut h } else { &mut k };
+        target.enabled = true;
+        target.k_nm_per_rad = s.spring.k_nm_per_rad;
+        match (&s.spring.engagement, s.t_on, s.t_off) {
+            (crate::dynamics::Engagement::Clutched { .. }, Some(a), Some(b)) => {
+                target.clutched = true;
+                target.t_on_percent = (a * 100.0).clamp(0.0, 100.0);
+                target.t_off_percent = (b * 100.0).clamp(0.0, 100.0);
+            }
+            (crate::dynamics::Engagement::Unclutched { rest_rad }, ..) => {
+                target.clutched = false;
+                target.rest_rad = *rest_rad;
+            }
+            _ => {}
+        }
+    }
+    (h, k)
+}
+
+/// A design of type `t` in configuration `code` with dimensions that assemble.
+fn design_of_type(t: &LinkageType, code: &str) -> Result<Design, String> {
+    let lk = t.design(code).map_err(|e| e.to_string())?;
+    let values = find_assembling_values(&lk, 1, 20_000, 360, 3.0)
+        .ok_or_else(|| format!("{}{code}: no assembling dimensions found", t.display_name()))?;
+    Design::new(
+        &format!("{}{code}", t.display_name()),
+        t.display_name(),
+        &t.description,
+        lk,
+        values,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Thumbnails of the leg family (computed off the UI thread).
+fn thumbnails() -> Vec<TypeThumb> {
+    leg_family()
+        .into_iter()
+        .filter_map(|ty| {
+            let lk = ty.linkage().ok()?;
+            let values = find_schematic_values(&lk, 1)?;
+            let pose = lk.prepare(&values).ok()?.pose_at_phase(0.0).ok()?;
+            Some(TypeThumb {
+                links: lk.links.iter().map(|l| l.joints.clone()).collect(),
+                ground: lk.ground_joints.clone(),
+                pose,
+                ty,
+            })
+        })
+        .collect()
+}
+
+fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
+    let painter = ui.painter_at(rect);
+    let v = ui.visuals();
+    painter.rect_filled(
+        rect,
+        4.0,
+        if hovered {
+            v.widgets.hovered.bg_fill
+        } else {
+            v.extreme_bg_color
+        },
+    );
+    let Some((lo, hi)) = crate::render::scene::bounds(t.pose.iter().copied()) else {
+        return;
+    };
+    let view = crate::render::View::fit(lo, hi, [rect.width(), rect.height()], 8.0);
+    let to = |p: Vec2| {
+        let s = view.to_screen(p, [rect.width(), rect.height()]);
+        egui::pos2(rect.min.x + s[0], rect.min.y + s[1])
+    };
+    let stroke = egui::Stroke::new(2.0, v.text_color());
+    for l in &t.links {
+        if l.len() >= 3 {
+            let pts: Vec<egui::Pos2> = crate::schematic::hull(l.iter().map(|&j| t.pose[j]).collect())
+                .into_iter()
+                .map(to)
+                .collect();
+            painter.add(egui::Shape::convex_polygon(
+                pts,
+                v.selection.bg_fill.gamma_multiply(0.5),
+                egui::Stroke::NONE,
+            ));
+        }
+        for (i, &a) in l.iter().enumerate() {
+            for &b in &l[i + 1..] {
+                painter.line_segment([to(t.pose[a]), to(t.pose[b])], stroke);
+            }
+        }
+    }
+    for &g in &t.ground {
+        let c = to(t.pose[g]);
+        painter.add(egui::Shape::convex_polygon(
+            vec![c, c + egui::vec2(-5.0, 8.0), c + egui::vec2(5.0, 8.0)],
+            v.text_color(),
+            egui::Stroke::NONE,
+        ));
+    }
+    for &p in &t.pose {
+        painter.circle(to(p), 2.5, v.extreme_bg_color, egui::Stroke::new(1.2, v.text_color()));
+    }
+}

@@ -1,0 +1,224 @@
+//! The plots under the canvas (egui_plot): joint angles against the reference gait,
+//! dyad margins and transmission angles, motor torque and power, energy per spring case
+//! and synthesis convergence. Every plot over the cycle has a cursor at the animation's
+//! phase.
+
+use super::ExolinkApp;
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
+
+/// Which plot is shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum PlotTab {
+    /// Hip and knee against the reference.
+    Angles,
+    /// Singularity margins and transmission angles.
+    Margins,
+    /// Motor torque and power.
+    Motor,
+    /// Energy per spring case.
+    Energy,
+    /// Best J per generation.
+    Synthesis,
+}
+
+const TABS: [(PlotTab, &str); 5] = [
+    (PlotTab::Angles, "Joint angles"),
+    (PlotTab::Margins, "Dyad margins"),
+    (PlotTab::Motor, "Motor torque & power"),
+    (PlotTab::Energy, "Energy"),
+    (PlotTab::Synthesis, "Synthesis"),
+];
+
+fn series(xs: &[f64], ys: &[f64], scale: f64) -> PlotPoints<'static> {
+    PlotPoints::new(xs.iter().zip(ys).map(|(&x, &y)| [x * 100.0, y * scale]).collect())
+}
+
+impl ExolinkApp {
+    pub(super) fn plots_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            for (tab, label) in TABS {
+                ui.selectable_value(&mut self.prefs.plot_tab, tab, label);
+            }
+        });
+        let cursor = self.anim.phase * 100.0;
+        let Some(a) = self.analysis.clone() else {
+            ui.label("No analysis.");
+            return;
+        };
+        let h = ui.available_height().max(80.0);
+        let cursor_line = || VLine::new("now", cursor).color(egui::Color32::from_rgb(120, 120, 120));
+        match self.prefs.plot_tab {
+            PlotTab::Angles => {
+                let colors = [
+                    egui::Color32::from_rgb(214, 120, 40),
+                    egui::Color32::from_rgb(40, 110, 190),
+                ];
+                Plot::new("angles")
+                    .height(h)
+                    .legend(Legend::default())
+                    .x_axis_label("gait cycle (%)")
+                    .y_axis_label("angle (°)")
+                    .show(ui, |pui| {
+                        for (o, c) in a.outputs.iter().zip(colors.iter().cycle()) {
+                            pui.line(
+                                Line::new(
+                                    format!("{} exoskeleton", o.name),
+                                    series(&a.phases, &o.exo_rad, 57.29578),
+                                )
+                                .color(*c)
+                                .width(2.0),
+                            );
+                            if let Some(r) = &o.reference_rad {
+                                pui.line(
+                                    Line::new(format!("{} reference", o.name), series(&a.phases, r, 57.29578))
+                                        .color(c.gamma_multiply(0.6))
+                                        .style(egui_plot::LineStyle::dashed_loose()),
+                                );
+                                let err: Vec<f64> = r.iter().zip(&o.exo_rad).map(|(r, e)| r - e).collect();
+                                pui.line(
+                                    Line::new(format!("{} error", o.name), series(&a.phases, &err, 57.29578))
+                                        .color(c.gamma_multiply(0.4))
+                                        .width(1.0),
+                                );
+                            }
+                            let pts: Vec<[f64; 2]> = o
+                                .reference_points
+                                .iter()
+                                .map(|p| [p[0] * 100.0, p[1].to_degrees()])
+                                .collect();
+                            pui.points(
+                                Points::new(format!("{} reference", o.name), PlotPoints::new(pts))
+                                    .radius(3.0)
+                                    .color(*c),
+                            );
+                        }
+                        pui.vline(cursor_line());
+                    });
+            }
+            PlotTab::Margins => {
+                ui.columns(2, |cols| {
+                    Plot::new("margins")
+                        .height(h - 10.0)
+                        .legend(Legend::default())
+                        .x_axis_label("gait cycle (%)")
+                        .y_axis_label("singularity margin (mm)")
+                        .include_y(0.0)
+                        .show(&mut cols[0], |pui| {
+                            for d in &a.dyads {
+                                pui.line(Line::new(d.name.clone(), series(&a.phases, &d.margin_mm, 1.0)));
+                            }
+                            pui.hline(egui_plot::HLine::new("ξ = 5 mm", 5.0).color(egui::Color32::RED));
+                            pui.vline(cursor_line());
+                        });
+                    Plot::new("transmission")
+                        .height(h - 10.0)
+                        .legend(Legend::default())
+                        .x_axis_label("gait cycle (%)")
+                        .y_axis_label("transmission angle (°)")
+                        .include_y(0.0)
+                        .include_y(180.0)
+                        .show(&mut cols[1], |pui| {
+                            for d in &a.dyads {
+                                pui.line(Line::new(
+                                    d.name.clone(),
+                                    series(&a.phases, &d.transmission_rad, 57.29578),
+                                ));
+                            }
+                            pui.vline(cursor_line());
+                        });
+                });
+            }
+            PlotTab::Motor => match &a.drive {
+                Err(e) => {
+                    ui.label(format!("Dynamics unavailable: {e}"));
+                }
+                Ok(d) => {
+                    ui.columns(2, |cols| {
+                        Plot::new("torque")
+                            .height(h - 10.0)
+                            .legend(Legend::default())
+                            .x_axis_label("gait cycle (%)")
+                            .y_axis_label("motor torque (N·m)")
+                            .show(&mut cols[0], |pui| {
+                                pui.line(Line::new("no springs", series(&d.phases, &d.torque_nm, 1.0)).width(2.0));
+                                pui.line(
+                                    Line::new("with springs", series(&d.phases, &d.torque_springs_nm, 1.0)).width(2.0),
+                                );
+                                pui.vline(cursor_line());
+                            });
+                        Plot::new("power")
+                            .height(h - 10.0)
+                            .legend(Legend::default())
+                            .x_axis_label("gait cycle (%)")
+                            .y_axis_label("motor power (W)")
+                            .show(&mut cols[1], |pui| {
+                                pui.line(Line::new("no springs", series(&d.phases, &d.power_w, 1.0)));
+                                pui.line(Line::new("with springs", series(&d.phases, &d.power_springs_w, 1.0)));
+                                pui.vline(cursor_line());
+                            });
+                    });
+                }
+            },
+            PlotTab::Energy => {
+                let mut bars = Vec::new();
+                if let Ok(d) = &a.drive {
+                    for (i, (name, e)) in d.energy_cases_j.iter().enumerate() {
+                        bars.push(
+                            Bar::new(i as f64, *e)
+                                .name(format!("{name} (these springs)"))
+                                .width(0.35),
+                        );
+                    }
+                }
+                let mut opt = Vec::new();
+                if let Some(Some(Ok(cases))) = self.panels.springs.as_mut().map(|t| t.poll().cloned()) {
+                    for (i, c) in cases.iter().enumerate() {
+                        opt.push(
+                            Bar::new(i as f64 + 0.4, c.energy_j)
+                                .name(format!("{} (optimised)", c.case))
+                                .width(0.35),
+                        );
+                    }
+                }
+                Plot::new("energy")
+                    .height(h)
+                    .legend(Legend::default())
+                    .y_axis_label("motor energy per cycle (J)")
+                    .x_axis_formatter(|m, _| {
+                        ["none", "hip", "knee", "both"]
+                            .get(m.value.round() as usize)
+                            .filter(|_| (m.value - m.value.round()).abs() < 1e-9)
+                            .map_or(String::new(), |s| s.to_string())
+                    })
+                    .include_y(0.0)
+                    .show(ui, |pui| {
+                        pui.bar_chart(BarChart::new("these springs", bars));
+                        if !opt.is_empty() {
+                            pui.bar_chart(BarChart::new("optimised (thesis cases)", opt));
+                        }
+                    });
+            }
+            PlotTab::Synthesis => {
+                let hist = self.panels.synth.as_ref().map(|j| j.history()).unwrap_or_default();
+                let pts: Vec<[f64; 2]> = hist
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(g, j)| j.map(|j| [g as f64 + 1.0, j]))
+                    .collect();
+                if pts.is_empty() && self.panels.synth.is_none() {
+                    ui.label("Run a synthesis (Run > Dimensional synthesis) to see its convergence here.");
+                }
+                let top = ui.cursor().top();
+                self.synthesis_status(ui);
+                let used = ui.cursor().top() - top;
+                Plot::new("convergence")
+                    .height((h - used).max(60.0))
+                    .x_axis_label("generation")
+                    .y_axis_label("best feasible J (rad²)")
+                    .show(ui, |pui| {
+                        pui.line(Line::new("best J", PlotPoints::new(pts)).width(2.0));
+                    });
+            }
+        }
+    }
+}

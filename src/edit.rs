@@ -1,0 +1,316 @@
+//! The one path every edit takes: a [`Command`] applied to a [`Document`] through a
+//! [`History`] that keeps undo and redo. The GUI's widgets, shortcuts, canvas drags,
+//! job results and file opening all go through here, and so do the tests. A gesture
+//! (a slider drag, a joint drag) carries one id; consecutive commands with the same id
+//! merge into one undo step. Undo history lives in memory only, never in files.
+
+use crate::design::Design;
+use crate::dynamics::{Engagement, Spring, SpringGeometry, THESIS_RELEASE_SHARPNESS};
+use crate::model::ParamError;
+
+/// One clutched-spring mechanism as the user sets it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpringSetting {
+    /// The spring acts at all.
+    pub enabled: bool,
+    /// Clutched (engaged only between t_on and t_off) or always on.
+    pub clutched: bool,
+    /// Engagement, percent of the gait cycle (0–100).
+    pub t_on_percent: f64,
+    /// Release, percent of the gait cycle (0–100; may be below t_on to wrap).
+    pub t_off_percent: f64,
+    /// Torsional stiffness (N·m/rad), ≥ 0.
+    pub k_nm_per_rad: f64,
+    /// Rest angle of an always-on spring (rad).
+    pub rest_rad: f64,
+}
+
+impl SpringSetting {
+    /// An inactive spring with the thesis's order of magnitude as a starting stiffness.
+    pub fn off() -> SpringSetting {
+        SpringSetting {
+            enabled: false,
+            clutched: true,
+            t_on_percent: 0.0,
+            t_off_percent: 50.0,
+            k_nm_per_rad: 20.0,
+            rest_rad: 0.0,
+        }
+    }
+
+    /// The dynamics model's spring across `output`, or `None` when disabled.
+    pub fn spring(&self, output: &str) -> Option<Spring> {
+        if !self.enabled {
+            return None;
+        }
+        let engagement = if self.clutched {
+            Engagement::Clutched {
+                windows: vec![(self.t_on_percent / 100.0, self.t_off_percent / 100.0)],
+                smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+            }
+        } else {
+            Engagement::Unclutched {
+                rest_rad: self.rest_rad,
+            }
+        };
+        Some(Spring {
+            output: output.into(),
+            k_nm_per_rad: self.k_nm_per_rad,
+            engagement,
+            geometry: SpringGeometry::Torsional,
+        })
+    }
+
+    /// Checks ranges; the message names the field.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [("t_on", self.t_on_percent), ("t_off", self.t_off_percent)] {
+            if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+                return Err(format!("{name} must be 0–100 % of the cycle, got {v}"));
+            }
+        }
+        if !(self.k_nm_per_rad.is_finite() && self.k_nm_per_rad >= 0.0) {
+            return Err(format!("stiffness must be ≥ 0 N·m/rad, got {}", self.k_nm_per_rad));
+        }
+        if !self.rest_rad.is_finite() {
+            return Err("rest angle must be finite".into());
+        }
+        Ok(())
+    }
+}
+
+/// Everything the user edits: the design and the spring section.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Document {
+    /// The linkage design. It may fail to assemble after an edit; the app shows why
+    /// and keeps drawing the last design that did.
+    pub design: Design,
+    /// Hip spring (ground–thigh).
+    pub hip_spring: SpringSetting,
+    /// Knee spring (thigh–shank).
+    pub knee_spring: SpringSetting,
+}
+
+impl Document {
+    /// A document holding `design` with both springs off.
+    pub fn new(design: Design) -> Document {
+        Document {
+            design,
+            hip_spring: SpringSetting::off(),
+            knee_spring: SpringSetting::off(),
+        }
+    }
+
+    /// The enabled springs, on the outputs the design has.
+    pub fn springs(&self) -> Vec<Spring> {
+        let has = |n: &str| self.design.linkage.outputs.iter().any(|o| o.name == n);
+        [("hip", &self.hip_spring), ("knee", &self.knee_spring)]
+            .into_iter()
+            .filter(|(n, _)| has(n))
+            .filter_map(|(n, s)| s.spring(n))
+            .collect()
+    }
+}
+
+/// Which spring a command edits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpringJoint {
+    /// The hip spring.
+    Hip,
+    /// The knee spring.
+    Knee,
+}
+
+/// An edit.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Set parameter `index` (value in its unit).
+    SetParam {
+        /// Index into the design's parameter vector.
+        index: usize,
+        /// New value (mm or rad).
+        value: f64,
+    },
+    /// Set every parameter value at once (a canvas drag, a synthesis result).
+    SetValues(Vec<f64>),
+    /// Replace the whole design (a new type or configuration, a synthesis result, New,
+    /// Open).
+    ReplaceDesign(Design),
+    /// Set one spring.
+    SetSpring(SpringJoint, SpringSetting),
+    /// Set both springs (an optimisation result).
+    SetSprings(SpringSetting, SpringSetting),
+}
+
+impl Command {
+    /// A short description for menus ("Undo set l3").
+    pub fn describe(&self, doc: &Document) -> String {
+        match self {
+            Command::SetParam { index, .. } => format!(
+                "set {}",
+                doc.design
+                    .linkage
+                    .params
+                    .get(*index)
+                    .map_or("parameter", |p| p.name.as_str())
+            ),
+            Command::SetValues(_) => "edit dimensions".into(),
+            Command::ReplaceDesign(d) => format!("load {}", d.name),
+            Command::SetSpring(SpringJoint::Hip, _) => "edit hip spring".into(),
+            Command::SetSpring(SpringJoint::Knee, _) => "edit knee spring".into(),
+            Command::SetSprings(..) => "set springs".into(),
+        }
+    }
+}
+
+/// Why a command was refused (the document is unchanged).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EditError {
+    /// A value the linkage cannot use (non-finite, non-positive length, wrong count).
+    #[error("{0}")]
+    Param(#[from] ParamError),
+    /// A spring setting out of range.
+    #[error("spring: {0}")]
+    Spring(String),
+}
+
+/// Applies a command to a document, returning the edited copy.
+pub fn apply(doc: &Document, cmd: &Command) -> Result<Document, EditError> {
+    let mut d = doc.clone();
+    match cmd {
+        Command::SetParam { index, value } => d.design.set_value(*index, *value)?,
+        Command::SetValues(v) => {
+            d.design.linkage.check_values(v)?;
+            d.design.values = v.clone();
+        }
+        Command::ReplaceDesign(new) => d.design = new.clone(),
+        Command::SetSpring(j, s) => {
+            s.check().map_err(EditError::Spring)?;
+            match j {
+                SpringJoint::Hip => d.hip_spring = s.clone(),
+                SpringJoint::Knee => d.knee_spring = s.clone(),
+            }
+        }
+        Command::SetSprings(h, k) => {
+            h.check().map_err(|e| EditError::Spring(format!("hip: {e}")))?;
+            k.check().map_err(|e| EditError::Spring(format!("knee: {e}")))?;
+            d.hip_spring = h.clone();
+            d.knee_spring = k.clone();
+        }
+    }
+    Ok(d)
+}
+
+/// Largest number of undo steps kept.
+pub const MAX_UNDO: usize = 500;
+
+/// The current document with its undo and redo stacks.
+#[derive(Clone, Debug)]
+pub struct History {
+    current: Document,
+    undo: Vec<(Document, String)>,
+    redo: Vec<(Document, String)>,
+    /// Gesture id of the last step, while it may still merge.
+    open_gesture: Option<u64>,
+    /// Edits since the last save (or load).
+    revision: u64,
+    saved_revision: u64,
+}
+
+impl History {
+    /// A history starting at `doc`, with nothing to undo.
+    pub fn new(doc: Document) -> History {
+        History {
+            current: doc,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            open_gesture: None,
+            revision: 0,
+            saved_revision: 0,
+        }
+    }
+
+    /// The current document.
+    pub fn doc(&self) -> &Document {
+        &self.current
+    }
+
+    /// Applies `cmd`. With `gesture = Some(id)`, commands carrying the same id as the
+    /// previous one merge into its undo step (one step per slider or canvas drag).
+    /// A refused command changes nothing. Returns whether the document changed.
+    pub fn apply(&mut self, cmd: Command, gesture: Option<u64>) -> Result<bool, EditError> {
+        let next = apply(&self.current, &cmd)?;
+        if next == self.current {
+            return Ok(false);
+        }
+        let merge = gesture.is_some() && gesture == self.open_gesture && !self.undo.is_empty();
+        if !merge {
+            let label = cmd.describe(&self.current);
+            self.undo.push((self.current.clone(), label));
+            if self.undo.len() > MAX_UNDO {
+                self.undo.remove(0);
+            }
+        }
+        self.open_gesture = gesture;
+        self.redo.clear();
+        self.current = next;
+        self.revision += 1;
+        Ok(true)
+    }
+
+    /// Ends the current gesture so the next command starts a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.open_gesture = None;
+    }
+
+    /// Undoes the last step; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        let Some((prev, label)) = self.undo.pop() else {
+            return false;
+        };
+        self.redo.push((std::mem::replace(&mut self.current, prev), label));
+        self.open_gesture = None;
+        self.revision += 1;
+        true
+    }
+
+    /// Redoes the last undone step; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        let Some((next, label)) = self.redo.pop() else {
+            return false;
+        };
+        self.undo.push((std::mem::replace(&mut self.current, next), label));
+        self.open_gesture = None;
+        self.revision += 1;
+        true
+    }
+
+    /// What Undo would undo.
+    pub fn undo_label(&self) -> Option<&str> {
+        self.undo.last().map(|(_, l)| l.as_str())
+    }
+
+    /// What Redo would redo.
+    pub fn redo_label(&self) -> Option<&str> {
+        self.redo.last().map(|(_, l)| l.as_str())
+    }
+
+    /// Number of undo steps.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Starts afresh at `doc` (New, Open): nothing to undo, nothing unsaved.
+    pub fn reset(&mut self, doc: Document) {
+        *self = History::new(doc);
+    }
+
+    /// Marks the current document as saved.
+    pub fn mark_saved(&mut self) {
+        self.saved_revision = self.revision;
+    }
+
+    /// True when the document changed since it was loaded or saved.
+    pub fn is_dirty(&self) -> bool {
+        self.revision != self.saved_revision
+    }
+}

@@ -1,0 +1,457 @@
+//! The desktop app and the wgpu renderer, rendered for real (a GPU, or Mesa's lavapipe
+//! on CI). There is no skipping: without a graphics adapter these tests fail, naming
+//! the missing driver. Golden images live in `screenshots/`; run with
+//! `UPDATE_SNAPSHOTS=1` to rewrite them after a deliberate change of the look.
+#![cfg(feature = "gui")]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use egui_kittest::{Harness, SnapshotOptions, kittest::Queryable};
+use exolink::Design;
+use exolink::app::{AppOptions, Clock, ExolinkApp};
+use exolink::edit::{Command, SpringJoint, SpringSetting};
+use exolink::render::{self, Gpu, View};
+use std::path::{Path, PathBuf};
+
+// ---- Tolerances, with their reasons, in one place ----
+
+/// Per-pixel colour tolerance of app snapshots (kittest's YIQ distance): text and
+/// antialiased edges differ slightly between lavapipe builds and GPUs.
+const APP_PIXEL_THRESHOLD: f32 = 2.0;
+/// Pixels allowed to differ beyond that in an app snapshot: glyph rasterisation and
+/// plot-line feathering vary by a few hundred pixels between renderers.
+const APP_MAX_FAILED_PIXELS: usize = 800;
+/// Largest per-channel difference (of 255) in an off-screen render: the SDF coverage
+/// is computed in f32, which rounds differently across drivers only at edges.
+const RENDER_CHANNEL_TOLERANCE: u8 = 24;
+/// Fraction of off-screen pixels allowed beyond that (edge pixels only).
+const RENDER_MAX_FAILED_FRACTION: f64 = 0.002;
+
+fn app_snapshot_options() -> SnapshotOptions {
+    SnapshotOptions::new()
+        .threshold(APP_PIXEL_THRESHOLD)
+        .failed_pixel_count_threshold(APP_MAX_FAILED_PIXELS)
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn gpu() -> Gpu {
+    match Gpu::new() {
+        Ok(g) => g,
+        Err(e) => panic!("GUI tests need a graphics adapter (CI installs mesa-vulkan-drivers): {e}"),
+    }
+}
+
+/// Compares an RGBA image with `screenshots/NAME.png`; writes `NAME.new.png` beside it
+/// on a mismatch, or replaces the golden image when `UPDATE_SNAPSHOTS` is set.
+fn check_render(name: &str, rgba: &[u8], w: u32, h: u32) {
+    let golden = root().join("screenshots").join(format!("{name}.png"));
+    let png = render::encode_png(rgba, w, h).unwrap();
+    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
+        std::fs::write(&golden, &png).unwrap();
+        return;
+    }
+    let Ok(want) = tiny_skia::Pixmap::load_png(&golden) else {
+        std::fs::write(golden.with_extension("new.png"), &png).unwrap();
+        panic!(
+            "missing golden image {} (run with UPDATE_SNAPSHOTS=1 to create it)",
+            golden.display()
+        );
+    };
+    assert_eq!((want.width(), want.height()), (w, h), "{name}: size changed");
+    let failed = want
+        .data()
+        .chunks(4)
+        .zip(rgba.chunks(4))
+        .filter(|(a, b)| {
+            a.iter()
+                .zip(b.iter())
+                .any(|(x, y)| x.abs_diff(*y) > RENDER_CHANNEL_TOLERANCE)
+        })
+        .count();
+    let allowed = (RENDER_MAX_FAILED_FRACTION * f64::from(w * h)) as usize;
+    if failed > allowed {
+        std::fs::write(golden.with_extension("new.png"), &png).unwrap();
+        panic!(
+            "{name}: {failed} pixels differ from {} (allowed {allowed})",
+            golden.display()
+        );
+    }
+}
+
+// ---- Shaders ----
+
+#[test]
+fn every_wgsl_file_validates_with_naga() {
+    use wgpu::naga;
+    let dir = root().join("shaders");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "wgsl"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no WGSL files in {}", dir.display());
+    for f in &files {
+        let src = std::fs::read_to_string(f).unwrap();
+        let module = naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{}: {}", f.display(), e.emit_to_string(&src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {e:?}", f.display()));
+    }
+    // Every file on disk is one the renderer embeds.
+    let embedded: Vec<&str> = render::SHADERS.iter().map(|(n, _)| *n).collect();
+    for f in &files {
+        let name = f.file_name().unwrap().to_str().unwrap();
+        assert!(embedded.contains(&name), "{name} is not used by the renderer");
+    }
+}
+
+// ---- Off-screen renderer ----
+
+#[test]
+fn offscreen_d112_at_quarter_phases_matches_golden_images() {
+    let gpu = gpu();
+    let d = Design::thesis();
+    for (pct, phase) in [(0, 0.0), (25, 0.25), (50, 0.5), (75, 0.75)] {
+        let (scene, view) = render::design_scene(&d, phase, 800, 600).unwrap();
+        let rgba = render::render_rgba(&gpu, &scene, &view, 800, 600).unwrap();
+        check_render(&format!("render_d112_{pct:02}"), &rgba, 800, 600);
+    }
+}
+
+/// The renderer puts every joint where the kinematics says: the pixel at each joint's
+/// projected position is the joint fill, and the pixel between the two ends of the
+/// coupler BC is link colour, while far from the linkage is background.
+#[test]
+fn offscreen_pixels_land_where_the_kinematics_puts_the_joints() {
+    let gpu = gpu();
+    let d = Design::thesis();
+    let (w, h) = (640u32, 480u32);
+    let pose = d.prepare().pose_at_phase(0.4).unwrap();
+    let opt = render::SceneOptions {
+        traces: false,
+        leg: false,
+        ..Default::default()
+    };
+    let scene = render::Scene::linkage(&d, &pose, None, &opt);
+    let (lo, hi) = scene.bounds().unwrap();
+    let view = View::fit(lo, hi, [w as f32, h as f32], 40.0);
+    let rgba = render::render_rgba(&gpu, &scene, &view, w, h).unwrap();
+    let px = |s: [f32; 2]| {
+        let (x, y) = (s[0].round() as usize, s[1].round() as usize);
+        let i = 4 * (y * w as usize + x);
+        [rgba[i], rgba[i + 1], rgba[i + 2]]
+    };
+    let white = [255u8, 255, 255];
+    for (j, name) in d.linkage.joints.iter().enumerate() {
+        let c = px(view.to_screen(pose[j], [w as f32, h as f32]));
+        assert_eq!(c, white, "joint {name}: pixel {c:?} is not the joint fill");
+    }
+    let lk = &d.linkage;
+    let (b, c) = (pose[lk.joint_id("B").unwrap()], pose[lk.joint_id("C").unwrap()]);
+    let mid = exolink::Vec2::new(0.5 * (b.x + c.x), 0.5 * (b.y + c.y));
+    let link = render::Palette::LIGHT.link.map(|v| (v * 255.0).round() as u8);
+    let got = px(view.to_screen(mid, [w as f32, h as f32]));
+    for k in 0..3 {
+        assert!(
+            got[k].abs_diff(link[k]) <= 2,
+            "middle of BC is {got:?}, link colour {link:?}"
+        );
+    }
+    let bg = render::Palette::LIGHT.background.map(|v| (v * 255.0).round() as u8);
+    assert_eq!(px([2.0, 2.0]), [bg[0], bg[1], bg[2]], "corner is not background");
+}
+
+#[test]
+fn render_command_writes_a_png_and_rejects_bad_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d112.png");
+    let bin = env!("CARGO_BIN_EXE_exolink");
+    let st = std::process::Command::new(bin)
+        .args(["render", "--phase", "0.25", "--size", "320x240", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let img = tiny_skia::Pixmap::load_png(&out).unwrap();
+    assert_eq!((img.width(), img.height()), (320, 240));
+    let bad = std::process::Command::new(bin)
+        .args(["render", "--size", "0x240", "--out"])
+        .arg(dir.path().join("x.png"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("image size"));
+    assert!(!dir.path().join("x.png").exists(), "a failed render left a file");
+}
+
+// ---- The app ----
+
+fn options(data: &Path) -> AppOptions {
+    AppOptions {
+        design_path: None,
+        data_dir: Some(data.to_path_buf()),
+        clock: Clock::Fixed(0.0),
+        persist: false,
+    }
+}
+
+fn harness(data: &Path) -> Harness<'static, ExolinkApp> {
+    let opts = options(data);
+    Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts))
+}
+
+#[test]
+fn default_window_shows_the_thesis_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let app = h.state();
+    assert_eq!(app.doc().design.name, Design::thesis().name);
+    assert!(app.invalid().is_none());
+    let j = app.analysis().unwrap().evaluation.objective_j.unwrap();
+    assert!((j - 0.054207).abs() < 1e-5, "J = {j}");
+    h.get_by_label("Choose type…");
+    h.get_by_label_contains("J = 0.054207");
+    h.snapshot_options("app_default", &app_snapshot_options());
+}
+
+#[test]
+fn an_edit_that_breaks_assembly_is_shown_and_the_last_good_design_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let good = h.state().good_design().clone();
+    let l10 = good.linkage.param_id("l10").unwrap();
+    h.state_mut().edit(
+        Command::SetParam {
+            index: l10,
+            value: 60.0,
+        },
+        None,
+    );
+    h.run();
+    let app = h.state();
+    let why = app.invalid().expect("a 60 mm l10 cannot close the knee loop");
+    assert!(why.contains("I–J–K") || why.contains("J"), "{why}");
+    assert!(
+        why.contains('%') || why.contains("phase"),
+        "the error names where: {why}"
+    );
+    assert_eq!(app.good_design(), &good, "the last good design was lost");
+    assert_eq!(app.doc().design.values[l10], 60.0, "the user's value was dropped");
+    h.get_by_label("The linkage does not assemble");
+    h.snapshot_options("app_invalid_edit", &app_snapshot_options());
+    // Saving an unusable design is refused with a reason, and nothing is written.
+    let path = dir.path().join("bad.json");
+    assert!(!h.state_mut().save_to(&path));
+    assert!(!path.exists());
+    assert!(
+        h.state()
+            .toasts()
+            .iter()
+            .any(|t| t.error && t.text.contains("does not assemble"))
+    );
+    // Undo brings the good design back.
+    assert!(h.state_mut().undo());
+    h.run();
+    assert!(h.state().invalid().is_none());
+}
+
+#[test]
+fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let settings = exolink::synthesis::Settings {
+        generations: Some(40),
+        budget: None,
+        seed: 7,
+        polish_evaluations: 0,
+        ..Default::default()
+    };
+    h.state_mut()
+        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings);
+    assert!(h.state().synthesis_running());
+    h.run_steps(2);
+    h.get_by_label("Cancel");
+    let t = std::time::Instant::now();
+    while h.state().synthesis_running() {
+        assert!(
+            t.elapsed().as_secs() < 120,
+            "synthesis of 40 generations did not finish"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    h.run();
+    h.snapshot_options("app_synthesis", &app_snapshot_options());
+    let undo_before = h.state().history().undo_len();
+    assert!(
+        h.state().synthesis_feasible(),
+        "40 generations found no feasible design"
+    );
+    h.get_by_label("Apply result").scroll_to_me();
+    h.run();
+    h.get_by_label("Apply result").click();
+    h.run();
+    assert_eq!(h.state().history().undo_len(), undo_before + 1);
+    assert!(h.state().doc().design.name.contains("synthesised"));
+    assert!(h.state().invalid().is_none());
+}
+
+#[test]
+fn springs_change_the_motor_torque_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let spring = |k, on, off| SpringSetting {
+        enabled: true,
+        clutched: true,
+        t_on_percent: on,
+        t_off_percent: off,
+        k_nm_per_rad: k,
+        rest_rad: 0.0,
+    };
+    h.state_mut()
+        .edit(Command::SetSpring(SpringJoint::Hip, spring(40.0, 10.0, 45.0)), None);
+    h.state_mut()
+        .edit(Command::SetSpring(SpringJoint::Knee, spring(8.0, 55.0, 75.0)), None);
+    h.get_by_label("Motor torque & power").click();
+    h.run();
+    let drive = h.state().analysis().unwrap().drive.clone().unwrap();
+    let differ = drive
+        .torque_nm
+        .iter()
+        .zip(&drive.torque_springs_nm)
+        .any(|(a, b)| (a - b).abs() > 1e-3);
+    assert!(differ, "the springs did not change the torque");
+    h.snapshot_options("app_springs", &app_snapshot_options());
+}
+
+#[test]
+fn play_scrub_and_step_move_the_animation() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    assert_eq!(h.state().anim.phase, 0.0);
+    h.get_by_label_contains("Play").click();
+    h.run_steps(1);
+    assert!(h.state().anim.playing, "Play did not start the animation");
+    h.run_steps(5);
+    assert!(h.state().anim.playing);
+    assert!(h.state().anim.phase > 0.0, "playing did not advance the phase");
+    h.get_by_label_contains("Pause").click();
+    h.run_steps(1);
+    h.run();
+    assert!(!h.state().anim.playing);
+    let before = h.state().anim.phase;
+    h.run_steps(3);
+    assert_eq!(h.state().anim.phase, before, "paused animation moved");
+    // Scrub with the slider through accesskit, then step one frame with the arrow key.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "gait %").set_value_accesskit(50.0);
+    h.run();
+    assert!((h.state().anim.phase - 0.5).abs() < 1e-9, "{}", h.state().anim.phase);
+    h.key_press(egui::Key::ArrowRight);
+    h.run();
+    assert!((h.state().anim.phase - (0.5 + 1.0 / 360.0)).abs() < 1e-9);
+}
+
+#[test]
+fn editing_a_value_then_undo_and_redo_through_the_keyboard() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let l3 = h.state().doc().design.linkage.param_id("l3").unwrap();
+    let orig = h.state().doc().design.values[l3];
+    h.get_by_role_and_label(egui::accesskit::Role::SpinButton, "l3")
+        .set_value_accesskit(90.0);
+    h.run();
+    assert_eq!(h.state().doc().design.values[l3], 90.0);
+    assert_eq!(h.state().history().undo_len(), 1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    h.run();
+    assert_eq!(h.state().doc().design.values[l3], orig, "Ctrl+Z did not undo");
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::Z);
+    h.run();
+    assert_eq!(h.state().doc().design.values[l3], 90.0, "Ctrl+Shift+Z did not redo");
+}
+
+#[test]
+fn dragging_a_ground_pivot_edits_its_parameters_in_one_undo_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let d = h.state().doc().design.clone();
+    let g = d.linkage.joint_id("G").unwrap();
+    let start = h.state().joint_screen_pos(g).expect("G is on the canvas");
+    h.hover_at(start);
+    h.run();
+    h.drag_at(start);
+    h.run();
+    for k in 1..=6 {
+        h.hover_at(start + egui::vec2(2.0 * k as f32, 0.0));
+        h.run();
+    }
+    h.drop_at(start + egui::vec2(12.0, 0.0));
+    h.run();
+    let after = h.state().doc().design.clone();
+    assert_ne!(after.values, d.values, "the drag changed nothing");
+    assert_eq!(h.state().history().undo_len(), 1, "one drag must be one undo step");
+    // G moved right on screen: its x grew, and the solver still closes the linkage.
+    let x = |d: &Design| d.prepare().pose_at_phase(0.0).unwrap()[g].x;
+    assert!(x(&after) > x(&d) + 1.0, "G x {} → {}", x(&d), x(&after));
+    assert!(h.state().invalid().is_none());
+    h.state_mut().undo();
+    assert_eq!(h.state().doc().design.values, d.values);
+}
+
+#[test]
+fn opening_files_from_a_path_good_and_bad() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let good = dir.path().join("hip.json");
+    Design::fourbar_hip().save(&good).unwrap();
+    assert!(h.state_mut().open_path(&good));
+    h.run();
+    assert_eq!(h.state().doc().design, Design::fourbar_hip());
+    assert_eq!(
+        h.state().history().undo_len(),
+        0,
+        "opening a file is not an undoable edit"
+    );
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, "{ \"format\": \"exolink-design\", ").unwrap();
+    assert!(!h.state_mut().open_path(&bad));
+    h.run();
+    assert_eq!(
+        h.state().doc().design,
+        Design::fourbar_hip(),
+        "a bad file replaced the design"
+    );
+    assert!(h.state().toasts().iter().any(|t| t.error && t.text.contains("line")));
+}
+
+#[test]
+fn autosave_is_offered_for_recovery_on_the_next_start() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = Design::thesis();
+    d.name = "crashed work".into();
+    d.save(&dir.path().join("autosave.json")).unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("Recover").click();
+    h.run();
+    assert_eq!(h.state().doc().design.name, "crashed work");
+    assert_eq!(h.state().history().undo_len(), 1);
+}
