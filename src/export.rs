@@ -36,10 +36,10 @@ pub enum ExportError {
 /// thesis's subject.
 pub fn mass_model(design: &Design) -> Result<MassModel, ExportError> {
     let thesis = Design::thesis();
-    if design.linkage.same_structure(&thesis.linkage).is_ok() {
-        if let Ok(m) = MassModel::thesis_d112(&design.linkage) {
-            return Ok(m);
-        }
+    if design.linkage.same_structure(&thesis.linkage).is_ok()
+        && let Ok(m) = MassModel::thesis_d112(&design.linkage)
+    {
+        return Ok(m);
     }
     Ok(MassModel::estimate(
         &design.linkage,

@@ -470,13 +470,12 @@ fn finish(src: &str, s: Series, opts: &ImportOptions) -> Result<(Gait, ImportRep
             .map(|w| w[1] - w[0])
             .collect();
     steps.sort_by(f64::total_cmp);
-    if let Some(&med) = steps.get(steps.len() / 2) {
-        if let Some(w) =
+    if let Some(&med) = steps.get(steps.len() / 2)
+        && let Some(w) =
             s.t.windows(2)
                 .find(|w| w[0] >= t0 && w[1] <= t1 && w[1] - w[0] > 3.0 * med)
-        {
-            warnings.push(format!("gap in the data between {} and {}", w[0], w[1]));
-        }
+    {
+        warnings.push(format!("gap in the data between {} and {}", w[0], w[1]));
     }
     let points = opts.points.unwrap_or(21).clamp(4, 10_000);
     let phases: Vec<f64> = (0..points).map(|k| k as f64 / (points - 1) as f64).collect();

@@ -41,16 +41,14 @@ pub fn output_links(linkage: &Linkage) -> Vec<usize> {
     let mut out = Vec::new();
     for o in &linkage.outputs {
         for d in [o.direction, o.relative_to] {
-            if let Direction::Joints(a, b) = d {
-                if let Some(l) = linkage
+            if let Direction::Joints(a, b) = d
+                && let Some(l) = linkage
                     .links
                     .iter()
                     .position(|l| l.joints.contains(&a) && l.joints.contains(&b))
-                {
-                    if !out.contains(&l) {
-                        out.push(l);
-                    }
-                }
+                && !out.contains(&l)
+            {
+                out.push(l);
             }
         }
     }

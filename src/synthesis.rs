@@ -1315,10 +1315,10 @@ fn levenberg_marquardt<'p>(
                 return None;
             }
         }
-        if let Some(e) = problem.settings.max_extent_mm {
-            if !push(e - f.extent_mm, 1.0) {
-                return None;
-            }
+        if let Some(e) = problem.settings.max_extent_mm
+            && !push(e - f.extent_mm, 1.0)
+        {
+            return None;
         }
         Some(j)
     };

@@ -29,7 +29,7 @@ const RENDER_MAX_FAILED_FRACTION: f64 = 0.002;
 fn app_snapshot_options() -> SnapshotOptions {
     SnapshotOptions::new()
         .threshold(APP_PIXEL_THRESHOLD)
-        .failed_pixel_count_threshold(APP_MAX_FAILED_PIXELS)
+        .max_failed_pixels(APP_MAX_FAILED_PIXELS)
 }
 
 fn root() -> PathBuf {
@@ -358,7 +358,8 @@ fn play_scrub_and_step_move_the_animation() {
     h.run_steps(3);
     assert_eq!(h.state().anim.phase, before, "paused animation moved");
     // Scrub with the slider through accesskit, then step one frame with the arrow key.
-    h.get_by_role_and_label(egui::accesskit::Role::Slider, "gait %").set_value_accesskit(50.0);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "gait %")
+        .set_value_accesskit(50.0);
     h.run();
     assert!((h.state().anim.phase - 0.5).abs() < 1e-9, "{}", h.state().anim.phase);
     h.key_press(egui::Key::ArrowRight);
@@ -454,4 +455,35 @@ fn autosave_is_offered_for_recovery_on_the_next_start() {
     h.run();
     assert_eq!(h.state().doc().design.name, "crashed work");
     assert_eq!(h.state().history().undo_len(), 1);
+}
+
+#[test]
+fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("Choose type…").click();
+    let t = std::time::Instant::now();
+    loop {
+        h.step();
+        if h.query_by_label("D (thesis)").is_some() {
+            break;
+        }
+        assert!(t.elapsed().as_secs() < 300, "type thumbnails did not appear");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // All five types the thesis counts are offered.
+    let thesis = h.query_all_by_label_contains("(thesis)").count();
+    assert_eq!(thesis, 5, "thesis types shown: {thesis}");
+    // Type C (thesis name) in its first configuration: dimensions that assemble.
+    let before = h.state().history().undo_len();
+    let c_types: Vec<_> = h.query_all_by_label("C (thesis)").collect();
+    assert_eq!(c_types.len(), 1);
+    drop(c_types);
+    h.get_by_label("C (thesis)").click();
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.doc().design.type_name, "C");
+    assert!(app.invalid().is_none(), "the new type must assemble: {:?}", app.invalid());
+    assert_eq!(app.history().undo_len(), before + 1);
 }

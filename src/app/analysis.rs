@@ -13,6 +13,8 @@ use crate::render::Traces;
 
 /// Samples per cycle of the plotted curves.
 pub const PLOT_SAMPLES: usize = 360;
+/// Samples per cycle of the motor torque and energy shown while editing.
+pub const DRIVE_SAMPLES: usize = 360;
 
 /// One output angle over the cycle.
 #[derive(Clone, Debug, PartialEq)]
@@ -80,10 +82,20 @@ impl Analysis {
     /// and the gait phase, when the linkage does not close somewhere in the cycle.
     pub fn of(doc: &Document, gait: &Gait, speed: f64) -> Result<Analysis, String> {
         let d = &doc.design;
-        d.check_assembly(crate::evaluate::DEFAULT_SWEEP_SAMPLES)
-            .map_err(|e| e.to_string())?;
         let lk = &d.linkage;
         let p = d.prepare();
+        // The whole-revolution sweep first: it names the dyad and phase of a failure.
+        let evaluation = match Evaluator::new(gait, lk) {
+            Ok(ev) => evaluate(&ev, &p, crate::evaluate::DEFAULT_SWEEP_SAMPLES),
+            Err(e) => return Err(e.to_string()),
+        };
+        if let Some(e) = &evaluation.sweep.first_failure {
+            return Err(crate::design::DesignError::Assembly {
+                design: d.name.clone(),
+                error: e.clone(),
+            }
+            .to_string());
+        }
         let n = PLOT_SAMPLES;
         let phases: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
         let mut exo = vec![Vec::with_capacity(n + 1); lk.outputs.len()];
@@ -145,10 +157,6 @@ impl Analysis {
                 }
             })
             .collect();
-        let evaluation = match Evaluator::new(gait, lk) {
-            Ok(ev) => evaluate(&ev, &p, crate::evaluate::DEFAULT_SWEEP_SAMPLES),
-            Err(e) => return Err(e.to_string()),
-        };
         let traces = Traces::of(d, crate::render::scene::TRACE_SAMPLES).map_err(|e| e.to_string())?;
         let drive = drive(doc, speed);
         Ok(Analysis {
@@ -172,6 +180,9 @@ fn drive(doc: &Document, speed: f64) -> Result<Drive, String> {
     let mass = crate::export::mass_model(d).map_err(|e| e.to_string())?;
     let settings = DynamicsSettings {
         crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
+        // Half a degree of crank per sample is plenty for plots and the energy figures
+        // shown while editing; the spring optimisation job uses the full 720.
+        samples: DRIVE_SAMPLES,
         ..DynamicsSettings::default()
     };
     let p = d.prepare();

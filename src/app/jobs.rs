@@ -58,10 +58,11 @@ impl<T: Send + 'static> Task<T> {
 
     /// Collects the result once the thread has ended; `None` while it runs.
     pub fn poll(&mut self) -> Option<&Result<T, String>> {
-        if self.result.is_none() && self.handle.as_ref().is_some_and(|h| h.is_finished()) {
-            if let Some(h) = self.handle.take() {
-                self.result = Some(h.join().unwrap_or_else(|_| Err("the job crashed (a bug)".into())));
-            }
+        if self.result.is_none()
+            && self.handle.as_ref().is_some_and(|h| h.is_finished())
+            && let Some(h) = self.handle.take()
+        {
+            self.result = Some(h.join().unwrap_or_else(|_| Err("the job crashed (a bug)".into())));
         }
         self.result.as_ref()
     }
@@ -122,11 +123,12 @@ impl SynthesisJob {
         if let Some(p) = self.job.as_ref().and_then(|j| j.progress()) {
             self.last_progress = Some(p);
         }
-        if self.outcome.is_none() && self.job.as_ref().is_some_and(|j| j.is_finished()) {
-            if let Some(j) = self.job.take() {
-                self.outcome = j.join();
-                return true;
-            }
+        if self.outcome.is_none()
+            && self.job.as_ref().is_some_and(|j| j.is_finished())
+            && let Some(j) = self.job.take()
+        {
+            self.outcome = j.join();
+            return true;
         }
         false
     }

@@ -595,7 +595,11 @@ impl ExolinkApp {
     // ---- Drawing ----
 
     fn palette(&self) -> Palette {
-        if self.dark_visuals { Palette::DARK } else { Palette::LIGHT }
+        if self.dark_visuals {
+            Palette::DARK
+        } else {
+            Palette::LIGHT
+        }
     }
 
     /// The scene of the last good design at `phase` (or of `preview`, a synthesis's
@@ -841,14 +845,14 @@ impl ExolinkApp {
             }
             ui.separator();
             ui.label(format!("gait {:.1} %", self.anim.phase * 100.0));
-            if let Some(h) = self.hover {
-                if let Ok(pose) = self.good.prepare().pose_at_phase(self.anim.phase) {
-                    ui.separator();
-                    ui.label(format!(
-                        "{} ({:.1}, {:.1}) mm",
-                        self.good.linkage.joints[h], pose[h].x, pose[h].y
-                    ));
-                }
+            if let Some(h) = self.hover
+                && let Ok(pose) = self.good.prepare().pose_at_phase(self.anim.phase)
+            {
+                ui.separator();
+                ui.label(format!(
+                    "{} ({:.1}, {:.1}) mm",
+                    self.good.linkage.joints[h], pose[h].x, pose[h].y
+                ));
             }
         });
     }
@@ -944,18 +948,18 @@ impl ExolinkApp {
             (Some(p), Some(at), true) if self.drag.is_none() => canvas::joint_at(p, &view, rect, at, 9.0),
             _ => None,
         };
-        if response.drag_started_by(egui::PointerButton::Primary) {
-            if let (Some(j), Some(p)) = (self.hover, &pose) {
-                let gesture = self.new_gesture();
-                self.drag = Some(JointDrag {
-                    joint: j,
-                    gesture,
-                    pose: p.clone(),
-                    design: self.good.clone(),
-                    phase,
-                });
-                self.anim.playing = false;
-            }
+        if response.drag_started_by(egui::PointerButton::Primary)
+            && let (Some(j), Some(p)) = (self.hover, &pose)
+        {
+            let gesture = self.new_gesture();
+            self.drag = Some(JointDrag {
+                joint: j,
+                gesture,
+                pose: p.clone(),
+                design: self.good.clone(),
+                phase,
+            });
+            self.anim.playing = false;
         }
         if response.dragged() {
             match self.drag.clone() {
@@ -1261,10 +1265,10 @@ impl eframe::App for ExolinkApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        if self.persist {
-            if let Ok(t) = serde_json::to_string(&self.prefs) {
-                storage.set_string(APP_ID, t);
-            }
+        if self.persist
+            && let Ok(t) = serde_json::to_string(&self.prefs)
+        {
+            storage.set_string(APP_ID, t);
         }
     }
 

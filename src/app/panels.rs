@@ -179,10 +179,10 @@ impl PanelState {
 /// One undo step per drag of a widget: the gesture id while `r` is dragged.
 fn gesture_for(app: &mut ExolinkApp, key: u64, r: &egui::Response) -> Option<u64> {
     if r.dragged() || r.drag_started() {
-        if let Some((k, g)) = app.panels.drag_gesture {
-            if k == key {
-                return Some(g);
-            }
+        if let Some((k, g)) = app.panels.drag_gesture
+            && k == key
+        {
+            return Some(g);
         }
         let g = app.new_gesture();
         app.panels.drag_gesture = Some((key, g));
@@ -514,16 +514,18 @@ impl ExolinkApp {
             if ui.add_enabled(!running, egui::Button::new("Start synthesis")).clicked() && super::first_pass(ui) {
                 self.start_synthesis();
             }
-            if ui.add_enabled(running, egui::Button::new("Cancel")).clicked() {
-                if let Some(j) = &self.panels.synth {
-                    j.cancel();
-                }
+            if ui.add_enabled(running, egui::Button::new("Cancel")).clicked()
+                && let Some(j) = &self.panels.synth
+            {
+                j.cancel();
             }
         });
         if self.panels.synth.is_some() {
             let state = if running { "running" } else { "finished" };
             if ui
-                .link(format!("Synthesis {state}: progress, result and convergence in the Synthesis tab"))
+                .link(format!(
+                    "Synthesis {state}: progress, result and convergence in the Synthesis tab"
+                ))
                 .clicked()
             {
                 self.prefs.plot_tab = super::plots::PlotTab::Synthesis;
@@ -581,10 +583,10 @@ impl ExolinkApp {
                 self.start_procedure();
             }
             if running {
-                if ui.button("Cancel").clicked() {
-                    if let Some(t) = &self.panels.procedure {
-                        t.cancel();
-                    }
+                if ui.button("Cancel").clicked()
+                    && let Some(t) = &self.panels.procedure
+                {
+                    t.cancel();
                 }
                 ui.spinner();
                 ui.label(self.panels.procedure.as_ref().map(|t| t.status()).unwrap_or_default());
@@ -611,24 +613,25 @@ impl ExolinkApp {
                     .desired_width(260.0)
                     .text(format!("synthesis {text} {:.0} %", frac * 100.0)),
             );
-            if running && ui.button("Cancel synthesis").clicked() {
-                if let Some(j) = &self.panels.synth {
-                    j.cancel();
-                }
+            if running
+                && ui.button("Cancel synthesis").clicked()
+                && let Some(j) = &self.panels.synth
+            {
+                j.cancel();
             }
         });
         let Some(job) = &self.panels.synth else { return };
         if let Some(p) = progress {
+            // Rate and time from the app's clock (fixed in tests, so snapshots are stable).
             let rate = if elapsed > 0.0 {
-                p.evaluations as f64 / elapsed
+                format!("{:.0}", p.evaluations as f64 / elapsed)
             } else {
-                p.evaluations_per_second
+                "—".into()
             };
             ui.label(format!(
-                "generation {}, {} evaluations, {:.0} evaluations/s, {:.1} s",
+                "generation {}, {} evaluations, {rate} evaluations/s, {:.1} s",
                 p.generation,
                 p.evaluations,
-                rate,
                 elapsed.max(0.0)
             ));
             ui.label(format!(
@@ -944,10 +947,10 @@ impl ExolinkApp {
                                         }
                                     }
                                 });
-                                if resp.on_hover_text(&t.ty.description).clicked() {
-                                    if let Some(c) = t.ty.configurations().first() {
-                                        chosen = Some((t.ty.clone(), c.clone()));
-                                    }
+                                if resp.on_hover_text(&t.ty.description).clicked()
+                                    && let Some(c) = t.ty.configurations().first()
+                                {
+                                    chosen = Some((t.ty.clone(), c.clone()));
                                 }
                             });
                             if i % 4 == 3 {

@@ -420,18 +420,18 @@ fn leg_overlay(design: &Design, pose: &[Vec2], pal: &Palette, s: &mut Vec<Shape>
     if !(len > 1.0) {
         return;
     }
-    s.push(Shape::capsule(hq, kq, 0.17 * len, pal.leg, pal.leg, 0.0));
+    s.push(Shape::capsule(hq, kq, 0.13 * len, pal.leg, pal.leg, 0.0));
     if let Some(ki) = lk.outputs.iter().position(|o| o.name == "knee") {
         // Knee flexion turns the shank backwards from the thigh's line.
         let dir = thigh.angle() - out[ki];
         let ankle = Vec2::new(kq.x + len * dir.cos(), kq.y + len * dir.sin());
-        s.push(Shape::capsule(kq, ankle, 0.12 * len, pal.leg, pal.leg, 0.0));
+        s.push(Shape::capsule(kq, ankle, 0.095 * len, pal.leg, pal.leg, 0.0));
         // The foot, at right angles to the shank, pointing forward.
         let foot_dir = dir + std::f64::consts::FRAC_PI_2;
         let toe = Vec2::new(
             ankle.x + 0.55 * len * foot_dir.cos(),
             ankle.y + 0.55 * len * foot_dir.sin(),
         );
-        s.push(Shape::capsule(ankle, toe, 0.07 * len, pal.leg, pal.leg, 0.0));
+        s.push(Shape::capsule(ankle, toe, 0.06 * len, pal.leg, pal.leg, 0.0));
     }
 }
