@@ -52,7 +52,11 @@ fn a_gesture_merges_into_one_step_and_a_new_one_starts_another() {
     assert_eq!(h.undo_len(), 1, "a slider drag is one undo step");
     h.end_gesture();
     h.apply(Command::SetParam { index: i, value: 10.0 }, Some(7)).unwrap();
-    assert_eq!(h.undo_len(), 2, "after the gesture ended, the same id starts a new step");
+    assert_eq!(
+        h.undo_len(),
+        2,
+        "after the gesture ended, the same id starts a new step"
+    );
     h.undo();
     h.undo();
     assert_eq!(h.doc().design.values[i], orig);
@@ -80,9 +84,7 @@ fn refused_edits_change_nothing_and_say_why() {
         assert!(matches!(e, EditError::Param(_)), "{e}");
         assert!(e.to_string().contains("l3"), "the error names the parameter: {e}");
     }
-    let e = h
-        .apply(Command::SetParam { index: 999, value: 1.0 }, None)
-        .unwrap_err();
+    let e = h.apply(Command::SetParam { index: 999, value: 1.0 }, None).unwrap_err();
     assert!(matches!(e, EditError::Param(_)));
     let e = h.apply(Command::SetValues(vec![1.0; 3]), None).unwrap_err();
     assert!(matches!(e, EditError::Param(_)));

@@ -328,6 +328,12 @@ fn springs_change_the_motor_torque_plot() {
         .edit(Command::SetSpring(SpringJoint::Knee, spring(8.0, 55.0, 75.0)), None);
     h.get_by_label("Motor torque & power").click();
     h.run();
+    // Show the spring section of the design panel beside the plot.
+    h.get_by_role_and_label(egui::accesskit::Role::SpinButton, "Knee k")
+        .scroll_to_me();
+    h.run();
+    h.remove_cursor();
+    h.run();
     let drive = h.state().analysis().unwrap().drive.clone().unwrap();
     let differ = drive
         .torque_nm
@@ -477,13 +483,15 @@ fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
     assert_eq!(thesis, 5, "thesis types shown: {thesis}");
     // Type C (thesis name) in its first configuration: dimensions that assemble.
     let before = h.state().history().undo_len();
-    let c_types: Vec<_> = h.query_all_by_label("C (thesis)").collect();
-    assert_eq!(c_types.len(), 1);
-    drop(c_types);
-    h.get_by_label("C (thesis)").click();
+    h.get_by_label("C12").click();
     h.run_steps(3);
     let app = h.state();
     assert_eq!(app.doc().design.type_name, "C");
-    assert!(app.invalid().is_none(), "the new type must assemble: {:?}", app.invalid());
+    assert_eq!(app.doc().design.name, "C12");
+    assert!(
+        app.invalid().is_none(),
+        "the new type must assemble: {:?}",
+        app.invalid()
+    );
     assert_eq!(app.history().undo_len(), before + 1);
 }

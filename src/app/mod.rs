@@ -334,6 +334,11 @@ impl ExolinkApp {
         Some(egui::pos2(rect.min.x + s[0], rect.min.y + s[1]))
     }
 
+    /// The joint under the pointer on the canvas.
+    pub fn hovered_joint(&self) -> Option<usize> {
+        self.hover
+    }
+
     /// Notes shown in the corner.
     pub fn toasts(&self) -> &[Toast] {
         &self.toasts
@@ -944,6 +949,7 @@ impl ExolinkApp {
             }
         }
         let pointer = response.hover_pos().or(response.interact_pointer_pos());
+
         self.hover = match (&pose, pointer, preview.is_none()) {
             (Some(p), Some(at), true) if self.drag.is_none() => canvas::joint_at(p, &view, rect, at, 9.0),
             _ => None,
@@ -1251,7 +1257,15 @@ impl eframe::App for ExolinkApp {
         egui::Panel::bottom("plots")
             .resizable(true)
             .default_size(250.0)
-            .show(ui, |ui| self.plots_ui(ui));
+            .show(ui, |ui| {
+                // Take exactly the panel's size, whatever the plots use, so the
+                // panel neither grows nor shrinks from frame to frame.
+                let size = ui.available_size();
+                ui.allocate_ui(size, |ui| {
+                    ui.set_min_size(size);
+                    self.plots_ui(ui);
+                });
+            });
         egui::Panel::left("design")
             .resizable(true)
             .default_size(330.0)

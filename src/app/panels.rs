@@ -915,7 +915,9 @@ impl ExolinkApp {
             .open(&mut open)
             .default_width(560.0)
             .show(ctx, |ui| {
-                ui.label("Types from the Assur-group synthesis; (thesis) marks the five the thesis counts.");
+                ui.label(
+                    "Types from the Assur-group synthesis; the five the thesis counts are marked as thesis types.",
+                );
                 let Some(task) = &mut self.panels.types else { return };
                 let thumbs = match task.poll() {
                     None => {
@@ -935,6 +937,10 @@ impl ExolinkApp {
                                 let (rect, resp) =
                                     ui.allocate_exact_size(egui::vec2(120.0, 90.0), egui::Sense::click());
                                 draw_thumb(ui, rect, t, resp.hovered());
+                                let name = format!("type {}", t.ty.display_name());
+                                resp.widget_info(|| {
+                                    egui::WidgetInfo::labeled(egui::WidgetType::Button, true, name.clone())
+                                });
                                 ui.label(format!(
                                     "{}{}",
                                     t.ty.display_name(),
@@ -942,7 +948,7 @@ impl ExolinkApp {
                                 ));
                                 ui.horizontal_wrapped(|ui| {
                                     for c in t.ty.configurations() {
-                                        if ui.small_button(&c).clicked() {
+                                        if ui.small_button(format!("{}{c}", t.ty.display_name())).clicked() {
                                             chosen = Some((t.ty.clone(), c));
                                         }
                                     }

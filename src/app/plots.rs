@@ -45,7 +45,7 @@ impl ExolinkApp {
             ui.label("No analysis.");
             return;
         };
-        let h = ui.available_height().max(80.0);
+        let h = (ui.available_height() - 8.0).max(80.0);
         let cursor_line = || VLine::new("now", cursor).color(egui::Color32::from_rgb(120, 120, 120));
         match self.prefs.plot_tab {
             PlotTab::Angles => {
