@@ -938,9 +938,7 @@ impl ExolinkApp {
                                     ui.allocate_exact_size(egui::vec2(120.0, 90.0), egui::Sense::click());
                                 draw_thumb(ui, rect, t, resp.hovered());
                                 let name = format!("type {}", t.ty.display_name());
-                                resp.widget_info(|| {
-                                    egui::WidgetInfo::labeled(egui::WidgetType::Button, true, name.clone())
-                                });
+                                resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, name.clone()));
                                 ui.label(format!(
                                     "{}{}",
                                     t.ty.display_name(),
