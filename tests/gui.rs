@@ -495,3 +495,37 @@ fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
     );
     assert_eq!(app.history().undo_len(), before + 1);
 }
+
+#[test]
+fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let settings = exolink::synthesis::Settings {
+        budget: Some(std::time::Duration::from_secs(60)),
+        seed: 3,
+        ..Default::default()
+    };
+    h.state_mut()
+        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings);
+    let t = std::time::Instant::now();
+    while !h.state().previewing() {
+        assert!(h.state().synthesis_running(), "the run ended before any preview");
+        assert!(t.elapsed().as_secs() < 30, "no best-so-far preview within 30 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    // The Synthesis tab (shown when a run starts) has the progress bar and Cancel.
+    h.get_by_label("Cancel synthesis").click();
+    let t = std::time::Instant::now();
+    while h.state().synthesis_running() {
+        assert!(t.elapsed().as_secs() < 30, "cancel did not stop the run");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    h.step();
+    assert!(!h.state().previewing(), "the preview outlived the run");
+    // The document is untouched until the result is applied.
+    assert_eq!(h.state().history().undo_len(), 0);
+    assert_eq!(h.state().doc().design, Design::thesis());
+}

@@ -75,6 +75,8 @@ pub struct Analysis {
     pub evaluation: Evaluation,
     /// Motor torque and energy, or why they could not be computed.
     pub drive: Result<Drive, String>,
+    /// The mass model used (for centre-of-mass markers), when there is one.
+    pub mass: Option<crate::dynamics::MassModel>,
 }
 
 impl Analysis {
@@ -158,7 +160,12 @@ impl Analysis {
             })
             .collect();
         let traces = Traces::of(d, crate::render::scene::TRACE_SAMPLES).map_err(|e| e.to_string())?;
-        let drive = drive(doc, speed);
+        let mass = crate::export::mass_model(d).map_err(|e| e.to_string());
+        let drive = match &mass {
+            Ok(m) => drive(doc, m, speed),
+            Err(e) => Err(e.clone()),
+        };
+        let mass = mass.ok();
         Ok(Analysis {
             phases,
             traces,
@@ -166,6 +173,7 @@ impl Analysis {
             dyads,
             evaluation,
             drive,
+            mass,
         })
     }
 }
@@ -175,9 +183,8 @@ fn angle_between(u: Vec2, w: Vec2) -> f64 {
 }
 
 /// Motor torque and energy of the document's design carrying the leg.
-fn drive(doc: &Document, speed: f64) -> Result<Drive, String> {
+fn drive(doc: &Document, mass: &crate::dynamics::MassModel, speed: f64) -> Result<Drive, String> {
     let d = &doc.design;
-    let mass = crate::export::mass_model(d).map_err(|e| e.to_string())?;
     let settings = DynamicsSettings {
         crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
         // Half a degree of crank per sample is plenty for plots and the energy figures
@@ -186,7 +193,7 @@ fn drive(doc: &Document, speed: f64) -> Result<Drive, String> {
         ..DynamicsSettings::default()
     };
     let p = d.prepare();
-    let study = SpringStudy::of_linkage(&p, &mass, &settings).map_err(|e| e.to_string())?;
+    let study = SpringStudy::of_linkage(&p, mass, &settings).map_err(|e| e.to_string())?;
     let springs = doc.springs();
     let with = study.torque(&springs);
     let n = study.omega.len();

@@ -46,11 +46,6 @@ impl<T: Send + 'static> Task<T> {
         self.cancel.store(true, Ordering::Relaxed);
     }
 
-    /// True when cancel was asked.
-    pub fn cancelled(&self) -> bool {
-        self.cancel.load(Ordering::Relaxed)
-    }
-
     /// The work's latest status line.
     pub fn status(&self) -> String {
         self.status.lock().map(|s| s.clone()).unwrap_or_default()

@@ -334,11 +334,6 @@ impl ExolinkApp {
         Some(egui::pos2(rect.min.x + s[0], rect.min.y + s[1]))
     }
 
-    /// The joint under the pointer on the canvas.
-    pub fn hovered_joint(&self) -> Option<usize> {
-        self.hover
-    }
-
     /// Notes shown in the corner.
     pub fn toasts(&self) -> &[Toast] {
         &self.toasts
@@ -591,7 +586,12 @@ impl ExolinkApp {
         let (w, h) = ((rect.width() * 2.0) as u32, (rect.height() * 2.0) as u32);
         let mut v = view;
         v.scale *= 2.0;
-        let scene = self.scene_at(self.anim.phase, None);
+        let pose = self
+            .good
+            .prepare()
+            .pose_at_phase(self.anim.phase)
+            .map_err(|e| e.to_string())?;
+        let scene = self.scene_at(&pose, None);
         let rgba = crate::render::render_rgba(&gpu, &scene, &v, w, h).map_err(|e| e.to_string())?;
         let png = crate::render::encode_png(&rgba, w, h)?;
         crate::design::write_atomic(path, &png).map_err(|e| e.to_string())
@@ -607,22 +607,16 @@ impl ExolinkApp {
         }
     }
 
-    /// The scene of the last good design at `phase` (or of `preview`, a synthesis's
-    /// best-so-far, when given).
-    fn scene_at(&self, phase: f64, preview: Option<&Design>) -> Scene {
-        let design = preview.unwrap_or(&self.good);
-        let pose = match design.prepare().pose_at_phase(phase) {
-            Ok(p) => p,
-            Err(_) => return Scene::default(),
+    /// The scene of the last good design in `pose` — or of the synthesis's best so far
+    /// when `preview` is given (its pose, then).
+    fn scene_at(&self, pose: &[Vec2], preview: Option<&panels::Preview>) -> Scene {
+        let (design, traces) = match preview {
+            Some(p) => (&p.design, Some(&p.traces)),
+            None => (&self.good, self.analysis.as_ref().map(|a| &a.traces)),
         };
-        let traces = match preview {
-            None => self.analysis.as_ref().map(|a| a.traces.clone()),
-            Some(d) => crate::render::Traces::of(d, 120).ok(),
-        };
-        let coms = if self.prefs.coms {
-            coms(design, &pose)
-        } else {
-            Vec::new()
+        let coms = match (&self.analysis, preview, self.prefs.coms) {
+            (Some(a), None, true) => a.mass.as_ref().map(|m| coms(m, pose)).unwrap_or_default(),
+            _ => Vec::new(),
         };
         let opt = SceneOptions {
             palette: self.palette(),
@@ -631,7 +625,7 @@ impl ExolinkApp {
             coms,
             highlight: self.drag.as_ref().map(|d| d.joint).or(self.hover),
         };
-        Scene::linkage(design, &pose, traces.as_ref(), &opt)
+        Scene::linkage(design, pose, traces, &opt)
     }
 
     fn apply_theme(&self, ctx: &egui::Context) {
@@ -921,10 +915,11 @@ impl ExolinkApp {
     fn central(&mut self, ui: &mut egui::Ui) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         let size = [rect.width(), rect.height()];
-        let preview = self.panels.preview_design();
+        let preview = self.panels.preview().cloned();
         let phase = self.anim.phase;
-        let design_for_pose = preview.clone().unwrap_or_else(|| self.good.clone());
+        let design_for_pose = preview.as_ref().map_or(&self.good, |p| &p.design);
         let pose = design_for_pose.prepare().pose_at_phase(phase).ok();
+        let joint_names = design_for_pose.linkage.joints.clone();
         if self.fit_requested || self.view.is_none() {
             let b = self
                 .analysis
@@ -992,7 +987,10 @@ impl ExolinkApp {
         }
         self.view = Some(view);
         self.last_canvas = Some((rect, view));
-        let scene = Arc::new(self.scene_at(phase, preview.as_ref()));
+        let scene = Arc::new(match &pose {
+            Some(p) => self.scene_at(p, preview.as_ref()),
+            None => Scene::default(),
+        });
         let painter = ui.painter_at(rect);
         if self.render_state.is_some() {
             canvas::paint_scene(&painter, rect, scene, view);
@@ -1010,10 +1008,7 @@ impl ExolinkApp {
         if let (Some(h), Some(p)) = (self.hover.or(self.drag.as_ref().map(|d| d.joint)), &pose) {
             let s = view.to_screen(p[h], size);
             let at = egui::pos2(rect.min.x + s[0] + 10.0, rect.min.y + s[1] - 10.0);
-            let text = format!(
-                "{}  ({:.1}, {:.1}) mm",
-                design_for_pose.linkage.joints[h], p[h].x, p[h].y
-            );
+            let text = format!("{}  ({:.1}, {:.1}) mm", joint_names[h], p[h].x, p[h].y);
             painter.text(
                 at,
                 egui::Align2::LEFT_BOTTOM,
@@ -1212,11 +1207,8 @@ fn first_pass(ui: &egui::Ui) -> bool {
     ui.ctx().current_pass_index() == 0
 }
 
-/// Centres of mass (mm) of the design's mass elements at `pose`.
-fn coms(design: &Design, pose: &[Vec2]) -> Vec<Vec2> {
-    let Ok(mass) = crate::export::mass_model(design) else {
-        return Vec::new();
-    };
+/// Centres of mass (mm) of the mass elements at `pose`.
+fn coms(mass: &crate::dynamics::MassModel, pose: &[Vec2]) -> Vec<Vec2> {
     mass.elements
         .iter()
         .filter_map(|e| {
@@ -1239,7 +1231,7 @@ impl eframe::App for ExolinkApp {
         self.shortcuts(ctx);
         let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
         self.advance(dt);
-        if self.panels.poll_jobs(ctx) {
+        if self.panels.poll_jobs() {
             self.collect_job_results();
         }
         self.autosave();

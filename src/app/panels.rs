@@ -10,6 +10,7 @@ use crate::geom::Vec2;
 use crate::model::Unit;
 use crate::predictive::PdResult;
 use crate::procedure::{Candidates, ProcedureResult, ProcedureSettings};
+use crate::render::Traces;
 use crate::synthesis::{Method, ProblemSettings, Settings};
 use crate::type_synthesis::{LinkageType, find_assembling_values, find_schematic_values, find_type, leg_family};
 use std::time::Duration;
@@ -73,8 +74,19 @@ pub struct SynthUi {
     pub preview: bool,
 }
 
+/// The synthesis's best so far, solved for the canvas.
+#[derive(Clone, Debug)]
+pub struct Preview {
+    values: Vec<f64>,
+    /// The candidate as a design.
+    pub design: Design,
+    /// Its joint paths.
+    pub traces: Traces,
+}
+
 /// State of the panels and the background jobs.
 pub struct PanelState {
+    preview: Option<Preview>,
     /// Synthesis settings.
     pub synth_ui: SynthUi,
     /// The synthesis job.
@@ -100,6 +112,7 @@ pub struct PanelState {
 impl Default for PanelState {
     fn default() -> Self {
         PanelState {
+            preview: None,
             synth_ui: SynthUi {
                 seconds: 10.0,
                 seed: 1,
@@ -123,22 +136,30 @@ impl Default for PanelState {
 }
 
 impl PanelState {
-    /// The synthesis's best-so-far while it runs and preview is on.
-    pub fn preview_design(&self) -> Option<Design> {
-        let job = self.synth.as_ref()?;
-        if !(job.running() && self.synth_ui.preview) {
-            return None;
-        }
-        let best = job.best()?;
-        let d = job.design_of(&best);
-        d.check_assembly(120).is_ok().then_some(d)
+    /// The synthesis's best so far, while it runs and preview is on.
+    pub fn preview(&self) -> Option<&Preview> {
+        let running = self.synth.as_ref().is_some_and(|j| j.running());
+        self.preview.as_ref().filter(|_| running && self.synth_ui.preview)
     }
 
     /// Polls every job; true when one of them just finished.
-    pub fn poll_jobs(&mut self, _ctx: &egui::Context) -> bool {
+    pub fn poll_jobs(&mut self) -> bool {
         let mut done = false;
         if let Some(j) = &mut self.synth {
             done |= j.poll();
+            // Re-solve the preview only when the best candidate changed.
+            match j.best().filter(|_| j.running() && self.synth_ui.preview) {
+                Some(best) if self.preview.as_ref().is_none_or(|p| p.values != best.values) => {
+                    let design = j.design_of(&best);
+                    self.preview = Traces::of(&design, 120).ok().map(|traces| Preview {
+                        values: best.values,
+                        design,
+                        traces,
+                    });
+                }
+                Some(_) => {}
+                None => self.preview = None,
+            }
         }
         if let Some(t) = &mut self.springs {
             t.poll();
@@ -174,6 +195,21 @@ impl PanelState {
         self.procedure = None;
         self.types = None;
     }
+}
+
+/// A job's start button, with a spinner and its status while it runs; true when clicked
+/// (on the frame's first pass only).
+fn start_row<T: Send + 'static>(ui: &mut egui::Ui, label: &str, task: Option<&Task<T>>) -> bool {
+    let running = task.is_some_and(|t| t.running());
+    let mut clicked = false;
+    ui.horizontal(|ui| {
+        clicked = ui.add_enabled(!running, egui::Button::new(label)).clicked() && super::first_pass(ui);
+        if let (true, Some(t)) = (running, task) {
+            ui.spinner();
+            ui.label(t.status());
+        }
+    });
+    clicked
 }
 
 /// One undo step per drag of a widget: the gesture id while `r` is dragged.
@@ -543,37 +579,15 @@ impl ExolinkApp {
             )
             .labelled_by(l.id);
         });
-        let running = self.panels.springs.as_ref().is_some_and(|t| t.running());
-        ui.horizontal(|ui| {
-            if ui
-                .add_enabled(!running, egui::Button::new("Optimise springs"))
-                .clicked()
-                && super::first_pass(ui)
-            {
-                self.start_springs();
-            }
-            if running {
-                ui.spinner();
-                ui.label(self.panels.springs.as_ref().map(|t| t.status()).unwrap_or_default());
-            }
-        });
+        if start_row(ui, "Optimise springs", self.panels.springs.as_ref()) {
+            self.start_springs();
+        }
         self.springs_result(ui);
         ui.separator();
         ui.strong("Predictive dynamics (both springs)");
-        let running = self.panels.pd.as_ref().is_some_and(|t| t.running());
-        ui.horizontal(|ui| {
-            if ui
-                .add_enabled(!running, egui::Button::new("Run predictive dynamics"))
-                .clicked()
-                && super::first_pass(ui)
-            {
-                self.start_pd();
-            }
-            if running {
-                ui.spinner();
-                ui.label(self.panels.pd.as_ref().map(|t| t.status()).unwrap_or_default());
-            }
-        });
+        if start_row(ui, "Run predictive dynamics", self.panels.pd.as_ref()) {
+            self.start_pd();
+        }
         self.pd_result(ui);
         ui.separator();
         ui.strong("Design procedure (thesis types)");
@@ -707,6 +721,11 @@ impl ExolinkApp {
             }
             Err(e) => self.toast_error(format!("Cannot start synthesis: {e}")),
         }
+    }
+
+    /// True while the canvas shows the running synthesis's best so far.
+    pub fn previewing(&self) -> bool {
+        self.panels.preview().is_some()
     }
 
     /// True while the synthesis runs.
