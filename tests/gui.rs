@@ -282,8 +282,8 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
     h.state_mut()
         .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings);
     assert!(h.state().synthesis_running());
-    h.run_steps(2);
-    h.get_by_label("Cancel");
+    // (The running state — preview, Cancel — is covered by the test after this one;
+    // 40 generations may end before a frame shows them.)
     let t = std::time::Instant::now();
     while h.state().synthesis_running() {
         assert!(
@@ -528,4 +528,72 @@ fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
     // The document is untouched until the result is applied.
     assert_eq!(h.state().history().undo_len(), 0);
     assert_eq!(h.state().doc().design, Design::thesis());
+}
+
+#[test]
+fn exports_write_files_through_the_same_renderer() {
+    use exolink::app::Export;
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let png = dir.path().join("canvas.png");
+    h.state().export_to(Export::Png, &png).unwrap();
+    let img = tiny_skia::Pixmap::load_png(&png).unwrap();
+    // Twice the canvas size, and not blank: the linkage's link colour appears.
+    assert!(
+        img.width() > 1000 && img.height() > 600,
+        "{}×{}",
+        img.width(),
+        img.height()
+    );
+    let link = render::Palette::DARK.link.map(|v| (v * 255.0).round() as u8);
+    let light = render::Palette::LIGHT.link.map(|v| (v * 255.0).round() as u8);
+    let has_link = img.data().chunks(4).any(|p| {
+        [p[0], p[1], p[2]] == [link[0], link[1], link[2]] || [p[0], p[1], p[2]] == [light[0], light[1], light[2]]
+    });
+    assert!(has_link, "the exported canvas has no link pixels");
+    let json = dir.path().join("d.json");
+    h.state().export_to(Export::Json, &json).unwrap();
+    assert_eq!(Design::load(&json).unwrap(), Design::thesis());
+    let svg = dir.path().join("d.svg");
+    h.state().export_to(Export::Svg, &svg).unwrap();
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}
+
+#[test]
+fn new_with_unsaved_changes_asks_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.state_mut().open_path(&{
+        let p = dir.path().join("hip.json");
+        Design::fourbar_hip().save(&p).unwrap();
+        p
+    });
+    h.run();
+    let l1 = h.state().doc().design.linkage.param_id("l1").unwrap();
+    let v = h.state().doc().design.values[l1];
+    h.state_mut().edit(
+        Command::SetParam {
+            index: l1,
+            value: v + 1.0,
+        },
+        None,
+    );
+    h.run();
+    assert!(h.state().history().is_dirty());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::N);
+    h.run();
+    h.get_by_label("Unsaved changes");
+    // Cancel keeps everything.
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert_eq!(h.state().doc().design.values[l1], v + 1.0);
+    // Discard starts afresh with the thesis design.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::N);
+    h.run();
+    h.get_by_label("Discard").click();
+    h.run();
+    assert_eq!(h.state().doc().design, Design::thesis());
+    assert!(!h.state().history().is_dirty());
 }

@@ -7,6 +7,8 @@ pub mod jobs;
 mod panels;
 mod plots;
 
+pub use panels::Export;
+
 use crate::design::Design;
 use crate::edit::{Command, Document, History};
 use crate::gait::Gait;

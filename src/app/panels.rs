@@ -550,7 +550,7 @@ impl ExolinkApp {
             if ui.add_enabled(!running, egui::Button::new("Start synthesis")).clicked() && super::first_pass(ui) {
                 self.start_synthesis();
             }
-            if ui.add_enabled(running, egui::Button::new("Cancel")).clicked()
+            if ui.add_enabled(running, egui::Button::new("Stop synthesis")).clicked()
                 && let Some(j) = &self.panels.synth
             {
                 j.cancel();
