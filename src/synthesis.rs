@@ -28,7 +28,7 @@ use crate::type_synthesis::find_assembling_values;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 /// Problem settings beyond the design's own bounds.
@@ -662,11 +662,20 @@ struct Shared {
     history: Vec<Option<f64>>,
 }
 
-/// Handle to a run on a background thread: progress, best-so-far and cancel.
+/// Whether a job waits between generations.
+#[derive(Debug, Default)]
+struct PauseState {
+    paused: bool,
+    /// Pause by itself once this generation is done.
+    pause_after: Option<usize>,
+}
+
+/// Handle to a run on a background thread: progress, best-so-far, pause and cancel.
 #[derive(Debug)]
 pub struct Job {
     cancel: Arc<AtomicBool>,
     shared: Arc<Mutex<Shared>>,
+    pause: Arc<(Mutex<PauseState>, Condvar)>,
     handle: Option<std::thread::JoinHandle<Outcome>>,
 }
 
@@ -674,9 +683,23 @@ impl Job {
     /// Starts `settings` on `problem` on a new thread (the population is evaluated on
     /// rayon's pool).
     pub fn spawn(problem: Problem, settings: Settings) -> Job {
+        Job::spawn_pausing_after(problem, settings, None)
+    }
+
+    /// As [`Job::spawn`], pausing by itself once generation `pause_after` is done (a
+    /// deterministic point to inspect a running job; [`Job::resume`] goes on). A paused
+    /// run's time budget keeps counting wall time.
+    pub fn spawn_pausing_after(problem: Problem, settings: Settings, pause_after: Option<usize>) -> Job {
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(Shared::default()));
-        let (c, sh) = (cancel.clone(), shared.clone());
+        let pause = Arc::new((
+            Mutex::new(PauseState {
+                paused: false,
+                pause_after,
+            }),
+            Condvar::new(),
+        ));
+        let (c, sh, pz) = (cancel.clone(), shared.clone(), pause.clone());
         let handle = std::thread::spawn(move || {
             run(&problem, &settings, &c, |p, best| {
                 if let Ok(mut g) = sh.lock() {
@@ -684,18 +707,55 @@ impl Job {
                     g.progress = Some(p.clone());
                     g.best = Some(best.clone());
                 }
+                let (lock, cv) = &*pz;
+                if let Ok(mut st) = lock.lock() {
+                    if st.pause_after.is_some_and(|g| p.generation >= g) {
+                        st.pause_after = None;
+                        st.paused = true;
+                    }
+                    while st.paused && !c.load(Ordering::Relaxed) {
+                        st = match cv.wait(st) {
+                            Ok(st) => st,
+                            // A poisoned lock means the watcher panicked: run on.
+                            Err(_) => return,
+                        };
+                    }
+                }
             })
         });
         Job {
             cancel,
             shared,
+            pause,
             handle: Some(handle),
         }
     }
 
-    /// Asks the run to stop; it returns its best so far at the next generation.
+    /// Asks the run to stop; it returns its best so far at the next generation (a
+    /// paused run stops at once).
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
+        self.pause.1.notify_all();
+    }
+
+    /// Holds the run after its current generation.
+    pub fn pause(&self) {
+        if let Ok(mut st) = self.pause.0.lock() {
+            st.paused = true;
+        }
+    }
+
+    /// Lets a paused run go on.
+    pub fn resume(&self) {
+        if let Ok(mut st) = self.pause.0.lock() {
+            st.paused = false;
+        }
+        self.pause.1.notify_all();
+    }
+
+    /// True while the run is paused (or about to pause after its current generation).
+    pub fn is_paused(&self) -> bool {
+        self.pause.0.lock().map(|st| st.paused).unwrap_or(false)
     }
 
     /// Latest progress.

@@ -273,32 +273,46 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
     let mut h = harness(dir.path());
     h.run();
     let settings = exolink::synthesis::Settings {
-        generations: Some(40),
+        generations: Some(60),
         budget: None,
         seed: 7,
         polish_evaluations: 0,
         ..Default::default()
     };
+    // The run holds itself after generation 30: a deterministic running state (seeded,
+    // and the same whatever the thread count), shown with the clock mocked.
     h.state_mut()
-        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings);
+        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings, Some(30));
+    let t = std::time::Instant::now();
+    loop {
+        h.step();
+        if let Some((p, true)) = h.state().synthesis_progress() {
+            assert_eq!(p.generation, 30);
+            break;
+        }
+        assert!(t.elapsed().as_secs() < 120, "synthesis did not reach generation 30");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    h.run();
     assert!(h.state().synthesis_running());
-    // (The running state — preview, Cancel — is covered by the test after this one;
-    // 40 generations may end before a frame shows them.)
+    h.get_by_label_contains("synthesis paused 50 %");
+    h.snapshot_options("app_synthesis_running", &app_snapshot_options());
+    h.get_by_label("Resume").click();
     let t = std::time::Instant::now();
     while h.state().synthesis_running() {
         assert!(
             t.elapsed().as_secs() < 120,
-            "synthesis of 40 generations did not finish"
+            "synthesis of 60 generations did not finish"
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
         h.step();
     }
     h.run();
-    h.snapshot_options("app_synthesis", &app_snapshot_options());
+    assert_eq!(h.state().synthesis_progress().unwrap().0.generation, 60);
     let undo_before = h.state().history().undo_len();
     assert!(
         h.state().synthesis_feasible(),
-        "40 generations found no feasible design"
+        "60 generations found no feasible design"
     );
     h.get_by_label("Apply result").scroll_to_me();
     h.run();
@@ -507,7 +521,7 @@ fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
         ..Default::default()
     };
     h.state_mut()
-        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings);
+        .start_synthesis_with(exolink::synthesis::ProblemSettings::default(), settings, None);
     let t = std::time::Instant::now();
     while !h.state().previewing() {
         assert!(h.state().synthesis_running(), "the run ended before any preview");

@@ -142,6 +142,51 @@ fn cancel_returns_promptly_with_the_best_so_far() {
 }
 
 #[test]
+fn a_job_pauses_at_a_generation_resumes_to_the_same_result_and_cancels_while_paused() {
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let settings = Settings {
+        generations: Some(30),
+        budget: None,
+        polish_evaluations: 0,
+        seed: 11,
+        ..Settings::default()
+    };
+    let reference = run(&problem, &settings, &AtomicBool::new(false), |_, _| {});
+    let job = Job::spawn_pausing_after(problem.clone(), settings.clone(), Some(12));
+    let t = Instant::now();
+    while !job.is_paused() {
+        assert!(t.elapsed() < Duration::from_secs(60), "never paused");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let at = job.progress().unwrap();
+    assert_eq!(at.generation, 12);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(job.progress().unwrap(), at, "a paused job moved on");
+    assert!(!job.is_finished());
+    job.resume();
+    let out = job.join().unwrap();
+    // Pausing changes nothing in the result.
+    assert_eq!(out.best.values, reference.best.values);
+    assert_eq!(out.history, reference.history);
+    assert_eq!(out.generations, 30);
+    // Cancel wakes a paused job at once.
+    let job = Job::spawn_pausing_after(problem, settings, Some(3));
+    while !job.is_paused() {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let t = Instant::now();
+    job.cancel();
+    let out = job.join().unwrap();
+    assert!(
+        t.elapsed() < Duration::from_millis(500),
+        "cancel of a paused job took {:?}",
+        t.elapsed()
+    );
+    assert_eq!(out.stopped, StopReason::Cancelled);
+}
+
+#[test]
 fn an_infeasible_setup_ends_with_a_clear_message() {
     let gait = Gait::thesis();
     // With every link at most 60 mm the knee dyad can never reach the knee, 370 mm down

@@ -97,11 +97,12 @@ impl SynthesisJob {
         gait: &Gait,
         problem_settings: ProblemSettings,
         settings: synthesis::Settings,
+        pause_after: Option<usize>,
     ) -> Result<SynthesisJob, String> {
         let problem = Problem::new(design, gait, problem_settings).map_err(|e| e.to_string())?;
         let generations = settings.generations;
         let budget_s = settings.budget.map(|b| b.as_secs_f64());
-        let job = synthesis::Job::spawn(problem.clone(), settings);
+        let job = synthesis::Job::spawn_pausing_after(problem.clone(), settings, pause_after);
         Ok(SynthesisJob {
             job: Some(job),
             problem,
@@ -138,6 +139,25 @@ impl SynthesisJob {
         if let Some(j) = &self.job {
             j.cancel();
         }
+    }
+
+    /// Holds the run after its current generation.
+    pub fn pause(&self) {
+        if let Some(j) = &self.job {
+            j.pause();
+        }
+    }
+
+    /// Lets a paused run go on.
+    pub fn resume(&self) {
+        if let Some(j) = &self.job {
+            j.resume();
+        }
+    }
+
+    /// True while it is paused.
+    pub fn is_paused(&self) -> bool {
+        self.job.as_ref().is_some_and(|j| j.is_paused())
     }
 
     /// Latest progress (the last one reported once the run has ended).

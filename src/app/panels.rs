@@ -176,9 +176,10 @@ impl PanelState {
         done
     }
 
-    /// True while a job runs (the UI keeps repainting to show progress).
+    /// True while a job makes progress (the UI keeps repainting to show it).
     pub fn any_running(&self) -> bool {
-        self.synth.as_ref().is_some_and(|j| j.running())
+        // A paused synthesis needs no repaint until it is resumed.
+        self.synth.as_ref().is_some_and(|j| j.running() && !j.is_paused())
             || self.springs.as_ref().is_some_and(|t| t.running())
             || self.pd.as_ref().is_some_and(|t| t.running())
             || self.procedure.as_ref().is_some_and(|t| t.running())
@@ -619,7 +620,12 @@ impl ExolinkApp {
             (_, Some(b), _) => elapsed / b.max(1e-9),
             _ => 0.0,
         };
-        let text = if job.running() { "running" } else { "finished" };
+        let paused = job.is_paused();
+        let text = match (job.running(), paused) {
+            (true, true) => "paused",
+            (true, false) => "running",
+            _ => "finished",
+        };
         let running = job.running();
         ui.horizontal(|ui| {
             ui.add(
@@ -627,11 +633,14 @@ impl ExolinkApp {
                     .desired_width(260.0)
                     .text(format!("synthesis {text} {:.0} %", frac * 100.0)),
             );
-            if running
-                && ui.button("Cancel synthesis").clicked()
-                && let Some(j) = &self.panels.synth
-            {
-                j.cancel();
+            if running && paused && ui.button("Resume").clicked() {
+                job.resume();
+            }
+            if running && !paused && ui.button("Pause").clicked() {
+                job.pause();
+            }
+            if running && ui.button("Cancel synthesis").clicked() {
+                job.cancel();
             }
         });
         let Some(job) = &self.panels.synth else { return };
@@ -704,16 +713,17 @@ impl ExolinkApp {
             seed: su.seed,
             ..Settings::default()
         };
-        self.start_synthesis_with(problem, settings);
+        self.start_synthesis_with(problem, settings, None);
     }
 
-    /// Starts synthesis with explicit settings.
-    pub fn start_synthesis_with(&mut self, problem: ProblemSettings, settings: Settings) {
+    /// Starts synthesis with explicit settings; with `pause_after`, the run holds itself
+    /// after that generation (Resume goes on).
+    pub fn start_synthesis_with(&mut self, problem: ProblemSettings, settings: Settings, pause_after: Option<usize>) {
         if self.panels.synth.as_ref().is_some_and(|j| j.running()) {
             self.toast_error("A synthesis is already running");
             return;
         }
-        match SynthesisJob::start(&self.good, &self.gait, problem, settings) {
+        match SynthesisJob::start(&self.good, &self.gait, problem, settings, pause_after) {
             Ok(j) => {
                 self.panels.synth = Some(j);
                 self.panels.synth_started = self.clock.now();
@@ -726,6 +736,12 @@ impl ExolinkApp {
     /// True while the canvas shows the running synthesis's best so far.
     pub fn previewing(&self) -> bool {
         self.panels.preview().is_some()
+    }
+
+    /// The synthesis's latest progress and whether it is paused.
+    pub fn synthesis_progress(&self) -> Option<(crate::synthesis::Progress, bool)> {
+        let j = self.panels.synth.as_ref()?;
+        Some((j.progress()?, j.is_paused()))
     }
 
     /// True while the synthesis runs.
