@@ -431,7 +431,14 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        None => gui(None),
+        None if cfg!(feature = "gui") => gui(None),
+        None => {
+            // A build without the app: the bare command explains itself.
+            use clap::CommandFactory;
+            Cli::command().print_help()?;
+            println!();
+            Ok(())
+        }
         Some(Command::Gui { design }) => gui(design),
         Some(Command::Render {
             design,
