@@ -5,7 +5,7 @@
 //! merge into one undo step. Undo history lives in memory only, never in files.
 
 use crate::design::Design;
-use crate::dynamics::{Engagement, Spring, SpringGeometry, THESIS_RELEASE_SHARPNESS};
+use crate::dynamics::{Engagement, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
 use crate::model::ParamError;
 
 /// One clutched-spring mechanism as the user sets it.
@@ -78,7 +78,37 @@ impl SpringSetting {
     }
 }
 
-/// Everything the user edits: the design and the spring section.
+/// Whose masses the dynamics use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubjectSetting {
+    /// The thesis's masses: Table 7.2 (links with the thesis subject's thigh and shank)
+    /// for type D, estimated links with the thesis subject otherwise.
+    pub thesis_masses: bool,
+    /// The user's body mass (kg) when not using the thesis masses: links estimated at
+    /// [`crate::export::LINK_KG_PER_M`], thigh and shank from de Leva's fractions.
+    pub body_mass_kg: f64,
+}
+
+impl Default for SubjectSetting {
+    fn default() -> Self {
+        SubjectSetting {
+            thesis_masses: true,
+            body_mass_kg: 60.0,
+        }
+    }
+}
+
+impl SubjectSetting {
+    /// Checks the range; the message names the field.
+    pub fn check(&self) -> Result<(), String> {
+        if !(self.body_mass_kg.is_finite() && (20.0..=250.0).contains(&self.body_mass_kg)) {
+            return Err(format!("body mass must be 20–250 kg, got {}", self.body_mass_kg));
+        }
+        Ok(())
+    }
+}
+
+/// Everything the user edits: the design, the subject and the spring section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Document {
     /// The linkage design. It may fail to assemble after an edit; the app shows why
@@ -88,6 +118,8 @@ pub struct Document {
     pub hip_spring: SpringSetting,
     /// Knee spring (thigh–shank).
     pub knee_spring: SpringSetting,
+    /// Whose masses the dynamics use.
+    pub subject: SubjectSetting,
 }
 
 impl Document {
@@ -97,7 +129,23 @@ impl Document {
             design,
             hip_spring: SpringSetting::off(),
             knee_spring: SpringSetting::off(),
+            subject: SubjectSetting::default(),
         }
+    }
+
+    /// The mass model of the design carrying this subject's leg.
+    pub fn mass_model(&self) -> Result<MassModel, String> {
+        if self.subject.thesis_masses {
+            return crate::export::mass_model(&self.design).map_err(|e| e.to_string());
+        }
+        let subject = Subject::of_body_mass(self.subject.body_mass_kg);
+        let p = self
+            .design
+            .linkage
+            .prepare(&self.design.values)
+            .map_err(|e| e.to_string())?;
+        MassModel::estimate(&self.design.linkage, &p, crate::export::LINK_KG_PER_M, Some(&subject))
+            .map_err(|e| e.to_string())
     }
 
     /// The enabled springs, on the outputs the design has.
@@ -139,6 +187,8 @@ pub enum Command {
     SetSpring(SpringJoint, SpringSetting),
     /// Set both springs (an optimisation result).
     SetSprings(SpringSetting, SpringSetting),
+    /// Set whose masses the dynamics use.
+    SetSubject(SubjectSetting),
 }
 
 impl Command {
@@ -158,6 +208,7 @@ impl Command {
             Command::SetSpring(SpringJoint::Hip, _) => "edit hip spring".into(),
             Command::SetSpring(SpringJoint::Knee, _) => "edit knee spring".into(),
             Command::SetSprings(..) => "set springs".into(),
+            Command::SetSubject(_) => "edit subject".into(),
         }
     }
 }
@@ -171,6 +222,9 @@ pub enum EditError {
     /// A spring setting out of range.
     #[error("spring: {0}")]
     Spring(String),
+    /// A subject setting out of range.
+    #[error("subject: {0}")]
+    Subject(String),
 }
 
 /// Applies a command to a document, returning the edited copy.
@@ -195,6 +249,10 @@ pub fn apply(doc: &Document, cmd: &Command) -> Result<Document, EditError> {
             k.check().map_err(|e| EditError::Spring(format!("knee: {e}")))?;
             d.hip_spring = h.clone();
             d.knee_spring = k.clone();
+        }
+        Command::SetSubject(sub) => {
+            sub.check().map_err(EditError::Subject)?;
+            d.subject = sub.clone();
         }
     }
     Ok(d)

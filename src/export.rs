@@ -32,6 +32,9 @@ pub enum ExportError {
     Settings(String),
 }
 
+/// Mass per metre of link (kg/m) assumed for designs without measured link masses.
+pub const LINK_KG_PER_M: f64 = 0.25;
+
 /// The design's mass model: thesis Table 7.2 for type D, else estimated with the
 /// thesis's subject.
 pub fn mass_model(design: &Design) -> Result<MassModel, ExportError> {
@@ -44,7 +47,7 @@ pub fn mass_model(design: &Design) -> Result<MassModel, ExportError> {
     Ok(MassModel::estimate(
         &design.linkage,
         &design.prepare(),
-        0.25,
+        LINK_KG_PER_M,
         Some(&Subject::default()),
     )?)
 }

@@ -167,3 +167,40 @@ fn history_is_bounded_and_reset_clears_it() {
     assert_eq!(h.undo_len(), 0);
     assert!(!h.is_dirty());
 }
+
+#[test]
+fn the_subject_sets_the_mass_model() {
+    use exolink::edit::SubjectSetting;
+    let mut h = history();
+    let thesis = h.doc().mass_model().unwrap().total_kg();
+    let light = SubjectSetting {
+        thesis_masses: false,
+        body_mass_kg: 60.0,
+    };
+    h.apply(Command::SetSubject(light), None).unwrap();
+    let m60 = h.doc().mass_model().unwrap().total_kg();
+    h.apply(
+        Command::SetSubject(SubjectSetting {
+            thesis_masses: false,
+            body_mass_kg: 90.0,
+        }),
+        None,
+    )
+    .unwrap();
+    let m90 = h.doc().mass_model().unwrap().total_kg();
+    // de Leva: thigh 14.16 % and shank + foot 5.70 % of body mass ride on the linkage.
+    let segments = 0.1416 + 0.0433 + 0.0137;
+    assert!((m90 - m60 - 30.0 * segments).abs() < 1e-9, "{m60} → {m90}");
+    assert!(thesis > 0.0 && thesis != m60);
+    let e = h
+        .apply(
+            Command::SetSubject(SubjectSetting {
+                thesis_masses: false,
+                body_mass_kg: f64::NAN,
+            }),
+            None,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("body mass"), "{e}");
+    assert_eq!(h.undo_len(), 2);
+}

@@ -160,7 +160,7 @@ impl Analysis {
             })
             .collect();
         let traces = Traces::of(d, crate::render::scene::TRACE_SAMPLES).map_err(|e| e.to_string())?;
-        let mass = crate::export::mass_model(d).map_err(|e| e.to_string());
+        let mass = doc.mass_model();
         let drive = match &mass {
             Ok(m) => drive(doc, m, speed),
             Err(e) => Err(e.clone()),

@@ -3,7 +3,7 @@
 //! predictive dynamics. At most one job per kind; dropping a job cancels it. No egui.
 
 use crate::design::Design;
-use crate::dynamics::{SpringCase, SpringKind, SpringStudy, thesis_cases};
+use crate::dynamics::{MassModel, SpringCase, SpringKind, SpringStudy, thesis_cases};
 use crate::gait::Gait;
 use crate::predictive::{PdResult, PdSettings, predictive_dynamics};
 use crate::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
@@ -193,13 +193,18 @@ impl SynthesisJob {
 }
 
 /// Starts the optimisation of the thesis's four spring cases (none, hip, knee, both).
-pub fn start_springs(design: &Design, speed: f64, clutched: bool, k_max: f64) -> Task<Vec<SpringCase>> {
+pub fn start_springs(
+    design: &Design,
+    mass: MassModel,
+    speed: f64,
+    clutched: bool,
+    k_max: f64,
+) -> Task<Vec<SpringCase>> {
     let design = design.clone();
     Task::spawn("spring optimisation", move |cancel, status| {
         if let Ok(mut s) = status.lock() {
             *s = "inverse dynamics".into();
         }
-        let mass = crate::export::mass_model(&design).map_err(|e| e.to_string())?;
         let settings = crate::dynamics::DynamicsSettings {
             crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
             ..Default::default()
@@ -224,7 +229,7 @@ pub fn start_springs(design: &Design, speed: f64, clutched: bool, k_max: f64) ->
 
 /// Starts predictive dynamics (B-spline crank trajectory + SQP) with clutched springs
 /// on `springs`.
-pub fn start_pd(design: &Design, speed: f64, springs: Vec<String>) -> Task<PdResult> {
+pub fn start_pd(design: &Design, mass: MassModel, speed: f64, springs: Vec<String>) -> Task<PdResult> {
     let design = design.clone();
     Task::spawn("predictive dynamics", move |_cancel, status| {
         if let Ok(mut s) = status.lock() {
@@ -237,7 +242,6 @@ pub fn start_pd(design: &Design, speed: f64, springs: Vec<String>) -> Task<PdRes
                 }
             );
         }
-        let mass = crate::export::mass_model(&design).map_err(|e| e.to_string())?;
         let settings = PdSettings {
             speed_fraction: speed,
             springs,

@@ -425,9 +425,39 @@ impl ExolinkApp {
             }
         });
         ui.label(format!(
-            "Cycle {:.3} s at this speed; leg masses from thesis Table 7.2 (type D) or estimated for a 60 kg subject.",
+            "Cycle {:.3} s at this speed.",
             crate::dynamics::NORMAL_CYCLE_S / self.speed
         ));
+        let sub = self.doc().subject.clone();
+        let mut n = sub.clone();
+        let r1 = ui
+            .checkbox(&mut n.thesis_masses, "Thesis masses")
+            .on_hover_text("Table 7.2 (links with the thesis subject's thigh and shank) for type D; estimated links with the thesis subject for other types");
+        let r2 = ui
+            .add_enabled_ui(!n.thesis_masses, |ui| {
+                ui.horizontal(|ui| {
+                    let l = ui.label("Body mass");
+                    ui.add(
+                        egui::DragValue::new(&mut n.body_mass_kg)
+                            .range(20.0..=250.0)
+                            .speed(0.2)
+                            .suffix(" kg"),
+                    )
+                    .labelled_by(l.id)
+                    .on_hover_text("Thigh and shank from de Leva (1996); links at 0.25 kg/m")
+                })
+                .inner
+            })
+            .inner;
+        if n != sub {
+            let g = if r1.changed() {
+                None
+            } else {
+                gesture_for(self, 11_000, &r2)
+            };
+            self.edit(Command::SetSubject(n), g);
+        }
+        end_drag(self, &r2);
     }
 
     fn spring_section(&mut self, ui: &mut egui::Ui) {
@@ -749,6 +779,14 @@ impl ExolinkApp {
         self.panels.synth.as_ref().is_some_and(|j| j.running())
     }
 
+    /// The document with the last design that assembles (what the jobs work on).
+    fn good_document(&self) -> crate::edit::Document {
+        crate::edit::Document {
+            design: self.good.clone(),
+            ..self.doc().clone()
+        }
+    }
+
     /// True when the finished synthesis found a feasible design.
     pub fn synthesis_feasible(&self) -> bool {
         self.panels
@@ -790,8 +828,13 @@ impl ExolinkApp {
         if self.panels.springs.as_ref().is_some_and(|t| t.running()) {
             return;
         }
+        let mass = match self.good_document().mass_model() {
+            Ok(m) => m,
+            Err(e) => return self.toast_error(format!("Spring optimisation: {e}")),
+        };
         self.panels.springs = Some(start_springs(
             &self.good,
+            mass,
             self.speed,
             self.panels.springs_clutched,
             self.panels.k_max,
@@ -846,7 +889,11 @@ impl ExolinkApp {
             .filter(|n| self.good.linkage.outputs.iter().any(|o| o.name == *n))
             .map(String::from)
             .collect();
-        self.panels.pd = Some(start_pd(&self.good, self.speed, outs));
+        let mass = match self.good_document().mass_model() {
+            Ok(m) => m,
+            Err(e) => return self.toast_error(format!("Predictive dynamics: {e}")),
+        };
+        self.panels.pd = Some(start_pd(&self.good, mass, self.speed, outs));
     }
 
     fn pd_result(&mut self, ui: &mut egui::Ui) {
