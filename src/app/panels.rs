@@ -213,6 +213,18 @@ fn start_row<T: Send + 'static>(ui: &mut egui::Ui, label: &str, task: Option<&Ta
     clicked
 }
 
+/// A finished task's result; its error is shown in red. `None` while it runs or when
+/// there is none (or it failed).
+fn finished<T: Clone + Send + 'static>(ui: &mut egui::Ui, task: Option<&mut Task<T>>) -> Option<T> {
+    match task?.poll()? {
+        Ok(r) => Some(r.clone()),
+        Err(e) => {
+            ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
+            None
+        }
+    }
+}
+
 /// One undo step per drag of a widget: the gesture id while `r` is dragged.
 fn gesture_for(app: &mut ExolinkApp, key: u64, r: &egui::Response) -> Option<u64> {
     if r.dragged() || r.drag_started() {
@@ -842,14 +854,8 @@ impl ExolinkApp {
     }
 
     fn springs_result(&mut self, ui: &mut egui::Ui) {
-        let Some(t) = &mut self.panels.springs else { return };
-        let cases = match t.poll() {
-            None => return,
-            Some(Err(e)) => {
-                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
-                return;
-            }
-            Some(Ok(c)) => c.clone(),
+        let Some(cases) = finished(ui, self.panels.springs.as_mut()) else {
+            return;
         };
         let mut apply = None;
         egui::Grid::new("spring cases")
@@ -897,14 +903,8 @@ impl ExolinkApp {
     }
 
     fn pd_result(&mut self, ui: &mut egui::Ui) {
-        let Some(t) = &mut self.panels.pd else { return };
-        let r = match t.poll() {
-            None => return,
-            Some(Err(e)) => {
-                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
-                return;
-            }
-            Some(Ok(r)) => r.clone(),
+        let Some(r) = finished(ui, self.panels.pd.as_mut()) else {
+            return;
         };
         ui.label(format!(
             "Energy {:.2} J per cycle; timing error {:.2} % of the cycle",
@@ -952,14 +952,8 @@ impl ExolinkApp {
     }
 
     fn procedure_result(&mut self, ui: &mut egui::Ui) {
-        let Some(t) = &mut self.panels.procedure else { return };
-        let r = match t.poll() {
-            None => return,
-            Some(Err(e)) => {
-                ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
-                return;
-            }
-            Some(Ok(r)) => r.clone(),
+        let Some(r) = finished(ui, self.panels.procedure.as_mut()) else {
+            return;
         };
         let mut open = None;
         egui::Grid::new("procedure")
