@@ -16,6 +16,7 @@ fn harness(dir: &std::path::Path) -> Harness<'static, ExolinkApp> {
         data_dir: Some(dir.to_path_buf()),
         clock: Clock::Fixed(0.0),
         persist: false,
+        dialogs: exolink::app::Dialogs::Native,
     };
     Harness::builder()
         .with_size(egui::vec2(1400.0, 900.0))

@@ -6,6 +6,8 @@
 
 use crate::design::Design;
 use crate::dynamics::{Engagement, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
+use crate::gait::Gait;
+use crate::gait_import::ImportReport;
 use crate::model::ParamError;
 
 /// One clutched-spring mechanism as the user sets it.
@@ -82,11 +84,13 @@ impl SpringSetting {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SubjectSetting {
     /// The thesis's masses: Table 7.2 (links with the thesis subject's thigh and shank)
-    /// for type D, estimated links with the thesis subject otherwise.
+    /// for type D, estimated links with the thesis subject (Table 4.4) otherwise.
     pub thesis_masses: bool,
     /// The user's body mass (kg) when not using the thesis masses: links estimated at
-    /// [`crate::export::LINK_KG_PER_M`], thigh and shank from de Leva's fractions.
+    /// [`LINK_KG_PER_M`], thigh and shank from de Leva's fractions.
     pub body_mass_kg: f64,
+    /// The user's height (m), recorded with the study (not used by the mass model).
+    pub height_m: Option<f64>,
 }
 
 impl Default for SubjectSetting {
@@ -94,58 +98,168 @@ impl Default for SubjectSetting {
         SubjectSetting {
             thesis_masses: true,
             body_mass_kg: 60.0,
+            height_m: None,
         }
     }
 }
 
 impl SubjectSetting {
-    /// Checks the range; the message names the field.
+    /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         if !(self.body_mass_kg.is_finite() && (20.0..=250.0).contains(&self.body_mass_kg)) {
             return Err(format!("body mass must be 20–250 kg, got {}", self.body_mass_kg));
+        }
+        if let Some(h) = self.height_m
+            && !(h.is_finite() && (0.5..=2.5).contains(&h))
+        {
+            return Err(format!("height must be 0.5–2.5 m, got {h}"));
+        }
+        Ok(())
+    }
+
+    /// The user's subject (de Leva segments for the body mass), or the thesis's.
+    pub fn subject(&self) -> Subject {
+        if self.thesis_masses {
+            Subject::default()
+        } else {
+            Subject::of_body_mass(self.body_mass_kg)
+        }
+    }
+}
+
+/// Mass per metre of link (kg/m) assumed for designs without measured link masses.
+pub const LINK_KG_PER_M: f64 = 0.25;
+
+/// The one mass-model choice, used by the app, the command line, the exports and the
+/// optimisers: thesis Table 7.2 (links with the thesis subject's thigh and shank) when
+/// the design is type D and the subject is the thesis's; otherwise links estimated as
+/// bars of [`LINK_KG_PER_M`] carrying the subject's thigh and shank.
+pub fn mass_model(design: &Design, subject: &SubjectSetting) -> Result<MassModel, String> {
+    if subject.thesis_masses
+        && design.linkage.same_structure(&Design::thesis().linkage).is_ok()
+        && let Ok(m) = MassModel::thesis_d112(&design.linkage)
+    {
+        return Ok(m);
+    }
+    let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
+    MassModel::estimate(&design.linkage, &p, LINK_KG_PER_M, Some(&subject.subject())).map_err(|e| e.to_string())
+}
+
+/// The gait a study designs for, with its import report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaitSetting {
+    /// The reference gait (mean, with its SD band when averaged from strides).
+    pub gait: Gait,
+    /// What the importer did, when the gait was imported from a lab file.
+    pub report: Option<ImportReport>,
+}
+
+impl Default for GaitSetting {
+    fn default() -> Self {
+        GaitSetting {
+            gait: Gait::thesis(),
+            report: None,
+        }
+    }
+}
+
+/// The last dimensional-synthesis settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SynthesisSetting {
+    /// Time budget (s).
+    pub budget_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Largest link (mm); 0 = no limit.
+    pub max_link_mm: f64,
+    /// The thesis's genetic algorithm instead of differential evolution (JADE).
+    pub genetic: bool,
+}
+
+/// Analysis settings saved with the study.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StudySettings {
+    /// Dynamics speed as a fraction of normal walking (cycle 1.074 s at 1).
+    pub speed_fraction: f64,
+    /// Singularity margin ξ (mm) for the analysis and synthesis.
+    pub xi_mm: f64,
+    /// Smallest acceptable transmission angle (deg) reported against; 0 = none.
+    pub min_transmission_deg: f64,
+    /// The last synthesis settings.
+    pub synthesis: SynthesisSetting,
+}
+
+impl Default for StudySettings {
+    fn default() -> Self {
+        StudySettings {
+            speed_fraction: crate::dynamics::DEFAULT_SPEED_FRACTION,
+            xi_mm: 5.0,
+            min_transmission_deg: 0.0,
+            synthesis: SynthesisSetting {
+                budget_s: 10.0,
+                seed: 1,
+                max_link_mm: 0.0,
+                genetic: false,
+            },
+        }
+    }
+}
+
+impl StudySettings {
+    /// Checks the ranges; the message names the field.
+    pub fn check(&self) -> Result<(), String> {
+        let s = &self.synthesis;
+        for (name, v, lo, hi) in [
+            ("speed", self.speed_fraction, 0.01, 2.0),
+            ("ξ (mm)", self.xi_mm, 0.0, 100.0),
+            ("transmission limit (deg)", self.min_transmission_deg, 0.0, 89.0),
+            ("synthesis budget (s)", s.budget_s, 0.1, 86_400.0),
+            ("largest link (mm)", s.max_link_mm, 0.0, 10_000.0),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!("{name} must be {lo}–{hi}, got {v}"));
+            }
         }
         Ok(())
     }
 }
 
-/// Everything the user edits: the design, the subject and the spring section.
+/// Everything the user edits and saves as one study: the design, the gait it is made
+/// for, the subject, the spring section and the settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Document {
     /// The linkage design. It may fail to assemble after an edit; the app shows why
     /// and keeps drawing the last design that did.
     pub design: Design,
+    /// The reference gait.
+    pub gait: GaitSetting,
     /// Hip spring (ground–thigh).
     pub hip_spring: SpringSetting,
     /// Knee spring (thigh–shank).
     pub knee_spring: SpringSetting,
     /// Whose masses the dynamics use.
     pub subject: SubjectSetting,
+    /// Analysis and synthesis settings.
+    pub settings: StudySettings,
 }
 
 impl Document {
-    /// A document holding `design` with both springs off.
+    /// A document holding `design` for the thesis gait, with both springs off and the
+    /// default settings.
     pub fn new(design: Design) -> Document {
         Document {
             design,
+            gait: GaitSetting::default(),
             hip_spring: SpringSetting::off(),
             knee_spring: SpringSetting::off(),
             subject: SubjectSetting::default(),
+            settings: StudySettings::default(),
         }
     }
 
-    /// The mass model of the design carrying this subject's leg.
+    /// The mass model of the design carrying this subject's leg ([`mass_model`]).
     pub fn mass_model(&self) -> Result<MassModel, String> {
-        if self.subject.thesis_masses {
-            return crate::export::mass_model(&self.design).map_err(|e| e.to_string());
-        }
-        let subject = Subject::of_body_mass(self.subject.body_mass_kg);
-        let p = self
-            .design
-            .linkage
-            .prepare(&self.design.values)
-            .map_err(|e| e.to_string())?;
-        MassModel::estimate(&self.design.linkage, &p, crate::export::LINK_KG_PER_M, Some(&subject))
-            .map_err(|e| e.to_string())
+        mass_model(&self.design, &self.subject)
     }
 
     /// The enabled springs, on the outputs the design has.
@@ -189,6 +303,12 @@ pub enum Command {
     SetSprings(SpringSetting, SpringSetting),
     /// Set whose masses the dynamics use.
     SetSubject(SubjectSetting),
+    /// Replace the reference gait (an import).
+    SetGait(Box<GaitSetting>),
+    /// Set the analysis and synthesis settings.
+    SetSettings(StudySettings),
+    /// Replace the whole study (a recovered autosave).
+    ReplaceDocument(Box<Document>),
 }
 
 impl Command {
@@ -209,6 +329,9 @@ impl Command {
             Command::SetSpring(SpringJoint::Knee, _) => "edit knee spring".into(),
             Command::SetSprings(..) => "set springs".into(),
             Command::SetSubject(_) => "edit subject".into(),
+            Command::SetGait(_) => "import gait".into(),
+            Command::SetSettings(_) => "edit settings".into(),
+            Command::ReplaceDocument(_) => "recover study".into(),
         }
     }
 }
@@ -225,6 +348,9 @@ pub enum EditError {
     /// A subject setting out of range.
     #[error("subject: {0}")]
     Subject(String),
+    /// A setting out of range.
+    #[error("settings: {0}")]
+    Settings(String),
 }
 
 /// Applies a command to a document, returning the edited copy.
@@ -253,6 +379,12 @@ pub fn apply(doc: &Document, cmd: &Command) -> Result<Document, EditError> {
         Command::SetSubject(sub) => {
             sub.check().map_err(EditError::Subject)?;
             d.subject = sub.clone();
+        }
+        Command::SetGait(g) => d.gait = (**g).clone(),
+        Command::ReplaceDocument(new) => d = (**new).clone(),
+        Command::SetSettings(st) => {
+            st.check().map_err(EditError::Settings)?;
+            d.settings = st.clone();
         }
     }
     Ok(d)

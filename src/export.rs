@@ -2,9 +2,8 @@
 //! outlines for laser cutting and CAD), an animated GIF of one cycle and an HTML report.
 
 use crate::design::Design;
-use crate::dynamics::{
-    DynamicsSettings, MassModel, SpringKind, SpringStudy, Subject, THESIS_RELEASE_SHARPNESS, thesis_cases,
-};
+use crate::dynamics::{DynamicsSettings, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS, thesis_cases};
+use crate::edit::Document;
 use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
 use crate::gait::Gait;
 use crate::geom::Vec2;
@@ -32,34 +31,17 @@ pub enum ExportError {
     Settings(String),
 }
 
-/// Mass per metre of link (kg/m) assumed for designs without measured link masses.
-pub const LINK_KG_PER_M: f64 = 0.25;
-
-/// The design's mass model: thesis Table 7.2 for type D, else estimated with the
-/// thesis's subject.
-pub fn mass_model(design: &Design) -> Result<MassModel, ExportError> {
-    let thesis = Design::thesis();
-    if design.linkage.same_structure(&thesis.linkage).is_ok()
-        && let Ok(m) = MassModel::thesis_d112(&design.linkage)
-    {
-        return Ok(m);
-    }
-    Ok(MassModel::estimate(
-        &design.linkage,
-        &design.prepare(),
-        LINK_KG_PER_M,
-        Some(&Subject::default()),
-    )?)
-}
-
 /// One cycle as CSV at `samples` instants and speed `speed` (fraction of normal
 /// walking): time, phase, crank angle, every output angle, every joint position, and
 /// motor torque and power without springs and with the optimal clutched springs on
-/// every output that has one (the thesis's hip and knee).
-pub fn cycle_csv(design: &Design, speed: f64, samples: usize) -> Result<String, ExportError> {
+/// every output that has one (the thesis's hip and knee). The design, speed and mass
+/// model are the study's (`doc`).
+pub fn cycle_csv(doc: &Document, samples: usize) -> Result<String, ExportError> {
+    let design = &doc.design;
+    let speed = doc.settings.speed_fraction;
     let p = design.prepare();
     let lk = &design.linkage;
-    let mass = mass_model(design)?;
+    let mass = doc.mass_model().map_err(ExportError::Settings)?;
     let settings = DynamicsSettings {
         crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
         samples: samples.max(8),
@@ -496,8 +478,10 @@ fn gait_plot(design: &Design, gait: &Gait) -> Result<String, ExportError> {
 }
 
 /// One HTML report of a design: parameters, schematic, gait fit plots, errors, constraint
-/// margins, four-bar classes, dynamics at `speed` and the spring cases.
-pub fn report_html(design: &Design, gait: &Gait, speed: f64) -> Result<String, ExportError> {
+/// margins, four-bar classes, dynamics at the study's speed and the spring cases, for
+/// the study's gait and subject.
+pub fn report_html(doc: &Document) -> Result<String, ExportError> {
+    let (design, gait, speed) = (&doc.design, &doc.gait.gait, doc.settings.speed_fraction);
     let lk = &design.linkage;
     let p = design.prepare();
     let ev = Evaluator::new(gait, lk).map_err(|e| ExportError::Settings(e.to_string()))?;
@@ -610,7 +594,7 @@ pub fn report_html(design: &Design, gait: &Gait, speed: f64) -> Result<String, E
             .map_or(String::new(), |f| format!(" — {}", xml_escape(&f.to_string())))
     );
     if e.sweep.assembles() {
-        let mass = mass_model(design)?;
+        let mass = doc.mass_model().map_err(ExportError::Settings)?;
         let settings = DynamicsSettings {
             crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
             ..DynamicsSettings::default()

@@ -19,6 +19,9 @@ pub struct GaitJoint {
     pub values_rad: Vec<f64>,
     /// Safe range (rad) the exoskeleton must stay strictly inside over the whole cycle.
     pub limits_rad: (f64, f64),
+    /// Standard deviation (rad) across strides at each phase, when the gait is a mean
+    /// of several strides (the gait-lab band, mean ± SD).
+    pub sd_rad: Option<Vec<f64>>,
 }
 
 /// A reference gait over one stride.
@@ -123,6 +126,7 @@ impl Gait {
                 name: name.into(),
                 values_rad: Vec::new(),
                 limits_rad: thesis_limits(name).unwrap_or((-PI, PI)),
+                sd_rad: None,
             });
             scales.push(scale);
         }
@@ -205,6 +209,13 @@ impl Gait {
             if j.values_rad.len() != phases.len() || j.values_rad.iter().any(|v| !v.is_finite()) {
                 return Err(GaitError::Table(format!(
                     "joint `{}` needs one finite value per phase",
+                    j.name
+                )));
+            }
+            let bad_sd = |sd: &Vec<f64>| sd.len() != phases.len() || sd.iter().any(|v| !(v.is_finite() && *v >= 0.0));
+            if j.sd_rad.as_ref().is_some_and(bad_sd) {
+                return Err(GaitError::Table(format!(
+                    "joint `{}` needs one finite SD ≥ 0 per phase",
                     j.name
                 )));
             }

@@ -20,6 +20,7 @@
 
 #[cfg(feature = "gui")]
 pub mod app;
+pub mod c3d;
 pub mod design;
 pub mod dynamics;
 pub mod edit;
@@ -32,6 +33,7 @@ pub mod kinematics;
 pub mod model;
 pub mod predictive;
 pub mod procedure;
+pub mod project;
 #[cfg(feature = "gui")]
 pub mod render;
 pub mod rng;

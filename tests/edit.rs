@@ -176,6 +176,7 @@ fn the_subject_sets_the_mass_model() {
     let light = SubjectSetting {
         thesis_masses: false,
         body_mass_kg: 60.0,
+        height_m: None,
     };
     h.apply(Command::SetSubject(light), None).unwrap();
     let m60 = h.doc().mass_model().unwrap().total_kg();
@@ -183,6 +184,7 @@ fn the_subject_sets_the_mass_model() {
         Command::SetSubject(SubjectSetting {
             thesis_masses: false,
             body_mass_kg: 90.0,
+            height_m: None,
         }),
         None,
     )
@@ -197,6 +199,7 @@ fn the_subject_sets_the_mass_model() {
             Command::SetSubject(SubjectSetting {
                 thesis_masses: false,
                 body_mass_kg: f64::NAN,
+                height_m: None,
             }),
             None,
         )

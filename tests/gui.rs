@@ -199,6 +199,7 @@ fn options(data: &Path) -> AppOptions {
         data_dir: Some(data.to_path_buf()),
         clock: Clock::Fixed(0.0),
         persist: false,
+        dialogs: exolink::app::Dialogs::Native,
     }
 }
 
@@ -468,12 +469,20 @@ fn autosave_is_offered_for_recovery_on_the_next_start() {
     let dir = tempfile::tempdir().unwrap();
     let mut d = Design::thesis();
     d.name = "crashed work".into();
-    d.save(&dir.path().join("autosave.json")).unwrap();
+    // The autosave of an instance whose process is gone (no process has pid 4000000000).
+    let mut doc = exolink::edit::Document::new(d);
+    doc.settings.speed_fraction = 0.5;
+    exolink::project::save(&doc, &dir.path().join("autosave-4000000000-0.exoproj")).unwrap();
     let mut h = harness(dir.path());
     h.run();
     h.get_by_label("Recover").click();
     h.run();
     assert_eq!(h.state().doc().design.name, "crashed work");
+    assert_eq!(
+        h.state().doc().settings.speed_fraction,
+        0.5,
+        "the whole study is recovered"
+    );
     assert_eq!(h.state().history().undo_len(), 1);
 }
 
@@ -610,4 +619,117 @@ fn new_with_unsaved_changes_asks_first() {
     h.run();
     assert_eq!(h.state().doc().design, Design::thesis());
     assert!(!h.state().history().is_dirty());
+}
+
+fn lab(name: &str) -> PathBuf {
+    root().join("tests/data/lab").join(name)
+}
+
+fn scripted(data: &Path, paths: Vec<PathBuf>) -> Harness<'static, ExolinkApp> {
+    let mut opts = options(data);
+    opts.dialogs = exolink::app::Dialogs::Scripted(std::sync::Arc::new(std::sync::Mutex::new(paths.into())));
+    Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts))
+}
+
+#[test]
+fn a_gait_imported_through_the_file_menu_changes_the_plots_and_survives_save_and_reopen() {
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("study.exoproj");
+    let mut h = scripted(dir.path(), vec![lab("subject01_walk1_ik.mot"), saved.clone()]);
+    h.run();
+    let before = h.state().analysis().unwrap().outputs[1].reference_rad.clone().unwrap();
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Import gait…").click();
+    h.run();
+    let doc = h.state().doc().clone();
+    let report = doc.gait.report.as_ref().expect("an import report");
+    assert!(report.stride_from.contains("kinematics"), "{}", report.stride_from);
+    assert_eq!(h.state().history().undo_len(), 1, "the import is one undo step");
+    let a = h.state().analysis().unwrap();
+    let after = a.outputs[1].reference_rad.clone().unwrap();
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.05, "the knee reference did not change ({moved} rad)");
+    assert!(
+        a.outputs[1].reference_sd_rad.is_some(),
+        "the SD band of the averaged strides"
+    );
+    // Save As (the scripted dialog answers the second path), then reopen.
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::S);
+    h.run();
+    assert!(!h.state().history().is_dirty());
+    let mut h2 = harness(dir.path());
+    h2.run();
+    assert!(h2.state_mut().open_path(&saved));
+    h2.run();
+    assert_eq!(h2.state().doc(), &doc, "the reopened study differs");
+    assert_eq!(
+        exolink::project::load(&saved).unwrap(),
+        doc,
+        "the CLI's loader reads the same study"
+    );
+}
+
+#[test]
+fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut opts = options(dir.path());
+    opts.clock = Clock::Fixed(100.0);
+    let mut first = harness(dir.path());
+    first.run();
+    let mut second = Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts));
+    second.run();
+    let i = second
+        .state()
+        .doc()
+        .design
+        .linkage
+        .params
+        .iter()
+        .position(|p| p.name == "l3")
+        .unwrap();
+    second
+        .state_mut()
+        .edit(exolink::edit::Command::SetParam { index: i, value: 88.5 }, None);
+    second.run();
+    let autosaves = || -> Vec<PathBuf> {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.to_string_lossy().contains("autosave-"))
+            .collect()
+    };
+    assert_eq!(autosaves().len(), 1, "the second instance autosaved its edit");
+    eframe::App::on_exit(first.state_mut());
+    drop(first);
+    assert_eq!(
+        autosaves().len(),
+        1,
+        "the first instance's clean exit removed the other's autosave"
+    );
+    // A third instance does not recover a file a running instance holds …
+    let mut third = harness(dir.path());
+    third.run();
+    assert!(
+        third.query_by_label("Recover").is_none(),
+        "offered to recover a running instance's work"
+    );
+    drop(third);
+    // … but does once that instance is gone without a clean exit.
+    drop(second);
+    let mut fourth = harness(dir.path());
+    fourth.run();
+    fourth.get_by_label("Recover").click();
+    fourth.run();
+    assert_eq!(fourth.state().doc().design.value("l3"), Some(88.5));
 }

@@ -108,10 +108,14 @@ fn an_opensim_motion_file_gives_the_stride_with_opensim_conventions() {
             assert!((g.joints[j].values_rad[i] - want).abs() < 2e-4, "phase {i} joint {j}");
         }
     }
-    // Without a stride or events the period is found by autocorrelation, with a warning.
+    // Without a stride or events the heel strikes come from the kinematics: strides of
+    // the file's period, starting within 4 % of the cycle of the table's 0 % (a heel
+    // strike in Bovi et al.'s data).
     let (_, r) = from_opensim(&text, "walk.mot", &ImportOptions::default()).unwrap();
-    assert!((r.stride[1] - r.stride[0] - 1.074).abs() < 0.02, "{:?}", r.stride);
-    assert!(r.warnings.iter().any(|w| w.contains("autocorrelation")));
+    assert!(r.stride_from.contains("kinematics"), "{}", r.stride_from);
+    assert!((r.stride[1] - r.stride[0] - 1.074).abs() < 0.01, "{:?}", r.stride);
+    let u = (r.stride[0] / 1.074).rem_euclid(1.0);
+    assert!(u.min(1.0 - u) < 0.04, "heel strike at {:.1} % of the cycle", 100.0 * u);
 }
 
 #[test]
@@ -306,7 +310,8 @@ fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
         .collect();
     assert!(texts.contains(&"K") && texts.contains(&"370.0"), "{texts:?}");
     // CSV: a header and one row per sample; its no-spring torque is inverse dynamics'.
-    let csv = cycle_csv(&d, 0.25, 120).unwrap();
+    let study = exolink::edit::Document::new(d.clone());
+    let csv = cycle_csv(&study, 120).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 121);
     let header: Vec<&str> = lines[0].split(',').collect();
@@ -338,7 +343,7 @@ fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
     }
     assert_eq!(frames, 12);
     // Report: every section, with the numbers analyze gives.
-    let html = report_html(&d, &Gait::thesis(), 0.25).unwrap();
+    let html = report_html(&study).unwrap();
     for s in [
         "Parameters",
         "Gait fit",

@@ -6,7 +6,6 @@
 use crate::dynamics::{DynamicsSettings, SpringStudy};
 use crate::edit::Document;
 use crate::evaluate::{Evaluation, Evaluator, evaluate};
-use crate::gait::Gait;
 use crate::geom::{Vec2, unwrap_near};
 use crate::kinematics::dyad_joints;
 use crate::render::Traces;
@@ -27,6 +26,9 @@ pub struct OutputCurve {
     pub reference_rad: Option<Vec<f64>>,
     /// The reference gait's own samples (phase, rad).
     pub reference_points: Vec<[f64; 2]>,
+    /// The reference's SD band (rad) at [`Analysis::phases`], when the gait is a mean
+    /// of strides.
+    pub reference_sd_rad: Option<Vec<f64>>,
 }
 
 /// One dyad over the cycle.
@@ -80,9 +82,11 @@ pub struct Analysis {
 }
 
 impl Analysis {
-    /// Analyses `doc` at `speed` (fraction of normal walking). Fails, naming the dyad
-    /// and the gait phase, when the linkage does not close somewhere in the cycle.
-    pub fn of(doc: &Document, gait: &Gait, speed: f64) -> Result<Analysis, String> {
+    /// Analyses `doc` against its gait at its speed (fraction of normal walking). Fails,
+    /// naming the dyad and the gait phase, when the linkage does not close somewhere in
+    /// the cycle.
+    pub fn of(doc: &Document) -> Result<Analysis, String> {
+        let (gait, speed) = (&doc.gait.gait, doc.settings.speed_fraction);
         let d = &doc.design;
         let lk = &d.linkage;
         let p = d.prepare();
@@ -151,11 +155,21 @@ impl Analysis {
                             .collect()
                     })
                     .unwrap_or_default();
+                let reference_sd_rad = gj.and_then(|g| {
+                    let sd = gait.joints[g].sd_rad.as_ref()?;
+                    Some(
+                        phases
+                            .iter()
+                            .map(|&s| linear_periodic(&gait.phases, sd, s % 1.0))
+                            .collect(),
+                    )
+                });
                 OutputCurve {
                     name: o.name.clone(),
                     exo_rad,
                     reference_rad,
                     reference_points,
+                    reference_sd_rad,
                 }
             })
             .collect();
@@ -216,4 +230,22 @@ fn drive(doc: &Document, mass: &crate::dynamics::MassModel, speed: f64) -> Resul
         energy_cases_j,
         period_s: study.period_s,
     })
+}
+
+/// Linear interpolation of samples `v` at `phases` (increasing, from 0) at phase `s`,
+/// wrapping from the last sample to the first.
+fn linear_periodic(phases: &[f64], v: &[f64], s: f64) -> f64 {
+    let n = phases.len();
+    let i = phases.partition_point(|&p| p <= s).clamp(1, n);
+    let (p0, v0) = (phases[i - 1], v[i - 1]);
+    let (p1, v1) = if i < n {
+        (phases[i], v[i])
+    } else {
+        (phases[0] + 1.0, v[0])
+    };
+    if p1 > p0 {
+        v0 + (s - p0) / (p1 - p0) * (v1 - v0)
+    } else {
+        v0
+    }
 }

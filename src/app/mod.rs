@@ -2,6 +2,7 @@
 //! plots, background jobs, files. Every edit goes through [`crate::edit::History`].
 
 pub mod analysis;
+mod autosave;
 pub mod canvas;
 pub mod jobs;
 mod panels;
@@ -11,7 +12,6 @@ pub use panels::Export;
 
 use crate::design::Design;
 use crate::edit::{Command, Document, History};
-use crate::gait::Gait;
 use crate::geom::Vec2;
 use crate::render::{Palette, Scene, SceneOptions, View};
 use analysis::Analysis;
@@ -85,7 +85,47 @@ pub struct AppOptions {
     pub clock: Clock,
     /// Read and write settings (theme, recent files) through eframe's storage.
     pub persist: bool,
+    /// Where file dialogs get their answers: the native dialogs, or (in tests) a queue
+    /// of paths, one taken per dialog (an empty queue is a cancelled dialog).
+    pub dialogs: Dialogs,
 }
+
+/// File dialogs: native, or scripted for tests.
+#[derive(Clone, Debug, Default)]
+pub enum Dialogs {
+    /// The platform's dialogs (rfd).
+    #[default]
+    Native,
+    /// Each dialog returns the next path of the queue.
+    Scripted(Arc<std::sync::Mutex<std::collections::VecDeque<PathBuf>>>),
+}
+
+impl Dialogs {
+    /// A file to open (`save` false) or to save to, with the given filters.
+    fn pick(&self, save: bool, name: &str, filters: &[(&str, &[&str])]) -> Option<PathBuf> {
+        match self {
+            Dialogs::Native => {
+                let mut d = rfd::FileDialog::new();
+                for (label, ext) in filters {
+                    d = d.add_filter(*label, ext);
+                }
+                if save {
+                    d.set_file_name(name).save_file()
+                } else {
+                    d.pick_file()
+                }
+            }
+            Dialogs::Scripted(q) => q.lock().ok()?.pop_front(),
+        }
+    }
+}
+
+/// File kinds the app opens as studies, and those it imports as gaits.
+const STUDY_FILTERS: &[(&str, &[&str])] = &[("exolink project or design", &["exoproj", "json"])];
+const GAIT_FILTERS: &[(&str, &[&str])] = &[(
+    "gait (C3D, OpenSim, CSV, exolink-gait)",
+    &["c3d", "mot", "sto", "csv", "json"],
+)];
 
 impl Default for AppOptions {
     fn default() -> Self {
@@ -94,6 +134,7 @@ impl Default for AppOptions {
             data_dir: eframe::storage_dir(APP_ID),
             clock: Clock::Real(std::time::Instant::now()),
             persist: true,
+            dialogs: Dialogs::Native,
         }
     }
 }
@@ -168,9 +209,6 @@ struct JointDrag {
 /// The exolink application.
 pub struct ExolinkApp {
     history: History,
-    gait: Gait,
-    /// Dynamics speed (fraction of normal walking).
-    speed: f64,
     analysis: Option<Arc<Analysis>>,
     good: Design,
     invalid: Option<String>,
@@ -188,10 +226,12 @@ pub struct ExolinkApp {
     pending: Option<Pending>,
     allow_close: bool,
     clock: Clock,
-    data_dir: Option<PathBuf>,
     last_autosave: f64,
     recovery: Option<PathBuf>,
+    /// This instance's autosave file (one per running instance).
+    autosave_file: Option<autosave::Slot>,
     persist: bool,
+    dialogs: Dialogs,
     render_state: Option<egui_wgpu::RenderState>,
     panels: panels::PanelState,
     last_canvas: Option<(egui::Rect, View)>,
@@ -222,15 +262,10 @@ impl ExolinkApp {
 
     fn headless(options: AppOptions, render_state: Option<egui_wgpu::RenderState>, prefs: Prefs) -> ExolinkApp {
         let design = Design::thesis();
-        let recovery = options
-            .data_dir
-            .as_ref()
-            .map(|d| d.join("autosave.json"))
-            .filter(|p| p.exists());
+        let recovery = options.data_dir.as_deref().and_then(autosave::orphan);
+        let autosave_file = options.data_dir.as_deref().map(autosave::Slot::new);
         let mut app = ExolinkApp {
             history: History::new(Document::new(design.clone())),
-            gait: Gait::thesis(),
-            speed: crate::dynamics::DEFAULT_SPEED_FRACTION,
             analysis: None,
             good: design,
             invalid: None,
@@ -251,10 +286,11 @@ impl ExolinkApp {
             pending: None,
             allow_close: false,
             clock: options.clock,
-            data_dir: options.data_dir,
             last_autosave: 0.0,
             recovery,
+            autosave_file,
             persist: options.persist,
+            dialogs: options.dialogs,
             render_state,
             panels: panels::PanelState::default(),
             last_canvas: None,
@@ -348,7 +384,7 @@ impl ExolinkApp {
         if self.analysed.as_ref() == Some(doc) {
             return;
         }
-        match Analysis::of(doc, &self.gait, self.speed) {
+        match Analysis::of(doc) {
             Ok(a) => {
                 self.analysis = Some(Arc::new(a));
                 self.good = doc.design.clone();
@@ -379,12 +415,16 @@ impl ExolinkApp {
 
     // ---- Files ----
 
-    /// Opens a design file, replacing the document (nothing to undo afterwards). A bad
-    /// file leaves everything as it was and says why.
+    /// Opens a project or design file, replacing the document (nothing to undo
+    /// afterwards); a gait file (C3D, OpenSim, CSV, exolink-gait) is imported into the
+    /// study instead. A bad file leaves everything as it was and says why.
     pub fn open_path(&mut self, path: &Path) -> bool {
-        match Design::load(path) {
-            Ok(d) => {
-                self.history.reset(Document::new(d));
+        if is_gait_file(path) {
+            return self.import_gait(path);
+        }
+        match crate::project::load(path) {
+            Ok(doc) => {
+                self.history.reset(doc);
                 self.path = Some(path.to_path_buf());
                 self.add_recent(path);
                 self.fit_requested = true;
@@ -407,7 +447,7 @@ impl ExolinkApp {
             self.toast_error(msg);
             return false;
         }
-        match self.history.doc().design.save(path) {
+        match crate::project::save(self.history.doc(), path) {
             Ok(()) => {
                 self.history.mark_saved();
                 self.path = Some(path.to_path_buf());
@@ -440,13 +480,42 @@ impl ExolinkApp {
     }
 
     fn save_as(&mut self) {
-        let name = format!("{}.json", self.history.doc().design.name.replace(['/', '\\'], "_"));
-        if let Some(p) = rfd::FileDialog::new()
-            .add_filter("exolink design", &["json"])
-            .set_file_name(name)
-            .save_file()
-        {
+        let name = format!("{}.exoproj", self.history.doc().design.name.replace(['/', '\\'], "_"));
+        let filters: &[(&str, &[&str])] = &[("exolink project", &["exoproj"])];
+        if let Some(p) = self.dialogs.pick(true, &name, filters) {
             self.save_to(&p);
+        }
+    }
+
+    /// Imports a gait file into the study (one undo step); the import report is kept
+    /// with the gait and shown in the design panel.
+    pub fn import_gait(&mut self, path: &Path) -> bool {
+        match crate::project::load_gait(path) {
+            Ok(g) => {
+                let n = g.report.as_ref().map_or(0, |r| r.warnings.len());
+                self.edit(Command::SetGait(Box::new(g)), None);
+                self.toast(format!(
+                    "Imported gait {}{}",
+                    path.display(),
+                    if n > 0 {
+                        format!(" ({n} warning(s): see Gait)")
+                    } else {
+                        String::new()
+                    }
+                ));
+                true
+            }
+            Err(e) => {
+                self.toast_error(format!("Could not import the gait: {e}"));
+                false
+            }
+        }
+    }
+
+    /// File → Import gait…: a file dialog, then [`ExolinkApp::import_gait`].
+    pub fn import_gait_dialog(&mut self) {
+        if let Some(p) = self.dialogs.pick(false, "", GAIT_FILTERS) {
+            self.import_gait(&p);
         }
     }
 
@@ -470,10 +539,7 @@ impl ExolinkApp {
                 self.open_path(&p);
             }
             Pending::Open(None) => {
-                if let Some(p) = rfd::FileDialog::new()
-                    .add_filter("exolink design", &["json"])
-                    .pick_file()
-                {
+                if let Some(p) = self.dialogs.pick(false, "", STUDY_FILTERS) {
                     self.open_path(&p);
                 }
             }
@@ -485,10 +551,19 @@ impl ExolinkApp {
     }
 
     fn autosave_path(&self) -> Option<PathBuf> {
-        self.data_dir.as_ref().map(|d| d.join("autosave.json"))
+        self.autosave_file.as_ref().map(|s| s.path.clone())
     }
 
-    /// Writes unsaved work (the last design that assembled) to the data folder.
+    /// The study with the last design that assembled (what exports and jobs use).
+    fn good_study(&self) -> Document {
+        Document {
+            design: self.good.clone(),
+            ..self.history.doc().clone()
+        }
+    }
+
+    /// Writes unsaved work (the whole study, with the last design that assembled) to
+    /// this instance's autosave file in the data folder.
     fn autosave(&mut self) {
         let now = self.clock.now();
         if !self.history.is_dirty() || now - self.last_autosave < AUTOSAVE_EVERY_S {
@@ -499,7 +574,7 @@ impl ExolinkApp {
         if let Some(dir) = p.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        if let Err(e) = self.good.save(&p) {
+        if let Err(e) = crate::project::save(&self.good_study(), &p) {
             self.toast_error(format!("Autosave failed: {e}"));
         }
     }
@@ -510,13 +585,17 @@ impl ExolinkApp {
         }
     }
 
-    /// Restores the autosaved design found at start-up (one undo step, unsaved).
+    /// Restores the autosaved study of an instance that did not close normally, found at
+    /// start-up (unsaved; the orphan file is removed once its work is in this instance).
     pub fn recover(&mut self) -> bool {
         let Some(p) = self.recovery.take() else { return false };
-        match Design::load(&p) {
-            Ok(d) => {
-                self.edit(Command::ReplaceDesign(d), None);
-                self.toast("Recovered the autosaved design");
+        match crate::project::load(&p) {
+            Ok(doc) => {
+                self.edit(Command::ReplaceDocument(Box::new(doc)), None);
+                self.fit_requested = true;
+                // The work now lives in this instance (and its own autosave).
+                let _ = std::fs::remove_file(&p);
+                self.toast("Recovered the autosaved study");
                 true
             }
             Err(e) => {
@@ -561,15 +640,17 @@ impl ExolinkApp {
         let bytes: Vec<u8> = match what {
             Export::Png => return self.export_png(path),
             Export::Json => d.to_json().into_bytes(),
-            Export::Csv => crate::export::cycle_csv(d, self.speed, 360)
+            Export::Csv => crate::export::cycle_csv(&self.good_study(), 360)
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
             Export::Svg => crate::export::drawing_svg(d, phase)
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
             Export::Dxf => crate::export::dxf(d, phase, &Default::default()).map_err(|e| e.to_string())?,
-            Export::Gif => crate::export::gif(d, 60, 640, 480, self.speed).map_err(|e| e.to_string())?,
-            Export::Html => crate::export::report_html(d, &self.gait, self.speed)
+            Export::Gif => {
+                crate::export::gif(d, 60, 640, 480, self.doc().settings.speed_fraction).map_err(|e| e.to_string())?
+            }
+            Export::Html => crate::export::report_html(&self.good_study())
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
         };
@@ -742,6 +823,9 @@ impl ExolinkApp {
                     && first_pass(ui)
                 {
                     self.save_as();
+                }
+                if ui.button("Import gait…").clicked() && first_pass(ui) {
+                    self.import_gait_dialog();
                 }
                 ui.menu_button("Export", |ui| {
                     for (e, label) in panels::Export::ALL {
@@ -1144,7 +1228,7 @@ impl ExolinkApp {
             let mut choice = None;
             egui::Modal::new(egui::Id::unique("recover")).show(ctx, |ui| {
                 ui.heading("Recover unsaved work?");
-                ui.label("exolink did not close normally last time. An autosaved design was found.");
+                ui.label("exolink did not close normally last time. An autosaved study was found.");
                 ui.horizontal(|ui| {
                     if ui.button("Recover").clicked() {
                         choice = Some(true);
@@ -1197,8 +1281,26 @@ impl ExolinkApp {
                 .collect()
         });
         if let Some(p) = dropped.into_iter().next() {
-            self.request(Pending::Open(Some(p)));
+            if is_gait_file(&p) {
+                self.import_gait(&p);
+            } else {
+                self.request(Pending::Open(Some(p)));
+            }
         }
+    }
+}
+
+/// True for files the app imports as a gait rather than opens as a study: C3D,
+/// OpenSim motion/storage, CSV tables and `exolink-gait` JSON files.
+fn is_gait_file(path: &Path) -> bool {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "c3d" | "mot" | "sto" | "csv" | "txt" => true,
+        "json" => std::fs::read_to_string(path).is_ok_and(|t| t.contains("\"exolink-gait\"")),
+        _ => false,
     }
 }
 

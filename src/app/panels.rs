@@ -60,16 +60,6 @@ pub struct TypeThumb {
 /// Synthesis settings as the panel edits them.
 #[derive(Clone, Debug)]
 pub struct SynthUi {
-    /// Time budget (s).
-    pub seconds: f64,
-    /// Seed.
-    pub seed: u64,
-    /// Singularity margin ξ (mm).
-    pub xi_mm: f64,
-    /// Largest link (mm), 0 = no limit.
-    pub max_link_mm: f64,
-    /// Genetic algorithm instead of differential evolution.
-    pub genetic: bool,
     /// Show the best-so-far on the canvas while it runs.
     pub preview: bool,
 }
@@ -113,14 +103,7 @@ impl Default for PanelState {
     fn default() -> Self {
         PanelState {
             preview: None,
-            synth_ui: SynthUi {
-                seconds: 10.0,
-                seed: 1,
-                xi_mm: 5.0,
-                max_link_mm: 0.0,
-                genetic: false,
-                preview: true,
-            },
+            synth_ui: SynthUi { preview: true },
             synth: None,
             synth_started: 0.0,
             springs_clutched: true,
@@ -258,6 +241,9 @@ impl ExolinkApp {
         egui::CollapsingHeader::new("Dimensions")
             .default_open(true)
             .show(ui, |ui| self.parameter_section(ui));
+        egui::CollapsingHeader::new("Gait")
+            .default_open(true)
+            .show(ui, |ui| self.gait_section(ui));
         egui::CollapsingHeader::new("Subject and speed")
             .default_open(true)
             .show(ui, |ui| self.subject_section(ui));
@@ -267,6 +253,41 @@ impl ExolinkApp {
         egui::CollapsingHeader::new("Background jobs")
             .default_open(true)
             .show(ui, |ui| self.jobs_section(ui));
+    }
+
+    /// The study's reference gait and, for an imported one, its import report.
+    fn gait_section(&mut self, ui: &mut egui::Ui) {
+        let g = self.doc().gait.clone();
+        ui.label(format!("Reference: {}", g.gait.source));
+        if let Some(r) = &g.report {
+            ui.label(format!(
+                "{} · {} / {} · {}",
+                r.format, r.columns[1], r.columns[2], r.stride_from
+            ));
+            ui.label(format!(
+                "{} stride(s) used, first {:.3}–{:.3}{}",
+                r.strides.len().max(1),
+                r.stride[0],
+                r.stride[1],
+                if r.excluded_strides.is_empty() {
+                    String::new()
+                } else {
+                    format!(", {} set aside", r.excluded_strides.len())
+                }
+            ));
+            for w in &r.warnings {
+                ui.colored_label(ui.visuals().warn_fg_color, format!("⚠ {w}"));
+            }
+        }
+        ui.horizontal(|ui| {
+            if ui.button("Import a lab file…").clicked() && super::first_pass(ui) {
+                self.import_gait_dialog();
+            }
+            let thesis = crate::edit::GaitSetting::default();
+            if ui.add_enabled(g != thesis, egui::Button::new("Thesis gait")).clicked() {
+                self.edit(Command::SetGait(Box::new(thesis)), None);
+            }
+        });
     }
 
     fn type_section(&mut self, ui: &mut egui::Ui) {
@@ -420,7 +441,8 @@ impl ExolinkApp {
         }
         ui.horizontal(|ui| {
             let l = ui.label("Dynamics speed");
-            let mut s = self.speed;
+            let speed = self.doc().settings.speed_fraction;
+            let mut s = speed;
             let r = ui
                 .add(
                     egui::DragValue::new(&mut s)
@@ -430,15 +452,17 @@ impl ExolinkApp {
                         .suffix(" × walking"),
                 )
                 .labelled_by(l.id);
-            if r.changed() && s != self.speed {
-                self.speed = s;
-                self.analysed = None;
-                self.refresh();
+            if r.changed() && s != speed {
+                let mut st = self.doc().settings.clone();
+                st.speed_fraction = s;
+                let g = gesture_for(self, 10_001, &r);
+                self.edit(Command::SetSettings(st), g);
             }
+            end_drag(self, &r);
         });
         ui.label(format!(
             "Cycle {:.3} s at this speed.",
-            crate::dynamics::NORMAL_CYCLE_S / self.speed
+            crate::dynamics::NORMAL_CYCLE_S / self.doc().settings.speed_fraction
         ));
         let sub = self.doc().subject.clone();
         let mut n = sub.clone();
@@ -559,17 +583,19 @@ impl ExolinkApp {
 
     fn jobs_section(&mut self, ui: &mut egui::Ui) {
         ui.strong("Dimensional synthesis");
-        let su = &mut self.panels.synth_ui;
+        let before = self.doc().settings.clone();
+        let mut st = before.clone();
+        let (su, xi) = (&mut st.synthesis, &mut st.xi_mm);
         egui::Grid::new("synth settings").num_columns(2).show(ui, |ui| {
             let l = ui.label("Time budget");
-            ui.add(egui::DragValue::new(&mut su.seconds).range(1.0..=3600.0).suffix(" s"))
+            ui.add(egui::DragValue::new(&mut su.budget_s).range(1.0..=3600.0).suffix(" s"))
                 .labelled_by(l.id);
             ui.end_row();
             let l = ui.label("Seed");
             ui.add(egui::DragValue::new(&mut su.seed)).labelled_by(l.id);
             ui.end_row();
             let l = ui.label("Singularity margin ξ");
-            ui.add(egui::DragValue::new(&mut su.xi_mm).range(0.0..=100.0).suffix(" mm"))
+            ui.add(egui::DragValue::new(xi).range(0.0..=100.0).suffix(" mm"))
                 .labelled_by(l.id);
             ui.end_row();
             let l = ui.label("Largest link (0 = none)");
@@ -584,6 +610,10 @@ impl ExolinkApp {
             ui.checkbox(&mut su.genetic, "genetic algorithm (else JADE)");
             ui.end_row();
         });
+        if st != before {
+            // Settings are part of the study (saved with it); typing merges into one step.
+            self.edit(Command::SetSettings(st), Some(10_002));
+        }
         ui.checkbox(
             &mut self.panels.synth_ui.preview,
             "Preview the best so far on the canvas",
@@ -739,9 +769,10 @@ impl ExolinkApp {
     /// Starts dimensional synthesis of the current design's type with the panel's
     /// settings (one synthesis at a time).
     pub fn start_synthesis(&mut self) {
-        let su = self.panels.synth_ui.clone();
+        let st = self.doc().settings.clone();
+        let su = st.synthesis.clone();
         let problem = ProblemSettings {
-            xi_mm: su.xi_mm,
+            xi_mm: st.xi_mm,
             max_link_mm: (su.max_link_mm > 0.0).then_some(su.max_link_mm),
             ..ProblemSettings::default()
         };
@@ -751,7 +782,7 @@ impl ExolinkApp {
             } else {
                 Method::DifferentialEvolution
             },
-            budget: Some(Duration::from_secs_f64(su.seconds)),
+            budget: Some(Duration::from_secs_f64(su.budget_s)),
             seed: su.seed,
             ..Settings::default()
         };
@@ -765,7 +796,8 @@ impl ExolinkApp {
             self.toast_error("A synthesis is already running");
             return;
         }
-        match SynthesisJob::start(&self.good, &self.gait, problem, settings, pause_after) {
+        let gait = self.doc().gait.gait.clone();
+        match SynthesisJob::start(&self.good, &gait, problem, settings, pause_after) {
             Ok(j) => {
                 self.panels.synth = Some(j);
                 self.panels.synth_started = self.clock.now();
@@ -847,7 +879,7 @@ impl ExolinkApp {
         self.panels.springs = Some(start_springs(
             &self.good,
             mass,
-            self.speed,
+            self.doc().settings.speed_fraction,
             self.panels.springs_clutched,
             self.panels.k_max,
         ));
@@ -899,7 +931,8 @@ impl ExolinkApp {
             Ok(m) => m,
             Err(e) => return self.toast_error(format!("Predictive dynamics: {e}")),
         };
-        self.panels.pd = Some(start_pd(&self.good, mass, self.speed, outs));
+        let speed = self.doc().settings.speed_fraction;
+        self.panels.pd = Some(start_pd(&self.good, mass, speed, outs));
     }
 
     fn pd_result(&mut self, ui: &mut egui::Ui) {
@@ -948,7 +981,8 @@ impl ExolinkApp {
             candidate_budget: Duration::from_secs(5),
             ..ProcedureSettings::default()
         };
-        self.panels.procedure = Some(start_procedure(&self.gait, settings));
+        let gait = self.doc().gait.gait.clone();
+        self.panels.procedure = Some(start_procedure(&gait, settings));
     }
 
     fn procedure_result(&mut self, ui: &mut egui::Ui) {

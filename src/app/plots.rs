@@ -68,6 +68,21 @@ impl ExolinkApp {
                                 .color(*c)
                                 .width(2.0),
                             );
+                            if let (Some(r), Some(sd)) = (&o.reference_rad, &o.reference_sd_rad) {
+                                // The patient's mean ± SD as a band, one convex quad per
+                                // step (egui fills convex polygons only).
+                                let name = format!("{} reference ± SD", o.name);
+                                let at = |k: usize| (a.phases[k] * 100.0, r[k].to_degrees(), sd[k].to_degrees());
+                                for k in 1..a.phases.len() {
+                                    let ((x0, m0, d0), (x1, m1, d1)) = (at(k - 1), at(k));
+                                    let quad = vec![[x0, m0 - d0], [x1, m1 - d1], [x1, m1 + d1], [x0, m0 + d0]];
+                                    pui.polygon(
+                                        egui_plot::Polygon::new(name.clone(), PlotPoints::new(quad))
+                                            .fill_color(c.gamma_multiply(0.15))
+                                            .stroke(egui::Stroke::NONE),
+                                    );
+                                }
+                            }
                             if let Some(r) = &o.reference_rad {
                                 pui.line(
                                     Line::new(format!("{} reference", o.name), series(&a.phases, r, 57.29578))

@@ -1,0 +1,111 @@
+//! `exolink bench`: synthesis benchmarks.
+
+use super::*;
+
+/// Options of `exolink bench`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct BenchArgs {
+    /// Seeds for the time-to-target measurement.
+    #[arg(long, default_value_t = 5)]
+    seeds: u64,
+    /// Budget for the best-J measurement.
+    #[arg(long, default_value = "30s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Also run the best-J measurement with links ≤ 400 mm.
+    #[arg(long)]
+    compact: bool,
+}
+
+/// `exolink bench`: synthesis figures for D112 from random starts.
+pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
+    anyhow::ensure!(a.seeds >= 1, "--seeds must be at least 1");
+    use exolink::synthesis::{Problem, ProblemSettings, run};
+    use std::sync::atomic::AtomicBool;
+    let design = design_from_arg("D112")?;
+    let gait = Gait::thesis();
+    let problem = Problem::new(&design, &gait, ProblemSettings::default())?;
+    println!("threads: {}", rayon::current_num_threads());
+    // Raw evaluation rate: full (whole-revolution) evaluations and cheap ones.
+    let mut s = problem.scratch();
+    let x = problem.genes(&Design::thesis().values);
+    let n = 20_000;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(problem.evaluate(std::hint::black_box(&x), None, &mut s));
+    }
+    let full = n as f64 / t.elapsed().as_secs_f64();
+    let xs: Vec<Vec<f64>> = (0..n).map(|_| x.clone()).collect();
+    let t = std::time::Instant::now();
+    use rayon::prelude::*;
+    let _: Vec<_> = xs
+        .par_iter()
+        .map_init(|| problem.scratch(), |s, x| problem.evaluate(x, None, s))
+        .collect();
+    let full_par = n as f64 / t.elapsed().as_secs_f64();
+    println!("full evaluations (J + 720-sample check): {full:.0}/s on 1 thread, {full_par:.0}/s on all threads");
+    let cancel = AtomicBool::new(false);
+    let mut times = Vec::new();
+    for seed in 1..=a.seeds {
+        let out = run(
+            &problem,
+            &Settings {
+                budget: Some(std::time::Duration::from_secs(20)),
+                target_j: Some(0.0542),
+                seed,
+                polish_evaluations: 0,
+                ..Settings::default()
+            },
+            &cancel,
+            |_, _| {},
+        );
+        println!(
+            "seed {seed}: J {:.5} feasible {} after {:.3} s, {} generations, {:.0} evaluations/s",
+            out.best.fitness.j,
+            out.feasible,
+            out.elapsed_s,
+            out.generations,
+            out.evaluations as f64 / out.elapsed_s
+        );
+        times.push(if out.feasible && out.best.fitness.j <= 0.0542 {
+            out.elapsed_s
+        } else {
+            f64::INFINITY
+        });
+    }
+    times.sort_by(f64::total_cmp);
+    println!("median time to a feasible J ≤ 0.0542: {:.3} s", times[times.len() / 2]);
+    let mut budgets = vec![(None, "links ≤ 600 mm")];
+    if a.compact {
+        budgets.push((Some(400.0), "links ≤ 400 mm"));
+    }
+    for (max_link, label) in budgets {
+        let p = Problem::new(
+            &design,
+            &gait,
+            ProblemSettings {
+                max_link_mm: max_link,
+                ..ProblemSettings::default()
+            },
+        )?;
+        let out = run(
+            &p,
+            &Settings {
+                budget: Some(a.budget),
+                seed: 1,
+                ..Settings::default()
+            },
+            &cancel,
+            |_, _| {},
+        );
+        println!(
+            "best in {:.0} s ({label}, ξ = 5 mm): J {:.6} feasible {} ({} generations, {} restarts, {:.0} evaluations/s)",
+            a.budget.as_secs_f64(),
+            out.best.fitness.j,
+            out.feasible,
+            out.generations,
+            out.restarts,
+            out.evaluations as f64 / out.elapsed_s
+        );
+    }
+    Ok(())
+}

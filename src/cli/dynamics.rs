@@ -1,0 +1,165 @@
+//! `exolink dynamics`: inverse dynamics and sizing.
+
+use super::*;
+
+/// Options shared by the dynamics commands.
+#[derive(clap::Args, Debug)]
+pub(crate) struct DynamicsArgs {
+    /// Project or design file (default: the thesis design D112 with thesis Table 7.2
+    /// masses); a project brings its subject and speed.
+    pub(crate) design: Option<PathBuf>,
+    /// Crank speed as a fraction of normal walking (normal cycle 1.074 s); default: the
+    /// study's (0.25 for a design file).
+    #[arg(long)]
+    pub(crate) speed: Option<f64>,
+    /// Samples per cycle.
+    #[arg(long, default_value_t = 720)]
+    pub(crate) samples: usize,
+    /// Viscous friction at every joint (N·m·s/rad).
+    #[arg(long, default_value_t = 0.0)]
+    viscous: f64,
+    /// Coulomb friction torque at every joint (N·m).
+    #[arg(long, default_value_t = 0.0)]
+    coulomb: f64,
+    /// Body mass (kg): links estimated from the design plus the user's thigh and shank
+    /// (de Leva) instead of the study's subject (default for a design file: the
+    /// thesis's masses, Table 7.2 for type D).
+    #[arg(long)]
+    body_mass: Option<f64>,
+    /// Battery capacity (W·h) for a runtime estimate.
+    #[arg(long)]
+    battery_wh: Option<f64>,
+    /// Drivetrain efficiency (0–1] for the runtime estimate.
+    #[arg(long, default_value_t = 0.7)]
+    efficiency: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// The study with the command's overrides, its mass model
+/// ([`exolink::edit::mass_model`], the same choice as the app's) and the dynamics
+/// settings.
+pub(crate) fn dynamics_setup(
+    a: &DynamicsArgs,
+) -> Result<(
+    Design,
+    exolink::dynamics::MassModel,
+    exolink::dynamics::DynamicsSettings,
+)> {
+    use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction};
+    anyhow::ensure!(
+        (8..=1_000_000).contains(&a.samples),
+        "--samples must be 8 to 1000000, got {}",
+        a.samples
+    );
+    let doc = study_for_dynamics(a)?;
+    let mass = doc.mass_model().map_err(anyhow::Error::msg)?;
+    let design = doc.design;
+    let settings = DynamicsSettings {
+        crank: CrankMotion::Constant {
+            speed_fraction: doc.settings.speed_fraction,
+        },
+        samples: a.samples,
+        springs: Vec::new(),
+        friction: Friction {
+            viscous_nms: a.viscous,
+            coulomb_nm: a.coulomb,
+        },
+    };
+    Ok((design, mass, settings))
+}
+
+/// `exolink dynamics`.
+pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
+    use exolink::dynamics::inverse_dynamics;
+    let (design, mass, settings) = dynamics_setup(a)?;
+    let cycle = inverse_dynamics(&design.prepare(), &mass, &settings)?;
+    let z = cycle.sizing();
+    let hours = a.battery_wh.and_then(|c| cycle.battery_hours(c, a.efficiency));
+    if a.json {
+        let samples: Vec<Value> = cycle
+            .samples
+            .iter()
+            .map(|s| json!({"phase": s.phase, "time_s": s.time_s, "torque_nm": s.torque_nm, "power_w": s.power_w}))
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "design": design.name,
+                "speed_fraction": settings_speed(&settings),
+                "mass_kg": mass.total_kg(),
+                "energy_j": z.energy_j,
+                "net_work_j": z.net_work_j,
+                "peak_torque_nm": z.peak_torque_nm,
+                "rms_torque_nm": z.rms_torque_nm,
+                "peak_power_w": z.peak_power_w,
+                "crank_rpm": z.crank_rpm,
+                "period_s": z.period_s,
+                "battery_hours": hours,
+                "samples": samples,
+            }))?
+        );
+        return Ok(());
+    }
+    println!(
+        "Design {} — {:.3} kg moving ({} mass elements)",
+        design.name,
+        mass.total_kg(),
+        mass.elements.len()
+    );
+    println!(
+        "Speed {:.3} × normal: cycle {:.3} s, crank {:.2} RPM",
+        settings_speed(&settings),
+        z.period_s,
+        z.crank_rpm
+    );
+    println!(
+        "Motor energy per cycle   {:.4} J   (net work {:.2e} J)",
+        z.energy_j, z.net_work_j
+    );
+    println!(
+        "Peak / RMS torque        {:.3} / {:.3} N·m",
+        z.peak_torque_nm, z.rms_torque_nm
+    );
+    println!("Peak power               {:.3} W", z.peak_power_w);
+    if let Some(h) = hours {
+        println!(
+            "Battery {:.0} W·h at {:.0} % efficiency: {h:.1} h",
+            a.battery_wh.unwrap_or(0.0),
+            100.0 * a.efficiency
+        );
+    }
+    println!("\n phase   torque N·m   power W");
+    let step = (cycle.samples.len() / 20).max(1);
+    for s in cycle.samples.iter().step_by(step) {
+        println!("{:>5.0}%   {:>9.3}   {:>8.3}", s.phase * 100.0, s.torque_nm, s.power_w);
+    }
+    Ok(())
+}
+
+/// The study of a dynamics command with `--speed` and `--body-mass` applied.
+pub(crate) fn study_for_dynamics(a: &DynamicsArgs) -> Result<exolink::edit::Document> {
+    let mut doc = load_study(a.design.as_deref())?;
+    if let Some(v) = a.speed {
+        anyhow::ensure!(
+            v.is_finite() && v > 0.0 && v <= 2.0,
+            "--speed must be in (0, 2], got {v}"
+        );
+        doc.settings.speed_fraction = v;
+    }
+    if let Some(kg) = a.body_mass {
+        doc.subject.thesis_masses = false;
+        doc.subject.body_mass_kg = kg;
+        doc.subject.check().map_err(|e| anyhow::anyhow!("--body-mass: {e}"))?;
+    }
+    Ok(doc)
+}
+
+/// The constant crank speed (fraction of normal walking) of `settings`.
+pub(crate) fn settings_speed(settings: &exolink::dynamics::DynamicsSettings) -> f64 {
+    match settings.crank {
+        exolink::dynamics::CrankMotion::Constant { speed_fraction } => speed_fraction,
+        _ => exolink::dynamics::DEFAULT_SPEED_FRACTION,
+    }
+}

@@ -1,0 +1,88 @@
+//! `exolink export`: exports.
+
+use super::*;
+
+/// Options of `exolink export`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct ExportArgs {
+    /// Project or design file (default: the thesis design D112); a project brings its
+    /// gait, subject and speed.
+    design: Option<PathBuf>,
+    /// What to write.
+    #[arg(long, value_parser = ["json", "csv", "svg", "dxf", "gif", "report"])]
+    format: String,
+    /// Gait phase (0–1) for drawings.
+    #[arg(long, default_value_t = 0.0)]
+    phase: f64,
+    /// Speed (fraction of normal walking) for dynamics in the CSV, GIF and report;
+    /// default: the study's (0.25 for a design file).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Samples per cycle in the CSV.
+    #[arg(long, default_value_t = 360)]
+    samples: usize,
+    /// DXF: width of each link outline (mm).
+    #[arg(long, default_value_t = 20.0)]
+    link_width: f64,
+    /// DXF: hole diameter at the joints (mm).
+    #[arg(long, default_value_t = 6.0)]
+    hole: f64,
+    /// GIF: frames per cycle.
+    #[arg(long, default_value_t = 48)]
+    frames: usize,
+    /// GIF size WIDTHxHEIGHT in pixels.
+    #[arg(long, default_value = "480x400")]
+    size: String,
+    /// Reference gait for the report.
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Output file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// `exolink export`.
+pub(crate) fn export(a: &ExportArgs) -> Result<()> {
+    use exolink::export::{DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&a.phase),
+        "--phase must be in [0, 1], got {}",
+        a.phase
+    );
+    let mut doc = load_study_with_gait(a.design.as_deref(), a.gait.as_deref())?;
+    if let Some(v) = a.speed {
+        anyhow::ensure!(v > 0.0 && v <= 2.0, "--speed must be in (0, 2], got {v}");
+        doc.settings.speed_fraction = v;
+    }
+    let design = doc.design.clone();
+    let bytes: Vec<u8> = match a.format.as_str() {
+        "json" => design.to_json().into_bytes(),
+        "csv" => cycle_csv(&doc, a.samples)?.into_bytes(),
+        "svg" => drawing_svg(&design, a.phase)?.into_bytes(),
+        "dxf" => dxf(
+            &design,
+            a.phase,
+            &DxfOptions {
+                link_width_mm: a.link_width,
+                hole_diameter_mm: a.hole,
+            },
+        )?,
+        "gif" => {
+            let (w, h) = a
+                .size
+                .split_once('x')
+                .context("--size must be WIDTHxHEIGHT, e.g. 480x400")?;
+            gif(
+                &design,
+                a.frames,
+                w.trim().parse().context("--size width")?,
+                h.trim().parse().context("--size height")?,
+                doc.settings.speed_fraction,
+            )?
+        }
+        _ => report_html(&doc)?.into_bytes(),
+    };
+    exolink::design::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;
+    println!("wrote {} ({} bytes)", a.out.display(), bytes.len());
+    Ok(())
+}

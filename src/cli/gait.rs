@@ -1,0 +1,143 @@
+//! `exolink gait`: gait import.
+
+use super::*;
+
+/// `exolink gait …`.
+#[derive(Subcommand, Debug)]
+pub(crate) enum GaitCommand {
+    /// Read joint angles, cut one stride, resample to the phase grid, check, show what
+    /// was done, and write an `exolink-gait` JSON file for `analyze`/`synth --gait`.
+    Import {
+        /// CSV (time or phase column, hip and knee columns), .mot/.sto or .c3d.
+        file: PathBuf,
+        /// Which leg.
+        #[arg(long, default_value = "right", value_parser = ["right", "left"])]
+        side: String,
+        /// Hip column (default: found by name).
+        #[arg(long)]
+        hip: Option<String>,
+        /// Knee column (default: found by name).
+        #[arg(long)]
+        knee: Option<String>,
+        /// Angle unit (default: stated in the file or detected).
+        #[arg(long, value_parser = ["deg", "rad"])]
+        units: Option<String>,
+        /// One stride T0:T1 in the file's time (s).
+        #[arg(long, value_name = "T0:T1")]
+        stride: Option<String>,
+        /// Phase points (21 = every 5 %).
+        #[arg(long, default_value_t = 21)]
+        points: usize,
+        /// The subject's thigh length (mm), kept with the gait.
+        #[arg(long)]
+        thigh: Option<f64>,
+        /// The subject's body mass (kg).
+        #[arg(long)]
+        body_mass: Option<f64>,
+        /// The subject's height (m).
+        #[arg(long)]
+        height: Option<f64>,
+        /// Output file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// `exolink gait import`.
+pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
+    use exolink::gait_import::{AngleUnit, GaitFile, ImportOptions, Side, SubjectData, import_path};
+    let GaitCommand::Import {
+        file,
+        side,
+        hip,
+        knee,
+        units,
+        stride,
+        points,
+        thigh,
+        body_mass,
+        height,
+        out,
+    } = g;
+    let stride = match stride {
+        Some(s) => {
+            let (a, b) = s.split_once(':').context("--stride must be T0:T1")?;
+            Some((
+                a.trim().parse::<f64>().context("--stride T0")?,
+                b.trim().parse::<f64>().context("--stride T1")?,
+            ))
+        }
+        None => None,
+    };
+    let opts = ImportOptions {
+        side: if side == "left" { Side::Left } else { Side::Right },
+        hip,
+        knee,
+        units: units.map(|u| {
+            if u == "deg" {
+                AngleUnit::Degrees
+            } else {
+                AngleUnit::Radians
+            }
+        }),
+        stride,
+        points: Some(points),
+    };
+    let (gait, report) = import_path(&file, &opts).with_context(|| format!("cannot import {}", file.display()))?;
+    println!("Imported {} ({})", file.display(), report.format);
+    println!(
+        "  columns: {} | {} | {}",
+        report.columns[0], report.columns[1], report.columns[2]
+    );
+    println!(
+        "  units: {:?}{}; knee {}",
+        report.units,
+        if report.units_detected { " (detected)" } else { "" },
+        if report.knee_negated {
+            "negated (flexion was negative)"
+        } else {
+            "as is"
+        }
+    );
+    println!(
+        "  stride: {} … {} ({:?}, {}), {} samples",
+        report.stride[0], report.stride[1], report.time_base, report.stride_from, report.samples_in_stride
+    );
+    if report.strides.len() > 1 {
+        println!("  strides averaged (mean ± SD): {}", report.strides.len());
+    }
+    for x in &report.excluded_strides {
+        println!("  stride set aside: {x}");
+    }
+    println!(
+        "  periodicity gap: hip {:+.4} rad, knee {:+.4} rad",
+        report.periodicity_gap_rad[0], report.periodicity_gap_rad[1]
+    );
+    for w in &report.warnings {
+        println!("  warning: {w}");
+    }
+    print!("\n phase ");
+    for j in &gait.joints {
+        print!(" {:>10}", format!("{} rad", j.name));
+    }
+    println!();
+    for (i, ph) in gait.phases.iter().enumerate() {
+        print!("{:>5.1}% ", 100.0 * ph);
+        for j in &gait.joints {
+            match &j.sd_rad {
+                Some(sd) => print!(" {:>10.4} ± {:.4}", j.values_rad[i], sd[i]),
+                None => print!(" {:>10.4}", j.values_rad[i]),
+            }
+        }
+        println!();
+    }
+    let subject = SubjectData {
+        thigh_length_mm: thigh,
+        body_mass_kg: body_mass,
+        height_m: height,
+    };
+    let f = GaitFile::new(&gait, subject, Some(report));
+    exolink::design::write_atomic(&out, f.to_json().as_bytes())?;
+    println!("\nwrote {}", out.display());
+    Ok(())
+}

@@ -1,0 +1,257 @@
+//! The `exolink` command line: one file per command, each a thin layer over the
+//! library (studies, reports, gait loading and the mass model live there).
+
+pub(crate) use anyhow::{Context, Result};
+pub(crate) use clap::{Parser, Subcommand};
+pub(crate) use exolink::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluation, Evaluator, evaluate};
+pub(crate) use exolink::synthesis::Settings;
+pub(crate) use exolink::{Design, Gait};
+pub(crate) use serde_json::{Map, Value, json};
+pub(crate) use std::path::{Path, PathBuf};
+
+mod analyze;
+mod bench;
+mod dynamics;
+mod export;
+mod gait;
+mod gui;
+mod pd;
+mod pendulum;
+mod procedure;
+mod render;
+mod springs;
+mod synth;
+mod types;
+
+use analyze::*;
+use bench::*;
+use dynamics::*;
+use export::*;
+use gait::*;
+use gui::*;
+use pd::*;
+use pendulum::*;
+use procedure::*;
+use render::*;
+use springs::*;
+use synth::*;
+use types::*;
+
+/// Design tool for one-degree-of-freedom planar linkages that drive several joints from
+/// one motor, above all hip–knee leg exoskeletons for gait rehabilitation.
+#[derive(Parser, Debug)]
+#[command(name = "exolink", version, about, long_about = None)]
+pub(crate) struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub(crate) enum Command {
+    /// Open the desktop app (what `exolink` with no arguments does).
+    Gui {
+        /// Design file to open; the thesis design D112 when omitted.
+        design: Option<PathBuf>,
+    },
+    /// Render a design at a gait phase to a PNG with exolink's wgpu renderer, without a
+    /// window (a GPU, or Mesa's lavapipe on machines without one).
+    Render {
+        /// Design file (JSON); the thesis design D112 when omitted.
+        design: Option<PathBuf>,
+        /// Gait phase in [0, 1).
+        #[arg(long, default_value_t = 0.0)]
+        phase: f64,
+        /// Image size WIDTHxHEIGHT in pixels.
+        #[arg(long, default_value = "800x600")]
+        size: String,
+        /// Output PNG file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Render this many times and report the time per frame.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+    },
+    /// Evaluate a design against a reference gait: objective J, joint errors, limits,
+    /// Grashof class of each four-bar loop, assembly and singularity margins.
+    Analyze {
+        /// Design file (JSON); the embedded thesis design D112 when omitted.
+        design: Option<PathBuf>,
+        /// Reference gait as CSV (phase %, then one column per joint in 1e-2 rad);
+        /// the embedded thesis gait (Bovi et al. 2011) when omitted.
+        #[arg(long)]
+        gait: Option<PathBuf>,
+        /// Crank positions in the whole-revolution sweep.
+        #[arg(long, default_value_t = DEFAULT_SWEEP_SAMPLES)]
+        samples: usize,
+        /// Singularity margin ξ (mm) for the feasibility verdict; default: the study's
+        /// (5 mm for a design file).
+        #[arg(long)]
+        xi: Option<f64>,
+        /// Print one JSON object instead of the readable report.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List candidate linkage types from type synthesis: the leg family (thesis Fig.
+    /// 4.6) and the successive-output family (thesis Figs. 3.1–3.3).
+    Types {
+        /// Successive-output types with this many outputs.
+        #[arg(long, conflicts_with = "leg")]
+        outputs: Option<usize>,
+        /// The leg family only.
+        #[arg(long)]
+        leg: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Write one schematic SVG per type and an `index.html` catalogue into DIR.
+        #[arg(long, value_name = "DIR")]
+        svg: Option<PathBuf>,
+    },
+    /// Dimensional synthesis of one design against a reference gait.
+    Synth(SynthArgs),
+    /// The thesis's design procedure: the hip four-bar first, then every knee
+    /// candidate from type synthesis, ranked like thesis Table 4.3.
+    Procedure(ProcedureArgs),
+    /// Inverse dynamics over one cycle: motor torque, energy and actuator sizing.
+    Dynamics(DynamicsArgs),
+    /// Optimise clutched springs at hip and knee for minimum motor energy (thesis
+    /// cases none, hip, knee, both).
+    Springs(SpringsArgs),
+    /// Export a design: design JSON, a full cycle as CSV, an SVG drawing, a DXF for
+    /// manufacture, an animated GIF of one cycle, or an HTML report.
+    Export(ExportArgs),
+    /// Reference gaits: import from CSV, OpenSim (.mot/.sto) or C3D.
+    #[command(subcommand)]
+    Gait(GaitCommand),
+    /// Predictive dynamics (thesis Chapters 6–7): B-spline crank motion and spring
+    /// parameters optimised together by SQP with multistart.
+    Pd(PdArgs),
+    /// The thesis's pendulum-leg study (Chapter 6) at 1/4, 1/2, 3/4 and 1 × speed.
+    Pendulum {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks of the synthesis (evaluation rate, time to the thesis's J, best J in
+    /// a budget).
+    Bench(BenchArgs),
+}
+
+pub(crate) fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
+    let err = || format!("`{s}` is not NAME=LOW:HIGH (e.g. l10=100:400)");
+    let (name, range) = s.split_once('=').ok_or_else(err)?;
+    let (lo, hi) = range.split_once(':').ok_or_else(err)?;
+    let lo: f64 = lo.trim().parse().map_err(|_| err())?;
+    let hi: f64 = hi.trim().parse().map_err(|_| err())?;
+    Ok((name.trim().to_string(), lo, hi))
+}
+
+pub(crate) fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
+    let s = s.trim();
+    let (num, unit) = match s.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => s.split_at(i),
+        None => (s, "s"),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a duration like 30s, 500ms or 2m"))?;
+    let secs = match unit {
+        "ms" => v / 1000.0,
+        "s" => v,
+        "m" | "min" => v * 60.0,
+        "h" => v * 3600.0,
+        _ => return Err(format!("unknown unit `{unit}` in `{s}` (use ms, s, m or h)")),
+    };
+    if !(secs.is_finite() && secs >= 0.0) {
+        return Err(format!("`{s}` is not a usable duration"));
+    }
+    std::time::Duration::try_from_secs_f64(secs).map_err(|_| format!("`{s}` is too long a duration"))
+}
+
+pub(crate) fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        None if cfg!(feature = "gui") => gui(None),
+        None => {
+            // A build without the app: the bare command explains itself.
+            use clap::CommandFactory;
+            Cli::command().print_help()?;
+            println!();
+            Ok(())
+        }
+        Some(Command::Gui { design }) => gui(design),
+        Some(Command::Render {
+            design,
+            phase,
+            size,
+            out,
+            repeat,
+        }) => render(design.as_deref(), phase, &size, &out, repeat),
+        Some(Command::Analyze {
+            design,
+            gait,
+            samples,
+            xi,
+            json,
+        }) => analyze(design.as_deref(), gait.as_deref(), samples, xi, json),
+        Some(Command::Types {
+            outputs,
+            leg,
+            json,
+            svg,
+        }) => types(outputs, leg, json, svg.as_deref()),
+        Some(Command::Synth(a)) => synth(&a),
+        Some(Command::Procedure(a)) => procedure(&a),
+        Some(Command::Bench(a)) => bench(&a),
+        Some(Command::Dynamics(a)) => dynamics(&a),
+        Some(Command::Springs(a)) => springs(&a),
+        Some(Command::Pd(a)) => pd(&a),
+        Some(Command::Gait(g)) => gait_command(g),
+        Some(Command::Export(a)) => export(&a),
+        Some(Command::Pendulum { json }) => pendulum(json),
+    }
+}
+/// Opens a study: a project file (`exolink-project`) or a design file, else the
+/// thesis design D112 with the thesis gait and default settings.
+pub(crate) fn load_study(path: Option<&Path>) -> Result<exolink::edit::Document> {
+    match path {
+        None => Ok(exolink::edit::Document::new(Design::thesis())),
+        Some(p) => exolink::project::load(p).with_context(|| format!("cannot open {}", p.display())),
+    }
+}
+
+/// A study with `--gait` (when given) replacing its gait; import warnings go to
+/// standard error.
+pub(crate) fn load_study_with_gait(path: Option<&Path>, gait: Option<&Path>) -> Result<exolink::edit::Document> {
+    let mut doc = load_study(path)?;
+    if let Some(g) = gait {
+        doc.gait = load_gait(g)?;
+    }
+    Ok(doc)
+}
+
+/// Loads a gait file ([`exolink::project::load_gait`]), printing its warnings.
+pub(crate) fn load_gait(p: &Path) -> Result<exolink::edit::GaitSetting> {
+    let g = exolink::project::load_gait(p).with_context(|| format!("cannot use gait {}", p.display()))?;
+    for w in g.report.iter().flat_map(|r| &r.warnings) {
+        eprintln!("warning: {}: {w}", p.display());
+    }
+    Ok(g)
+}
+
+/// A design from a code (`D112`, via type synthesis) or a file.
+pub(crate) fn design_from_arg(arg: &str) -> Result<Design> {
+    Ok(study_from_arg(arg)?.design)
+}
+
+/// A study from a file (project or design), or a blank design of a named type and
+/// configuration (`D112`) for the thesis gait.
+pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::edit::Document> {
+    let path = Path::new(arg);
+    if path.exists() || arg.ends_with(".json") || arg.ends_with(".exoproj") {
+        return load_study(Some(path));
+    }
+    let split = arg.find(|c: char| c.is_ascii_digit()).unwrap_or(arg.len());
+    let t = exolink::type_synthesis::find_type(&arg[..split])?;
+    Ok(exolink::edit::Document::new(t.blank_design(&arg[split..])?))
+}

@@ -1,0 +1,150 @@
+//! `exolink procedure`: the thesis design procedure.
+
+use super::*;
+
+/// Options of `exolink procedure`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct ProcedureArgs {
+    /// Outputs to synthesise: `hip` (the four-bar only) or `hip,knee`.
+    #[arg(long, default_value = "hip,knee")]
+    outputs: String,
+    /// Try the whole leg family (54 designs) instead of the thesis's 14.
+    #[arg(long)]
+    all: bool,
+    /// Stop at the first acceptable design instead of running every candidate.
+    #[arg(long)]
+    first: bool,
+    /// Time for the hip four-bar.
+    #[arg(long, default_value = "5s", value_parser = parse_duration)]
+    hip_budget: std::time::Duration,
+    /// Time per knee candidate.
+    #[arg(long, default_value = "10s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Largest acceptable max error of the hip (rad).
+    #[arg(long, default_value_t = 0.1)]
+    max_hip_error: f64,
+    /// Largest acceptable max error of the knee (rad).
+    #[arg(long, default_value_t = 0.15)]
+    max_knee_error: f64,
+    /// Singularity margin ξ (mm).
+    #[arg(long, default_value_t = 5.0)]
+    xi: f64,
+    /// Largest link length (mm).
+    #[arg(long)]
+    max_link: Option<f64>,
+    /// The user's thigh length (mm).
+    #[arg(long)]
+    thigh: Option<f64>,
+    /// Reference gait CSV.
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Write `results.csv` and one design file per candidate into DIR.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the table as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `exolink procedure`.
+pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
+    use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
+    use exolink::synthesis::ProblemSettings;
+    let hip_only = match a.outputs.replace(' ', "").as_str() {
+        "hip" => true,
+        "hip,knee" | "knee,hip" => false,
+        other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
+    };
+    let gait = match a.gait.as_deref() {
+        Some(p) => load_gait(p)?.gait,
+        None => Gait::thesis(),
+    };
+    let settings = ProcedureSettings {
+        hip_budget: a.hip_budget,
+        candidate_budget: a.budget,
+        candidates: if a.all { Candidates::All } else { Candidates::Thesis },
+        stop_at_first_acceptable: a.first,
+        max_error_rad: vec![("hip".into(), a.max_hip_error), ("knee".into(), a.max_knee_error)],
+        problem: ProblemSettings {
+            xi_mm: a.xi,
+            max_link_mm: a.max_link,
+            thigh_mm: a.thigh,
+            ..ProblemSettings::default()
+        },
+        seed: a.seed,
+        hip_only,
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let quiet = a.json;
+    let result = run_procedure(&gait, &settings, &cancel, |r| {
+        if !quiet {
+            eprintln!(
+                "  {:<8} {} J {}",
+                r.design,
+                if r.acceptable {
+                    "acceptable"
+                } else if r.feasible {
+                    "feasible  "
+                } else {
+                    "infeasible"
+                },
+                r.objective_j.map_or("-".into(), |j| format!("{j:.5}"))
+            );
+        }
+    })?;
+    if let Some(dir) = &a.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        exolink::design::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
+        for r in std::iter::once(&result.hip).chain(&result.table) {
+            r.result.save(&dir.join(format!("{}.json", r.design)))?;
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+        return Ok(());
+    }
+    println!(
+        "\n{:<8} {:<5} {:>10} {:>9} {:>9} {:>9} {:>9} {:>10} {:>9}  status",
+        "design", "type", "J", "hip max", "hip RMS", "knee max", "knee RMS", "margin mm", "largest"
+    );
+    for r in std::iter::once(&result.hip).chain(&result.table) {
+        let e = |n: &str| {
+            r.errors
+                .iter()
+                .find(|e| e.name == n)
+                .map_or(("-".to_string(), "-".to_string()), |e| {
+                    (format!("{:.4}", e.max_rad), format!("{:.4}", e.rms_rad))
+                })
+        };
+        let (hm, hr) = e("hip");
+        let (km, kr) = e("knee");
+        println!(
+            "{:<8} {:<5} {:>10} {hm:>9} {hr:>9} {km:>9} {kr:>9} {:>10} {:>9.1}  {}",
+            r.design,
+            r.type_name,
+            r.objective_j.map_or("-".into(), |j| format!("{j:.5}")),
+            r.min_margin_mm.map_or("-".into(), |m| format!("{m:.2}")),
+            r.largest_link_mm,
+            if r.acceptable {
+                "acceptable"
+            } else if r.feasible {
+                "feasible"
+            } else {
+                "infeasible"
+            }
+        );
+    }
+    if !result.skipped.is_empty() {
+        println!(
+            "not run (an acceptable design was found first): {}",
+            result.skipped.join(" ")
+        );
+    }
+    if let Some(dir) = &a.out {
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}

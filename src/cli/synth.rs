@@ -1,0 +1,206 @@
+//! `exolink synth`: dimensional synthesis.
+
+use super::*;
+
+/// Options of `exolink synth`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct SynthArgs {
+    /// A design code from `exolink types` (e.g. D112) or a design file.
+    #[arg(long, default_value = "D112")]
+    design: String,
+    /// Optimiser: `de` (differential evolution) or `ga` (genetic algorithm).
+    #[arg(long, default_value = "de", value_parser = ["de", "ga"])]
+    method: String,
+    /// Random seed; the same seed gives the same result on any number of threads.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Time budget, e.g. 30s, 500ms, 2m.
+    #[arg(long, default_value = "30s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Stop after this many generations (also).
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Population size.
+    #[arg(long, default_value_t = 48)]
+    population: usize,
+    /// Stop once a feasible design reaches this J (rad²).
+    #[arg(long)]
+    target: Option<f64>,
+    /// Singularity margin ξ (mm).
+    #[arg(long, default_value_t = 5.0)]
+    xi: f64,
+    /// Largest link length (mm).
+    #[arg(long)]
+    max_link: Option<f64>,
+    /// Largest extent of the moving linkage in x or y (mm).
+    #[arg(long)]
+    max_extent: Option<f64>,
+    /// The user's thigh length (mm), for leg designs.
+    #[arg(long)]
+    thigh: Option<f64>,
+    /// Bounds override for one parameter, in its unit: NAME=LOW:HIGH (repeatable).
+    #[arg(long = "bound", value_name = "NAME=LOW:HIGH", value_parser = parse_bound)]
+    bounds: Vec<(String, f64, f64)>,
+    /// Reference gait CSV (default: thesis Table 4.1).
+    #[arg(long)]
+    gait: Option<PathBuf>,
+    /// Nelder–Mead polish evaluations at the end (0 = none).
+    #[arg(long, default_value_t = 3000)]
+    polish: usize,
+    /// Polish the population's best with Levenberg–Marquardt every N generations (0 = never).
+    #[arg(long, default_value_t = Settings::default().local_search_every)]
+    local_search_every: usize,
+    /// Restart the population after N generations without improvement (0 = never).
+    #[arg(long, default_value_t = Settings::default().restart_after)]
+    restart_after: usize,
+    /// Write the result as a design file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the result as JSON instead of the report.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// `exolink synth`.
+pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
+    use exolink::synthesis::{Method, Problem, ProblemSettings, run};
+    let study = study_from_arg(&a.design)?;
+    let design = study.design.clone();
+    let gait = match a.gait.as_deref() {
+        Some(p) => load_gait(p)?.gait,
+        None => study.gait.gait.clone(),
+    };
+    // A gait file may carry the user's thigh length.
+    let gait_thigh = a
+        .gait
+        .as_deref()
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")))
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| exolink::gait_import::GaitFile::parse(&t, "gait").ok())
+        .and_then(|f| f.subject.thigh_length_mm);
+    let thigh = a.thigh.or(gait_thigh);
+    if a.thigh.is_some()
+        && !design
+            .linkage
+            .params
+            .iter()
+            .any(|p| p.fixed && p.meaning.contains("thigh"))
+    {
+        anyhow::bail!("--thigh: this design has no fixed thigh length");
+    }
+    let problem = Problem::new(
+        &design,
+        &gait,
+        ProblemSettings {
+            xi_mm: a.xi,
+            max_link_mm: a.max_link,
+            max_extent_mm: a.max_extent,
+            bounds: a.bounds.clone(),
+            fixed: Vec::new(),
+            thigh_mm: thigh,
+        },
+    )?;
+    let settings = Settings {
+        method: if a.method == "ga" {
+            Method::Genetic
+        } else {
+            Method::DifferentialEvolution
+        },
+        population: a.population,
+        generations: a.generations,
+        budget: Some(a.budget),
+        target_j: a.target,
+        seed: a.seed,
+        polish_evaluations: a.polish,
+        local_search_every: a.local_search_every,
+        restart_after: a.restart_after,
+        hints: Vec::new(),
+    };
+    let bar = if a.quiet || a.json {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new((a.budget.as_secs_f64() * 1000.0) as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let outcome = run(&problem, &settings, &cancel, |p, _| {
+        bar.set_position((p.elapsed_s * 1000.0) as u64);
+        let errs: Vec<String> = p.best_max_errors.iter().map(|(n, e)| format!("{n} {e:.3}")).collect();
+        bar.set_message(format!(
+            "gen {} | best J {} | max err {} | feasible {:.0} % | {:.0} k eval/s",
+            p.generation,
+            if p.best.feasible() {
+                format!("{:.5}", p.best.j)
+            } else {
+                format!("- (violation {:.2})", p.best.violation)
+            },
+            errs.join(", "),
+            100.0 * p.feasible_fraction,
+            p.evaluations_per_second / 1000.0
+        ));
+    });
+    bar.finish_and_clear();
+    let name = format!("{} (synthesised, seed {})", design.name, a.seed);
+    let result = problem.design(&outcome.best.values, &name);
+    if let Some(out) = &a.out {
+        result
+            .save(out)
+            .with_context(|| format!("cannot write {}", out.display()))?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "feasible": outcome.feasible,
+                "objective_j": outcome.best.fitness.j,
+                "violation": outcome.best.fitness.violation,
+                "generations": outcome.generations,
+                "evaluations": outcome.evaluations,
+                "elapsed_s": outcome.elapsed_s,
+                "stopped": outcome.stopped,
+                "diagnosis": outcome.diagnosis,
+                "history": outcome.history,
+                "design": serde_json::from_str::<Value>(&result.to_json())?,
+            }))?
+        );
+    } else {
+        println!(
+            "{} generations ({} restarts), {} evaluations in {:.2} s ({:.0} evaluations/s); stopped: {:?}",
+            outcome.generations,
+            outcome.restarts,
+            outcome.evaluations,
+            outcome.elapsed_s,
+            outcome.evaluations as f64 / outcome.elapsed_s.max(1e-9),
+            outcome.stopped
+        );
+        if let Some(d) = &outcome.diagnosis {
+            println!("{d}");
+        }
+        let ev = Evaluator::new(&gait, &result.linkage)?;
+        print!(
+            "\n{}",
+            report_text(
+                &result,
+                &gait,
+                &evaluate(&ev, &result.prepare(), DEFAULT_SWEEP_SAMPLES),
+                a.xi
+            )
+        );
+        if let Some(out) = &a.out {
+            println!("\nwrote {}", out.display());
+        }
+    }
+    anyhow::ensure!(
+        outcome.feasible,
+        "{}",
+        outcome.diagnosis.unwrap_or_else(|| "no feasible design found".into())
+    );
+    Ok(())
+}

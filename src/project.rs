@@ -1,0 +1,396 @@
+//! The project file (`exolink-project`, schema version 1): one study — the design, the
+//! gait it is made for (its data, SD band and where it came from), the subject, the
+//! springs, the analysis settings and the last synthesis settings — saved atomically
+//! and read back identically. The app and the command line both open and save studies
+//! through here; a plain design file opens as a study with default settings.
+
+use crate::design::{self, Design, DesignError, DesignFile};
+use crate::edit::{Document, GaitSetting, SpringSetting, StudySettings, SubjectSetting, SynthesisSetting};
+use crate::gait::Gait;
+use crate::gait_import::{GaitFileJoint, ImportReport};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The `format` of a project file.
+pub const PROJECT_FORMAT: &str = "exolink-project";
+/// The schema version this build writes and reads.
+pub const PROJECT_SCHEMA_VERSION: u32 = 1;
+/// Largest project file read (bytes).
+pub const MAX_PROJECT_BYTES: u64 = 32 * 1024 * 1024;
+/// The usual file extension.
+pub const PROJECT_EXTENSION: &str = "exoproj";
+
+/// Why a study cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ProjectError {
+    /// File trouble.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What happened.
+        message: String,
+    },
+    /// Bad contents; `field` is the JSON path of the problem.
+    #[error("{path}: {field}: {message}")]
+    Field {
+        /// The file.
+        path: PathBuf,
+        /// JSON path, e.g. `subject.body_mass_kg`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The embedded design is bad.
+    #[error("{path}: design: {error}")]
+    Design {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        error: DesignError,
+    },
+}
+
+/// The gait section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitEntry {
+    /// Where it came from (a file path, or the thesis table).
+    pub source: String,
+    /// Phases in [0, 1], first 0.
+    pub phases: Vec<f64>,
+    /// Joints with their mean and SD band (rad).
+    pub joints: Vec<GaitFileJoint>,
+    /// The import report, when imported from a lab file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub report: Option<ImportReport>,
+}
+
+/// The subject section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubjectEntry {
+    /// Thigh length (mm), hip to knee; the design's measured thigh parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thigh_length_mm: Option<f64>,
+    /// The thesis's masses (Table 7.2 for type D) instead of the body mass.
+    pub thesis_masses: bool,
+    /// Body mass (kg).
+    pub body_mass_kg: f64,
+    /// Height (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+}
+
+/// One spring.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringEntry {
+    /// Acts at all.
+    pub enabled: bool,
+    /// Clutched (engaged between t_on and t_off) or always on.
+    pub clutched: bool,
+    /// Engagement (% of the cycle).
+    pub t_on_percent: f64,
+    /// Release (% of the cycle).
+    pub t_off_percent: f64,
+    /// Stiffness (N·m/rad).
+    pub k_nm_per_rad: f64,
+    /// Rest angle of an always-on spring (rad).
+    pub rest_rad: f64,
+}
+
+/// The springs section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringsEntry {
+    /// Ground–thigh spring.
+    pub hip: SpringEntry,
+    /// Thigh–shank spring.
+    pub knee: SpringEntry,
+}
+
+/// The analysis section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisEntry {
+    /// Speed as a fraction of normal walking.
+    pub speed_fraction: f64,
+    /// Singularity margin ξ (mm).
+    pub xi_mm: f64,
+    /// Transmission-angle limit (deg), 0 = none.
+    pub min_transmission_deg: f64,
+}
+
+/// The synthesis section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthesisEntry {
+    /// `de` (JADE) or `ga`.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// Time budget (s).
+    pub budget_s: f64,
+    /// Largest link (mm), 0 = none.
+    pub max_link_mm: f64,
+}
+
+/// The whole file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectFile {
+    /// Always `exolink-project`.
+    pub format: String,
+    /// Schema version.
+    pub schema_version: u32,
+    /// The design, as in a design file.
+    pub design: DesignFile,
+    /// The reference gait.
+    pub gait: GaitEntry,
+    /// The subject.
+    pub subject: SubjectEntry,
+    /// The springs.
+    pub springs: SpringsEntry,
+    /// Analysis settings.
+    pub analysis: AnalysisEntry,
+    /// Last synthesis settings.
+    pub synthesis: SynthesisEntry,
+}
+
+fn spring_entry(s: &SpringSetting) -> SpringEntry {
+    SpringEntry {
+        enabled: s.enabled,
+        clutched: s.clutched,
+        t_on_percent: s.t_on_percent,
+        t_off_percent: s.t_off_percent,
+        k_nm_per_rad: s.k_nm_per_rad,
+        rest_rad: s.rest_rad,
+    }
+}
+
+fn spring_setting(e: &SpringEntry) -> SpringSetting {
+    SpringSetting {
+        enabled: e.enabled,
+        clutched: e.clutched,
+        t_on_percent: e.t_on_percent,
+        t_off_percent: e.t_off_percent,
+        k_nm_per_rad: e.k_nm_per_rad,
+        rest_rad: e.rest_rad,
+    }
+}
+
+/// Index of the design's measured thigh length (the fixed millimetre parameter).
+pub fn thigh_param(design: &Design) -> Option<usize> {
+    design
+        .linkage
+        .params
+        .iter()
+        .position(|p| p.fixed && p.unit == crate::model::Unit::Millimetre)
+}
+
+impl ProjectFile {
+    /// The file for a study.
+    pub fn of(doc: &Document) -> ProjectFile {
+        let g = &doc.gait.gait;
+        let st = &doc.settings;
+        ProjectFile {
+            format: PROJECT_FORMAT.into(),
+            schema_version: PROJECT_SCHEMA_VERSION,
+            design: doc.design.to_file(),
+            gait: GaitEntry {
+                source: g.source.clone(),
+                phases: g.phases.clone(),
+                joints: crate::gait_import::GaitFile::new(g, Default::default(), None).joints,
+                report: doc.gait.report.clone(),
+            },
+            subject: SubjectEntry {
+                thigh_length_mm: thigh_param(&doc.design).map(|i| doc.design.values[i]),
+                thesis_masses: doc.subject.thesis_masses,
+                body_mass_kg: doc.subject.body_mass_kg,
+                height_m: doc.subject.height_m,
+            },
+            springs: SpringsEntry {
+                hip: spring_entry(&doc.hip_spring),
+                knee: spring_entry(&doc.knee_spring),
+            },
+            analysis: AnalysisEntry {
+                speed_fraction: st.speed_fraction,
+                xi_mm: st.xi_mm,
+                min_transmission_deg: st.min_transmission_deg,
+            },
+            synthesis: SynthesisEntry {
+                method: if st.synthesis.genetic { "ga" } else { "de" }.into(),
+                seed: st.synthesis.seed,
+                budget_s: st.synthesis.budget_s,
+                max_link_mm: st.synthesis.max_link_mm,
+            },
+        }
+    }
+
+    /// Pretty JSON, newline-terminated.
+    pub fn to_json(&self) -> String {
+        // Invariant: plain data of strings and finite numbers always serialises.
+        serde_json::to_string_pretty(self).map_or_else(|e| unreachable!("project serialisation: {e}"), |s| s + "\n")
+    }
+
+    /// The study, fully checked (the design assembles, the gait and every setting are
+    /// in range). `path` names the file in errors.
+    pub fn to_document(&self, path: &Path) -> Result<Document, ProjectError> {
+        let field = |f: &str, m: String| ProjectError::Field {
+            path: path.to_path_buf(),
+            field: f.into(),
+            message: m,
+        };
+        let design = self.design.to_design().map_err(|error| ProjectError::Design {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        design
+            .check_assembly(crate::evaluate::DEFAULT_SWEEP_SAMPLES)
+            .map_err(|error| ProjectError::Design {
+                path: path.to_path_buf(),
+                error,
+            })?;
+        if let (Some(t), Some(i)) = (self.subject.thigh_length_mm, thigh_param(&design))
+            && t != design.values[i]
+        {
+            return Err(field(
+                "subject.thigh_length_mm",
+                format!(
+                    "{t} mm differs from the design's thigh parameter {} = {} mm",
+                    design.linkage.params[i].name, design.values[i]
+                ),
+            ));
+        }
+        let gf = crate::gait_import::GaitFile {
+            format: "exolink-gait".into(),
+            schema_version: 1,
+            source: self.gait.source.clone(),
+            phases: self.gait.phases.clone(),
+            joints: self.gait.joints.clone(),
+            subject: Default::default(),
+            report: None,
+        };
+        let gait: Gait = gf.to_gait("gait").map_err(|e| field("gait", e.to_string()))?;
+        let subject = SubjectSetting {
+            thesis_masses: self.subject.thesis_masses,
+            body_mass_kg: self.subject.body_mass_kg,
+            height_m: self.subject.height_m,
+        };
+        subject.check().map_err(|m| field("subject", m))?;
+        let (hip, knee) = (spring_setting(&self.springs.hip), spring_setting(&self.springs.knee));
+        hip.check().map_err(|m| field("springs.hip", m))?;
+        knee.check().map_err(|m| field("springs.knee", m))?;
+        let genetic = match self.synthesis.method.as_str() {
+            "de" => false,
+            "ga" => true,
+            m => return Err(field("synthesis.method", format!("`{m}` is not `de` or `ga`"))),
+        };
+        let settings = StudySettings {
+            speed_fraction: self.analysis.speed_fraction,
+            xi_mm: self.analysis.xi_mm,
+            min_transmission_deg: self.analysis.min_transmission_deg,
+            synthesis: SynthesisSetting {
+                budget_s: self.synthesis.budget_s,
+                seed: self.synthesis.seed,
+                max_link_mm: self.synthesis.max_link_mm,
+                genetic,
+            },
+        };
+        settings.check().map_err(|m| field("analysis/synthesis", m))?;
+        Ok(Document {
+            design,
+            gait: GaitSetting {
+                gait,
+                report: self.gait.report.clone(),
+            },
+            hip_spring: hip,
+            knee_spring: knee,
+            subject,
+            settings,
+        })
+    }
+}
+
+/// What a JSON file claims to be, from its `format` field.
+fn format_of(text: &str) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_str(text).ok()?;
+    v.get("format")?.as_str().map(str::to_string)
+}
+
+/// Opens a study: a project file, or a design file (then the thesis gait, subject
+/// and default settings). Everything is checked before anything is returned.
+pub fn load(path: &Path) -> Result<Document, ProjectError> {
+    let io = |m: String| ProjectError::Io {
+        path: path.to_path_buf(),
+        message: m,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
+    if meta.len() > MAX_PROJECT_BYTES {
+        return Err(io(format!(
+            "{} bytes; project files are at most {MAX_PROJECT_BYTES} bytes",
+            meta.len()
+        )));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?;
+    from_json(&text, path)
+}
+
+/// A study from JSON text (a project or a design file); `path` names it in errors.
+pub fn from_json(text: &str, path: &Path) -> Result<Document, ProjectError> {
+    match format_of(text).as_deref() {
+        Some(PROJECT_FORMAT) => {}
+        _ => {
+            return Design::from_json(text)
+                .map(Document::new)
+                .map_err(|error| ProjectError::Design {
+                    path: path.to_path_buf(),
+                    error,
+                });
+        }
+    }
+    let f: ProjectFile = serde_json::from_str(text).map_err(|e| ProjectError::Field {
+        path: path.to_path_buf(),
+        field: format!("line {}, column {}", e.line(), e.column()),
+        message: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
+    })?;
+    if f.schema_version != PROJECT_SCHEMA_VERSION {
+        return Err(ProjectError::Field {
+            path: path.to_path_buf(),
+            field: "schema_version".into(),
+            message: format!(
+                "{} is not supported (this build reads {PROJECT_SCHEMA_VERSION})",
+                f.schema_version
+            ),
+        });
+    }
+    f.to_document(path)
+}
+
+/// Saves a study atomically (a temporary file renamed over `path`): a reader sees the
+/// old file or the new one, never half of one.
+pub fn save(doc: &Document, path: &Path) -> Result<(), ProjectError> {
+    design::write_atomic(path, ProjectFile::of(doc).to_json().as_bytes()).map_err(|e| ProjectError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Loads a reference gait for a study: a thesis-style table
+/// (`gait_cycle_percent,<joint>_<unit>,…`) as it is, an `exolink-gait` file, or any lab
+/// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D) with its import report.
+pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportError> {
+    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if is_csv
+        && let Ok(text) = std::fs::read_to_string(path)
+        && let Ok(gait) = Gait::from_csv(&text, &path.display().to_string())
+    {
+        return Ok(GaitSetting { gait, report: None });
+    }
+    let (gait, report) = crate::gait_import::import_path(path, &crate::gait_import::ImportOptions::default())?;
+    Ok(GaitSetting {
+        gait,
+        report: Some(report),
+    })
+}

@@ -1,0 +1,293 @@
+//! Gait import from real, public lab files (tests/data/lab, sources and licences in
+//! SOURCES.md there): C3D from Vicon Nexus / Plug-in Gait with events, subject-prefixed
+//! labels, DEC integer storage, gaps and markers only; OpenSim IK files with several
+//! strides, one stride and exactly one cycle. References are outside this project:
+//! the channels as read by ezc3d (the `*.expected_right_stride.csv` files), heel
+//! strikes from the force plates, and the files' own events.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use exolink::gait_import::{ImportOptions, import_path, kinematic_heel_strikes};
+use std::path::{Path, PathBuf};
+
+fn lab(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lab").join(name)
+}
+
+/// (time s, hip deg, knee deg) rows of a reference CSV written with ezc3d.
+fn expected(name: &str) -> Vec<[f64; 3]> {
+    let text = std::fs::read_to_string(lab(name)).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+/// Linear interpolation in a reference table at time `t`, column `c`.
+fn at(rows: &[[f64; 3]], t: f64, c: usize) -> f64 {
+    let i = rows.partition_point(|r| r[0] <= t).clamp(1, rows.len() - 1);
+    let (a, b) = (rows[i - 1], rows[i]);
+    let u = ((t - a[0]) / (b[0] - a[0])).clamp(0.0, 1.0);
+    a[c] + u * (b[c] - a[c])
+}
+
+/// Imports `file` and checks every grid point against the ezc3d reference stride.
+fn matches_reference(file: &str, reference: &str, tol_deg: f64) -> exolink::gait_import::ImportReport {
+    let (g, r) = import_path(&lab(file), &ImportOptions::default()).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let rows = expected(reference);
+    let (t0, t1) = (rows[0][0], rows[rows.len() - 1][0]);
+    assert!(
+        (r.stride[0] - t0).abs() < 1e-4 && (r.stride[1] - t1).abs() < 1e-4,
+        "{file}: stride {:?} vs events {t0}–{t1}",
+        r.stride
+    );
+    assert!(r.stride_from.contains("Right Foot Strike events"), "{}", r.stride_from);
+    for (k, &u) in g.phases.iter().enumerate() {
+        let t = r.stride[0] + u * (r.stride[1] - r.stride[0]);
+        for (j, c) in [(0, 1), (1, 2)] {
+            let want = at(&rows, t, c).to_radians();
+            let got = g.joints[j].values_rad[k];
+            assert!(
+                (got - want).abs() < tol_deg.to_radians(),
+                "{file} joint {j} at {u}: {got} vs {want}"
+            );
+        }
+    }
+    r
+}
+
+#[test]
+fn plug_in_gait_c3d_with_events_equals_its_channel_between_the_heel_strikes() {
+    let r = matches_reference(
+        "PiG_Motion-FlatFoot-One.c3d",
+        "PiG_Motion-FlatFoot-One.expected_right_stride.csv",
+        1e-4,
+    );
+    assert_eq!(r.strides.len(), 1, "{r:?}");
+    assert_eq!(r.columns[1], "RHipAngles");
+}
+
+#[test]
+fn subject_prefixed_labels_in_a_dec_integer_file_with_gaps_import() {
+    // Vicon Nexus with a named subject: `Matt:RHipAngles`; DEC processor, integer
+    // storage (0.08° resolution), angles missing at both ends of the trial.
+    let r = matches_reference("sub_labels.c3d", "sub_labels.expected_right_stride.csv", 1e-3);
+    assert_eq!(r.columns[1], "Matt:RHipAngles");
+    assert!(r.warnings.iter().any(|w| w.contains("valid only")), "{:?}", r.warnings);
+}
+
+#[test]
+fn dec_integer_plug_in_gait_file_imports() {
+    matches_reference("PlugInC3D.c3d", "PlugInC3D.expected_right_stride.csv", 1e-3);
+}
+
+#[test]
+fn several_strides_are_averaged_with_an_sd_band() {
+    // Three right foot strikes (events stored as a flat TIMES array): two strides.
+    let (g, r) = import_path(&lab("FunctionalWalk.c3d"), &ImportOptions::default()).unwrap();
+    assert_eq!(r.strides.len() + r.excluded_strides.len(), 2, "{r:?}");
+    let rows = expected("FunctionalWalk.expected_right_stride.csv");
+    assert!((r.strides[0][0] - rows[0][0]).abs() < 1e-4);
+    if r.strides.len() == 2 {
+        let sd = g.joints[1].sd_rad.as_ref().expect("SD band of two strides");
+        assert!(sd.iter().all(|&s| s >= 0.0) && sd.iter().any(|&s| s > 0.0));
+    }
+    // The first stride alone, given explicitly, is the file's channel.
+    let one = ImportOptions {
+        stride: Some((r.strides[0][0], r.strides[0][1])),
+        ..ImportOptions::default()
+    };
+    let (g1, _) = import_path(&lab("FunctionalWalk.c3d"), &one).unwrap();
+    for (k, &u) in g1.phases.iter().enumerate() {
+        let t = rows[0][0] + u * (rows[rows.len() - 1][0] - rows[0][0]);
+        assert!((g1.joints[1].values_rad[k] - at(&rows, t, 2).to_radians()).abs() < 1e-5);
+    }
+}
+
+#[test]
+fn a_markers_only_c3d_is_a_clear_error() {
+    let e = import_path(&lab("Eb015pi.c3d"), &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no RHipAngles channel") && e.contains("model outputs"),
+        "{e}"
+    );
+}
+
+#[test]
+fn kinematic_heel_strikes_agree_with_the_force_plates() {
+    // gait10dof18musc IK of subject01: right heel strikes from the force plates at
+    // 0.618 s and 1.853 s (20 N threshold on the vertical force, SOURCES.md).
+    let (g, r) = import_path(&lab("subject01_walk_IK.mot"), &ImportOptions::default()).unwrap();
+    assert!(r.stride_from.contains("kinematics"), "{}", r.stride_from);
+    assert_eq!(r.strides.len(), 1, "{r:?}");
+    assert!((r.stride[0] - 0.618).abs() < 0.05, "{:?}", r.stride);
+    assert!((r.stride[1] - 1.853).abs() < 0.05, "{:?}", r.stride);
+    // Knee flexion peaks in swing, about 70 % of the cycle.
+    let k = &g.joints[1].values_rad;
+    let peak = (0..k.len()).max_by(|&a, &b| k[a].total_cmp(&k[b])).unwrap();
+    assert!((0.6..=0.8).contains(&g.phases[peak]), "knee peak at {}", g.phases[peak]);
+}
+
+#[test]
+fn kinematic_heel_strikes_agree_with_the_files_own_events() {
+    // The Plug-in Gait file's angles, heel strikes found without its events, against
+    // the Right Foot Strike events that Nexus wrote (4.04 s and 5.31 s).
+    let rows = expected("PiG_Motion-FlatFoot-One.expected_right_stride.csv");
+    // The reference stride alone holds one strike at each end; use its interior peaks
+    // with a margin by extending periodically one stride each way.
+    let n = rows.len() - 1;
+    let period = rows[n][0] - rows[0][0];
+    let mut t = Vec::new();
+    let (mut hip, mut knee) = (Vec::new(), Vec::new());
+    for rep in 0..3 {
+        for r in &rows[..n] {
+            t.push(r[0] + rep as f64 * period);
+            hip.push(r[1].to_radians());
+            knee.push(r[2].to_radians());
+        }
+    }
+    let hs = kinematic_heel_strikes(&t, &hip, &knee, None);
+    assert!(!hs.is_empty());
+    for h in hs {
+        let phase = ((h - rows[0][0]) / period).rem_euclid(1.0);
+        let off = phase.min(1.0 - phase);
+        assert!(
+            off < 0.04,
+            "heel strike {h} s is {:.1} % of the cycle from the event",
+            100.0 * off
+        );
+    }
+}
+
+#[test]
+fn opensim_ik_without_events_starts_at_a_heel_strike_and_averages() {
+    let (g, r) = import_path(&lab("subject01_walk1_ik.mot"), &ImportOptions::default()).unwrap();
+    assert!(r.knee_negated);
+    assert!(r.strides.len() >= 2, "{r:?}");
+    assert!(g.joints[0].sd_rad.is_some());
+    let k = &g.joints[1].values_rad;
+    let peak = (0..k.len()).max_by(|&a, &b| k[a].total_cmp(&k[b])).unwrap();
+    assert!((0.6..=0.8).contains(&g.phases[peak]), "knee peak at {}", g.phases[peak]);
+    // The hip is flexed at heel strike and extended in late stance.
+    let h = &g.joints[0].values_rad;
+    assert!(h[0] > 0.2 && h[10] < 0.0, "{h:?}");
+}
+
+#[test]
+fn an_opensim_file_of_exactly_one_cycle_is_that_cycle() {
+    let path = lab("normal_gait.mot");
+    let (g, r) = import_path(&path, &ImportOptions::default()).unwrap();
+    assert!(r.stride_from.contains("one closed cycle"), "{r:?}");
+    assert_eq!(r.stride, [0.0, 1.0]);
+    // Every 10 % the grid meets a file row (rows every 2 %): the values are the file's.
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip_while(|l| l.trim() != "endheader")
+        .skip(2)
+        .map(|l| l.split_whitespace().map(|c| c.parse().unwrap()).collect())
+        .collect();
+    for (k, &u) in g.phases.iter().enumerate().step_by(2) {
+        let row = rows.iter().find(|r| (r[0] - u).abs() < 1e-9).unwrap();
+        assert!((g.joints[0].values_rad[k] - row[4].to_radians()).abs() < 1e-9);
+        assert!((g.joints[1].values_rad[k] + row[7].to_radians()).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn half_a_cycle_is_shorter_than_a_stride() {
+    let e = import_path(&lab("referenceCoordinates.sto"), &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("shorter than one stride"), "{e}");
+}
+
+#[test]
+fn a_legacy_header_without_in_degrees_is_read_in_degrees() {
+    let opts = ImportOptions {
+        stride: Some((0.4, 1.6)),
+        ..ImportOptions::default()
+    };
+    let (_, r) = import_path(&lab("std_subject01_walk1_ik.mot"), &opts).unwrap();
+    assert!(r.units_detected);
+    assert_eq!(r.units, exolink::gait_import::AngleUnit::Degrees);
+}
+
+/// A published-style normative table: mean and SD columns per joint, in degrees.
+fn normative_table(offset_pct: f64, step_pct: f64) -> (String, Vec<(f64, f64, f64)>) {
+    // A smooth periodic "knee" and "hip" with known values at any phase.
+    let hip = |s: f64| 10.0 + 20.0 * (std::f64::consts::TAU * s).cos();
+    let knee = |s: f64| 30.0 - 25.0 * (std::f64::consts::TAU * s).cos() + 5.0 * (2.0 * std::f64::consts::TAU * s).sin();
+    let mut text = String::from(
+        "gait_cycle_pct,hip_flexion_mean_deg,hip_flexion_sd_deg,knee_flexion_mean_deg,knee_flexion_sd_deg\n",
+    );
+    let mut rows = Vec::new();
+    let mut p = offset_pct;
+    while p <= 100.0 + 1e-9 - offset_pct {
+        let s = p / 100.0;
+        text += &format!("{p},{},{},{},{}\n", hip(s), 3.0 + s, knee(s), 5.0 + s);
+        rows.push((s, hip(s), knee(s)));
+        p += step_pct;
+    }
+    (text, rows)
+}
+
+#[test]
+fn a_mean_and_sd_table_takes_the_means_and_keeps_the_sd_as_the_band() {
+    let (text, rows) = normative_table(0.0, 5.0);
+    let (g, r) = exolink::gait_import::from_csv(&text, "normative.csv", &ImportOptions::default()).unwrap();
+    assert_eq!(r.columns[1], "hip_flexion_mean_deg");
+    assert_eq!(r.columns[2], "knee_flexion_mean_deg");
+    assert_eq!(r.sd_columns.as_ref().unwrap()[1], "knee_flexion_sd_deg");
+    for (k, (s, h, kn)) in rows.iter().enumerate() {
+        assert!((g.phases[k] - s).abs() < 1e-12);
+        assert!((g.joints[0].values_rad[k] - h.to_radians()).abs() < 1e-12);
+        assert!((g.joints[1].values_rad[k] - kn.to_radians()).abs() < 1e-12);
+        let sd = g.joints[1].sd_rad.as_ref().unwrap()[k];
+        assert!((sd - (5.0 + s).to_radians()).abs() < 1e-12);
+    }
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+}
+
+#[test]
+fn a_table_sampled_between_the_ends_is_read_periodically_not_stretched() {
+    // 2.5 %, 7.5 %, …, 97.5 %: the phase column is honoured as given.
+    let (text, rows) = normative_table(2.5, 5.0);
+    let opts = ImportOptions {
+        points: Some(41),
+        ..ImportOptions::default()
+    };
+    let (g, _) = exolink::gait_import::from_csv(&text, "offset.csv", &opts).unwrap();
+    // Every odd grid point (2.5 %, 7.5 %, …) is a table row: exactly its value.
+    for (i, (s, h, _)) in rows.iter().enumerate() {
+        let k = 2 * i + 1;
+        assert!((g.phases[k] - s).abs() < 1e-12, "{} vs {s}", g.phases[k]);
+        assert!((g.joints[0].values_rad[k] - h.to_radians()).abs() < 1e-9);
+    }
+    // Between rows, and across the wrap at 0 %, the periodic curve is close to the truth.
+    let hip0 = g.joints[0].values_rad[0].to_degrees();
+    assert!((hip0 - 30.0).abs() < 0.1, "hip at 0 % = {hip0}");
+}
+
+#[test]
+fn ambiguous_columns_are_an_error_that_lists_them() {
+    let text = "gait_cycle_percent,hip_angle_deg,hip_flexion_deg,knee_deg\n0,1,2,3\n50,1,2,3\n75,1,2,3\n100,1,2,3\n";
+    let e = exolink::gait_import::from_csv(text, "two.csv", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hip_angle_deg") && e.contains("hip_flexion_deg"), "{e}");
+}
+
+#[test]
+fn half_a_table_is_not_a_gait_cycle() {
+    let text = "gait_cycle_percent,hip_deg,knee_deg\n0,20,5\n10,15,10\n20,10,15\n30,5,10\n40,0,5\n50,-5,10\n";
+    let e = exolink::gait_import::from_csv(text, "half.csv", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("covers only"), "{e}");
+}
