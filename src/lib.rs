@@ -36,6 +36,7 @@ pub mod procedure;
 pub mod project;
 #[cfg(feature = "gui")]
 pub mod render;
+pub mod report;
 pub mod rng;
 pub mod schematic;
 pub mod synthesis;

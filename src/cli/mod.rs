@@ -3,10 +3,11 @@
 
 pub(crate) use anyhow::{Context, Result};
 pub(crate) use clap::{Parser, Subcommand};
-pub(crate) use exolink::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluation, Evaluator, evaluate};
+pub(crate) use exolink::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
+pub(crate) use exolink::report::{report_json, report_text};
 pub(crate) use exolink::synthesis::Settings;
 pub(crate) use exolink::{Design, Gait};
-pub(crate) use serde_json::{Map, Value, json};
+pub(crate) use serde_json::{Value, json};
 pub(crate) use std::path::{Path, PathBuf};
 
 mod analyze;
