@@ -185,7 +185,8 @@ impl MassModel {
     /// Every link as a uniform bar or plate of `kg_per_m` along its joints (COM at the
     /// joints' centroid, inertia of its joints' spread), plus the user's thigh and shank
     /// (de Leva 1996) on the links that carry the `hip` and `knee` outputs, when the
-    /// linkage has them. For designs without measured masses.
+    /// linkage has them. A coarse model; [`MassModel::of_material`] is the one the
+    /// app and the command line use.
     pub fn estimate(
         lk: &Linkage,
         p: &Prepared<'_>,
@@ -211,77 +212,43 @@ impl MassModel {
             // m·(a² + b² + c²)/36 = m·mean|q − c|²/4 (used for all plates).
             let spread = pts.iter().map(|q| (*q - c).norm2()).sum::<f64>() / pts.len() as f64;
             let inertia = m * spread / if pts.len() == 2 { 3.0 } else { 4.0 };
-            let (o, t) = l.frame;
-            let arm = c - 1e-3 * pos[o];
-            let dir = 1e-3 * (pos[t] - pos[o]);
-            elements.push(MassElement {
-                name: format!("link {}", l.name),
-                link: li,
-                mass_kg: m,
-                inertia_kgm2: inertia,
-                com: ComSpec {
-                    from: o,
-                    toward: t,
-                    r_m: arm.norm(),
-                    gamma_rad: if arm.norm() > 0.0 {
-                        dir.cross(arm).atan2(dir.dot(arm))
-                    } else {
-                        0.0
-                    },
-                },
-            });
+            elements.push(link_element(li, l, &pos, c, m, inertia));
         }
         if let Some(s) = subject {
-            let hip = lk.outputs.iter().find(|o| o.name == "hip");
-            let knee = lk.outputs.iter().find(|o| o.name == "knee");
-            if let (Some(h), Some(k)) = (hip, knee) {
-                let (Direction::Joints(hj, kj), Direction::Joints(jj, kk)) = (h.direction, k.relative_to) else {
-                    return Err(DynamicsError::MassModel(
-                        "hip/knee outputs are not link directions".into(),
-                    ));
-                };
-                let on = |a: JointId, b: JointId| {
-                    lk.links
-                        .iter()
-                        .position(|l| l.joints.contains(&a) && l.joints.contains(&b))
-                };
-                let (Some(thigh), Some(shank)) = (on(hj, kj), on(jj, kk)) else {
-                    return Err(DynamicsError::MassModel("no thigh or shank link".into()));
-                };
-                let thigh_len = 1e-3 * (pos[kj] - pos[hj]).norm();
-                let (fm, fc, fr) = THIGH;
-                let m = s.thigh_kg.unwrap_or(fm * s.body_mass_kg);
-                elements.push(MassElement {
-                    name: "thigh".into(),
-                    link: thigh,
-                    mass_kg: m,
-                    inertia_kgm2: m * (fr * thigh_len).powi(2),
-                    com: ComSpec {
-                        from: hj,
-                        toward: kj,
-                        r_m: fc * thigh_len,
-                        gamma_rad: 0.0,
-                    },
-                });
-                // The shank axis is at the knee offset from K→J (knee = 0 when thigh and
-                // shank are aligned).
-                let offset = p.output_offsets()[lk.outputs.iter().position(|o| o.name == "knee").unwrap_or(0)];
-                let (fm, fc, fr) = SHANK_FOOT;
-                let m = s.shank_kg.unwrap_or(fm * s.body_mass_kg);
-                let l = s.shank_length_m;
-                elements.push(MassElement {
-                    name: "shank and foot".into(),
-                    link: shank,
-                    mass_kg: m,
-                    inertia_kgm2: m * (fr * l).powi(2),
-                    com: ComSpec {
-                        from: kk,
-                        toward: jj,
-                        r_m: fc * l,
-                        gamma_rad: -offset,
-                    },
-                });
-            }
+            human_segments(lk, p, &pos, s, &mut elements)?;
+        }
+        Ok(MassModel { elements })
+    }
+
+    /// Links made of `material`: each link is the outline a workshop cuts — the convex
+    /// hull of its joints offset by half the bar width (a stadium for a binary link, a
+    /// rounded plate for a ternary one), of the material's thickness and density — so
+    /// that masses, centres of mass and inertias follow the dimensions. Plus the
+    /// subject's thigh and shank (de Leva 1996, or the thesis subject's measured
+    /// masses) on the links that carry the `hip` and `knee` outputs.
+    pub fn of_material(
+        lk: &Linkage,
+        p: &Prepared<'_>,
+        material: &LinkMaterial,
+        subject: Option<&Subject>,
+    ) -> Result<MassModel, DynamicsError> {
+        material.check()?;
+        let pos = p.pose_at_phase(0.0)?;
+        let r = 0.5e-3 * material.width_mm;
+        let t = 1e-3 * material.thickness_mm;
+        let mut elements = Vec::new();
+        for (li, l) in lk.links.iter().enumerate() {
+            let pts: Vec<Vec2> = l.joints.iter().map(|&j| 1e-3 * pos[j]).collect();
+            let (area, perimeter, c, spread) = outline(&pts);
+            // A convex outline offset by r: area A + P·r + π r² (Steiner's formula).
+            let m = material.density_kg_m3 * t * (area + perimeter * r + std::f64::consts::PI * r * r);
+            // Inertia about the centroid: the joints' spread (bar m·L²/12, plate about
+            // m·mean|q − c|²/4) plus the width's share (a disc-like r²/2 term).
+            let inertia = m * (spread + 0.5 * r * r);
+            elements.push(link_element(li, l, &pos, c, m, inertia));
+        }
+        if let Some(s) = subject {
+            human_segments(lk, p, &pos, s, &mut elements)?;
         }
         Ok(MassModel { elements })
     }
@@ -290,6 +257,168 @@ impl MassModel {
     pub fn total_kg(&self) -> f64 {
         self.elements.iter().map(|e| e.mass_kg).sum()
     }
+}
+
+/// Bar stock the links are cut from, for [`MassModel::of_material`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinkMaterial {
+    /// What it is, for reports (e.g. `aluminium 6061 flat bar`).
+    pub name: String,
+    /// Density (kg/m³).
+    pub density_kg_m3: f64,
+    /// Bar width, which is also the rim round a plate's joints (mm).
+    pub width_mm: f64,
+    /// Thickness (mm).
+    pub thickness_mm: f64,
+}
+
+impl Default for LinkMaterial {
+    /// Aluminium 6061 flat bar 20 × 5 mm (2700 kg/m³): 0.27 kg/m of straight bar, near
+    /// the 0.23–0.28 kg/m of the thesis prototype's binary links (Table 7.2: BC, EG,
+    /// IJ).
+    fn default() -> Self {
+        LinkMaterial {
+            name: "aluminium 6061 flat bar".into(),
+            density_kg_m3: 2700.0,
+            width_mm: 20.0,
+            thickness_mm: 5.0,
+        }
+    }
+}
+
+impl LinkMaterial {
+    /// Checks the ranges; the message names the field.
+    pub fn check(&self) -> Result<(), DynamicsError> {
+        for (name, v, lo, hi) in [
+            ("density (kg/m³)", self.density_kg_m3, 100.0, 25_000.0),
+            ("width (mm)", self.width_mm, 1.0, 200.0),
+            ("thickness (mm)", self.thickness_mm, 0.5, 100.0),
+        ] {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(DynamicsError::MassModel(format!(
+                    "material {name} must be {lo}–{hi}, got {v}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Area (m²), perimeter (m), centroid and mean squared distance of the points from
+/// the centroid (m²) of the convex hull of a link's joints (m): a segment for two
+/// joints (area 0, perimeter twice its length), a polygon for more.
+fn outline(pts: &[Vec2]) -> (f64, f64, Vec2, f64) {
+    let hull = crate::schematic::hull(pts.to_vec());
+    let n = hull.len();
+    let mean = (1.0 / pts.len() as f64) * pts.iter().fold(Vec2::ZERO, |a, &b| a + b);
+    if n < 3 {
+        let len = if n == 2 { (hull[1] - hull[0]).norm() } else { 0.0 };
+        // A uniform bar: mean squared distance L²/12.
+        return (0.0, 2.0 * len, mean, len * len / 12.0);
+    }
+    let (mut a2, mut cx, mut cy, mut per) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (p, q) = (hull[i], hull[(i + 1) % n]);
+        let cr = p.cross(q);
+        a2 += cr;
+        cx += (p.x + q.x) * cr;
+        cy += (p.y + q.y) * cr;
+        per += (q - p).norm();
+    }
+    let area = 0.5 * a2.abs();
+    if !(area > 1e-12) {
+        let len = 0.5 * per;
+        return (0.0, per, mean, len * len / 12.0);
+    }
+    let c = Vec2::new(cx / (3.0 * a2), cy / (3.0 * a2));
+    // A uniform triangle: its area's mean squared distance from the centroid is
+    // (a² + b² + c²)/36, a quarter of its vertices' (a² + b² + c²)/9; used for plates.
+    let spread = pts.iter().map(|q| (*q - c).norm2()).sum::<f64>() / pts.len() as f64;
+    (area, per, c, 0.25 * spread)
+}
+
+/// The mass element of link `li` with its COM at `c` (m).
+fn link_element(li: usize, l: &crate::model::LinkSpec, pos: &[Vec2], c: Vec2, m: f64, inertia: f64) -> MassElement {
+    let (o, t) = l.frame;
+    let arm = c - 1e-3 * pos[o];
+    let dir = 1e-3 * (pos[t] - pos[o]);
+    MassElement {
+        name: format!("link {}", l.name),
+        link: li,
+        mass_kg: m,
+        inertia_kgm2: inertia,
+        com: ComSpec {
+            from: o,
+            toward: t,
+            r_m: arm.norm(),
+            gamma_rad: if arm.norm() > 0.0 {
+                dir.cross(arm).atan2(dir.dot(arm))
+            } else {
+                0.0
+            },
+        },
+    }
+}
+
+/// The subject's thigh and shank-and-foot on the links that carry the `hip` and
+/// `knee` outputs (nothing when the linkage lacks either output).
+fn human_segments(
+    lk: &Linkage,
+    p: &Prepared<'_>,
+    pos: &[Vec2],
+    s: &Subject,
+    elements: &mut Vec<MassElement>,
+) -> Result<(), DynamicsError> {
+    let hip = lk.outputs.iter().find(|o| o.name == "hip");
+    let knee = lk.outputs.iter().find(|o| o.name == "knee");
+    let (Some(h), Some(k)) = (hip, knee) else { return Ok(()) };
+    let (Direction::Joints(hj, kj), Direction::Joints(jj, kk)) = (h.direction, k.relative_to) else {
+        return Err(DynamicsError::MassModel(
+            "hip/knee outputs are not link directions".into(),
+        ));
+    };
+    let on = |a: JointId, b: JointId| {
+        lk.links
+            .iter()
+            .position(|l| l.joints.contains(&a) && l.joints.contains(&b))
+    };
+    let (Some(thigh), Some(shank)) = (on(hj, kj), on(jj, kk)) else {
+        return Err(DynamicsError::MassModel("no thigh or shank link".into()));
+    };
+    let thigh_len = 1e-3 * (pos[kj] - pos[hj]).norm();
+    let (fm, fc, fr) = THIGH;
+    let m = s.thigh_kg.unwrap_or(fm * s.body_mass_kg);
+    elements.push(MassElement {
+        name: "thigh".into(),
+        link: thigh,
+        mass_kg: m,
+        inertia_kgm2: m * (fr * thigh_len).powi(2),
+        com: ComSpec {
+            from: hj,
+            toward: kj,
+            r_m: fc * thigh_len,
+            gamma_rad: 0.0,
+        },
+    });
+    // The shank axis is at the knee offset from K→J (knee = 0 when thigh and shank are
+    // aligned).
+    let offset = p.output_offsets()[lk.outputs.iter().position(|o| o.name == "knee").unwrap_or(0)];
+    let (fm, fc, fr) = SHANK_FOOT;
+    let m = s.shank_kg.unwrap_or(fm * s.body_mass_kg);
+    let l = s.shank_length_m;
+    elements.push(MassElement {
+        name: "shank and foot".into(),
+        link: shank,
+        mass_kg: m,
+        inertia_kgm2: m * (fr * l).powi(2),
+        com: ComSpec {
+            from: kk,
+            toward: jj,
+            r_m: fc * l,
+            gamma_rad: -offset,
+        },
+    });
+    Ok(())
 }
 
 /// How a torsional spring engages.

@@ -5,13 +5,14 @@
 //! merge into one undo step. Undo history lives in memory only, never in files.
 
 use crate::design::Design;
-use crate::dynamics::{Engagement, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
+use crate::dynamics::{Engagement, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
 use crate::gait::Gait;
 use crate::gait_import::ImportReport;
 use crate::model::ParamError;
 
-/// One clutched-spring mechanism as the user sets it.
-#[derive(Clone, Debug, PartialEq)]
+/// One clutched-spring mechanism as the user sets it (also its form in project files).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SpringSetting {
     /// The spring acts at all.
     pub enabled: bool,
@@ -83,11 +84,11 @@ impl SpringSetting {
 /// Whose masses the dynamics use.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SubjectSetting {
-    /// The thesis's masses: Table 7.2 (links with the thesis subject's thigh and shank)
-    /// for type D, estimated links with the thesis subject (Table 4.4) otherwise.
+    /// The thesis's subject (thigh 8.682 kg, shank 3.540 kg, thesis Table 4.4), and
+    /// Table 7.2 exactly for the thesis design at its own dimensions.
     pub thesis_masses: bool,
-    /// The user's body mass (kg) when not using the thesis masses: links estimated at
-    /// [`LINK_KG_PER_M`], thigh and shank from de Leva's fractions.
+    /// The user's body mass (kg) when not using the thesis subject: thigh and shank
+    /// from de Leva's fractions.
     pub body_mass_kg: f64,
     /// The user's height (m), recorded with the study (not used by the mass model).
     pub height_m: Option<f64>,
@@ -127,22 +128,25 @@ impl SubjectSetting {
     }
 }
 
-/// Mass per metre of link (kg/m) assumed for designs without measured link masses.
-pub const LINK_KG_PER_M: f64 = 0.25;
-
 /// The one mass-model choice, used by the app, the command line, the exports and the
-/// optimisers: thesis Table 7.2 (links with the thesis subject's thigh and shank) when
-/// the design is type D and the subject is the thesis's; otherwise links estimated as
-/// bars of [`LINK_KG_PER_M`] carrying the subject's thigh and shank.
+/// optimisers. Thesis Table 7.2 (a measurement of the prototype, links with the thesis
+/// subject's thigh and shank) only where it applies: the thesis subject and the thesis
+/// design's own dimensions. Everything else — other dimensions, other types, the
+/// user's body mass — gets links that follow their dimensions
+/// ([`MassModel::of_material`], aluminium flat bar by default) carrying the subject's
+/// thigh and shank.
 pub fn mass_model(design: &Design, subject: &SubjectSetting) -> Result<MassModel, String> {
+    let thesis = Design::thesis();
     if subject.thesis_masses
-        && design.linkage.same_structure(&Design::thesis().linkage).is_ok()
+        && design.values == thesis.values
+        && design.linkage.same_structure(&thesis.linkage).is_ok()
         && let Ok(m) = MassModel::thesis_d112(&design.linkage)
     {
         return Ok(m);
     }
     let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
-    MassModel::estimate(&design.linkage, &p, LINK_KG_PER_M, Some(&subject.subject())).map_err(|e| e.to_string())
+    MassModel::of_material(&design.linkage, &p, &LinkMaterial::default(), Some(&subject.subject()))
+        .map_err(|e| e.to_string())
 }
 
 /// The gait a study designs for, with its import report.

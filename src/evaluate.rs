@@ -111,6 +111,13 @@ pub struct Feasibility {
     /// Largest extent (mm) in x or y of all joints, ground pivots included, over the
     /// revolution.
     pub extent_mm: f64,
+    /// Footprint: width (x) and height (y) of the bounding box of every joint over the
+    /// revolution (mm).
+    pub footprint_mm: [f64; 2],
+    /// Per dyad in solve order: the worst transmission quality min(μ, π − μ) over the
+    /// revolution (rad), μ the angle between its two links at its middle joint; 0 at a
+    /// singular (folded or stretched) position.
+    pub transmission_rad: Vec<f64>,
 }
 
 /// |tan(e/2)| up to which [`atan_small`] is used: |e| ≤ 0.298 rad (17°).
@@ -392,6 +399,32 @@ impl Evaluator {
             }
         }
         out.extent_mm = (x1 - x0).max(y1 - y0);
+        out.footprint_mm = [x1 - x0, y1 - y0];
+        out.transmission_rad.clear();
+        for (_, step) in lk.dyad_steps() {
+            let crate::model::Step::Dyad {
+                first, joint, second, ..
+            } = *step
+            else {
+                continue;
+            };
+            let ((ax, ay), (mx, my), (bx, by)) = (
+                p.batch_rows(batch, first),
+                p.batch_rows(batch, joint),
+                p.batch_rows(batch, second),
+            );
+            // The worst quality is at the largest |cos μ|: no trigonometry per sample.
+            let mut worst = 0.0f64;
+            for i in 0..n {
+                let (ux, uy) = (ax[i] - mx[i], ay[i] - my[i]);
+                let (vx, vy) = (bx[i] - mx[i], by[i] - my[i]);
+                let d = ((ux * ux + uy * uy) * (vx * vx + vy * vy)).sqrt();
+                let c = if d > 0.0 { ((ux * vx + uy * vy) / d).abs() } else { 1.0 };
+                // A NaN position (the dyad did not close) counts as singular.
+                worst = if c.is_nan() { 1.0 } else { worst.max(c) };
+            }
+            out.transmission_rad.push(worst.min(1.0).acos());
+        }
     }
 
     /// Output angles (rad) at each reference sample, followed continuously, with a

@@ -82,32 +82,14 @@ pub struct SubjectEntry {
     pub height_m: Option<f64>,
 }
 
-/// One spring.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SpringEntry {
-    /// Acts at all.
-    pub enabled: bool,
-    /// Clutched (engaged between t_on and t_off) or always on.
-    pub clutched: bool,
-    /// Engagement (% of the cycle).
-    pub t_on_percent: f64,
-    /// Release (% of the cycle).
-    pub t_off_percent: f64,
-    /// Stiffness (N·m/rad).
-    pub k_nm_per_rad: f64,
-    /// Rest angle of an always-on spring (rad).
-    pub rest_rad: f64,
-}
-
 /// The springs section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpringsEntry {
     /// Ground–thigh spring.
-    pub hip: SpringEntry,
+    pub hip: SpringSetting,
     /// Thigh–shank spring.
-    pub knee: SpringEntry,
+    pub knee: SpringSetting,
 }
 
 /// The analysis section.
@@ -158,28 +140,6 @@ pub struct ProjectFile {
     pub synthesis: SynthesisEntry,
 }
 
-fn spring_entry(s: &SpringSetting) -> SpringEntry {
-    SpringEntry {
-        enabled: s.enabled,
-        clutched: s.clutched,
-        t_on_percent: s.t_on_percent,
-        t_off_percent: s.t_off_percent,
-        k_nm_per_rad: s.k_nm_per_rad,
-        rest_rad: s.rest_rad,
-    }
-}
-
-fn spring_setting(e: &SpringEntry) -> SpringSetting {
-    SpringSetting {
-        enabled: e.enabled,
-        clutched: e.clutched,
-        t_on_percent: e.t_on_percent,
-        t_off_percent: e.t_off_percent,
-        k_nm_per_rad: e.k_nm_per_rad,
-        rest_rad: e.rest_rad,
-    }
-}
-
 /// Index of the design's measured thigh length (the fixed millimetre parameter).
 pub fn thigh_param(design: &Design) -> Option<usize> {
     design
@@ -211,8 +171,8 @@ impl ProjectFile {
                 height_m: doc.subject.height_m,
             },
             springs: SpringsEntry {
-                hip: spring_entry(&doc.hip_spring),
-                knee: spring_entry(&doc.knee_spring),
+                hip: doc.hip_spring.clone(),
+                knee: doc.knee_spring.clone(),
             },
             analysis: AnalysisEntry {
                 speed_fraction: st.speed_fraction,
@@ -279,7 +239,7 @@ impl ProjectFile {
             height_m: self.subject.height_m,
         };
         subject.check().map_err(|m| field("subject", m))?;
-        let (hip, knee) = (spring_setting(&self.springs.hip), spring_setting(&self.springs.knee));
+        let (hip, knee) = (self.springs.hip.clone(), self.springs.knee.clone());
         hip.check().map_err(|m| field("springs.hip", m))?;
         knee.check().map_err(|m| field("springs.knee", m))?;
         let genetic = match self.synthesis.method.as_str() {

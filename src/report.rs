@@ -4,10 +4,15 @@
 use crate::design::Design;
 use crate::evaluate::Evaluation;
 use crate::gait::Gait;
+use crate::metrics::Metrics;
 use serde_json::{Map, Value, json};
 
-/// The `analyze --json` object.
-pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation) -> Value {
+/// The `analyze --json` object. With the design's [`Metrics`] (when it closes) it also
+/// carries `min_transmission_deg` (worst of min(μ, 180° − μ) over dyads and cycle),
+/// `worst_transmission_dyad`, `extent_mm` (largest side of the bounding box of every
+/// joint over the cycle), `footprint_mm` ([width, height]), and the study's
+/// `energy_j`, `peak_torque_nm` and `mass_kg` (no springs).
+pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Option<&Metrics>) -> Value {
     let per_output = |f: fn(&crate::evaluate::OutputFit) -> f64| {
         Value::Object(
             e.outputs
@@ -31,7 +36,7 @@ pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation) -> Value {
         })
         .collect();
     let margin = e.sweep.min_margin_mm();
-    json!({
+    let mut v = json!({
         "design": design.name,
         "type": design.type_name,
         "configuration": design.linkage.configuration_code(),
@@ -49,7 +54,17 @@ pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation) -> Value {
         "dyads": e.sweep.dyads,
         "grashof": e.four_bars,
         "samples": samples,
-    })
+    });
+    if let (Some(m), Some(o)) = (m, v.as_object_mut()) {
+        o.insert("min_transmission_deg".into(), json!(m.min_transmission_deg));
+        o.insert("worst_transmission_dyad".into(), json!(m.worst_dyad));
+        o.insert("extent_mm".into(), json!(m.extent_mm));
+        o.insert("footprint_mm".into(), json!(m.footprint_mm));
+        o.insert("energy_j".into(), json!(m.energy_j));
+        o.insert("peak_torque_nm".into(), json!(m.peak_torque_nm));
+        o.insert("mass_kg".into(), json!(m.mass_kg));
+    }
+    v
 }
 
 /// The readable `analyze` report.

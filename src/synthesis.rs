@@ -41,6 +41,11 @@ pub struct ProblemSettings {
     /// Largest extent (mm) in x or y of all joints (ground pivots included) over the
     /// revolution.
     pub max_extent_mm: Option<f64>,
+    /// Footprint limit W × H (mm): the bounding box of every joint over the revolution.
+    pub max_footprint_mm: Option<(f64, f64)>,
+    /// Smallest transmission quality min(μ, 180° − μ) (deg) every dyad must keep over
+    /// the revolution (practice asks 30–40°).
+    pub min_transmission_deg: Option<f64>,
     /// Bounds overrides: (parameter, lower, upper) in its unit.
     pub bounds: Vec<(String, f64, f64)>,
     /// Fixed inputs overrides: (parameter, value).
@@ -56,6 +61,8 @@ impl Default for ProblemSettings {
             xi_mm: 5.0,
             max_link_mm: None,
             max_extent_mm: None,
+            max_footprint_mm: None,
+            min_transmission_deg: None,
             bounds: Vec::new(),
             fixed: Vec::new(),
             thigh_mm: None,
@@ -166,6 +173,18 @@ pub struct EvalScratch<'a> {
     rigid: Vec<Vec2>,
 }
 
+impl EvalScratch<'_> {
+    /// The whole-revolution figures of the last candidate fully evaluated.
+    pub fn feasibility(&self) -> &Feasibility {
+        &self.feasibility
+    }
+
+    /// The prepared linkage of the last candidate evaluated.
+    pub fn prepared(&self) -> Option<&crate::kinematics::Prepared<'_>> {
+        self.prepared.as_ref()
+    }
+}
+
 /// Violations of one candidate, by constraint, for reports.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Violations {
@@ -177,6 +196,10 @@ pub struct Violations {
     pub limits_rad: Vec<(String, f64)>,
     /// Extent beyond the limit (mm).
     pub extent_mm: f64,
+    /// Footprint beyond the limit, width and height (mm).
+    pub footprint_mm: [f64; 2],
+    /// Per dyad (name, rad below the transmission limit where positive).
+    pub transmission_rad: Vec<(String, f64)>,
 }
 
 /// Outputs must stay this far (rad, 0.006°) inside their limits: a synthesised design
@@ -195,6 +218,7 @@ impl Problem {
                 settings.xi_mm
             )));
         }
+        settings_check(&settings)?;
         let mut linkage = design.linkage.clone();
         let mut base = design.values.clone();
         // Fixed parameters are held at their values whatever their stored bounds say.
@@ -391,6 +415,13 @@ impl Problem {
         if let Some(e) = self.settings.max_extent_mm {
             v += (f.extent_mm - e).max(0.0);
         }
+        if let Some((w, h)) = self.settings.max_footprint_mm {
+            v += (f.footprint_mm[0] - w).max(0.0) + (f.footprint_mm[1] - h).max(0.0);
+        }
+        if let Some(mu) = self.settings.min_transmission_deg {
+            let mu = mu.to_radians();
+            v += RAD_TO_MM * f.transmission_rad.iter().map(|&t| (mu - t).max(0.0)).sum::<f64>();
+        }
         // A closing failure at a reference point always shows as a negative margin;
         // keep such a candidate infeasible even at ξ = 0.
         if !j.is_finite() && v == 0.0 {
@@ -409,13 +440,24 @@ impl Problem {
                 margin_mm: Vec::new(),
                 limits_rad: Vec::new(),
                 extent_mm: 0.0,
+                footprint_mm: [0.0; 2],
+                transmission_rad: Vec::new(),
             };
         };
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
         self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
         let lk = &self.linkage;
         let names: Vec<String> = lk.dyad_steps().map(|(i, _)| lk.dyad_name(i)).collect();
+        let f = &s.feasibility;
+        let (w, h) = self.settings.max_footprint_mm.unwrap_or((f64::INFINITY, f64::INFINITY));
+        let mu = self.settings.min_transmission_deg.map_or(0.0, f64::to_radians);
         Violations {
+            footprint_mm: [(f.footprint_mm[0] - w).max(0.0), (f.footprint_mm[1] - h).max(0.0)],
+            transmission_rad: names
+                .iter()
+                .zip(&f.transmission_rad)
+                .map(|(n, &t)| (n.clone(), (mu - t).max(0.0)))
+                .collect(),
             grashof_mm: self
                 .loops
                 .iter()
@@ -454,7 +496,7 @@ impl Problem {
 
     /// Puts `x[k]` back inside its bounds: periodic angles wrap, others move halfway
     /// back from the parent value `from` (keeps the search's direction).
-    fn repair(&self, x: &mut [f64], from: &[f64]) {
+    pub(crate) fn repair(&self, x: &mut [f64], from: &[f64]) {
         for k in 0..x.len() {
             let (lo, hi) = (self.lower[k], self.upper[k]);
             if self.periodic[k] {
@@ -470,6 +512,28 @@ impl Problem {
             }
         }
     }
+}
+
+/// The engineering limits are finite and in range (a NaN limit would switch its
+/// constraint off without a word).
+fn settings_check(s: &ProblemSettings) -> Result<(), SynthError> {
+    let bad = |m: String| Err(SynthError::Settings(m));
+    if let Some(e) = s.max_extent_mm
+        && !(e.is_finite() && e > 0.0)
+    {
+        return bad(format!("largest extent must be a positive length, got {e}"));
+    }
+    if let Some((w, h)) = s.max_footprint_mm
+        && !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0)
+    {
+        return bad(format!("footprint must be positive W × H mm, got {w} × {h}"));
+    }
+    if let Some(mu) = s.min_transmission_deg
+        && !(mu.is_finite() && (0.0..90.0).contains(&mu))
+    {
+        return bad(format!("transmission limit must be 0–90°, got {mu}"));
+    }
+    Ok(())
 }
 
 fn crank_loops(lk: &Linkage) -> Vec<Loop> {
@@ -934,7 +998,8 @@ pub fn run(
 
 /// Initial population: half from random poses that assemble at phase 0 (built from
 /// the topology, no thesis values), half uniform in the bounds.
-fn initial_population(problem: &Problem, np: usize, rng: &mut Rng) -> Vec<Vec<f64>> {
+/// `np` starting vectors: half posed to assemble, the rest uniform in the bounds.
+pub(crate) fn initial_population(problem: &Problem, np: usize, rng: &mut Rng) -> Vec<Vec<f64>> {
     let d = problem.dimension();
     let mut xs: Vec<Vec<f64>> = Vec::with_capacity(np);
     let seeds: Vec<u64> = (0..np / 2).map(|_| rng.next_u64()).collect();
@@ -986,6 +1051,25 @@ fn diagnose(problem: &Problem, values: &[f64]) -> String {
     }
     if v.extent_mm > 0.0 {
         items.push((v.extent_mm, format!("the linkage is {:.1} mm too large", v.extent_mm)));
+    }
+    let [w, h] = v.footprint_mm;
+    if w + h > 0.0 {
+        items.push((
+            w + h,
+            format!("the footprint is {w:.1} mm too wide and {h:.1} mm too tall"),
+        ));
+    }
+    for (n, x) in &v.transmission_rad {
+        if *x > 0.0 {
+            let limit = problem.settings.min_transmission_deg.unwrap_or(0.0);
+            items.push((
+                RAD_TO_MM * x,
+                format!(
+                    "dyad {n}'s transmission angle falls to {:.1}° (limit {limit}°)",
+                    limit - x.to_degrees()
+                ),
+            ));
+        }
     }
     items.sort_by(|a, b| b.0.total_cmp(&a.0));
     if items.is_empty() {
@@ -1325,7 +1409,9 @@ fn nelder_mead<'p>(
 /// stay feasible yet slide along active constraints (singularity margins, limits);
 /// a step is taken only if the result is feasible and the barrier objective falls.
 /// Fast in the long curved valleys where evolutionary searches crawl.
-fn levenberg_marquardt<'p>(
+/// Levenberg–Marquardt on J from `x0` that slides along active constraints; returns
+/// the best point, its fitness and the evaluations used.
+pub(crate) fn levenberg_marquardt<'p>(
     problem: &'p Problem,
     x0: &[f64],
     f0: Fitness,

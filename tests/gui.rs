@@ -204,7 +204,10 @@ fn options(data: &Path) -> AppOptions {
 }
 
 fn harness(data: &Path) -> Harness<'static, ExolinkApp> {
-    let opts = options(data);
+    harness_with(options(data))
+}
+
+fn harness_with(opts: AppOptions) -> Harness<'static, ExolinkApp> {
     Harness::builder()
         .with_size(egui::vec2(1400.0, 900.0))
         .wgpu()
@@ -628,10 +631,7 @@ fn lab(name: &str) -> PathBuf {
 fn scripted(data: &Path, paths: Vec<PathBuf>) -> Harness<'static, ExolinkApp> {
     let mut opts = options(data);
     opts.dialogs = exolink::app::Dialogs::Scripted(std::sync::Arc::new(std::sync::Mutex::new(paths.into())));
-    Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .wgpu()
-        .build_eframe(move |cc| ExolinkApp::new(cc, opts))
+    harness_with(opts)
 }
 
 #[test]
@@ -684,10 +684,7 @@ fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
     opts.clock = Clock::Fixed(100.0);
     let mut first = harness(dir.path());
     first.run();
-    let mut second = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .wgpu()
-        .build_eframe(move |cc| ExolinkApp::new(cc, opts));
+    let mut second = harness_with(opts);
     second.run();
     let i = second
         .state()
@@ -732,4 +729,37 @@ fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
     fourth.get_by_label("Recover").click();
     fourth.run();
     assert_eq!(fourth.state().doc().design.value("l3"), Some(88.5));
+}
+
+#[test]
+fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let mut st = h.state().doc().settings.clone();
+    st.synthesis.budget_s = 3.0;
+    h.state_mut().edit(exolink::edit::Command::SetSettings(st), None);
+    h.run();
+    h.get_by_label("Run").click();
+    h.run();
+    h.get_by_label("Co-design (Pareto front)").click();
+    let t = std::time::Instant::now();
+    loop {
+        h.step();
+        if h.state().codesign_front().is_some_and(|(_, running)| !running) {
+            break;
+        }
+        assert!(t.elapsed().as_secs() < 120, "co-design did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    h.run();
+    let front = h.state().codesign_front().unwrap().0.to_vec();
+    assert!(!front.is_empty(), "the front is empty");
+    assert!(front.iter().all(|p| p.feasible()));
+    h.get_by_label_contains("designs on the front");
+    let steps = h.state().history().undo_len();
+    assert!(h.state_mut().apply_codesign(0));
+    h.run();
+    assert_eq!(h.state().doc().design.values, front[0].values);
+    assert_eq!(h.state().history().undo_len(), steps + 1);
 }

@@ -79,6 +79,10 @@ pub struct Analysis {
     pub drive: Result<Drive, String>,
     /// The mass model used (for centre-of-mass markers), when there is one.
     pub mass: Option<crate::dynamics::MassModel>,
+    /// The engineering figures (energy, torque, footprint, transmission) beside J.
+    pub metrics: Option<crate::metrics::Metrics>,
+    /// The thesis design's figures for the same study, for type-D designs.
+    pub reference: Option<crate::metrics::Metrics>,
 }
 
 impl Analysis {
@@ -188,6 +192,12 @@ impl Analysis {
             evaluation,
             drive,
             mass,
+            metrics: crate::metrics::of_study(doc).ok(),
+            reference: lk
+                .same_structure(&crate::Design::thesis().linkage)
+                .ok()
+                .and_then(|_| crate::metrics::thesis_reference(gait, &doc.subject.subject(), speed).ok())
+                .map(|r| r.best),
         })
     }
 }

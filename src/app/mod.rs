@@ -4,6 +4,7 @@
 pub mod analysis;
 mod autosave;
 pub mod canvas;
+mod codesign;
 pub mod jobs;
 mod panels;
 mod plots;
@@ -897,6 +898,9 @@ impl ExolinkApp {
                 }
                 if ui.button("Design procedure (all thesis types)").clicked() && first_pass(ui) {
                     self.start_procedure();
+                }
+                if ui.button("Co-design (Pareto front)").clicked() && first_pass(ui) {
+                    self.start_codesign();
                 }
             });
         });

@@ -74,9 +74,23 @@ pub struct Preview {
     pub traces: Traces,
 }
 
+impl Preview {
+    /// A design solved for the canvas (`None` when it does not close).
+    pub fn of(design: Design) -> Option<Preview> {
+        let traces = Traces::of(&design, 120).ok()?;
+        Some(Preview {
+            values: design.values.clone(),
+            design,
+            traces,
+        })
+    }
+}
+
 /// State of the panels and the background jobs.
 pub struct PanelState {
     preview: Option<Preview>,
+    /// The co-design run and its front.
+    pub codesign: Option<super::codesign::CodesignState>,
     /// Synthesis settings.
     pub synth_ui: SynthUi,
     /// The synthesis job.
@@ -103,6 +117,7 @@ impl Default for PanelState {
     fn default() -> Self {
         PanelState {
             preview: None,
+            codesign: None,
             synth_ui: SynthUi { preview: true },
             synth: None,
             synth_started: 0.0,
@@ -122,12 +137,16 @@ impl PanelState {
     /// The synthesis's best so far, while it runs and preview is on.
     pub fn preview(&self) -> Option<&Preview> {
         let running = self.synth.as_ref().is_some_and(|j| j.running());
-        self.preview.as_ref().filter(|_| running && self.synth_ui.preview)
+        let synth = self.preview.as_ref().filter(|_| running && self.synth_ui.preview);
+        synth.or_else(|| self.codesign.as_ref().and_then(|c| c.hover_preview()))
     }
 
     /// Polls every job; true when one of them just finished.
     pub fn poll_jobs(&mut self) -> bool {
         let mut done = false;
+        if let Some(c) = &mut self.codesign {
+            done |= c.poll();
+        }
         if let Some(j) = &mut self.synth {
             done |= j.poll();
             // Re-solve the preview only when the best candidate changed.
@@ -163,6 +182,7 @@ impl PanelState {
     pub fn any_running(&self) -> bool {
         // A paused synthesis needs no repaint until it is resumed.
         self.synth.as_ref().is_some_and(|j| j.running() && !j.is_paused())
+            || self.codesign.as_ref().is_some_and(|c| c.running())
             || self.springs.as_ref().is_some_and(|t| t.running())
             || self.pd.as_ref().is_some_and(|t| t.running())
             || self.procedure.as_ref().is_some_and(|t| t.running())
@@ -174,6 +194,7 @@ impl PanelState {
         if let Some(j) = &self.synth {
             j.cancel();
         }
+        self.codesign = None;
         self.springs = None;
         self.pd = None;
         self.procedure = None;
@@ -276,7 +297,7 @@ impl ExolinkApp {
                 }
             ));
             for w in &r.warnings {
-                ui.colored_label(ui.visuals().warn_fg_color, format!("⚠ {w}"));
+                ui.colored_label(ui.visuals().warn_fg_color, format!("warning: {w}"));
             }
         }
         ui.horizontal(|ui| {
@@ -370,6 +391,9 @@ impl ExolinkApp {
             ui.label(if ev.feasible(5.0) { "yes" } else { "no" });
             ui.end_row();
         });
+        if let Some(m) = &a.metrics {
+            engineering_rows(ui, m, a.reference.as_ref());
+        }
     }
 
     fn parameter_section(&mut self, ui: &mut egui::Ui) {
@@ -468,7 +492,7 @@ impl ExolinkApp {
         let mut n = sub.clone();
         let r1 = ui
             .checkbox(&mut n.thesis_masses, "Thesis masses")
-            .on_hover_text("Table 7.2 (links with the thesis subject's thigh and shank) for type D; estimated links with the thesis subject for other types");
+            .on_hover_text("The thesis subject (Table 4.4); Table 7.2 exactly for D112 at its own dimensions, links from their dimensions (aluminium flat bar 20 × 5 mm) otherwise");
         let r2 = ui
             .add_enabled_ui(!n.thesis_masses, |ui| {
                 ui.horizontal(|ui| {
@@ -480,20 +504,33 @@ impl ExolinkApp {
                             .suffix(" kg"),
                     )
                     .labelled_by(l.id)
-                    .on_hover_text("Thigh and shank from de Leva (1996); links at 0.25 kg/m")
+                    .on_hover_text("Thigh and shank from de Leva (1996); links from their dimensions (aluminium flat bar 20 × 5 mm)")
                 })
                 .inner
             })
             .inner;
+        let mut h = n.height_m.unwrap_or(0.0);
+        let r3 = ui
+            .horizontal(|ui| {
+                let l = ui.label("Height");
+                ui.add(egui::DragValue::new(&mut h).range(0.0..=2.5).speed(0.005).suffix(" m"))
+                    .labelled_by(l.id)
+                    .on_hover_text("Recorded with the study (below 0.5 m: not given)")
+            })
+            .inner;
+        n.height_m = (h >= 0.5).then_some(h);
         if n != sub {
             let g = if r1.changed() {
                 None
+            } else if r3.changed() {
+                gesture_for(self, 11_001, &r3)
             } else {
                 gesture_for(self, 11_000, &r2)
             };
             self.edit(Command::SetSubject(n), g);
         }
         end_drag(self, &r2);
+        end_drag(self, &r3);
     }
 
     fn spring_section(&mut self, ui: &mut egui::Ui) {
@@ -586,33 +623,40 @@ impl ExolinkApp {
         let before = self.doc().settings.clone();
         let mut st = before.clone();
         let (su, xi) = (&mut st.synthesis, &mut st.xi_mm);
+        let mut drags: Vec<egui::Response> = Vec::new();
         egui::Grid::new("synth settings").num_columns(2).show(ui, |ui| {
             let l = ui.label("Time budget");
-            ui.add(egui::DragValue::new(&mut su.budget_s).range(1.0..=3600.0).suffix(" s"))
-                .labelled_by(l.id);
+            let budget = egui::DragValue::new(&mut su.budget_s).range(1.0..=3600.0).suffix(" s");
+            drags.push(ui.add(budget).labelled_by(l.id));
             ui.end_row();
             let l = ui.label("Seed");
-            ui.add(egui::DragValue::new(&mut su.seed)).labelled_by(l.id);
+            drags.push(ui.add(egui::DragValue::new(&mut su.seed)).labelled_by(l.id));
             ui.end_row();
             let l = ui.label("Singularity margin ξ");
-            ui.add(egui::DragValue::new(xi).range(0.0..=100.0).suffix(" mm"))
-                .labelled_by(l.id);
+            let margin = egui::DragValue::new(xi).range(0.0..=100.0).suffix(" mm");
+            drags.push(ui.add(margin).labelled_by(l.id));
             ui.end_row();
             let l = ui.label("Largest link (0 = none)");
-            ui.add(
-                egui::DragValue::new(&mut su.max_link_mm)
-                    .range(0.0..=2000.0)
-                    .suffix(" mm"),
-            )
-            .labelled_by(l.id);
+            let link = egui::DragValue::new(&mut su.max_link_mm)
+                .range(0.0..=2000.0)
+                .suffix(" mm");
+            drags.push(ui.add(link).labelled_by(l.id));
             ui.end_row();
             ui.label("Method");
             ui.checkbox(&mut su.genetic, "genetic algorithm (else JADE)");
             ui.end_row();
         });
         if st != before {
-            // Settings are part of the study (saved with it); typing merges into one step.
-            self.edit(Command::SetSettings(st), Some(10_002));
+            // Settings are part of the study (saved with it); one drag is one undo step.
+            let g = drags
+                .iter()
+                .enumerate()
+                .find(|(_, r)| r.changed())
+                .and_then(|(k, r)| gesture_for(self, 30_000 + k as u64, r));
+            self.edit(Command::SetSettings(st), g);
+        }
+        for r in &drags {
+            end_drag(self, r);
         }
         ui.checkbox(
             &mut self.panels.synth_ui.preview,
@@ -1223,4 +1267,57 @@ fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
     for &p in &t.pose {
         painter.circle(to(p), 2.5, v.extreme_bg_color, egui::Stroke::new(1.2, v.text_color()));
     }
+}
+
+/// Energy, torque, transmission and footprint lines of the summary, each marked where
+/// the design is worse than the thesis design D112 (`reference`).
+fn engineering_rows(ui: &mut egui::Ui, m: &crate::metrics::Metrics, reference: Option<&crate::metrics::Metrics>) {
+    let warn = ui.visuals().warn_fg_color;
+    // Plain lines, not a grid: a grid re-lays itself out (and repaints) whenever a
+    // figure's width changes during a drag.
+    let row = |ui: &mut egui::Ui, label: &str, text: String, worse: Option<String>| {
+        match worse {
+            Some(w) => ui.colored_label(warn, format!("{label}: {text} — worse than D112 ({w})")),
+            None => ui.label(format!("{label}: {text}")),
+        };
+    };
+    let r = reference;
+    let worse = |bad: bool, v: String| (bad).then_some(v);
+    row(
+        ui,
+        "Motor energy per cycle",
+        format!("{:.3} J", m.energy_j),
+        r.and_then(|r| worse(m.energy_j > r.energy_j, format!("{:.3} J", r.energy_j))),
+    );
+    row(
+        ui,
+        "Peak motor torque",
+        format!("{:.3} N·m", m.peak_torque_nm),
+        r.and_then(|r| {
+            worse(
+                m.peak_torque_nm > r.peak_torque_nm,
+                format!("{:.3} N·m", r.peak_torque_nm),
+            )
+        }),
+    );
+    row(
+        ui,
+        "Worst transmission",
+        format!("{:.1}° ({})", m.min_transmission_deg, m.worst_dyad),
+        r.and_then(|r| {
+            worse(
+                m.min_transmission_deg < r.min_transmission_deg,
+                format!("{:.1}°", r.min_transmission_deg),
+            )
+        }),
+    );
+    row(
+        ui,
+        "Footprint",
+        format!("{:.0} × {:.0} mm", m.footprint_mm[0], m.footprint_mm[1]),
+        r.and_then(|r| {
+            let bad = m.footprint_mm[0] > r.footprint_mm[0] || m.footprint_mm[1] > r.footprint_mm[1];
+            worse(bad, format!("{:.0} × {:.0} mm", r.footprint_mm[0], r.footprint_mm[1]))
+        }),
+    );
 }

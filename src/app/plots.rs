@@ -19,14 +19,17 @@ pub enum PlotTab {
     Energy,
     /// Best J per generation.
     Synthesis,
+    /// The co-design's Pareto front.
+    Codesign,
 }
 
-const TABS: [(PlotTab, &str); 5] = [
+const TABS: [(PlotTab, &str); 6] = [
     (PlotTab::Angles, "Joint angles"),
     (PlotTab::Margins, "Dyad margins"),
     (PlotTab::Motor, "Motor torque & power"),
     (PlotTab::Energy, "Energy"),
     (PlotTab::Synthesis, "Synthesis"),
+    (PlotTab::Codesign, "Co-design"),
 ];
 
 fn series(xs: &[f64], ys: &[f64], scale: f64) -> PlotPoints<'static> {
@@ -213,6 +216,7 @@ impl ExolinkApp {
                         }
                     });
             }
+            PlotTab::Codesign => self.codesign_plot(ui, f64::from(h)),
             PlotTab::Synthesis => {
                 let hist = self.panels.synth.as_ref().map(|j| j.history()).unwrap_or_default();
                 let pts: Vec<[f64; 2]> = hist

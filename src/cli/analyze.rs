@@ -20,7 +20,11 @@ pub(crate) fn analyze(
     let ev = Evaluator::new(gait, &design.linkage)?;
     let result = evaluate(&ev, &design.prepare(), samples);
     if as_json {
-        println!("{}", serde_json::to_string_pretty(&report_json(design, gait, &result))?);
+        let metrics = exolink::metrics::of_study(&doc).ok();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report_json(design, gait, &result, metrics.as_ref()))?
+        );
     } else {
         print!("{}", report_text(design, gait, &result, xi));
     }

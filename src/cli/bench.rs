@@ -14,11 +14,23 @@ pub(crate) struct BenchArgs {
     /// Also run the best-J measurement with links ≤ 400 mm.
     #[arg(long)]
     compact: bool,
+    /// Co-design instead: inverse-dynamics evaluations per second, and the front's
+    /// hypervolume at 10, 30 and 60 s (or a third, two thirds and all of --budget) for
+    /// each seed.
+    #[arg(long)]
+    pareto: bool,
 }
 
 /// `exolink bench`: synthesis figures for D112 from random starts.
 pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
-    anyhow::ensure!(a.seeds >= 1, "--seeds must be at least 1");
+    anyhow::ensure!(
+        (1..=100).contains(&a.seeds),
+        "--seeds must be 1 to 100, got {}",
+        a.seeds
+    );
+    if a.pareto {
+        return bench_pareto(a);
+    }
     use exolink::synthesis::{Problem, ProblemSettings, run};
     use std::sync::atomic::AtomicBool;
     let design = design_from_arg("D112")?;
@@ -105,6 +117,70 @@ pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
             out.generations,
             out.restarts,
             out.evaluations as f64 / out.elapsed_s
+        );
+    }
+    Ok(())
+}
+
+/// The hypervolume box of the co-design benchmark (fixed, so that runs compare): from
+/// J 0, 5 J, 1 N·m, 300 mm to J 0.1 rad² (the default J limit), 20 J, 6 N·m, 900 mm.
+const HV_IDEAL: [f64; 4] = [0.0, 5.0, 1.0, 300.0];
+const HV_REFERENCE: [f64; 4] = [0.1, 20.0, 6.0, 900.0];
+
+/// `exolink bench --pareto`: D112's type from random starts, ¼ speed, thesis subject.
+fn bench_pareto(a: &BenchArgs) -> Result<()> {
+    use exolink::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, hypervolume, run};
+    use exolink::synthesis::{Problem, ProblemSettings};
+    let co = CoDesign {
+        problem: Problem::new(&Design::thesis(), &Gait::thesis(), ProblemSettings::default())?,
+        material: exolink::dynamics::LinkMaterial::default(),
+        subject: exolink::dynamics::Subject::default(),
+        speed_fraction: exolink::dynamics::DEFAULT_SPEED_FRACTION,
+        dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
+        max_j: 0.1,
+    };
+    // Evaluations per second of one feasible candidate (kinematics, mass model and
+    // inverse dynamics), on one thread.
+    let mut s = co.problem.scratch();
+    let x = co.problem.genes(&Design::thesis().values);
+    let n = 2000;
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(co.evaluate(std::hint::black_box(&x), &mut s));
+    }
+    println!(
+        "threads: {}; co-design evaluations of a feasible design (with inverse dynamics, {SEARCH_DYNAMICS_SAMPLES} samples): {:.0}/s on one thread",
+        rayon::current_num_threads(),
+        n as f64 / t.elapsed().as_secs_f64()
+    );
+    let marks = [a.budget / 6, a.budget / 2, a.budget];
+    println!("hypervolume (fraction of the box {HV_IDEAL:?} … {HV_REFERENCE:?}) at {marks:?}:");
+    for seed in 1..=a.seeds {
+        let mut at: Vec<f64> = Vec::new();
+        let settings = ParetoSettings {
+            seed,
+            budget: Some(a.budget),
+            ..ParetoSettings::default()
+        };
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let out = run(&co, &settings, &cancel, |p, front| {
+            while at.len() < marks.len() && p.elapsed_s >= marks[at.len()].as_secs_f64() {
+                let objs: Vec<[f64; 4]> = front.iter().map(|q| q.objectives).collect();
+                at.push(hypervolume(&objs, HV_IDEAL, HV_REFERENCE, 20_000));
+            }
+        });
+        while at.len() < marks.len() {
+            let objs: Vec<[f64; 4]> = out.front.iter().map(|q| q.objectives).collect();
+            at.push(hypervolume(&objs, HV_IDEAL, HV_REFERENCE, 20_000));
+        }
+        println!(
+            "seed {seed}: {} | front {} | {} evaluations | best J {}",
+            at.iter().map(|h| format!("{h:.4}")).collect::<Vec<_>>().join(" "),
+            out.front.len(),
+            out.evaluations,
+            out.front
+                .first()
+                .map_or("-".into(), |p| format!("{:.5}", p.objectives[0]))
         );
     }
     Ok(())

@@ -46,6 +46,7 @@ pub(crate) fn dynamics_setup(
     Design,
     exolink::dynamics::MassModel,
     exolink::dynamics::DynamicsSettings,
+    f64,
 )> {
     use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction};
     anyhow::ensure!(
@@ -67,13 +68,14 @@ pub(crate) fn dynamics_setup(
             coulomb_nm: a.coulomb,
         },
     };
-    Ok((design, mass, settings))
+    let speed = doc.settings.speed_fraction;
+    Ok((design, mass, settings, speed))
 }
 
 /// `exolink dynamics`.
 pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
-    let (design, mass, settings) = dynamics_setup(a)?;
+    let (design, mass, settings, speed) = dynamics_setup(a)?;
     let cycle = inverse_dynamics(&design.prepare(), &mass, &settings)?;
     let z = cycle.sizing();
     let hours = a.battery_wh.and_then(|c| cycle.battery_hours(c, a.efficiency));
@@ -87,7 +89,7 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
             "{}",
             serde_json::to_string_pretty(&json!({
                 "design": design.name,
-                "speed_fraction": settings_speed(&settings),
+                "speed_fraction": speed,
                 "mass_kg": mass.total_kg(),
                 "energy_j": z.energy_j,
                 "net_work_j": z.net_work_j,
@@ -110,9 +112,7 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
     );
     println!(
         "Speed {:.3} × normal: cycle {:.3} s, crank {:.2} RPM",
-        settings_speed(&settings),
-        z.period_s,
-        z.crank_rpm
+        speed, z.period_s, z.crank_rpm
     );
     println!(
         "Motor energy per cycle   {:.4} J   (net work {:.2e} J)",
@@ -154,12 +154,4 @@ pub(crate) fn study_for_dynamics(a: &DynamicsArgs) -> Result<exolink::edit::Docu
         doc.subject.check().map_err(|e| anyhow::anyhow!("--body-mass: {e}"))?;
     }
     Ok(doc)
-}
-
-/// The constant crank speed (fraction of normal walking) of `settings`.
-pub(crate) fn settings_speed(settings: &exolink::dynamics::DynamicsSettings) -> f64 {
-    match settings.crank {
-        exolink::dynamics::CrankMotion::Constant { speed_fraction } => speed_fraction,
-        _ => exolink::dynamics::DEFAULT_SPEED_FRACTION,
-    }
 }

@@ -16,6 +16,7 @@ mod dynamics;
 mod export;
 mod gait;
 mod gui;
+mod pareto;
 mod pd;
 mod pendulum;
 mod procedure;
@@ -30,6 +31,7 @@ use dynamics::*;
 use export::*;
 use gait::*;
 use gui::*;
+use pareto::*;
 use pd::*;
 use pendulum::*;
 use procedure::*;
@@ -124,6 +126,10 @@ pub(crate) enum Command {
     /// Reference gaits: import from CSV, OpenSim (.mot/.sto) or C3D.
     #[command(subcommand)]
     Gait(GaitCommand),
+    /// Co-design: a Pareto front of designs over tracking J, motor energy per cycle,
+    /// peak motor torque and footprint, under the synthesis and engineering
+    /// constraints.
+    Pareto(ParetoArgs),
     /// Predictive dynamics (thesis Chapters 6–7): B-spline crank motion and spring
     /// parameters optimised together by SQP with multistart.
     Pd(PdArgs),
@@ -145,6 +151,17 @@ pub(crate) fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
     let lo: f64 = lo.trim().parse().map_err(|_| err())?;
     let hi: f64 = hi.trim().parse().map_err(|_| err())?;
     Ok((name.trim().to_string(), lo, hi))
+}
+
+/// `WxH` in millimetres, e.g. `420x480`.
+pub(crate) fn parse_size_mm(s: &str) -> Result<(f64, f64), String> {
+    let (w, h) = s.split_once(['x', 'X', '×']).ok_or("give WxH in mm, e.g. 420x480")?;
+    let num = |t: &str| t.trim().parse::<f64>().map_err(|_| format!("`{t}` is not a number"));
+    let (w, h) = (num(w)?, num(h)?);
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+        return Err(format!("{w}x{h}: both sides must be positive"));
+    }
+    Ok((w, h))
 }
 
 pub(crate) fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
@@ -207,6 +224,7 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         Some(Command::Dynamics(a)) => dynamics(&a),
         Some(Command::Springs(a)) => springs(&a),
         Some(Command::Pd(a)) => pd(&a),
+        Some(Command::Pareto(a)) => pareto(&a),
         Some(Command::Gait(g)) => gait_command(g),
         Some(Command::Export(a)) => export(&a),
         Some(Command::Pendulum { json }) => pendulum(json),

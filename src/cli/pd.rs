@@ -23,7 +23,7 @@ pub(crate) struct PdArgs {
 pub(crate) fn pd(a: &PdArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
     use exolink::predictive::{PdSettings, predictive_dynamics};
-    let (design, mass, settings) = dynamics_setup(&a.dynamics)?;
+    let (design, mass, settings, speed) = dynamics_setup(&a.dynamics)?;
     let p = design.prepare();
     let id = inverse_dynamics(&p, &mass, &settings)?.sizing();
     let springs: Vec<String> = match a.case.as_str() {
@@ -43,7 +43,7 @@ pub(crate) fn pd(a: &PdArgs) -> Result<()> {
         &p,
         &mass,
         &PdSettings {
-            speed_fraction: settings_speed(&settings),
+            speed_fraction: speed,
             springs,
             timing_tolerance: a.timing_tolerance,
             starts: a.starts,
@@ -73,7 +73,7 @@ pub(crate) fn pd(a: &PdArgs) -> Result<()> {
     println!(
         "Predictive dynamics of {} at {:.3} × normal speed ({} starts, {:.2} s)",
         design.name,
-        settings_speed(&settings),
+        speed,
         r.starts_energy_j.len(),
         elapsed
     );

@@ -31,7 +31,7 @@ pub(crate) struct SpringsArgs {
 /// `exolink springs`.
 pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
     use exolink::dynamics::{SpringGeometry, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS};
-    let (design, mass, settings) = dynamics_setup(&a.dynamics)?;
+    let (design, mass, settings, speed) = dynamics_setup(&a.dynamics)?;
     let study = SpringStudy::of_linkage(&design.prepare(), &mass, &settings)?;
     let kind = if a.unclutched {
         SpringKind::Unclutched
@@ -91,17 +91,14 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
         println!(
             "{}",
             serde_json::to_string_pretty(
-                &json!({"design": design.name, "speed_fraction": settings_speed(&settings), "kind": kind, "cases": out, "elapsed_s": elapsed})
+                &json!({"design": design.name, "speed_fraction": speed, "kind": kind, "cases": out, "elapsed_s": elapsed})
             )?
         );
         return Ok(());
     }
     println!(
         "Design {} at {:.3} × normal speed, {:?} springs (optimised in {:.2} s)",
-        design.name,
-        settings_speed(&settings),
-        kind,
-        elapsed
+        design.name, speed, kind, elapsed
     );
     println!(
         "{:<6} {:>10} {:>9} {:>10}  springs (k {unit}, on–off % of cycle)",

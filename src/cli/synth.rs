@@ -35,6 +35,12 @@ pub(crate) struct SynthArgs {
     /// Largest extent of the moving linkage in x or y (mm).
     #[arg(long)]
     max_extent: Option<f64>,
+    /// Footprint limit WxH (mm): the bounding box of every joint over the cycle.
+    #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
+    max_footprint: Option<(f64, f64)>,
+    /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg).
+    #[arg(long)]
+    min_transmission: Option<f64>,
     /// The user's thigh length (mm), for leg designs.
     #[arg(long)]
     thigh: Option<f64>,
@@ -98,6 +104,8 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
             xi_mm: a.xi,
             max_link_mm: a.max_link,
             max_extent_mm: a.max_extent,
+            max_footprint_mm: a.max_footprint,
+            min_transmission_deg: a.min_transmission,
             bounds: a.bounds.clone(),
             fixed: Vec::new(),
             thigh_mm: thigh,

@@ -1,0 +1,214 @@
+//! Run → Co-design: the Pareto search in the background, its front as a plot (J against
+//! motor energy, colour for peak torque, filters for torque and footprint, the thesis
+//! design as a reference), hovering a point previews that design on the canvas,
+//! clicking applies it (one undo step).
+
+use super::ExolinkApp;
+use super::panels::Preview;
+use crate::edit::Command;
+use crate::metrics::Metrics;
+use crate::pareto::{CoDesign, Job, ParetoSettings, Point, SEARCH_DYNAMICS_SAMPLES};
+use egui_plot::{Legend, Plot, PlotPoints, Points};
+
+/// A co-design run and what the plot shows of it.
+pub struct CodesignState {
+    job: Job,
+    problem: crate::synthesis::Problem,
+    /// The front so far.
+    pub front: Vec<Point>,
+    /// D112's figures for the study (the better of Table 7.2 and the material model).
+    pub reference: Option<Metrics>,
+    /// Largest peak torque shown (N·m).
+    pub max_torque: f64,
+    /// Largest extent shown (mm).
+    pub max_extent: f64,
+    hovered: Option<(usize, Preview)>,
+    finished: bool,
+}
+
+impl CodesignState {
+    /// True while the search runs.
+    pub fn running(&self) -> bool {
+        !self.finished
+    }
+
+    /// Takes the latest front; true when the run just finished.
+    pub fn poll(&mut self) -> bool {
+        self.front = self.job.front();
+        self.front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+        let done = !self.finished && self.job.is_finished();
+        self.finished |= done;
+        done
+    }
+
+    /// The hovered design, solved for the canvas.
+    pub fn hover_preview(&self) -> Option<&Preview> {
+        self.hovered.as_ref().map(|h| &h.1)
+    }
+
+    /// The front points the filters let through, with their index.
+    fn shown(&self) -> Vec<(usize, &Point)> {
+        self.front
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.objectives[2] <= self.max_torque && p.objectives[3] <= self.max_extent)
+            .collect()
+    }
+}
+
+impl ExolinkApp {
+    /// Starts a co-design of the current design's type for the study's gait, subject,
+    /// speed and limits, with the synthesis budget and seed.
+    pub fn start_codesign(&mut self) {
+        let doc = self.good_study();
+        let st = &doc.settings;
+        let problem = crate::synthesis::Problem::new(
+            &doc.design,
+            &doc.gait.gait,
+            crate::synthesis::ProblemSettings {
+                xi_mm: st.xi_mm,
+                max_link_mm: (st.synthesis.max_link_mm > 0.0).then_some(st.synthesis.max_link_mm),
+                min_transmission_deg: (st.min_transmission_deg > 0.0).then_some(st.min_transmission_deg),
+                ..crate::synthesis::ProblemSettings::default()
+            },
+        );
+        let problem = match problem {
+            Ok(p) => p,
+            Err(e) => return self.toast_error(format!("Co-design: {e}")),
+        };
+        let subject = doc.subject.subject();
+        let reference = doc
+            .design
+            .linkage
+            .same_structure(&crate::Design::thesis().linkage)
+            .ok()
+            .and_then(|_| crate::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
+            .map(|r| r.best);
+        let co = CoDesign {
+            problem: problem.clone(),
+            material: crate::dynamics::LinkMaterial::default(),
+            subject,
+            speed_fraction: st.speed_fraction,
+            dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
+            max_j: 0.1,
+        };
+        let settings = ParetoSettings {
+            seed: st.synthesis.seed,
+            budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
+            starts: vec![doc.design.values.clone()],
+            ..ParetoSettings::default()
+        };
+        self.panels.codesign = Some(CodesignState {
+            job: Job::spawn(co, settings),
+            problem,
+            front: Vec::new(),
+            reference,
+            max_torque: 20.0,
+            max_extent: 2000.0,
+            hovered: None,
+            finished: false,
+        });
+        self.prefs.plot_tab = super::plots::PlotTab::Codesign;
+    }
+
+    /// The co-design's front so far and whether it still runs.
+    pub fn codesign_front(&self) -> Option<(&[Point], bool)> {
+        self.panels.codesign.as_ref().map(|c| (c.front.as_slice(), c.running()))
+    }
+
+    /// Applies front design `k` (one undo step).
+    pub fn apply_codesign(&mut self, k: usize) -> bool {
+        let Some(p) = self.panels.codesign.as_ref().and_then(|c| c.front.get(k)) else {
+            return false;
+        };
+        let values = p.values.clone();
+        self.edit(Command::SetValues(values), None);
+        true
+    }
+
+    /// The co-design tab: status, filters and the front.
+    pub(super) fn codesign_plot(&mut self, ui: &mut egui::Ui, height: f64) {
+        let Some(c) = self.panels.codesign.as_mut() else {
+            ui.label("Run > Co-design searches designs over tracking, motor energy, peak torque and footprint.");
+            return;
+        };
+        ui.horizontal(|ui| {
+            ui.label(format!(
+                "{} designs on the front{}",
+                c.front.len(),
+                if c.running() { " (searching…)" } else { "" }
+            ));
+            ui.add(egui::Slider::new(&mut c.max_torque, 0.5..=20.0).text("peak torque ≤ N·m"));
+            ui.add(egui::Slider::new(&mut c.max_extent, 200.0..=2000.0).text("extent ≤ mm"));
+            if c.running() && ui.button("Stop co-design").clicked() {
+                c.job.cancel();
+            }
+        });
+        let shown: Vec<(usize, [f64; 2], f64)> = c
+            .shown()
+            .iter()
+            .map(|(k, p)| (*k, [p.objectives[1], p.objectives[0]], p.objectives[2]))
+            .collect();
+        let reference = c.reference.clone();
+        let response = Plot::new("pareto")
+            .height((height - 30.0).max(60.0) as f32)
+            .legend(Legend::default())
+            .x_axis_label("motor energy per cycle (J)")
+            .y_axis_label("J (rad²)")
+            .show(ui, |pui| {
+                // Colour for peak torque: green (low) to red (high) over the shown range.
+                let (lo, hi) = shown
+                    .iter()
+                    .fold((f64::INFINITY, 0.0f64), |a, s| (a.0.min(s.2), a.1.max(s.2)));
+                for (_, xy, tau) in &shown {
+                    let u = if hi > lo { ((tau - lo) / (hi - lo)) as f32 } else { 0.0 };
+                    let color = egui::Color32::from_rgb((60.0 + 190.0 * u) as u8, (190.0 - 130.0 * u) as u8, 70);
+                    pui.points(
+                        Points::new("front (colour: peak torque)", PlotPoints::new(vec![*xy]))
+                            .radius(4.0)
+                            .color(color),
+                    );
+                }
+                if let Some(r) = &reference {
+                    pui.points(
+                        Points::new("thesis D112", PlotPoints::new(vec![[r.energy_j, r.objective_j]]))
+                            .radius(6.0)
+                            .shape(egui_plot::MarkerShape::Diamond)
+                            .color(egui::Color32::from_rgb(40, 110, 190)),
+                    );
+                }
+                pui.pointer_coordinate().map(|p| (p, pui.plot_bounds()))
+            });
+        let hovered = response.inner.and_then(|(p, bounds)| nearest(&shown, p, &bounds));
+        self.codesign_hover(hovered);
+        if response.response.clicked()
+            && let Some(k) = hovered
+        {
+            self.apply_codesign(k);
+        }
+    }
+
+    /// Solves the hovered design for the canvas (once per newly hovered point).
+    fn codesign_hover(&mut self, hovered: Option<usize>) {
+        let Some(c) = self.panels.codesign.as_mut() else { return };
+        match hovered {
+            None => c.hovered = None,
+            Some(k) if c.hovered.as_ref().is_some_and(|h| h.0 == k) => {}
+            Some(k) => {
+                let design = c.problem.design(&c.front[k].values, "co-design preview");
+                c.hovered = Preview::of(design).map(|p| (k, p));
+            }
+        }
+    }
+}
+
+/// The shown point nearest to the pointer, within 3 % of the plot's size.
+fn nearest(shown: &[(usize, [f64; 2], f64)], p: egui_plot::PlotPoint, b: &egui_plot::PlotBounds) -> Option<usize> {
+    let (w, h) = (b.width().max(1e-12), b.height().max(1e-12));
+    shown
+        .iter()
+        .map(|(k, xy, _)| (*k, ((xy[0] - p.x) / w).hypot((xy[1] - p.y) / h)))
+        .filter(|(_, d)| *d < 0.03)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+}

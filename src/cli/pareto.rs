@@ -1,0 +1,256 @@
+//! `exolink pareto`: co-design, a Pareto front of whole machines.
+
+use super::*;
+
+/// Options of `exolink pareto`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct ParetoArgs {
+    /// A design code (e.g. D112: its type and configuration, random dimensions) or a
+    /// project or design file (its type; a project also brings its gait, subject and
+    /// settings).
+    #[arg(long, default_value = "D112")]
+    design: String,
+    /// Also start from this design's dimensions ("improve mine").
+    #[arg(long)]
+    from: Option<PathBuf>,
+    /// Random seed; the same seed and generation count give the same front on any
+    /// number of threads.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Time budget, e.g. 60s, 10m.
+    #[arg(long, default_value = "60s", value_parser = parse_duration)]
+    budget: std::time::Duration,
+    /// Stop after this many generations (also).
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Population size.
+    #[arg(long, default_value_t = 64)]
+    population: usize,
+    /// Crank speed as a fraction of normal walking; default: the study's (0.25).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// Singularity margin ξ (mm); default: the study's (5).
+    #[arg(long)]
+    xi: Option<f64>,
+    /// Smallest transmission angle min(μ, 180° − μ) of every dyad (deg); default: the
+    /// study's limit, if any.
+    #[arg(long)]
+    min_transmission: Option<f64>,
+    /// Largest extent of the moving linkage in x or y (mm).
+    #[arg(long)]
+    max_extent: Option<f64>,
+    /// Footprint limit WxH (mm).
+    #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
+    max_footprint: Option<(f64, f64)>,
+    /// Largest link length (mm).
+    #[arg(long)]
+    max_link: Option<f64>,
+    /// Largest acceptable tracking objective J (rad²); the thesis design has 0.0542.
+    #[arg(long, default_value_t = 0.1)]
+    max_j: f64,
+    /// Folder for `front.csv` and one project file per front design.
+    #[arg(long)]
+    out: PathBuf,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `exolink pareto`.
+pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
+    use exolink::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, run};
+    use exolink::synthesis::{Problem, ProblemSettings};
+    let mut study = study_from_arg(&a.design)?;
+    if let Some(v) = a.speed {
+        anyhow::ensure!(
+            v.is_finite() && v > 0.0 && v <= 2.0,
+            "--speed must be in (0, 2], got {v}"
+        );
+        study.settings.speed_fraction = v;
+    }
+    let xi = a.xi.unwrap_or(study.settings.xi_mm);
+    let mu = a
+        .min_transmission
+        .or((study.settings.min_transmission_deg > 0.0).then_some(study.settings.min_transmission_deg));
+    let problem = Problem::new(
+        &study.design,
+        &study.gait.gait,
+        ProblemSettings {
+            xi_mm: xi,
+            max_link_mm: a.max_link,
+            max_extent_mm: a.max_extent,
+            max_footprint_mm: a.max_footprint,
+            min_transmission_deg: mu,
+            ..ProblemSettings::default()
+        },
+    )?;
+    let starts = match &a.from {
+        Some(p) => {
+            let mine = load_study(Some(p))?.design;
+            mine.linkage
+                .same_structure(&study.design.linkage)
+                .map_err(|e| anyhow::anyhow!("--from {}: not the same type: {e}", p.display()))?;
+            vec![mine.values]
+        }
+        None => Vec::new(),
+    };
+    let co = CoDesign {
+        problem,
+        material: exolink::dynamics::LinkMaterial::default(),
+        subject: study.subject.subject(),
+        speed_fraction: study.settings.speed_fraction,
+        dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
+        max_j: a.max_j,
+    };
+    anyhow::ensure!(
+        a.max_j.is_finite() && a.max_j > 0.0,
+        "--max-j must be positive, got {}",
+        a.max_j
+    );
+    let settings = ParetoSettings {
+        seed: a.seed,
+        population: a.population,
+        budget: Some(a.budget),
+        generations: a.generations,
+        starts,
+        ..ParetoSettings::default()
+    };
+    settings.check().map_err(anyhow::Error::msg)?;
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let quiet = a.json;
+    let outcome = run(&co, &settings, &cancel, |p, _| {
+        if !quiet && p.generation % 20 == 0 {
+            eprintln!(
+                "gen {:>4} | {:>7} evaluations | {:>5.1} s | front {:>3} | feasible {:>3} | best J {}",
+                p.generation,
+                p.evaluations,
+                p.elapsed_s,
+                p.front,
+                p.feasible,
+                p.best_j.map_or("-".into(), |j| format!("{j:.5}"))
+            );
+        }
+    });
+    write_front(a, &study, &co, &outcome)
+}
+
+/// Re-measures every front design as `analyze` and `dynamics` would, writes the files
+/// and prints the front.
+fn write_front(
+    a: &ParetoArgs,
+    study: &exolink::edit::Document,
+    co: &exolink::pareto::CoDesign,
+    outcome: &exolink::pareto::Outcome,
+) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let names: Vec<String> = co.problem.linkage.params.iter().map(|p| p.name.clone()).collect();
+    let mut csv = String::from(
+        "rank,file,objective_j,energy_j,peak_torque_nm,extent_mm,footprint_w_mm,footprint_h_mm,min_transmission_deg,worst_dyad,mass_kg",
+    );
+    for n in &names {
+        csv += &format!(",{n}");
+    }
+    csv.push('\n');
+    let reference = study
+        .design
+        .linkage
+        .same_structure(&Design::thesis().linkage)
+        .ok()
+        .and_then(|_| {
+            exolink::metrics::thesis_reference(
+                &study.gait.gait,
+                &study.subject.subject(),
+                study.settings.speed_fraction,
+            )
+            .ok()
+        });
+    let mut rows = Vec::new();
+    for (k, p) in outcome.front.iter().enumerate() {
+        let mut doc = study.clone();
+        doc.design = co
+            .problem
+            .design(&p.values, &format!("{} front {:03}", study.design.type_name, k + 1));
+        let m = exolink::metrics::of_study(&doc).map_err(anyhow::Error::msg)?;
+        let file = a.out.join(format!("front_{:03}.exoproj", k + 1));
+        exolink::project::save(&doc, &file)?;
+        let beats = reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
+        csv += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            k + 1,
+            file.display(),
+            m.objective_j,
+            m.energy_j,
+            m.peak_torque_nm,
+            m.extent_mm,
+            m.footprint_mm[0],
+            m.footprint_mm[1],
+            m.min_transmission_deg,
+            m.worst_dyad,
+            m.mass_kg
+        );
+        for v in &doc.design.values {
+            csv += &format!(",{v}");
+        }
+        csv.push('\n');
+        rows.push((m, file, beats));
+    }
+    let csv_path = a.out.join("front.csv");
+    exolink::design::write_atomic(&csv_path, csv.as_bytes())?;
+    if a.json {
+        let front: Vec<Value> = rows
+            .iter()
+            .map(|(m, f, beats)| {
+                json!({
+                    "objective_j": m.objective_j,
+                    "energy_j": m.energy_j,
+                    "peak_torque_nm": m.peak_torque_nm,
+                    "extent_mm": m.extent_mm,
+                    "footprint_mm": m.footprint_mm,
+                    "min_transmission_deg": m.min_transmission_deg,
+                    "mass_kg": m.mass_kg,
+                    "beats_thesis_design": beats,
+                    "file": f.display().to_string(),
+                })
+            })
+            .collect();
+        let out = json!({
+            "front": front,
+            "thesis_design": reference,
+            "evaluations": outcome.evaluations,
+            "generations": outcome.generations,
+            "elapsed_s": outcome.elapsed_s,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{} designs on the front ({} evaluations, {} generations, {:.1} s); wrote {}",
+        rows.len(),
+        outcome.evaluations,
+        outcome.generations,
+        outcome.elapsed_s,
+        csv_path.display()
+    );
+    println!(
+        "{:>4} {:>9} {:>9} {:>8} {:>8} {:>7}  file",
+        "", "J", "E (J)", "τ (N·m)", "extent", "μ min"
+    );
+    for (k, (m, f, beats)) in rows.iter().enumerate() {
+        println!(
+            "{:>4} {:>9.5} {:>9.3} {:>8.3} {:>8.1} {:>6.1}°  {}{}",
+            k + 1,
+            m.objective_j,
+            m.energy_j,
+            m.peak_torque_nm,
+            m.extent_mm,
+            m.min_transmission_deg,
+            f.display(),
+            if *beats {
+                "  (at least as good as D112 on every figure)"
+            } else {
+                ""
+            }
+        );
+    }
+    Ok(())
+}

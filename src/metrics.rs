@@ -1,0 +1,151 @@
+//! The engineering figures of a design, computed the same way for every design so that
+//! they can stand beside each other: tracking (J), motor energy per cycle and peak
+//! motor torque (inverse dynamics with the study's mass model, at the study's speed,
+//! without springs), footprint (the bounding box of every joint over the revolution)
+//! and the worst transmission angle of any dyad.
+
+use crate::design::Design;
+use crate::dynamics::{CrankMotion, DynamicsSettings, MassModel, inverse_dynamics};
+use crate::evaluate::{Evaluator, Feasibility, Scratch};
+use crate::gait::Gait;
+use serde::Serialize;
+
+/// Samples per cycle of the dynamics in [`Metrics`] (as `exolink dynamics`).
+pub const METRIC_SAMPLES: usize = 720;
+
+/// What a design is worth building for.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Objective J (rad², thesis eq. 3.5).
+    pub objective_j: f64,
+    /// Motor energy per cycle ∫|τω| dt (J), no springs.
+    pub energy_j: f64,
+    /// Peak |motor torque| (N·m), no springs.
+    pub peak_torque_nm: f64,
+    /// Moving mass (kg), links and the human segments they carry.
+    pub mass_kg: f64,
+    /// Footprint: width and height of the bounding box of every joint (mm).
+    pub footprint_mm: [f64; 2],
+    /// Largest side of the footprint (mm).
+    pub extent_mm: f64,
+    /// Worst transmission quality min(μ, 180° − μ) over every dyad and the cycle (deg).
+    pub min_transmission_deg: f64,
+    /// The dyad where it occurs, e.g. `D–E–G`.
+    pub worst_dyad: String,
+}
+
+/// Footprint and per-dyad transmission over the revolution (no dynamics).
+pub fn feasibility(design: &Design, gait: &Gait) -> Result<Feasibility, String> {
+    let ev = Evaluator::new(gait, &design.linkage).map_err(|e| e.to_string())?;
+    let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
+    let mut scratch = Scratch::new(&design.linkage);
+    let mut f = Feasibility::default();
+    ev.feasibility(&p, &mut scratch, &mut f);
+    Ok(f)
+}
+
+/// The worst transmission quality (deg) and its dyad's name.
+pub fn worst_transmission(design: &Design, f: &Feasibility) -> (f64, String) {
+    let lk = &design.linkage;
+    lk.dyad_steps()
+        .zip(&f.transmission_rad)
+        .map(|((i, _), &t)| (t.to_degrees(), lk.dyad_name(i)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((90.0, String::new()))
+}
+
+/// Every figure of `design` for `gait`, with `mass` at `speed` (fraction of normal
+/// walking). Fails, saying why, when the design does not close or J is undefined.
+pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Result<Metrics, String> {
+    let ev = Evaluator::new(gait, &design.linkage).map_err(|e| e.to_string())?;
+    let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
+    let mut scratch = Scratch::new(&design.linkage);
+    let j = ev
+        .objective(&p, &mut scratch)
+        .map_err(|e| format!("J is undefined: {:?} at phase {}", e.failure, e.phase))?;
+    let mut f = Feasibility::default();
+    ev.feasibility(&p, &mut scratch, &mut f);
+    if let Some(m) = f.dyad_margins_mm.iter().copied().reduce(f64::min)
+        && m < 0.0
+    {
+        return Err("the linkage does not close over the whole revolution".into());
+    }
+    let settings = DynamicsSettings {
+        crank: CrankMotion::Constant { speed_fraction: speed },
+        samples: METRIC_SAMPLES,
+        ..DynamicsSettings::default()
+    };
+    let z = inverse_dynamics(&p, mass, &settings)
+        .map_err(|e| e.to_string())?
+        .sizing();
+    let (min_transmission_deg, worst_dyad) = worst_transmission(design, &f);
+    Ok(Metrics {
+        objective_j: j,
+        energy_j: z.energy_j,
+        peak_torque_nm: z.peak_torque_nm,
+        mass_kg: mass.total_kg(),
+        footprint_mm: f.footprint_mm,
+        extent_mm: f.extent_mm,
+        min_transmission_deg,
+        worst_dyad,
+    })
+}
+
+/// [`metrics`] of a study: its design, gait, mass model and speed.
+pub fn of_study(doc: &crate::edit::Document) -> Result<Metrics, String> {
+    let mass = doc.mass_model()?;
+    metrics(&doc.design, &doc.gait.gait, &mass, doc.settings.speed_fraction)
+}
+
+impl Metrics {
+    /// At least as good as `r` on J, energy, peak torque, both footprint sides and the
+    /// worst transmission angle.
+    pub fn at_least_as_good_as(&self, r: &Metrics) -> bool {
+        self.objective_j <= r.objective_j
+            && self.energy_j <= r.energy_j
+            && self.peak_torque_nm <= r.peak_torque_nm
+            && self.footprint_mm[0] <= r.footprint_mm[0]
+            && self.footprint_mm[1] <= r.footprint_mm[1]
+            && self.min_transmission_deg >= r.min_transmission_deg
+    }
+}
+
+/// The thesis design D112 as a reference: its figures with Table 7.2 masses, with the
+/// dimension-following material model, and the better of the two on every figure (so
+/// that a lighter material model cannot win a comparison by itself).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ThesisReference {
+    /// The better of the two on every figure.
+    pub best: Metrics,
+    /// With thesis Table 7.2.
+    pub table_7_2: Metrics,
+    /// With [`crate::dynamics::MassModel::of_material`] and `subject`.
+    pub material: Metrics,
+}
+
+/// D112's figures for `gait` at `speed`, its material model carrying `subject`.
+pub fn thesis_reference(
+    gait: &Gait,
+    subject: &crate::dynamics::Subject,
+    speed: f64,
+) -> Result<ThesisReference, String> {
+    let d = Design::thesis();
+    let table = MassModel::thesis_d112(&d.linkage).map_err(|e| e.to_string())?;
+    let material = MassModel::of_material(
+        &d.linkage,
+        &d.prepare(),
+        &crate::dynamics::LinkMaterial::default(),
+        Some(subject),
+    )
+    .map_err(|e| e.to_string())?;
+    let (a, b) = (metrics(&d, gait, &table, speed)?, metrics(&d, gait, &material, speed)?);
+    let mut best = a.clone();
+    best.energy_j = a.energy_j.min(b.energy_j);
+    best.peak_torque_nm = a.peak_torque_nm.min(b.peak_torque_nm);
+    best.mass_kg = a.mass_kg.min(b.mass_kg);
+    Ok(ThesisReference {
+        best,
+        table_7_2: a,
+        material: b,
+    })
+}

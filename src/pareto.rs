@@ -1,0 +1,617 @@
+//! Co-design: synthesis of the whole machine, not only of its curve. A Pareto front
+//! over tracking (J), motor energy per cycle, peak motor torque and footprint, under
+//! the synthesis constraints (closure over the revolution, Grashof crank-rockers,
+//! singularity margin ξ, joint limits, bounds) and the engineering ones (transmission
+//! angle, footprint box, largest link) of [`ProblemSettings`].
+//!
+//! The search is generalised differential evolution (GDE3: Kukkonen and Lampinen,
+//! "GDE3: the third evolution step of generalized differential evolution", IEEE CEC
+//! 2005): DE/rand/1/bin trials, a trial replaces its parent when it dominates it, both
+//! stay when neither dominates, and the population is cut back by non-dominated
+//! sorting and crowding distance (Deb et al.'s NSGA-II). Domination is constrained
+//! (Deb's rules: feasible beats infeasible; two infeasible by violation). Every
+//! feasible candidate is offered to an archive of non-dominated designs, the front so
+//! far. Trials are made on one thread from the seed and evaluated in parallel, so a
+//! run is the same for a seed on any number of threads.
+//!
+//! Each feasible candidate gets its own mass model from its dimensions
+//! ([`MassModel::of_material`]) and an inverse-dynamics cycle at the chosen speed.
+
+use crate::dynamics::{CrankMotion, DynamicsSettings, LinkMaterial, MassModel, Subject, inverse_dynamics};
+use crate::rng::Rng;
+use crate::synthesis::{EvalScratch, Problem, StopReason};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+/// The objectives, in [`Point::objectives`] order, all minimised.
+pub const OBJECTIVES: [&str; 4] = ["objective_j", "energy_j", "peak_torque_nm", "extent_mm"];
+
+/// Samples per cycle of the inverse dynamics inside the search. The figures a front
+/// reports are re-measured at 720 samples ([`crate::metrics`]); `tests/pareto.rs`
+/// bounds the difference.
+pub const SEARCH_DYNAMICS_SAMPLES: usize = 180;
+
+/// What a co-design evaluates: the synthesis problem (constraints and J) and the
+/// dynamics model of every candidate.
+#[derive(Clone, Debug)]
+pub struct CoDesign {
+    /// Constraints, bounds and the gait.
+    pub problem: Problem,
+    /// Bar stock of the links.
+    pub material: LinkMaterial,
+    /// The user's thigh and shank.
+    pub subject: Subject,
+    /// Crank speed (fraction of normal walking).
+    pub speed_fraction: f64,
+    /// Inverse-dynamics samples per cycle.
+    pub dynamics_samples: usize,
+    /// Largest acceptable J (rad²): a machine that does not follow the gait is not a
+    /// design, however little energy it needs (moving the leg less always costs less).
+    pub max_j: f64,
+}
+
+/// Violation per rad² of J above [`CoDesign::max_j`] (mm-equivalent).
+const J_TO_MM: f64 = 100.0;
+
+/// One evaluated candidate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Point {
+    /// Full parameter vector.
+    pub values: Vec<f64>,
+    /// J (rad²), energy per cycle (J), peak torque (N·m), extent (mm); infinite when
+    /// infeasible.
+    pub objectives: [f64; 4],
+    /// Constraint violation (0 = feasible).
+    pub violation: f64,
+    /// Worst transmission quality min(μ, 180° − μ) over dyads and cycle (deg).
+    pub min_transmission_deg: f64,
+    /// Bounding box of every joint over the cycle, width and height (mm).
+    pub footprint_mm: [f64; 2],
+}
+
+impl Point {
+    /// All constraints hold.
+    pub fn feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+
+    /// Constrained domination: feasible beats infeasible, two infeasible by violation,
+    /// two feasible by Pareto dominance.
+    pub fn dominates(&self, o: &Point) -> bool {
+        match (self.feasible(), o.feasible()) {
+            (true, false) => true,
+            (false, true) => false,
+            (false, false) => self.violation < o.violation,
+            (true, true) => {
+                let (a, b) = (&self.objectives, &o.objectives);
+                (0..4).all(|k| a[k] <= b[k]) && (0..4).any(|k| a[k] < b[k])
+            }
+        }
+    }
+}
+
+impl CoDesign {
+    /// Evaluates design vector `x`.
+    pub fn evaluate<'s>(&'s self, x: &[f64], s: &mut EvalScratch<'s>) -> Point {
+        let (f, _) = self.problem.evaluate(x, None, s);
+        let values = self.problem.values(x);
+        let fe = s.feasibility();
+        let mut point = Point {
+            values,
+            objectives: [f64::INFINITY; 4],
+            violation: f.violation,
+            min_transmission_deg: fe
+                .transmission_rad
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .to_degrees(),
+            footprint_mm: fe.footprint_mm,
+        };
+        if !f.feasible() {
+            return point;
+        }
+        if !(f.j <= self.max_j) {
+            point.violation = J_TO_MM * (f.j - self.max_j).max(f64::MIN_POSITIVE);
+            return point;
+        }
+        let extent = fe.extent_mm;
+        let Some(p) = s.prepared() else {
+            point.violation = f64::MIN_POSITIVE;
+            return point;
+        };
+        let settings = DynamicsSettings {
+            crank: CrankMotion::Constant {
+                speed_fraction: self.speed_fraction,
+            },
+            samples: self.dynamics_samples,
+            ..DynamicsSettings::default()
+        };
+        let sizing = MassModel::of_material(&self.problem.linkage, p, &self.material, Some(&self.subject))
+            .and_then(|m| inverse_dynamics(p, &m, &settings))
+            .map(|c| c.sizing());
+        match sizing {
+            Ok(z) if z.energy_j.is_finite() && z.peak_torque_nm.is_finite() => {
+                point.objectives = [f.j, z.energy_j, z.peak_torque_nm, extent];
+            }
+            // Dynamics undefined (a singular pose): not a design to build.
+            _ => point.violation = f64::MIN_POSITIVE,
+        }
+        point
+    }
+
+    fn evaluate_all(&self, xs: &[Vec<f64>]) -> Vec<Point> {
+        xs.par_iter()
+            .map_init(|| self.problem.scratch(), |s, x| self.evaluate(x, s))
+            .collect()
+    }
+}
+
+/// How to search.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParetoSettings {
+    /// Seed of the run.
+    pub seed: u64,
+    /// Population size.
+    pub population: usize,
+    /// Wall-clock budget.
+    pub budget: Option<Duration>,
+    /// Generation limit.
+    pub generations: Option<usize>,
+    /// Most designs kept on the front (the most crowded are dropped).
+    pub archive: usize,
+    /// Full parameter vectors to start from besides random ones ("improve mine").
+    pub starts: Vec<Vec<f64>>,
+    /// Tracking starts: this many single-objective syntheses (together at most half the
+    /// budget) (JADE with its
+    /// Levenberg–Marquardt polish, from random starts, seeds derived from `seed`) put
+    /// well-tracking designs into the first population, which a search over four
+    /// objectives from random starts finds slowly.
+    pub tracking_starts: usize,
+    /// Generations of each tracking start.
+    pub tracking_generations: usize,
+}
+
+impl Default for ParetoSettings {
+    fn default() -> Self {
+        ParetoSettings {
+            seed: 1,
+            population: 64,
+            budget: Some(Duration::from_secs(60)),
+            generations: None,
+            archive: 100,
+            starts: Vec::new(),
+            tracking_starts: 4,
+            tracking_generations: 5000,
+        }
+    }
+}
+
+impl ParetoSettings {
+    /// Checks the ranges; the message names the setting.
+    pub fn check(&self) -> Result<(), String> {
+        if !(8..=10_000).contains(&self.population) {
+            return Err(format!("population must be 8 to 10000, got {}", self.population));
+        }
+        if !(1..=100_000).contains(&self.archive) {
+            return Err(format!("archive must be 1 to 100000, got {}", self.archive));
+        }
+        if self.budget.is_none() && self.generations.is_none() {
+            return Err("give a time budget or a generation limit".into());
+        }
+        Ok(())
+    }
+}
+
+/// Where a run stands.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Progress {
+    /// Generations done.
+    pub generation: usize,
+    /// Candidates evaluated.
+    pub evaluations: u64,
+    /// Seconds since the start.
+    pub elapsed_s: f64,
+    /// Designs on the front.
+    pub front: usize,
+    /// Feasible members of the population.
+    pub feasible: usize,
+    /// Best J on the front.
+    pub best_j: Option<f64>,
+}
+
+/// The end of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Non-dominated feasible designs, by increasing J.
+    pub front: Vec<Point>,
+    /// Candidates evaluated.
+    pub evaluations: u64,
+    /// Seconds.
+    pub elapsed_s: f64,
+    /// Generations.
+    pub generations: usize,
+    /// Why it stopped.
+    pub stopped: StopReason,
+}
+
+/// Offers `p` to the non-dominated archive (feasible points only).
+fn offer(archive: &mut Vec<Point>, p: &Point, cap: usize) {
+    if !p.feasible() || archive.iter().any(|a| a.dominates(p) || a.objectives == p.objectives) {
+        return;
+    }
+    archive.retain(|a| !p.dominates(a));
+    archive.push(p.clone());
+    while archive.len() > cap {
+        let d = crowding(archive, &(0..archive.len()).collect::<Vec<_>>());
+        // Never drop an extreme (infinite distance); drop the most crowded.
+        let (i, _) = d
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((0, &0.0));
+        archive.swap_remove(i);
+    }
+}
+
+/// Crowding distance of the members `idx` of `pop` (NSGA-II), over the objectives
+/// normalised by their range.
+fn crowding(pop: &[Point], idx: &[usize]) -> Vec<f64> {
+    let n = idx.len();
+    let mut d = vec![0.0; n];
+    for k in 0..4 {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| pop[idx[a]].objectives[k].total_cmp(&pop[idx[b]].objectives[k]));
+        let (lo, hi) = (pop[idx[order[0]]].objectives[k], pop[idx[order[n - 1]]].objectives[k]);
+        d[order[0]] = f64::INFINITY;
+        d[order[n - 1]] = f64::INFINITY;
+        let span = hi - lo;
+        if !(span > 0.0 && span.is_finite()) {
+            continue;
+        }
+        for w in 1..n.saturating_sub(1) {
+            let (a, b) = (
+                pop[idx[order[w - 1]]].objectives[k],
+                pop[idx[order[w + 1]]].objectives[k],
+            );
+            d[order[w]] += (b - a) / span;
+        }
+    }
+    d
+}
+
+/// Keeps the `np` best of `pop`: non-dominated fronts in order, the last front cut by
+/// crowding distance (infeasible members, which never dominate feasible ones, come
+/// last and by violation).
+fn truncate(pop: Vec<Point>, np: usize) -> Vec<Point> {
+    if pop.len() <= np {
+        return pop;
+    }
+    let n = pop.len();
+    let mut dominated_by = vec![0usize; n];
+    let mut dominates: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for i in 0..n {
+        for j in 0..n {
+            if i != j && pop[i].dominates(&pop[j]) {
+                dominates[i].push(j);
+                dominated_by[j] += 1;
+            }
+        }
+    }
+    let mut front: Vec<usize> = (0..n).filter(|&i| dominated_by[i] == 0).collect();
+    let mut keep: Vec<usize> = Vec::with_capacity(np);
+    while !front.is_empty() && keep.len() < np {
+        if keep.len() + front.len() <= np {
+            keep.extend(&front);
+        } else {
+            let d = crowding(&pop, &front);
+            let mut order: Vec<usize> = (0..front.len()).collect();
+            order.sort_by(|&a, &b| d[b].total_cmp(&d[a]).then(a.cmp(&b)));
+            keep.extend(order.iter().take(np - keep.len()).map(|&o| front[o]));
+            break;
+        }
+        let mut next = Vec::new();
+        for &i in &front {
+            for &j in &dominates[i] {
+                dominated_by[j] -= 1;
+                if dominated_by[j] == 0 {
+                    next.push(j);
+                }
+            }
+        }
+        next.sort_unstable();
+        front = next;
+    }
+    keep.sort_unstable();
+    let mut slots: Vec<Option<Point>> = pop.into_iter().map(Some).collect();
+    keep.into_iter().filter_map(|i| slots[i].take()).collect()
+}
+
+/// A DE/rand/1/bin trial for member `i` (scale factor dithered in [0.4, 0.9],
+/// crossover rate 0.1 or 0.9 at random, so the search both moves along single
+/// parameters and whole directions).
+fn trial(co: &CoDesign, xs: &[Vec<f64>], i: usize, rng: &mut Rng) -> Vec<f64> {
+    let n = xs.len();
+    let pick = |rng: &mut Rng, not: &[usize]| loop {
+        let r = rng.below(n);
+        if !not.contains(&r) {
+            return r;
+        }
+    };
+    let r1 = pick(rng, &[i]);
+    let r2 = pick(rng, &[i, r1]);
+    let r3 = pick(rng, &[i, r1, r2]);
+    let f = rng.range(0.4, 0.9);
+    let cr = if rng.uniform() < 0.5 { 0.1 } else { 0.9 };
+    let d = xs[i].len();
+    let jrand = rng.below(d);
+    let mut u = xs[i].clone();
+    for k in 0..d {
+        if k == jrand || rng.uniform() < cr {
+            u[k] = xs[r1][k] + f * (xs[r2][k] - xs[r3][k]);
+        }
+    }
+    co.problem.repair(&mut u, &xs[i]);
+    u
+}
+
+/// Generations between two local polishes of J.
+const POLISH_EVERY: usize = 5;
+
+/// Memetic step: Levenberg–Marquardt on J (keeping every constraint) from one member —
+/// the best tracker, or every other time a random member — and the result offered to
+/// the population and the front. Returns the evaluations used.
+fn polish(
+    co: &CoDesign,
+    pop: &mut Vec<Point>,
+    archive: &mut Vec<Point>,
+    cap: usize,
+    rng: &mut Rng,
+    cancel: &AtomicBool,
+) -> u64 {
+    let key = |p: &Point| {
+        if p.feasible() {
+            p.objectives[0]
+        } else {
+            1e6 + p.violation
+        }
+    };
+    let i = if rng.uniform() < 0.5 {
+        (0..pop.len())
+            .min_by(|&a, &b| key(&pop[a]).total_cmp(&key(&pop[b])))
+            .unwrap_or(0)
+    } else {
+        rng.below(pop.len())
+    };
+    let x = co.problem.genes(&pop[i].values);
+    let mut s = co.problem.scratch();
+    let (f0, _) = co.problem.evaluate(&x, None, &mut s);
+    if !f0.feasible() {
+        return 1;
+    }
+    let (x, _, n) = crate::synthesis::levenberg_marquardt(&co.problem, &x, f0, 300, cancel);
+    let p = co.evaluate(&x, &mut s);
+    offer(archive, &p, cap);
+    pop.push(p);
+    n + 2
+}
+
+/// Well-tracking designs from short single-objective syntheses (full parameter
+/// vectors), and the evaluations they took.
+fn tracking_starts(
+    co: &CoDesign,
+    settings: &ParetoSettings,
+    rng: &mut Rng,
+    cancel: &AtomicBool,
+) -> (Vec<Vec<f64>>, u64) {
+    let mut found = Vec::new();
+    let mut evaluations = 0;
+    for _ in 0..settings.tracking_starts {
+        let s = crate::synthesis::Settings {
+            seed: rng.next_u64(),
+            generations: Some(settings.tracking_generations),
+            budget: settings
+                .budget
+                .map(|b| b / (2 * settings.tracking_starts.max(1) as u32)),
+            polish_evaluations: 500,
+            ..crate::synthesis::Settings::default()
+        };
+        let out = crate::synthesis::run(&co.problem, &s, cancel, |_, _| {});
+        evaluations += out.evaluations;
+        // Kept even above the J limit: the search takes them on from there.
+        if out.feasible {
+            found.push(out.best.values);
+        }
+    }
+    (found, evaluations)
+}
+
+/// Runs the co-design search on this thread (evaluating in parallel); after every
+/// generation `on_generation` sees the progress and the front so far.
+pub fn run(
+    co: &CoDesign,
+    settings: &ParetoSettings,
+    cancel: &AtomicBool,
+    mut on_generation: impl FnMut(&Progress, &[Point]),
+) -> Outcome {
+    let start = Instant::now();
+    let mut rng = Rng::new(settings.seed);
+    let np = settings.population.max(8);
+    let mut xs = crate::synthesis::initial_population(&co.problem, np, &mut rng);
+    let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, cancel);
+    for (x, s) in xs.iter_mut().zip(settings.starts.iter().chain(&tracked)) {
+        *x = co.problem.genes(s);
+    }
+    let mut pop = co.evaluate_all(&xs);
+    evaluations += pop.len() as u64;
+    let mut archive: Vec<Point> = Vec::new();
+    for p in &pop {
+        offer(&mut archive, p, settings.archive);
+    }
+    let mut generation = 0;
+    let stopped = loop {
+        let progress = Progress {
+            generation,
+            evaluations,
+            elapsed_s: start.elapsed().as_secs_f64(),
+            front: archive.len(),
+            feasible: pop.iter().filter(|p| p.feasible()).count(),
+            best_j: archive.iter().map(|p| p.objectives[0]).reduce(f64::min),
+        };
+        on_generation(&progress, &archive);
+        if cancel.load(Ordering::Relaxed) {
+            break StopReason::Cancelled;
+        }
+        if settings.generations.is_some_and(|g| generation >= g) {
+            break StopReason::Generations;
+        }
+        if settings.budget.is_some_and(|b| start.elapsed() >= b) {
+            break StopReason::Budget;
+        }
+        let genes: Vec<Vec<f64>> = pop.iter().map(|p| co.problem.genes(&p.values)).collect();
+        let trials: Vec<Vec<f64>> = (0..pop.len()).map(|i| trial(co, &genes, i, &mut rng)).collect();
+        let evaluated = co.evaluate_all(&trials);
+        evaluations += evaluated.len() as u64;
+        let mut next = Vec::with_capacity(2 * pop.len());
+        for (parent, child) in pop.into_iter().zip(evaluated) {
+            offer(&mut archive, &child, settings.archive);
+            if child.dominates(&parent) {
+                next.push(child);
+            } else if parent.dominates(&child) {
+                next.push(parent);
+            } else {
+                next.push(parent);
+                next.push(child);
+            }
+        }
+        if generation % POLISH_EVERY == 0 {
+            evaluations += polish(co, &mut next, &mut archive, settings.archive, &mut rng, cancel);
+        }
+        pop = truncate(next, np);
+        generation += 1;
+    };
+    archive.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+    Outcome {
+        front: archive,
+        evaluations,
+        elapsed_s: start.elapsed().as_secs_f64(),
+        generations: generation,
+        stopped,
+    }
+}
+
+/// The fraction (0–1) of the box between `ideal` and `reference` that the front
+/// dominates, estimated with `samples` points of a fixed quasi-random (Halton) sequence
+/// so that it is the same for the same front. Objectives are compared after scaling
+/// each to the box.
+pub fn hypervolume(front: &[[f64; 4]], ideal: [f64; 4], reference: [f64; 4], samples: usize) -> f64 {
+    let halton = |mut i: usize, b: usize| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while i > 0 {
+            f /= b as f64;
+            r += f * (i % b) as f64;
+            i /= b;
+        }
+        r
+    };
+    let pts: Vec<[f64; 4]> = front
+        .iter()
+        .map(|p| std::array::from_fn(|k| (p[k] - ideal[k]) / (reference[k] - ideal[k])))
+        .filter(|q: &[f64; 4]| q.iter().all(|&v| v < 1.0))
+        .collect();
+    let hit = (1..=samples)
+        .filter(|&i| {
+            let z = [halton(i, 2), halton(i, 3), halton(i, 5), halton(i, 7)];
+            pts.iter().any(|q| (0..4).all(|k| q[k] <= z[k]))
+        })
+        .count();
+    hit as f64 / samples.max(1) as f64
+}
+
+/// A co-design run on a background thread: progress, the front so far, cancel, pause.
+pub struct Job {
+    shared: Arc<Mutex<(Option<Progress>, Vec<Point>)>>,
+    cancel: Arc<AtomicBool>,
+    pause: Arc<(Mutex<bool>, Condvar)>,
+    handle: Option<std::thread::JoinHandle<Outcome>>,
+}
+
+impl Job {
+    /// Starts `co` with `settings`.
+    pub fn spawn(co: CoDesign, settings: ParetoSettings) -> Job {
+        let shared = Arc::new(Mutex::new((None, Vec::new())));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let pause = Arc::new((Mutex::new(false), Condvar::new()));
+        let (sh, c, pz) = (shared.clone(), cancel.clone(), pause.clone());
+        let handle = std::thread::spawn(move || {
+            run(&co, &settings, &c, |p, front| {
+                if let Ok(mut g) = sh.lock() {
+                    *g = (Some(p.clone()), front.to_vec());
+                }
+                let (m, cv) = &*pz;
+                if let Ok(mut paused) = m.lock() {
+                    while *paused && !c.load(Ordering::Relaxed) {
+                        paused = match cv.wait(paused) {
+                            Ok(g) => g,
+                            Err(_) => break,
+                        };
+                    }
+                }
+            })
+        });
+        Job {
+            shared,
+            cancel,
+            pause,
+            handle: Some(handle),
+        }
+    }
+
+    /// Asks the run to stop after the current generation.
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Relaxed);
+        self.pause.1.notify_all();
+    }
+
+    /// Pauses (after the current generation) or resumes.
+    pub fn set_paused(&self, paused: bool) {
+        if let Ok(mut p) = self.pause.0.lock() {
+            *p = paused;
+        }
+        self.pause.1.notify_all();
+    }
+
+    /// True while paused.
+    pub fn is_paused(&self) -> bool {
+        self.pause.0.lock().map(|p| *p).unwrap_or(false)
+    }
+
+    /// Latest progress.
+    pub fn progress(&self) -> Option<Progress> {
+        self.shared.lock().ok().and_then(|g| g.0.clone())
+    }
+
+    /// The front so far.
+    pub fn front(&self) -> Vec<Point> {
+        self.shared.lock().map(|g| g.1.clone()).unwrap_or_default()
+    }
+
+    /// True once the run has ended.
+    pub fn is_finished(&self) -> bool {
+        self.handle.as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Waits for the end; `None` only if the worker panicked (a bug).
+    pub fn join(mut self) -> Option<Outcome> {
+        self.handle.take().and_then(|h| h.join().ok())
+    }
+}
+
+impl Drop for Job {
+    fn drop(&mut self) {
+        self.cancel();
+    }
+}

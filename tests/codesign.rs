@@ -1,0 +1,288 @@
+//! Co-design: masses that follow the dimensions, engineering constraints, metrics and
+//! the Pareto search.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use exolink::Design;
+use exolink::dynamics::{LinkMaterial, MassModel, Subject};
+use exolink::edit::{Document, SubjectSetting, mass_model};
+use exolink::pareto::{CoDesign, ParetoSettings, Point, hypervolume, run};
+use exolink::synthesis::{Problem, ProblemSettings};
+use std::process::Command;
+
+fn element<'a>(m: &'a MassModel, name: &str) -> &'a exolink::dynamics::MassElement {
+    m.elements.iter().find(|e| e.name == name).unwrap()
+}
+
+#[test]
+fn table_7_2_is_used_exactly_at_the_thesis_dimensions_only() {
+    let d = Design::thesis();
+    let table = MassModel::thesis_d112(&d.linkage).unwrap();
+    assert_eq!(mass_model(&d, &SubjectSetting::default()).unwrap(), table);
+    // Any other dimensions: links from their geometry.
+    let mut longer = d.clone();
+    let i = longer.linkage.param_id("l10").unwrap();
+    longer.set_value(i, 420.0).unwrap();
+    let m = mass_model(&longer, &SubjectSetting::default()).unwrap();
+    assert_ne!(m, table);
+    assert!(
+        m.elements.iter().any(|e| e.name == "thigh"),
+        "the subject's thigh rides on the material model"
+    );
+}
+
+#[test]
+fn a_longer_link_is_heavier_and_its_centre_of_mass_moves() {
+    let d = Design::thesis();
+    let material = LinkMaterial::default();
+    let base = MassModel::of_material(&d.linkage, &d.prepare(), &material, None).unwrap();
+    let mut longer = d.clone();
+    let i = longer.linkage.param_id("l10").unwrap();
+    longer.set_value(i, 420.0).unwrap();
+    let m = MassModel::of_material(&longer.linkage, &longer.prepare(), &material, None).unwrap();
+    let (a, b) = (element(&base, "link IJ"), element(&m, "link IJ"));
+    // A stadium of width w and length L: ρ t (L w + π w²/4); 23.65 mm more bar.
+    let per_mm = material.density_kg_m3 * 1e-9 * material.thickness_mm * material.width_mm;
+    assert!(
+        (b.mass_kg - a.mass_kg - 23.65 * per_mm).abs() < 1e-9,
+        "{} → {}",
+        a.mass_kg,
+        b.mass_kg
+    );
+    // Its centre of mass stays at mid-length: half the extra length further from I.
+    assert!((1e3 * (b.com.r_m - a.com.r_m) - 23.65 / 2.0).abs() < 1e-6);
+    // The straight bar IJ: L = 396.35 mm at 0.27 kg/m plus its round ends.
+    let expected =
+        material.density_kg_m3 * 1e-9 * material.thickness_mm * (396.35 * 20.0 + std::f64::consts::PI * 100.0);
+    assert!((a.mass_kg - expected).abs() < 1e-9);
+}
+
+#[test]
+fn material_model_at_the_thesis_dimensions_is_near_table_7_2() {
+    // A measurement (Table 7.2) against a model: the binary links within 25 %.
+    let d = Design::thesis();
+    let table = MassModel::thesis_d112(&d.linkage).unwrap();
+    let m = MassModel::of_material(&d.linkage, &d.prepare(), &LinkMaterial::default(), None).unwrap();
+    for name in ["link BC", "link EG", "link IJ"] {
+        let (t, x) = (element(&table, name).mass_kg, element(&m, name).mass_kg);
+        assert!((x / t - 1.0).abs() < 0.25, "{name}: Table 7.2 {t} kg, material {x} kg");
+    }
+}
+
+#[test]
+fn d112_metrics_match_the_thesis_figures() {
+    // Worst transmission 27.6° in dyad D–E–G and a 417 × 481 mm footprint (the SPEC's
+    // figures, from the thesis design's geometry).
+    let m = exolink::metrics::of_study(&Document::new(Design::thesis())).unwrap();
+    assert!(
+        (m.min_transmission_deg - 27.6).abs() < 0.05,
+        "{}",
+        m.min_transmission_deg
+    );
+    assert_eq!(m.worst_dyad, "D–E–G");
+    assert!(
+        (m.footprint_mm[0] - 417.0).abs() < 1.0 && (m.footprint_mm[1] - 481.0).abs() < 1.0,
+        "{:?}",
+        m.footprint_mm
+    );
+    assert!((m.objective_j - 0.0542).abs() < 5e-5);
+}
+
+#[test]
+fn the_transmission_angle_is_the_angle_at_the_middle_joint() {
+    // Recompute D–E–G's worst transmission from joint positions by the law of cosines.
+    let d = Design::thesis();
+    let p = d.prepare();
+    let lk = &d.linkage;
+    let (e, dj, g) = (
+        lk.joint_id("E").unwrap(),
+        lk.joint_id("D").unwrap(),
+        lk.joint_id("G").unwrap(),
+    );
+    let mut worst = f64::INFINITY;
+    for k in 0..720 {
+        let pos = p.pose_at_phase(k as f64 / 720.0).unwrap();
+        let (u, v) = (pos[dj] - pos[e], pos[g] - pos[e]);
+        let mu = (u.dot(v) / (u.norm() * v.norm())).acos();
+        worst = worst.min(mu.min(std::f64::consts::PI - mu));
+    }
+    let f = exolink::metrics::feasibility(&d, &exolink::Gait::thesis()).unwrap();
+    let (deg, name) = exolink::metrics::worst_transmission(&d, &f);
+    assert_eq!(name, "D–E–G");
+    assert!(
+        (deg - worst.to_degrees()).abs() < 1e-9,
+        "{deg} vs {}",
+        worst.to_degrees()
+    );
+}
+
+#[test]
+fn engineering_constraints_are_named_when_violated() {
+    let out = Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args([
+            "synth",
+            "--generations",
+            "3",
+            "--budget",
+            "5s",
+            "--min-transmission",
+            "80",
+            "--json",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(text.contains("transmission angle falls to"), "{text}");
+    let e = Problem::new(
+        &Design::thesis(),
+        &exolink::Gait::thesis(),
+        ProblemSettings {
+            max_footprint_mm: Some((f64::NAN, 400.0)),
+            ..ProblemSettings::default()
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("footprint"), "{e}");
+}
+
+fn small_codesign() -> CoDesign {
+    CoDesign {
+        problem: Problem::new(&Design::thesis(), &exolink::Gait::thesis(), ProblemSettings::default()).unwrap(),
+        material: LinkMaterial::default(),
+        subject: Subject::default(),
+        speed_fraction: 0.25,
+        dynamics_samples: exolink::pareto::SEARCH_DYNAMICS_SAMPLES,
+        max_j: 0.5,
+    }
+}
+
+fn small_settings() -> ParetoSettings {
+    ParetoSettings {
+        seed: 7,
+        population: 24,
+        budget: None,
+        generations: Some(15),
+        tracking_starts: 1,
+        tracking_generations: 40,
+        ..ParetoSettings::default()
+    }
+}
+
+#[test]
+fn the_front_is_the_same_for_a_seed_on_one_and_two_threads() {
+    let co = small_codesign();
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&co, &small_settings(), &Default::default(), |_, _| {}))
+    };
+    let (a, b) = (go(1), go(2));
+    assert!(!a.front.is_empty());
+    assert_eq!(a.front, b.front);
+    // Nothing on the front dominates anything else on it.
+    for p in &a.front {
+        assert!(p.feasible());
+        assert!(!a.front.iter().any(|q| q.dominates(p)));
+    }
+}
+
+#[test]
+fn search_dynamics_are_close_to_the_reported_ones() {
+    // The search's 180-sample dynamics against 720 samples, on the front of a short run.
+    let co = small_codesign();
+    let out = run(&co, &small_settings(), &Default::default(), |_, _| {});
+    for p in out.front.iter().take(5) {
+        let design = co.problem.design(&p.values, "front");
+        let mass = MassModel::of_material(&design.linkage, &design.prepare(), &co.material, Some(&co.subject)).unwrap();
+        let m = exolink::metrics::metrics(&design, &exolink::Gait::thesis(), &mass, 0.25).unwrap();
+        assert!(
+            (p.objectives[1] / m.energy_j - 1.0).abs() < 0.01,
+            "energy {} vs {}",
+            p.objectives[1],
+            m.energy_j
+        );
+        assert!(
+            (p.objectives[2] / m.peak_torque_nm - 1.0).abs() < 0.01,
+            "torque {} vs {}",
+            p.objectives[2],
+            m.peak_torque_nm
+        );
+        assert!((p.objectives[0] - m.objective_j).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn hypervolume_of_known_fronts() {
+    let ideal = [0.0; 4];
+    let reference = [1.0; 4];
+    // One point at the middle of every axis dominates 1/16 of the box.
+    let hv = hypervolume(&[[0.5; 4]], ideal, reference, 20_000);
+    assert!((hv - 1.0 / 16.0).abs() < 0.005, "{hv}");
+    // A point at the ideal dominates everything; one beyond the reference nothing.
+    assert!((hypervolume(&[[0.0; 4]], ideal, reference, 1000) - 1.0).abs() < 1e-12);
+    assert_eq!(hypervolume(&[[1.5, 0.0, 0.0, 0.0]], ideal, reference, 1000), 0.0);
+}
+
+#[test]
+fn constrained_domination_follows_debs_rules() {
+    let p = |o: [f64; 4], v: f64| Point {
+        values: Vec::new(),
+        objectives: o,
+        violation: v,
+        min_transmission_deg: 40.0,
+        footprint_mm: [1.0, 1.0],
+    };
+    let (a, b) = (p([1.0, 1.0, 1.0, 1.0], 0.0), p([2.0, 1.0, 1.0, 1.0], 0.0));
+    assert!(a.dominates(&b) && !b.dominates(&a));
+    let c = p([0.5, 2.0, 1.0, 1.0], 0.0);
+    assert!(!a.dominates(&c) && !c.dominates(&a), "a trade-off");
+    let bad = p([f64::INFINITY; 4], 3.0);
+    assert!(b.dominates(&bad) && p([f64::INFINITY; 4], 1.0).dominates(&bad));
+}
+
+#[test]
+fn a_front_points_figures_are_those_analyze_and_dynamics_give_for_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_exolink");
+    let out = Command::new(exe)
+        .args(["pareto", "--budget", "4s", "--population", "16", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let front = v["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    assert!(dir.path().join("front.csv").exists());
+    for p in front.iter().take(3) {
+        let file = p["file"].as_str().unwrap();
+        let a: serde_json::Value = serde_json::from_slice(
+            &Command::new(exe)
+                .args(["analyze", file, "--json"])
+                .output()
+                .unwrap()
+                .stdout,
+        )
+        .unwrap();
+        let d: serde_json::Value = serde_json::from_slice(
+            &Command::new(exe)
+                .args(["dynamics", file, "--json"])
+                .output()
+                .unwrap()
+                .stdout,
+        )
+        .unwrap();
+        let close =
+            |x: &serde_json::Value, y: &serde_json::Value| (x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 1e-9;
+        assert!(close(&p["objective_j"], &a["objective_j"]));
+        assert!(close(&p["min_transmission_deg"], &a["min_transmission_deg"]));
+        assert!(close(&p["extent_mm"], &a["extent_mm"]));
+        assert!(
+            close(&p["energy_j"], &d["energy_j"]),
+            "{} vs {}",
+            p["energy_j"],
+            d["energy_j"]
+        );
+        assert!(close(&p["peak_torque_nm"], &d["peak_torque_nm"]));
+    }
+}
