@@ -228,7 +228,16 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
             let kind = c.i8()?;
             let ndims = usize::from(c.u8()?);
             let dims: Vec<usize> = (0..ndims).map(|_| c.u8().map(usize::from)).collect::<Result<_, _>>()?;
-            let count = dims.iter().product::<usize>() * usize::from(kind.unsigned_abs());
+            // A hostile file can claim up to 255 dimensions of 255: checked, not wrapped.
+            let count = dims
+                .iter()
+                .try_fold(usize::from(kind.unsigned_abs()), |a, &d| a.checked_mul(d))
+                .filter(|&c| c <= section.len())
+                .ok_or_else(|| {
+                    C3dError(format!(
+                        "parameter at byte {entry} claims more data than the file holds"
+                    ))
+                })?;
             let raw = c.take(count)?;
             let data = parse_value(processor, kind, &dims, raw)?;
             pending.push((id, name, Param { dims, data }));
@@ -286,7 +295,7 @@ impl C3d {
         if !scale.is_finite() || scale == 0.0 {
             return err(format!("POINT:SCALE {scale} is not usable"));
         }
-        if used.saturating_mul(frames) > MAX_VALUES {
+        if used > 65_535 || used.saturating_mul(frames) > MAX_VALUES {
             return err(format!(
                 "{used} points × {frames} frames is more than this reader takes"
             ));
@@ -316,6 +325,7 @@ impl C3d {
     ) -> Result<(), C3dError> {
         let float = scale < 0.0;
         let word = if float { 4 } else { 2 };
+        // `used` ≤ 65 535 and `analog` ≤ 65 535 (checked by the caller): no overflow.
         let frame_bytes = (4 * used + analog) * word;
         let start = data_start.saturating_sub(1) * 512;
         let need = start.saturating_add(frame_bytes.saturating_mul(self.frames));

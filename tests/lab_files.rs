@@ -291,3 +291,17 @@ fn half_a_table_is_not_a_gait_cycle() {
         .to_string();
     assert!(e.contains("covers only"), "{e}");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(300))]
+    /// A real Nexus file with its header and parameter section corrupted: an error or a
+    /// gait, never a panic (the reader checks every size it is told).
+    #[test]
+    fn a_corrupted_lab_c3d_never_panics(edits in proptest::collection::vec((0usize..6144, proptest::prelude::any::<u8>()), 1..16)) {
+        let mut bytes = std::fs::read(lab("sub_labels.c3d")).unwrap();
+        for (i, b) in edits {
+            bytes[i] = b;
+        }
+        let _ = exolink::gait_import::from_c3d(&bytes, "corrupt.c3d", &ImportOptions::default());
+    }
+}
