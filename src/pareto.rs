@@ -64,8 +64,13 @@ pub struct Point {
     /// J (rad²), energy per cycle (J), peak torque (N·m), extent (mm); infinite when
     /// infeasible.
     pub objectives: [f64; 4],
-    /// Constraint violation (0 = feasible).
+    /// Constraint violation (0 = feasible) against the J limit in force.
     pub violation: f64,
+    /// The geometric part of the violation (closure, Grashof, ξ, limits, footprint,
+    /// transmission) and undefined dynamics, without the J limit.
+    pub geometric_violation: f64,
+    /// J (rad²), also where it is above the limit.
+    pub j_rad2: f64,
     /// Worst transmission quality min(μ, 180° − μ) over dyads and cycle (deg).
     pub min_transmission_deg: f64,
     /// Bounding box of every joint over the cycle, width and height (mm).
@@ -103,6 +108,8 @@ impl CoDesign {
             values,
             objectives: [f64::INFINITY; 4],
             violation: f.violation,
+            geometric_violation: f.violation,
+            j_rad2: f.j,
             min_transmission_deg: fe
                 .transmission_rad
                 .iter()
@@ -114,12 +121,9 @@ impl CoDesign {
         if !f.feasible() {
             return point;
         }
-        if !(f.j <= self.max_j) {
-            point.violation = J_TO_MM * (f.j - self.max_j).max(f64::MIN_POSITIVE);
-            return point;
-        }
         let extent = fe.extent_mm;
         let Some(p) = s.prepared() else {
+            point.geometric_violation = f64::MIN_POSITIVE;
             point.violation = f64::MIN_POSITIVE;
             return point;
         };
@@ -138,8 +142,9 @@ impl CoDesign {
                 point.objectives = [f.j, z.energy_j, z.peak_torque_nm, extent];
             }
             // Dynamics undefined (a singular pose): not a design to build.
-            _ => point.violation = f64::MIN_POSITIVE,
+            _ => point.geometric_violation = f64::MIN_POSITIVE,
         }
+        rescore(&mut point, self.max_j);
         point
     }
 
@@ -238,13 +243,27 @@ pub struct Outcome {
     pub stopped: StopReason,
 }
 
-/// Offers `p` to the non-dominated archive (feasible points only).
-fn offer(archive: &mut Vec<Point>, p: &Point, cap: usize) {
-    if !p.feasible() || archive.iter().any(|a| a.dominates(p) || a.objectives == p.objectives) {
+/// Sets `p`'s violation against the J limit `max_j`.
+fn rescore(p: &mut Point, max_j: f64) {
+    p.violation = if p.geometric_violation > 0.0 {
+        p.geometric_violation
+    } else if !(p.j_rad2 <= max_j) {
+        J_TO_MM * (p.j_rad2 - max_j).max(f64::MIN_POSITIVE)
+    } else {
+        0.0
+    };
+}
+
+/// Offers `p` to the non-dominated archive: only designs meeting every constraint and
+/// the final J limit `max_j`.
+fn offer(archive: &mut Vec<Point>, p: &Point, cap: usize, max_j: f64) {
+    let mut p = p.clone();
+    rescore(&mut p, max_j);
+    if !p.feasible() || archive.iter().any(|a| a.dominates(&p) || a.objectives == p.objectives) {
         return;
     }
     archive.retain(|a| !p.dominates(a));
-    archive.push(p.clone());
+    archive.push(p);
     while archive.len() > cap {
         let d = crowding(archive, &(0..archive.len()).collect::<Vec<_>>());
         // Never drop an extreme (infinite distance); drop the most crowded.
@@ -358,6 +377,39 @@ fn trial(co: &CoDesign, xs: &[Vec<f64>], i: usize, rng: &mut Rng) -> Vec<f64> {
     u
 }
 
+/// The J limit at the start: the median J of the first population's geometrically
+/// feasible members (at least the final limit). The limit then tightens linearly to
+/// [`CoDesign::max_j`] over the first half of the run (an ε-constraint schedule), so
+/// that the search spreads over energy, torque and footprint while J comes down,
+/// instead of first minimising J alone.
+fn initial_j_limit(co: &CoDesign, pop: &[Point]) -> f64 {
+    let mut js: Vec<f64> = pop
+        .iter()
+        .filter(|p| p.geometric_violation == 0.0 && p.j_rad2.is_finite())
+        .map(|p| p.j_rad2)
+        .collect();
+    js.sort_by(f64::total_cmp);
+    js.get(js.len() / 2).copied().unwrap_or(co.max_j).max(co.max_j)
+}
+
+/// The J limit at `progress` (0–1 of the run).
+fn j_limit(max_j: f64, relaxed: f64, progress: f64) -> f64 {
+    max_j + (relaxed - max_j) * (1.0 - 2.0 * progress).max(0.0)
+}
+
+/// How far the run is (0–1): by generations when limited, else by time.
+fn search_progress(settings: &ParetoSettings, generation: usize, start: Instant) -> f64 {
+    let by_gen = settings.generations.map(|g| generation as f64 / g.max(1) as f64);
+    let by_time = settings
+        .budget
+        .map(|b| start.elapsed().as_secs_f64() / b.as_secs_f64().max(1e-9));
+    match (by_gen, by_time) {
+        (Some(g), _) => g.min(1.0),
+        (None, Some(t)) => t.min(1.0),
+        (None, None) => 1.0,
+    }
+}
+
 /// Generations between two local polishes of J.
 const POLISH_EVERY: usize = 5;
 
@@ -368,7 +420,7 @@ fn polish(
     co: &CoDesign,
     pop: &mut Vec<Point>,
     archive: &mut Vec<Point>,
-    cap: usize,
+    (cap, limit): (usize, f64),
     rng: &mut Rng,
     cancel: &AtomicBool,
 ) -> u64 {
@@ -393,8 +445,9 @@ fn polish(
         return 1;
     }
     let (x, _, n) = crate::synthesis::levenberg_marquardt(&co.problem, &x, f0, 300, cancel);
-    let p = co.evaluate(&x, &mut s);
-    offer(archive, &p, cap);
+    let mut p = co.evaluate(&x, &mut s);
+    offer(archive, &p, cap, co.max_j);
+    rescore(&mut p, limit);
     pop.push(p);
     n + 2
 }
@@ -449,8 +502,9 @@ pub fn run(
     evaluations += pop.len() as u64;
     let mut archive: Vec<Point> = Vec::new();
     for p in &pop {
-        offer(&mut archive, p, settings.archive);
+        offer(&mut archive, p, settings.archive, co.max_j);
     }
+    let relaxed = initial_j_limit(co, &pop);
     let mut generation = 0;
     let stopped = loop {
         let progress = Progress {
@@ -471,13 +525,20 @@ pub fn run(
         if settings.budget.is_some_and(|b| start.elapsed() >= b) {
             break StopReason::Budget;
         }
+        let limit = j_limit(co.max_j, relaxed, search_progress(settings, generation, start));
+        for p in &mut pop {
+            rescore(p, limit);
+        }
         let genes: Vec<Vec<f64>> = pop.iter().map(|p| co.problem.genes(&p.values)).collect();
         let trials: Vec<Vec<f64>> = (0..pop.len()).map(|i| trial(co, &genes, i, &mut rng)).collect();
-        let evaluated = co.evaluate_all(&trials);
+        let mut evaluated = co.evaluate_all(&trials);
+        for p in &mut evaluated {
+            rescore(p, limit);
+        }
         evaluations += evaluated.len() as u64;
         let mut next = Vec::with_capacity(2 * pop.len());
         for (parent, child) in pop.into_iter().zip(evaluated) {
-            offer(&mut archive, &child, settings.archive);
+            offer(&mut archive, &child, settings.archive, co.max_j);
             if child.dominates(&parent) {
                 next.push(child);
             } else if parent.dominates(&child) {
@@ -488,7 +549,7 @@ pub fn run(
             }
         }
         if generation % POLISH_EVERY == 0 {
-            evaluations += polish(co, &mut next, &mut archive, settings.archive, &mut rng, cancel);
+            evaluations += polish(co, &mut next, &mut archive, (settings.archive, limit), &mut rng, cancel);
         }
         pop = truncate(next, np);
         generation += 1;

@@ -229,6 +229,8 @@ fn constrained_domination_follows_debs_rules() {
         values: Vec::new(),
         objectives: o,
         violation: v,
+        geometric_violation: v,
+        j_rad2: o[0],
         min_transmission_deg: 40.0,
         footprint_mm: [1.0, 1.0],
     };

@@ -2,6 +2,8 @@
 
 use super::*;
 
+use exolink::pareto::ParetoSettings;
+
 /// Options of `exolink pareto`.
 #[derive(clap::Args, Debug)]
 pub(crate) struct ParetoArgs {
@@ -48,6 +50,10 @@ pub(crate) struct ParetoArgs {
     /// Largest acceptable tracking objective J (rad²); the thesis design has 0.0542.
     #[arg(long, default_value_t = 0.1)]
     max_j: f64,
+    /// Single-objective tracking runs seeding the first population (together at most
+    /// half the budget).
+    #[arg(long, default_value_t = ParetoSettings::default().tracking_starts)]
+    tracking_starts: usize,
     /// Folder for `front.csv` and one project file per front design.
     #[arg(long)]
     out: PathBuf,
@@ -58,7 +64,7 @@ pub(crate) struct ParetoArgs {
 
 /// `exolink pareto`.
 pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
-    use exolink::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, run};
+    use exolink::pareto::{CoDesign, SEARCH_DYNAMICS_SAMPLES, run};
     use exolink::synthesis::{Problem, ProblemSettings};
     let mut study = study_from_arg(&a.design)?;
     if let Some(v) = a.speed {
@@ -113,6 +119,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         budget: Some(a.budget),
         generations: a.generations,
         starts,
+        tracking_starts: a.tracking_starts,
         ..ParetoSettings::default()
     };
     settings.check().map_err(anyhow::Error::msg)?;
