@@ -288,3 +288,22 @@ fn a_front_points_figures_are_those_analyze_and_dynamics_give_for_its_file() {
         assert!(close(&p["peak_torque_nm"], &d["peak_torque_nm"]));
     }
 }
+
+#[test]
+fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
+    // assets/designs/codesign_d_5min.exoproj came from a 5-minute `exolink pareto` run
+    // from random starts; re-measure it and D112 here, nothing taken from the run.
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
+    let doc = exolink::project::load(&path).unwrap();
+    let m = exolink::metrics::of_study(&doc).unwrap();
+    let r = exolink::metrics::thesis_reference(&doc.gait.gait, &doc.subject.subject(), doc.settings.speed_fraction).unwrap();
+    assert!(m.at_least_as_good_as(&r.best), "{m:?}\nvs\n{:?}", r.best);
+    // Against the Table 7.2 figures too (the better of the two is the stricter bar).
+    assert!(m.energy_j <= r.table_7_2.energy_j && m.peak_torque_nm <= r.table_7_2.peak_torque_nm);
+    let e = exolink::evaluate::evaluate(
+        &exolink::evaluate::Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap(),
+        &doc.design.prepare(),
+        720,
+    );
+    assert!(e.feasible(5.0), "the co-design must meet the thesis constraints at ξ = 5 mm");
+}
