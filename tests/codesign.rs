@@ -296,7 +296,8 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
     let doc = exolink::project::load(&path).unwrap();
     let m = exolink::metrics::of_study(&doc).unwrap();
-    let r = exolink::metrics::thesis_reference(&doc.gait.gait, &doc.subject.subject(), doc.settings.speed_fraction).unwrap();
+    let r = exolink::metrics::thesis_reference(&doc.gait.gait, &doc.subject.subject(), doc.settings.speed_fraction)
+        .unwrap();
     assert!(m.at_least_as_good_as(&r.best), "{m:?}\nvs\n{:?}", r.best);
     // Against the Table 7.2 figures too (the better of the two is the stricter bar).
     assert!(m.energy_j <= r.table_7_2.energy_j && m.peak_torque_nm <= r.table_7_2.peak_torque_nm);
@@ -305,5 +306,8 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
         &doc.design.prepare(),
         720,
     );
-    assert!(e.feasible(5.0), "the co-design must meet the thesis constraints at ξ = 5 mm");
+    assert!(
+        e.feasible(5.0),
+        "the co-design must meet the thesis constraints at ξ = 5 mm"
+    );
 }
