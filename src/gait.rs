@@ -3,7 +3,7 @@
 //!
 //! The default is thesis Table 4.1 (Bovi et al. 2011), embedded from
 //! `assets/gait_bovi2011.csv`, with the joint limits of thesis eq. 4.22 (hip corrected
-//! to −0.52 < θ < 1.92 rad, see SPEC §3).
+//! to −0.52 < θ < 1.92 rad; the printed eq. 4.22 has a typo there).
 
 use std::f64::consts::PI;
 
@@ -54,7 +54,8 @@ pub enum GaitError {
     Table(String),
 }
 
-/// Thesis eq. 4.22 limits (rad), hip as corrected in SPEC §3.
+/// Thesis eq. 4.22 limits (rad), the hip corrected to −0.52 < θ < 1.92 (the printed
+/// range is a typo).
 pub fn thesis_limits(joint: &str) -> Option<(f64, f64)> {
     match joint {
         "hip" => Some((-0.52, 1.92)),

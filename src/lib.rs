@@ -14,7 +14,7 @@
 //! With the default feature `gui`: `render` (exolink's own wgpu linkage renderer,
 //! egui-free, on-screen and off-screen) and `app` (the eframe desktop app).
 //!
-//! Conventions (SPEC §2): x forward, y up, origin at the crank pivot; angles in rad,
+//! Conventions (verified against the thesis's own numbers): x forward, y up, origin at the crank pivot; angles in rad,
 //! counter-clockwise from +x; lengths in mm. The crank turns clockwise, one turn per
 //! gait cycle: φ1(s) = β − 2π·s.
 
