@@ -205,8 +205,8 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
     let blocks = usize::from(bytes[start + 2]).max(1);
     let end = (start + blocks * 512).min(bytes.len());
     let section = &bytes[..end];
-    let mut groups: BTreeMap<i8, String> = BTreeMap::new();
-    let mut pending: Vec<(i8, String, Param)> = Vec::new();
+    let mut groups: BTreeMap<u8, String> = BTreeMap::new();
+    let mut pending: Vec<(u8, String, Param)> = Vec::new();
     let mut c = Cursor {
         bytes: section,
         pos: start + 4,
@@ -223,7 +223,8 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
         let b = c.take(2)?;
         let offset = processor.i16([b[0], b[1]]);
         if id < 0 {
-            groups.insert(-id, name);
+            // -128 has no positive i8: compare magnitudes instead.
+            groups.insert(id.unsigned_abs(), name);
         } else {
             let kind = c.i8()?;
             let ndims = usize::from(c.u8()?);
@@ -240,7 +241,7 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
                 })?;
             let raw = c.take(count)?;
             let data = parse_value(processor, kind, &dims, raw)?;
-            pending.push((id, name, Param { dims, data }));
+            pending.push((id.unsigned_abs(), name, Param { dims, data }));
         }
         if offset <= 0 {
             break;
