@@ -785,6 +785,20 @@ fn embedded(text: &str) -> Design {
     }
 }
 
+/// `path` with `tag` before its extension (`mine.json` → `mine.infeasible.json`):
+/// where a result goes that must not replace the file at `path`.
+pub fn sibling_path(path: &Path, tag: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(e) => format!("{stem}.{tag}.{}", e.to_string_lossy()),
+        None => format!("{stem}.{tag}"),
+    };
+    path.with_file_name(name)
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory and a
 /// rename, so readers see the old file or the new one, never half of one.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DesignError> {

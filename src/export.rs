@@ -31,12 +31,28 @@ pub enum ExportError {
     Settings(String),
 }
 
+/// Samples per cycle a cycle CSV takes (inclusive range).
+pub const CSV_SAMPLES: (usize, usize) = (8, 100_000);
+/// Frames per cycle a GIF takes (inclusive range).
+pub const GIF_FRAMES: (usize, usize) = (2, 360);
+/// Width and height of a GIF in pixels (inclusive range, each side).
+pub const GIF_SIDE_PX: (u32, u32) = (16, 2000);
+/// Most pixels a whole GIF may hold (frames × width × height): about ten seconds of
+/// drawing and encoding on one core (100 frames of 1000 × 1000 take 10 s here).
+pub const GIF_MAX_PIXELS: u64 = 100_000_000;
+
 /// One cycle as CSV at `samples` instants and speed `speed` (fraction of normal
 /// walking): time, phase, crank angle, every output angle, every joint position, and
 /// motor torque and power without springs and with the optimal clutched springs on
 /// every output that has one (the thesis's hip and knee). The design, speed and mass
 /// model are the study's (`doc`).
 pub fn cycle_csv(doc: &Document, samples: usize) -> Result<String, ExportError> {
+    if !(CSV_SAMPLES.0..=CSV_SAMPLES.1).contains(&samples) {
+        return Err(ExportError::Settings(format!(
+            "CSV samples must be {} to {}, got {samples}",
+            CSV_SAMPLES.0, CSV_SAMPLES.1
+        )));
+    }
     let design = &doc.design;
     let speed = doc.settings.speed_fraction;
     let p = design.prepare();
@@ -44,7 +60,7 @@ pub fn cycle_csv(doc: &Document, samples: usize) -> Result<String, ExportError> 
     let mass = doc.mass_model().map_err(ExportError::Settings)?;
     let settings = DynamicsSettings {
         crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
-        samples: samples.max(8),
+        samples,
         ..DynamicsSettings::default()
     };
     let study = SpringStudy::of_linkage(&p, &mass, &settings)?;
@@ -281,8 +297,18 @@ pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, Ex
 /// round bars (output links in orange), joints as circles, the joints' traces.
 pub fn gif(design: &Design, frames: usize, width: u32, height: u32, speed: f64) -> Result<Vec<u8>, ExportError> {
     use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Stroke, Transform};
-    if !(16..=4000).contains(&width) || !(16..=4000).contains(&height) || !(2..=720).contains(&frames) {
-        return Err(ExportError::Settings("GIF size 16–4000 px and 2–720 frames".into()));
+    let side = GIF_SIDE_PX.0..=GIF_SIDE_PX.1;
+    let pixels = frames as u64 * u64::from(width) * u64::from(height);
+    if !side.contains(&width) || !side.contains(&height) || !(GIF_FRAMES.0..=GIF_FRAMES.1).contains(&frames) {
+        return Err(ExportError::Settings(format!(
+            "GIF {width}×{height} px, {frames} frames: each side must be {}–{} px and frames {}–{}",
+            GIF_SIDE_PX.0, GIF_SIDE_PX.1, GIF_FRAMES.0, GIF_FRAMES.1
+        )));
+    }
+    if pixels > GIF_MAX_PIXELS {
+        return Err(ExportError::Settings(format!(
+            "GIF {width}×{height} px × {frames} frames is {pixels} pixels, more than {GIF_MAX_PIXELS}: fewer frames or a smaller size"
+        )));
     }
     let p = design.prepare();
     let lk = &design.linkage;

@@ -30,6 +30,9 @@ pub struct ProcedureSettings {
     pub hip_budget: Duration,
     /// Time per knee candidate.
     pub candidate_budget: Duration,
+    /// Generations for the hip four-bar and for each candidate instead of the time
+    /// budgets: a result that is the same on any machine and load.
+    pub generations: Option<(usize, usize)>,
     /// Which candidates.
     pub candidates: Candidates,
     /// Stop after the first batch that yields an acceptable design (candidates are
@@ -50,6 +53,7 @@ impl Default for ProcedureSettings {
         Self {
             hip_budget: Duration::from_secs(5),
             candidate_budget: Duration::from_secs(10),
+            generations: None,
             candidates: Candidates::Thesis,
             stop_at_first_acceptable: false,
             max_error_rad: vec![("hip".into(), 0.1), ("knee".into(), 0.15)],
@@ -187,7 +191,8 @@ pub fn run_procedure(
         .retain(|(n, _)| hip_design.linkage.param_id(n).is_some());
     let hip_problem = Problem::new(&hip_design, gait, hip_problem_settings)?;
     let hip_settings = Settings {
-        budget: Some(settings.hip_budget),
+        budget: settings.generations.is_none().then_some(settings.hip_budget),
+        generations: settings.generations.map(|g| g.0),
         seed: settings.seed,
         ..Settings::default()
     };
@@ -237,7 +242,8 @@ pub fn run_procedure(
                 let design = blank_design(t, c)?;
                 let problem = Problem::new(&design, gait, settings.problem.clone())?;
                 let s = Settings {
-                    budget: Some(settings.candidate_budget),
+                    budget: settings.generations.is_none().then_some(settings.candidate_budget),
+                    generations: settings.generations.map(|g| g.1),
                     seed: settings.seed + (bi * width + k) as u64 + 1,
                     hints: hints.clone(),
                     ..Settings::default()

@@ -430,6 +430,25 @@ impl Problem {
         (Fitness { violation: v, j }, true)
     }
 
+    /// Fitness of a whole design's values under this problem, or `None` when they are
+    /// not this problem's (another type, or other fixed values such as the thigh).
+    pub fn fitness_of(&self, values: &[f64]) -> Option<Fitness> {
+        if values.len() != self.linkage.params.len() {
+            return None;
+        }
+        let x = self.genes(values);
+        let same = self
+            .values(&x)
+            .iter()
+            .zip(values)
+            .all(|(a, b)| (a - b).abs() <= 1e-9 * (1.0 + b.abs()));
+        if !same {
+            return None;
+        }
+        let mut s = self.scratch();
+        Some(self.evaluate(&x, None, &mut s).0)
+    }
+
     /// The violation of each constraint for a full parameter vector.
     pub fn violations(&self, values: &[f64]) -> Violations {
         let mut s = self.scratch();
@@ -607,6 +626,122 @@ pub enum Method {
     Genetic,
 }
 
+/// Where [`save_result`] put a result, and what to tell the user.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Saved {
+    /// The file now holding the result.
+    pub path: std::path::PathBuf,
+    /// False when the result went beside the asked-for file instead of into it.
+    pub replaced_as_asked: bool,
+    /// One sentence for people: where it went and why.
+    pub message: String,
+}
+
+/// Saves `result` (fitness `fitness` under `problem`) to `out`, unless that would
+/// replace a file with something worse: an infeasible result, or a feasible one with a
+/// higher J than the feasible design already in `out` (compared under `problem`).
+/// Such a result goes beside `out` (`mine.infeasible.json`, `mine.worse.json`) and
+/// `out` is kept; `force` replaces `out` whatever the result.
+pub fn save_result(
+    problem: &Problem,
+    result: &Design,
+    fitness: Fitness,
+    out: &std::path::Path,
+    force: bool,
+) -> Result<Saved, crate::design::DesignError> {
+    let existing = out
+        .exists()
+        .then(|| crate::project::load(out).ok())
+        .flatten()
+        .and_then(|doc| problem.fitness_of(&doc.design.values));
+    let divert = if force {
+        None
+    } else if !fitness.feasible() {
+        out.exists().then_some("infeasible")
+    } else {
+        existing.filter(|e| e.feasible() && e.j < fitness.j).map(|_| "worse")
+    };
+    let path = match divert {
+        Some(tag) => crate::design::sibling_path(out, tag),
+        None => out.to_path_buf(),
+    };
+    result.save(&path)?;
+    let (o, p) = (out.display(), path.display());
+    let message = match (divert, existing) {
+        (Some("worse"), Some(e)) => format!(
+            "the result (J = {:.6}) is worse than the feasible design in {o} (J = {:.6}): that file is kept and the result was written to {p} (--force replaces it)",
+            fitness.j, e.j
+        ),
+        (Some(_), _) => format!(
+            "the result is infeasible: {o} is kept as it was and the result was written to {p} (--force replaces it)"
+        ),
+        (None, _) => format!("wrote {p}"),
+    };
+    Ok(Saved {
+        path,
+        replaced_as_asked: divert.is_none(),
+        message,
+    })
+}
+
+/// Population sizes a run takes (inclusive): a population beyond this makes one
+/// generation outlast any sensible budget.
+pub const POPULATION: (usize, usize) = (8, 20_000);
+/// The most generations (and generation intervals) a run takes.
+pub const MAX_GENERATIONS: usize = 10_000_000;
+
+/// Elapsed time for budgets: the wall clock, or in tests a deterministic one.
+pub trait Clock: Sync {
+    /// Time since the run started.
+    fn elapsed(&self) -> Duration;
+}
+
+/// The wall clock, from when it was made.
+#[derive(Clone, Copy, Debug)]
+pub struct WallClock(Instant);
+
+impl WallClock {
+    /// A clock starting now.
+    pub fn start() -> Self {
+        Self(Instant::now())
+    }
+}
+
+impl Clock for WallClock {
+    fn elapsed(&self) -> Duration {
+        self.0.elapsed()
+    }
+}
+
+/// A clock that advances by `step` each time it is read: budgets in tests become a
+/// count of clock reads, the same on any machine and load.
+#[derive(Debug)]
+pub struct StepClock {
+    step: Duration,
+    reads: std::sync::atomic::AtomicU64,
+}
+
+impl StepClock {
+    /// A clock at zero that moves `step` per read.
+    pub fn new(step: Duration) -> Self {
+        Self {
+            step,
+            reads: std::sync::atomic::AtomicU64::new(0),
+        }
+    }
+}
+
+impl Clock for StepClock {
+    fn elapsed(&self) -> Duration {
+        let n = self.reads.fetch_add(1, Ordering::Relaxed) + 1;
+        self.step.saturating_mul(u32::try_from(n).unwrap_or(u32::MAX))
+    }
+}
+
+/// Candidates evaluated between two looks at the clock and the cancel flag while the
+/// first population is evaluated (a large population must not outlast the budget).
+const CHUNK: usize = 256;
+
 /// Run settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -616,7 +751,8 @@ pub struct Settings {
     pub population: usize,
     /// Stop after this many generations.
     pub generations: Option<usize>,
-    /// Stop after this much wall time (checked between generations).
+    /// Stop after this much wall time (checked between generations, and every few
+    /// hundred candidates of the first population).
     pub budget: Option<Duration>,
     /// Stop as soon as a feasible design with J at or below this is found.
     pub target_j: Option<f64>,
@@ -634,6 +770,29 @@ pub struct Settings {
     /// Known good values for some parameters (e.g. a driving four-bar already
     /// synthesised for the hip): a quarter of the initial population takes them.
     pub hints: Vec<(String, f64)>,
+}
+
+impl Settings {
+    /// Checks the sizes: the population in [`POPULATION`], generations and intervals
+    /// at most [`MAX_GENERATIONS`].
+    pub fn check(&self) -> Result<(), String> {
+        if !(POPULATION.0..=POPULATION.1).contains(&self.population) {
+            return Err(format!(
+                "population must be {} to {}, got {}",
+                POPULATION.0, POPULATION.1, self.population
+            ));
+        }
+        for (name, v) in [
+            ("generations", self.generations.unwrap_or(0)),
+            ("local search interval", self.local_search_every),
+            ("restart interval", self.restart_after),
+        ] {
+            if v > MAX_GENERATIONS {
+                return Err(format!("{name} must be at most {MAX_GENERATIONS}, got {v}"));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for Settings {
@@ -868,11 +1027,23 @@ pub fn run(
     problem: &Problem,
     settings: &Settings,
     cancel: &AtomicBool,
+    on_generation: impl FnMut(&Progress, &Candidate),
+) -> Outcome {
+    run_with_clock(problem, settings, cancel, &WallClock::start(), on_generation)
+}
+
+/// As [`run`], with the budget measured on `clock`.
+pub fn run_with_clock(
+    problem: &Problem,
+    settings: &Settings,
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
     mut on_generation: impl FnMut(&Progress, &Candidate),
 ) -> Outcome {
-    let start = Instant::now();
     let mut rng = Rng::new(settings.seed);
-    let np = settings.population.max(8);
+    // Invariant: a population under 8 cannot run JADE; `Settings::check` refuses it.
+    let np = settings.population.clamp(POPULATION.0, POPULATION.1);
+    let out_of_time = || cancel.load(Ordering::Relaxed) || settings.budget.is_some_and(|b| clock.elapsed() >= b);
     let mut evaluations: u64 = 0;
     let mut history = Vec::new();
 
@@ -891,9 +1062,16 @@ pub fn run(
             x[k] = v;
         }
     }
-    let fit = evaluate_all(problem, &xs, None);
-    evaluations += xs.len() as u64;
-    let mut pop: Vec<Member> = xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
+    let mut pop: Vec<Member> = Vec::with_capacity(xs.len());
+    for chunk in xs.chunks(CHUNK) {
+        let fit = evaluate_all(problem, chunk, None);
+        evaluations += chunk.len() as u64;
+        pop.extend(chunk.iter().zip(fit).map(|(x, (f, _))| Member { x: x.clone(), f }));
+        if out_of_time() {
+            // Best so far of the members evaluated; the loop below stops at once.
+            break;
+        }
+    }
 
     let mut generation = 0;
     let stopped;
@@ -903,7 +1081,7 @@ pub fn run(
     loop {
         let best = best_member(&pop);
         history.push(best.f.feasible().then_some(best.f.j));
-        let progress = progress_of(problem, &pop, generation, evaluations, start);
+        let progress = progress_of(problem, &pop, generation, evaluations, clock.elapsed());
         on_generation(
             &progress,
             &Candidate {
@@ -923,7 +1101,7 @@ pub fn run(
             stopped = StopReason::Generations;
             break;
         }
-        if settings.budget.is_some_and(|b| start.elapsed() >= b) {
+        if settings.budget.is_some_and(|b| clock.elapsed() >= b) {
             stopped = StopReason::Budget;
             break;
         }
@@ -989,7 +1167,7 @@ pub fn run(
         history,
         generations: generation,
         evaluations,
-        elapsed_s: start.elapsed().as_secs_f64(),
+        elapsed_s: clock.elapsed().as_secs_f64(),
         stopped,
         restarts,
         diagnosis,
@@ -1102,7 +1280,7 @@ fn best_member(pop: &[Member]) -> &Member {
     b
 }
 
-fn progress_of(problem: &Problem, pop: &[Member], generation: usize, evaluations: u64, start: Instant) -> Progress {
+fn progress_of(problem: &Problem, pop: &[Member], generation: usize, evaluations: u64, elapsed: Duration) -> Progress {
     let best = best_member(pop);
     let values = problem.values(&best.x);
     let errors = problem
@@ -1129,7 +1307,7 @@ fn progress_of(problem: &Problem, pop: &[Member], generation: usize, evaluations
                 .collect()
         })
         .unwrap_or_default();
-    let elapsed = start.elapsed().as_secs_f64();
+    let elapsed = elapsed.as_secs_f64();
     Progress {
         generation,
         evaluations,

@@ -2,6 +2,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::process::Command;
 
 fn exolink(args: &[&str]) -> std::process::Output {
@@ -17,19 +19,34 @@ fn analyze_json_reports_the_thesis_design() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let j = v["objective_j"].as_f64().unwrap();
-    assert!((j - 0.054207).abs() < 5e-6, "{j}");
-    for key in ["hip", "knee"] {
-        assert!(v["max_error_rad"][key].as_f64().unwrap() > 0.0);
-        assert!(v["rms_error_rad"][key].as_f64().unwrap() > 0.0);
+    assert!((j - common::d112_j()).abs() < 1e-9, "{j}");
+    // J, max and RMS errors again from the reported samples and weights (eq. 3.5).
+    let samples = v["samples"].as_array().unwrap();
+    let mut j_again = 0.0;
+    for (k, key) in ["hip", "knee"].into_iter().enumerate() {
+        let e: Vec<f64> = samples
+            .iter()
+            .map(|s| s[format!("{key}_reference_rad")].as_f64().unwrap() - s[format!("{key}_rad")].as_f64().unwrap())
+            .collect();
+        let w = v["outputs"][k]["weight"].as_f64().unwrap();
+        j_again += w * e.iter().map(|x| x * x).sum::<f64>();
+        let max = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
+        assert!((v["max_error_rad"][key].as_f64().unwrap() - max).abs() < 1e-12, "{key}");
+        assert!((v["rms_error_rad"][key].as_f64().unwrap() - rms).abs() < 1e-12, "{key}");
     }
+    assert!((j_again - j).abs() < 1e-12, "{j_again} vs {j}");
     assert!(v["min_singularity_margin_mm"].as_f64().unwrap() > 5.0);
     let loops = v["grashof"].as_array().unwrap();
     assert_eq!(loops.len(), 2);
     assert!(loops.iter().all(|l| l["class"] == "crank-rocker"));
-    let samples = v["samples"].as_array().unwrap();
     assert_eq!(samples.len(), 21);
     assert_eq!(samples[0]["phase"].as_f64(), Some(0.0));
-    assert!((samples[0]["hip_rad"].as_f64().unwrap() - 0.5785).abs() < 1e-3);
+    let (hip0, knee0) = common::angles(0.0);
+    assert!((samples[0]["hip_rad"].as_f64().unwrap() - hip0).abs() < 1e-9);
+    assert!((samples[0]["knee_rad"].as_f64().unwrap() - knee0).abs() < 1e-9);
+    // The reference is thesis Table 4.1 as printed.
+    assert!((samples[14]["knee_reference_rad"].as_f64().unwrap() - common::TABLE_4_1[14].2 / 100.0).abs() < 1e-12);
     assert!(samples[20]["knee_rad"].is_number());
 }
 
@@ -56,8 +73,23 @@ fn bad_design_files_fail_with_a_clear_message() {
 
 #[test]
 fn no_arguments_prints_help_or_runs_the_app() {
-    // Without the GUI feature the bare command prints help.
-    if cfg!(not(feature = "gui")) {
+    if cfg!(feature = "gui") {
+        // The bare command opens the app: with no display to open it on, it says so and
+        // exits, rather than panicking or printing help.
+        let out = Command::new(env!("CARGO_BIN_EXE_exolink"))
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("WAYLAND_SOCKET")
+            .output()
+            .expect("runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("cannot open the window") && !err.contains("panicked"),
+            "{err}"
+        );
+    } else {
+        // Without the GUI feature the bare command prints help.
         let out = exolink(&[]);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("analyze"));

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use exolink::Design;
 use exolink::dynamics::{LinkMaterial, MassModel, Subject};
 use exolink::edit::{Document, SubjectSetting, mass_model};
@@ -85,7 +87,7 @@ fn d112_metrics_match_the_thesis_figures() {
         "{:?}",
         m.footprint_mm
     );
-    assert!((m.objective_j - 0.0542).abs() < 5e-5);
+    assert!((m.objective_j - common::d112_j()).abs() < 1e-9);
 }
 
 #[test]

@@ -95,6 +95,36 @@ fn a_failed_save_leaves_the_old_file_untouched() {
 }
 
 #[test]
+fn a_save_that_fails_half_way_leaves_the_old_file_untouched() {
+    // A real failure in the middle of writing: a 512-byte file-size limit (SIGXFSZ
+    // ignored, so the write returns EFBIG) on a save of the 6 kB design file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mine.json");
+    let mut old = Design::thesis();
+    old.name = "my good design".into();
+    old.save(&path).unwrap();
+    let before = std::fs::read(&path).unwrap();
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" export --format json --out \"$1\"")
+        .arg(env!("CARGO_BIN_EXE_exolink"))
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("mine.json") && err.contains("too large"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&path).unwrap(), before, "the old file changed");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["mine.json"], "a temporary file was left behind");
+}
+
+#[test]
 fn truncated_files_give_line_and_column() {
     let cut = &THESIS_DESIGN_JSON[..THESIS_DESIGN_JSON.len() / 2];
     let msg = err_text(Design::from_json(cut));
@@ -275,9 +305,14 @@ proptest! {
         let p = &mut v["parameters"][idx];
         let key = if p.get("length_mm").is_some() { "length_mm" } else { "angle_rad" };
         p[key] = serde_json::Number::from_f64(value).map_or(serde_json::Value::Null, serde_json::Value::Number);
+        let name = v["parameters"][idx]["name"].as_str().unwrap_or_default().to_string();
         match load_value(&v) {
             Ok(d) => prop_assert!(d.values.iter().all(|x| x.is_finite())),
-            Err(e) => prop_assert!(!e.to_string().is_empty()),
+            // The error names the parameter, or the dyad or loop that stops closing.
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(msg.contains(&name) || msg.contains('–'), "{name}: {msg}");
+            }
         }
     }
 }

@@ -9,9 +9,12 @@ use exolink::{Design, Vec2};
 
 /// d/dt by central differences over a periodic series sampled every `dt`.
 fn ddt(x: &[f64], dt: f64) -> Vec<f64> {
+    // Sixth-order central differences on the periodic cycle: truncation O(dt⁶), so the
+    // balance below is judged at the level the dynamics achieve, not the stencil's.
     let n = x.len();
+    let at = |k: usize, o: isize| x[(k as isize + o).rem_euclid(n as isize) as usize];
     (0..n)
-        .map(|k| (x[(k + 1) % n] - x[(k + n - 1) % n]) / (2.0 * dt))
+        .map(|k| (45.0 * (at(k, 1) - at(k, -1)) - 9.0 * (at(k, 2) - at(k, -2)) + (at(k, 3) - at(k, -3))) / (60.0 * dt))
         .collect()
 }
 
@@ -63,6 +66,13 @@ fn energy_balances_for_several_designs_speeds_springs_and_friction() {
                     coulomb_nm: 0.0,
                 },
             ),
+            (
+                vec![],
+                Friction {
+                    viscous_nms: 0.0,
+                    coulomb_nm: 0.05,
+                },
+            ),
         ] {
             let settings = DynamicsSettings {
                 crank: CrankMotion::Constant { speed_fraction: speed },
@@ -72,10 +82,10 @@ fn energy_balances_for_several_designs_speeds_springs_and_friction() {
             };
             let c = inverse_dynamics(&p, &mass, &settings).unwrap();
             let err = energy_balance(&c);
-            // Central differences at 2880 samples: O(dt²) ≈ 1e-5 of the power scale;
-            // the spring's smooth release is the sharpest feature.
+            // Sixth-order differences at 2880 samples leave about 4e-12 of the power
+            // scale here: the balance holds to round-off.
             assert!(
-                err < 2e-3,
+                err < 1e-9,
                 "speed {speed}, {} springs: balance off by {err}",
                 springs.len()
             );
@@ -105,7 +115,7 @@ fn energy_balances_for_several_designs_speeds_springs_and_friction() {
             },
         )
         .unwrap();
-        assert!(energy_balance(&c) < 2e-3);
+        assert!(energy_balance(&c) < 1e-9);
         assert!(c.sizing().net_work_j.abs() < 1e-8 * c.sizing().energy_j.max(1.0));
     }
 }
@@ -403,7 +413,12 @@ fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
             assert!((d1 - (fp - fm) / (2.0 * h)).abs() < 1e-6 * (1.0 + d1.abs()));
             let (dp, dm) = (b.eval(&q, t + h)[1], b.eval(&q, t - h)[1]);
             assert!((d2 - (dp - dm) / (2.0 * h)).abs() < 1e-4 * (1.0 + d2.abs()));
-            let _ = f;
+            // The value and its derivatives are the basis functions' sums, weighted.
+            let basis = b.basis(t);
+            for (m, got) in [f, d1, d2].into_iter().enumerate() {
+                let want: f64 = basis.iter().zip(&q).map(|(x, qi)| x[m] * qi).sum();
+                assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "derivative {m} at {t}");
+            }
         }
     }
     let d = Design::thesis();
@@ -549,7 +564,7 @@ fn linear_strap_on_springs_have_the_right_geometry_and_balance_energy() {
         },
     )
     .unwrap();
-    assert!(energy_balance(&c) < 2e-3);
+    assert!(energy_balance(&c) < 1e-9);
     let study = SpringStudy::of_linkage(&p, &mass, &DynamicsSettings::default()).unwrap();
     let full = inverse_dynamics(
         &p,
@@ -646,4 +661,139 @@ fn spring_windows_are_global_on_grids_that_do_not_divide_the_samples() {
         study.optimise("knee", &["knee"], kind, f64::NAN),
         Err(DynamicsError::Settings(_))
     ));
+}
+
+/// Motor energy with clutched torsional springs `(output, on, off, k)`, from the
+/// study's energy of whole springs (checked against full inverse dynamics above).
+fn clutched_energy(study: &SpringStudy, springs: &[(&str, f64, f64, f64)]) -> f64 {
+    let springs: Vec<Spring> = springs
+        .iter()
+        .map(|&(o, on, off, k)| Spring {
+            output: o.into(),
+            geometry: SpringGeometry::Torsional,
+            k_nm_per_rad: k,
+            engagement: Engagement::Clutched {
+                windows: vec![(on, off)],
+                smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+            },
+        })
+        .collect();
+    study.energy(&springs)
+}
+
+/// Golden-section minimum of a convex function on [0, hi].
+fn golden_min(f: impl Fn(f64) -> f64, hi: f64) -> (f64, f64) {
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut a, mut b) = (0.0, hi);
+    for _ in 0..40 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if f(c) < f(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let k = 0.5 * (a + b);
+    (k, f(k))
+}
+
+/// The best spring on `output` with the other springs `others` fixed, by brute force:
+/// every window on a grid of `steps` per cycle, then every window within 1.5 coarse
+/// steps of the best on a grid four times finer; the stiffness by golden section.
+/// Independent of the library's search (weighted medians and a pattern search).
+fn brute_spring<'a>(
+    study: &SpringStudy,
+    output: &'a str,
+    others: &[(&'a str, f64, f64, f64)],
+    steps: usize,
+) -> ((&'a str, f64, f64, f64), f64) {
+    let energy_of = |on: f64, off: f64| {
+        golden_min(
+            |k| {
+                let mut all = others.to_vec();
+                all.push((output, on, off, k));
+                clutched_energy(study, &all)
+            },
+            100.0,
+        )
+    };
+    // Every window of the coarse grid, in parallel; then the fine neighbourhood.
+    let best_of = |windows: Vec<(f64, f64)>| {
+        use rayon::prelude::*;
+        windows
+            .into_par_iter()
+            .map(|(on, len)| {
+                let off = (on + len).rem_euclid(1.0);
+                let (k, e) = energy_of(on, off);
+                ((output, on, off, k), e)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("windows to try")
+    };
+    let coarse: Vec<(f64, f64)> = (0..steps)
+        .flat_map(|a| (1..steps).map(move |l| (a as f64 / steps as f64, l as f64 / steps as f64)))
+        .collect();
+    let best = best_of(coarse);
+    let (on0, off0) = (best.0.1, best.0.2);
+    let len0 = (off0 - on0).rem_euclid(1.0);
+    let fine = (4 * steps) as f64;
+    let near: Vec<(f64, f64)> = (-6i32..=6)
+        .flat_map(|da| (-6i32..=6).map(move |dl| (da, dl)))
+        .map(|(da, dl)| {
+            (
+                (on0 + f64::from(da) / fine).rem_euclid(1.0),
+                len0 + f64::from(dl) / fine,
+            )
+        })
+        .filter(|&(_, len)| len > 0.0 && len < 1.0)
+        .collect();
+    let refined = best_of(near);
+    if refined.1 < best.1 { refined } else { best }
+}
+
+#[test]
+fn the_spring_savings_agree_with_an_independent_brute_force_search_from_above_and_below() {
+    // The lower bounds (the thesis's savings) say the optimiser finds enough; this says
+    // it does not claim more than exists: a brute-force search of its own reaches the
+    // same optimum, so no saving comes from a flaw in the search or its shortcuts.
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    let study = SpringStudy::of_linkage(&p, &mass, &DynamicsSettings::default()).unwrap();
+    let kind = SpringKind::Clutched {
+        smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+    };
+    let cases = thesis_cases(&study, kind, 100.0).unwrap();
+    let e0 = clutched_energy(&study, &[]);
+    let saving = |e: f64| 100.0 * (e0 - e) / e0;
+    let lib = |c: &str| cases.iter().find(|x| x.case == c).unwrap().saving_percent;
+    let (_, e_hip) = brute_spring(&study, "hip", &[], 25);
+    let (knee, e_knee) = brute_spring(&study, "knee", &[], 25);
+    for (case, e) in [("hip", e_hip), ("knee", e_knee)] {
+        let (ours, brute) = (lib(case), saving(e));
+        assert!(
+            // The brute force's finest step is 1 % of the cycle, the optimiser's one
+            // sample (0.14 %): it may gain a little, never much.
+            ours <= brute + 0.1 && ours >= brute - 0.1,
+            "{case}: optimiser {ours:.3} % vs brute force {brute:.3} %"
+        );
+    }
+    // Both: alternate the brute force between the joints from the single optima.
+    let (mut k, mut e_both) = (knee, f64::INFINITY);
+    for _ in 0..2 {
+        let (h, _) = brute_spring(&study, "hip", &[k], 25);
+        (k, e_both) = brute_spring(&study, "knee", &[h], 25);
+    }
+    let (ours, brute) = (lib("both"), saving(e_both));
+    assert!(
+        ours <= brute + 0.15 && ours >= brute - 0.15,
+        "both: optimiser {ours:.3} % vs brute force {brute:.3} %"
+    );
+    eprintln!(
+        "brute force: hip {:.3} %, knee {:.3} %, both {brute:.3} %; optimiser {:.3} / {:.3} / {ours:.3} %",
+        saving(e_hip),
+        saving(e_knee),
+        lib("hip"),
+        lib("knee")
+    );
 }

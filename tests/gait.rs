@@ -36,7 +36,6 @@ fn embedded_gait_is_thesis_table_4_1() {
         (100., 56.12, 11.27),
     ];
     let rows: Vec<[f64; 3]> = table.iter().map(|&(a, b, c)| [a, b, c]).collect();
-    assert_eq!(rows.len(), 21);
     for (i, r) in rows.iter().enumerate() {
         assert_abs_diff_eq!(g.phases[i], r[0] / 100.0, epsilon = 1e-15);
         assert_abs_diff_eq!(g.joints[0].values_rad[i], r[1] / 100.0, epsilon = 1e-15);

@@ -5,6 +5,8 @@
 #![cfg(feature = "gui")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use egui_kittest::{Harness, SnapshotOptions, kittest::Queryable};
 use exolink::Design;
 use exolink::app::{AppOptions, Clock, ExolinkApp};
@@ -223,9 +225,10 @@ fn default_window_shows_the_thesis_design() {
     assert_eq!(app.doc().design.name, Design::thesis().name);
     assert!(app.invalid().is_none());
     let j = app.analysis().unwrap().evaluation.objective_j.unwrap();
-    assert!((j - 0.054207).abs() < 1e-5, "J = {j}");
+    let hand = common::d112_j();
+    assert!((j - hand).abs() < 1e-9, "J = {j}, by hand {hand}");
     h.get_by_label("Choose type…");
-    h.get_by_label_contains("J = 0.054207");
+    h.get_by_label_contains(&format!("J = {hand:.6}"));
     h.snapshot_options("app_default", &app_snapshot_options());
 }
 
@@ -246,7 +249,7 @@ fn an_edit_that_breaks_assembly_is_shown_and_the_last_good_design_kept() {
     h.run();
     let app = h.state();
     let why = app.invalid().expect("a 60 mm l10 cannot close the knee loop");
-    assert!(why.contains("I–J–K") || why.contains("J"), "{why}");
+    assert!(why.contains("I–J–K"), "the error names the dyad: {why}");
     assert!(
         why.contains('%') || why.contains("phase"),
         "the error names where: {why}"

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use exolink::Gait;
 use exolink::gait_import::{GaitFile, ImportError, ImportOptions, SubjectData, from_csv, from_opensim, import_path};
 use proptest::prelude::*;
@@ -49,7 +51,9 @@ fn the_thesis_table_imports_to_exactly_the_embedded_gait() {
 }
 
 #[test]
-fn a_csv_in_degrees_is_detected_and_converted() {
+fn a_csv_without_a_unit_beyond_radians_is_an_error_until_the_unit_is_given() {
+    // The thesis gait in degrees: knee peak 62.7°, which could as well be 0.627 rad in
+    // 1e-2 rad. Guessing either one silently is a wrong answer half the time.
     let thesis = Gait::thesis();
     let mut text = String::from("phase,hip_flexion_right,knee_flexion_right\n");
     for (i, p) in thesis.phases.iter().enumerate() {
@@ -60,13 +64,54 @@ fn a_csv_in_degrees_is_detected_and_converted() {
             thesis.joints[1].values_rad[i].to_degrees()
         );
     }
-    let (g, report) = from_csv(&text, "deg.csv", &ImportOptions::default()).unwrap();
-    assert!(report.units_detected);
+    let e = from_csv(&text, "deg.csv", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hip_flexion_right") && e.contains("--units"), "{e}");
+    let opts = ImportOptions {
+        units: Some(exolink::gait_import::AngleUnit::Degrees),
+        ..ImportOptions::default()
+    };
+    let (g, report) = from_csv(&text, "deg.csv", &opts).unwrap();
+    assert!(!report.units_detected);
     for j in 0..2 {
         for (a, b) in g.joints[j].values_rad.iter().zip(&thesis.joints[j].values_rad) {
             assert!((a - b).abs() < 1e-12);
         }
     }
+    // The same table in 1e-2 rad, said so by the header, reads back the thesis values.
+    let centi = text
+        .replace(
+            "hip_flexion_right,knee_flexion_right",
+            "hip_flexion_right_1e-2rad,knee_flexion_right_1e-2rad",
+        )
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return l.to_string();
+            }
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            format!("{},{},{}", v[0], v[1].to_radians() * 100.0, v[2].to_radians() * 100.0)
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let (g, _) = from_csv(&centi, "centi.csv", &ImportOptions::default()).unwrap();
+    assert!((g.joints[1].values_rad[16] - thesis.joints[1].values_rad[16]).abs() < 1e-12);
+}
+
+#[test]
+fn a_column_in_a_unit_that_is_no_angle_is_refused() {
+    let text = "gait_cycle_percent,hip_furlongs,knee_furlongs\n0,1,2\n25,3,2\n50,2,3\n75,2,1\n100,1,2\n";
+    let e = from_csv(text, "furlongs.csv", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hip_furlongs") && e.contains("not an angle unit"), "{e}");
+    let text = "pct,Hip flexion (mm),Knee flexion (mm)\n0,1,2\n25,3,2\n50,2,3\n75,2,1\n100,1,2\n";
+    let e = from_csv(text, "mm.csv", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`mm`"), "{e}");
 }
 
 /// Two strides of the thesis gait at 200 Hz as an OpenSim motion file (degrees, knee
@@ -350,7 +395,7 @@ fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
         "Constraint margins",
         "Dynamics",
         "Clutched springs",
-        "0.054207",
+        &format!("{:.6}", common::d112_j()),
     ] {
         assert!(html.contains(s), "report lacks {s}");
     }
@@ -380,6 +425,18 @@ fn export_cli_writes_files_atomically() {
             .unwrap();
         assert!(o.status.success(), "{fmt}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(std::fs::metadata(&out).unwrap().len() > 100);
+        // Again, failing half way (a 512-byte file-size limit): the first file stays
+        // whole and no temporary file is left.
+        let before = std::fs::read(&out).unwrap();
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg("trap '' XFSZ; ulimit -f 1; exec \"$0\" export --format \"$1\" --phase 0.25 --out \"$2\"")
+            .arg(env!("CARGO_BIN_EXE_exolink"))
+            .args([fmt, out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{fmt}: a write past the limit succeeded");
+        assert_eq!(std::fs::read(&out).unwrap(), before, "{fmt}: the old file changed");
     }
     // The exported design JSON is the design.
     let back = exolink::Design::load(&dir.path().join("d.json")).unwrap();

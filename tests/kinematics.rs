@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use approx::assert_abs_diff_eq;
 use exolink::evaluate::{Evaluator, Scratch, evaluate};
 use exolink::kinematics::{KinematicsError, Motion};
@@ -11,6 +13,7 @@ use exolink::model::{Step, Unit};
 use exolink::{Branch, Design, Gait, Linkage, LinkageBuilder, Vec2};
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 #[test]
 fn thesis_d112_joint_positions_match_spec_to_a_tenth_of_a_millimetre() {
@@ -37,6 +40,27 @@ fn thesis_d112_joint_positions_match_spec_to_a_tenth_of_a_millimetre() {
             p.x,
             p.y
         );
+    }
+}
+
+#[test]
+fn thesis_d112_joints_and_angles_match_a_hand_solution_over_the_cycle() {
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mut out = vec![0.0; 2];
+    for i in 0..72 {
+        let s = i as f64 / 72.0;
+        let pos = p.pose_at_phase(s).expect("assembles");
+        for (name, (x, y)) in common::joints(s) {
+            let q = pos[d.linkage.joint_id(name).expect("joint")];
+            assert!(
+                (q.x - x).abs() < 1e-9 && (q.y - y).abs() < 1e-9,
+                "{name} at {s}: {q:?} vs ({x}, {y})"
+            );
+        }
+        p.outputs(&pos, &mut out);
+        let (hip, knee) = common::angles(s);
+        assert!(common::wrap(out[0] - hip).abs() < 1e-12 && common::wrap(out[1] - knee).abs() < 1e-12);
     }
 }
 
@@ -76,8 +100,10 @@ fn thesis_d112_reproduces_the_reference_gait() {
     let j = ev
         .objective(&p, &mut Scratch::new(&d.linkage))
         .expect("closes at all 21 points");
-    // J of the published (rounded) D112 parameters; derived here, not a thesis figure.
-    assert!((j - 0.054207).abs() < 5e-6, "J = {j}");
+    // J of the published (rounded) D112 parameters against Table 4.1, recomputed by
+    // hand-written circle intersections and eq. 3.5 in `tests/common`.
+    let hand = common::d112_j();
+    assert!((j - hand).abs() < 1e-9, "J = {j}, by hand {hand}");
     let e = evaluate(&ev, &p, 720);
     assert_abs_diff_eq!(e.objective_j.unwrap(), j, epsilon = 1e-12);
     assert!(e.sweep.assembles());
@@ -340,128 +366,226 @@ fn rigidity_residual(lk: &Linkage, reference: &[Vec2], pos: &[Vec2]) -> f64 {
     worst
 }
 
+/// Joints whose rates the finite differences judged, and those they could not; cases
+/// begun, and cases that got past every assumption.
+static JUDGED_JOINTS: AtomicUsize = AtomicUsize::new(0);
+static UNJUDGED_JOINTS: AtomicUsize = AtomicUsize::new(0);
+static CASES_BEGUN: AtomicUsize = AtomicUsize::new(0);
+static CASES_JUDGED: AtomicUsize = AtomicUsize::new(0);
+
+/// One case of the random-linkage property.
+fn random_linkage_case(seed: u64, dyads: usize, dphi: f64, omega: f64, alpha: f64) -> Result<(), TestCaseError> {
+    CASES_BEGUN.fetch_add(1, Ordering::Relaxed);
+    // Near a singularity finite differences judge nothing: draw linkages from this seed
+    // until one is clear of it, rather than discarding the case.
+    let transmission_at = |r: &RandomLinkage| {
+        let p = r.linkage.prepare(&r.values).expect("values fit");
+        let mut q = vec![Vec2::ZERO; r.linkage.joints.len()];
+        p.positions_at(r.phi0, &mut q).expect("assembles where it was built");
+        min_transmission_sine(&r.linkage, &q)
+    };
+    let r = (0..64u64)
+        .map(|k| random_linkage(seed.wrapping_add(k.wrapping_mul(0x9e37_79b9_7f4a_7c15)), dyads))
+        .find(|r| transmission_at(r) > 0.15);
+    prop_assume!(r.is_some());
+    let r = r.expect("just checked");
+    let lk = &r.linkage;
+    let p = lk.prepare(&r.values).expect("values fit");
+    let mut pos0 = vec![Vec2::ZERO; lk.joints.len()];
+    p.positions_at(r.phi0, &mut pos0).expect("assembles where it was built");
+    // The solver puts every joint where it was chosen: branches mean what they say.
+    for (name, at) in &r.chosen {
+        let q = pos0[lk.joint_id(name).expect("joint")];
+        prop_assert!((q - *at).norm() < 1e-8, "{name}: {q:?} vs {at:?}");
+    }
+    // A crank step that leaves the clear region is halved until it stays in it.
+    let mut pos = vec![Vec2::ZERO; lk.joints.len()];
+    let step = (0..8)
+        .map(|k| dphi / f64::from(1u32 << k))
+        .find(|&d| p.positions_at(r.phi0 + d, &mut pos).is_ok() && min_transmission_sine(lk, &pos) > 0.15);
+    prop_assume!(step.is_some());
+    let phi = r.phi0 + step.expect("just checked");
+    p.positions_at(phi, &mut pos).expect("closed there a moment ago");
+    // The branch is explicit, so a small crank motion moves every joint a little:
+    // the solver never jumps to the other assembly.
+    let mut m = Motion::default();
+    p.motion(phi, omega, alpha, &mut m).expect("motion");
+    // The batched solver gives the same positions as the one-at-a-time one.
+    let mut batch = exolink::kinematics::Batch::new();
+    let phis = [phi, r.phi0, 0.5 * (phi + r.phi0)];
+    let (dx, dy): (Vec<f64>, Vec<f64>) = phis.iter().map(|f| (f.cos(), f.sin())).unzip();
+    p.positions_batch(&dx, &dy, &mut batch).expect("batch assembles");
+    for (k, &f) in phis.iter().enumerate() {
+        let mut q = vec![Vec2::ZERO; lk.joints.len()];
+        // The batch closed at every sample, so the scalar solver must too.
+        prop_assert!(p.positions_at(f, &mut q).is_ok());
+        for (jn, qj) in q.iter().enumerate() {
+            prop_assert!((p.batch_joint(&batch, jn, k) - *qj).norm() < 1e-9);
+        }
+    }
+    prop_assert!(
+        rigidity_residual(lk, &pos0, &m.pos) < 1e-9,
+        "residual {}",
+        rigidity_residual(lk, &pos0, &m.pos)
+    );
+
+    // Central differences in φ: v = P'·ω, a = P''·ω² + P'·α. Fourth-order stencils
+    // at steps h and h/2; their disagreement estimates the truncation error, which
+    // grows along long chains of dyads.
+    let at = |f: f64| {
+        let mut q = vec![Vec2::ZERO; lk.joints.len()];
+        p.positions_at(f, &mut q).map(|_| q)
+    };
+    let stencil = |h: f64| -> Option<[Vec<Vec2>; 4]> {
+        Some([
+            at(phi - 2.0 * h).ok()?,
+            at(phi - h).ok()?,
+            at(phi + h).ok()?,
+            at(phi + 2.0 * h).ok()?,
+        ])
+    };
+    let h = 1e-3;
+    let (Some(s1), Some(s2)) = (stencil(h), stencil(h / 2.0)) else {
+        return Err(TestCaseError::reject("no room for finite differences"));
+    };
+    let d = |s: &[Vec<Vec2>; 4], h: f64, j: usize| {
+        let [m2, m1, p1, p2] = [s[0][j], s[1][j], s[2][j], s[3][j]];
+        let d1 = (1.0 / (12.0 * h)) * (m2 - p2 + 8.0 * (p1 - m1));
+        let d2 = (1.0 / (12.0 * h * h)) * (-1.0 * p2 + 16.0 * p1 - 30.0 * m.pos[j] + 16.0 * m1 - m2);
+        (d1, d2)
+    };
+    let pscale = m.pos.iter().map(|q| q.norm()).fold(1.0, f64::max);
+    for j in 0..lk.joints.len() {
+        let ((d1, d2), (e1, e2)) = (d(&s2, h / 2.0, j), d(&s1, h, j));
+        let v_fd = omega * d1;
+        let a_fd = (omega * omega) * d2 + alpha * d1;
+        let v_err = omega.abs() * (d1 - e1).norm();
+        let a_err = omega * omega * (d2 - e2).norm() + alpha.abs() * (d1 - e1).norm();
+        let vs = 1.0 + d1.norm() * omega.abs();
+        // Round-off of the second difference grows as ε·|P|/h².
+        let as_ = 1.0 + d2.norm() * omega * omega + d1.norm() * alpha.abs() + 0.1 * pscale * omega * omega;
+        // Where the two step sizes disagree, differences cannot judge the analytic
+        // rates of this joint (a chain of dyads close to a singularity): skip the
+        // joint, not the case, and count it.
+        if !(v_err <= 1e-4 * vs && a_err <= 1e-2 * as_) {
+            UNJUDGED_JOINTS.fetch_add(1, Ordering::Relaxed);
+            continue;
+        }
+        JUDGED_JOINTS.fetch_add(1, Ordering::Relaxed);
+        prop_assert!(
+            (m.vel[j] - v_fd).norm() <= 1e-8 * vs + 2.0 * v_err,
+            "joint {} vel {:?} vs fd {:?}",
+            lk.joints[j],
+            m.vel[j],
+            v_fd
+        );
+        prop_assert!(
+            (m.acc[j] - a_fd).norm() <= 1e-6 * as_ + 2.0 * a_err,
+            "joint {} acc {:?} vs fd {:?}",
+            lk.joints[j],
+            m.acc[j],
+            a_fd
+        );
+    }
+    // Link angular rates against differences of link angles.
+    let unwrap = |a: f64, near: f64| near + (a - near + PI).rem_euclid(TAU) - PI;
+    for (li, _) in lk.links.iter().enumerate() {
+        let a0 = p.link_angle(&m.pos, li);
+        let da = |s: &[Vec<Vec2>; 4], h: f64| {
+            let [am2, am1, ap1, ap2] = [0, 1, 2, 3].map(|k| unwrap(p.link_angle(&s[k], li), a0));
+            (
+                (am2 - ap2 + 8.0 * (ap1 - am1)) / (12.0 * h),
+                (-ap2 + 16.0 * ap1 - 30.0 * a0 + 16.0 * am1 - am2) / (12.0 * h * h),
+            )
+        };
+        let ((d1, d2), (e1, e2)) = (da(&s2, h / 2.0), da(&s1, h));
+        let w_fd = omega * d1;
+        let al_fd = omega * omega * d2 + alpha * d1;
+        let w_err = omega.abs() * (d1 - e1).abs();
+        let al_err = omega * omega * (d2 - e2).abs() + alpha.abs() * (d1 - e1).abs();
+        prop_assert!(
+            (m.omega[li] - w_fd).abs() <= 1e-8 * (1.0 + w_fd.abs()) + 2.0 * w_err,
+            "link {li} ω {} vs {}",
+            m.omega[li],
+            w_fd
+        );
+        prop_assert!(
+            (m.alpha[li] - al_fd).abs() <= 1e-5 * (1.0 + al_fd.abs() + omega * omega) + 2.0 * al_err,
+            "link {li} α {} vs {}",
+            m.alpha[li],
+            al_fd
+        );
+    }
+    // Output k is link k's first-to-second-joint direction from ground +x, so its
+    // rates are that link's (already checked against differences above).
+    let n = lk.outputs.len();
+    let (mut rate, mut acc) = (vec![0.0; n], vec![0.0; n]);
+    p.output_rates(&m, &mut rate, &mut acc);
+    prop_assert_eq!(n, lk.links.len());
+    for k in 0..n {
+        prop_assert!((rate[k] - m.omega[k]).abs() <= 1e-9 * (1.0 + m.omega[k].abs()));
+        prop_assert!((acc[k] - m.alpha[k]).abs() <= 1e-9 * (1.0 + m.alpha[k].abs()));
+    }
+    // Points fixed on a link move with it.
+    for (li, l) in lk.links.iter().enumerate() {
+        let local = Vec2::new(31.0, -17.0);
+        let (x, v, a) = p.link_point(&m, li, local);
+        prop_assert!(x.is_finite() && v.is_finite() && a.is_finite());
+        let (o, t) = l.frame;
+        let e = (m.pos[t] - m.pos[o]).norm();
+        prop_assert!(((x - m.pos[o]).norm() - local.norm()).abs() < 1e-9 * (1.0 + e));
+    }
+    CASES_JUDGED.fetch_add(1, Ordering::Relaxed);
+    Ok(())
+}
+
+#[test]
+fn random_linkages_close_and_their_rates_match_finite_differences() {
+    use proptest::test_runner::{Config, RngSeed, TestRunner};
+    let mut runner = TestRunner::new(Config {
+        cases: 300,
+        max_global_rejects: 15,
+        rng_seed: RngSeed::Fixed(0x00e0_1111),
+        ..Config::default()
+    });
+    let strategy = (any::<u64>(), 1usize..=5, -0.3f64..0.3, -8.0f64..8.0, -20.0f64..20.0);
+    let result = runner.run(&strategy, |(seed, dyads, dphi, omega, alpha)| {
+        random_linkage_case(seed, dyads, dphi, omega, alpha)
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    // A property that discards most of its cases proves little: say how many were
+    // judged, and fail when more than a few percent were not.
+    let (begun, judged) = (
+        CASES_BEGUN.load(Ordering::Relaxed),
+        CASES_JUDGED.load(Ordering::Relaxed),
+    );
+    let (ok, skipped) = (
+        JUDGED_JOINTS.load(Ordering::Relaxed),
+        UNJUDGED_JOINTS.load(Ordering::Relaxed),
+    );
+    eprintln!("cases judged {judged} of {begun}; joint rates judged {ok}, not judgeable {skipped}");
+    assert!(judged >= 300);
+    assert!(
+        begun - judged <= begun / 20,
+        "{} of {begun} cases discarded",
+        begun - judged
+    );
+    assert!(
+        skipped <= (ok + skipped) / 50,
+        "{skipped} of {} joints not judged",
+        ok + skipped
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 300,
-        max_global_rejects: 4096,
+        max_global_rejects: 15, // 5 % of the cases: a property that skips most of them proves little
         rng_seed: proptest::test_runner::RngSeed::Fixed(0x00e0_1111),
         ..ProptestConfig::default()
     })]
-
-    #[test]
-    fn random_linkages_close_and_their_rates_match_finite_differences(
-        seed in any::<u64>(),
-        dyads in 1usize..=5,
-        dphi in -0.3f64..0.3,
-        omega in -8.0f64..8.0,
-        alpha in -20.0f64..20.0,
-    ) {
-        let r = random_linkage(seed, dyads);
-        let lk = &r.linkage;
-        let p = lk.prepare(&r.values).expect("values fit");
-        let mut pos0 = vec![Vec2::ZERO; lk.joints.len()];
-        p.positions_at(r.phi0, &mut pos0).expect("assembles where it was built");
-        prop_assume!(min_transmission_sine(lk, &pos0) > 0.15);
-        // The solver puts every joint where it was chosen: branches mean what they say.
-        for (name, at) in &r.chosen {
-            let q = pos0[lk.joint_id(name).expect("joint")];
-            prop_assert!((q - *at).norm() < 1e-8, "{name}: {q:?} vs {at:?}");
-        }
-        let phi = r.phi0 + dphi;
-        let mut pos = vec![Vec2::ZERO; lk.joints.len()];
-        prop_assume!(p.positions_at(phi, &mut pos).is_ok());
-        prop_assume!(min_transmission_sine(lk, &pos) > 0.15);
-        // The branch is explicit, so a small crank motion moves every joint a little:
-        // the solver never jumps to the other assembly.
-        let mut m = Motion::default();
-        p.motion(phi, omega, alpha, &mut m).expect("motion");
-        // The batched solver gives the same positions as the one-at-a-time one.
-        let mut batch = exolink::kinematics::Batch::new();
-        let phis = [phi, r.phi0, 0.5 * (phi + r.phi0)];
-        let (dx, dy): (Vec<f64>, Vec<f64>) = phis.iter().map(|f| (f.cos(), f.sin())).unzip();
-        p.positions_batch(&dx, &dy, &mut batch).expect("batch assembles");
-        for (k, &f) in phis.iter().enumerate() {
-            let mut q = vec![Vec2::ZERO; lk.joints.len()];
-            // The batch closed at every sample, so the scalar solver must too.
-            prop_assert!(p.positions_at(f, &mut q).is_ok());
-            for (jn, qj) in q.iter().enumerate() {
-                prop_assert!((p.batch_joint(&batch, jn, k) - *qj).norm() < 1e-9);
-            }
-        }
-        prop_assert!(rigidity_residual(lk, &pos0, &m.pos) < 1e-9, "residual {}", rigidity_residual(lk, &pos0, &m.pos));
-
-        // Central differences in φ: v = P'·ω, a = P''·ω² + P'·α. Fourth-order stencils
-        // at steps h and h/2; their disagreement estimates the truncation error, which
-        // grows along long chains of dyads.
-        let at = |f: f64| {
-            let mut q = vec![Vec2::ZERO; lk.joints.len()];
-            p.positions_at(f, &mut q).map(|_| q)
-        };
-        let stencil = |h: f64| -> Option<[Vec<Vec2>; 4]> {
-            Some([at(phi - 2.0 * h).ok()?, at(phi - h).ok()?, at(phi + h).ok()?, at(phi + 2.0 * h).ok()?])
-        };
-        let h = 1e-3;
-        let (Some(s1), Some(s2)) = (stencil(h), stencil(h / 2.0)) else {
-            return Err(TestCaseError::reject("no room for finite differences"));
-        };
-        let d = |s: &[Vec<Vec2>; 4], h: f64, j: usize| {
-            let [m2, m1, p1, p2] = [s[0][j], s[1][j], s[2][j], s[3][j]];
-            let d1 = (1.0 / (12.0 * h)) * (m2 - p2 + 8.0 * (p1 - m1));
-            let d2 = (1.0 / (12.0 * h * h)) * (-1.0 * p2 + 16.0 * p1 - 30.0 * m.pos[j] + 16.0 * m1 - m2);
-            (d1, d2)
-        };
-        let pscale = m.pos.iter().map(|q| q.norm()).fold(1.0, f64::max);
-        for j in 0..lk.joints.len() {
-            let ((d1, d2), (e1, e2)) = (d(&s2, h / 2.0, j), d(&s1, h, j));
-            let v_fd = omega * d1;
-            let a_fd = (omega * omega) * d2 + alpha * d1;
-            let v_err = omega.abs() * (d1 - e1).norm();
-            let a_err = omega * omega * (d2 - e2).norm() + alpha.abs() * (d1 - e1).norm();
-            let vs = 1.0 + d1.norm() * omega.abs();
-            // Round-off of the second difference grows as ε·|P|/h².
-            let as_ = 1.0 + d2.norm() * omega * omega + d1.norm() * alpha.abs() + 0.1 * pscale * omega * omega;
-            // Where the two step sizes disagree, differences cannot judge the analytic
-            // rates (a chain of dyads close to a singularity): skip the case.
-            prop_assume!(v_err <= 1e-4 * vs && a_err <= 1e-2 * as_);
-            prop_assert!((m.vel[j] - v_fd).norm() <= 1e-8 * vs + 2.0 * v_err, "joint {} vel {:?} vs fd {:?}", lk.joints[j], m.vel[j], v_fd);
-            prop_assert!((m.acc[j] - a_fd).norm() <= 1e-6 * as_ + 2.0 * a_err, "joint {} acc {:?} vs fd {:?}", lk.joints[j], m.acc[j], a_fd);
-        }
-        // Link angular rates against differences of link angles.
-        let unwrap = |a: f64, near: f64| near + (a - near + PI).rem_euclid(TAU) - PI;
-        for (li, _) in lk.links.iter().enumerate() {
-            let a0 = p.link_angle(&m.pos, li);
-            let da = |s: &[Vec<Vec2>; 4], h: f64| {
-                let [am2, am1, ap1, ap2] = [0, 1, 2, 3].map(|k| unwrap(p.link_angle(&s[k], li), a0));
-                ((am2 - ap2 + 8.0 * (ap1 - am1)) / (12.0 * h), (-ap2 + 16.0 * ap1 - 30.0 * a0 + 16.0 * am1 - am2) / (12.0 * h * h))
-            };
-            let ((d1, d2), (e1, e2)) = (da(&s2, h / 2.0), da(&s1, h));
-            let w_fd = omega * d1;
-            let al_fd = omega * omega * d2 + alpha * d1;
-            let w_err = omega.abs() * (d1 - e1).abs();
-            let al_err = omega * omega * (d2 - e2).abs() + alpha.abs() * (d1 - e1).abs();
-            prop_assert!((m.omega[li] - w_fd).abs() <= 1e-8 * (1.0 + w_fd.abs()) + 2.0 * w_err, "link {li} ω {} vs {}", m.omega[li], w_fd);
-            prop_assert!((m.alpha[li] - al_fd).abs() <= 1e-5 * (1.0 + al_fd.abs() + omega * omega) + 2.0 * al_err, "link {li} α {} vs {}", m.alpha[li], al_fd);
-        }
-        // Output k is link k's first-to-second-joint direction from ground +x, so its
-        // rates are that link's (already checked against differences above).
-        let n = lk.outputs.len();
-        let (mut rate, mut acc) = (vec![0.0; n], vec![0.0; n]);
-        p.output_rates(&m, &mut rate, &mut acc);
-        prop_assert_eq!(n, lk.links.len());
-        for k in 0..n {
-            prop_assert!((rate[k] - m.omega[k]).abs() <= 1e-9 * (1.0 + m.omega[k].abs()));
-            prop_assert!((acc[k] - m.alpha[k]).abs() <= 1e-9 * (1.0 + m.alpha[k].abs()));
-        }
-        // Points fixed on a link move with it.
-        for (li, l) in lk.links.iter().enumerate() {
-            let local = Vec2::new(31.0, -17.0);
-            let (x, v, a) = p.link_point(&m, li, local);
-            prop_assert!(x.is_finite() && v.is_finite() && a.is_finite());
-            let (o, t) = l.frame;
-            let e = (m.pos[t] - m.pos[o]).norm();
-            prop_assert!(((x - m.pos[o]).norm() - local.norm()).abs() < 1e-9 * (1.0 + e));
-        }
-    }
 
     #[test]
     fn perturbed_thesis_designs_assemble_or_name_the_failing_dyad(

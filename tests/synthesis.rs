@@ -114,31 +114,84 @@ fn the_same_seed_gives_the_same_result_on_one_or_two_threads() {
 }
 
 #[test]
-fn cancel_returns_promptly_with_the_best_so_far() {
+fn a_cancelled_job_returns_the_best_so_far() {
+    // Deterministic: the job pauses by itself after generation 4, is read while it
+    // waits, and is cancelled there (how fast a cancel lands is a benchmark's business,
+    // not a unit test's).
     let gait = Gait::thesis();
     let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
-    let job = Job::spawn(
-        problem,
-        Settings {
-            budget: Some(Duration::from_secs(120)),
-            ..Settings::default()
-        },
-    );
-    std::thread::sleep(Duration::from_millis(600));
-    assert!(!job.is_finished());
+    let settings = Settings {
+        budget: None,
+        generations: None,
+        ..Settings::default()
+    };
+    let job = Job::spawn_pausing_after(problem.clone(), settings.clone(), Some(4));
+    let t = Instant::now();
+    while !job.is_paused() {
+        assert!(t.elapsed() < Duration::from_secs(120), "never paused");
+        std::thread::sleep(Duration::from_millis(2));
+    }
     let seen = job.best().expect("best-so-far is readable while running");
     assert_eq!(seen.values.len(), 18);
-    assert!(job.progress().unwrap().generation > 0);
-    let t = Instant::now();
+    assert_eq!(job.progress().unwrap().generation, 4);
     job.cancel();
-    while !job.is_finished() {
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    let waited = t.elapsed();
     let out = job.join().unwrap();
-    assert!(waited < Duration::from_millis(100), "cancel took {waited:?}");
     assert_eq!(out.stopped, StopReason::Cancelled);
+    assert_eq!(out.generations, 4);
+    // The best so far is what the job showed, not polished further after the cancel.
+    assert_eq!(out.best, seen);
+}
+
+#[test]
+fn the_budget_holds_during_the_first_population() {
+    // 20 000 candidates take about a second here; a clock that moves 1 ms per read and
+    // a 3 ms budget stop the first population after a few hundred, with the best of
+    // those (a wall-clock-free version of `synth --population 20000 --budget 1ms`).
+    use exolink::synthesis::{StepClock, run_with_clock};
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let settings = Settings {
+        population: 20_000,
+        budget: Some(Duration::from_millis(3)),
+        ..Settings::default()
+    };
+    let clock = StepClock::new(Duration::from_millis(1));
+    let out = run_with_clock(&problem, &settings, &AtomicBool::new(false), &clock, |_, _| {});
+    assert_eq!(out.stopped, StopReason::Budget);
+    assert_eq!(out.generations, 0);
+    assert!(out.evaluations < 2_000, "{} evaluations", out.evaluations);
     assert_eq!(out.best.values.len(), 18);
+    // Generation-level budgets are exact counts of clock reads: the same run twice.
+    let budgeted = Settings {
+        budget: Some(Duration::from_millis(40)),
+        polish_evaluations: 0,
+        ..Settings::default()
+    };
+    let a = run_with_clock(
+        &problem,
+        &budgeted,
+        &AtomicBool::new(false),
+        &StepClock::new(Duration::from_millis(1)),
+        |_, _| {},
+    );
+    let b = run_with_clock(
+        &problem,
+        &budgeted,
+        &AtomicBool::new(false),
+        &StepClock::new(Duration::from_millis(1)),
+        |_, _| {},
+    );
+    assert_eq!(a.stopped, StopReason::Budget);
+    assert!(a.generations > 5, "{}", a.generations);
+    assert_eq!((a.generations, a.best.values.clone()), (b.generations, b.best.values));
+    // Out-of-range sizes are refused by name.
+    let e = Settings {
+        population: 300_000,
+        ..Settings::default()
+    }
+    .check()
+    .unwrap_err();
+    assert!(e.contains("population") && e.contains("20000"), "{e}");
 }
 
 #[test]
@@ -175,15 +228,10 @@ fn a_job_pauses_at_a_generation_resumes_to_the_same_result_and_cancels_while_pau
     while !job.is_paused() {
         std::thread::sleep(Duration::from_millis(2));
     }
-    let t = Instant::now();
     job.cancel();
     let out = job.join().unwrap();
-    assert!(
-        t.elapsed() < Duration::from_millis(500),
-        "cancel of a paused job took {:?}",
-        t.elapsed()
-    );
     assert_eq!(out.stopped, StopReason::Cancelled);
+    assert_eq!(out.generations, 3);
 }
 
 #[test]
@@ -196,18 +244,17 @@ fn an_infeasible_setup_ends_with_a_clear_message() {
         ..ProblemSettings::default()
     };
     let problem = Problem::new(&d112_blank(), &gait, settings).unwrap();
-    let t = Instant::now();
     let out = run(
         &problem,
         &Settings {
             generations: Some(60),
-            budget: Some(Duration::from_secs(20)),
+            budget: None,
             ..Settings::default()
         },
         &AtomicBool::new(false),
         |_, _| {},
     );
-    assert!(t.elapsed() < Duration::from_secs(20));
+    assert_eq!(out.stopped, StopReason::Generations);
     assert!(!out.feasible);
     let msg = out.diagnosis.unwrap();
     assert!(msg.contains("no feasible design") && msg.contains("I–J–K"), "{msg}");
@@ -267,8 +314,8 @@ fn the_design_procedure_ranks_candidates_and_can_stop_at_the_first_acceptable() 
     use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
     let gait = Gait::thesis();
     let settings = ProcedureSettings {
-        hip_budget: Duration::from_millis(800),
-        candidate_budget: Duration::from_millis(700),
+        // Generation counts, not milliseconds: the same table on a loaded machine.
+        generations: Some((150, 150)),
         candidates: Candidates::Thesis,
         stop_at_first_acceptable: true,
         max_error_rad: vec![("hip".into(), 0.12), ("knee".into(), 0.2)],

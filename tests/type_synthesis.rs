@@ -154,15 +154,19 @@ fn design_codes_parse_and_print_both_ways() {
 
 #[test]
 fn all_120_three_output_designs_assemble_with_found_dimensions() {
+    let mut designs = 0;
     for t in successive(3) {
-        let code = t.configurations()[0].clone();
-        let lk = t.design(&code).unwrap();
-        assert!(
-            find_assembling_values(&lk, 3, 20_000, 360, 1.0).is_some(),
-            "{}{code}",
-            t.name
-        );
+        for code in t.configurations() {
+            let lk = t.design(&code).unwrap();
+            assert!(
+                find_assembling_values(&lk, 3, 20_000, 360, 1.0).is_some(),
+                "{}{code}",
+                t.name
+            );
+            designs += 1;
+        }
     }
+    assert_eq!(designs, 120);
 }
 
 #[test]

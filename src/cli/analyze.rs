@@ -11,11 +11,6 @@ pub(crate) fn analyze(
 ) -> Result<()> {
     let doc = load_study_with_gait(design, gait)?;
     let xi = xi.unwrap_or(doc.settings.xi_mm);
-    anyhow::ensure!(xi.is_finite() && xi >= 0.0, "--xi must be ≥ 0 mm, got {xi}");
-    anyhow::ensure!(
-        (8..=1_000_000).contains(&samples),
-        "--samples must be between 8 and 1000000, got {samples}"
-    );
     let (design, gait) = (&doc.design, &doc.gait.gait);
     let ev = Evaluator::new(gait, &design.linkage)?;
     let result = evaluate(&ev, &design.prepare(), samples);

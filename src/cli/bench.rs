@@ -6,8 +6,8 @@ use super::*;
 #[derive(clap::Args, Debug)]
 pub(crate) struct BenchArgs {
     /// Seeds for the time-to-target measurement.
-    #[arg(long, default_value_t = 5)]
-    seeds: u64,
+    #[arg(long, default_value_t = 5, value_parser = count(1, 100))]
+    seeds: usize,
     /// Budget for the best-J measurement.
     #[arg(long, default_value = "30s", value_parser = parse_duration)]
     budget: std::time::Duration,
@@ -23,11 +23,6 @@ pub(crate) struct BenchArgs {
 
 /// `exolink bench`: synthesis figures for D112 from random starts.
 pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
-    anyhow::ensure!(
-        (1..=100).contains(&a.seeds),
-        "--seeds must be 1 to 100, got {}",
-        a.seeds
-    );
     if a.pareto {
         return bench_pareto(a);
     }
@@ -57,7 +52,7 @@ pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
     println!("full evaluations (J + 720-sample check): {full:.0}/s on 1 thread, {full_par:.0}/s on all threads");
     let cancel = AtomicBool::new(false);
     let mut times = Vec::new();
-    for seed in 1..=a.seeds {
+    for seed in 1..=a.seeds as u64 {
         let out = run(
             &problem,
             &Settings {
@@ -155,7 +150,7 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
     );
     let marks = [a.budget / 6, a.budget / 2, a.budget];
     println!("hypervolume (fraction of the box {HV_IDEAL:?} … {HV_REFERENCE:?}) at {marks:?}:");
-    for seed in 1..=a.seeds {
+    for seed in 1..=a.seeds as u64 {
         let mut at: Vec<f64> = Vec::new();
         let settings = ParetoSettings {
             seed,

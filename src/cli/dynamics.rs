@@ -10,27 +10,27 @@ pub(crate) struct DynamicsArgs {
     pub(crate) design: Option<PathBuf>,
     /// Crank speed as a fraction of normal walking (normal cycle 1.074 s); default: the
     /// study's (0.25 for a design file).
-    #[arg(long)]
+    #[arg(long, value_parser = speed)]
     pub(crate) speed: Option<f64>,
     /// Samples per cycle.
-    #[arg(long, default_value_t = 720)]
+    #[arg(long, default_value_t = 720, value_parser = count(8, 1_000_000))]
     pub(crate) samples: usize,
     /// Viscous friction at every joint (N·m·s/rad).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1000.0, "N·m·s/rad"))]
     viscous: f64,
     /// Coulomb friction torque at every joint (N·m).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1000.0, "N·m"))]
     coulomb: f64,
     /// Body mass (kg): links estimated from the design plus the user's thigh and shank
     /// (de Leva) instead of the study's subject (default for a design file: the
     /// thesis's masses, Table 7.2 for type D).
-    #[arg(long)]
+    #[arg(long, value_parser = real(20.0, 250.0, "kg"))]
     body_mass: Option<f64>,
     /// Battery capacity (W·h) for a runtime estimate.
-    #[arg(long)]
+    #[arg(long, value_parser = positive(100_000.0, "W·h"))]
     battery_wh: Option<f64>,
     /// Drivetrain efficiency (0–1] for the runtime estimate.
-    #[arg(long, default_value_t = 0.7)]
+    #[arg(long, default_value_t = 0.7, value_parser = positive(1.0, ""))]
     efficiency: f64,
     /// Print one JSON object.
     #[arg(long)]
@@ -49,11 +49,6 @@ pub(crate) fn dynamics_setup(
     f64,
 )> {
     use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction};
-    anyhow::ensure!(
-        (8..=1_000_000).contains(&a.samples),
-        "--samples must be 8 to 1000000, got {}",
-        a.samples
-    );
     let doc = study_for_dynamics(a)?;
     let mass = doc.mass_model().map_err(anyhow::Error::msg)?;
     let design = doc.design;
@@ -142,10 +137,6 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
 pub(crate) fn study_for_dynamics(a: &DynamicsArgs) -> Result<exolink::edit::Document> {
     let mut doc = load_study(a.design.as_deref())?;
     if let Some(v) = a.speed {
-        anyhow::ensure!(
-            v.is_finite() && v > 0.0 && v <= 2.0,
-            "--speed must be in (0, 2], got {v}"
-        );
         doc.settings.speed_fraction = v;
     }
     if let Some(kg) = a.body_mass {

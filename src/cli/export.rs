@@ -12,27 +12,27 @@ pub(crate) struct ExportArgs {
     #[arg(long, value_parser = ["json", "csv", "svg", "dxf", "gif", "report"])]
     format: String,
     /// Gait phase (0–1) for drawings.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1.0, ""))]
     phase: f64,
     /// Speed (fraction of normal walking) for dynamics in the CSV, GIF and report;
     /// default: the study's (0.25 for a design file).
-    #[arg(long)]
+    #[arg(long, value_parser = speed)]
     speed: Option<f64>,
     /// Samples per cycle in the CSV.
-    #[arg(long, default_value_t = 360)]
+    #[arg(long, default_value_t = 360, value_parser = count(exolink::export::CSV_SAMPLES.0, exolink::export::CSV_SAMPLES.1))]
     samples: usize,
     /// DXF: width of each link outline (mm).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, value_parser = positive(200.0, "mm"))]
     link_width: f64,
     /// DXF: hole diameter at the joints (mm).
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = 6.0, value_parser = positive(100.0, "mm"))]
     hole: f64,
     /// GIF: frames per cycle.
-    #[arg(long, default_value_t = 48)]
+    #[arg(long, default_value_t = 48, value_parser = count(exolink::export::GIF_FRAMES.0, exolink::export::GIF_FRAMES.1))]
     frames: usize,
     /// GIF size WIDTHxHEIGHT in pixels.
-    #[arg(long, default_value = "480x400")]
-    size: String,
+    #[arg(long, default_value = "480x400", value_parser = pixels(exolink::export::GIF_SIDE_PX.0, exolink::export::GIF_SIDE_PX.1))]
+    size: (u32, u32),
     /// Reference gait for the report.
     #[arg(long)]
     gait: Option<PathBuf>,
@@ -44,14 +44,8 @@ pub(crate) struct ExportArgs {
 /// `exolink export`.
 pub(crate) fn export(a: &ExportArgs) -> Result<()> {
     use exolink::export::{DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
-    anyhow::ensure!(
-        (0.0..=1.0).contains(&a.phase),
-        "--phase must be in [0, 1], got {}",
-        a.phase
-    );
     let mut doc = load_study_with_gait(a.design.as_deref(), a.gait.as_deref())?;
     if let Some(v) = a.speed {
-        anyhow::ensure!(v > 0.0 && v <= 2.0, "--speed must be in (0, 2], got {v}");
         doc.settings.speed_fraction = v;
     }
     let design = doc.design.clone();
@@ -67,19 +61,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 hole_diameter_mm: a.hole,
             },
         )?,
-        "gif" => {
-            let (w, h) = a
-                .size
-                .split_once('x')
-                .context("--size must be WIDTHxHEIGHT, e.g. 480x400")?;
-            gif(
-                &design,
-                a.frames,
-                w.trim().parse().context("--size width")?,
-                h.trim().parse().context("--size height")?,
-                doc.settings.speed_fraction,
-            )?
-        }
+        "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),
     };
     exolink::design::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;

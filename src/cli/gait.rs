@@ -19,28 +19,38 @@ pub(crate) enum GaitCommand {
         /// Knee column (default: found by name).
         #[arg(long)]
         knee: Option<String>,
-        /// Angle unit (default: stated in the file or detected).
-        #[arg(long, value_parser = ["deg", "rad"])]
+        /// Angle unit: deg, rad or 1e-2rad (default: stated in the file; radians are
+        /// detected by magnitude, larger values need the unit stated except in OpenSim files).
+        #[arg(long, value_parser = ["deg", "rad", "1e-2rad"])]
         units: Option<String>,
         /// One stride T0:T1 in the file's time (s).
-        #[arg(long, value_name = "T0:T1")]
-        stride: Option<String>,
+        #[arg(long, value_name = "T0:T1", value_parser = parse_stride)]
+        stride: Option<(f64, f64)>,
         /// Phase points (21 = every 5 %).
-        #[arg(long, default_value_t = 21)]
+        #[arg(long, default_value_t = 21, value_parser = count(4, 10_000))]
         points: usize,
         /// The subject's thigh length (mm), kept with the gait.
-        #[arg(long)]
+        #[arg(long, value_parser = real(100.0, 1000.0, "mm"))]
         thigh: Option<f64>,
         /// The subject's body mass (kg).
-        #[arg(long)]
+        #[arg(long, value_parser = real(20.0, 250.0, "kg"))]
         body_mass: Option<f64>,
         /// The subject's height (m).
-        #[arg(long)]
+        #[arg(long, value_parser = real(0.5, 2.5, "m"))]
         height: Option<f64>,
         /// Output file.
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// `T0:T1` in seconds, finite, 0 ≤ T0 < T1.
+fn parse_stride(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("`{s}` is not T0:T1 in seconds with 0 ≤ T0 < T1");
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let t = |x: &str| x.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    let (t0, t1) = (t(a).ok_or_else(bad)?, t(b).ok_or_else(bad)?);
+    if t0 >= 0.0 && t0 < t1 { Ok((t0, t1)) } else { Err(bad()) }
 }
 
 /// `exolink gait import`.
@@ -59,26 +69,14 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         height,
         out,
     } = g;
-    let stride = match stride {
-        Some(s) => {
-            let (a, b) = s.split_once(':').context("--stride must be T0:T1")?;
-            Some((
-                a.trim().parse::<f64>().context("--stride T0")?,
-                b.trim().parse::<f64>().context("--stride T1")?,
-            ))
-        }
-        None => None,
-    };
     let opts = ImportOptions {
         side: if side == "left" { Side::Left } else { Side::Right },
         hip,
         knee,
-        units: units.map(|u| {
-            if u == "deg" {
-                AngleUnit::Degrees
-            } else {
-                AngleUnit::Radians
-            }
+        units: units.map(|u| match u.as_str() {
+            "deg" => AngleUnit::Degrees,
+            "1e-2rad" => AngleUnit::CentiRadians,
+            _ => AngleUnit::Radians,
         }),
         stride,
         points: Some(points),

@@ -11,6 +11,7 @@ pub(crate) use serde_json::{Value, json};
 pub(crate) use std::path::{Path, PathBuf};
 
 mod analyze;
+mod args;
 mod bench;
 mod dynamics;
 mod export;
@@ -26,6 +27,7 @@ mod synth;
 mod types;
 
 use analyze::*;
+pub(crate) use args::*;
 use bench::*;
 use dynamics::*;
 use export::*;
@@ -61,17 +63,17 @@ pub(crate) enum Command {
     Render {
         /// Design file (JSON); the thesis design D112 when omitted.
         design: Option<PathBuf>,
-        /// Gait phase in [0, 1).
-        #[arg(long, default_value_t = 0.0)]
+        /// Gait phase in [0, 1].
+        #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1.0, ""))]
         phase: f64,
-        /// Image size WIDTHxHEIGHT in pixels.
-        #[arg(long, default_value = "800x600")]
-        size: String,
+        /// Image size WIDTHxHEIGHT in pixels (16 to 8192 a side).
+        #[arg(long, default_value = "800x600", value_parser = pixels(16, 8192))]
+        size: (u32, u32),
         /// Output PNG file.
         #[arg(long)]
         out: PathBuf,
         /// Render this many times and report the time per frame.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = count(1, 10_000))]
         repeat: usize,
     },
     /// Evaluate a design against a reference gait: objective J, joint errors, limits,
@@ -84,11 +86,11 @@ pub(crate) enum Command {
         #[arg(long)]
         gait: Option<PathBuf>,
         /// Crank positions in the whole-revolution sweep.
-        #[arg(long, default_value_t = DEFAULT_SWEEP_SAMPLES)]
+        #[arg(long, default_value_t = DEFAULT_SWEEP_SAMPLES, value_parser = count(8, 100_000))]
         samples: usize,
         /// Singularity margin ξ (mm) for the feasibility verdict; default: the study's
         /// (5 mm for a design file).
-        #[arg(long)]
+        #[arg(long, value_parser = xi_mm)]
         xi: Option<f64>,
         /// Print one JSON object instead of the readable report.
         #[arg(long)]
@@ -98,7 +100,7 @@ pub(crate) enum Command {
     /// 4.6) and the successive-output family (thesis Figs. 3.1–3.3).
     Types {
         /// Successive-output types with this many outputs.
-        #[arg(long, conflicts_with = "leg")]
+        #[arg(long, conflicts_with = "leg", value_parser = count(1, 5))]
         outputs: Option<usize>,
         /// The leg family only.
         #[arg(long)]
@@ -150,6 +152,9 @@ pub(crate) fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
     let (lo, hi) = range.split_once(':').ok_or_else(err)?;
     let lo: f64 = lo.trim().parse().map_err(|_| err())?;
     let hi: f64 = hi.trim().parse().map_err(|_| err())?;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(format!("`{s}`: LOW and HIGH must be finite numbers with LOW < HIGH"));
+    }
     Ok((name.trim().to_string(), lo, hi))
 }
 
@@ -158,8 +163,8 @@ pub(crate) fn parse_size_mm(s: &str) -> Result<(f64, f64), String> {
     let (w, h) = s.split_once(['x', 'X', '×']).ok_or("give WxH in mm, e.g. 420x480")?;
     let num = |t: &str| t.trim().parse::<f64>().map_err(|_| format!("`{t}` is not a number"));
     let (w, h) = (num(w)?, num(h)?);
-    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
-        return Err(format!("{w}x{h}: both sides must be positive"));
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0 && w <= 10_000.0 && h <= 10_000.0) {
+        return Err(format!("{w}x{h}: each side must be above 0 and at most 10000 mm"));
     }
     Ok((w, h))
 }
@@ -184,6 +189,9 @@ pub(crate) fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
     if !(secs.is_finite() && secs >= 0.0) {
         return Err(format!("`{s}` is not a usable duration"));
     }
+    if secs > MAX_BUDGET_S {
+        return Err(format!("`{s}` is longer than a week, the longest budget taken"));
+    }
     std::time::Duration::try_from_secs_f64(secs).map_err(|_| format!("`{s}` is too long a duration"))
 }
 
@@ -204,7 +212,7 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
             size,
             out,
             repeat,
-        }) => render(design.as_deref(), phase, &size, &out, repeat),
+        }) => render(design.as_deref(), phase, size, &out, repeat),
         Some(Command::Analyze {
             design,
             gait,

@@ -23,36 +23,36 @@ pub(crate) struct ParetoArgs {
     #[arg(long, default_value = "60s", value_parser = parse_duration)]
     budget: std::time::Duration,
     /// Stop after this many generations (also).
-    #[arg(long)]
+    #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
     /// Population size.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = count(8, 10_000))]
     population: usize,
     /// Crank speed as a fraction of normal walking; default: the study's (0.25).
-    #[arg(long)]
+    #[arg(long, value_parser = speed)]
     speed: Option<f64>,
     /// Singularity margin ξ (mm); default: the study's (5).
-    #[arg(long)]
+    #[arg(long, value_parser = xi_mm)]
     xi: Option<f64>,
     /// Smallest transmission angle min(μ, 180° − μ) of every dyad (deg); default: the
     /// study's limit, if any.
-    #[arg(long)]
+    #[arg(long, value_parser = transmission_deg)]
     min_transmission: Option<f64>,
     /// Largest extent of the moving linkage in x or y (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = length_mm)]
     max_extent: Option<f64>,
     /// Footprint limit WxH (mm).
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
     /// Largest link length (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
     /// Largest acceptable tracking objective J (rad²); the thesis design has 0.0542.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, value_parser = positive(1000.0, "rad²"))]
     max_j: f64,
     /// Single-objective tracking runs seeding the first population (together at most
     /// half the budget).
-    #[arg(long, default_value_t = ParetoSettings::default().tracking_starts)]
+    #[arg(long, default_value_t = ParetoSettings::default().tracking_starts, value_parser = count(0, 64))]
     tracking_starts: usize,
     /// Folder for `front.csv` and one project file per front design.
     #[arg(long)]
@@ -68,10 +68,6 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     use exolink::synthesis::{Problem, ProblemSettings};
     let mut study = study_from_arg(&a.design)?;
     if let Some(v) = a.speed {
-        anyhow::ensure!(
-            v.is_finite() && v > 0.0 && v <= 2.0,
-            "--speed must be in (0, 2], got {v}"
-        );
         study.settings.speed_fraction = v;
     }
     let xi = a.xi.unwrap_or(study.settings.xi_mm);
@@ -108,11 +104,6 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
         max_j: a.max_j,
     };
-    anyhow::ensure!(
-        a.max_j.is_finite() && a.max_j > 0.0,
-        "--max-j must be positive, got {}",
-        a.max_j
-    );
     let settings = ParetoSettings {
         seed: a.seed,
         population: a.population,

@@ -12,10 +12,10 @@ pub(crate) struct PdArgs {
     case: String,
     /// Let the linkage run ahead or behind the reference timing by up to this fraction
     /// of the cycle (a variable-speed motor); default: the thesis's exact timing.
-    #[arg(long)]
+    #[arg(long, value_parser = real(0.0, 0.24, "of the cycle"))]
     timing_tolerance: Option<f64>,
     /// SQP starts.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, value_parser = count(1, 100))]
     starts: usize,
 }
 
@@ -32,12 +32,6 @@ pub(crate) fn pd(a: &PdArgs) -> Result<()> {
         "both" => vec!["hip".into(), "knee".into()],
         _ => Vec::new(),
     };
-    if let Some(t) = a.timing_tolerance {
-        anyhow::ensure!(
-            (0.0..0.25).contains(&t),
-            "--timing-tolerance must be in [0, 0.25), got {t}"
-        );
-    }
     let t0 = std::time::Instant::now();
     let r = predictive_dynamics(
         &p,

@@ -21,19 +21,19 @@ pub(crate) struct ProcedureArgs {
     #[arg(long, default_value = "10s", value_parser = parse_duration)]
     budget: std::time::Duration,
     /// Largest acceptable max error of the hip (rad).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, value_parser = positive(std::f64::consts::PI, "rad"))]
     max_hip_error: f64,
     /// Largest acceptable max error of the knee (rad).
-    #[arg(long, default_value_t = 0.15)]
+    #[arg(long, default_value_t = 0.15, value_parser = positive(std::f64::consts::PI, "rad"))]
     max_knee_error: f64,
     /// Singularity margin ξ (mm).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = xi_mm)]
     xi: f64,
     /// Largest link length (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
     /// The user's thigh length (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = real(100.0, 1000.0, "mm"))]
     thigh: Option<f64>,
     /// Reference gait CSV.
     #[arg(long)]
@@ -47,6 +47,30 @@ pub(crate) struct ProcedureArgs {
     /// Print the table as JSON.
     #[arg(long)]
     json: bool,
+    /// Let a row replace its file in --out even when it is infeasible or worse than
+    /// the feasible design already there (else it goes beside it, e.g.
+    /// `D112.infeasible.json`).
+    #[arg(long)]
+    force: bool,
+}
+
+/// Saves one row's design with [`exolink::synthesis::save_result`], judged under the
+/// procedure's constraints.
+fn save_row(
+    r: &exolink::procedure::Row,
+    gait: &Gait,
+    problem: &exolink::synthesis::ProblemSettings,
+    out: &Path,
+    force: bool,
+) -> Result<exolink::synthesis::Saved> {
+    let p = exolink::synthesis::Problem::new(&r.result, gait, problem.clone())?;
+    // The row's own verdict where its values are not this problem's (a fixed thigh).
+    let fitness = p.fitness_of(&r.result.values).unwrap_or(exolink::synthesis::Fitness {
+        violation: if r.feasible { 0.0 } else { 1.0 },
+        j: r.objective_j.unwrap_or(f64::INFINITY),
+    });
+    exolink::synthesis::save_result(&p, &r.result, fitness, out, force)
+        .with_context(|| format!("cannot write {}", out.display()))
 }
 
 /// `exolink procedure`.
@@ -65,6 +89,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
         candidate_budget: a.budget,
+        generations: None,
         candidates: if a.all { Candidates::All } else { Candidates::Thesis },
         stop_at_first_acceptable: a.first,
         max_error_rad: vec![("hip".into(), a.max_hip_error), ("knee".into(), a.max_knee_error)],
@@ -99,7 +124,11 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         exolink::design::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
         for r in std::iter::once(&result.hip).chain(&result.table) {
-            r.result.save(&dir.join(format!("{}.json", r.design)))?;
+            let out = dir.join(format!("{}.json", r.design));
+            let saved = save_row(r, &gait, &settings.problem, &out, a.force)?;
+            if !saved.replaced_as_asked {
+                eprintln!("{}: {}", r.design, saved.message);
+            }
         }
     }
     if a.json {

@@ -4,15 +4,7 @@ use super::*;
 
 /// `exolink render`.
 #[cfg(feature = "gui")]
-pub(crate) fn render(design: Option<&Path>, phase: f64, size: &str, out: &Path, repeat: usize) -> Result<()> {
-    anyhow::ensure!(phase.is_finite(), "--phase must be a number");
-    let (w, h) = size
-        .split_once('x')
-        .context("--size must be WIDTHxHEIGHT, e.g. 800x600")?;
-    let (w, h): (u32, u32) = (
-        w.trim().parse().context("--size width")?,
-        h.trim().parse().context("--size height")?,
-    );
+pub(crate) fn render(design: Option<&Path>, phase: f64, (w, h): (u32, u32), out: &Path, repeat: usize) -> Result<()> {
     let design = load_study(design)?.design;
     let t0 = std::time::Instant::now();
     let gpu = exolink::render::Gpu::new()?;
@@ -20,7 +12,7 @@ pub(crate) fn render(design: Option<&Path>, phase: f64, size: &str, out: &Path, 
     let (scene, view) = exolink::render::design_scene(&design, phase, w, h)?;
     let mut times = Vec::new();
     let mut rgba = Vec::new();
-    for _ in 0..repeat.max(1) {
+    for _ in 0..repeat {
         let t = std::time::Instant::now();
         rgba = exolink::render::render_rgba(&gpu, &scene, &view, w, h)?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
@@ -41,6 +33,6 @@ pub(crate) fn render(design: Option<&Path>, phase: f64, size: &str, out: &Path, 
 }
 
 #[cfg(not(feature = "gui"))]
-pub(crate) fn render(_: Option<&Path>, _: f64, _: &str, _: &Path, _: usize) -> Result<()> {
+pub(crate) fn render(_: Option<&Path>, _: f64, _: (u32, u32), _: &Path, _: usize) -> Result<()> {
     anyhow::bail!("this exolink was built without the `gui` feature, which has the renderer")
 }

@@ -17,7 +17,7 @@ pub(crate) struct SpringsArgs {
     #[arg(long)]
     step: bool,
     /// Largest stiffness (N·m/rad for torsional, N/m for linear springs; default 100 N·m/rad, thesis eq. 6.13, or 20 000 N/m).
-    #[arg(long)]
+    #[arg(long, value_parser = positive(1e7, "N·m/rad or N/m"))]
     k_max: Option<f64>,
     /// Linear extension springs on the strap-on frame of thesis Table 5.1 instead of
     /// torsional springs.
@@ -46,10 +46,6 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
         (false, _) => SpringGeometry::Torsional,
     };
     let k_max = a.k_max.unwrap_or(if a.linear { 20_000.0 } else { 100.0 });
-    anyhow::ensure!(
-        k_max.is_finite() && k_max > 0.0,
-        "--k-max must be positive, got {k_max}"
-    );
     let t = std::time::Instant::now();
     let mut cases = Vec::new();
     let w = usize::from(a.windows);

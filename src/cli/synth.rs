@@ -18,31 +18,31 @@ pub(crate) struct SynthArgs {
     #[arg(long, default_value = "30s", value_parser = parse_duration)]
     budget: std::time::Duration,
     /// Stop after this many generations (also).
-    #[arg(long)]
+    #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
     /// Population size.
-    #[arg(long, default_value_t = 48)]
+    #[arg(long, default_value_t = 48, value_parser = count(exolink::synthesis::POPULATION.0, exolink::synthesis::POPULATION.1))]
     population: usize,
     /// Stop once a feasible design reaches this J (rad²).
-    #[arg(long)]
+    #[arg(long, value_parser = real(0.0, 1000.0, "rad²"))]
     target: Option<f64>,
     /// Singularity margin ξ (mm).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, value_parser = xi_mm)]
     xi: f64,
     /// Largest link length (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
     /// Largest extent of the moving linkage in x or y (mm).
-    #[arg(long)]
+    #[arg(long, value_parser = length_mm)]
     max_extent: Option<f64>,
     /// Footprint limit WxH (mm): the bounding box of every joint over the cycle.
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
     /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg).
-    #[arg(long)]
+    #[arg(long, value_parser = transmission_deg)]
     min_transmission: Option<f64>,
     /// The user's thigh length (mm), for leg designs.
-    #[arg(long)]
+    #[arg(long, value_parser = real(100.0, 1000.0, "mm"))]
     thigh: Option<f64>,
     /// Bounds override for one parameter, in its unit: NAME=LOW:HIGH (repeatable).
     #[arg(long = "bound", value_name = "NAME=LOW:HIGH", value_parser = parse_bound)]
@@ -51,17 +51,22 @@ pub(crate) struct SynthArgs {
     #[arg(long)]
     gait: Option<PathBuf>,
     /// Nelder–Mead polish evaluations at the end (0 = none).
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 3000, value_parser = count(0, 1_000_000))]
     polish: usize,
     /// Polish the population's best with Levenberg–Marquardt every N generations (0 = never).
-    #[arg(long, default_value_t = Settings::default().local_search_every)]
+    #[arg(long, default_value_t = Settings::default().local_search_every, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     local_search_every: usize,
     /// Restart the population after N generations without improvement (0 = never).
-    #[arg(long, default_value_t = Settings::default().restart_after)]
+    #[arg(long, default_value_t = Settings::default().restart_after, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     restart_after: usize,
-    /// Write the result as a design file.
+    /// Write the result as a design file. A result that is infeasible, or worse than a
+    /// feasible design already in that file, goes to `NAME.infeasible.json` or
+    /// `NAME.worse.json` beside it instead (unless --force).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Let --out be replaced by any result, infeasible or worse.
+    #[arg(long)]
+    force: bool,
     /// Print the result as JSON instead of the report.
     #[arg(long)]
     json: bool,
@@ -127,6 +132,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         restart_after: a.restart_after,
         hints: Vec::new(),
     };
+    settings.check().map_err(anyhow::Error::msg)?;
     let bar = if a.quiet || a.json {
         indicatif::ProgressBar::hidden()
     } else {
@@ -157,11 +163,13 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     bar.finish_and_clear();
     let name = format!("{} (synthesised, seed {})", design.name, a.seed);
     let result = problem.design(&outcome.best.values, &name);
-    if let Some(out) = &a.out {
-        result
-            .save(out)
-            .with_context(|| format!("cannot write {}", out.display()))?;
-    }
+    let written = match &a.out {
+        Some(out) => Some(
+            exolink::synthesis::save_result(&problem, &result, outcome.best.fitness, out, a.force)
+                .with_context(|| format!("cannot write {}", out.display()))?,
+        ),
+        None => None,
+    };
     if a.json {
         println!(
             "{}",
@@ -174,6 +182,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
                 "elapsed_s": outcome.elapsed_s,
                 "stopped": outcome.stopped,
                 "diagnosis": outcome.diagnosis,
+                "written_to": written.as_ref().map(|w| w.path.display().to_string()),
                 "history": outcome.history,
                 "design": serde_json::from_str::<Value>(&result.to_json())?,
             }))?
@@ -201,14 +210,17 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
                 a.xi
             )
         );
-        if let Some(out) = &a.out {
-            println!("\nwrote {}", out.display());
-        }
+    }
+    if let Some(w) = &written {
+        eprintln!("{}", w.message);
     }
     anyhow::ensure!(
         outcome.feasible,
         "{}",
         outcome.diagnosis.unwrap_or_else(|| "no feasible design found".into())
     );
+    if let Some(w) = written.filter(|w| !w.replaced_as_asked) {
+        anyhow::bail!("{}", w.message);
+    }
     Ok(())
 }

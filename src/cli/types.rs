@@ -7,7 +7,6 @@ pub(crate) fn types(outputs: Option<usize>, leg: bool, as_json: bool, svg_dir: O
     use exolink::type_synthesis::{self as ts, Family};
     let groups: Vec<(String, Vec<ts::LinkageType>)> = match outputs {
         Some(n) => {
-            anyhow::ensure!((1..=5).contains(&n), "--outputs must be 1 to 5, got {n}");
             vec![(format!("successive outputs, {n}"), ts::successive(n))]
         }
         None if leg => vec![("leg (thesis Fig. 4.6)".into(), ts::leg_family())],

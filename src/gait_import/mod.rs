@@ -248,6 +248,23 @@ fn unit_of(name: &str) -> (String, Option<AngleUnit>) {
     (lower, None)
 }
 
+/// A unit that a column name states and that is not an angle (`hip_furlongs`,
+/// `knee (mm)`): such a column is not a joint angle, whatever its values.
+fn foreign_unit(name: &str) -> Option<String> {
+    const NOT_ANGLES: [&str; 24] = [
+        "mm", "cm", "m", "km", "in", "inch", "inches", "ft", "feet", "furlong", "furlongs", "n", "nm", "w", "j", "s",
+        "ms", "kg", "g", "hz", "mps", "pct", "percent", "v",
+    ];
+    let lower = name.trim().to_lowercase();
+    let bracketed = ['(', '['].iter().find_map(|&open| {
+        let close = if open == '(' { ')' } else { ']' };
+        let inner = lower.strip_suffix(close)?.rsplit_once(open)?.1.trim();
+        Some(inner.to_string())
+    });
+    let last = bracketed.or_else(|| lower.rsplit_once('_').map(|(_, w)| w.trim().to_string()))?;
+    NOT_ANGLES.contains(&last.as_str()).then_some(last)
+}
+
 /// The words of a column name (split at anything not a letter or digit).
 fn words(stem: &str) -> Vec<&str> {
     stem.split(|c: char| !c.is_ascii_alphanumeric())
@@ -365,13 +382,15 @@ struct Series {
     warnings: Vec<String>,
 }
 
-/// Detects degrees vs radians: no human hip or knee moves more than ±3.5 rad.
-fn detect_units(values: &[f64]) -> AngleUnit {
+/// Detects the unit from magnitudes: no human hip or knee moves more than ±3.5 rad,
+/// so smaller values are radians; larger ones are degrees only when the source can
+/// hold nothing else (`degrees_or_radians`), else unknown.
+fn detect_units(values: &[f64], degrees_or_radians: bool) -> Option<AngleUnit> {
     let m = values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if m > 3.5 {
-        AngleUnit::Degrees
+    if m <= 3.5 {
+        Some(AngleUnit::Radians)
     } else {
-        AngleUnit::Radians
+        degrees_or_radians.then_some(AngleUnit::Degrees)
     }
 }
 
@@ -419,13 +438,32 @@ fn series_from_table(
     let (ki, ksd) = find_column(&table.names, "knee", opts.side, opts.knee.as_deref()).map_err(data)?;
     let col = |i: usize| -> Vec<f64> { table.rows.iter().map(|r| r[i]).collect() };
     let (raw_h, raw_k) = (col(hi), col(ki));
-    // Each column's unit: stated by the user, its name, the header, or detected.
+    for i in [hi, ki] {
+        if let Some(u) = foreign_unit(&table.names[i]) {
+            return Err(data(format!(
+                "column `{}` is in `{u}`, not an angle unit (deg, rad or 1e-2rad)",
+                table.names[i]
+            )));
+        }
+    }
+    // Each column's unit: stated by the user, its name, the header, or detected. Only
+    // OpenSim files are detected past radians' range: OpenSim writes degrees or radians,
+    // while a table in degrees cannot be told from one in 1e-2 rad by its values.
     let unit_for = |name: &str, values: &[f64]| match opts.units.or(unit_of(name).1).or(header_units) {
-        Some(u) => (u, false),
-        None => (detect_units(values), true),
+        Some(u) => Ok((u, false)),
+        None => detect_units(values, format == "opensim")
+            .map(|u| (u, true))
+            .ok_or_else(|| {
+                data(format!(
+                    "column `{name}` states no unit and its values (up to {:.1}) are too large for radians: \
+                 degrees or 1e-2 rad? Say which with --units deg, --units 1e-2rad, or a column suffix \
+                 (_deg, _rad, _1e-2rad)",
+                    values.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+                ))
+            }),
     };
-    let (hip_unit, hip_detected) = unit_for(&table.names[hi], &raw_h);
-    let (knee_unit, knee_detected) = unit_for(&table.names[ki], &raw_k);
+    let (hip_unit, hip_detected) = unit_for(&table.names[hi], &raw_h)?;
+    let (knee_unit, knee_detected) = unit_for(&table.names[ki], &raw_k)?;
     let mut knee: Vec<f64> = raw_k.iter().map(|v| v * knee_unit.to_rad()).collect();
     // OpenSim's knee is negative in flexion; a knee that is mostly negative is flipped.
     let negate = knee.iter().sum::<f64>() < 0.0;

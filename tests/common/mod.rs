@@ -1,0 +1,131 @@
+//! Independent references for the tests: the thesis design D112 solved by hand-written
+//! circle intersections (no `exolink` code), thesis Table 4.1 as printed, and the
+//! objective J of thesis eq. 3.5 computed from them. Golden numbers in the tests come
+//! from here, not from the program's own output.
+
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// Thesis Table 4.1: gait %, hip and knee angle in 1e-2 rad (Bovi et al. 2011).
+pub const TABLE_4_1: [(f64, f64, f64); 21] = [
+    (0., 57.79, 12.71),
+    (5., 56.32, 24.78),
+    (10., 51.89, 32.04),
+    (15., 44.18, 32.51),
+    (20., 34.21, 28.73),
+    (25., 23.50, 23.20),
+    (30., 13.14, 17.89),
+    (35., 3.60, 13.69),
+    (40., -4.86, 12.54),
+    (45., -11.45, 16.35),
+    (50., -14.52, 24.88),
+    (55., -12.14, 40.34),
+    (60., -3.24, 65.83),
+    (65., 11.31, 93.66),
+    (70., 28.47, 109.49),
+    (75., 44.05, 109.08),
+    (80., 54.44, 95.26),
+    (85., 58.31, 67.42),
+    (90., 57.26, 32.52),
+    (95., 55.08, 10.44),
+    (100., 56.12, 11.27),
+];
+
+/// Thesis Table 4.3, type D (mm and rad): l1…l12, α1…α5, β.
+pub mod d112 {
+    pub const L: [f64; 12] = [
+        26.48, 171.86, 87.72, 148.82, 66.73, 184.93, 167.46, 152.51, 127.80, 396.35, 90.82, 370.0,
+    ];
+    pub const ALPHA: [f64; 5] = [0.25, -0.05, 2.96, 1.61, 1.20];
+    pub const BETA: f64 = 3.70;
+}
+
+type P = (f64, f64);
+
+fn polar(r: f64, a: f64) -> P {
+    (r * a.cos(), r * a.sin())
+}
+
+fn add(a: P, b: P) -> P {
+    (a.0 + b.0, a.1 + b.1)
+}
+
+fn angle(from: P, to: P) -> f64 {
+    (to.1 - from.1).atan2(to.0 - from.0)
+}
+
+/// The point at distance `ra` from `a` and `rb` from `b`, to the left (`left`) or the
+/// right of the direction a → b.
+fn circles(a: P, ra: f64, b: P, rb: f64, left: bool) -> P {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let d = (dx * dx + dy * dy).sqrt();
+    let along = (ra * ra - rb * rb + d * d) / (2.0 * d);
+    let h = (ra * ra - along * along).sqrt();
+    let (ux, uy) = (dx / d, dy / d);
+    let s = if left { 1.0 } else { -1.0 };
+    (a.0 + along * ux - s * h * uy, a.1 + along * uy + s * h * ux)
+}
+
+/// Wraps an angle into (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// Joint positions of D112 at gait phase `s` (mm): A B C D E G H I J K.
+pub fn joints(s: f64) -> [(&'static str, P); 10] {
+    let (l, a) = (d112::L, d112::ALPHA);
+    let phi1 = d112::BETA - TAU * s; // the crank turns clockwise
+    let o = (0.0, 0.0);
+    let b = polar(l[0], phi1);
+    let d = polar(l[4], phi1 + a[2]);
+    let h = polar(l[3], a[0]);
+    let g = polar(l[7], a[1]);
+    let c = circles(b, l[1], h, l[2], true);
+    let k = add(h, polar(l[11], angle(c, h)));
+    let e = circles(d, l[5], g, l[6], false);
+    let i = add(d, polar(l[8], angle(d, e) + a[3]));
+    let j = circles(i, l[9], k, l[10], false);
+    [
+        ("A", o),
+        ("B", b),
+        ("C", c),
+        ("D", d),
+        ("E", e),
+        ("G", g),
+        ("H", h),
+        ("I", i),
+        ("J", j),
+        ("K", k),
+    ]
+}
+
+/// Hip and knee angle of D112 at phase `s` (rad): hip = thigh H→K from straight down,
+/// knee = thigh direction minus shank direction minus α5, both flexion positive.
+pub fn angles(s: f64) -> (f64, f64) {
+    let p = joints(s);
+    let at = |n: &str| p.iter().find(|q| q.0 == n).expect("joint").1;
+    let (h, j, k) = (at("H"), at("J"), at("K"));
+    let hip = wrap(angle(h, k) + FRAC_PI_2);
+    let knee = wrap(angle(k, h) - angle(j, k) - d112::ALPHA[4]);
+    (hip, knee)
+}
+
+/// J of thesis eq. 3.5 for D112 against Table 4.1: Σ_j (r_j / Σ r) Σ_i (θ_ref − θ)²,
+/// with r_j the reference's range of motion.
+pub fn d112_j() -> f64 {
+    let range = |f: fn(&(f64, f64, f64)) -> f64| {
+        let v: Vec<f64> = TABLE_4_1.iter().map(f).collect();
+        (v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)) / 100.0
+    };
+    let (rh, rk) = (range(|r| r.1), range(|r| r.2));
+    let (wh, wk) = (rh / (rh + rk), rk / (rh + rk));
+    TABLE_4_1
+        .iter()
+        .map(|&(pct, hip, knee)| {
+            let (h, k) = angles(pct / 100.0);
+            wh * wrap(hip / 100.0 - h).powi(2) + wk * wrap(knee / 100.0 - k).powi(2)
+        })
+        .sum()
+}
