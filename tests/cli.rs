@@ -196,8 +196,30 @@ fn dynamics_springs_and_pendulum_json() {
     let out = exolink(&["dynamics", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["energy_j"].as_f64().unwrap() > 0.0);
-    assert!(v["peak_torque_nm"].as_f64().unwrap() > 0.0);
+    // Energy and peak torque again from the reported samples: E = Σ |P| Δt over the
+    // cycle, peak = max |τ|; the cycle lasts 1.074 s / 0.25 (thesis timing).
+    let samples = v["samples"].as_array().unwrap();
+    let period = v["period_s"].as_f64().unwrap();
+    assert!((period - 1.074 / 0.25).abs() < 1e-9, "{period}");
+    let dt = period / samples.len() as f64;
+    let energy: f64 = samples.iter().map(|s| s["power_w"].as_f64().unwrap().abs() * dt).sum();
+    let peak = samples
+        .iter()
+        .map(|s| s["torque_nm"].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert!(
+        (v["energy_j"].as_f64().unwrap() - energy).abs() < 1e-9 * energy,
+        "{energy}"
+    );
+    assert!(
+        (v["peak_torque_nm"].as_f64().unwrap() - peak).abs() < 1e-9 * peak,
+        "{peak}"
+    );
+    // Power is torque times the crank's speed, 2π per cycle.
+    for s in samples {
+        let p = s["torque_nm"].as_f64().unwrap() * std::f64::consts::TAU / period;
+        assert!((s["power_w"].as_f64().unwrap().abs() - p.abs()).abs() < 1e-9 * (1.0 + p.abs()));
+    }
     let out = exolink(&["springs", "--case", "both", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
