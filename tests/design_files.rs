@@ -74,7 +74,7 @@ fn save_and_load_through_the_file_system() {
 }
 
 #[test]
-fn a_failed_save_leaves_the_old_file_untouched() {
+fn a_save_into_a_missing_folder_or_onto_a_folder_fails_and_touches_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no such dir").join("d.json");
     let e = Design::thesis().save(&missing).unwrap_err();
@@ -272,7 +272,15 @@ proptest! {
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
         let text = String::from_utf8_lossy(&bytes);
-        let _ = Design::from_json(&text);
+        match Design::from_json(&text) {
+            // Whatever loads is a design that assembles.
+            Ok(d) => prop_assert!(d.check_assembly(720).is_ok()),
+            // A syntax error says where it is.
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(msg.contains("line") && msg.contains("column"), "{msg}");
+            }
+        }
     }
 
     #[test]

@@ -302,6 +302,14 @@ proptest::proptest! {
         for (i, b) in edits {
             bytes[i] = b;
         }
-        let _ = exolink::gait_import::from_c3d(&bytes, "corrupt.c3d", &ImportOptions::default());
+        match exolink::gait_import::from_c3d(&bytes, "corrupt.c3d", &ImportOptions::default()) {
+            // Whatever imports is a usable gait: finite angles on the phase grid.
+            Ok((g, _)) => {
+                proptest::prop_assert_eq!(g.phases.len(), 21);
+                proptest::prop_assert!(g.joints.iter().all(|j| j.values_rad.iter().all(|v| v.is_finite())));
+            }
+            // An error names the file.
+            Err(e) => proptest::prop_assert!(e.to_string().contains("corrupt.c3d"), "{e}"),
+        }
     }
 }

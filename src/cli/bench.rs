@@ -50,6 +50,7 @@ pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
         .collect();
     let full_par = n as f64 / t.elapsed().as_secs_f64();
     println!("full evaluations (J + 720-sample check): {full:.0}/s on 1 thread, {full_par:.0}/s on all threads");
+    cancel_latency(&problem, a.seeds);
     let cancel = AtomicBool::new(false);
     let mut times = Vec::new();
     for seed in 1..=a.seeds as u64 {
@@ -179,4 +180,33 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// How long a running synthesis takes to stop after a cancel (the app's Cancel button):
+/// one job per seed, cancelled after 300 ms, median and worst.
+fn cancel_latency(problem: &exolink::synthesis::Problem, seeds: usize) {
+    use exolink::synthesis::{Job, Settings};
+    let mut waits: Vec<f64> = (1..=seeds as u64)
+        .map(|seed| {
+            let job = Job::spawn(
+                problem.clone(),
+                Settings {
+                    seed,
+                    budget: None,
+                    ..Settings::default()
+                },
+            );
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            let t = std::time::Instant::now();
+            job.cancel();
+            let _ = job.join();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    waits.sort_by(f64::total_cmp);
+    println!(
+        "cancel latency over {seeds} seeds: median {:.1} ms, worst {:.1} ms",
+        waits[waits.len() / 2],
+        waits[waits.len() - 1]
+    );
 }
