@@ -399,3 +399,28 @@ fn a_gait_in_an_unknown_unit_is_refused_by_analyze() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("furlongs") && err.contains("not an angle unit"), "{err}");
 }
+
+#[test]
+fn the_procedure_never_replaces_a_design_with_an_infeasible_row() {
+    // Links of at most 60 mm: the knee candidates cannot be feasible (the hip four-bar
+    // can). A11.json, a knee candidate's file, already holds a design of the user's.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("proc");
+    std::fs::create_dir(&out_dir).unwrap();
+    let a11 = out_dir.join("A11.json");
+    exolink::Design::fourbar_hip().save(&a11).unwrap();
+    let before = std::fs::read(&a11).unwrap();
+    let args: Vec<String> = "procedure --hip-budget 100ms --budget 100ms --first --max-link 60 --out proc"
+        .split(' ')
+        .map(String::from)
+        .collect();
+    let out = run_in(dir.path(), &args, Duration::from_secs(120)).unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("A11") && err.contains("infeasible"), "{err}");
+    assert_eq!(std::fs::read(&a11).unwrap(), before, "A11.json was replaced: {err}");
+    assert!(out_dir.join("A11.infeasible.json").exists(), "{err}");
+    assert!(err.contains("A11.infeasible.json"), "{err}");
+    // Rows with no file before are written where asked.
+    assert!(out_dir.join("K1.json").exists() && out_dir.join("A12.json").exists());
+    check_files(&out_dir, "procedure");
+}
