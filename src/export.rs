@@ -161,13 +161,32 @@ pub fn drawing_svg(design: &Design, phase: f64) -> Result<String, ExportError> {
     Ok(base.replace("</svg>\n", &format!("{dims}</svg>\n")))
 }
 
+/// What a DXF holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DxfLayout {
+    /// Every link flat with its holes, labelled, packed onto sheets: what a laser
+    /// cutter needs.
+    #[default]
+    Parts,
+    /// The links in their assembled pose, on top of each other.
+    Assembly,
+}
+
 /// DXF options.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct DxfOptions {
     /// Width of each link's outline (mm).
     pub link_width_mm: f64,
     /// Hole diameter at each joint (mm).
     pub hole_diameter_mm: f64,
+    /// Parts sheet or assembly.
+    pub layout: DxfLayout,
+    /// Sheet size (width, height) for the parts layout (mm).
+    pub sheet_mm: (f64, f64),
+    /// Gap between parts and round the sheet's edge (mm).
+    pub gap_mm: f64,
+    /// Stock, for each part's label (its name and thickness).
+    pub material: crate::dynamics::LinkMaterial,
 }
 
 impl Default for DxfOptions {
@@ -175,11 +194,15 @@ impl Default for DxfOptions {
         Self {
             link_width_mm: 20.0,
             hole_diameter_mm: 6.0,
+            layout: DxfLayout::Parts,
+            sheet_mm: (600.0, 400.0),
+            gap_mm: 5.0,
+            material: crate::dynamics::LinkMaterial::default(),
         }
     }
 }
 
-/// Layer name of a link.
+/// The layer of link `name`'s entities.
 pub fn link_layer(name: &str) -> String {
     format!("LINK_{name}")
 }
@@ -212,85 +235,203 @@ fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
     v
 }
 
-/// A DXF drawing of the design at `phase` for manufacture, true scale in mm: one layer
-/// per link (its outline, closed, with round ends; ternary links as plates; hole
-/// circles at its joints), a `GROUND` layer with the ground pivots' holes, and a
-/// `CENTERLINES` layer with the lines between each link's joints.
+/// A DXF drawing for manufacture, true scale in mm (R2000, `$INSUNITS` millimetres).
+/// Parts (the default): every link flat in its own frame, one layer per link (closed
+/// outline with round ends, ternary links as plates, a hole at each joint), a `LABELS`
+/// layer with each part's name and its material and thickness, and a `SHEET` layer
+/// with the sheets' edges; parts packed without overlap ([`crate::parts::pack`]).
+/// Assembly: the links at `phase` on top of each other, with a `GROUND` layer (the
+/// ground pivots' holes) and a `CENTERLINES` layer.
 pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, ExportError> {
-    use dxf::LwPolylineVertex;
-    use dxf::entities::{Circle, Entity, EntityType, Line, LwPolyline};
-    use dxf::enums::Units;
-    use dxf::tables::Layer;
-    use dxf::{Drawing, Point};
     if !(opts.link_width_mm > opts.hole_diameter_mm && opts.hole_diameter_mm > 0.0 && opts.link_width_mm.is_finite()) {
         return Err(ExportError::Settings(
             "link width must exceed the hole diameter, both positive".into(),
         ));
     }
+    let mut d = DxfWriter::new();
+    match opts.layout {
+        DxfLayout::Assembly => dxf_assembly(&mut d, design, phase, opts)?,
+        DxfLayout::Parts => dxf_parts(&mut d, design, opts)?,
+    }
+    d.finish()
+}
+
+fn dxf_assembly(d: &mut DxfWriter, design: &Design, phase: f64, opts: &DxfOptions) -> Result<(), ExportError> {
     let lk = &design.linkage;
     let pos = design.prepare().pose_at_phase(phase)?;
-    let mut d = Drawing::new();
-    // R2000 or later: LWPOLYLINE and $INSUNITS exist.
-    d.header.version = dxf::enums::AcadVersion::R2007;
-    d.header.default_drawing_units = Units::Millimeters;
-    let add_layer = |d: &mut Drawing, name: &str| {
-        d.add_layer(Layer {
-            name: name.into(),
-            ..Layer::default()
-        });
-    };
-    let put = |d: &mut Drawing, layer: &str, t: EntityType| {
-        let mut e = Entity::new(t);
-        e.common.layer = layer.into();
-        d.add_entity(e);
-    };
-    add_layer(&mut d, "GROUND");
-    add_layer(&mut d, "CENTERLINES");
     let r_hole = 0.5 * opts.hole_diameter_mm;
     for l in &lk.links {
         let layer = link_layer(&l.name);
-        add_layer(&mut d, &layer);
         let pts: Vec<Vec2> = l.joints.iter().map(|&j| pos[j]).collect();
-        let mut poly = LwPolyline {
-            vertices: outline(&pts, 0.5 * opts.link_width_mm)
-                .into_iter()
-                .map(|(x, y, bulge)| LwPolylineVertex {
-                    x,
-                    y,
-                    bulge,
-                    ..LwPolylineVertex::default()
-                })
-                .collect(),
-            ..LwPolyline::default()
-        };
-        poly.set_is_closed(true);
-        put(&mut d, &layer, EntityType::LwPolyline(poly));
-        for &j in &l.joints {
-            put(
-                &mut d,
-                &layer,
-                EntityType::Circle(Circle::new(Point::new(pos[j].x, pos[j].y, 0.0), r_hole)),
-            );
+        d.polyline(&layer, &outline(&pts, 0.5 * opts.link_width_mm));
+        for p in &pts {
+            d.circle(&layer, *p, r_hole);
         }
-        for &j in &l.joints[1..] {
-            let (a, b) = (pos[l.joints[0]], pos[j]);
-            put(
-                &mut d,
-                "CENTERLINES",
-                EntityType::Line(Line::new(Point::new(a.x, a.y, 0.0), Point::new(b.x, b.y, 0.0))),
-            );
+        for p in &pts[1..] {
+            d.line("CENTERLINES", pts[0], *p);
         }
     }
     for &g in &lk.ground_joints {
-        put(
-            &mut d,
-            "GROUND",
-            EntityType::Circle(Circle::new(Point::new(pos[g].x, pos[g].y, 0.0), r_hole)),
-        );
+        d.circle("GROUND", pos[g], r_hole);
     }
-    let mut out = Vec::new();
-    d.save(&mut out).map_err(|e| ExportError::Dxf(e.to_string()))?;
-    Ok(out)
+    Ok(())
+}
+
+fn dxf_parts(d: &mut DxfWriter, design: &Design, opts: &DxfOptions) -> Result<(), ExportError> {
+    use crate::parts::{flat_parts, pack};
+    let parts = flat_parts(design, opts.link_width_mm).map_err(|e| ExportError::Settings(e.to_string()))?;
+    let m = &opts.material;
+    let stock = format!("{}, {} mm", m.name, m.thickness_mm);
+    let text_h = 4.0;
+    // Each part's slot: its outline with a band below for two lines of label, as wide
+    // as the longer line (about 0.6 of the height per character).
+    let slots: Vec<crate::parts::Part> = parts
+        .iter()
+        .map(|p| {
+            let mut slot = p.clone();
+            let chars = stock.chars().count().max(p.name.chars().count()) as f64;
+            slot.bounds.0.y -= 2.6 * text_h;
+            slot.bounds.1.x = slot.bounds.1.x.max(slot.bounds.0.x + 0.6 * 0.7 * text_h * chars);
+            slot
+        })
+        .collect();
+    let places = pack(&slots, opts.sheet_mm, opts.gap_mm).map_err(|e| ExportError::Settings(e.to_string()))?;
+    let (w, h) = opts.sheet_mm;
+    let sheets = places.iter().map(|p| p.0 + 1).max().unwrap_or(1);
+    // Sheets side by side, 50 mm apart.
+    let sheet_origin = |k: usize| Vec2::new(k as f64 * (w + 50.0), 0.0);
+    for k in 0..sheets {
+        let o = sheet_origin(k);
+        let corners = [o, o + Vec2::new(w, 0.0), o + Vec2::new(w, h), o + Vec2::new(0.0, h)];
+        d.polyline("SHEET", &corners.map(|c| (c.x, c.y, 0.0)));
+    }
+    for ((part, slot), &(sheet, off)) in parts.iter().zip(&slots).zip(&places) {
+        let shift = sheet_origin(sheet) + off;
+        let layer = link_layer(&part.name);
+        let pts: Vec<Vec2> = part.hole_points().into_iter().map(|p| p + shift).collect();
+        d.polyline(&layer, &outline(&pts, 0.5 * opts.link_width_mm));
+        for p in &pts {
+            d.circle(&layer, *p, 0.5 * opts.hole_diameter_mm);
+        }
+        let corner = slot.bounds.0 + shift;
+        d.text("LABELS", corner + Vec2::new(0.0, 1.4 * text_h), text_h, &part.name);
+        d.text("LABELS", corner + Vec2::new(0.0, 0.2 * text_h), 0.7 * text_h, &stock);
+    }
+    Ok(())
+}
+
+/// A small DXF R2000 writer over the `dxf` crate that CAD readers open without
+/// repairs: entities carry no transparency code (R2004's group 440, written as 0,
+/// draws everything invisible in some readers) and every symbol-table head gets a
+/// handle (the crate writes none; readers then report "invalid table head handle").
+struct DxfWriter {
+    d: dxf::Drawing,
+    layers: Vec<String>,
+}
+
+impl DxfWriter {
+    fn new() -> Self {
+        let mut d = dxf::Drawing::new();
+        // R2000: LWPOLYLINE and $INSUNITS exist, transparency (R2004) does not.
+        d.header.version = dxf::enums::AcadVersion::R2000;
+        d.header.default_drawing_units = dxf::enums::Units::Millimeters;
+        Self { d, layers: Vec::new() }
+    }
+
+    fn put(&mut self, layer: &str, t: dxf::entities::EntityType) {
+        if !self.layers.iter().any(|l| l == layer) {
+            self.layers.push(layer.to_string());
+            self.d.add_layer(dxf::tables::Layer {
+                name: layer.into(),
+                ..dxf::tables::Layer::default()
+            });
+        }
+        let mut e = dxf::entities::Entity::new(t);
+        e.common.layer = layer.into();
+        self.d.add_entity(e);
+    }
+
+    fn polyline(&mut self, layer: &str, v: &[(f64, f64, f64)]) {
+        let mut poly = dxf::entities::LwPolyline {
+            vertices: v
+                .iter()
+                .map(|&(x, y, bulge)| dxf::LwPolylineVertex {
+                    x,
+                    y,
+                    bulge,
+                    ..dxf::LwPolylineVertex::default()
+                })
+                .collect(),
+            ..dxf::entities::LwPolyline::default()
+        };
+        poly.set_is_closed(true);
+        self.put(layer, dxf::entities::EntityType::LwPolyline(poly));
+    }
+
+    fn circle(&mut self, layer: &str, c: Vec2, r: f64) {
+        let e = dxf::entities::Circle::new(dxf::Point::new(c.x, c.y, 0.0), r);
+        self.put(layer, dxf::entities::EntityType::Circle(e));
+    }
+
+    fn line(&mut self, layer: &str, a: Vec2, b: Vec2) {
+        let e = dxf::entities::Line::new(dxf::Point::new(a.x, a.y, 0.0), dxf::Point::new(b.x, b.y, 0.0));
+        self.put(layer, dxf::entities::EntityType::Line(e));
+    }
+
+    fn text(&mut self, layer: &str, at: Vec2, height: f64, value: &str) {
+        let e = dxf::entities::Text {
+            location: dxf::Point::new(at.x, at.y, 0.0),
+            text_height: height,
+            value: value.to_string(),
+            ..dxf::entities::Text::default()
+        };
+        self.put(layer, dxf::entities::EntityType::Text(e));
+    }
+
+    fn finish(self) -> Result<Vec<u8>, ExportError> {
+        let mut out = Vec::new();
+        self.d.save(&mut out).map_err(|e| ExportError::Dxf(e.to_string()))?;
+        let text = String::from_utf8(out).map_err(|e| ExportError::Dxf(e.to_string()))?;
+        Ok(table_head_handles(&text).into_bytes())
+    }
+}
+
+/// Gives every `TABLE` head a handle (group 5) and owner (330 = 0) after its name,
+/// numbered from the drawing's `$HANDSEED` on, and moves `$HANDSEED` past them.
+fn table_head_handles(text: &str) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let seed_at = lines
+        .windows(2)
+        .position(|w| w[0].trim() == "9" && w[1].trim() == "$HANDSEED");
+    let mut next = seed_at
+        .and_then(|i| lines.get(i + 3))
+        .and_then(|h| u64::from_str_radix(h.trim(), 16).ok())
+        .unwrap_or(0x1000);
+    let mut out: Vec<String> = Vec::with_capacity(lines.len() + 64);
+    let mut i = 0;
+    while i < lines.len() {
+        out.push(lines[i].to_string());
+        let head = lines[i].trim() == "0" && lines.get(i + 1).is_some_and(|l| l.trim() == "TABLE");
+        if head && lines.get(i + 2).is_some_and(|l| l.trim() == "2") && i + 3 < lines.len() {
+            out.extend([lines[i + 1], lines[i + 2], lines[i + 3]].map(String::from));
+            out.extend([
+                "  5".to_string(),
+                format!("{next:X}"),
+                "330".to_string(),
+                "0".to_string(),
+            ]);
+            next += 1;
+            i += 4;
+            continue;
+        }
+        i += 1;
+    }
+    if let Some(k) = seed_at {
+        out[k + 3] = format!("{next:X}");
+    }
+    let mut s = out.join("\r\n");
+    s.push_str("\r\n");
+    s
 }
 
 /// An animated GIF of one cycle: `frames` frames of `width`×`height` pixels, links as

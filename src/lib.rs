@@ -33,6 +33,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod model;
 pub mod pareto;
+pub mod parts;
 pub mod predictive;
 pub mod procedure;
 pub mod project;

@@ -189,7 +189,8 @@ fn render_command_writes_a_png_and_rejects_bad_sizes() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("image size"));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("--size") && err.contains("16 to 8192 pixels"), "{err}");
     assert!(!dir.path().join("x.png").exists(), "a failed render left a file");
 }
 

@@ -271,11 +271,15 @@ proptest! {
 }
 
 #[test]
-fn the_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints() {
-    use exolink::export::{DxfOptions, dxf, link_layer};
+fn the_assembly_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints() {
+    use exolink::export::{DxfLayout, DxfOptions, dxf, link_layer};
     let d = exolink::Design::thesis();
+    let assembly = DxfOptions {
+        layout: DxfLayout::Assembly,
+        ..DxfOptions::default()
+    };
     for phase in [0.0, 0.37] {
-        let bytes = dxf(&d, phase, &DxfOptions::default()).unwrap();
+        let bytes = dxf(&d, phase, &assembly).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("d.dxf");
         std::fs::write(&path, &bytes).unwrap();

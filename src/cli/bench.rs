@@ -19,12 +19,27 @@ pub(crate) struct BenchArgs {
     /// each seed.
     #[arg(long)]
     pareto: bool,
+    /// Robustness of the synthesis instead: for each seed, J at 1, 3, 10 and 30 s (or
+    /// the fractions 1/30, 1/10, 1/3 and all of --budget) and the time to the thesis's
+    /// J (0.0542) and to 0.0104 (scipy's differential evolution after 2 million
+    /// evaluations); with --compact links ≤ 400 mm.
+    #[arg(long)]
+    robust: bool,
+    /// With --robust: the optimiser (de or ga).
+    #[arg(long, default_value = "de", value_parser = ["de", "ga"])]
+    method: String,
+    /// With --robust: the first seed (seeds run from it on).
+    #[arg(long, default_value_t = 1, value_parser = count(0, 1_000_000))]
+    first_seed: usize,
 }
 
 /// `exolink bench`: synthesis figures for D112 from random starts.
 pub(crate) fn bench(a: &BenchArgs) -> Result<()> {
     if a.pareto {
         return bench_pareto(a);
+    }
+    if a.robust {
+        return bench_robust(a);
     }
     use exolink::synthesis::{Problem, ProblemSettings, run};
     use std::sync::atomic::AtomicBool;
@@ -209,4 +224,70 @@ fn cancel_latency(problem: &exolink::synthesis::Problem, seeds: usize) {
         waits[waits.len() / 2],
         waits[waits.len() - 1]
     );
+}
+
+/// `exolink bench --robust`: the trajectory of best J over time for each seed.
+fn bench_robust(a: &BenchArgs) -> Result<()> {
+    use exolink::synthesis::{Method, Problem, ProblemSettings, run};
+    let design = design_from_arg("D112")?;
+    let gait = Gait::thesis();
+    let problem = Problem::new(
+        &design,
+        &gait,
+        ProblemSettings {
+            max_link_mm: a.compact.then_some(400.0),
+            ..ProblemSettings::default()
+        },
+    )?;
+    let total = a.budget.as_secs_f64();
+    let marks: Vec<f64> = if (total - 30.0).abs() < 1e-9 {
+        vec![1.0, 3.0, 10.0, 30.0]
+    } else {
+        vec![total / 30.0, total / 10.0, total / 3.0, total]
+    };
+    let defaults = Settings::default();
+    println!(
+        "D112, ξ = 5 mm, links ≤ {} mm, {}, {} threads",
+        if a.compact { 400 } else { 600 },
+        a.method,
+        rayon::current_num_threads()
+    );
+    let head: Vec<String> = marks.iter().map(|m| format!("J@{m:.1}s")).collect();
+    println!("seed  {}  t(≤0.0542)  t(≤0.0104)", head.join("  "));
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    for seed in a.first_seed..a.first_seed + a.seeds {
+        let mut trace: Vec<(f64, f64)> = Vec::new();
+        let settings = Settings {
+            method: if a.method == "ga" {
+                Method::Genetic
+            } else {
+                Method::DifferentialEvolution
+            },
+            seed: seed as u64,
+            budget: Some(a.budget),
+            polish_evaluations: 0,
+            ..defaults.clone()
+        };
+        let out = run(&problem, &settings, &cancel, |p, _| {
+            if p.best.feasible() {
+                trace.push((p.elapsed_s, p.best.j));
+            }
+        });
+        let at = |t: f64| trace.iter().take_while(|x| x.0 <= t).last().map(|x| x.1);
+        let first = |j: f64| trace.iter().find(|x| x.1 <= j).map(|x| x.0);
+        let cells: Vec<String> = marks
+            .iter()
+            .map(|&m| at(m).map_or("      -".into(), |j| format!("{j:>7.5}")))
+            .collect();
+        let t = |j: f64| first(j).map_or("         -".into(), |t| format!("{t:>8.2} s"));
+        println!(
+            "{seed:>4}  {}  {}  {}  ({} generations, {} restarts)",
+            cells.join("  "),
+            t(0.0542),
+            t(0.0104),
+            out.generations,
+            out.restarts
+        );
+    }
+    Ok(())
 }

@@ -9,8 +9,17 @@ pub(crate) struct ExportArgs {
     /// gait, subject and speed.
     design: Option<PathBuf>,
     /// What to write.
-    #[arg(long, value_parser = ["json", "csv", "svg", "dxf", "gif", "report"])]
+    /// `bom` is the bill of materials (CSV): each link's hole-centre distances,
+    /// outline, material and mass, then pins and bearings.
+    #[arg(long, value_parser = ["json", "csv", "svg", "dxf", "bom", "gif", "report"])]
     format: String,
+    /// DXF: `parts` (every link flat with its holes, labelled, packed on sheets: for the
+    /// laser cutter) or `assembly` (the links in their pose at --phase).
+    #[arg(long, default_value = "parts", value_parser = ["parts", "assembly"])]
+    layout: String,
+    /// DXF parts: sheet size WxH (mm).
+    #[arg(long, value_name = "WxH", default_value = "600x400", value_parser = parse_size_mm)]
+    sheet: (f64, f64),
     /// Gait phase (0–1) for drawings.
     #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1.0, ""))]
     phase: f64,
@@ -43,7 +52,7 @@ pub(crate) struct ExportArgs {
 
 /// `exolink export`.
 pub(crate) fn export(a: &ExportArgs) -> Result<()> {
-    use exolink::export::{DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
+    use exolink::export::{DxfLayout, DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
     let mut doc = load_study_with_gait(a.design.as_deref(), a.gait.as_deref())?;
     if let Some(v) = a.speed {
         doc.settings.speed_fraction = v;
@@ -59,8 +68,22 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
             &DxfOptions {
                 link_width_mm: a.link_width,
                 hole_diameter_mm: a.hole,
+                layout: if a.layout == "assembly" {
+                    DxfLayout::Assembly
+                } else {
+                    DxfLayout::Parts
+                },
+                sheet_mm: a.sheet,
+                ..DxfOptions::default()
             },
         )?,
+        "bom" => {
+            let material = exolink::dynamics::LinkMaterial {
+                width_mm: a.link_width,
+                ..exolink::dynamics::LinkMaterial::default()
+            };
+            exolink::parts::bom_csv(&design, &material, a.hole)?.into_bytes()
+        }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),
     };

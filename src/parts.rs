@@ -1,0 +1,179 @@
+//! The links as parts to cut: each laid flat in its own frame with its holes, packed
+//! without overlap onto sheets, and the bill of materials. The outline is the one the
+//! mass model uses ([`crate::dynamics::MassModel::of_material`]): the convex hull of the
+//! link's joints offset by half the bar width, so the BOM's masses are the dynamics'.
+
+use crate::design::Design;
+use crate::dynamics::{LinkMaterial, MassModel};
+use crate::geom::Vec2;
+
+/// One link laid flat: first joint at the origin, second on +x.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// The link's name (its joints' letters, e.g. `CHK`).
+    pub name: String,
+    /// Hole centres (mm) with the joint each is for.
+    pub holes: Vec<(String, Vec2)>,
+    /// Lower-left and upper-right corners of the outline (mm): the holes' box grown by
+    /// half the bar width.
+    pub bounds: (Vec2, Vec2),
+}
+
+impl Part {
+    /// Width and height of the outline (mm).
+    pub fn size(&self) -> Vec2 {
+        self.bounds.1 - self.bounds.0
+    }
+
+    /// Hole centres (mm).
+    pub fn hole_points(&self) -> Vec<Vec2> {
+        self.holes.iter().map(|h| h.1).collect()
+    }
+
+    /// Distances between every pair of hole centres (mm), as `A–B 26.48`.
+    pub fn centre_distances(&self) -> Vec<(String, f64)> {
+        let mut out = Vec::new();
+        for (i, (a, p)) in self.holes.iter().enumerate() {
+            for (b, q) in &self.holes[i + 1..] {
+                out.push((format!("{a}–{b}"), (*q - *p).norm()));
+            }
+        }
+        out
+    }
+}
+
+/// Why parts could not be laid out.
+#[derive(Debug, thiserror::Error)]
+pub enum PartsError {
+    /// The design does not assemble.
+    #[error("{0}")]
+    Kinematics(#[from] crate::kinematics::KinematicsError),
+    /// The mass model failed.
+    #[error("{0}")]
+    Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// A part is larger than the sheet, or the settings make no sense.
+    #[error("{0}")]
+    Layout(String),
+}
+
+/// Every moving link of `design` flat, with outlines `width_mm` wide.
+pub fn flat_parts(design: &Design, width_mm: f64) -> Result<Vec<Part>, PartsError> {
+    let lk = &design.linkage;
+    let pos = design.prepare().pose_at_phase(0.0)?;
+    let r = 0.5 * width_mm;
+    Ok(lk
+        .links
+        .iter()
+        .map(|l| {
+            let (o, t) = (pos[l.joints[0]], pos[l.joints[1]]);
+            let a = (t - o).angle();
+            let (c, s) = (a.cos(), a.sin());
+            let local = |p: Vec2| {
+                let d = p - o;
+                Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y)
+            };
+            let holes: Vec<(String, Vec2)> = l
+                .joints
+                .iter()
+                .map(|&j| (lk.joints[j].clone(), local(pos[j])))
+                .collect();
+            let lo = holes.iter().fold(Vec2::new(f64::INFINITY, f64::INFINITY), |m, h| {
+                Vec2::new(m.x.min(h.1.x), m.y.min(h.1.y))
+            });
+            let hi = holes
+                .iter()
+                .fold(Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |m, h| {
+                    Vec2::new(m.x.max(h.1.x), m.y.max(h.1.y))
+                });
+            Part {
+                name: l.name.clone(),
+                holes,
+                bounds: (lo - Vec2::new(r, r), hi + Vec2::new(r, r)),
+            }
+        })
+        .collect())
+}
+
+/// Where each part goes: (sheet index, offset to add to the part's own coordinates).
+pub type Placement = (usize, Vec2);
+
+/// Shelf packing: parts by decreasing height, left to right in rows `gap_mm` apart
+/// on sheets of `sheet_mm` (width, height); a new sheet when one is full. A part
+/// larger than the sheet is an error naming it.
+pub fn pack(parts: &[Part], sheet_mm: (f64, f64), gap_mm: f64) -> Result<Vec<Placement>, PartsError> {
+    let (w, h) = sheet_mm;
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0 && gap_mm >= 0.0) {
+        return Err(PartsError::Layout(format!("sheet {w} × {h} mm is not usable")));
+    }
+    for p in parts {
+        let s = p.size();
+        if s.x + 2.0 * gap_mm > w || s.y + 2.0 * gap_mm > h {
+            return Err(PartsError::Layout(format!(
+                "part {} is {:.1} × {:.1} mm, larger than the {w} × {h} mm sheet with {gap_mm} mm margins",
+                p.name, s.x, s.y
+            )));
+        }
+    }
+    let mut order: Vec<usize> = (0..parts.len()).collect();
+    order.sort_by(|&a, &b| parts[b].size().y.total_cmp(&parts[a].size().y).then(a.cmp(&b)));
+    let mut out = vec![(0, Vec2::ZERO); parts.len()];
+    let (mut sheet, mut x, mut y, mut row_h) = (0, gap_mm, gap_mm, 0.0f64);
+    for i in order {
+        let s = parts[i].size();
+        if x + s.x + gap_mm > w {
+            (x, y, row_h) = (gap_mm, y + row_h + gap_mm, 0.0);
+        }
+        if y + s.y + gap_mm > h {
+            (sheet, x, y, row_h) = (sheet + 1, gap_mm, gap_mm, 0.0);
+        }
+        out[i] = (sheet, Vec2::new(x, y) - parts[i].bounds.0);
+        x += s.x + gap_mm;
+        row_h = row_h.max(s.y);
+    }
+    Ok(out)
+}
+
+/// The bill of materials as CSV: one row per link (hole-centre distances, outline
+/// size, material, thickness, mass from [`MassModel::of_material`]), then the pins (one
+/// per joint shared by two links or a link and the ground) and bearings (one per hole
+/// in a moving link).
+pub fn bom_csv(design: &Design, material: &LinkMaterial, pin_mm: f64) -> Result<String, PartsError> {
+    let parts = flat_parts(design, material.width_mm)?;
+    let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, None)?;
+    let mut s = String::from(
+        "item,name,quantity,hole_centres_mm,outline_width_mm,outline_height_mm,material,thickness_mm,mass_kg\n",
+    );
+    for p in &parts {
+        let m = mass
+            .elements
+            .iter()
+            .find(|e| e.name == format!("link {}", p.name))
+            .map_or(0.0, |e| e.mass_kg);
+        let centres: Vec<String> = p
+            .centre_distances()
+            .iter()
+            .map(|(n, d)| format!("{n} {d:.2}"))
+            .collect();
+        let size = p.size();
+        s += &format!(
+            "link,{},1,{},{:.1},{:.1},{},{},{m:.4}\n",
+            p.name,
+            centres.join("; "),
+            size.x,
+            size.y,
+            material.name,
+            material.thickness_mm
+        );
+    }
+    let lk = &design.linkage;
+    let pins = (0..lk.joints.len())
+        .filter(|&j| {
+            let links = lk.links.iter().filter(|l| l.joints.contains(&j)).count();
+            links >= 2 || (links == 1 && lk.ground_joints.contains(&j))
+        })
+        .count();
+    let holes: usize = parts.iter().map(|p| p.holes.len()).sum();
+    s += &format!("pin,Ø{pin_mm} mm shoulder pin,{pins},,,,steel,,\n");
+    s += &format!("bearing,Ø{pin_mm} mm flanged bushing,{holes},,,,,,\n");
+    Ok(s)
+}

@@ -1,0 +1,216 @@
+//! Exports opened by a tool no one here wrote: the DXF read, audited and drawn by
+//! ezdxf (`tests/clients/dxf_check.py`; `.ci/run` installs ezdxf and pillow). The
+//! expected geometry comes from the hand solution of D112 in `tests/common`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+fn exolink(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// What ezdxf sees in `file`.
+fn ezdxf(file: &Path) -> Value {
+    let script = std::fs::canonicalize("tests/clients/dxf_check.py").unwrap();
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(file)
+        .output()
+        .expect("python3 runs (`.ci/run` installs it with ezdxf and pillow)");
+    assert!(
+        out.status.success(),
+        "ezdxf could not read {}: {}",
+        file.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// A clean file: nothing repaired, nothing wrong, millimetres, drawn visibly.
+fn assert_clean(r: &Value) {
+    assert_eq!(r["fixes"], serde_json::json!([]), "ezdxf repaired the file");
+    assert_eq!(r["errors"], serde_json::json!([]), "ezdxf found errors");
+    assert_eq!(r["insunits"], 4, "units are not millimetres");
+    assert_eq!(r["version"], "AC1015");
+    let entities: usize = r["layers"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|l| l["circles"].as_array().unwrap().len() + l["polylines"].as_array().unwrap().len())
+        .sum();
+    assert!(r["rendered_paths"].as_u64().unwrap() as usize >= entities, "{r}");
+    for o in r["rendered_opacities"].as_array().unwrap() {
+        assert!(
+            o.as_str().unwrap().parse::<f64>().unwrap() > 0.99,
+            "drawn transparent: {o}"
+        );
+    }
+}
+
+/// The D112 links (by their joints' letters) with the hand solution's distances.
+fn hand_links() -> Vec<(&'static str, Vec<f64>)> {
+    let p = common::joints(0.0);
+    let at = |c: char| p.iter().find(|q| q.0.starts_with(c)).unwrap().1;
+    ["ABD", "BC", "CHK", "DEI", "EG", "IJ", "JK"]
+        .into_iter()
+        .map(|name| {
+            let pts: Vec<(f64, f64)> = name.chars().map(at).collect();
+            let mut d = Vec::new();
+            for i in 0..pts.len() {
+                for q in &pts[i + 1..] {
+                    d.push(((q.0 - pts[i].0).powi(2) + (q.1 - pts[i].1).powi(2)).sqrt());
+                }
+            }
+            d.sort_by(f64::total_cmp);
+            (name, d)
+        })
+        .collect()
+}
+
+fn centre_distances(circles: &[Value]) -> Vec<f64> {
+    let c: Vec<(f64, f64)> = circles
+        .iter()
+        .map(|c| (c[0].as_f64().unwrap(), c[1].as_f64().unwrap()))
+        .collect();
+    let mut d = Vec::new();
+    for i in 0..c.len() {
+        for q in &c[i + 1..] {
+            d.push(((q.0 - c[i].0).powi(2) + (q.1 - c[i].1).powi(2)).sqrt());
+        }
+    }
+    d.sort_by(f64::total_cmp);
+    d
+}
+
+#[test]
+fn the_parts_dxf_opens_clean_in_ezdxf_with_every_link_flat_apart_and_labelled() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exolink(dir.path(), &["export", "--format", "dxf", "--out", "parts.dxf"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("parts.dxf"));
+    assert_clean(&r);
+    let layers = r["layers"].as_object().unwrap();
+    let mut boxes = Vec::new();
+    for (name, want) in hand_links() {
+        let l = &layers[&format!("LINK_{name}")];
+        let circles = l["circles"].as_array().unwrap();
+        assert_eq!(circles.len(), name.len(), "{name}: one hole per joint");
+        assert!(circles.iter().all(|c| (c[2].as_f64().unwrap() - 3.0).abs() < 1e-9));
+        // Laid flat, the holes keep the link's true centre distances.
+        for (a, b) in centre_distances(circles).iter().zip(&want) {
+            assert!((a - b).abs() < 1e-6, "{name}: {a} vs hand {b}");
+        }
+        let polys = l["polylines"].as_array().unwrap();
+        assert_eq!(polys.len(), 1, "{name}");
+        assert_eq!(polys[0]["closed"], true);
+        boxes.push((name, polys[0].clone()));
+    }
+    // No two parts overlap, and each lies on a sheet.
+    let corner = |p: &Value, k: &str| (p[k][0].as_f64().unwrap(), p[k][1].as_f64().unwrap());
+    for (i, (a, pa)) in boxes.iter().enumerate() {
+        for (b, pb) in &boxes[i + 1..] {
+            let (amin, amax, bmin, bmax) = (
+                corner(pa, "min"),
+                corner(pa, "max"),
+                corner(pb, "min"),
+                corner(pb, "max"),
+            );
+            let apart = amax.0 <= bmin.0 || bmax.0 <= amin.0 || amax.1 <= bmin.1 || bmax.1 <= amin.1;
+            assert!(apart, "parts {a} and {b} overlap");
+        }
+    }
+    let sheets = layers["SHEET"]["polylines"].as_array().unwrap();
+    for (name, p) in &boxes {
+        let (lo, hi) = (corner(p, "min"), corner(p, "max"));
+        assert!(
+            sheets.iter().any(|s| {
+                let (smin, smax) = (corner(s, "min"), corner(s, "max"));
+                lo.0 >= smin.0 && lo.1 >= smin.1 && hi.0 <= smax.0 && hi.1 <= smax.1
+            }),
+            "{name} is off every sheet"
+        );
+    }
+    let texts: Vec<&str> = layers["LABELS"]["texts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    for (name, _) in &boxes {
+        assert!(texts.contains(name), "no label {name}: {texts:?}");
+    }
+    assert!(
+        texts.iter().any(|t| t.contains("aluminium") && t.contains("5 mm")),
+        "{texts:?}"
+    );
+}
+
+#[test]
+fn the_assembly_dxf_opens_clean_with_holes_where_the_joints_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exolink(
+        dir.path(),
+        &["export", "--format", "dxf", "--layout", "assembly", "--out", "a.dxf"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("a.dxf"));
+    assert_clean(&r);
+    let crank = r["layers"]["LINK_ABD"]["circles"].as_array().unwrap();
+    for (name, (x, y)) in common::joints(0.0).into_iter().filter(|j| "ABD".contains(j.0)) {
+        assert!(
+            crank
+                .iter()
+                .any(|c| (c[0].as_f64().unwrap() - x).abs() < 1e-6 && (c[1].as_f64().unwrap() - y).abs() < 1e-6),
+            "no hole at {name}"
+        );
+    }
+}
+
+#[test]
+fn a_part_larger_than_the_sheet_is_an_error_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exolink(
+        dir.path(),
+        &["export", "--format", "dxf", "--sheet", "300x200", "--out", "p.dxf"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("CHK") && err.contains("300"),
+        "{err}"
+    );
+    assert!(!dir.path().join("p.dxf").exists());
+}
+
+#[test]
+fn the_bill_of_materials_lists_every_link_with_masses_from_its_geometry() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = exolink(dir.path(), &["export", "--format", "bom", "--out", "bom.csv"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(dir.path().join("bom.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let links: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "link").collect();
+    assert_eq!(links.len(), 7, "{text}");
+    // Binary links: a 20 × 5 mm aluminium bar with round ends, m = ρ t (2 r L + π r²).
+    let (rho, t, r) = (2700.0, 0.005, 0.010);
+    for (name, want) in hand_links().into_iter().filter(|l| l.0.len() == 2) {
+        let row = links.iter().find(|x| x[1] == name).unwrap();
+        let mass: f64 = row[8].parse().unwrap();
+        let expect = rho * t * (2.0 * r * want[0] * 1e-3 + std::f64::consts::PI * r * r);
+        assert!((mass - expect).abs() < 1e-4, "{name}: {mass} kg vs {expect}");
+        assert!(row[3].contains(&format!("{:.2}", want[0])), "{row:?}");
+    }
+    // One pin per joint between two bodies (10 in D112), one bushing per hole (17).
+    let qty = |item: &str| rows.iter().find(|r| r[0] == item).unwrap()[2].parse::<usize>().unwrap();
+    assert_eq!(qty("pin"), 10);
+    let holes: usize = hand_links().iter().map(|l| l.0.len()).sum();
+    assert_eq!(qty("bearing"), holes);
+}
