@@ -96,7 +96,13 @@ fn triangle_distance(p: vec2<f32>, p0: vec2<f32>, p1: vec2<f32>, p2: vec2<f32>) 
     let e0 = p1 - p0;
     let e1 = p2 - p1;
     let e2 = p0 - p2;
-    let s = sign(e0.x * e2.y - e0.y * e2.x);
+    let area2 = e0.x * e2.y - e0.y * e2.x;
+    // A triangle with (next to) no area is its edges. Its sign would be 0 or noise, and
+    // with s = 0 every pixel would pass the inside test: the whole bounding box filled.
+    if (abs(area2) <= 1e-4 * max(max(dot(e0, e0), dot(e1, e1)), dot(e2, e2))) {
+        return d;
+    }
+    let s = sign(area2);
     let c0 = s * ((p.x - p0.x) * e0.y - (p.y - p0.y) * e0.x);
     let c1 = s * ((p.x - p1.x) * e1.y - (p.y - p1.y) * e1.x);
     let c2 = s * ((p.x - p2.x) * e2.y - (p.y - p2.y) * e2.x);

@@ -767,3 +767,48 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     assert_eq!(h.state().doc().design.values, front[0].values);
     assert_eq!(h.state().history().undo_len(), steps + 1);
 }
+
+#[test]
+fn a_rigid_link_covers_the_same_area_at_every_orientation() {
+    // Thin ternary plates (three joints almost in line, like CHK of a synthesised
+    // design), turned through a full revolution about the image centre: the pixels each
+    // covers must not change with its orientation and must be its true area (a
+    // triangle degenerate in f32 once filled its whole bounding box).
+    use exolink::Vec2;
+    use exolink::render::scene::{Scene, Shape};
+    let gpu = gpu();
+    let (w, h, r) = (320u32, 320u32, 12.0);
+    let view = View {
+        center: Vec2::new(0.0, 0.0),
+        scale: 0.5,
+    };
+    // The middle joint 1e-9 mm off the line (a triangle in f64, a line in f32), 0.4 mm
+    // and 3 mm off.
+    for off in [1e-9, 0.4, 3.0] {
+        let local = [Vec2::new(-250.0, 0.0), Vec2::new(-150.0, off), Vec2::new(250.0, 0.0)];
+        // Steiner: the plate is the hull grown by r, area A + P·r + π r² (mm²).
+        let side = |a: Vec2, b: Vec2| (b - a).norm();
+        let perimeter = side(local[0], local[1]) + side(local[1], local[2]) + side(local[2], local[0]);
+        let hull_area = 0.5 * 500.0 * off;
+        let expected = (hull_area + perimeter * r + std::f64::consts::PI * r * r) * view.scale * view.scale;
+        for k in 0..72 {
+            let a = k as f64 * std::f64::consts::TAU / 72.0;
+            let (c, s) = (a.cos(), a.sin());
+            let p: Vec<Vec2> = local
+                .iter()
+                .map(|q| Vec2::new(c * q.x - s * q.y, s * q.x + c * q.y))
+                .collect();
+            let scene = Scene {
+                shapes: vec![Shape::triangle(p[0], p[1], p[2], r, [1.0, 1.0, 1.0, 1.0])],
+                background: [0.0, 0.0, 0.0, 1.0],
+            };
+            let rgba = render::render_rgba(&gpu, &scene, &view, w, h).unwrap();
+            let covered: f64 = rgba.chunks(4).map(|px| f64::from(px[0]) / 255.0).sum();
+            assert!(
+                (covered / expected - 1.0).abs() < 0.02,
+                "offset {off} mm at {}°: {covered:.0} px, expected {expected:.0}",
+                k * 5
+            );
+        }
+    }
+}
