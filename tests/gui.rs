@@ -812,3 +812,56 @@ fn a_rigid_link_covers_the_same_area_at_every_orientation() {
         }
     }
 }
+
+#[test]
+fn the_layout_survives_a_resize_and_the_linkage_stays_in_view() {
+    // Shrink to 1024 × 700 and back: the canvas keeps a usable share of the window and
+    // the linkage (every joint) stays on it; the panels do not grow over it.
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let in_view = |h: &Harness<'static, ExolinkApp>| {
+        let app = h.state();
+        let rect = app.canvas_rect().unwrap();
+        (0..app.good_design().linkage.joints.len()).all(|j| rect.contains(app.joint_screen_pos(j).unwrap()))
+    };
+    for (w, hgt) in [(1024.0, 700.0), (1400.0, 900.0), (1024.0, 700.0), (1400.0, 900.0)] {
+        h.set_size(egui::vec2(w, hgt));
+        for _ in 0..4 {
+            h.run();
+        }
+        let rect = h.state().canvas_rect().unwrap();
+        assert!(
+            rect.height() >= 0.35 * hgt && rect.width() >= 0.4 * w,
+            "at {w}×{hgt} the canvas is {:.0}×{:.0}",
+            rect.width(),
+            rect.height()
+        );
+        assert!(in_view(&h), "at {w}×{hgt} the linkage is not all on the canvas");
+    }
+}
+
+#[test]
+fn reset_layout_brings_back_the_default_panels() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut fresh = harness(dir.path());
+    fresh.run();
+    let want = fresh.state().canvas_rect().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.set_size(egui::vec2(1024.0, 700.0));
+    h.run();
+    h.set_size(egui::vec2(1400.0, 900.0));
+    h.run();
+    h.get_by_label("View").click();
+    h.run();
+    h.get_by_label("Reset layout").click();
+    for _ in 0..4 {
+        h.run();
+    }
+    let got = h.state().canvas_rect().unwrap();
+    assert!(
+        (got.width() - want.width()).abs() < 2.0 && (got.height() - want.height()).abs() < 2.0,
+        "{got:?} vs {want:?}"
+    );
+}

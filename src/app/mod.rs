@@ -218,6 +218,12 @@ pub struct ExolinkApp {
     pub anim: Animation,
     view: Option<View>,
     fit_requested: bool,
+    /// Canvas size (points) at the last fit, and whether the user has zoomed or panned
+    /// since: a resized canvas refits the linkage unless the user placed the view.
+    fitted: Option<[f32; 2]>,
+    view_moved: bool,
+    /// Forget the panels' sizes next frame (View → Reset layout).
+    reset_layout: bool,
     hover: Option<usize>,
     drag: Option<JointDrag>,
     gesture_seq: u64,
@@ -278,6 +284,9 @@ impl ExolinkApp {
             },
             view: None,
             fit_requested: true,
+            fitted: None,
+            view_moved: false,
+            reset_layout: false,
             hover: None,
             drag: None,
             gesture_seq: 0,
@@ -371,6 +380,11 @@ impl ExolinkApp {
         let pose = self.good.prepare().pose_at_phase(self.anim.phase).ok()?;
         let s = view.to_screen(*pose.get(j)?, [rect.width(), rect.height()]);
         Some(egui::pos2(rect.min.x + s[0], rect.min.y + s[1]))
+    }
+
+    /// The canvas's rectangle (points) when it was last drawn.
+    pub fn canvas_rect(&self) -> Option<egui::Rect> {
+        self.last_canvas.map(|c| c.0)
     }
 
     /// Notes shown in the corner.
@@ -878,6 +892,10 @@ impl ExolinkApp {
                 {
                     self.fit_requested = true;
                 }
+                if ui.button("Reset layout").clicked() && first_pass(ui) {
+                    self.reset_layout = true;
+                    self.fit_requested = true;
+                }
                 ui.checkbox(&mut self.prefs.traces, "Joint traces");
                 ui.checkbox(&mut self.prefs.leg, "Leg overlay");
                 ui.checkbox(&mut self.prefs.coms, "Centres of mass");
@@ -1010,6 +1028,12 @@ impl ExolinkApp {
         let design_for_pose = preview.as_ref().map_or(&self.good, |p| &p.design);
         let pose = design_for_pose.prepare().pose_at_phase(phase).ok();
         let joint_names = design_for_pose.linkage.joints.clone();
+        let resized = self
+            .fitted
+            .is_some_and(|f| (f[0] - size[0]).abs() > 1.0 || (f[1] - size[1]).abs() > 1.0);
+        if resized && !self.view_moved {
+            self.fit_requested = true;
+        }
         if self.fit_requested || self.view.is_none() {
             let b = self
                 .analysis
@@ -1018,6 +1042,8 @@ impl ExolinkApp {
                 .unwrap_or((Vec2::new(-200.0, -400.0), Vec2::new(400.0, 100.0)));
             self.view = Some(View::fit(b.0, b.1, size, 30.0));
             self.fit_requested = false;
+            self.fitted = Some(size);
+            self.view_moved = false;
         }
         let mut view = self.view.unwrap_or(View {
             center: Vec2::ZERO,
@@ -1030,6 +1056,7 @@ impl ExolinkApp {
                 let factor = f64::from(zoom) * (f64::from(scroll) / 200.0).exp();
                 if (factor - 1.0).abs() > 1e-6 {
                     view.zoom_at(factor, [at.x - rect.min.x, at.y - rect.min.y], size);
+                    self.view_moved = true;
                 }
             }
         }
@@ -1061,6 +1088,7 @@ impl ExolinkApp {
                 }
                 None => {
                     let d = response.drag_delta();
+                    self.view_moved |= d != egui::Vec2::ZERO;
                     view.center = Vec2::new(
                         view.center.x - f64::from(d.x) / view.scale,
                         view.center.y + f64::from(d.y) / view.scale,
@@ -1354,9 +1382,22 @@ impl eframe::App for ExolinkApp {
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
         egui::Panel::bottom("timeline").show(ui, |ui| self.timeline(ui));
+        if std::mem::take(&mut self.reset_layout) {
+            // Panel sizes live in egui's memory (and so in eframe's storage): forget
+            // everything but the options (theme, zoom).
+            ctx.memory_mut(|m| {
+                let options = m.options.clone();
+                *m = egui::Memory::default();
+                m.options = options;
+            });
+        }
+        // The panels never take more than their share of the window, whatever size was
+        // stored: the canvas keeps at least half of each direction.
+        let screen = ctx.content_rect().size();
         egui::Panel::bottom("plots")
             .resizable(true)
-            .default_size(250.0)
+            .default_size(250.0_f32.min(0.3 * screen.y))
+            .size_range(120.0..=(0.4 * screen.y).max(120.0))
             .show(ui, |ui| {
                 // Take exactly the panel's size, whatever the plots use, so the
                 // panel neither grows nor shrinks from frame to frame.
@@ -1368,7 +1409,8 @@ impl eframe::App for ExolinkApp {
             });
         egui::Panel::left("design")
             .resizable(true)
-            .default_size(330.0)
+            .default_size(330.0_f32.min(0.3 * screen.x))
+            .size_range(200.0..=(0.4 * screen.x).max(200.0))
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.design_panel(ui));
             });
