@@ -317,6 +317,18 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
     }
     h.run();
     assert_eq!(h.state().synthesis_progress().unwrap().0.generation, 60);
+    // A finished run's time and rate stay put while the app's clock moves on.
+    let status = |h: &Harness<'static, ExolinkApp>| {
+        use egui_kittest::kittest::NodeT;
+        h.get_by_label_contains("evaluations/s")
+            .accesskit_node()
+            .label()
+            .unwrap_or_default()
+    };
+    let before = status(&h);
+    h.state_mut().set_clock(Clock::Fixed(500.0));
+    h.run();
+    assert_eq!(status(&h), before, "the finished run's clock kept running");
     let undo_before = h.state().history().undo_len();
     assert!(
         h.state().synthesis_feasible(),
@@ -864,4 +876,49 @@ fn reset_layout_brings_back_the_default_panels() {
         (got.width() - want.width()).abs() < 2.0 && (got.height() - want.height()).abs() < 2.0,
         "{got:?} vs {want:?}"
     );
+}
+
+#[test]
+fn the_energy_tab_labels_its_bars_and_says_when_every_case_is_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("Energy").click();
+    h.run();
+    // The thesis design's springs are off: one bar, labelled, and a note why.
+    let e0 = h.state().analysis().unwrap().drive.as_ref().unwrap().energy_cases_j[0].1;
+    h.get_by_label_contains("springs are off");
+    h.get_by_label(&format!("{e0:.2} J"));
+    // With a knee spring, the four cases differ and each bar carries its number.
+    h.state_mut().edit(
+        Command::SetSpring(
+            SpringJoint::Knee,
+            SpringSetting {
+                enabled: true,
+                clutched: true,
+                t_on_percent: 55.0,
+                t_off_percent: 75.0,
+                k_nm_per_rad: 8.0,
+                rest_rad: 0.0,
+            },
+        ),
+        None,
+    );
+    h.run();
+    assert!(h.query_by_label_contains("springs are off").is_none());
+    let cases = h
+        .state()
+        .analysis()
+        .unwrap()
+        .drive
+        .as_ref()
+        .unwrap()
+        .energy_cases_j
+        .clone();
+    for (_, e) in &cases {
+        assert!(
+            h.query_all_by_label(&format!("{e:.2} J")).next().is_some(),
+            "no label {e:.2} J"
+        );
+    }
 }

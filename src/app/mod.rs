@@ -382,6 +382,11 @@ impl ExolinkApp {
         Some(egui::pos2(rect.min.x + s[0], rect.min.y + s[1]))
     }
 
+    /// Replaces the app's clock (a test moves a fixed clock on).
+    pub fn set_clock(&mut self, clock: Clock) {
+        self.clock = clock;
+    }
+
     /// The canvas's rectangle (points) when it was last drawn.
     pub fn canvas_rect(&self) -> Option<egui::Rect> {
         self.last_canvas.map(|c| c.0)

@@ -96,6 +96,8 @@ pub struct PanelState {
     /// The synthesis job.
     pub synth: Option<SynthesisJob>,
     synth_started: f64,
+    /// When the running synthesis was first seen finished (app clock, s).
+    synth_ended: Option<f64>,
     /// Spring optimisation: clutched springs.
     pub springs_clutched: bool,
     /// Spring optimisation: largest stiffness (N·m/rad).
@@ -121,6 +123,7 @@ impl Default for PanelState {
             synth_ui: SynthUi { preview: true },
             synth: None,
             synth_started: 0.0,
+            synth_ended: None,
             springs_clutched: true,
             k_max: 200.0,
             springs: None,
@@ -727,8 +730,16 @@ impl ExolinkApp {
     }
 
     pub(super) fn synthesis_status(&mut self, ui: &mut egui::Ui) {
+        // The clock stops when the job ends: time and rate stay those of the run.
+        let now = self.clock.now();
+        if let Some(job) = &self.panels.synth
+            && !job.running()
+            && self.panels.synth_ended.is_none()
+        {
+            self.panels.synth_ended = Some(now);
+        }
         let Some(job) = &self.panels.synth else { return };
-        let elapsed = self.clock.now() - self.panels.synth_started;
+        let elapsed = self.panels.synth_ended.unwrap_or(now) - self.panels.synth_started;
         let progress = job.progress();
         let frac = match (job.generations, job.budget_s, &progress) {
             _ if !job.running() => 1.0,
@@ -845,6 +856,7 @@ impl ExolinkApp {
             Ok(j) => {
                 self.panels.synth = Some(j);
                 self.panels.synth_started = self.clock.now();
+                self.panels.synth_ended = None;
                 self.prefs.plot_tab = super::plots::PlotTab::Synthesis;
             }
             Err(e) => self.toast_error(format!("Cannot start synthesis: {e}")),

@@ -179,13 +179,24 @@ impl ExolinkApp {
             },
             PlotTab::Energy => {
                 let mut bars = Vec::new();
+                let mut labels: Vec<([f64; 2], String)> = Vec::new();
+                let mut springs_off = false;
                 if let Ok(d) = &a.drive {
-                    for (i, (name, e)) in d.energy_cases_j.iter().enumerate() {
+                    let e0 = d.energy_cases_j.first().map_or(0.0, |c| c.1);
+                    // With every spring off the four cases are one number: one bar.
+                    springs_off = d.energy_cases_j.iter().all(|c| (c.1 - e0).abs() <= 1e-9 * e0.max(1.0));
+                    for (i, (name, e)) in d
+                        .energy_cases_j
+                        .iter()
+                        .enumerate()
+                        .take(if springs_off { 1 } else { 4 })
+                    {
                         bars.push(
                             Bar::new(i as f64, *e)
                                 .name(format!("{name} (these springs)"))
                                 .width(0.35),
                         );
+                        labels.push(([i as f64, *e], format!("{e:.2} J")));
                     }
                 }
                 let mut opt = Vec::new();
@@ -196,7 +207,11 @@ impl ExolinkApp {
                                 .name(format!("{} (optimised)", c.case))
                                 .width(0.35),
                         );
+                        labels.push(([i as f64 + 0.4, c.energy_j], format!("{:.2} J", c.energy_j)));
                     }
+                }
+                if springs_off {
+                    ui.label("This design's springs are off: every case is the same energy. Optimise springs (Run menu) to compare the cases.");
                 }
                 Plot::new("energy")
                     .height(h)
@@ -214,15 +229,23 @@ impl ExolinkApp {
                         if !opt.is_empty() {
                             pui.bar_chart(BarChart::new("optimised (thesis cases)", opt));
                         }
+                        // Each bar's value above it.
+                        for (at, text) in labels {
+                            pui.text(
+                                egui_plot::Text::new(text.clone(), egui_plot::PlotPoint::new(at[0], at[1]), text)
+                                    .anchor(egui::Align2::CENTER_BOTTOM),
+                            );
+                        }
                     });
             }
             PlotTab::Codesign => self.codesign_plot(ui, f64::from(h)),
             PlotTab::Synthesis => {
                 let hist = self.panels.synth.as_ref().map(|j| j.history()).unwrap_or_default();
+                // J spans decades: plot log10 J, labelled in J.
                 let pts: Vec<[f64; 2]> = hist
                     .iter()
                     .enumerate()
-                    .filter_map(|(g, j)| j.map(|j| [g as f64 + 1.0, j]))
+                    .filter_map(|(g, j)| j.filter(|j| *j > 0.0).map(|j| [g as f64 + 1.0, j.log10()]))
                     .collect();
                 if pts.is_empty() && self.panels.synth.is_none() {
                     ui.label("Run a synthesis (Run > Dimensional synthesis) to see its convergence here.");
@@ -233,7 +256,17 @@ impl ExolinkApp {
                 Plot::new("convergence")
                     .height((h - used).max(60.0))
                     .x_axis_label("generation")
-                    .y_axis_label("best feasible J (rad²)")
+                    // Short enough to fit beside a low plot (a long rotated label ran
+                    // over the status lines above it).
+                    .y_axis_label("best J (log)")
+                    .y_axis_formatter(|m, _| {
+                        let decade = m.value.round();
+                        if (m.value - decade).abs() < 1e-6 {
+                            format!("{}", 10f64.powf(decade))
+                        } else {
+                            String::new()
+                        }
+                    })
                     .show(ui, |pui| {
                         pui.line(Line::new("best J", PlotPoints::new(pts)).width(2.0));
                     });
