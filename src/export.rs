@@ -126,39 +126,126 @@ pub fn drawing_svg(design: &Design, phase: f64) -> Result<String, ExportError> {
         schematic::svg(lk, &design.values, phase, &title, "lengths in mm", &style).map_err(ExportError::Settings)?;
     // Same fit as the schematic, to place the dimension texts.
     let to = schematic::fit(&pos, &style, schematic::HEADER);
+    let mut placer = LabelPlacer::new(&base, pos.iter().map(|&q| to(q)));
     let mut dims = String::new();
-    let mut dim = |a: Vec2, b: Vec2, colour: &str| {
-        let (pa, pb) = (to(a), to(b));
-        let mid = 0.5 * (pa + pb);
-        let d = pb - pa;
-        let mut ang = d.y.atan2(d.x).to_degrees();
-        if !(-90.0..=90.0).contains(&ang) {
-            ang += 180.0;
-        }
-        let _ = writeln!(
-            dims,
-            r#"<text x="{:.1}" y="{:.1}" font-size="10" fill="{colour}" text-anchor="middle" transform="rotate({ang:.1} {:.1} {:.1})" dy="-4">{:.1}</text>"#,
-            mid.x,
-            mid.y,
-            mid.x,
-            mid.y,
-            (b - a).norm()
-        );
-    };
+    let mut pairs: Vec<(Vec2, Vec2, &str)> = Vec::new();
     for l in &lk.links {
         for (i, &a) in l.joints.iter().enumerate() {
             for &b in &l.joints[i + 1..] {
-                dim(pos[a], pos[b], "#1f4e79");
+                pairs.push((pos[a], pos[b], "#1f4e79"));
             }
         }
     }
     let g = &lk.ground_joints;
     for (i, &a) in g.iter().enumerate() {
         for &b in &g[i + 1..] {
-            dim(pos[a], pos[b], "#7a3b00");
+            pairs.push((pos[a], pos[b], "#7a3b00"));
         }
     }
+    for (a, b, colour) in pairs {
+        placer.dimension(&mut dims, to(a), to(b), &format!("{:.1}", (b - a).norm()), colour);
+    }
     Ok(base.replace("</svg>\n", &format!("{dims}</svg>\n")))
+}
+
+/// Font size (px) of the drawing's dimension texts.
+pub const DIMENSION_FONT_PX: f64 = 10.0;
+
+/// Width of a text of `chars` characters at `size` px, generously (digits and capitals
+/// of a sans-serif font are at most 0.62 em wide).
+pub fn text_width(chars: usize, size: f64) -> f64 {
+    0.62 * size * chars as f64
+}
+
+/// Axis-aligned box (lo, hi) round a `w` × `h` text centred at `c` and turned by `angle`
+/// (rad): what a dimension text covers, for overlap tests.
+pub fn text_box(c: Vec2, w: f64, h: f64, angle: f64) -> (Vec2, Vec2) {
+    let (cs, sn) = (angle.cos().abs(), angle.sin().abs());
+    let half = Vec2::new(0.5 * (w * cs + h * sn), 0.5 * (w * sn + h * cs));
+    (c - half, c + half)
+}
+
+fn boxes_overlap(a: (Vec2, Vec2), b: (Vec2, Vec2)) -> bool {
+    a.0.x < b.1.x && b.0.x < a.1.x && a.0.y < b.1.y && b.0.y < a.1.y
+}
+
+/// Places dimension texts where they overlap neither each other, the joint letters nor
+/// the joints: along the link (middle first, then towards the ends, either side), else
+/// out on a leader line.
+struct LabelPlacer {
+    taken: Vec<(Vec2, Vec2)>,
+}
+
+impl LabelPlacer {
+    /// Obstacles: the schematic's 11 px joint letters (from its SVG) and a 10 px square
+    /// round every joint.
+    fn new(svg: &str, joints: impl Iterator<Item = Vec2>) -> Self {
+        let mut taken: Vec<(Vec2, Vec2)> = joints
+            .map(|q| (q - Vec2::new(5.0, 5.0), q + Vec2::new(5.0, 5.0)))
+            .collect();
+        for line in svg
+            .lines()
+            .filter(|l| l.starts_with("<text") && l.contains(r#"font-size="11""#))
+        {
+            let attr = |name: &str| -> Option<f64> {
+                let rest = line.split(&format!(r#" {name}=""#)).nth(1)?;
+                rest.split('"').next()?.parse().ok()
+            };
+            let chars = line
+                .split('>')
+                .nth(1)
+                .map_or(1, |t| t.split('<').next().unwrap_or("").chars().count());
+            if let (Some(x), Some(y)) = (attr("x"), attr("y")) {
+                taken.push((Vec2::new(x, y - 11.0), Vec2::new(x + text_width(chars, 11.0), y + 3.0)));
+            }
+        }
+        Self { taken }
+    }
+
+    fn dimension(&mut self, out: &mut String, pa: Vec2, pb: Vec2, text: &str, colour: &str) {
+        let d = pb - pa;
+        let len = d.norm().max(1e-9);
+        let mut ang = d.y.atan2(d.x);
+        if ang.abs() > std::f64::consts::FRAC_PI_2 {
+            ang += std::f64::consts::PI;
+        }
+        let normal = Vec2::new(-d.y / len, d.x / len);
+        let (w, h) = (
+            text_width(text.chars().count(), DIMENSION_FONT_PX),
+            DIMENSION_FONT_PX + 2.0,
+        );
+        let off = 0.5 * h + 4.0;
+        let along = [0.5, 0.32, 0.68, 0.18, 0.82];
+        let on_link = along
+            .iter()
+            .flat_map(|&t| [1.0, -1.0].map(|side| (pa + t * d + (side * off) * normal, None)));
+        let mid = pa + 0.5 * d;
+        let leader = (1..=8).flat_map(|k| {
+            let r = off + 14.0 * f64::from(k);
+            [1.0, -1.0].map(|side| (mid + (side * r) * normal, Some(mid)))
+        });
+        let chosen = on_link
+            .chain(leader)
+            .find(|(c, _)| !self.taken.iter().any(|t| boxes_overlap(*t, text_box(*c, w, h, ang))));
+        let (c, from) = chosen.unwrap_or((mid + (off + 126.0) * normal, Some(mid)));
+        self.taken.push(text_box(c, w, h, ang));
+        if let Some(m) = from {
+            let _ = writeln!(
+                out,
+                r#"<line class="leader" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{colour}" stroke-width="0.6"/>"#,
+                m.x, m.y, c.x, c.y
+            );
+        }
+        let _ = writeln!(
+            out,
+            r#"<text class="dim" x="{:.1}" y="{:.1}" font-size="{DIMENSION_FONT_PX}" fill="{colour}" text-anchor="middle" dominant-baseline="central" transform="rotate({:.1} {:.1} {:.1})">{text}</text>"#,
+            c.x,
+            c.y,
+            ang.to_degrees(),
+            c.x,
+            c.y
+        );
+    }
 }
 
 /// What a DXF holds.

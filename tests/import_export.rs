@@ -588,3 +588,47 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn svg_dimension_labels_never_overlap_each_other_or_the_joint_letters() {
+    use exolink::Vec2;
+    use exolink::export::{DIMENSION_FONT_PX, drawing_svg, text_box, text_width};
+    for phase in [0.0, 0.1, 0.25, 0.4, 0.55, 0.7, 0.85] {
+        let svg = drawing_svg(&exolink::Design::thesis(), phase).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let num = |n: &roxmltree::Node, a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+        let mut boxes: Vec<(String, (Vec2, Vec2))> = Vec::new();
+        for n in doc.descendants().filter(|n| n.has_tag_name("text")) {
+            let text = n.text().unwrap_or("").to_string();
+            if n.attribute("class") == Some("dim") {
+                let (x, y) = (num(&n, "x"), num(&n, "y"));
+                let t = n.attribute("transform").unwrap();
+                let ang: f64 = t["rotate(".len()..].split(' ').next().unwrap().parse().unwrap();
+                let w = text_width(text.chars().count(), DIMENSION_FONT_PX);
+                boxes.push((
+                    text,
+                    text_box(Vec2::new(x, y), w, DIMENSION_FONT_PX + 2.0, ang.to_radians()),
+                ));
+            } else if n.attribute("font-size") == Some("11") {
+                let (x, y) = (num(&n, "x"), num(&n, "y"));
+                let w = text_width(text.chars().count(), 11.0);
+                boxes.push((
+                    format!("joint {text}"),
+                    (Vec2::new(x, y - 11.0), Vec2::new(x + w, y + 3.0)),
+                ));
+            }
+        }
+        let dims = boxes.iter().filter(|b| !b.0.starts_with("joint")).count();
+        // 13 link dimensions (pairs of joints on each link) and 3 between ground pivots.
+        assert_eq!(dims, 16, "at {phase}");
+        for (i, (a, ba)) in boxes.iter().enumerate() {
+            for (b, bb) in &boxes[i + 1..] {
+                if a.starts_with("joint") && b.starts_with("joint") {
+                    continue; // the schematic's own letters
+                }
+                let apart = ba.1.x <= bb.0.x || bb.1.x <= ba.0.x || ba.1.y <= bb.0.y || bb.1.y <= ba.0.y;
+                assert!(apart, "at {phase}: {a} overlaps {b}");
+            }
+        }
+    }
+}
