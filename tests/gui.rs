@@ -322,10 +322,11 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
         use egui_kittest::kittest::NodeT;
         h.get_by_label_contains("evaluations/s")
             .accesskit_node()
-            .label()
+            .value()
             .unwrap_or_default()
     };
     let before = status(&h);
+    assert!(before.contains("generation 60"), "{before}");
     h.state_mut().set_clock(Clock::Fixed(500.0));
     h.run();
     assert_eq!(status(&h), before, "the finished run's clock kept running");
@@ -823,6 +824,29 @@ fn a_rigid_link_covers_the_same_area_at_every_orientation() {
             );
         }
     }
+    // Golden sheet: the 1e-9 mm sliver at every 30°, one per cell.
+    let mut shapes = Vec::new();
+    for k in 0..12 {
+        let a = k as f64 * std::f64::consts::TAU / 12.0;
+        let centre = Vec2::new(-600.0 + 400.0 * (k % 4) as f64, 300.0 - 300.0 * (k / 4) as f64);
+        let (c, s) = (a.cos(), a.sin());
+        let p: Vec<Vec2> = [Vec2::new(-150.0, 0.0), Vec2::new(-90.0, 1e-9), Vec2::new(150.0, 0.0)]
+            .iter()
+            .map(|q| centre + Vec2::new(c * q.x - s * q.y, s * q.x + c * q.y))
+            .collect();
+        shapes.push(Shape::triangle(p[0], p[1], p[2], r, [0.8, 0.85, 0.95, 1.0]));
+    }
+    let scene = Scene {
+        shapes,
+        background: [0.1, 0.1, 0.12, 1.0],
+    };
+    let view = View {
+        center: Vec2::new(0.0, 0.0),
+        scale: 0.3,
+    };
+    let rgba = render::render_rgba(&gpu, &scene, &view, 540, 300).unwrap();
+    let img = image::RgbaImage::from_raw(540, 300, rgba).unwrap();
+    egui_kittest::image_snapshot_options(&img, "rigid_link_orientations", &app_snapshot_options());
 }
 
 #[test]
@@ -851,6 +875,11 @@ fn the_layout_survives_a_resize_and_the_linkage_stays_in_view() {
         );
         assert!(in_view(&h), "at {w}×{hgt} the linkage is not all on the canvas");
     }
+    h.set_size(egui::vec2(1024.0, 700.0));
+    for _ in 0..4 {
+        h.run();
+    }
+    h.snapshot_options("app_1024x700_after_resizes", &app_snapshot_options());
 }
 
 #[test]
@@ -888,7 +917,8 @@ fn the_energy_tab_labels_its_bars_and_says_when_every_case_is_the_same() {
     // The thesis design's springs are off: one bar, labelled, and a note why.
     let e0 = h.state().analysis().unwrap().drive.as_ref().unwrap().energy_cases_j[0].1;
     h.get_by_label_contains("springs are off");
-    h.get_by_label(&format!("{e0:.2} J"));
+    assert!(e0 > 0.0);
+    h.snapshot_options("app_energy_springs_off", &app_snapshot_options());
     // With a knee spring, the four cases differ and each bar carries its number.
     h.state_mut().edit(
         Command::SetSpring(
@@ -915,10 +945,19 @@ fn the_energy_tab_labels_its_bars_and_says_when_every_case_is_the_same() {
         .unwrap()
         .energy_cases_j
         .clone();
-    for (_, e) in &cases {
-        assert!(
-            h.query_all_by_label(&format!("{e:.2} J")).next().is_some(),
-            "no label {e:.2} J"
-        );
+    let line = {
+        use egui_kittest::kittest::NodeT;
+        h.get_by_label_contains("with these springs:")
+            .accesskit_node()
+            .value()
+            .unwrap_or_default()
+    };
+    for (name, e) in &cases {
+        assert!(line.contains(&format!("{name} {e:.2} J")), "{line}");
     }
+    // A knee spring changes the knee and both cases, not the others.
+    assert!(
+        (cases[0].1 - cases[1].1).abs() < 1e-9 && (cases[2].1 - cases[0].1).abs() > 1e-3,
+        "{cases:?}"
+    );
 }

@@ -212,6 +212,13 @@ impl ExolinkApp {
                 }
                 if springs_off {
                     ui.label("This design's springs are off: every case is the same energy. Optimise springs (Run menu) to compare the cases.");
+                } else if let Ok(d) = &a.drive {
+                    // The numbers as text too (readable and selectable), beside the bars.
+                    let line: Vec<String> = d.energy_cases_j.iter().map(|(n, e)| format!("{n} {e:.2} J")).collect();
+                    ui.label(format!(
+                        "Motor energy per cycle with these springs: {}",
+                        line.join(" · ")
+                    ));
                 }
                 Plot::new("energy")
                     .height(h)
@@ -224,6 +231,9 @@ impl ExolinkApp {
                             .map_or(String::new(), |s| s.to_string())
                     })
                     .include_y(0.0)
+                    // Always the four cases' slots, however many bars there are.
+                    .include_x(-0.5)
+                    .include_x(3.9)
                     .show(ui, |pui| {
                         pui.bar_chart(BarChart::new("these springs", bars));
                         if !opt.is_empty() {
@@ -232,7 +242,8 @@ impl ExolinkApp {
                         // Each bar's value above it.
                         for (at, text) in labels {
                             pui.text(
-                                egui_plot::Text::new(text.clone(), egui_plot::PlotPoint::new(at[0], at[1]), text)
+                                // No name: values are not legend entries.
+                                egui_plot::Text::new("", egui_plot::PlotPoint::new(at[0], at[1]), text)
                                     .anchor(egui::Align2::CENTER_BOTTOM),
                             );
                         }
