@@ -524,6 +524,9 @@ fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
     // All five types the thesis counts are offered.
     let thesis = h.query_all_by_label_contains("(thesis)").count();
     assert_eq!(thesis, 5, "thesis types shown: {thesis}");
+    // The thumbnail sheet: plates as plates, slivers as bars, nothing reaching the edge.
+    h.run();
+    h.snapshot_options("app_type_picker", &app_snapshot_options());
     // Type C (thesis name) in its first configuration: dimensions that assemble.
     let before = h.state().history().undo_len();
     h.get_by_label("C12").click();

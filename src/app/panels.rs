@@ -1252,15 +1252,21 @@ fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
     let stroke = egui::Stroke::new(2.0, v.text_color());
     for l in &t.links {
         if l.len() >= 3 {
-            let pts: Vec<egui::Pos2> = crate::schematic::hull(l.iter().map(|&j| t.pose[j]).collect())
-                .into_iter()
-                .map(to)
-                .collect();
-            painter.add(egui::Shape::convex_polygon(
-                pts,
-                v.selection.bg_fill.gamma_multiply(0.5),
-                egui::Stroke::NONE,
-            ));
+            let pts = plate_outline(
+                crate::schematic::hull(l.iter().map(|&j| t.pose[j]).collect())
+                    .into_iter()
+                    .map(to),
+            );
+            if pts.len() < 3 {
+                // A sliver: its bars draw it. (egui's anti-aliased fill of a polygon with
+                // coincident or collinear corners extrudes spikes to the thumbnail's edge.)
+            } else {
+                painter.add(egui::Shape::convex_polygon(
+                    pts,
+                    v.selection.bg_fill.gamma_multiply(0.5),
+                    egui::Stroke::NONE,
+                ));
+            }
         }
         for (i, &a) in l.iter().enumerate() {
             for &b in &l[i + 1..] {
@@ -1279,6 +1285,32 @@ fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
     for &p in &t.pose {
         painter.circle(to(p), 2.5, v.extreme_bg_color, egui::Stroke::new(1.2, v.text_color()));
     }
+}
+
+/// A plate's screen outline fit for egui's convex fill: corners closer than a pixel
+/// merged, and nothing (an empty list) when what is left has no area to speak of.
+pub fn plate_outline(pts: impl Iterator<Item = egui::Pos2>) -> Vec<egui::Pos2> {
+    let mut out: Vec<egui::Pos2> = Vec::new();
+    for p in pts {
+        if out.last().is_none_or(|q| q.distance(p) >= 1.0) {
+            out.push(p);
+        }
+    }
+    while out.len() > 1 && out[0].distance(out[out.len() - 1]) < 1.0 {
+        out.pop();
+    }
+    let area2: f32 = (0..out.len())
+        .map(|i| {
+            let (a, b) = (out[i], out[(i + 1) % out.len()]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum();
+    let perimeter: f32 = (0..out.len()).map(|i| out[i].distance(out[(i + 1) % out.len()])).sum();
+    // Thinner than about a pixel on average: a line, not a plate.
+    if out.len() < 3 || area2.abs() < perimeter {
+        return Vec::new();
+    }
+    out
 }
 
 /// Energy, torque, transmission and footprint lines of the summary, each marked where
