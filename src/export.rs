@@ -597,6 +597,22 @@ pub fn gif(design: &Design, frames: usize, width: u32, height: u32, speed: f64) 
                     );
                 }
             }
+            // Plates under the bars, as every drawing does (`schematic::plate`).
+            for l in &lk.links {
+                let pts: Vec<Vec2> = l.joints.iter().map(|&j| pose[j]).collect();
+                if let Some(h) = schematic::plate(&pts) {
+                    let mut pb = PathBuilder::new();
+                    for (k, q) in h.iter().enumerate() {
+                        let (x, y) = to(*q);
+                        if k == 0 { pb.move_to(x, y) } else { pb.line_to(x, y) }
+                    }
+                    pb.close();
+                    paint.set_color_rgba8(201, 211, 222, 190);
+                    if let Some(path) = pb.finish() {
+                        pm.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+                    }
+                }
+            }
             for (li, l) in lk.links.iter().enumerate() {
                 if outputs.contains(&li) {
                     paint.set_color_rgba8(214, 120, 40, 255);

@@ -99,6 +99,22 @@ pub fn hull(mut pts: Vec<Vec2>) -> Vec<Vec2> {
     h
 }
 
+/// The plate of a link with joints `pts`: their convex hull when it has an area worth
+/// filling (at least 1e-6 of its perimeter squared), else `None` — a link whose joints
+/// are (nearly) in line is its bars. Every drawing (renderer, SVG, GIF, DXF) draws a
+/// link as this plate, if any, plus a bar between each pair of its joints: the hull of
+/// the joints grown by the bar's half-width.
+pub fn plate(pts: &[Vec2]) -> Option<Vec<Vec2>> {
+    let h = hull(pts.to_vec());
+    if h.len() < 3 {
+        return None;
+    }
+    let n = h.len();
+    let area2: f64 = (0..n).map(|i| h[i].cross(h[(i + 1) % n])).sum();
+    let perimeter: f64 = (0..n).map(|i| (h[(i + 1) % n] - h[i]).norm()).sum();
+    (area2.abs() >= 2e-6 * perimeter * perimeter).then_some(h)
+}
+
 /// Height (px) of a drawing's title block.
 pub const HEADER: f64 = 50.0;
 
@@ -201,20 +217,23 @@ pub fn svg(
             ("#c9d3de", "#5a6b7d")
         };
         let pts: Vec<Vec2> = l.joints.iter().map(|&j| to(pos[j])).collect();
-        if pts.len() >= 3 {
-            let hp = hull(pts.clone());
+        if let Some(hp) = plate(&pts) {
             let d: Vec<String> = hp.iter().map(|q| format!("{:.1},{:.1}", q.x, q.y)).collect();
             let _ = writeln!(
                 s,
                 r#"<polygon points="{}" fill="{fill}" fill-opacity="0.75" stroke="{stroke}" stroke-width="5" stroke-linejoin="round"/>"#,
                 d.join(" ")
             );
-        } else if let [a, b] = pts[..] {
-            let _ = writeln!(
-                s,
-                r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{stroke}" stroke-width="6" stroke-linecap="round"/>"#,
-                a.x, a.y, b.x, b.y
-            );
+        } else {
+            for (i, a) in pts.iter().enumerate() {
+                for b in &pts[i + 1..] {
+                    let _ = writeln!(
+                        s,
+                        r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{stroke}" stroke-width="6" stroke-linecap="round"/>"#,
+                        a.x, a.y, b.x, b.y
+                    );
+                }
+            }
         }
     }
     // Joints with letters, labels pushed away from the drawing's centre.

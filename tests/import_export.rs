@@ -632,3 +632,31 @@ fn svg_dimension_labels_never_overlap_each_other_or_the_joint_letters() {
         }
     }
 }
+
+#[test]
+fn a_link_is_a_plate_only_when_its_joints_enclose_an_area() {
+    use exolink::Vec2;
+    use exolink::schematic::plate;
+    let tri = [Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0), Vec2::new(30.0, 40.0)];
+    assert_eq!(plate(&tri).map(|h| h.len()), Some(3));
+    // In line, or off the line by a hair: bars, not a plate.
+    for off in [0.0, 1e-9, 1e-5] {
+        let sliver = [Vec2::new(0.0, 0.0), Vec2::new(40.0, off), Vec2::new(100.0, 0.0)];
+        assert!(plate(&sliver).is_none(), "{off}");
+    }
+    // Two joints in the same place.
+    let twin = [Vec2::new(0.0, 0.0), Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0)];
+    assert!(plate(&twin).is_none());
+    // A GIF of a design with a ternary plate fills it: the plate colour appears.
+    let g = exolink::export::gif(&exolink::Design::thesis(), 2, 240, 200, 0.25).unwrap();
+    let mut dec = ::gif::DecodeOptions::new();
+    dec.set_color_output(::gif::ColorOutput::RGBA);
+    let mut r = dec.read_info(g.as_slice()).unwrap();
+    let f = r.read_next_frame().unwrap().unwrap();
+    let plate_px = f
+        .buffer
+        .chunks(4)
+        .filter(|p| (i32::from(p[0]) - 201).abs() < 40 && (i32::from(p[2]) - 222).abs() < 40 && p[1] > 150)
+        .count();
+    assert!(plate_px > 200, "{plate_px} plate pixels");
+}

@@ -1252,11 +1252,9 @@ fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
     let stroke = egui::Stroke::new(2.0, v.text_color());
     for l in &t.links {
         if l.len() >= 3 {
-            let pts = plate_outline(
-                crate::schematic::hull(l.iter().map(|&j| t.pose[j]).collect())
-                    .into_iter()
-                    .map(to),
-            );
+            let world: Vec<Vec2> = l.iter().map(|&j| t.pose[j]).collect();
+            let plate = crate::schematic::plate(&world).unwrap_or_default();
+            let pts = plate_outline(plate.into_iter().map(to));
             if pts.len() < 3 {
                 // A sliver: its bars draw it. (egui's anti-aliased fill of a polygon with
                 // coincident or collinear corners extrudes spikes to the thumbnail's edge.)

@@ -322,8 +322,8 @@ impl Scene {
         let outputs = schematic::output_links(lk);
         // Plates first, bars over them.
         for l in &lk.links {
-            if l.joints.len() >= 3 {
-                let hull = schematic::hull(l.joints.iter().map(|&j| pose[j]).collect());
+            let pts: Vec<Vec2> = l.joints.iter().map(|&j| pose[j]).collect();
+            if let Some(hull) = schematic::plate(&pts) {
                 for k in 1..hull.len().saturating_sub(1) {
                     s.push(Shape::triangle(
                         hull[0],
