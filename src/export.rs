@@ -264,8 +264,10 @@ pub enum DxfLayout {
 pub struct DxfOptions {
     /// Width of each link's outline (mm).
     pub link_width_mm: f64,
-    /// Hole diameter at each joint (mm).
+    /// Hole diameter at each joint (mm): the pin's.
     pub hole_diameter_mm: f64,
+    /// Other diameters at named joints (mm), e.g. a bearing seat at the crank pivot.
+    pub hole_at: Vec<(String, f64)>,
     /// Parts sheet or assembly.
     pub layout: DxfLayout,
     /// Sheet size (width, height) for the parts layout (mm).
@@ -281,11 +283,41 @@ impl Default for DxfOptions {
         Self {
             link_width_mm: 20.0,
             hole_diameter_mm: 6.0,
+            hole_at: Vec::new(),
             layout: DxfLayout::Parts,
             sheet_mm: (600.0, 400.0),
             gap_mm: 5.0,
             material: crate::dynamics::LinkMaterial::default(),
         }
+    }
+}
+
+impl DxfOptions {
+    /// The hole diameter (mm) at joint `name`.
+    pub fn hole_for(&self, name: &str) -> f64 {
+        self.hole_at
+            .iter()
+            .find(|(j, _)| j == name)
+            .map_or(self.hole_diameter_mm, |h| h.1)
+    }
+
+    fn check(&self, design: &Design) -> Result<(), ExportError> {
+        let widest = self.hole_at.iter().map(|h| h.1).fold(self.hole_diameter_mm, f64::max);
+        if !(self.link_width_mm.is_finite() && self.link_width_mm > widest && self.hole_diameter_mm > 0.0) {
+            return Err(ExportError::Settings(format!(
+                "the link width ({} mm) must exceed every hole diameter (largest {widest} mm), all positive",
+                self.link_width_mm
+            )));
+        }
+        for (j, d) in &self.hole_at {
+            if design.linkage.joint_id(j).is_none() || !(d.is_finite() && *d > 0.0) {
+                return Err(ExportError::Settings(format!(
+                    "hole at {j}: no such joint in {}, or {d} mm is not a diameter",
+                    design.name
+                )));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -330,11 +362,7 @@ fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
 /// Assembly: the links at `phase` on top of each other, with a `GROUND` layer (the
 /// ground pivots' holes) and a `CENTERLINES` layer.
 pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, ExportError> {
-    if !(opts.link_width_mm > opts.hole_diameter_mm && opts.hole_diameter_mm > 0.0 && opts.link_width_mm.is_finite()) {
-        return Err(ExportError::Settings(
-            "link width must exceed the hole diameter, both positive".into(),
-        ));
-    }
+    opts.check(design)?;
     let mut d = DxfWriter::new();
     match opts.layout {
         DxfLayout::Assembly => dxf_assembly(&mut d, design, phase, opts)?,
@@ -346,20 +374,20 @@ pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, Ex
 fn dxf_assembly(d: &mut DxfWriter, design: &Design, phase: f64, opts: &DxfOptions) -> Result<(), ExportError> {
     let lk = &design.linkage;
     let pos = design.prepare().pose_at_phase(phase)?;
-    let r_hole = 0.5 * opts.hole_diameter_mm;
+    let r_hole = |j: usize| 0.5 * opts.hole_for(&lk.joints[j]);
     for l in &lk.links {
         let layer = link_layer(&l.name);
         let pts: Vec<Vec2> = l.joints.iter().map(|&j| pos[j]).collect();
         d.polyline(&layer, &outline(&pts, 0.5 * opts.link_width_mm));
-        for p in &pts {
-            d.circle(&layer, *p, r_hole);
+        for &j in &l.joints {
+            d.circle(&layer, pos[j], r_hole(j));
         }
         for p in &pts[1..] {
             d.line("CENTERLINES", pts[0], *p);
         }
     }
     for &g in &lk.ground_joints {
-        d.circle("GROUND", pos[g], r_hole);
+        d.circle("GROUND", pos[g], r_hole(g));
     }
     Ok(())
 }
@@ -397,8 +425,8 @@ fn dxf_parts(d: &mut DxfWriter, design: &Design, opts: &DxfOptions) -> Result<()
         let layer = link_layer(&part.name);
         let pts: Vec<Vec2> = part.hole_points().into_iter().map(|p| p + shift).collect();
         d.polyline(&layer, &outline(&pts, 0.5 * opts.link_width_mm));
-        for p in &pts {
-            d.circle(&layer, *p, 0.5 * opts.hole_diameter_mm);
+        for (p, (joint, _)) in pts.iter().zip(&part.holes) {
+            d.circle(&layer, *p, 0.5 * opts.hole_for(joint));
         }
         let corner = slot.bounds.0 + shift;
         d.text("LABELS", corner + Vec2::new(0.0, 1.4 * text_h), text_h, &part.name);

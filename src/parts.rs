@@ -137,7 +137,20 @@ pub fn pack(parts: &[Part], sheet_mm: (f64, f64), gap_mm: f64) -> Result<Vec<Pla
 /// size, material, thickness, mass from [`MassModel::of_material`]), then the pins (one
 /// per joint shared by two links or a link and the ground) and bearings (one per hole
 /// in a moving link).
-pub fn bom_csv(design: &Design, material: &LinkMaterial, pin_mm: f64) -> Result<String, PartsError> {
+/// `hole_at` names joints whose holes have another diameter than `pin_mm` (bearing
+/// seats); the bushings and seats are counted per diameter.
+pub fn bom_csv(
+    design: &Design,
+    material: &LinkMaterial,
+    pin_mm: f64,
+    hole_at: &[(String, f64)],
+) -> Result<String, PartsError> {
+    if let Some((j, _)) = hole_at.iter().find(|(j, _)| design.linkage.joint_id(j).is_none()) {
+        return Err(PartsError::Layout(format!(
+            "hole at {j}: {} has no such joint",
+            design.name
+        )));
+    }
     let parts = flat_parts(design, material.width_mm)?;
     let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, None)?;
     let mut s = String::from(
@@ -172,8 +185,23 @@ pub fn bom_csv(design: &Design, material: &LinkMaterial, pin_mm: f64) -> Result<
             links >= 2 || (links == 1 && lk.ground_joints.contains(&j))
         })
         .count();
-    let holes: usize = parts.iter().map(|p| p.holes.len()).sum();
     s += &format!("pin,Ø{pin_mm} mm shoulder pin,{pins},,,,steel,,\n");
-    s += &format!("bearing,Ø{pin_mm} mm flanged bushing,{holes},,,,,,\n");
+    // Holes by diameter: bushings at the pin size, bearings at any other.
+    let mut by_size: Vec<(f64, usize)> = Vec::new();
+    for (joint, _) in parts.iter().flat_map(|p| &p.holes) {
+        let d = hole_at.iter().find(|h| &h.0 == joint).map_or(pin_mm, |h| h.1);
+        match by_size.iter_mut().find(|b| b.0 == d) {
+            Some(b) => b.1 += 1,
+            None => by_size.push((d, 1)),
+        }
+    }
+    by_size.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (d, n) in by_size {
+        if d == pin_mm {
+            s += &format!("bearing,Ø{d} mm flanged bushing,{n},,,,,,\n");
+        } else {
+            s += &format!("bearing,Ø{d} mm bearing seat,{n},,,,,,\n");
+        }
+    }
     Ok(s)
 }

@@ -214,3 +214,45 @@ fn the_bill_of_materials_lists_every_link_with_masses_from_its_geometry() {
     let holes: usize = hand_links().iter().map(|l| l.0.len()).sum();
     assert_eq!(qty("bearing"), holes);
 }
+
+#[test]
+fn bearing_seats_get_their_own_diameter_in_the_dxf_and_the_bom() {
+    // Bearings at the three ground pivots (A crank, G, H hip), Ø10 mm; Ø6 pins elsewhere.
+    let dir = tempfile::tempdir().unwrap();
+    let seats = ["--hole-at", "A=10", "--hole-at", "G=10", "--hole-at", "H=10"];
+    let mut args = vec!["export", "--format", "dxf", "--out", "p.dxf"];
+    args.extend(seats);
+    let out = exolink(dir.path(), &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("p.dxf"));
+    assert_clean(&r);
+    let radii = |layer: &str| -> Vec<f64> {
+        let mut v: Vec<f64> = r["layers"][layer]["circles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c[2].as_f64().unwrap())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    assert_eq!(radii("LINK_ABD"), [3.0, 3.0, 5.0]);
+    assert_eq!(radii("LINK_CHK"), [3.0, 3.0, 5.0]);
+    assert_eq!(radii("LINK_EG"), [3.0, 5.0]);
+    assert_eq!(radii("LINK_IJ"), [3.0, 3.0]);
+    let mut args = vec!["export", "--format", "bom", "--out", "bom.csv"];
+    args.extend(seats);
+    let out = exolink(dir.path(), &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(dir.path().join("bom.csv")).unwrap();
+    assert!(text.contains("Ø10 mm bearing seat,3,"), "{text}");
+    assert!(text.contains("Ø6 mm flanged bushing,14,"), "{text}");
+    // A joint the design does not have is named.
+    let out = exolink(
+        dir.path(),
+        &["export", "--format", "dxf", "--hole-at", "Z=10", "--out", "z.dxf"],
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("Z"), "{err}");
+    assert!(!dir.path().join("z.dxf").exists());
+}

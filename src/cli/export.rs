@@ -33,6 +33,10 @@ pub(crate) struct ExportArgs {
     /// DXF: width of each link outline (mm).
     #[arg(long, default_value_t = 20.0, value_parser = positive(200.0, "mm"))]
     link_width: f64,
+    /// DXF and BOM: another hole diameter at one joint, JOINT=MM (e.g. a bearing seat
+    /// `A=10`); repeatable.
+    #[arg(long = "hole-at", value_name = "JOINT=MM", value_parser = parse_hole_at)]
+    hole_at: Vec<(String, f64)>,
     /// DXF: hole diameter at the joints (mm).
     #[arg(long, default_value_t = 6.0, value_parser = positive(100.0, "mm"))]
     hole: f64,
@@ -68,6 +72,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
             &DxfOptions {
                 link_width_mm: a.link_width,
                 hole_diameter_mm: a.hole,
+                hole_at: a.hole_at.clone(),
                 layout: if a.layout == "assembly" {
                     DxfLayout::Assembly
                 } else {
@@ -82,7 +87,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 width_mm: a.link_width,
                 ..exolink::dynamics::LinkMaterial::default()
             };
-            exolink::parts::bom_csv(&design, &material, a.hole)?.into_bytes()
+            exolink::parts::bom_csv(&design, &material, a.hole, &a.hole_at)?.into_bytes()
         }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),
@@ -90,4 +95,16 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
     exolink::design::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;
     println!("wrote {} ({} bytes)", a.out.display(), bytes.len());
     Ok(())
+}
+
+/// `JOINT=MM`: a joint's name and a hole diameter in (0, 100] mm.
+fn parse_hole_at(s: &str) -> Result<(String, f64), String> {
+    let bad = || format!("`{s}` is not JOINT=MM with a diameter above 0 and at most 100 mm (e.g. A=10)");
+    let (j, d) = s.split_once('=').ok_or_else(bad)?;
+    let d: f64 = d.trim().parse().map_err(|_| bad())?;
+    let j = j.trim();
+    if j.is_empty() || !(d.is_finite() && d > 0.0 && d <= 100.0) {
+        return Err(bad());
+    }
+    Ok((j.to_string(), d))
 }
