@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use approx::assert_abs_diff_eq;
 use exolink::Gait;
 use exolink::gait::GaitError;
@@ -11,31 +13,8 @@ use exolink::gait::GaitError;
 fn embedded_gait_is_thesis_table_4_1() {
     let g = Gait::thesis();
     assert_eq!(g.phases.len(), 21);
-    // Thesis Table 4.1 as printed: gait %, hip and knee in 1e-2 rad.
-    let table: [(f64, f64, f64); 21] = [
-        (0., 57.79, 12.71),
-        (5., 56.32, 24.78),
-        (10., 51.89, 32.04),
-        (15., 44.18, 32.51),
-        (20., 34.21, 28.73),
-        (25., 23.50, 23.20),
-        (30., 13.14, 17.89),
-        (35., 3.60, 13.69),
-        (40., -4.86, 12.54),
-        (45., -11.45, 16.35),
-        (50., -14.52, 24.88),
-        (55., -12.14, 40.34),
-        (60., -3.24, 65.83),
-        (65., 11.31, 93.66),
-        (70., 28.47, 109.49),
-        (75., 44.05, 109.08),
-        (80., 54.44, 95.26),
-        (85., 58.31, 67.42),
-        (90., 57.26, 32.52),
-        (95., 55.08, 10.44),
-        (100., 56.12, 11.27),
-    ];
-    let rows: Vec<[f64; 3]> = table.iter().map(|&(a, b, c)| [a, b, c]).collect();
+    // Thesis Table 4.1 as printed (`tests/common`): gait %, hip and knee in 1e-2 rad.
+    let rows: Vec<[f64; 3]> = common::TABLE_4_1.iter().map(|&(a, b, c)| [a, b, c]).collect();
     for (i, r) in rows.iter().enumerate() {
         assert_abs_diff_eq!(g.phases[i], r[0] / 100.0, epsilon = 1e-15);
         assert_abs_diff_eq!(g.joints[0].values_rad[i], r[1] / 100.0, epsilon = 1e-15);
