@@ -738,6 +738,27 @@ impl Clock for StepClock {
     }
 }
 
+/// A run restarts when its best J gained less than this fraction over
+/// [`Settings::restart_after`] generations. A smaller gain (the old rule was 1e-6) lets the
+/// memetic polish keep a collapsed population creeping along an active constraint
+/// for the whole budget; a shorter window (50) cuts runs that were still descending.
+const STAGNATION_GAIN: f64 = 0.01;
+
+/// Local optima kept as niches (the best distinct ones); restarts alternate between a
+/// fresh draw and a population around a niche. One niche (only the best) misses deep
+/// basins that lie next to a run that ended worse.
+const NICHES: usize = 5;
+
+/// Spread (standard deviation, fraction of each bound's range) of a population drawn
+/// around a niche.
+const NICHE_SPREAD: f64 = 0.02;
+
+/// A fresh draw at a restart takes the best `np` of this many times `np` candidates:
+/// the later runs then start nearer the good basins (measured: median J at 10 s 0.0057
+/// against 0.0065 without). The first population is not oversampled, which would
+/// double the time to a first usable design.
+const OVERSAMPLE: usize = 4;
+
 /// Candidates evaluated between two looks at the clock and the cancel flag while the
 /// first population is evaluated (a large population must not outlast the budget).
 const CHUNK: usize = 256;
@@ -764,8 +785,10 @@ pub struct Settings {
     /// Memetic search: every this many generations, polish the population's best
     /// feasible member with Levenberg–Marquardt and put it back (0 = never).
     pub local_search_every: usize,
-    /// Restart the population (keeping the best) after this many generations without
-    /// improvement (0 = never).
+    /// Stagnation window (generations): a run whose best J gained less than 1 % over
+    /// this many generations ends; its best joins the niches (the best distinct local
+    /// optima so far) and a new run starts, alternately from a fresh draw and around a
+    /// niche (0 = one run, never restarted).
     pub restart_after: usize,
     /// Known good values for some parameters (e.g. a driving four-bar already
     /// synthesised for the hip): a quarter of the initial population takes them.
@@ -806,7 +829,7 @@ impl Default for Settings {
             seed: 1,
             polish_evaluations: 3000,
             local_search_every: 100,
-            restart_after: 300,
+            restart_after: 100,
             hints: Vec::new(),
         }
     }
@@ -1047,21 +1070,8 @@ pub fn run_with_clock(
     let mut evaluations: u64 = 0;
     let mut history = Vec::new();
 
-    let hints: Vec<(usize, f64)> = settings
-        .hints
-        .iter()
-        .filter_map(|(n, v)| {
-            let id = problem.linkage.param_id(n)?;
-            let k = problem.free.iter().position(|&f| f == id)?;
-            Some((k, v.clamp(problem.lower[k], problem.upper[k])))
-        })
-        .collect();
-    let mut xs = initial_population(problem, np, &mut rng);
-    for x in xs.iter_mut().step_by(4) {
-        for &(k, v) in &hints {
-            x[k] = v;
-        }
-    }
+    let hints = hint_genes(problem, &settings.hints);
+    let xs = draw(problem, np, &hints, &mut rng);
     let mut pop: Vec<Member> = Vec::with_capacity(xs.len());
     for chunk in xs.chunks(CHUNK) {
         let fit = evaluate_all(problem, chunk, None);
@@ -1076,12 +1086,16 @@ pub fn run_with_clock(
     let mut generation = 0;
     let stopped;
     let mut jade = Jade::new();
-    let mut last_gain: (Option<Fitness>, usize) = (None, 0);
     let mut restarts = 0usize;
+    let mut niches = Niches::new(NICHES);
+    // The niche the current run started around (None: a fresh draw).
+    let mut origin: Option<usize> = None;
+    // The run's best and the generation it was taken, for the stagnation rule.
+    let mut mark = (best_member(&pop).f, 0usize);
     loop {
-        let best = best_member(&pop);
+        let best = niches.best_with(best_member(&pop));
         history.push(best.f.feasible().then_some(best.f.j));
-        let progress = progress_of(problem, &pop, generation, evaluations, clock.elapsed());
+        let progress = progress_of(problem, &pop, best, generation, evaluations, clock.elapsed());
         on_generation(
             &progress,
             &Candidate {
@@ -1089,20 +1103,8 @@ pub fn run_with_clock(
                 fitness: best.f,
             },
         );
-        if cancel.load(Ordering::Relaxed) {
-            stopped = StopReason::Cancelled;
-            break;
-        }
-        if settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t) {
-            stopped = StopReason::Target;
-            break;
-        }
-        if settings.generations.is_some_and(|g| generation >= g) {
-            stopped = StopReason::Generations;
-            break;
-        }
-        if settings.budget.is_some_and(|b| clock.elapsed() >= b) {
-            stopped = StopReason::Budget;
+        if let Some(reason) = stop_reason(settings, best, generation, cancel, clock) {
+            stopped = reason;
             break;
         }
         evaluations += match settings.method {
@@ -1110,39 +1112,39 @@ pub fn run_with_clock(
             Method::Genetic => ga_generation(problem, &mut pop, &mut rng),
         };
         generation += 1;
-        let bi = best_index(&pop);
         let due = settings.local_search_every > 0 && generation % settings.local_search_every == 0;
-        if due && pop[bi].f.feasible() && !cancel.load(Ordering::Relaxed) {
-            let (x, f, n) = levenberg_marquardt(problem, &pop[bi].x, pop[bi].f, 400, cancel);
-            evaluations += n;
-            if f.better_than(&pop[bi].f) {
-                pop[bi] = Member { x, f };
-            }
+        if due && !cancel.load(Ordering::Relaxed) {
+            evaluations += polish_best(problem, &mut pop, cancel);
         }
-        // Stagnation: keep the best, re-seed everything else.
-        let bf = pop[best_index(&pop)].f;
-        if last_gain
-            .0
-            .is_none_or(|f: Fitness| bf.j < f.j * (1.0 - 1e-6) || (!f.feasible() && bf.better_than(&f)))
-        {
-            last_gain = (Some(bf), generation);
+        if settings.restart_after == 0 || generation - mark.1 < settings.restart_after {
+            continue;
         }
-        if settings.restart_after > 0
-            && generation - last_gain.1 >= settings.restart_after
-            && !cancel.load(Ordering::Relaxed)
-        {
-            let keep = pop[best_index(&pop)].clone();
-            let fresh = initial_population(problem, np, &mut rng);
-            let fit = evaluate_all(problem, &fresh, None);
-            evaluations += fresh.len() as u64;
-            pop = fresh.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
-            pop[0] = keep;
-            jade = Jade::new();
-            last_gain = (None, generation);
-            restarts += 1;
+        let now = best_member(&pop).f;
+        if gained(now, mark.0) || cancel.load(Ordering::Relaxed) {
+            mark = (now, generation);
+            continue;
         }
+        // Stagnation: the run's best joins the niches and a new run starts, every
+        // other one around a niche (cycling over their ranks), the others afresh.
+        niches.offer(best_member(&pop).clone(), origin, problem);
+        restarts += 1;
+        origin = if restarts.is_multiple_of(2) {
+            niches.pick(restarts / 2)
+        } else {
+            None
+        };
+        let xs = match origin {
+            Some(i) => around(problem, &niches.members[i].x, np, NICHE_SPREAD, &mut rng),
+            None => draw(problem, OVERSAMPLE * np, &hints, &mut rng),
+        };
+        let fit = evaluate_all(problem, &xs, None);
+        evaluations += xs.len() as u64;
+        pop = xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
+        keep_best(&mut pop, np);
+        jade = Jade::new();
+        mark = (best_member(&pop).f, generation);
     }
-    let mut best = best_member(&pop).clone();
+    let mut best = niches.best_with(best_member(&pop)).clone();
     if best.f.feasible() && settings.polish_evaluations > 0 && stopped != StopReason::Cancelled {
         let (x, f, n) = levenberg_marquardt(problem, &best.x, best.f, settings.polish_evaluations, cancel);
         evaluations += n;
@@ -1172,6 +1174,176 @@ pub fn run_with_clock(
         restarts,
         diagnosis,
     }
+}
+
+/// Why the run stops now, if it does.
+fn stop_reason(
+    settings: &Settings,
+    best: &Member,
+    generation: usize,
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
+) -> Option<StopReason> {
+    if cancel.load(Ordering::Relaxed) {
+        Some(StopReason::Cancelled)
+    } else if settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t) {
+        Some(StopReason::Target)
+    } else if settings.generations.is_some_and(|g| generation >= g) {
+        Some(StopReason::Generations)
+    } else if settings.budget.is_some_and(|b| clock.elapsed() >= b) {
+        Some(StopReason::Budget)
+    } else {
+        None
+    }
+}
+
+/// Memetic step: Levenberg–Marquardt on the population's best feasible member, put
+/// back when it gains; returns the evaluations made.
+fn polish_best(problem: &Problem, pop: &mut [Member], cancel: &AtomicBool) -> u64 {
+    let bi = best_index(pop);
+    if !pop[bi].f.feasible() {
+        return 0;
+    }
+    let (x, f, n) = levenberg_marquardt(problem, &pop[bi].x, pop[bi].f, 400, cancel);
+    if f.better_than(&pop[bi].f) {
+        pop[bi] = Member { x, f };
+    }
+    n
+}
+
+/// The hints as (gene index, value clamped to its bounds); unknown or fixed names are
+/// skipped.
+fn hint_genes(problem: &Problem, hints: &[(String, f64)]) -> Vec<(usize, f64)> {
+    hints
+        .iter()
+        .filter_map(|(n, v)| {
+            let id = problem.linkage.param_id(n)?;
+            let k = problem.free.iter().position(|&f| f == id)?;
+            Some((k, v.clamp(problem.lower[k], problem.upper[k])))
+        })
+        .collect()
+}
+
+/// `n` fresh starting vectors ([`initial_population`]), every fourth taking the hints.
+fn draw(problem: &Problem, n: usize, hints: &[(usize, f64)], rng: &mut Rng) -> Vec<Vec<f64>> {
+    let mut xs = initial_population(problem, n, rng);
+    for x in xs.iter_mut().step_by(4) {
+        for &(k, v) in hints {
+            x[k] = v;
+        }
+    }
+    xs
+}
+
+/// Keeps the `np` best members (Deb's rules; ties keep the earlier).
+fn keep_best(pop: &mut Vec<Member>, np: usize) {
+    if pop.len() > np {
+        pop.sort_by(|a, b| rank(&a.f, &b.f));
+        pop.truncate(np);
+    }
+}
+
+/// The best distinct local optima found by the runs so far, each a niche that later
+/// runs search around.
+struct Niches {
+    members: Vec<Member>,
+    cap: usize,
+}
+
+impl Niches {
+    fn new(cap: usize) -> Self {
+        Self {
+            members: Vec::new(),
+            cap: cap.max(1),
+        }
+    }
+
+    /// The better of the best niche and `m`.
+    fn best_with<'a>(&'a self, m: &'a Member) -> &'a Member {
+        self.members
+            .iter()
+            .fold(m, |b, e| if e.f.better_than(&b.f) { e } else { b })
+    }
+
+    /// The niche for the k-th run around one: cycles over their ranks (None while
+    /// there is none).
+    fn pick(&mut self, k: usize) -> Option<usize> {
+        self.members.sort_by(|a, b| rank(&a.f, &b.f));
+        (!self.members.is_empty()).then(|| k % self.members.len())
+    }
+
+    /// Offers a run's best: it replaces the niche the run started around (`origin`) or
+    /// one it lies next to (within 1 % of every range) when better, else takes a free
+    /// place or replaces the worst niche when better.
+    fn offer(&mut self, m: Member, origin: Option<usize>, problem: &Problem) {
+        let near = |a: &Member| {
+            a.x.iter()
+                .zip(&m.x)
+                .enumerate()
+                .all(|(k, (p, q))| ((p - q) / (problem.upper[k] - problem.lower[k]).max(1e-12)).abs() < 1e-2)
+        };
+        let slot = origin.or_else(|| self.members.iter().position(near));
+        match slot {
+            Some(i) if i < self.members.len() => {
+                if m.f.better_than(&self.members[i].f) {
+                    self.members[i] = m;
+                }
+            }
+            _ if self.members.len() < self.cap => self.members.push(m),
+            _ => {
+                let w = (0..self.members.len()).max_by(|&a, &b| rank(&self.members[a].f, &self.members[b].f));
+                if let Some(w) = w
+                    && m.f.better_than(&self.members[w].f)
+                {
+                    self.members[w] = m;
+                }
+            }
+        }
+    }
+}
+
+/// Whether `now` gained at least [`STAGNATION_GAIN`] on `then`: in J when both are
+/// feasible, in violation when both are not; becoming feasible is a gain.
+fn gained(now: Fitness, then: Fitness) -> bool {
+    let g = 1.0 - STAGNATION_GAIN;
+    match (now.feasible(), then.feasible()) {
+        (true, true) => now.j <= then.j * g,
+        (true, false) => true,
+        (false, true) => false,
+        (false, false) => now.violation <= then.violation * g,
+    }
+}
+
+/// Deb's rules as an ordering (better first).
+fn rank(a: &Fitness, b: &Fitness) -> std::cmp::Ordering {
+    if a.better_than(b) {
+        std::cmp::Ordering::Less
+    } else if b.better_than(a) {
+        std::cmp::Ordering::Greater
+    } else {
+        std::cmp::Ordering::Equal
+    }
+}
+
+/// `np` vectors around `x` (itself the first): Gaussian with standard deviation `sig`
+/// of each bound's range, clamped to the bounds.
+fn around(problem: &Problem, x: &[f64], np: usize, sig: f64, rng: &mut Rng) -> Vec<Vec<f64>> {
+    if x.is_empty() {
+        return initial_population(problem, np, rng);
+    }
+    let mut xs = vec![x.to_vec()];
+    while xs.len() < np {
+        xs.push(
+            x.iter()
+                .enumerate()
+                .map(|(k, &v)| {
+                    let w = problem.upper[k] - problem.lower[k];
+                    (v + sig * w * rng.normal()).clamp(problem.lower[k], problem.upper[k])
+                })
+                .collect(),
+        );
+    }
+    xs
 }
 
 /// Initial population: half from random poses that assemble at phase 0 (built from
@@ -1280,8 +1452,14 @@ fn best_member(pop: &[Member]) -> &Member {
     b
 }
 
-fn progress_of(problem: &Problem, pop: &[Member], generation: usize, evaluations: u64, elapsed: Duration) -> Progress {
-    let best = best_member(pop);
+fn progress_of(
+    problem: &Problem,
+    pop: &[Member],
+    best: &Member,
+    generation: usize,
+    evaluations: u64,
+    elapsed: Duration,
+) -> Progress {
     let values = problem.values(&best.x);
     let errors = problem
         .linkage

@@ -95,11 +95,13 @@ fn the_same_seed_gives_the_same_result_on_one_or_two_threads() {
     for method in [Method::DifferentialEvolution, Method::Genetic] {
         let settings = Settings {
             method,
-            generations: Some(250),
+            generations: Some(1500),
             budget: None,
             target_j: None,
             polish_evaluations: 300,
             seed: 7,
+            // Short windows so that fresh and niche restarts both happen in the run.
+            restart_after: 30,
             ..Settings::default()
         };
         let on = |threads: usize| {
@@ -107,10 +109,74 @@ fn the_same_seed_gives_the_same_result_on_one_or_two_threads() {
             pool.install(|| run(&problem, &settings, &AtomicBool::new(false), |_, _| {}))
         };
         let (a, b) = (on(1), on(2));
+        assert!(
+            a.restarts >= 2,
+            "{method:?}: {} restarts, the niche path is not exercised",
+            a.restarts
+        );
+        assert_eq!(a.restarts, b.restarts);
         assert_eq!(a.best.values, b.best.values, "{method:?}");
         assert_eq!(a.history, b.history);
         assert_eq!(a.evaluations, b.evaluations);
     }
+}
+
+#[test]
+fn restarts_never_lose_the_best_and_improve_on_a_single_run() {
+    // A run restarts from scratch (or around a kept optimum) when it stagnates; the
+    // best reported must never get worse across restarts, and the restarted search
+    // must do at least as well as one run given the same generations.
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let base = Settings {
+        generations: Some(3000),
+        budget: None,
+        target_j: None,
+        polish_evaluations: 0,
+        seed: 5,
+        ..Settings::default()
+    };
+    let mut bests = Vec::new();
+    let restarted = run(
+        &problem,
+        &Settings {
+            restart_after: 60,
+            ..base.clone()
+        },
+        &AtomicBool::new(false),
+        |p, c| {
+            bests.push((p.best, c.fitness));
+        },
+    );
+    assert!(restarted.restarts >= 5, "{} restarts", restarted.restarts);
+    for w in bests.windows(2) {
+        assert!(
+            !w[0].0.better_than(&w[1].0),
+            "the best got worse: {:?} then {:?}",
+            w[0].0,
+            w[1].0
+        );
+        assert_eq!(w[1].0, w[1].1, "progress and candidate disagree");
+    }
+    let single = run(
+        &problem,
+        &Settings {
+            restart_after: 0,
+            ..base
+        },
+        &AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert_eq!(single.restarts, 0);
+    assert!(restarted.feasible);
+    assert!(
+        !single.best.fitness.better_than(&restarted.best.fitness),
+        "restarts J {} worse than one run's {}",
+        restarted.best.fitness.j,
+        single.best.fitness.j
+    );
+    let j = assert_feasible(&problem.design(&restarted.best.values, "r"), 5.0);
+    assert!((j - restarted.best.fitness.j).abs() < 1e-9);
 }
 
 #[test]

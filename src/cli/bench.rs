@@ -255,6 +255,8 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
     let head: Vec<String> = marks.iter().map(|m| format!("J@{m:.1}s")).collect();
     println!("seed  {}  t(≤0.0542)  t(≤0.0104)", head.join("  "));
     let cancel = std::sync::atomic::AtomicBool::new(false);
+    // Per seed: J at each mark and the times to the two targets, for the summary.
+    let mut table: Vec<SeedRow> = Vec::new();
     for seed in a.first_seed..a.first_seed + a.seeds {
         let mut trace: Vec<(f64, f64)> = Vec::new();
         let settings = Settings {
@@ -279,6 +281,7 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
             .iter()
             .map(|&m| at(m).map_or("      -".into(), |j| format!("{j:>7.5}")))
             .collect();
+        table.push((marks.iter().map(|&m| at(m)).collect(), first(0.0542), first(0.0104)));
         let t = |j: f64| first(j).map_or("         -".into(), |t| format!("{t:>8.2} s"));
         println!(
             "{seed:>4}  {}  {}  {}  ({} generations, {} restarts)",
@@ -289,5 +292,38 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
             out.restarts
         );
     }
+    robust_summary(&marks, &table);
     Ok(())
+}
+
+/// One seed of `bench --robust`: J at each mark (None: nothing feasible yet), and the
+/// times (s) to J ≤ 0.0542 and to J ≤ 0.0104.
+type SeedRow = (Vec<Option<f64>>, Option<f64>, Option<f64>);
+
+/// Summary lines of `bench --robust`: per mark the worst, median and best J and how
+/// many seeds are at or below 0.0104; the slowest times to the two targets.
+fn robust_summary(marks: &[f64], table: &[SeedRow]) {
+    for (k, m) in marks.iter().enumerate() {
+        let mut js: Vec<f64> = table.iter().map(|r| r.0[k].unwrap_or(f64::INFINITY)).collect();
+        js.sort_by(f64::total_cmp);
+        let ok = js.iter().filter(|&&j| j <= 0.0104).count();
+        println!(
+            "at {m:.1} s: worst {:.5}, median {:.5}, best {:.5}; {ok} of {} seeds ≤ 0.0104",
+            js[js.len() - 1],
+            js[js.len() / 2],
+            js[0],
+            js.len()
+        );
+    }
+    let slowest = |f: fn(&SeedRow) -> Option<f64>| {
+        let ts: Vec<Option<f64>> = table.iter().map(f).collect();
+        let missed = ts.iter().filter(|t| t.is_none()).count();
+        let worst = ts.iter().flatten().fold(0.0_f64, |a, &b| a.max(b));
+        format!("slowest {worst:.2} s, {missed} seeds never")
+    };
+    println!(
+        "time to J ≤ 0.0542: {}; to J ≤ 0.0104: {}",
+        slowest(|r| r.1),
+        slowest(|r| r.2)
+    );
 }
