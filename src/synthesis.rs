@@ -1282,7 +1282,7 @@ impl Niches {
             return None;
         }
         let i = k % self.members.len();
-        Some((i, NICHE_SPREAD * f64::from(1u32 << self.members[i].1.min(8))))
+        Some((i, NICHE_SPREAD * 2f64.powi(self.members[i].1 as i32)))
     }
 
     /// Offers a run's best: it replaces the niche the run started around (`origin`) or
@@ -1350,9 +1350,6 @@ fn rank(a: &Fitness, b: &Fitness) -> std::cmp::Ordering {
 /// `np` vectors around `x` (itself the first): Gaussian with standard deviation `sig`
 /// of each bound's range, clamped to the bounds.
 fn around(problem: &Problem, x: &[f64], np: usize, sig: f64, rng: &mut Rng) -> Vec<Vec<f64>> {
-    if x.is_empty() {
-        return initial_population(problem, np, rng);
-    }
     let mut xs = vec![x.to_vec()];
     while xs.len() < np {
         xs.push(
@@ -1465,13 +1462,7 @@ fn best_index(pop: &[Member]) -> usize {
 }
 
 fn best_member(pop: &[Member]) -> &Member {
-    let mut b = &pop[0];
-    for m in &pop[1..] {
-        if m.f.better_than(&b.f) {
-            b = m;
-        }
-    }
-    b
+    &pop[best_index(pop)]
 }
 
 fn progress_of(
@@ -1557,15 +1548,7 @@ impl Jade {
         let d = problem.dimension();
         // Rank for p-best: the top 10 % (at least two).
         let mut order: Vec<usize> = (0..np).collect();
-        order.sort_by(|&a, &b| {
-            if pop[a].f.better_than(&pop[b].f) {
-                std::cmp::Ordering::Less
-            } else if pop[b].f.better_than(&pop[a].f) {
-                std::cmp::Ordering::Greater
-            } else {
-                a.cmp(&b)
-            }
-        });
+        order.sort_by(|&a, &b| rank(&pop[a].f, &pop[b].f).then(a.cmp(&b)));
         let top = (np / 10).max(2);
         let mut trials = Vec::with_capacity(np);
         let mut params = Vec::with_capacity(np);
