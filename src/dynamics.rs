@@ -1148,6 +1148,19 @@ impl SpringStudy {
             * dt
     }
 
+    /// Motor energy per cycle (J) for the thesis's four spring cases made of `springs`:
+    /// none, the hip's alone, the knee's alone, and all of them (the cases of thesis
+    /// Table 7.4). The app's energy tab and `exolink dynamics` both show these.
+    pub fn energy_cases(&self, springs: &[Spring]) -> Vec<(String, f64)> {
+        let only = |name: &str| -> Vec<Spring> { springs.iter().filter(|s| s.output == name).cloned().collect() };
+        vec![
+            ("none".to_string(), self.energy(&[])),
+            ("hip".to_string(), self.energy(&only("hip"))),
+            ("knee".to_string(), self.energy(&only("knee"))),
+            ("both".to_string(), self.energy(springs)),
+        ]
+    }
+
     /// The best spring on output `o` given a fixed background torque `base` (N·m):
     /// exhaustive over engagement windows on a grid of `grid` steps per cycle, then
     /// refined on the sample grid; the stiffness for each window is the exact

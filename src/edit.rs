@@ -210,6 +210,18 @@ impl Default for StudySettings {
 }
 
 impl StudySettings {
+    /// The synthesis constraints the study sets (ξ, largest link, transmission limit),
+    /// the rest at their defaults: what the app's synthesis runs under and what the
+    /// command line takes as the defaults of its flags.
+    pub fn problem_settings(&self) -> crate::synthesis::ProblemSettings {
+        crate::synthesis::ProblemSettings {
+            xi_mm: self.xi_mm,
+            max_link_mm: (self.synthesis.max_link_mm > 0.0).then_some(self.synthesis.max_link_mm),
+            min_transmission_deg: (self.min_transmission_deg > 0.0).then_some(self.min_transmission_deg),
+            ..crate::synthesis::ProblemSettings::default()
+        }
+    }
+
     /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         let s = &self.synthesis;

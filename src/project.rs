@@ -273,8 +273,9 @@ impl ProjectFile {
     }
 }
 
-/// What a JSON file claims to be, from its `format` field.
-fn format_of(text: &str) -> Option<String> {
+/// What a JSON file claims to be, from its `format` field (`exolink-project`,
+/// `exolink-design`, `exolink-gait`).
+pub fn format_of(text: &str) -> Option<String> {
     let v: serde_json::Value = serde_json::from_str(text).ok()?;
     v.get("format")?.as_str().map(str::to_string)
 }
@@ -299,8 +300,12 @@ pub fn load(path: &Path) -> Result<Document, ProjectError> {
 
 /// A study from JSON text (a project or a design file); `path` names it in errors.
 pub fn from_json(text: &str, path: &Path) -> Result<Document, ProjectError> {
+    // A `.exoproj` is a project whatever its text: a broken one gets the project
+    // reader's error, not the design reader's.
+    let named_project = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("exoproj"));
     match format_of(text).as_deref() {
         Some(PROJECT_FORMAT) => {}
+        _ if named_project => {}
         _ => {
             return Design::from_json(text)
                 .map(Document::new)
@@ -315,6 +320,13 @@ pub fn from_json(text: &str, path: &Path) -> Result<Document, ProjectError> {
         field: format!("line {}, column {}", e.line(), e.column()),
         message: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
     })?;
+    if f.format != PROJECT_FORMAT {
+        return Err(ProjectError::Field {
+            path: path.to_path_buf(),
+            field: "format".into(),
+            message: format!("`{}` is not `{PROJECT_FORMAT}`", f.format),
+        });
+    }
     if f.schema_version != PROJECT_SCHEMA_VERSION {
         return Err(ProjectError::Field {
             path: path.to_path_buf(),
@@ -337,14 +349,22 @@ pub fn save(doc: &Document, path: &Path) -> Result<(), ProjectError> {
     })
 }
 
+/// True for a joint column named by the joint alone (`hip`, `knee`): a thesis-style
+/// table. `hip_flexion_mean`, `hip_sd` or `hip_r` carry a statistic, a side or a plane
+/// that the importer reads by meaning instead.
+fn plain_joint_name(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphabetic())
+}
+
 /// Loads a reference gait for a study: a thesis-style table
-/// (`gait_cycle_percent,<joint>_<unit>,…`) as it is, an `exolink-gait` file, or any lab
+/// (`gait_cycle_percent,<joint>_<unit>,…` with plain joint names) as it is, an `exolink-gait` file, or any lab
 /// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D) with its import report.
 pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportError> {
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv
         && let Ok(text) = std::fs::read_to_string(path)
         && let Ok(gait) = Gait::from_csv(&text, &path.display().to_string())
+        && gait.joints.iter().all(|j| plain_joint_name(&j.name))
     {
         return Ok(GaitSetting { gait, report: None });
     }
@@ -353,4 +373,50 @@ pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportE
         gait,
         report: Some(report),
     })
+}
+
+/// The subject data a gait file carries: an `exolink-gait` file written by
+/// `exolink gait import --thigh/--body-mass/--height` (other formats carry none).
+pub fn gait_file_subject(path: &Path) -> Option<crate::gait_import::SubjectData> {
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).ok()?;
+    let f = crate::gait_import::GaitFile::parse(&text, "gait").ok()?;
+    let s = f.subject;
+    (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)
+}
+
+/// `doc` with the gait of `path` ([`load_gait`]) and the subject data the file carries
+/// ([`gait_file_subject`]): body mass (the de Leva segments then replace the thesis
+/// subject), height and thigh length (the design's fixed thigh parameter). Returns the
+/// study and a line per subject value taken; a value the study cannot take is an error
+/// naming it, and nothing is changed.
+pub fn with_gait_file(doc: &Document, path: &Path) -> Result<(Document, Vec<String>), String> {
+    let named = |m: String| format!("{}: {m}", path.display());
+    let mut out = doc.clone();
+    out.gait = load_gait(path).map_err(|e| e.to_string())?;
+    let mut taken = Vec::new();
+    let Some(s) = gait_file_subject(path) else {
+        return Ok((out, taken));
+    };
+    if let Some(kg) = s.body_mass_kg {
+        out.subject.thesis_masses = false;
+        out.subject.body_mass_kg = kg;
+        taken.push(format!("body mass {kg} kg"));
+    }
+    if let Some(m) = s.height_m {
+        out.subject.height_m = Some(m);
+        taken.push(format!("height {m} m"));
+    }
+    out.subject.check().map_err(named)?;
+    if let Some(mm) = s.thigh_length_mm {
+        let i = thigh_param(&out.design)
+            .ok_or_else(|| named(format!("thigh length {mm} mm: this design has no fixed thigh length")))?;
+        out.design
+            .set_value(i, mm)
+            .map_err(|e| named(format!("thigh length {mm} mm: {e}")))?;
+        taken.push(format!("thigh length {mm} mm"));
+    }
+    Ok((out, taken))
 }

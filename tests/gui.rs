@@ -507,6 +507,28 @@ fn autosave_is_offered_for_recovery_on_the_next_start() {
 }
 
 #[test]
+fn a_discarded_autosave_is_gone_and_not_offered_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let orphan = dir.path().join("autosave-4000000000-0.exoproj");
+    let mut d = Design::thesis();
+    d.name = "crashed work".into();
+    exolink::project::save(&exolink::edit::Document::new(d), &orphan).unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("Discard").click();
+    h.run();
+    assert!(!orphan.exists(), "Discard removes the orphaned autosave");
+    assert_ne!(h.state().doc().design.name, "crashed work");
+    drop(h);
+    let mut again = harness(dir.path());
+    again.run();
+    assert!(
+        again.query_by_label("Recover").is_none(),
+        "a discarded autosave is not offered at the next start"
+    );
+}
+
+#[test]
 fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(dir.path());
@@ -695,6 +717,43 @@ fn a_gait_imported_through_the_file_menu_changes_the_plots_and_survives_save_and
         doc,
         "the CLI's loader reads the same study"
     );
+}
+
+#[test]
+fn a_lab_file_dropped_on_the_window_is_imported_and_a_study_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    /// A file as the windowing layer hands it over (egui-winit's is a path too).
+    #[derive(Debug)]
+    struct Dropped(PathBuf);
+    impl egui::DroppedFile for Dropped {
+        fn path(&self) -> &Path {
+            &self.0
+        }
+        fn bytes(&self) -> Result<Vec<u8>, String> {
+            std::fs::read(&self.0).map_err(|e| e.to_string())
+        }
+    }
+    let drop = |h: &mut Harness<'static, ExolinkApp>, p: PathBuf| {
+        h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(p)));
+        h.run();
+    };
+    // A C3D with events: imported as the gait, with its report, in one undo step.
+    drop(&mut h, lab("PiG_Motion-FlatFoot-One.c3d"));
+    let report = h.state().doc().gait.report.clone().expect("an import report");
+    assert_eq!(report.columns[1], "RHipAngles");
+    assert!(report.stride_from.contains("Foot Strike"), "{}", report.stride_from);
+    assert_eq!(h.state().history().undo_len(), 1);
+    // A study file: opened (the work so far is unsaved, so the app asks first).
+    let study = dir.path().join("other.exoproj");
+    let mut d = Design::thesis();
+    d.name = "dropped study".into();
+    exolink::project::save(&exolink::edit::Document::new(d), &study).unwrap();
+    drop(&mut h, study);
+    h.get_by_label("Discard").click();
+    h.run();
+    assert_eq!(h.state().doc().design.name, "dropped study");
 }
 
 #[test]

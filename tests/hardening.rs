@@ -323,8 +323,10 @@ fn a_worse_synthesis_result_goes_beside_a_better_design() {
 
 #[test]
 fn a_reader_that_goes_away_ends_the_program_quietly() {
+    // `types --json` prints about 100 kB, more than a pipe holds (64 kB on Linux): the
+    // program is still writing when the reader has gone, whatever the timing.
     let mut child = Command::new(exe())
-        .arg("types")
+        .args(["types", "--json"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

@@ -88,19 +88,31 @@ fn dec_integer_plug_in_gait_file_imports() {
 fn several_strides_are_averaged_with_an_sd_band() {
     // Three right foot strikes (events stored as a flat TIMES array): two strides.
     let (g, r) = import_path(&lab("FunctionalWalk.c3d"), &ImportOptions::default()).unwrap();
-    assert_eq!(r.strides.len() + r.excluded_strides.len(), 2, "{r:?}");
+    assert_eq!(r.strides.len(), 2, "both strides are kept: {r:?}");
     let rows = expected("FunctionalWalk.expected_right_stride.csv");
     assert!((r.strides[0][0] - rows[0][0]).abs() < 1e-4);
-    if r.strides.len() == 2 {
-        let sd = g.joints[1].sd_rad.as_ref().expect("SD band of two strides");
-        assert!(sd.iter().all(|&s| s >= 0.0) && sd.iter().any(|&s| s > 0.0));
-    }
+    let sd = g.joints[1].sd_rad.as_ref().expect("SD band of two strides");
+    assert!(sd.iter().all(|&s| s >= 0.0) && sd.iter().any(|&s| s > 0.0));
     // The first stride alone, given explicitly, is the file's channel.
     let one = ImportOptions {
         stride: Some((r.strides[0][0], r.strides[0][1])),
         ..ImportOptions::default()
     };
     let (g1, _) = import_path(&lab("FunctionalWalk.c3d"), &one).unwrap();
+    // Mean and SD are those of the two strides imported one by one.
+    let two = ImportOptions {
+        stride: Some((r.strides[1][0], r.strides[1][1])),
+        ..ImportOptions::default()
+    };
+    let (g2, _) = import_path(&lab("FunctionalWalk.c3d"), &two).unwrap();
+    for j in 0..2 {
+        let sd = g.joints[j].sd_rad.as_ref().unwrap();
+        for k in 0..g.phases.len() {
+            let (a, b) = (g1.joints[j].values_rad[k], g2.joints[j].values_rad[k]);
+            assert!((g.joints[j].values_rad[k] - (a + b) / 2.0).abs() < 1e-9);
+            assert!((sd[k] - (a - b).abs() / 2f64.sqrt()).abs() < 1e-9);
+        }
+    }
     for (k, &u) in g1.phases.iter().enumerate() {
         let t = rows[0][0] + u * (rows[rows.len() - 1][0] - rows[0][0]);
         assert!((g1.joints[1].values_rad[k] - at(&rows, t, 2).to_radians()).abs() < 1e-5);
@@ -311,5 +323,208 @@ proptest::proptest! {
             // An error names the file.
             Err(e) => proptest::prop_assert!(e.to_string().contains("corrupt.c3d"), "{e}"),
         }
+    }
+}
+
+// ---- Storage variants and damaged recordings, made from the real files ----
+
+/// Walks the parameter section of a C3D file as the C3D user guide lays it out (its
+/// own walk, not the library's), calling `swap(offset, width)` for every multi-byte
+/// number: each entry's next-entry offset word and the data of 2- and 4-byte types.
+fn walk_parameters(bytes: &[u8], mut swap: impl FnMut(usize, usize)) {
+    let start = (usize::from(bytes[0]) - 1) * 512;
+    let mut at = start + 4;
+    loop {
+        let name_len = usize::from((bytes[at] as i8).unsigned_abs());
+        if name_len == 0 {
+            return;
+        }
+        let id = bytes[at + 1] as i8;
+        let next_word = at + 2 + name_len;
+        let next = u16::from_le_bytes([bytes[next_word], bytes[next_word + 1]]) as usize;
+        if id > 0 {
+            let p = next_word + 2;
+            let width = usize::from((bytes[p] as i8).unsigned_abs());
+            let dims = usize::from(bytes[p + 1]);
+            let count: usize = (0..dims).map(|d| usize::from(bytes[p + 2 + d])).product();
+            let data = p + 2 + dims;
+            if width > 1 {
+                for k in 0..count {
+                    swap(data + k * width, width);
+                }
+            }
+        }
+        swap(next_word, 2);
+        if next == 0 {
+            return;
+        }
+        at = next_word + next;
+    }
+}
+
+/// The same recording as a MIPS (big-endian) file: processor byte 86 and every
+/// header word, parameter number and (float) data word byte-reversed.
+fn to_mips(intel: &[u8]) -> Vec<u8> {
+    let mut b = intel.to_vec();
+    let mut swaps = Vec::new();
+    walk_parameters(intel, |at, w| swaps.push((at, w)));
+    // Header: words 2–6 and 9–10 are integers, 7–8 and 11–12 floats, 153–188 the
+    // header's event times (floats).
+    for w in (1..6).chain(8..10) {
+        swaps.push((2 * w, 2));
+    }
+    swaps.extend([(12, 4), (20, 4)]);
+    swaps.extend((0..18).map(|k| (304 + 4 * k, 4)));
+    let data_start = (u16::from_le_bytes([intel[16], intel[17]]) as usize - 1) * 512;
+    swaps.extend((data_start..intel.len() - 3).step_by(4).map(|at| (at, 4)));
+    for (at, w) in swaps {
+        b[at..at + w].reverse();
+    }
+    b[(usize::from(intel[0]) - 1) * 512 + 3] = 86;
+    b
+}
+
+#[test]
+fn a_mips_big_endian_file_reads_as_its_intel_original() {
+    let intel = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
+    assert!(
+        f32::from_le_bytes(intel[12..16].try_into().unwrap()) < 0.0,
+        "float storage"
+    );
+    let mips = to_mips(&intel);
+    let c = exolink::c3d::C3d::parse(&mips).unwrap();
+    assert_eq!(c.processor, exolink::c3d::Processor::Mips);
+    let opts = ImportOptions::default();
+    let (a, ra) = exolink::gait_import::from_c3d(&intel, "intel", &opts).unwrap();
+    let (b, rb) = exolink::gait_import::from_c3d(&mips, "mips", &opts).unwrap();
+    assert_eq!((a.phases, a.joints), (b.phases, b.joints), "the same angles");
+    assert_eq!(ra.strides, rb.strides, "the same events");
+}
+
+/// FunctionalWalk.c3d (Intel, float storage, 120 Hz, first frame 480, 146 points, 324
+/// analog values per frame) with `RHipAngles` marked invalid (residual −1) over the
+/// frames whose times lie in `t0..t1` s.
+fn with_hip_gap(t0: f64, t1: f64) -> Vec<u8> {
+    let mut b = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
+    let c = exolink::c3d::C3d::parse(&b).unwrap();
+    let hip = c.find_label("RHipAngles").unwrap();
+    let word = |w: usize| u16::from_le_bytes([b[2 * w], b[2 * w + 1]]) as usize;
+    let (points, analog, data_start) = (word(1), word(2), word(8));
+    let frame_bytes = (4 * points + analog) * 4;
+    for i in 0..c.frames {
+        let t = c.frame_time(i);
+        if t >= t0 && t < t1 {
+            let at = (data_start - 1) * 512 + i * frame_bytes + (4 * hip + 3) * 4;
+            b[at..at + 4].copy_from_slice(&(-1.0_f32).to_le_bytes());
+        }
+    }
+    b
+}
+
+#[test]
+fn a_short_gap_inside_the_stride_is_filled_with_a_warning() {
+    // Three frames (25 ms) missing at 5.0 s, inside the first stride (4.525–5.583 s).
+    let opts = ImportOptions::default();
+    let (g, r) = exolink::gait_import::from_c3d(&with_hip_gap(5.0, 5.02), "gap", &opts).unwrap();
+    assert!(
+        r.warnings.iter().any(|w| w.contains("filled a gap of 3 frame(s)")),
+        "{:?}",
+        r.warnings
+    );
+    let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
+    let (whole, _) = exolink::gait_import::from_c3d(&intact, "whole", &opts).unwrap();
+    let worst = (g.joints[0].values_rad.iter())
+        .zip(&whole.joints[0].values_rad)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    // A straight line over 25 ms of a smooth hip curve: well under a degree.
+    assert!(worst < 0.5_f64.to_radians(), "{worst} rad");
+}
+
+#[test]
+fn a_long_gap_is_an_error_unless_the_stride_chosen_avoids_it() {
+    // 0.25 s missing at 7.0 s, after the last right foot strike used.
+    let bytes = with_hip_gap(7.0, 7.25);
+    let e = exolink::gait_import::from_c3d(&bytes, "gap", &ImportOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("RHipAngles has a gap of 30 frames") && e.contains("--stride"),
+        "{e}"
+    );
+    // The stride the error suggests: the gap is outside it and the import goes on.
+    let stride = ImportOptions {
+        stride: Some((4.525, 5.5834)),
+        ..ImportOptions::default()
+    };
+    let (g, _) = exolink::gait_import::from_c3d(&bytes, "gap", &stride).unwrap();
+    let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
+    let (whole, _) = exolink::gait_import::from_c3d(&intact, "whole", &stride).unwrap();
+    assert_eq!(g.joints, whole.joints, "the stride is untouched by the gap");
+    // A long gap inside the chosen stride stays an error.
+    let inside = with_hip_gap(5.0, 5.25);
+    let e = exolink::gait_import::from_c3d(&inside, "gap", &stride)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("gap of 30 frames"), "{e}");
+}
+
+/// normal_gait.mot (one closed cycle, 0–1 s, rows every 0.02 s) five times in a row;
+/// with `stumble`, the third cycle's knee swings 60 % further.
+fn five_cycles(stumble: bool) -> String {
+    let text = std::fs::read_to_string(lab("normal_gait.mot")).unwrap();
+    let (head, body) = text.split_at(text.find("endheader").unwrap());
+    let mut lines = body.lines();
+    let endheader = lines.next().unwrap();
+    let columns = lines.next().unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|c| c.parse().unwrap()).collect())
+        .collect();
+    let knee = columns.split_whitespace().position(|c| c == "knee_angle_r").unwrap();
+    let mut out = String::new();
+    for cycle in 0..5 {
+        let last = if cycle == 4 { rows.len() } else { rows.len() - 1 };
+        for r in &rows[..last] {
+            let mut r = r.clone();
+            r[0] += cycle as f64;
+            if stumble && cycle == 2 {
+                r[knee] *= 1.6;
+            }
+            out += &r.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join("\t");
+            out.push('\n');
+        }
+    }
+    let head = head.replace("nRows=51", &format!("nRows={}", 4 * 50 + 51));
+    format!("{head}{endheader}\n{columns}\n{out}")
+}
+
+#[test]
+fn an_abnormal_stride_among_several_is_set_aside_and_named() {
+    let opts = ImportOptions::default();
+    let (g, r) = exolink::gait_import::from_opensim(&five_cycles(true), "stumble", &opts).unwrap();
+    assert_eq!(r.excluded_strides.len(), 1, "{r:?}");
+    // The third stride (2–3 s; heel strikes found from the kinematics to a few frames).
+    let start: f64 = r.excluded_strides[0].split('–').next().unwrap().parse().unwrap();
+    assert!(
+        (start - 2.0).abs() < 0.05 && r.excluded_strides[0].contains("shape"),
+        "{:?}",
+        r.excluded_strides
+    );
+    assert!(r.strides.len() >= 3, "{r:?}");
+    // The mean is that of the normal strides alone: the cycle five normal ones give, to
+    // the 0.02 s the stumble moves the heel strike found after it (had the stumble been
+    // averaged in, the knee would be off by up to 0.13 rad).
+    let (clean, rc) = exolink::gait_import::from_opensim(&five_cycles(false), "clean", &opts).unwrap();
+    assert!(rc.excluded_strides.is_empty(), "{rc:?}");
+    for j in 0..2 {
+        for (a, b) in g.joints[j].values_rad.iter().zip(&clean.joints[j].values_rad) {
+            assert!((a - b).abs() < 0.02, "{} {a} vs {b}", g.joints[j].name);
+        }
+        let sd = g.joints[j].sd_rad.as_ref().unwrap();
+        assert!(
+            sd.iter().all(|&s| s < 0.05),
+            "copies of one cycle (the stumble in, 0.27): {sd:?}"
+        );
     }
 }

@@ -142,3 +142,196 @@ fn a_design_file_opens_as_a_study_with_the_thesis_gait() {
         exolink::project::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/thesis_d112.json")).unwrap();
     assert_eq!(doc, Document::new(exolink::Design::thesis()));
 }
+
+#[test]
+fn dynamics_of_a_study_reports_its_springs_as_the_full_inverse_dynamics_gives_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.exoproj");
+    let doc = study();
+    exolink::project::save(&doc, &path).unwrap();
+    let out = exolink(&["dynamics", path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cases = &v["springs"]["energy_cases_j"];
+    // Without springs: the command's own energy figure.
+    assert!((cases["none"].as_f64().unwrap() - v["energy_j"].as_f64().unwrap()).abs() < 1e-9);
+    // With them: the spring study superposes spring torques on the springless motor
+    // torque; the full inverse dynamics with the springs as joint torques is another
+    // computation of the same thing.
+    let settings = exolink::dynamics::DynamicsSettings {
+        crank: exolink::dynamics::CrankMotion::Constant { speed_fraction: 0.5 },
+        samples: 720,
+        springs: doc.springs(),
+        ..Default::default()
+    };
+    let mass = doc.mass_model().unwrap();
+    let full = exolink::dynamics::inverse_dynamics(&doc.design.prepare(), &mass, &settings)
+        .unwrap()
+        .sizing();
+    let both = cases["both"].as_f64().unwrap();
+    assert!((both / full.energy_j - 1.0).abs() < 1e-6, "{both} vs {}", full.energy_j);
+    assert!((v["springs"]["peak_torque_nm"].as_f64().unwrap() / full.peak_torque_nm - 1.0).abs() < 1e-6);
+    assert_eq!(doc.springs().len(), 2);
+    assert!(
+        (both - cases["none"].as_f64().unwrap()).abs() > 1e-3,
+        "the springs matter"
+    );
+}
+
+#[test]
+fn synthesis_of_a_study_takes_its_settings_as_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.exoproj");
+    let mut doc = study();
+    doc.settings.synthesis.max_link_mm = 550.0;
+    exolink::project::save(&doc, &path).unwrap();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["synth", "--generations", "4", "--polish", "0", "--json", "--quiet"];
+        args.extend_from_slice(extra);
+        let out = exolink(&args);
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stderr)))
+    };
+    let from_study = run(&["--design", path.to_str().unwrap()]);
+    let s = &from_study["settings"];
+    assert_eq!(s["method"], "ga");
+    assert_eq!(s["seed"], 42);
+    assert_eq!(s["xi_mm"], 7.0);
+    assert_eq!(s["min_transmission_deg"], 30.0);
+    assert_eq!(s["max_link_mm"], 550.0);
+    assert_eq!(s["budget_s"], doc.settings.synthesis.budget_s);
+    // The same run spelled out on the command line, against the study's gait: the same
+    // result.
+    let gait = dir.path().join("g.json");
+    let g = exolink::gait_import::GaitFile::new(&doc.gait.gait, Default::default(), doc.gait.report.clone());
+    std::fs::write(&gait, g.to_json()).unwrap();
+    let design = dir.path().join("d.json");
+    std::fs::write(&design, doc.design.to_json()).unwrap();
+    let spelled = run(&[
+        "--design",
+        design.to_str().unwrap(),
+        "--method",
+        "ga",
+        "--seed",
+        "42",
+        "--xi",
+        "7",
+        "--min-transmission",
+        "30",
+        "--max-link",
+        "550",
+        "--gait",
+        gait.to_str().unwrap(),
+    ]);
+    for k in ["method", "seed", "xi_mm", "min_transmission_deg", "max_link_mm"] {
+        assert_eq!(spelled["settings"][k], from_study["settings"][k], "{k}");
+    }
+    assert_eq!(spelled["objective_j"], from_study["objective_j"]);
+    assert_eq!(spelled["violation"], from_study["violation"]);
+    // A flag still overrides the study.
+    assert_eq!(
+        run(&["--design", path.to_str().unwrap(), "--seed", "3"])["settings"]["seed"],
+        3
+    );
+}
+
+#[test]
+fn a_normative_table_with_mean_and_sd_columns_loads_as_the_means_with_the_band() {
+    // The usual layout of published normative data; the first column is the one the
+    // thesis table uses too, which must not make the SD columns joints.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("normative.csv");
+    let mut text = String::from(
+        "gait_cycle_percent,hip_flexion_mean_deg,hip_flexion_sd_deg,knee_flexion_mean_deg,knee_flexion_sd_deg\n",
+    );
+    for k in 0..=50 {
+        let u = k as f64 / 50.0;
+        let a = 2.0 * std::f64::consts::PI * u;
+        text += &format!(
+            "{},{},{},{},{}\n",
+            100.0 * u,
+            10.0 + 25.0 * a.cos(),
+            4.0,
+            30.0 - 28.0 * (a + 0.5).cos(),
+            5.0
+        );
+    }
+    std::fs::write(&path, text).unwrap();
+    let g = exolink::project::load_gait(&path).unwrap();
+    let names: Vec<&str> = g.gait.joints.iter().map(|j| j.name.as_str()).collect();
+    assert_eq!(names, ["hip", "knee"]);
+    let hip = &g.gait.joints[0];
+    assert!(
+        (hip.values_rad[0] - 35f64.to_radians()).abs() < 1e-9,
+        "{:?}",
+        hip.values_rad
+    );
+    let sd = hip.sd_rad.as_ref().expect("the SD columns are the band");
+    assert!(sd.iter().all(|s| (s - 4f64.to_radians()).abs() < 1e-9));
+    assert!(g.report.is_some(), "read by the importer, with its report");
+    // The thesis table itself still loads as it is.
+    let thesis = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gait_bovi2011.csv");
+    let t = exolink::project::load_gait(&thesis).unwrap();
+    assert_eq!(
+        (&t.gait.phases, &t.gait.joints),
+        (&exolink::Gait::thesis().phases, &exolink::Gait::thesis().joints)
+    );
+    assert!(t.report.is_none(), "taken as it is");
+}
+
+#[test]
+fn a_broken_project_file_is_reported_as_a_project_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.exoproj");
+    exolink::project::save(&study(), &path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    for (name, body) in [
+        ("empty.exoproj", String::new()),
+        ("cut.exoproj", text[..text.len() / 2].to_string()),
+    ] {
+        let bad = dir.path().join(name);
+        std::fs::write(&bad, body).unwrap();
+        let e = exolink::project::load(&bad).unwrap_err();
+        assert!(matches!(e, exolink::project::ProjectError::Field { .. }), "{name}: {e}");
+        let msg = e.to_string();
+        assert!(msg.contains(name) && msg.contains("line"), "{msg}");
+        assert!(!msg.contains("design file"), "{msg}");
+    }
+}
+
+#[test]
+fn the_subject_a_gait_file_carries_comes_with_it_into_the_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let gait = dir.path().join("patient.json");
+    let out = exolink(&[
+        "gait",
+        "import",
+        lab("normal_gait.mot").to_str().unwrap(),
+        "--thigh",
+        "400",
+        "--body-mass",
+        "72",
+        "--height",
+        "1.8",
+        "--out",
+        gait.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (doc, taken) = exolink::project::with_gait_file(&Document::new(exolink::Design::thesis()), &gait).unwrap();
+    assert_eq!(taken.len(), 3, "{taken:?}");
+    assert!(!doc.subject.thesis_masses);
+    assert_eq!(doc.subject.body_mass_kg, 72.0);
+    assert_eq!(doc.subject.height_m, Some(1.8));
+    let thigh = exolink::project::thigh_param(&doc.design).unwrap();
+    assert_eq!(doc.design.values[thigh], 400.0);
+    // The command line designs for that thigh too.
+    let out = exolink(&["analyze", "--gait", gait.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ev = Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap();
+    let j = evaluate(&ev, &doc.design.prepare(), 720).objective_j.unwrap();
+    assert!(
+        (v["objective_j"].as_f64().unwrap() - j).abs() < 1e-12,
+        "{} vs {j}",
+        v["objective_j"]
+    );
+}

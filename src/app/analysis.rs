@@ -223,14 +223,7 @@ fn drive(doc: &Document, mass: &crate::dynamics::MassModel, speed: f64) -> Resul
     let n = study.omega.len();
     let phases: Vec<f64> = (0..n).map(|k| k as f64 / n as f64).collect();
     let power = |t: &[f64]| -> Vec<f64> { t.iter().zip(&study.omega).map(|(a, w)| a * w).collect() };
-    let only =
-        |name: &str| -> Vec<crate::dynamics::Spring> { springs.iter().filter(|s| s.output == name).cloned().collect() };
-    let energy_cases_j = vec![
-        ("none".to_string(), study.energy(&[])),
-        ("hip".to_string(), study.energy(&only("hip"))),
-        ("knee".to_string(), study.energy(&only("knee"))),
-        ("both".to_string(), study.energy(&springs)),
-    ];
+    let energy_cases_j = study.energy_cases(&springs);
     Ok(Drive {
         power_w: power(&study.tau0),
         power_springs_w: power(&with),

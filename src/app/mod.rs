@@ -510,13 +510,23 @@ impl ExolinkApp {
     /// Imports a gait file into the study (one undo step); the import report is kept
     /// with the gait and shown in the design panel.
     pub fn import_gait(&mut self, path: &Path) -> bool {
-        match crate::project::load_gait(path) {
-            Ok(g) => {
-                let n = g.report.as_ref().map_or(0, |r| r.warnings.len());
-                self.edit(Command::SetGait(Box::new(g)), None);
+        match crate::project::with_gait_file(self.history.doc(), path) {
+            Ok((doc, taken)) => {
+                let n = doc.gait.report.as_ref().map_or(0, |r| r.warnings.len());
+                // The subject a gait file carries comes with it, in the same undo step.
+                if taken.is_empty() {
+                    self.edit(Command::SetGait(Box::new(doc.gait)), None);
+                } else {
+                    self.edit(Command::ReplaceDocument(Box::new(doc)), None);
+                }
                 self.toast(format!(
-                    "Imported gait {}{}",
+                    "Imported gait {}{}{}",
                     path.display(),
+                    if taken.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" with the subject's {}", taken.join(", "))
+                    },
                     if n > 0 {
                         format!(" ({n} warning(s): see Gait)")
                     } else {
@@ -1280,8 +1290,11 @@ impl ExolinkApp {
                     self.recover();
                 }
                 Some(false) => {
-                    self.recovery = None;
-                    self.remove_autosave();
+                    // The orphan goes, not this instance's own (still empty) slot, or it
+                    // would be offered again at every start.
+                    if let Some(p) = self.recovery.take() {
+                        let _ = std::fs::remove_file(p);
+                    }
                 }
                 None => {}
             }
@@ -1336,7 +1349,10 @@ fn is_gait_file(path: &Path) -> bool {
         .unwrap_or_default();
     match ext.as_str() {
         "c3d" | "mot" | "sto" | "csv" | "txt" => true,
-        "json" => std::fs::read_to_string(path).is_ok_and(|t| t.contains("\"exolink-gait\"")),
+        "json" => std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| crate::project::format_of(&t))
+            .is_some_and(|f| f == "exolink-gait"),
         _ => false,
     }
 }

@@ -826,11 +826,7 @@ impl ExolinkApp {
     pub fn start_synthesis(&mut self) {
         let st = self.doc().settings.clone();
         let su = st.synthesis.clone();
-        let problem = ProblemSettings {
-            xi_mm: st.xi_mm,
-            max_link_mm: (su.max_link_mm > 0.0).then_some(su.max_link_mm),
-            ..ProblemSettings::default()
-        };
+        let problem = st.problem_settings();
         let settings = Settings {
             method: if su.genetic {
                 Method::Genetic

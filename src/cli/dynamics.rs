@@ -37,21 +37,25 @@ pub(crate) struct DynamicsArgs {
     pub(crate) json: bool,
 }
 
-/// The study with the command's overrides, its mass model
-/// ([`exolink::edit::mass_model`], the same choice as the app's) and the dynamics
-/// settings.
-pub(crate) fn dynamics_setup(
-    a: &DynamicsArgs,
-) -> Result<(
-    Design,
-    exolink::dynamics::MassModel,
-    exolink::dynamics::DynamicsSettings,
-    f64,
-)> {
+/// What a dynamics command works on: the study with the command's overrides, its mass
+/// model ([`exolink::edit::mass_model`], the same choice as the app's), the dynamics
+/// settings and the study's springs.
+pub(crate) struct Setup {
+    pub(crate) design: Design,
+    pub(crate) mass: exolink::dynamics::MassModel,
+    pub(crate) settings: exolink::dynamics::DynamicsSettings,
+    /// Crank speed (fraction of normal walking).
+    pub(crate) speed: f64,
+    /// The study's enabled springs (none for a design file).
+    pub(crate) springs: Vec<exolink::dynamics::Spring>,
+}
+
+/// The [`Setup`] of a dynamics command.
+pub(crate) fn dynamics_setup(a: &DynamicsArgs) -> Result<Setup> {
     use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction};
     let doc = study_for_dynamics(a)?;
     let mass = doc.mass_model().map_err(anyhow::Error::msg)?;
-    let design = doc.design;
+    let springs = doc.springs();
     let settings = DynamicsSettings {
         crank: CrankMotion::Constant {
             speed_fraction: doc.settings.speed_fraction,
@@ -63,16 +67,36 @@ pub(crate) fn dynamics_setup(
             coulomb_nm: a.coulomb,
         },
     };
-    let speed = doc.settings.speed_fraction;
-    Ok((design, mass, settings, speed))
+    Ok(Setup {
+        speed: doc.settings.speed_fraction,
+        design: doc.design,
+        mass,
+        settings,
+        springs,
+    })
 }
 
 /// `exolink dynamics`.
 pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
-    let (design, mass, settings, speed) = dynamics_setup(a)?;
-    let cycle = inverse_dynamics(&design.prepare(), &mass, &settings)?;
+    let Setup {
+        design,
+        mass,
+        settings,
+        speed,
+        springs,
+    } = dynamics_setup(a)?;
+    let prepared = design.prepare();
+    let cycle = inverse_dynamics(&prepared, &mass, &settings)?;
     let z = cycle.sizing();
+    // The study's springs, as the app's energy tab shows them (friction aside: the
+    // spring study is the frictionless motor torque).
+    let cases = if springs.is_empty() {
+        None
+    } else {
+        let study = exolink::dynamics::SpringStudy::of_linkage(&prepared, &mass, &settings)?;
+        Some((study.energy_cases(&springs), study.torque(&springs)))
+    };
     let hours = a.battery_wh.and_then(|c| cycle.battery_hours(c, a.efficiency));
     if a.json {
         let samples: Vec<Value> = cycle
@@ -94,6 +118,11 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
                 "crank_rpm": z.crank_rpm,
                 "period_s": z.period_s,
                 "battery_hours": hours,
+                "springs": cases.as_ref().map(|(c, t)| json!({
+                    "springs": springs,
+                    "energy_cases_j": c.iter().map(|(n, e)| (n.clone(), json!(e))).collect::<serde_json::Map<_, _>>(),
+                    "peak_torque_nm": t.iter().fold(0.0_f64, |m, v| m.max(v.abs())),
+                })),
                 "samples": samples,
             }))?
         );
@@ -118,6 +147,14 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
         z.peak_torque_nm, z.rms_torque_nm
     );
     println!("Peak power               {:.3} W", z.peak_power_w);
+    if let Some((c, t)) = &cases {
+        let line: Vec<String> = c.iter().map(|(n, e)| format!("{n} {e:.3} J")).collect();
+        println!("With the study's springs {}", line.join(" · "));
+        println!(
+            "Peak torque, springs     {:.3} N·m",
+            t.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+        );
+    }
     if let Some(h) = hours {
         println!(
             "Battery {:.0} W·h at {:.0} % efficiency: {h:.1} h",

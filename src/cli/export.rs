@@ -46,7 +46,8 @@ pub(crate) struct ExportArgs {
     /// GIF size WIDTHxHEIGHT in pixels.
     #[arg(long, default_value = "480x400", value_parser = pixels(exolink::export::GIF_SIDE_PX.0, exolink::export::GIF_SIDE_PX.1))]
     size: (u32, u32),
-    /// Reference gait for the report.
+    /// Reference gait replacing the study's (a table, an `exolink-gait` file or a lab
+    /// file), for the report and the cycle CSV.
     #[arg(long)]
     gait: Option<PathBuf>,
     /// Output file.

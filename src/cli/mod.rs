@@ -55,13 +55,14 @@ pub(crate) struct Cli {
 pub(crate) enum Command {
     /// Open the desktop app (what `exolink` with no arguments does).
     Gui {
-        /// Design file to open; the thesis design D112 when omitted.
+        /// Project file (`.exoproj`) or design file to open; the thesis design D112
+        /// when omitted.
         design: Option<PathBuf>,
     },
     /// Render a design at a gait phase to a PNG with exolink's wgpu renderer, without a
     /// window (a GPU, or Mesa's lavapipe on machines without one).
     Render {
-        /// Design file (JSON); the thesis design D112 when omitted.
+        /// Project or design file; the thesis design D112 when omitted.
         design: Option<PathBuf>,
         /// Gait phase in [0, 1].
         #[arg(long, default_value_t = 0.0, value_parser = real(0.0, 1.0, ""))]
@@ -79,10 +80,13 @@ pub(crate) enum Command {
     /// Evaluate a design against a reference gait: objective J, joint errors, limits,
     /// Grashof class of each four-bar loop, assembly and singularity margins.
     Analyze {
-        /// Design file (JSON); the embedded thesis design D112 when omitted.
+        /// Project file (its gait, subject and ξ are used) or design file; the
+        /// embedded thesis design D112 when omitted.
         design: Option<PathBuf>,
-        /// Reference gait as CSV (phase %, then one column per joint in 1e-2 rad);
-        /// the embedded thesis gait (Bovi et al. 2011) when omitted.
+        /// Reference gait replacing the study's: a table
+        /// (`gait_cycle_percent,hip_deg,knee_deg`; units rad, deg or 1e-2rad), an
+        /// `exolink-gait` file (its subject data too) or a lab file (C3D, .mot/.sto,
+        /// CSV); the study's, else the thesis gait (Bovi et al. 2011), when omitted.
         #[arg(long)]
         gait: Option<PathBuf>,
         /// Crank positions in the whole-revolution sweep.
@@ -247,12 +251,19 @@ pub(crate) fn load_study(path: Option<&Path>) -> Result<exolink::edit::Document>
     }
 }
 
-/// A study with `--gait` (when given) replacing its gait; import warnings go to
-/// standard error.
+/// A study with `--gait` (when given) replacing its gait, and the subject data an
+/// `exolink-gait` file carries ([`exolink::project::with_gait_file`]); import warnings
+/// go to standard error.
 pub(crate) fn load_study_with_gait(path: Option<&Path>, gait: Option<&Path>) -> Result<exolink::edit::Document> {
-    let mut doc = load_study(path)?;
-    if let Some(g) = gait {
-        doc.gait = load_gait(g)?;
+    let doc = load_study(path)?;
+    let Some(g) = gait else { return Ok(doc) };
+    let (doc, taken) = exolink::project::with_gait_file(&doc, g)
+        .map_err(|e| anyhow::anyhow!("cannot use gait {}: {e}", g.display()))?;
+    for w in doc.gait.report.iter().flat_map(|r| &r.warnings) {
+        eprintln!("warning: {}: {w}", g.display());
+    }
+    if !taken.is_empty() {
+        eprintln!("{}: the subject's {}", g.display(), taken.join(", "));
     }
     Ok(doc)
 }

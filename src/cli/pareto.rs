@@ -16,9 +16,9 @@ pub(crate) struct ParetoArgs {
     #[arg(long)]
     from: Option<PathBuf>,
     /// Random seed; the same seed and generation count give the same front on any
-    /// number of threads.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// number of threads; default: the study's (1).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Time budget, e.g. 60s, 10m.
     #[arg(long, default_value = "60s", value_parser = parse_duration)]
     budget: std::time::Duration,
@@ -44,7 +44,7 @@ pub(crate) struct ParetoArgs {
     /// Footprint limit WxH (mm).
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
-    /// Largest link length (mm).
+    /// Largest link length (mm); default: the study's, if any.
     #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
     /// Largest acceptable tracking objective J (rad²); the thesis design has 0.0542.
@@ -79,7 +79,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         &study.gait.gait,
         ProblemSettings {
             xi_mm: xi,
-            max_link_mm: a.max_link,
+            max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
             max_extent_mm: a.max_extent,
             max_footprint_mm: a.max_footprint,
             min_transmission_deg: mu,
@@ -105,7 +105,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         max_j: a.max_j,
     };
     let settings = ParetoSettings {
-        seed: a.seed,
+        seed: a.seed.unwrap_or(study.settings.synthesis.seed),
         population: a.population,
         budget: Some(a.budget),
         generations: a.generations,

@@ -23,7 +23,13 @@ pub(crate) struct PdArgs {
 pub(crate) fn pd(a: &PdArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
     use exolink::predictive::{PdSettings, predictive_dynamics};
-    let (design, mass, settings, speed) = dynamics_setup(&a.dynamics)?;
+    let Setup {
+        design,
+        mass,
+        settings,
+        speed,
+        ..
+    } = dynamics_setup(&a.dynamics)?;
     let p = design.prepare();
     let id = inverse_dynamics(&p, &mass, &settings)?.sizing();
     let springs: Vec<String> = match a.case.as_str() {

@@ -26,21 +26,26 @@ pub(crate) struct ProcedureArgs {
     /// Largest acceptable max error of the knee (rad).
     #[arg(long, default_value_t = 0.15, value_parser = positive(std::f64::consts::PI, "rad"))]
     max_knee_error: f64,
-    /// Singularity margin ξ (mm).
-    #[arg(long, default_value_t = 5.0, value_parser = xi_mm)]
-    xi: f64,
-    /// Largest link length (mm).
+    /// A project file: its gait, thigh length (from its design), ξ, transmission
+    /// limit, largest link and seed are the defaults of the options below.
+    #[arg(long)]
+    study: Option<PathBuf>,
+    /// Singularity margin ξ (mm); default: the study's (5).
+    #[arg(long, value_parser = xi_mm)]
+    xi: Option<f64>,
+    /// Largest link length (mm); default: the study's, if any.
     #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
-    /// The user's thigh length (mm).
+    /// The user's thigh length (mm); default: the study design's.
     #[arg(long, value_parser = real(100.0, 1000.0, "mm"))]
     thigh: Option<f64>,
-    /// Reference gait CSV.
+    /// Reference gait replacing the study's: a table, an `exolink-gait` file or a lab
+    /// file (C3D, .mot/.sto, CSV); default: the study's, else thesis Table 4.1.
     #[arg(long)]
     gait: Option<PathBuf>,
-    /// Random seed.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    /// Random seed; default: the study's (1).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Write `results.csv` and one design file per candidate into DIR.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -82,10 +87,20 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         "hip,knee" | "knee,hip" => false,
         other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
     };
-    let gait = match a.gait.as_deref() {
-        Some(p) => load_gait(p)?.gait,
-        None => Gait::thesis(),
+    let study = match a.study.as_deref() {
+        Some(p) => Some(load_study(Some(p))?),
+        None => None,
     };
+    let gait = match (a.gait.as_deref(), &study) {
+        (Some(p), _) => load_gait(p)?.gait,
+        (None, Some(s)) => s.gait.gait.clone(),
+        (None, None) => Gait::thesis(),
+    };
+    let defaults = study.as_ref().map(|s| s.settings.clone()).unwrap_or_default();
+    let of_study = defaults.problem_settings();
+    let study_thigh = study
+        .as_ref()
+        .and_then(|s| exolink::project::thigh_param(&s.design).map(|i| s.design.values[i]));
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
         candidate_budget: a.budget,
@@ -94,12 +109,12 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         stop_at_first_acceptable: a.first,
         max_error_rad: vec![("hip".into(), a.max_hip_error), ("knee".into(), a.max_knee_error)],
         problem: ProblemSettings {
-            xi_mm: a.xi,
-            max_link_mm: a.max_link,
-            thigh_mm: a.thigh,
-            ..ProblemSettings::default()
+            xi_mm: a.xi.unwrap_or(of_study.xi_mm),
+            max_link_mm: a.max_link.or(of_study.max_link_mm),
+            thigh_mm: a.thigh.or(study_thigh),
+            ..of_study
         },
-        seed: a.seed,
+        seed: a.seed.unwrap_or(defaults.synthesis.seed),
         hip_only,
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);

@@ -31,7 +31,13 @@ pub(crate) struct SpringsArgs {
 /// `exolink springs`.
 pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
     use exolink::dynamics::{SpringGeometry, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS};
-    let (design, mass, settings, speed) = dynamics_setup(&a.dynamics)?;
+    let Setup {
+        design,
+        mass,
+        settings,
+        speed,
+        ..
+    } = dynamics_setup(&a.dynamics)?;
     let study = SpringStudy::of_linkage(&design.prepare(), &mass, &settings)?;
     let kind = if a.unclutched {
         SpringKind::Unclutched

@@ -5,18 +5,22 @@ use super::*;
 /// Options of `exolink synth`.
 #[derive(clap::Args, Debug)]
 pub(crate) struct SynthArgs {
-    /// A design code from `exolink types` (e.g. D112) or a design file.
+    /// A design code from `exolink types` (e.g. D112), a design file, or a project
+    /// file (its gait, subject and last synthesis and analysis settings are the
+    /// defaults of the options below).
     #[arg(long, default_value = "D112")]
     design: String,
-    /// Optimiser: `de` (differential evolution) or `ga` (genetic algorithm).
-    #[arg(long, default_value = "de", value_parser = ["de", "ga"])]
-    method: String,
-    /// Random seed; the same seed gives the same result on any number of threads.
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
-    /// Time budget, e.g. 30s, 500ms, 2m.
-    #[arg(long, default_value = "30s", value_parser = parse_duration)]
-    budget: std::time::Duration,
+    /// Optimiser: `de` (differential evolution) or `ga` (genetic algorithm); default:
+    /// the study's (`de`).
+    #[arg(long, value_parser = ["de", "ga"])]
+    method: Option<String>,
+    /// Random seed; the same seed gives the same result on any number of threads;
+    /// default: the study's (1).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Time budget, e.g. 30s, 500ms, 2m; default: 30 s (a project: its last budget).
+    #[arg(long, value_parser = parse_duration)]
+    budget: Option<std::time::Duration>,
     /// Stop after this many generations (also).
     #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
@@ -26,10 +30,10 @@ pub(crate) struct SynthArgs {
     /// Stop once a feasible design reaches this J (rad²).
     #[arg(long, value_parser = real(0.0, 1000.0, "rad²"))]
     target: Option<f64>,
-    /// Singularity margin ξ (mm).
-    #[arg(long, default_value_t = 5.0, value_parser = xi_mm)]
-    xi: f64,
-    /// Largest link length (mm).
+    /// Singularity margin ξ (mm); default: the study's (5).
+    #[arg(long, value_parser = xi_mm)]
+    xi: Option<f64>,
+    /// Largest link length (mm); default: the study's, if any.
     #[arg(long, value_parser = length_mm)]
     max_link: Option<f64>,
     /// Largest extent of the moving linkage in x or y (mm).
@@ -38,7 +42,8 @@ pub(crate) struct SynthArgs {
     /// Footprint limit WxH (mm): the bounding box of every joint over the cycle.
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
-    /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg).
+    /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg); default:
+    /// the study's limit, if any.
     #[arg(long, value_parser = transmission_deg)]
     min_transmission: Option<f64>,
     /// The user's thigh length (mm), for leg designs.
@@ -47,7 +52,8 @@ pub(crate) struct SynthArgs {
     /// Bounds override for one parameter, in its unit: NAME=LOW:HIGH (repeatable).
     #[arg(long = "bound", value_name = "NAME=LOW:HIGH", value_parser = parse_bound)]
     bounds: Vec<(String, f64, f64)>,
-    /// Reference gait CSV (default: thesis Table 4.1).
+    /// Reference gait replacing the study's: a table, an `exolink-gait` file or a lab
+    /// file (C3D, .mot/.sto, CSV); default: the study's, else thesis Table 4.1.
     #[arg(long)]
     gait: Option<PathBuf>,
     /// Nelder–Mead polish evaluations at the end (0 = none).
@@ -102,31 +108,33 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     {
         anyhow::bail!("--thigh: this design has no fixed thigh length");
     }
-    let problem = Problem::new(
-        &design,
-        &gait,
-        ProblemSettings {
-            xi_mm: a.xi,
-            max_link_mm: a.max_link,
-            max_extent_mm: a.max_extent,
-            max_footprint_mm: a.max_footprint,
-            min_transmission_deg: a.min_transmission,
-            bounds: a.bounds.clone(),
-            fixed: Vec::new(),
-            thigh_mm: thigh,
-        },
-    )?;
+    let last = &study.settings.synthesis;
+    let of_study = study.settings.problem_settings();
+    let xi = a.xi.unwrap_or(of_study.xi_mm);
+    let problem_settings = ProblemSettings {
+        xi_mm: xi,
+        max_link_mm: a.max_link.or(of_study.max_link_mm),
+        max_extent_mm: a.max_extent,
+        max_footprint_mm: a.max_footprint,
+        min_transmission_deg: a.min_transmission.or(of_study.min_transmission_deg),
+        bounds: a.bounds.clone(),
+        fixed: Vec::new(),
+        thigh_mm: thigh,
+    };
+    let problem = Problem::new(&design, &gait, problem_settings.clone())?;
+    let genetic = a.method.as_deref().map_or(last.genetic, |m| m == "ga");
+    let budget = a.budget.unwrap_or_else(|| study_budget(&a.design, &study));
     let settings = Settings {
-        method: if a.method == "ga" {
+        method: if genetic {
             Method::Genetic
         } else {
             Method::DifferentialEvolution
         },
         population: a.population,
         generations: a.generations,
-        budget: Some(a.budget),
+        budget: Some(budget),
         target_j: a.target,
-        seed: a.seed,
+        seed: a.seed.unwrap_or(last.seed),
         polish_evaluations: a.polish,
         local_search_every: a.local_search_every,
         restart_after: a.restart_after,
@@ -136,7 +144,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     let bar = if a.quiet || a.json {
         indicatif::ProgressBar::hidden()
     } else {
-        let b = indicatif::ProgressBar::new((a.budget.as_secs_f64() * 1000.0) as u64);
+        let b = indicatif::ProgressBar::new((budget.as_secs_f64() * 1000.0) as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
@@ -161,7 +169,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         ));
     });
     bar.finish_and_clear();
-    let name = format!("{} (synthesised, seed {})", design.name, a.seed);
+    let name = format!("{} (synthesised, seed {})", design.name, settings.seed);
     let result = problem.design(&outcome.best.values, &name);
     let written = match &a.out {
         Some(out) => Some(
@@ -174,6 +182,14 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         println!(
             "{}",
             serde_json::to_string_pretty(&json!({
+                "settings": {
+                    "method": if genetic { "ga" } else { "de" },
+                    "seed": settings.seed,
+                    "budget_s": budget.as_secs_f64(),
+                    "xi_mm": xi,
+                    "max_link_mm": problem_settings.max_link_mm,
+                    "min_transmission_deg": problem_settings.min_transmission_deg,
+                },
                 "feasible": outcome.feasible,
                 "objective_j": outcome.best.fitness.j,
                 "violation": outcome.best.fitness.violation,
@@ -207,7 +223,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
                 &result,
                 &gait,
                 &evaluate(&ev, &result.prepare(), DEFAULT_SWEEP_SAMPLES),
-                a.xi
+                xi
             )
         );
     }
@@ -223,4 +239,17 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         anyhow::bail!("{}", w.message);
     }
     Ok(())
+}
+
+/// The budget when `--budget` is not given: a project's last synthesis budget, else 30 s.
+fn study_budget(arg: &str, study: &exolink::edit::Document) -> std::time::Duration {
+    let project = std::fs::read_to_string(arg)
+        .ok()
+        .and_then(|t| exolink::project::format_of(&t))
+        .is_some_and(|f| f == exolink::project::PROJECT_FORMAT);
+    if project {
+        std::time::Duration::from_secs_f64(study.settings.synthesis.budget_s)
+    } else {
+        std::time::Duration::from_secs(30)
+    }
 }

@@ -963,8 +963,17 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
     let scale = opts.units.unwrap_or(AngleUnit::Degrees).to_rad();
     let t: Vec<f64> = (0..c3d.frames).map(|i| c3d.frame_time(i)).collect();
     let mut warnings = Vec::new();
+    // With --stride only its frames (and one either side) count: a gap elsewhere in
+    // the recording neither needs filling nor stops the import.
+    let dt = 1.0 / c3d.rate.max(1e-9);
+    let in_window = |k: usize| opts.stride.is_none_or(|(t0, t1)| t[k] >= t0 - dt && t[k] <= t1 + dt);
     let mut chan = |ch: usize| -> Result<Vec<Option<f64>>, ImportError> {
-        let mut v: Vec<Option<f64>> = c3d.channel(ch, 0).iter().map(|x| x.map(|a| a * scale)).collect();
+        let mut v: Vec<Option<f64>> = c3d
+            .channel(ch, 0)
+            .iter()
+            .enumerate()
+            .map(|(k, x)| x.filter(|_| in_window(k)).map(|a| a * scale))
+            .collect();
         fill_gaps(&c3d.labels[ch], &t, &mut v, c3d.rate, &mut warnings).map_err(data)?;
         Ok(v)
     };
