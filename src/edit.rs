@@ -278,6 +278,38 @@ impl Document {
         mass_model(&self.design, &self.subject)
     }
 
+    /// The hip and knee spring settings an optimised spring case stands for: its
+    /// springs' stiffness and engagement, the springs it leaves out turned off (their
+    /// other settings kept).
+    pub fn spring_settings_of(&self, c: &crate::dynamics::SpringCase) -> (SpringSetting, SpringSetting) {
+        let mut h = SpringSetting {
+            enabled: false,
+            ..self.hip_spring.clone()
+        };
+        let mut k = SpringSetting {
+            enabled: false,
+            ..self.knee_spring.clone()
+        };
+        for s in &c.springs {
+            let target = if s.spring.output == "hip" { &mut h } else { &mut k };
+            target.enabled = true;
+            target.k_nm_per_rad = s.spring.k_nm_per_rad;
+            match (&s.spring.engagement, s.t_on, s.t_off) {
+                (Engagement::Clutched { .. }, Some(a), Some(b)) => {
+                    target.clutched = true;
+                    target.t_on_percent = (a * 100.0).clamp(0.0, 100.0);
+                    target.t_off_percent = (b * 100.0).clamp(0.0, 100.0);
+                }
+                (Engagement::Unclutched { rest_rad }, ..) => {
+                    target.clutched = false;
+                    target.rest_rad = *rest_rad;
+                }
+                _ => {}
+            }
+        }
+        (h, k)
+    }
+
     /// The enabled springs, on the outputs the design has.
     pub fn springs(&self) -> Vec<Spring> {
         let has = |n: &str| self.design.linkage.outputs.iter().any(|o| o.name == n);

@@ -149,3 +149,25 @@ pub fn thesis_reference(
         material: b,
     })
 }
+
+/// Motor energy per cycle (J) and peak |torque| (N·m) of a study's design with the
+/// study's enabled springs, at [`METRIC_SAMPLES`] (as `exolink dynamics` reports them
+/// under `springs`); `None` when no spring is enabled.
+pub fn with_springs(doc: &crate::edit::Document) -> Result<Option<(f64, f64)>, String> {
+    let springs = doc.springs();
+    if springs.is_empty() {
+        return Ok(None);
+    }
+    let mass = doc.mass_model()?;
+    let settings = DynamicsSettings {
+        crank: CrankMotion::Constant {
+            speed_fraction: doc.settings.speed_fraction,
+        },
+        samples: METRIC_SAMPLES,
+        ..DynamicsSettings::default()
+    };
+    let study =
+        crate::dynamics::SpringStudy::of_linkage(&doc.design.prepare(), &mass, &settings).map_err(|e| e.to_string())?;
+    let peak = study.torque(&springs).iter().fold(0.0_f64, |m, t| m.max(t.abs()));
+    Ok(Some((study.energy(&springs), peak)))
+}

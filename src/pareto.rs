@@ -51,6 +51,68 @@ pub struct CoDesign {
     /// Largest acceptable J (rad²): a machine that does not follow the gait is not a
     /// design, however little energy it needs (moving the leg less always costs less).
     pub max_j: f64,
+    /// Upper limits on the dynamics figures, e.g. a reference design's ("at least as
+    /// good as mine"); `None`: unbounded.
+    pub caps: Option<Caps>,
+    /// Whether energy and torque count the optimal springs of each front design.
+    pub springs: SpringMode,
+}
+
+/// Springs in the co-design's energy objective.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum SpringMode {
+    /// The bare machine.
+    #[default]
+    None,
+    /// Optimal clutched springs at hip and knee (one window per cycle, the thesis's
+    /// smooth release, stiffness ≤ 100 N·m/rad; thesis case "both") for each design on
+    /// the front. Optimising springs takes about 10⁴ times an evaluation, so the search
+    /// runs on the bare machines for [`1 − SPRING_SHARE`](SPRING_SHARE) of the budget;
+    /// then every front design gets its springs and the front is cut back to those
+    /// that stay non-dominated with them.
+    Both,
+}
+
+/// Largest spring stiffness of the spring stage (N·m/rad; thesis eq. 6.13).
+const SPRING_K_MAX: f64 = 100.0;
+
+/// Share of the budget kept for the spring stage of [`SpringMode::Both`].
+pub const SPRING_SHARE: f64 = 0.15;
+
+/// Upper limits on a candidate's dynamics figures, as constraints.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Caps {
+    /// Motor energy per cycle (J).
+    pub energy_j: f64,
+    /// Peak motor torque (N·m).
+    pub peak_torque_nm: f64,
+}
+
+/// Violation per unit of relative excess over a cap (mm-equivalent: 10 % over counts
+/// as 10 mm beyond a geometric limit).
+const CAP_TO_MM: f64 = 100.0;
+
+/// How much the search's caps are loosened (relative): its dynamics at
+/// [`SEARCH_DYNAMICS_SAMPLES`] differ from the reported ones by less than this (see
+/// `tests/codesign.rs`), and a design enters the front only when within the exact caps
+/// at the reported sample count ([`CoDesign::within_caps_as_reported`]).
+const SEARCH_CAP_SLACK: f64 = 0.01;
+
+impl Caps {
+    /// The caps the search applies to its own, coarser dynamics.
+    fn for_search(&self) -> Caps {
+        Caps {
+            energy_j: self.energy_j * (1.0 + SEARCH_CAP_SLACK),
+            peak_torque_nm: self.peak_torque_nm * (1.0 + SEARCH_CAP_SLACK),
+        }
+    }
+
+    /// How far (mm-equivalent) `energy_j` and `peak_torque_nm` exceed the caps; 0
+    /// when within both.
+    pub fn violation(&self, energy_j: f64, peak_torque_nm: f64) -> f64 {
+        let over = |v: f64, cap: f64| (v / cap - 1.0).max(0.0);
+        CAP_TO_MM * (over(energy_j, self.energy_j) + over(peak_torque_nm, self.peak_torque_nm))
+    }
 }
 
 /// Violation per rad² of J above [`CoDesign::max_j`] (mm-equivalent).
@@ -64,10 +126,10 @@ pub struct Point {
     /// J (rad²), energy per cycle (J), peak torque (N·m), extent (mm); infinite when
     /// infeasible.
     pub objectives: [f64; 4],
-    /// Constraint violation (0 = feasible) against the J limit in force.
+    /// Constraint violation (0 = feasible) against the J limit and caps in force.
     pub violation: f64,
     /// The geometric part of the violation (closure, Grashof, ξ, limits, footprint,
-    /// transmission) and undefined dynamics, without the J limit.
+    /// transmission) and undefined dynamics, without the J limit and the caps.
     pub geometric_violation: f64,
     /// J (rad²), also where it is above the limit.
     pub j_rad2: f64,
@@ -75,6 +137,10 @@ pub struct Point {
     pub min_transmission_deg: f64,
     /// Bounding box of every joint over the cycle, width and height (mm).
     pub footprint_mm: [f64; 2],
+    /// With [`SpringMode::Both`], once the front's springs are optimised: the optimal
+    /// clutched springs; energy and peak torque in [`Point::objectives`] are then those
+    /// with these springs.
+    pub springs: Option<crate::dynamics::SpringCase>,
 }
 
 impl Point {
@@ -117,6 +183,7 @@ impl CoDesign {
                 .fold(f64::INFINITY, f64::min)
                 .to_degrees(),
             footprint_mm: fe.footprint_mm,
+            springs: None,
         };
         if !f.feasible() {
             return point;
@@ -127,13 +194,7 @@ impl CoDesign {
             point.violation = f64::MIN_POSITIVE;
             return point;
         };
-        let settings = DynamicsSettings {
-            crank: CrankMotion::Constant {
-                speed_fraction: self.speed_fraction,
-            },
-            samples: self.dynamics_samples,
-            ..DynamicsSettings::default()
-        };
+        let settings = self.dynamics_at(self.dynamics_samples);
         let sizing = MassModel::of_material(&self.problem.linkage, p, &self.material, Some(&self.subject))
             .and_then(|m| inverse_dynamics(p, &m, &settings))
             .map(|c| c.sizing());
@@ -144,8 +205,59 @@ impl CoDesign {
             // Dynamics undefined (a singular pose): not a design to build.
             _ => point.geometric_violation = f64::MIN_POSITIVE,
         }
-        rescore(&mut point, self.max_j);
+        rescore(&mut point, &self.final_limits());
         point
+    }
+
+    /// Inverse-dynamics settings at the study's crank speed with `samples` per cycle.
+    fn dynamics_at(&self, samples: usize) -> DynamicsSettings {
+        DynamicsSettings {
+            crank: CrankMotion::Constant {
+                speed_fraction: self.speed_fraction,
+            },
+            samples,
+            ..DynamicsSettings::default()
+        }
+    }
+
+    /// True without caps; with them, whether `p`'s design keeps within them when its
+    /// dynamics are computed as they are reported ([`crate::metrics::METRIC_SAMPLES`]
+    /// per cycle, not the search's [`CoDesign::dynamics_samples`]), so that a front
+    /// design re-measured by `exolink dynamics` is within them too.
+    pub fn within_caps_as_reported(&self, p: &Point) -> bool {
+        let Some(c) = &self.caps else { return true };
+        let design = self.problem.design(&p.values, "candidate");
+        let prepared = design.prepare();
+        let settings = self.dynamics_at(crate::metrics::METRIC_SAMPLES);
+        MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject))
+            .and_then(|m| inverse_dynamics(&prepared, &m, &settings))
+            .is_ok_and(|cycle| {
+                let z = cycle.sizing();
+                c.violation(z.energy_j, z.peak_torque_nm) == 0.0
+            })
+    }
+
+    /// The optimal springs of design `values` (thesis case "both" on the outputs the
+    /// design has), at the search's dynamics samples; `None` where the dynamics are
+    /// undefined.
+    pub fn optimal_springs(&self, values: &[f64]) -> Option<crate::dynamics::SpringCase> {
+        use crate::dynamics::{SpringGeometry, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS};
+        let design = self.problem.design(values, "candidate");
+        let prepared = design.prepare();
+        let settings = self.dynamics_at(self.dynamics_samples);
+        let mass =
+            MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject)).ok()?;
+        let study = SpringStudy::of_linkage(&prepared, &mass, &settings).ok()?;
+        let outputs: Vec<&str> = ["hip", "knee"]
+            .into_iter()
+            .filter(|o| study.outputs.iter().any(|n| n == o))
+            .collect();
+        let kind = SpringKind::Clutched {
+            smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+        };
+        study
+            .optimise_with("both", &outputs, kind, &|_| SpringGeometry::Torsional, SPRING_K_MAX)
+            .ok()
     }
 
     fn evaluate_all(&self, xs: &[Vec<f64>]) -> Vec<Point> {
@@ -241,25 +353,95 @@ pub struct Outcome {
     pub generations: usize,
     /// Why it stopped.
     pub stopped: StopReason,
+    /// With an empty front: what the candidate closest to feasible still violates.
+    pub diagnosis: Option<String>,
 }
 
-/// Sets `p`'s violation against the J limit `max_j`.
-fn rescore(p: &mut Point, max_j: f64) {
+/// What the candidate of `pop` closest to feasible still violates, by name: the
+/// geometric constraints, J above its limit, dynamics over the caps.
+fn diagnose(co: &CoDesign, pop: &[Point]) -> String {
+    let Some(p) = pop.iter().min_by(|a, b| a.violation.total_cmp(&b.violation)) else {
+        return "no candidate was evaluated".into();
+    };
+    if p.geometric_violation > 0.0 {
+        return crate::synthesis::diagnose(&co.problem, &p.values);
+    }
+    let mut why = Vec::new();
+    if !(p.j_rad2 <= co.max_j) {
+        why.push(format!("J = {:.5} rad² is above the limit {:.5}", p.j_rad2, co.max_j));
+    }
+    if let Some(c) = &co.caps
+        && p.objectives[1].is_finite()
+    {
+        let [_, e, t, _] = p.objectives;
+        if e > c.energy_j {
+            why.push(format!("motor energy {e:.3} J is above the cap {:.3} J", c.energy_j));
+        }
+        if t > c.peak_torque_nm {
+            why.push(format!(
+                "peak torque {t:.3} N·m is above the cap {:.3} N·m",
+                c.peak_torque_nm
+            ));
+        }
+    }
+    if why.is_empty() {
+        // Within the search's limits, not within the caps at the reported samples.
+        return "no design within the caps when its dynamics are computed as reported".into();
+    }
+    format!("no design within the limits; the closest: {}", why.join("; "))
+}
+
+/// Added to a geometric violation so that it outranks any excess of J or the caps.
+const GEOMETRY_FIRST: f64 = 1e9;
+
+/// The limits a candidate's figures are held to at one point of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Limits {
+    /// Largest J (rad²).
+    max_j: f64,
+    /// Caps on energy and peak torque, as the search applies them (loosened by
+    /// [`SEARCH_CAP_SLACK`]).
+    caps: Option<Caps>,
+}
+
+impl CoDesign {
+    /// The limits at the end of a run: what the front is held to.
+    fn final_limits(&self) -> Limits {
+        Limits {
+            max_j: self.max_j,
+            caps: self.caps.as_ref().map(Caps::for_search),
+        }
+    }
+}
+
+/// Sets `p`'s violation: its geometric violation where it has one (then J and the
+/// dynamics do not count), else J above its limit and energy and torque over the caps.
+fn rescore(p: &mut Point, lim: &Limits) {
     p.violation = if p.geometric_violation > 0.0 {
-        p.geometric_violation
-    } else if !(p.j_rad2 <= max_j) {
-        J_TO_MM * (p.j_rad2 - max_j).max(f64::MIN_POSITIVE)
+        // Geometry first: a machine that does not work is worse than any that does,
+        // however far over J or the caps that one is.
+        GEOMETRY_FIRST + p.geometric_violation
     } else {
-        0.0
+        let j = if p.j_rad2 <= lim.max_j {
+            0.0
+        } else {
+            J_TO_MM * (p.j_rad2 - lim.max_j).max(f64::MIN_POSITIVE)
+        };
+        let caps = lim.caps.map_or(0.0, |c| c.violation(p.objectives[1], p.objectives[2]));
+        j + caps
     };
 }
 
 /// Offers `p` to the non-dominated archive: only designs meeting every constraint and
-/// the final J limit `max_j`.
-fn offer(archive: &mut Vec<Point>, p: &Point, cap: usize, max_j: f64) {
+/// the final J limit, and, under [`Caps`], within them also at the reported
+/// [`crate::metrics::METRIC_SAMPLES`] ([`CoDesign::within_caps_as_reported`]).
+fn offer(co: &CoDesign, archive: &mut Vec<Point>, p: &Point, cap: usize) {
     let mut p = p.clone();
-    rescore(&mut p, max_j);
+    rescore(&mut p, &co.final_limits());
     if !p.feasible() || archive.iter().any(|a| a.dominates(&p) || a.objectives == p.objectives) {
+        return;
+    }
+    if !co.within_caps_as_reported(&p) {
         return;
     }
     archive.retain(|a| !p.dominates(a));
@@ -377,24 +559,49 @@ fn trial(co: &CoDesign, xs: &[Vec<f64>], i: usize, rng: &mut Rng) -> Vec<f64> {
     u
 }
 
-/// The J limit at the start: the median J of the first population's geometrically
-/// feasible members (at least the final limit). The limit then tightens linearly to
-/// [`CoDesign::max_j`] over the first half of the run (an ε-constraint schedule), so
-/// that the search spreads over energy, torque and footprint while J comes down,
-/// instead of first minimising J alone.
-fn initial_j_limit(co: &CoDesign, pop: &[Point]) -> f64 {
-    let mut js: Vec<f64> = pop
+/// The limits at the start: J at the median of the first population's geometrically
+/// feasible members, and, under caps, energy and peak torque at the largest among
+/// those within that J (never tighter than the final limits), so that the
+/// well-tracking starts, which often need too much energy, are feasible at first. They
+/// then tighten linearly to the final ones over the first half of the run (an
+/// ε-constraint schedule), so that the search spreads over energy, torque and
+/// footprint while J comes down, instead of first minimising J alone.
+fn initial_limits(co: &CoDesign, pop: &[Point]) -> Limits {
+    let working: Vec<&Point> = pop
         .iter()
-        .filter(|p| p.geometric_violation == 0.0 && p.j_rad2.is_finite())
-        .map(|p| p.j_rad2)
+        .filter(|p| p.geometric_violation == 0.0 && p.objectives.iter().all(|v| v.is_finite()))
         .collect();
+    let mut js: Vec<f64> = working.iter().map(|p| p.objectives[0]).collect();
     js.sort_by(f64::total_cmp);
-    js.get(js.len() / 2).copied().unwrap_or(co.max_j).max(co.max_j)
+    let fin = co.final_limits();
+    let max_j = js.get(js.len() / 2).copied().unwrap_or(fin.max_j).max(fin.max_j);
+    let largest = |k: usize, at_least: f64| {
+        working
+            .iter()
+            .filter(|p| p.objectives[0] <= max_j)
+            .map(|p| p.objectives[k])
+            .fold(at_least, f64::max)
+    };
+    Limits {
+        max_j,
+        caps: fin.caps.map(|c| Caps {
+            energy_j: largest(1, c.energy_j),
+            peak_torque_nm: largest(2, c.peak_torque_nm),
+        }),
+    }
 }
 
-/// The J limit at `progress` (0–1 of the run).
-fn j_limit(max_j: f64, relaxed: f64, progress: f64) -> f64 {
-    max_j + (relaxed - max_j) * (1.0 - 2.0 * progress).max(0.0)
+/// The limits at `progress` (0–1 of the run), from `relaxed` to `fin`.
+fn limits_at(fin: &Limits, relaxed: &Limits, progress: f64) -> Limits {
+    let w = (1.0 - 2.0 * progress).max(0.0);
+    let at = |f: f64, r: f64| f + (r - f) * w;
+    Limits {
+        max_j: at(fin.max_j, relaxed.max_j),
+        caps: fin.caps.zip(relaxed.caps).map(|(f, r)| Caps {
+            energy_j: at(f.energy_j, r.energy_j),
+            peak_torque_nm: at(f.peak_torque_nm, r.peak_torque_nm),
+        }),
+    }
 }
 
 /// How far the run is (0–1): by generations when limited, else by time.
@@ -420,7 +627,7 @@ fn polish(
     co: &CoDesign,
     pop: &mut Vec<Point>,
     archive: &mut Vec<Point>,
-    (cap, limit): (usize, f64),
+    (cap, limit): (usize, &Limits),
     rng: &mut Rng,
     cancel: &AtomicBool,
 ) -> u64 {
@@ -446,10 +653,43 @@ fn polish(
     }
     let (x, _, n) = crate::synthesis::levenberg_marquardt(&co.problem, &x, f0, 300, cancel);
     let mut p = co.evaluate(&x, &mut s);
-    offer(archive, &p, cap, co.max_j);
+    offer(co, archive, &p, cap);
     rescore(&mut p, limit);
     pop.push(p);
     n + 2
+}
+
+/// The search's share of the budget: all of it, less [`SPRING_SHARE`] with springs.
+fn search_budget(co: &CoDesign, settings: &ParetoSettings) -> Option<Duration> {
+    settings.budget.map(|b| match co.springs {
+        SpringMode::None => b,
+        SpringMode::Both => b.mul_f64(1.0 - SPRING_SHARE),
+    })
+}
+
+/// Gives every front design its optimal springs (in parallel, in order), counts energy
+/// and peak torque with them, and keeps the designs that stay non-dominated. A design
+/// whose springs cannot be optimised keeps its bare figures and no springs.
+fn spring_stage(co: &CoDesign, archive: &mut Vec<Point>) {
+    let cases: Vec<Option<crate::dynamics::SpringCase>> =
+        archive.par_iter().map(|p| co.optimal_springs(&p.values)).collect();
+    for (p, c) in archive.iter_mut().zip(cases) {
+        if let Some(c) = c {
+            p.objectives[1] = c.energy_j;
+            p.objectives[2] = c.peak_torque_nm;
+            p.springs = Some(c);
+        }
+    }
+    let all = std::mem::take(archive);
+    for (i, p) in all.iter().enumerate() {
+        let dominated = all
+            .iter()
+            .enumerate()
+            .any(|(j, q)| j != i && (q.dominates(p) || (q.objectives == p.objectives && j < i)));
+        if !dominated {
+            archive.push(p.clone());
+        }
+    }
 }
 
 /// Well-tracking designs from short single-objective syntheses (full parameter
@@ -502,9 +742,10 @@ pub fn run(
     evaluations += pop.len() as u64;
     let mut archive: Vec<Point> = Vec::new();
     for p in &pop {
-        offer(&mut archive, p, settings.archive, co.max_j);
+        offer(co, &mut archive, p, settings.archive);
     }
-    let relaxed = initial_j_limit(co, &pop);
+    let relaxed = initial_limits(co, &pop);
+    let fin = co.final_limits();
     let mut generation = 0;
     let stopped = loop {
         let progress = Progress {
@@ -522,23 +763,23 @@ pub fn run(
         if settings.generations.is_some_and(|g| generation >= g) {
             break StopReason::Generations;
         }
-        if settings.budget.is_some_and(|b| start.elapsed() >= b) {
+        if search_budget(co, settings).is_some_and(|b| start.elapsed() >= b) {
             break StopReason::Budget;
         }
-        let limit = j_limit(co.max_j, relaxed, search_progress(settings, generation, start));
+        let limit = limits_at(&fin, &relaxed, search_progress(settings, generation, start));
         for p in &mut pop {
-            rescore(p, limit);
+            rescore(p, &limit);
         }
         let genes: Vec<Vec<f64>> = pop.iter().map(|p| co.problem.genes(&p.values)).collect();
         let trials: Vec<Vec<f64>> = (0..pop.len()).map(|i| trial(co, &genes, i, &mut rng)).collect();
         let mut evaluated = co.evaluate_all(&trials);
         for p in &mut evaluated {
-            rescore(p, limit);
+            rescore(p, &limit);
         }
         evaluations += evaluated.len() as u64;
         let mut next = Vec::with_capacity(2 * pop.len());
         for (parent, child) in pop.into_iter().zip(evaluated) {
-            offer(&mut archive, &child, settings.archive, co.max_j);
+            offer(co, &mut archive, &child, settings.archive);
             if child.dominates(&parent) {
                 next.push(child);
             } else if parent.dominates(&child) {
@@ -549,13 +790,24 @@ pub fn run(
             }
         }
         if generation % POLISH_EVERY == 0 {
-            evaluations += polish(co, &mut next, &mut archive, (settings.archive, limit), &mut rng, cancel);
+            evaluations += polish(
+                co,
+                &mut next,
+                &mut archive,
+                (settings.archive, &limit),
+                &mut rng,
+                cancel,
+            );
         }
         pop = truncate(next, np);
         generation += 1;
     };
+    if co.springs == SpringMode::Both && stopped != StopReason::Cancelled {
+        spring_stage(co, &mut archive);
+    }
     archive.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
     Outcome {
+        diagnosis: archive.is_empty().then(|| diagnose(co, &pop)),
         front: archive,
         evaluations,
         elapsed_s: start.elapsed().as_secs_f64(),

@@ -1388,7 +1388,7 @@ pub(crate) fn initial_population(problem: &Problem, np: usize, rng: &mut Rng) ->
 }
 
 /// Names the worst violated constraint of an infeasible candidate.
-fn diagnose(problem: &Problem, values: &[f64]) -> String {
+pub(crate) fn diagnose(problem: &Problem, values: &[f64]) -> String {
     let v = problem.violations(values);
     let mut items: Vec<(f64, String)> = Vec::new();
     for (n, x) in &v.grashof_mm {

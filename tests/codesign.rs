@@ -156,6 +156,8 @@ fn small_codesign() -> CoDesign {
         speed_fraction: 0.25,
         dynamics_samples: exolink::pareto::SEARCH_DYNAMICS_SAMPLES,
         max_j: 0.5,
+        caps: None,
+        springs: exolink::pareto::SpringMode::None,
     }
 }
 
@@ -185,6 +187,32 @@ fn the_front_is_the_same_for_a_seed_on_one_and_two_threads() {
     for p in &a.front {
         assert!(p.feasible());
         assert!(!a.front.iter().any(|q| q.dominates(p)));
+    }
+}
+
+#[test]
+fn caps_and_springs_keep_the_front_the_same_on_one_and_two_threads() {
+    // Caps on energy and torque (the ε schedule relaxes them at first) and the spring
+    // stage (springs optimised in parallel): still one front per seed.
+    let mut co = small_codesign();
+    co.caps = Some(exolink::pareto::Caps {
+        energy_j: 12.0,
+        peak_torque_nm: 4.0,
+    });
+    co.springs = exolink::pareto::SpringMode::Both;
+    let go = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| run(&co, &small_settings(), &Default::default(), |_, _| {}))
+    };
+    let (a, b) = (go(1), go(2));
+    assert_eq!(a.front, b.front);
+    assert_eq!(a.diagnosis, b.diagnosis);
+    assert!(!a.front.is_empty(), "{:?}", a.diagnosis);
+    for p in &a.front {
+        assert!(p.springs.is_some(), "every front design has its springs");
+        // Within the cap bare (at the search's samples, with its 1 % slack), and optimal
+        // springs (stiffness 0 allowed) never need more energy than none.
+        assert!(p.objectives[1] <= 12.0 * 1.01 + 1e-9, "{}", p.objectives[1]);
     }
 }
 
@@ -235,6 +263,7 @@ fn constrained_domination_follows_debs_rules() {
         j_rad2: o[0],
         min_transmission_deg: 40.0,
         footprint_mm: [1.0, 1.0],
+        springs: None,
     };
     let (a, b) = (p([1.0, 1.0, 1.0, 1.0], 0.0), p([2.0, 1.0, 1.0, 1.0], 0.0));
     assert!(a.dominates(&b) && !b.dominates(&a));
@@ -312,4 +341,136 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
         e.feasible(5.0),
         "the co-design must meet the thesis constraints at ξ = 5 mm"
     );
+}
+
+#[test]
+fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
+    // Started from the shipped co-design (which beats D112, see above) for a few
+    // generations: every design the front holds, re-measured by `analyze` and
+    // `dynamics` at their own sample counts, is at least as good as D112 on every figure.
+    let dir = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_exolink");
+    let start = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
+    let out = Command::new(exe)
+        .args([
+            "pareto",
+            "--dominate",
+            "thesis",
+            "--from",
+            start.to_str().unwrap(),
+            "--generations",
+            "6",
+            "--population",
+            "16",
+            "--tracking-starts",
+            "0",
+            "--json",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v["thesis_design"]["best"];
+    let front = v["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    for p in front {
+        let file = p["file"].as_str().unwrap();
+        let run = |cmd: &str| -> serde_json::Value {
+            serde_json::from_slice(&Command::new(exe).args([cmd, file, "--json"]).output().unwrap().stdout).unwrap()
+        };
+        let (a, d) = (run("analyze"), run("dynamics"));
+        assert!(f(&a["objective_j"]) <= f(&r["objective_j"]), "{file}");
+        assert!(f(&d["energy_j"]) <= f(&r["energy_j"]), "{file}: {} J", d["energy_j"]);
+        assert!(f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"]), "{file}");
+        assert!(f(&a["min_transmission_deg"]) >= f(&r["min_transmission_deg"]), "{file}");
+        for k in 0..2 {
+            assert!(f(&a["footprint_mm"][k]) <= f(&r["footprint_mm"][k]), "{file}");
+        }
+        assert_eq!(p["beats_thesis_design"], true);
+    }
+}
+
+#[test]
+fn a_search_that_finds_nothing_within_the_caps_says_what_the_closest_violates() {
+    // Half of D112's energy and torque in two generations from random starts: nothing.
+    let mut co = small_codesign();
+    co.caps = Some(exolink::pareto::Caps {
+        energy_j: 4.5,
+        peak_torque_nm: 1.4,
+    });
+    co.max_j = 0.001;
+    let settings = ParetoSettings {
+        generations: Some(2),
+        tracking_starts: 0,
+        ..small_settings()
+    };
+    let out = run(&co, &settings, &Default::default(), |_, _| {});
+    assert!(out.front.is_empty());
+    let d = out.diagnosis.expect("a diagnosis");
+    assert!(
+        d.contains("J = ") || d.contains("above the cap") || d.contains("violates"),
+        "{d}"
+    );
+    // The caps themselves: zero within, in proportion to the excess over.
+    let c = co.caps.unwrap();
+    assert_eq!(c.violation(4.5, 1.0), 0.0);
+    assert!((c.violation(4.95, 1.0) - 10.0).abs() < 1e-9, "10 % over counts 10 mm");
+}
+
+#[test]
+fn a_front_with_springs_carries_them_in_its_files_and_dynamics_agrees() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_exolink");
+    let out = Command::new(exe)
+        .args([
+            "pareto",
+            "--springs",
+            "both",
+            "--generations",
+            "8",
+            "--population",
+            "16",
+            "--tracking-starts",
+            "1",
+            "--json",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let front = v["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    for p in front.iter().take(4) {
+        let file = p["file"].as_str().unwrap();
+        let d: serde_json::Value = serde_json::from_slice(
+            &Command::new(exe)
+                .args(["dynamics", file, "--json"])
+                .output()
+                .unwrap()
+                .stdout,
+        )
+        .unwrap();
+        assert!(p["springs"].as_array().is_some_and(|s| !s.is_empty()), "{p}");
+        let both = f(&d["springs"]["energy_cases_j"]["both"]);
+        assert!((f(&p["energy_j"]) - both).abs() < 1e-9, "{} vs {both}", p["energy_j"]);
+        assert!((f(&p["peak_torque_nm"]) - f(&d["springs"]["peak_torque_nm"])).abs() < 1e-9);
+        assert!((f(&p["energy_without_springs_j"]) - f(&d["energy_j"])).abs() < 1e-9);
+        // Optimal springs (stiffness 0 allowed) never cost energy; they were chosen on
+        // the search's coarser samples, hence the 1 %.
+        assert!(both <= 1.01 * f(&d["energy_j"]), "{both} vs {}", d["energy_j"]);
+    }
+    // --dominate compares bare machines: it refuses --springs.
+    let e = Command::new(exe)
+        .args(["pareto", "--springs", "both", "--dominate", "thesis", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(!e.status.success());
+    assert!(String::from_utf8_lossy(&e.stderr).contains("--dominate"));
 }

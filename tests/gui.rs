@@ -844,6 +844,44 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
 }
 
 #[test]
+fn co_design_better_than_this_design_keeps_only_designs_that_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    assert!(
+        h.state_mut()
+            .open_path(&root().join("assets/designs/codesign_d_5min.exoproj"))
+    );
+    let mut st = h.state().doc().settings.clone();
+    st.synthesis.budget_s = 3.0;
+    h.state_mut().edit(exolink::edit::Command::SetSettings(st), None);
+    h.run();
+    let mine = h.state().doc().clone();
+    let bar = exolink::metrics::of_study(&mine).unwrap();
+    h.get_by_label("Run").click();
+    h.run();
+    h.get_by_label("Co-design: better than this design on every figure")
+        .click();
+    let t = std::time::Instant::now();
+    loop {
+        h.step();
+        if h.state().codesign_front().is_some_and(|(_, running)| !running) {
+            break;
+        }
+        assert!(t.elapsed().as_secs() < 120, "co-design did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let front = h.state().codesign_front().unwrap().0.to_vec();
+    assert!(!front.is_empty(), "this design itself is at least as good as itself");
+    for p in &front {
+        let mut doc = mine.clone();
+        doc.design.values = p.values.clone();
+        let m = exolink::metrics::of_study(&doc).unwrap();
+        assert!(m.at_least_as_good_as(&bar), "{m:?}\nvs\n{bar:?}");
+    }
+}
+
+#[test]
 fn a_rigid_link_covers_the_same_area_at_every_orientation() {
     // Thin ternary plates (three joints almost in line, like CHK of a synthesised
     // design), turned through a full revolution about the image centre: the pixels each

@@ -58,20 +58,27 @@ impl CodesignState {
 
 impl ExolinkApp {
     /// Starts a co-design of the current design's type for the study's gait, subject,
-    /// speed and limits, with the synthesis budget and seed.
-    pub fn start_codesign(&mut self) {
+    /// speed and limits, with the synthesis budget and seed, from the current design
+    /// and random starts. With `dominate`, only designs at least as good as the
+    /// current one on every figure (J, energy, peak torque, footprint, transmission)
+    /// are kept: its figures become constraints ("improve mine").
+    pub fn start_codesign(&mut self, dominate: bool) {
         let doc = self.good_study();
         let st = &doc.settings;
-        let problem = crate::synthesis::Problem::new(
-            &doc.design,
-            &doc.gait.gait,
-            crate::synthesis::ProblemSettings {
-                xi_mm: st.xi_mm,
-                max_link_mm: (st.synthesis.max_link_mm > 0.0).then_some(st.synthesis.max_link_mm),
-                min_transmission_deg: (st.min_transmission_deg > 0.0).then_some(st.min_transmission_deg),
-                ..crate::synthesis::ProblemSettings::default()
-            },
-        );
+        let mut limits = st.problem_settings();
+        let bar = if dominate {
+            match crate::metrics::of_study(&doc) {
+                Ok(m) => Some(m),
+                Err(e) => return self.toast_error(format!("Co-design: this design cannot be measured: {e}")),
+            }
+        } else {
+            None
+        };
+        if let Some(m) = &bar {
+            limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(m.min_transmission_deg));
+            limits.max_footprint_mm = Some((m.footprint_mm[0], m.footprint_mm[1]));
+        }
+        let problem = crate::synthesis::Problem::new(&doc.design, &doc.gait.gait, limits);
         let problem = match problem {
             Ok(p) => p,
             Err(e) => return self.toast_error(format!("Co-design: {e}")),
@@ -90,12 +97,23 @@ impl ExolinkApp {
             subject,
             speed_fraction: st.speed_fraction,
             dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-            max_j: 0.1,
+            max_j: bar.as_ref().map_or(0.1, |m| m.objective_j.min(0.1)),
+            caps: bar.as_ref().map(|m| crate::pareto::Caps {
+                energy_j: m.energy_j,
+                peak_torque_nm: m.peak_torque_nm,
+            }),
+            springs: crate::pareto::SpringMode::None,
         };
         let settings = ParetoSettings {
             seed: st.synthesis.seed,
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
             starts: vec![doc.design.values.clone()],
+            // Beating a design's energy: the energy-hungry tracking starts mislead.
+            tracking_starts: if dominate {
+                0
+            } else {
+                ParetoSettings::default().tracking_starts
+            },
             ..ParetoSettings::default()
         };
         self.panels.codesign = Some(CodesignState {

@@ -933,7 +933,14 @@ impl ExolinkApp {
                     self.start_procedure();
                 }
                 if ui.button("Co-design (Pareto front)").clicked() && first_pass(ui) {
-                    self.start_codesign();
+                    self.start_codesign(false);
+                }
+                if ui
+                    .button("Co-design: better than this design on every figure")
+                    .clicked()
+                    && first_pass(ui)
+                {
+                    self.start_codesign(true);
                 }
             });
         });

@@ -964,7 +964,7 @@ impl ExolinkApp {
                 }
             });
         if let Some(i) = apply {
-            let (h, k) = settings_of(&cases[i], self.doc());
+            let (h, k) = self.doc().spring_settings_of(&cases[i]);
             self.edit(Command::SetSprings(h, k), None);
         }
     }
@@ -1160,36 +1160,6 @@ fn spring_text(c: &SpringCase) -> String {
         })
         .collect::<Vec<_>>()
         .join("\n")
-}
-
-/// The spring settings a case stands for (springs the case leaves out are turned off).
-fn settings_of(c: &SpringCase, doc: &crate::edit::Document) -> (SpringSetting, SpringSetting) {
-    let mut h = SpringSetting {
-        enabled: false,
-        ..doc.hip_spring.clone()
-    };
-    let mut k = SpringSetting {
-        enabled: false,
-        ..doc.knee_spring.clone()
-    };
-    for s in &c.springs {
-        let target = if s.spring.output == "hip" { &mut h } else { &mut k };
-        target.enabled = true;
-        target.k_nm_per_rad = s.spring.k_nm_per_rad;
-        match (&s.spring.engagement, s.t_on, s.t_off) {
-            (crate::dynamics::Engagement::Clutched { .. }, Some(a), Some(b)) => {
-                target.clutched = true;
-                target.t_on_percent = (a * 100.0).clamp(0.0, 100.0);
-                target.t_off_percent = (b * 100.0).clamp(0.0, 100.0);
-            }
-            (crate::dynamics::Engagement::Unclutched { rest_rad }, ..) => {
-                target.clutched = false;
-                target.rest_rad = *rest_rad;
-            }
-            _ => {}
-        }
-    }
-    (h, k)
 }
 
 /// A design of type `t` in configuration `code` with dimensions that assemble.

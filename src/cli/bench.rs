@@ -15,8 +15,9 @@ pub(crate) struct BenchArgs {
     #[arg(long)]
     compact: bool,
     /// Co-design instead: inverse-dynamics evaluations per second, and the front's
-    /// hypervolume at 10, 30 and 60 s (or a third, two thirds and all of --budget) for
-    /// each seed.
+    /// hypervolume at 10, 30 and 60 s (or a sixth, a half and all of --budget) for
+    /// each seed, then the time until a front first holds a design at least as good as
+    /// D112 on every figure (`pareto --dominate thesis`).
     #[arg(long)]
     pareto: bool,
     /// Robustness of the synthesis instead: for each seed, J at 1, 3, 10 and 30 s (or
@@ -149,6 +150,8 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
         speed_fraction: exolink::dynamics::DEFAULT_SPEED_FRACTION,
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
         max_j: 0.1,
+        caps: None,
+        springs: exolink::pareto::SpringMode::None,
     };
     // Evaluations per second of one feasible candidate (kinematics, mass model and
     // inverse dynamics), on one thread.
@@ -194,6 +197,65 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
                 .map_or("-".into(), |p| format!("{:.5}", p.objectives[0]))
         );
     }
+    time_to_beat_the_thesis(&co, a)
+}
+
+/// With D112's figures as constraints (`pareto --dominate thesis`, no tracking starts):
+/// per seed, the time until the front first holds a design at least as good as D112 on
+/// every figure.
+fn time_to_beat_the_thesis(co: &exolink::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
+    use exolink::pareto::{Caps, CoDesign, ParetoSettings, run};
+    let r = exolink::metrics::thesis_reference(&Gait::thesis(), &co.subject, co.speed_fraction)
+        .map_err(anyhow::Error::msg)?
+        .best;
+    let problem = exolink::synthesis::Problem::new(
+        &Design::thesis(),
+        &Gait::thesis(),
+        exolink::synthesis::ProblemSettings {
+            min_transmission_deg: Some(r.min_transmission_deg),
+            max_footprint_mm: Some((r.footprint_mm[0], r.footprint_mm[1])),
+            ..exolink::synthesis::ProblemSettings::default()
+        },
+    )?;
+    let beat = CoDesign {
+        problem,
+        max_j: r.objective_j,
+        caps: Some(Caps {
+            energy_j: r.energy_j,
+            peak_torque_nm: r.peak_torque_nm,
+        }),
+        ..co.clone()
+    };
+    println!("time to a design at least as good as D112 on every figure (--dominate thesis):");
+    let mut times = Vec::new();
+    for seed in 1..=a.seeds as u64 {
+        let settings = ParetoSettings {
+            seed,
+            budget: Some(a.budget),
+            tracking_starts: 0,
+            ..ParetoSettings::default()
+        };
+        let mut first: Option<f64> = None;
+        let out = run(&beat, &settings, &Default::default(), |p, front| {
+            if first.is_none() && !front.is_empty() {
+                first = Some(p.elapsed_s);
+            }
+        });
+        println!(
+            "seed {seed}: {} | front {} at {:.0} s",
+            first.map_or("not within the budget".into(), |t| format!("{t:.1} s")),
+            out.front.len(),
+            out.elapsed_s
+        );
+        times.push(first.unwrap_or(f64::INFINITY));
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "median {:.1} s, slowest {:.1} s over {} seeds",
+        times[times.len() / 2],
+        times[times.len() - 1],
+        times.len()
+    );
     Ok(())
 }
 

@@ -52,8 +52,23 @@ pub(crate) struct ParetoArgs {
     max_j: f64,
     /// Single-objective tracking runs seeding the first population (together at most
     /// half the budget).
-    #[arg(long, default_value_t = ParetoSettings::default().tracking_starts, value_parser = count(0, 64))]
-    tracking_starts: usize,
+    /// Default: 4, none with `--dominate` (the well-tracking starts need much energy
+    /// and draw a search that must beat a reference's energy away from it: with them,
+    /// 60-second runs beat D112 for 4 of 5 seeds, without, for 10 of 10).
+    #[arg(long, value_parser = count(0, 64))]
+    tracking_starts: Option<usize>,
+    /// Energy and peak torque with the optimal clutched springs at hip and knee of
+    /// each front design (`both`; written into its project file), or of the bare
+    /// machine (`none`).
+    #[arg(long, default_value = "none", value_parser = ["none", "both"])]
+    springs: String,
+    /// Keep only designs at least as good as this one on every figure: J, motor energy,
+    /// peak torque, footprint and worst transmission angle become constraints at its
+    /// values (re-measured for this study). `thesis` is D112 with the better of its
+    /// Table 7.2 and material-model figures. Its dimensions are not a start (add
+    /// `--from` for that).
+    #[arg(long, value_name = "FILE|thesis")]
+    dominate: Option<String>,
     /// Folder for `front.csv` and one project file per front design.
     #[arg(long)]
     out: PathBuf,
@@ -71,9 +86,26 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         study.settings.speed_fraction = v;
     }
     let xi = a.xi.unwrap_or(study.settings.xi_mm);
+    if a.springs == "both" && a.dominate.is_some() {
+        anyhow::bail!("--dominate compares the bare machines' figures; it does not go with --springs both");
+    }
+    let bar = match &a.dominate {
+        Some(r) => Some(reference_metrics(r, &study)?),
+        None => None,
+    };
     let mu = a
         .min_transmission
         .or((study.settings.min_transmission_deg > 0.0).then_some(study.settings.min_transmission_deg));
+    // A reference's figures tighten the limits given (never loosen them).
+    let tighter = |given: Option<f64>, r: Option<f64>, worse: fn(f64, f64) -> f64| match (given, r) {
+        (Some(g), Some(r)) => Some(worse(g, r)),
+        (g, r) => g.or(r),
+    };
+    let mu = tighter(mu, bar.as_ref().map(|m| m.min_transmission_deg), f64::max);
+    let footprint = match (a.max_footprint, bar.as_ref().map(|m| m.footprint_mm)) {
+        (Some((w, h)), Some([rw, rh])) => Some((w.min(rw), h.min(rh))),
+        (given, r) => given.or(r.map(|[w, h]| (w, h))),
+    };
     let problem = Problem::new(
         &study.design,
         &study.gait.gait,
@@ -81,7 +113,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
             xi_mm: xi,
             max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
             max_extent_mm: a.max_extent,
-            max_footprint_mm: a.max_footprint,
+            max_footprint_mm: footprint,
             min_transmission_deg: mu,
             ..ProblemSettings::default()
         },
@@ -102,7 +134,16 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         subject: study.subject.subject(),
         speed_fraction: study.settings.speed_fraction,
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-        max_j: a.max_j,
+        max_j: bar.as_ref().map_or(a.max_j, |m| a.max_j.min(m.objective_j)),
+        caps: bar.as_ref().map(|m| exolink::pareto::Caps {
+            energy_j: m.energy_j,
+            peak_torque_nm: m.peak_torque_nm,
+        }),
+        springs: if a.springs == "both" {
+            exolink::pareto::SpringMode::Both
+        } else {
+            exolink::pareto::SpringMode::None
+        },
     };
     let settings = ParetoSettings {
         seed: a.seed.unwrap_or(study.settings.synthesis.seed),
@@ -110,7 +151,11 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         budget: Some(a.budget),
         generations: a.generations,
         starts,
-        tracking_starts: a.tracking_starts,
+        tracking_starts: a.tracking_starts.unwrap_or(if a.dominate.is_some() {
+            0
+        } else {
+            ParetoSettings::default().tracking_starts
+        }),
         ..ParetoSettings::default()
     };
     settings.check().map_err(anyhow::Error::msg)?;
@@ -132,6 +177,54 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     write_front(a, &study, &co, &outcome)
 }
 
+/// An empty front is an error that says what the closest candidate still violates.
+fn nothing_found(outcome: &exolink::pareto::Outcome) -> Result<()> {
+    match &outcome.diagnosis {
+        Some(d) if outcome.front.is_empty() => anyhow::bail!("{d}"),
+        _ => Ok(()),
+    }
+}
+
+/// The figures of `--dominate`'s reference for this study: `thesis` (D112, the better
+/// of Table 7.2 and the material model on every figure) or a design or project file
+/// (its design measured with this study's gait, subject and speed).
+fn reference_metrics(r: &str, study: &exolink::edit::Document) -> Result<exolink::metrics::Metrics> {
+    let what = || format!("--dominate {r}");
+    if r == "thesis" {
+        let t = exolink::metrics::thesis_reference(
+            &study.gait.gait,
+            &study.subject.subject(),
+            study.settings.speed_fraction,
+        )
+        .map_err(anyhow::Error::msg)
+        .with_context(what)?;
+        return Ok(t.best);
+    }
+    let mut doc = study.clone();
+    doc.design = load_study(Some(Path::new(r))).with_context(what)?.design;
+    doc.design
+        .linkage
+        .same_structure(&study.design.linkage)
+        .map_err(|e| anyhow::anyhow!("{}: not the same type as the search: {e}", what()))?;
+    exolink::metrics::of_study(&doc)
+        .map_err(anyhow::Error::msg)
+        .with_context(what)
+}
+
+/// One front design as re-measured from its file.
+struct Row {
+    /// Its figures without springs, as `analyze` reports them.
+    m: exolink::metrics::Metrics,
+    /// Energy (J) and peak torque (N·m) with its springs, as `dynamics` reports them
+    /// (without springs when it has none).
+    energy_j: f64,
+    peak_torque_nm: f64,
+    /// Its springs, under `--springs both`.
+    springs: Option<Vec<exolink::dynamics::Spring>>,
+    file: PathBuf,
+    beats: bool,
+}
+
 /// Re-measures every front design as `analyze` and `dynamics` would, writes the files
 /// and prints the front.
 fn write_front(
@@ -143,7 +236,7 @@ fn write_front(
     std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
     let names: Vec<String> = co.problem.linkage.params.iter().map(|p| p.name.clone()).collect();
     let mut csv = String::from(
-        "rank,file,objective_j,energy_j,peak_torque_nm,extent_mm,footprint_w_mm,footprint_h_mm,min_transmission_deg,worst_dyad,mass_kg",
+        "rank,file,objective_j,energy_j,peak_torque_nm,energy_without_springs_j,peak_torque_without_springs_nm,extent_mm,footprint_w_mm,footprint_h_mm,min_transmission_deg,worst_dyad,mass_kg",
     );
     for n in &names {
         csv += &format!(",{n}");
@@ -168,15 +261,23 @@ fn write_front(
         doc.design = co
             .problem
             .design(&p.values, &format!("{} front {:03}", study.design.type_name, k + 1));
+        if let Some(c) = &p.springs {
+            (doc.hip_spring, doc.knee_spring) = doc.spring_settings_of(c);
+        }
         let m = exolink::metrics::of_study(&doc).map_err(anyhow::Error::msg)?;
+        let sprung = exolink::metrics::with_springs(&doc).map_err(anyhow::Error::msg)?;
         let file = a.out.join(format!("front_{:03}.exoproj", k + 1));
         exolink::project::save(&doc, &file)?;
+        // Like with like: the bare machine against the bare thesis design.
         let beats = reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
+        let (e, t) = sprung.unwrap_or((m.energy_j, m.peak_torque_nm));
         csv += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             k + 1,
             file.display(),
             m.objective_j,
+            e,
+            t,
             m.energy_j,
             m.peak_torque_nm,
             m.extent_mm,
@@ -190,24 +291,35 @@ fn write_front(
             csv += &format!(",{v}");
         }
         csv.push('\n');
-        rows.push((m, file, beats));
+        rows.push(Row {
+            energy_j: e,
+            peak_torque_nm: t,
+            springs: p.springs.is_some().then(|| doc.springs()),
+            m,
+            file,
+            beats,
+        });
     }
     let csv_path = a.out.join("front.csv");
     exolink::design::write_atomic(&csv_path, csv.as_bytes())?;
     if a.json {
         let front: Vec<Value> = rows
             .iter()
-            .map(|(m, f, beats)| {
+            .map(|r| {
+                let m = &r.m;
                 json!({
                     "objective_j": m.objective_j,
-                    "energy_j": m.energy_j,
-                    "peak_torque_nm": m.peak_torque_nm,
+                    "energy_j": r.energy_j,
+                    "peak_torque_nm": r.peak_torque_nm,
+                    "energy_without_springs_j": m.energy_j,
+                    "peak_torque_without_springs_nm": m.peak_torque_nm,
+                    "springs": r.springs,
                     "extent_mm": m.extent_mm,
                     "footprint_mm": m.footprint_mm,
                     "min_transmission_deg": m.min_transmission_deg,
                     "mass_kg": m.mass_kg,
-                    "beats_thesis_design": beats,
-                    "file": f.display().to_string(),
+                    "beats_thesis_design": r.beats,
+                    "file": r.file.display().to_string(),
                 })
             })
             .collect();
@@ -217,9 +329,10 @@ fn write_front(
             "evaluations": outcome.evaluations,
             "generations": outcome.generations,
             "elapsed_s": outcome.elapsed_s,
+            "diagnosis": outcome.diagnosis,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+        return nothing_found(outcome);
     }
     println!(
         "{} designs on the front ({} evaluations, {} generations, {:.1} s); wrote {}",
@@ -233,22 +346,22 @@ fn write_front(
         "{:>4} {:>9} {:>9} {:>8} {:>8} {:>7}  file",
         "", "J", "E (J)", "τ (N·m)", "extent", "μ min"
     );
-    for (k, (m, f, beats)) in rows.iter().enumerate() {
+    for (k, r) in rows.iter().enumerate() {
         println!(
             "{:>4} {:>9.5} {:>9.3} {:>8.3} {:>8.1} {:>6.1}°  {}{}",
             k + 1,
-            m.objective_j,
-            m.energy_j,
-            m.peak_torque_nm,
-            m.extent_mm,
-            m.min_transmission_deg,
-            f.display(),
-            if *beats {
+            r.m.objective_j,
+            r.energy_j,
+            r.peak_torque_nm,
+            r.m.extent_mm,
+            r.m.min_transmission_deg,
+            r.file.display(),
+            if r.beats {
                 "  (at least as good as D112 on every figure)"
             } else {
                 ""
             }
         );
     }
-    Ok(())
+    nothing_found(outcome)
 }
