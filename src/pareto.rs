@@ -699,6 +699,7 @@ fn tracking_starts(
     settings: &ParetoSettings,
     rng: &mut Rng,
     cancel: &AtomicBool,
+    mut found_one: impl FnMut(&[f64], u64),
 ) -> (Vec<Vec<f64>>, u64) {
     let mut found = Vec::new();
     let mut evaluations = 0;
@@ -716,6 +717,7 @@ fn tracking_starts(
         evaluations += out.evaluations;
         // Kept even above the J limit: the search takes them on from there.
         if out.feasible {
+            found_one(&out.best.values, evaluations);
             found.push(out.best.values);
         }
     }
@@ -734,13 +736,28 @@ pub fn run(
     let mut rng = Rng::new(settings.seed);
     let np = settings.population.max(8);
     let mut xs = crate::synthesis::initial_population(&co.problem, np, &mut rng);
-    let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, cancel);
+    let mut archive: Vec<Point> = Vec::new();
+    // Each tracking start's design goes onto the front as soon as it is found, so that
+    // the front so far is never empty for long.
+    let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, cancel, |x, evaluations| {
+        let mut s = co.problem.scratch();
+        let p = co.evaluate(&co.problem.genes(x), &mut s);
+        offer(co, &mut archive, &p, settings.archive);
+        let progress = Progress {
+            generation: 0,
+            evaluations,
+            elapsed_s: start.elapsed().as_secs_f64(),
+            front: archive.len(),
+            feasible: 0,
+            best_j: archive.iter().map(|p| p.objectives[0]).reduce(f64::min),
+        };
+        on_generation(&progress, &archive);
+    });
     for (x, s) in xs.iter_mut().zip(settings.starts.iter().chain(&tracked)) {
         *x = co.problem.genes(s);
     }
     let mut pop = co.evaluate_all(&xs);
     evaluations += pop.len() as u64;
-    let mut archive: Vec<Point> = Vec::new();
     for p in &pop {
         offer(co, &mut archive, p, settings.archive);
     }
