@@ -88,6 +88,25 @@ pub struct Caps {
     pub peak_torque_nm: f64,
 }
 
+/// Holds a search to a reference design's figures `m` ("at least as good as it"):
+/// tightens `limits`' transmission angle and footprint to its own (never loosens
+/// them) and returns the J limit (the tighter of `max_j` and its J) and the caps on
+/// energy and peak torque.
+pub fn dominate(
+    limits: &mut crate::synthesis::ProblemSettings,
+    max_j: f64,
+    m: &crate::metrics::Metrics,
+) -> (f64, Caps) {
+    limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(m.min_transmission_deg));
+    let [w, h] = m.footprint_mm;
+    limits.max_footprint_mm = Some(limits.max_footprint_mm.map_or((w, h), |(a, b)| (a.min(w), b.min(h))));
+    let caps = Caps {
+        energy_j: m.energy_j,
+        peak_torque_nm: m.peak_torque_nm,
+    };
+    (max_j.min(m.objective_j), caps)
+}
+
 /// Violation per unit of relative excess over a cap (mm-equivalent: 10 % over counts
 /// as 10 mm beyond a geometric limit).
 const CAP_TO_MM: f64 = 100.0;

@@ -148,6 +148,13 @@ fn engineering_constraints_are_named_when_violated() {
     assert!(e.to_string().contains("footprint"), "{e}");
 }
 
+/// What `exolink ARGS` prints as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_exolink")).args(args).output().unwrap();
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr)))
+}
+
 fn small_codesign() -> CoDesign {
     CoDesign {
         problem: Problem::new(&Design::thesis(), &exolink::Gait::thesis(), ProblemSettings::default()).unwrap(),
@@ -289,22 +296,10 @@ fn a_front_points_figures_are_those_analyze_and_dynamics_give_for_its_file() {
     assert!(dir.path().join("front.csv").exists());
     for p in front.iter().take(3) {
         let file = p["file"].as_str().unwrap();
-        let a: serde_json::Value = serde_json::from_slice(
-            &Command::new(exe)
-                .args(["analyze", file, "--json"])
-                .output()
-                .unwrap()
-                .stdout,
-        )
-        .unwrap();
-        let d: serde_json::Value = serde_json::from_slice(
-            &Command::new(exe)
-                .args(["dynamics", file, "--json"])
-                .output()
-                .unwrap()
-                .stdout,
-        )
-        .unwrap();
+        let (a, d) = (
+            json_of(&["analyze", file, "--json"]),
+            json_of(&["dynamics", file, "--json"]),
+        );
         let close =
             |x: &serde_json::Value, y: &serde_json::Value| (x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 1e-9;
         assert!(close(&p["objective_j"], &a["objective_j"]));
@@ -378,10 +373,10 @@ fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
     for p in front {
         let file = p["file"].as_str().unwrap();
-        let run = |cmd: &str| -> serde_json::Value {
-            serde_json::from_slice(&Command::new(exe).args([cmd, file, "--json"]).output().unwrap().stdout).unwrap()
-        };
-        let (a, d) = (run("analyze"), run("dynamics"));
+        let (a, d) = (
+            json_of(&["analyze", file, "--json"]),
+            json_of(&["dynamics", file, "--json"]),
+        );
         assert!(f(&a["objective_j"]) <= f(&r["objective_j"]), "{file}");
         assert!(f(&d["energy_j"]) <= f(&r["energy_j"]), "{file}: {} J", d["energy_j"]);
         assert!(f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"]), "{file}");
@@ -448,14 +443,7 @@ fn a_front_with_springs_carries_them_in_its_files_and_dynamics_agrees() {
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
     for p in front.iter().take(4) {
         let file = p["file"].as_str().unwrap();
-        let d: serde_json::Value = serde_json::from_slice(
-            &Command::new(exe)
-                .args(["dynamics", file, "--json"])
-                .output()
-                .unwrap()
-                .stdout,
-        )
-        .unwrap();
+        let d = json_of(&["dynamics", file, "--json"]);
         assert!(p["springs"].as_array().is_some_and(|s| !s.is_empty()), "{p}");
         let both = f(&d["springs"]["energy_cases_j"]["both"]);
         assert!((f(&p["energy_j"]) - both).abs() < 1e-9, "{} vs {both}", p["energy_j"]);

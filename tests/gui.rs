@@ -810,6 +810,19 @@ fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
     assert_eq!(fourth.state().doc().design.value("l3"), Some(88.5));
 }
 
+/// Steps the app until its co-design has finished (two minutes at most).
+fn wait_for_codesign(h: &mut Harness<'static, ExolinkApp>) {
+    let t = std::time::Instant::now();
+    loop {
+        h.step();
+        if h.state().codesign_front().is_some_and(|(_, running)| !running) {
+            return;
+        }
+        assert!(t.elapsed().as_secs() < 120, "co-design did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
 #[test]
 fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     let dir = tempfile::tempdir().unwrap();
@@ -822,15 +835,7 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     h.get_by_label("Run").click();
     h.run();
     h.get_by_label("Co-design (Pareto front)").click();
-    let t = std::time::Instant::now();
-    loop {
-        h.step();
-        if h.state().codesign_front().is_some_and(|(_, running)| !running) {
-            break;
-        }
-        assert!(t.elapsed().as_secs() < 120, "co-design did not finish");
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    wait_for_codesign(&mut h);
     h.run();
     let front = h.state().codesign_front().unwrap().0.to_vec();
     assert!(!front.is_empty(), "the front is empty");
@@ -862,15 +867,7 @@ fn co_design_better_than_this_design_keeps_only_designs_that_are() {
     h.run();
     h.get_by_label("Co-design: better than this design on every figure")
         .click();
-    let t = std::time::Instant::now();
-    loop {
-        h.step();
-        if h.state().codesign_front().is_some_and(|(_, running)| !running) {
-            break;
-        }
-        assert!(t.elapsed().as_secs() < 120, "co-design did not finish");
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    wait_for_codesign(&mut h);
     let front = h.state().codesign_front().unwrap().0.to_vec();
     assert!(!front.is_empty(), "this design itself is at least as good as itself");
     for p in &front {

@@ -74,10 +74,7 @@ impl ExolinkApp {
         } else {
             None
         };
-        if let Some(m) = &bar {
-            limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(m.min_transmission_deg));
-            limits.max_footprint_mm = Some((m.footprint_mm[0], m.footprint_mm[1]));
-        }
+        let held = bar.as_ref().map(|m| crate::pareto::dominate(&mut limits, 0.1, m));
         let problem = crate::synthesis::Problem::new(&doc.design, &doc.gait.gait, limits);
         let problem = match problem {
             Ok(p) => p,
@@ -97,11 +94,8 @@ impl ExolinkApp {
             subject,
             speed_fraction: st.speed_fraction,
             dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-            max_j: bar.as_ref().map_or(0.1, |m| m.objective_j.min(0.1)),
-            caps: bar.as_ref().map(|m| crate::pareto::Caps {
-                energy_j: m.energy_j,
-                peak_torque_nm: m.peak_torque_nm,
-            }),
+            max_j: held.map_or(0.1, |h| h.0),
+            caps: held.map(|h| h.1),
             springs: crate::pareto::SpringMode::None,
         };
         let settings = ParetoSettings {

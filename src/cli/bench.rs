@@ -204,26 +204,16 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
 /// per seed, the time until the front first holds a design at least as good as D112 on
 /// every figure.
 fn time_to_beat_the_thesis(co: &exolink::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
-    use exolink::pareto::{Caps, CoDesign, ParetoSettings, run};
+    use exolink::pareto::{CoDesign, ParetoSettings, dominate, run};
     let r = exolink::metrics::thesis_reference(&Gait::thesis(), &co.subject, co.speed_fraction)
         .map_err(anyhow::Error::msg)?
         .best;
-    let problem = exolink::synthesis::Problem::new(
-        &Design::thesis(),
-        &Gait::thesis(),
-        exolink::synthesis::ProblemSettings {
-            min_transmission_deg: Some(r.min_transmission_deg),
-            max_footprint_mm: Some((r.footprint_mm[0], r.footprint_mm[1])),
-            ..exolink::synthesis::ProblemSettings::default()
-        },
-    )?;
+    let mut limits = exolink::synthesis::ProblemSettings::default();
+    let (max_j, caps) = dominate(&mut limits, co.max_j, &r);
     let beat = CoDesign {
-        problem,
-        max_j: r.objective_j,
-        caps: Some(Caps {
-            energy_j: r.energy_j,
-            peak_torque_nm: r.peak_torque_nm,
-        }),
+        problem: exolink::synthesis::Problem::new(&Design::thesis(), &Gait::thesis(), limits)?,
+        max_j,
+        caps: Some(caps),
         ..co.clone()
     };
     println!("time to a design at least as good as D112 on every figure (--dominate thesis):");

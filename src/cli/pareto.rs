@@ -96,28 +96,17 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     let mu = a
         .min_transmission
         .or((study.settings.min_transmission_deg > 0.0).then_some(study.settings.min_transmission_deg));
+    let mut limits = ProblemSettings {
+        xi_mm: xi,
+        max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
+        max_extent_mm: a.max_extent,
+        max_footprint_mm: a.max_footprint,
+        min_transmission_deg: mu,
+        ..ProblemSettings::default()
+    };
     // A reference's figures tighten the limits given (never loosen them).
-    let tighter = |given: Option<f64>, r: Option<f64>, worse: fn(f64, f64) -> f64| match (given, r) {
-        (Some(g), Some(r)) => Some(worse(g, r)),
-        (g, r) => g.or(r),
-    };
-    let mu = tighter(mu, bar.as_ref().map(|m| m.min_transmission_deg), f64::max);
-    let footprint = match (a.max_footprint, bar.as_ref().map(|m| m.footprint_mm)) {
-        (Some((w, h)), Some([rw, rh])) => Some((w.min(rw), h.min(rh))),
-        (given, r) => given.or(r.map(|[w, h]| (w, h))),
-    };
-    let problem = Problem::new(
-        &study.design,
-        &study.gait.gait,
-        ProblemSettings {
-            xi_mm: xi,
-            max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
-            max_extent_mm: a.max_extent,
-            max_footprint_mm: footprint,
-            min_transmission_deg: mu,
-            ..ProblemSettings::default()
-        },
-    )?;
+    let held = bar.as_ref().map(|m| exolink::pareto::dominate(&mut limits, a.max_j, m));
+    let problem = Problem::new(&study.design, &study.gait.gait, limits)?;
     let starts = match &a.from {
         Some(p) => {
             let mine = load_study(Some(p))?.design;
@@ -134,11 +123,8 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         subject: study.subject.subject(),
         speed_fraction: study.settings.speed_fraction,
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-        max_j: bar.as_ref().map_or(a.max_j, |m| a.max_j.min(m.objective_j)),
-        caps: bar.as_ref().map(|m| exolink::pareto::Caps {
-            energy_j: m.energy_j,
-            peak_torque_nm: m.peak_torque_nm,
-        }),
+        max_j: held.map_or(a.max_j, |h| h.0),
+        caps: held.map(|h| h.1),
         springs: if a.springs == "both" {
             exolink::pareto::SpringMode::Both
         } else {

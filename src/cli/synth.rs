@@ -94,10 +94,8 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     let gait_thigh = a
         .gait
         .as_deref()
-        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")))
-        .and_then(|p| std::fs::read_to_string(p).ok())
-        .and_then(|t| exolink::gait_import::GaitFile::parse(&t, "gait").ok())
-        .and_then(|f| f.subject.thigh_length_mm);
+        .and_then(exolink::project::gait_file_subject)
+        .and_then(|s| s.thigh_length_mm);
     let thigh = a.thigh.or(gait_thigh);
     if a.thigh.is_some()
         && !design
