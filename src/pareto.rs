@@ -303,7 +303,7 @@ pub struct ParetoSettings {
     pub starts: Vec<Vec<f64>>,
     /// Tracking starts: this many single-objective syntheses (together at most half the
     /// budget) (JADE with its
-    /// Levenberg–Marquardt polish, from random starts, seeds derived from `seed`) put
+    /// constrained Gauss–Newton polish, from random starts, seeds derived from `seed`) put
     /// well-tracking designs into the first population, which a search over four
     /// objectives from random starts finds slowly.
     pub tracking_starts: usize,
@@ -639,7 +639,7 @@ fn search_progress(settings: &ParetoSettings, generation: usize, start: Instant)
 /// Generations between two local polishes of J.
 const POLISH_EVERY: usize = 5;
 
-/// Memetic step: Levenberg–Marquardt on J (keeping every constraint) from one member —
+/// Memetic step: constrained Gauss–Newton on J (keeping every constraint) from one member —
 /// the best tracker, or every other time a random member — and the result offered to
 /// the population and the front. Returns the evaluations used.
 fn polish(
@@ -670,7 +670,7 @@ fn polish(
     if !f0.feasible() {
         return 1;
     }
-    let (x, _, n) = crate::synthesis::levenberg_marquardt(&co.problem, &x, f0, 300, cancel);
+    let (x, _, n) = crate::synthesis::constrained_gauss_newton(&co.problem, &x, f0, 300, cancel);
     let mut p = co.evaluate(&x, &mut s);
     offer(co, archive, &p, cap);
     rescore(&mut p, limit);

@@ -32,6 +32,13 @@ pub(crate) struct BenchArgs {
     /// With --robust: the first seed (seeds run from it on).
     #[arg(long, default_value_t = 1, value_parser = count(0, 1_000_000))]
     first_seed: usize,
+    /// With --robust: a transmission-angle limit (deg) every dyad keeps, min(μ, 180° − μ).
+    #[arg(long, value_parser = real(0.0, 89.0, "deg"))]
+    min_transmission: Option<f64>,
+    /// With --robust: the best J known for this problem (a long run's); the summary
+    /// counts the seeds within 10 % of it at each mark.
+    #[arg(long, value_parser = positive(1e3, "rad²"))]
+    reference: Option<f64>,
 }
 
 /// `exolink bench`: synthesis figures for D112 from random starts.
@@ -288,6 +295,7 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
         &gait,
         ProblemSettings {
             max_link_mm: a.compact.then_some(400.0),
+            min_transmission_deg: a.min_transmission,
             ..ProblemSettings::default()
         },
     )?;
@@ -299,8 +307,10 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
     };
     let defaults = Settings::default();
     println!(
-        "D112, ξ = 5 mm, links ≤ {} mm, {}, {} threads",
+        "D112, ξ = 5 mm, links ≤ {} mm{}, {}, {} threads",
         if a.compact { 400 } else { 600 },
+        a.min_transmission
+            .map_or(String::new(), |m| format!(", transmission ≥ {m}°")),
         a.method,
         rayon::current_num_threads()
     );
@@ -344,7 +354,7 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
             out.restarts
         );
     }
-    robust_summary(&marks, &table);
+    robust_summary(&marks, &table, a.reference);
     Ok(())
 }
 
@@ -354,13 +364,17 @@ type SeedRow = (Vec<Option<f64>>, Option<f64>, Option<f64>);
 
 /// Summary lines of `bench --robust`: per mark the worst, median and best J and how
 /// many seeds are at or below 0.0104; the slowest times to the two targets.
-fn robust_summary(marks: &[f64], table: &[SeedRow]) {
+fn robust_summary(marks: &[f64], table: &[SeedRow], reference: Option<f64>) {
     for (k, m) in marks.iter().enumerate() {
         let mut js: Vec<f64> = table.iter().map(|r| r.0[k].unwrap_or(f64::INFINITY)).collect();
         js.sort_by(f64::total_cmp);
         let ok = js.iter().filter(|&&j| j <= 0.0104).count();
+        let near = reference.map_or(String::new(), |r| {
+            let n = js.iter().filter(|&&j| j <= 1.1 * r).count();
+            format!("; {n} within 10 % of {r}")
+        });
         println!(
-            "at {m:.1} s: worst {:.5}, median {:.5}, best {:.5}; {ok} of {} seeds ≤ 0.0104",
+            "at {m:.1} s: worst {:.5}, median {:.5}, best {:.5}; {ok} of {} seeds ≤ 0.0104{near}",
             js[js.len() - 1],
             js[js.len() / 2],
             js[0],

@@ -56,10 +56,11 @@ pub(crate) struct SynthArgs {
     /// file (C3D, .mot/.sto, CSV); default: the study's, else thesis Table 4.1.
     #[arg(long)]
     gait: Option<PathBuf>,
-    /// Nelder–Mead polish evaluations at the end (0 = none).
+    /// Polish evaluations at the end, for each of constrained Gauss–Newton and
+    /// Nelder–Mead (0 = none).
     #[arg(long, default_value_t = 3000, value_parser = count(0, 1_000_000))]
     polish: usize,
-    /// Polish the population's best with Levenberg–Marquardt every N generations (0 = never).
+    /// Polish the population's best with constrained Gauss–Newton every N generations (0 = never).
     #[arg(long, default_value_t = Settings::default().local_search_every, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     local_search_every: usize,
     /// Restart the population after N generations without improvement (0 = never).

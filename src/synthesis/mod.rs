@@ -13,7 +13,10 @@
 //!
 //! Optimisers: differential evolution (JADE: current-to-pbest/1 with an archive and
 //! self-adapting F and CR), a real-coded genetic algorithm (the thesis's method:
-//! tournaments, SBX crossover, polynomial mutation, elitism) and a Nelder–Mead polish.
+//! tournaments, SBX crossover, polynomial mutation, elitism), each memetic: every few
+//! generations the population's best is polished by a constrained Gauss–Newton method
+//! that moves along the constraints it is pressed against ([`local`]); restarts on
+//! stagnation keep the best distinct local optima as niches.
 //! Each generation's candidates are evaluated in parallel (rayon); every random number
 //! is drawn on the driving thread, so a seed gives the same result on any number of
 //! threads. Expensive whole-revolution checks run only for candidates that could win
@@ -614,6 +617,9 @@ fn loop_slacks(p: &crate::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) ->
 
 pub use crate::rng::Rng;
 
+mod local;
+pub(crate) use local::{constrained_gauss_newton, nelder_mead};
+
 // ---- Runs ----
 
 /// Which optimiser.
@@ -744,14 +750,21 @@ impl Clock for StepClock {
 /// for the whole budget; a shorter window (50) cuts runs that were still descending.
 const STAGNATION_GAIN: f64 = 0.01;
 
-/// Local optima kept as niches (the best distinct ones); restarts alternate between a
-/// fresh draw and a population around a niche. One niche (only the best) misses deep
+/// Local optima kept as niches (the best distinct ones); some restarts draw a
+/// population around one ([`NICHE_EVERY`]). One niche (only the best) misses deep
 /// basins that lie next to a run that ended worse.
 const NICHES: usize = 5;
 
 /// Spread (standard deviation, fraction of each bound's range) of a population drawn
 /// around a niche; it doubles with each run around it that found nothing better.
 const NICHE_SPREAD: f64 = 0.02;
+
+/// Every this many restarts, one starts around a niche; the others draw afresh. With
+/// the constrained polish a run already ends at its basin's floor, so runs around a
+/// niche mostly refine it, and fresh draws find the other basins (measured at 10 s,
+/// seeds 1–10, links ≤ 400 mm: median J 0.00463 against 0.00682 with every other
+/// restart around a niche; links ≤ 600 mm: median 0.00388 against 0.00386).
+const NICHE_EVERY: usize = 4;
 
 /// Runs around a niche without a gain before it is retired, freeing its place for a
 /// new basin (measured at 30 s, seeds 1–10: worst J 0.00575 against 0.00610 without).
@@ -783,16 +796,17 @@ pub struct Settings {
     pub target_j: Option<f64>,
     /// Random seed.
     pub seed: u64,
-    /// Polish the best feasible design at the end: Levenberg–Marquardt then
-    /// Nelder–Mead, each with this many evaluations (0 = no polish).
+    /// Polish the best feasible design at the end: constrained Gauss–Newton (moving
+    /// along active constraints) then Nelder–Mead, each with this many evaluations
+    /// (0 = no polish).
     pub polish_evaluations: usize,
     /// Memetic search: every this many generations, polish the population's best
-    /// feasible member with Levenberg–Marquardt and put it back (0 = never).
+    /// feasible member with constrained Gauss–Newton and put it back (0 = never).
     pub local_search_every: usize,
     /// Stagnation window (generations): a run whose best J gained less than 1 % over
     /// this many generations ends; its best joins the niches (the best distinct local
-    /// optima so far) and a new run starts, alternately from a fresh draw and around a
-    /// niche (0 = one run, never restarted).
+    /// optima so far) and a new run starts, from a fresh draw or (every fourth) around
+    /// a niche (0 = one run, never restarted).
     pub restart_after: usize,
     /// Known good values for some parameters (e.g. a driving four-bar already
     /// synthesised for the hip): a quarter of the initial population takes them.
@@ -1129,11 +1143,11 @@ pub fn run_with_clock(
             continue;
         }
         // Stagnation: the run's best joins the niches and a new run starts, every
-        // other one around a niche (cycling over their ranks), the others afresh.
+        // NICHE_EVERY-th around a niche (cycling over their ranks), the others afresh.
         niches.offer(best_member(&pop).clone(), origin.map(|o| o.0), problem);
         restarts += 1;
-        origin = if restarts.is_multiple_of(2) {
-            niches.pick(restarts / 2)
+        origin = if restarts.is_multiple_of(NICHE_EVERY) {
+            niches.pick(restarts / NICHE_EVERY)
         } else {
             None
         };
@@ -1150,7 +1164,7 @@ pub fn run_with_clock(
     }
     let mut best = niches.best_with(best_member(&pop)).clone();
     if best.f.feasible() && settings.polish_evaluations > 0 && stopped != StopReason::Cancelled {
-        let (x, f, n) = levenberg_marquardt(problem, &best.x, best.f, settings.polish_evaluations, cancel);
+        let (x, f, n) = constrained_gauss_newton(problem, &best.x, best.f, settings.polish_evaluations, cancel);
         evaluations += n;
         if f.better_than(&best.f) {
             best = Member { x, f };
@@ -1201,14 +1215,14 @@ fn stop_reason(
     }
 }
 
-/// Memetic step: Levenberg–Marquardt on the population's best feasible member, put
-/// back when it gains; returns the evaluations made.
+/// Memetic step: constrained Gauss–Newton on the population's best feasible member,
+/// put back when it gains; returns the evaluations made.
 fn polish_best(problem: &Problem, pop: &mut [Member], cancel: &AtomicBool) -> u64 {
     let bi = best_index(pop);
     if !pop[bi].f.feasible() {
         return 0;
     }
-    let (x, f, n) = levenberg_marquardt(problem, &pop[bi].x, pop[bi].f, 400, cancel);
+    let (x, f, n) = constrained_gauss_newton(problem, &pop[bi].x, pop[bi].f, 400, cancel);
     if f.better_than(&pop[bi].f) {
         pop[bi] = Member { x, f };
     }
@@ -1696,209 +1710,4 @@ fn ga_generation(problem: &Problem, pop: &mut Vec<Member>, rng: &mut Rng) -> u64
     all.truncate(np);
     *pop = all;
     np as u64
-}
-
-/// Nelder–Mead on J over feasible designs (infeasible points count as worse than any
-/// feasible one), in coordinates scaled by the bounds. Returns the best point, its
-/// fitness and the evaluations made.
-fn nelder_mead<'p>(
-    problem: &'p Problem,
-    x0: &[f64],
-    f0: Fitness,
-    budget: usize,
-    cancel: &AtomicBool,
-) -> (Vec<f64>, Fitness, u64) {
-    let d = x0.len();
-    let scale: Vec<f64> = (0..d).map(|k| problem.upper[k] - problem.lower[k]).collect();
-    let mut s = problem.scratch();
-    let evals = std::cell::Cell::new(0u64);
-    let eval = |x: &mut Vec<f64>, from: &[f64], s: &mut EvalScratch<'p>| {
-        problem.repair(x, from);
-        evals.set(evals.get() + 1);
-        problem.evaluate(x, None, s).0
-    };
-    let mut simplex: Vec<(Vec<f64>, Fitness)> = vec![(x0.to_vec(), f0)];
-    for k in 0..d {
-        let mut x = x0.to_vec();
-        x[k] += 0.02 * scale[k];
-        let f = eval(&mut x, x0, &mut s);
-        simplex.push((x, f));
-    }
-    let key = |f: &Fitness| if f.feasible() { f.j } else { f64::INFINITY };
-    while (evals.get() as usize) < budget && !cancel.load(Ordering::Relaxed) {
-        simplex.sort_by(|a, b| key(&a.1).total_cmp(&key(&b.1)));
-        let (fb, fw) = (key(&simplex[0].1), key(&simplex[d].1));
-        if fw.is_finite() && fw - fb <= 1e-12 * (1.0 + fb.abs()) {
-            break;
-        }
-        let centroid: Vec<f64> = (0..d)
-            .map(|k| simplex[..d].iter().map(|p| p.0[k]).sum::<f64>() / d as f64)
-            .collect();
-        let worst = simplex[d].0.clone();
-        let at = |t: f64| -> Vec<f64> { (0..d).map(|k| centroid[k] + t * (worst[k] - centroid[k])).collect() };
-        let mut xr = at(-1.0);
-        let fr = eval(&mut xr, &centroid, &mut s);
-        if key(&fr) < key(&simplex[0].1) {
-            let mut xe = at(-2.0);
-            let fe = eval(&mut xe, &centroid, &mut s);
-            simplex[d] = if key(&fe) < key(&fr) { (xe, fe) } else { (xr, fr) };
-        } else if key(&fr) < key(&simplex[d - 1].1) {
-            simplex[d] = (xr, fr);
-        } else {
-            let mut xc = at(0.5);
-            let fc = eval(&mut xc, &centroid, &mut s);
-            if key(&fc) < key(&simplex[d].1) {
-                simplex[d] = (xc, fc);
-            } else {
-                let best = simplex[0].0.clone();
-                for p in simplex.iter_mut().skip(1) {
-                    let mut x: Vec<f64> = (0..d).map(|k| best[k] + 0.5 * (p.0[k] - best[k])).collect();
-                    let f = eval(&mut x, &best, &mut s);
-                    *p = (x, f);
-                }
-            }
-        }
-    }
-    simplex.sort_by(|a, b| key(&a.1).total_cmp(&key(&b.1)));
-    let (x, f) = simplex.swap_remove(0);
-    (x, f, evals.get())
-}
-
-/// Levenberg–Marquardt on the weighted residuals (J = Σ r²) from a feasible point,
-/// in coordinates scaled by the bounds, with a forward-difference Jacobian. Constraints
-/// enter as log-barrier residuals √μ·ln(s₀/s) on every slack s below s₀, so iterates
-/// stay feasible yet slide along active constraints (singularity margins, limits);
-/// a step is taken only if the result is feasible and the barrier objective falls.
-/// Fast in the long curved valleys where evolutionary searches crawl.
-/// Levenberg–Marquardt on J from `x0` that slides along active constraints; returns
-/// the best point, its fitness and the evaluations used.
-pub(crate) fn levenberg_marquardt<'p>(
-    problem: &'p Problem,
-    x0: &[f64],
-    f0: Fitness,
-    budget: usize,
-    cancel: &AtomicBool,
-) -> (Vec<f64>, Fitness, u64) {
-    use nalgebra::{DMatrix, DVector};
-    let d = x0.len();
-    let scale: Vec<f64> = (0..d).map(|k| problem.upper[k] - problem.lower[k]).collect();
-    let mut s = problem.scratch();
-    let evals = std::cell::Cell::new(0u64);
-    let mu = 1e-7_f64;
-    let sq_mu = mu.sqrt();
-    // Residuals with barriers; `None` when infeasible or not closing.
-    let residuals = |x: &[f64], s: &mut EvalScratch<'p>, out: &mut Vec<f64>| -> Option<f64> {
-        evals.set(evals.get() + 1);
-        for (&i, &xi) in problem.free.iter().zip(x) {
-            s.values[i] = xi;
-        }
-        let p = problem.linkage.prepare(&s.values).ok()?;
-        problem.evaluator.residuals(&p, &mut s.scratch, out).ok()?;
-        let j: f64 = out.iter().map(|r| r * r).sum();
-        p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
-        problem.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
-        let mut push = |slack: f64, s0: f64| -> bool {
-            if slack <= 0.0 {
-                return false;
-            }
-            out.push(if slack < s0 { sq_mu * (s0 / slack).ln() } else { 0.0 });
-            true
-        };
-        for l in &problem.loops {
-            for sl in loop_slacks(&p, l, &s.rigid) {
-                if !push(sl, 1.0) {
-                    return None;
-                }
-            }
-        }
-        let f = &s.feasibility;
-        for &m in &f.dyad_margins_mm {
-            if !push(m - problem.settings.xi_mm, 1.0) {
-                return None;
-            }
-        }
-        for &sl in &f.limit_slack_rad {
-            if !push(sl - LIMIT_CLEARANCE_RAD, 0.01) {
-                return None;
-            }
-        }
-        if let Some(e) = problem.settings.max_extent_mm
-            && !push(e - f.extent_mm, 1.0)
-        {
-            return None;
-        }
-        Some(j)
-    };
-    let (mut r, mut r2) = (Vec::new(), Vec::new());
-    let mut x = x0.to_vec();
-    let mut best = (x.clone(), f0);
-    if residuals(&x, &mut s, &mut r).is_none() {
-        return (best.0, best.1, evals.get());
-    }
-    let mut cost: f64 = r.iter().map(|v| v * v).sum();
-    let mut lambda = 1e-3;
-    let h = 1e-7;
-    'outer: while (evals.get() as usize) < budget && !cancel.load(Ordering::Relaxed) {
-        let m = r.len();
-        let mut jac = DMatrix::<f64>::zeros(m, d);
-        for k in 0..d {
-            let mut xp = x.clone();
-            xp[k] += h * scale[k];
-            if residuals(&xp, &mut s, &mut r2).is_none() || r2.len() != m {
-                // Right at a constraint: difference backwards instead.
-                xp[k] = x[k] - h * scale[k];
-                if residuals(&xp, &mut s, &mut r2).is_none() || r2.len() != m {
-                    break 'outer;
-                }
-                for i in 0..m {
-                    jac[(i, k)] = (r[i] - r2[i]) / h;
-                }
-            } else {
-                for i in 0..m {
-                    jac[(i, k)] = (r2[i] - r[i]) / h;
-                }
-            }
-        }
-        let rv = DVector::from_column_slice(&r);
-        let jtj = jac.transpose() * &jac;
-        let g = jac.transpose() * rv;
-        loop {
-            if lambda > 1e12 || (evals.get() as usize) >= budget {
-                break 'outer;
-            }
-            let mut a = jtj.clone();
-            for k in 0..d {
-                a[(k, k)] += lambda * (jtj[(k, k)] + 1e-12);
-            }
-            let Some(chol) = a.cholesky() else {
-                lambda *= 4.0;
-                continue;
-            };
-            let step = chol.solve(&(-&g));
-            let mut xn: Vec<f64> = (0..d).map(|k| x[k] + step[k] * scale[k]).collect();
-            problem.repair(&mut xn, &x);
-            match residuals(&xn, &mut s, &mut r2) {
-                Some(jn) if r2.len() == m && r2.iter().map(|v| v * v).sum::<f64>() < cost => {
-                    let new_cost: f64 = r2.iter().map(|v| v * v).sum();
-                    let rel = (cost - new_cost) / cost.max(1e-300);
-                    x = xn;
-                    std::mem::swap(&mut r, &mut r2);
-                    cost = new_cost;
-                    lambda = (lambda / 3.0).max(1e-9);
-                    if jn < best.1.j {
-                        let (fx, _) = problem.evaluate(&x, None, &mut s);
-                        if fx.feasible() && fx.j < best.1.j {
-                            best = (x.clone(), fx);
-                        }
-                    }
-                    if rel < 1e-12 {
-                        break 'outer;
-                    }
-                    break;
-                }
-                _ => lambda *= 4.0,
-            }
-        }
-    }
-    (best.0, best.1, evals.get())
 }
