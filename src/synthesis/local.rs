@@ -322,6 +322,7 @@ pub(crate) fn constrained_gauss_newton(
         };
         let gain = (cost - t.r.iter().map(|v| v * v).sum::<f64>()) / cost.max(1e-300);
         (x, r, g) = (t.x, t.r, t.g);
+        evals += 1;
         let (fx, _) = problem.evaluate(&x, None, &mut s);
         if fx.feasible() && fx.j < best.1.j {
             best = (x.clone(), fx);
