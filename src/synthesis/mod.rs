@@ -15,7 +15,7 @@
 //! self-adapting F and CR), a real-coded genetic algorithm (the thesis's method:
 //! tournaments, SBX crossover, polynomial mutation, elitism), each memetic: every few
 //! generations the population's best is polished by a constrained Gauss–Newton method
-//! that moves along the constraints it is pressed against ([`local`]); restarts on
+//! that moves along the constraints it is pressed against (module `local`); restarts on
 //! stagnation keep the best distinct local optima as niches.
 //! Each generation's candidates are evaluated in parallel (rayon); every random number
 //! is drawn on the driving thread, so a seed gives the same result on any number of
