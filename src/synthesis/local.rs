@@ -16,11 +16,11 @@
 //! corrections (Nocedal & Wright, *Numerical Optimization*, 2nd ed., §15.6 and
 //! §18.3). Derivatives are forward differences.
 
-use super::{EvalScratch, Fitness, LIMIT_CLEARANCE_RAD, Problem, RAD_TO_MM, loop_slacks};
+use super::{EvalScratch, Fitness, Problem, loop_slacks};
 use nalgebra::{DMatrix, DVector};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Slacks below this (mm, radians counted as [`RAD_TO_MM`] mm each) start a step's
+/// Slacks below this (mm, radians counted as [`RAD_TO_MM`](super::RAD_TO_MM) mm each) start a step's
 /// active set: the constraints the design is pressed against.
 const TIGHT_MM: f64 = 1e-3;
 
@@ -35,9 +35,10 @@ const SOC_TRIES: usize = 3;
 const DIFF_STEP: f64 = 1e-7;
 
 /// Every constraint of `x` as a signed slack (≥ 0 when met; mm, radians counted as
-/// [`RAD_TO_MM`] mm) into `g`, and the weighted residuals (J = Σ r²) into `r`; `None`
+/// [`RAD_TO_MM`](super::RAD_TO_MM) mm) into `g`, and the weighted residuals (J = Σ r²) into `r`; `None`
 /// when the linkage does not close at a reference point. The slacks are exactly those
-/// [`Problem::evaluate`] counts as violation where negative.
+/// [`Problem::evaluate`] counts as violation where negative (the same
+/// each loop's Grashof slacks, then `Problem::sweep_slacks`).
 fn residuals_and_slacks<'p>(
     problem: &'p Problem,
     x: &[f64],
@@ -56,24 +57,7 @@ fn residuals_and_slacks<'p>(
     for l in &problem.loops {
         g.extend(loop_slacks(&p, l, &s.rigid));
     }
-    let f = &s.feasibility;
-    let set = &problem.settings;
-    g.extend(f.dyad_margins_mm.iter().map(|m| m - set.xi_mm));
-    g.extend(
-        f.limit_slack_rad
-            .iter()
-            .map(|sl| RAD_TO_MM * (sl - LIMIT_CLEARANCE_RAD)),
-    );
-    if let Some(e) = set.max_extent_mm {
-        g.push(e - f.extent_mm);
-    }
-    if let Some((w, h)) = set.max_footprint_mm {
-        g.extend([w - f.footprint_mm[0], h - f.footprint_mm[1]]);
-    }
-    if let Some(mu) = set.min_transmission_deg {
-        let mu = mu.to_radians();
-        g.extend(f.transmission_rad.iter().map(|t| RAD_TO_MM * (t - mu)));
-    }
+    problem.sweep_slacks(&s.feasibility, g);
     Some(())
 }
 
@@ -101,12 +85,11 @@ fn model<'p>(
     let (d, m, nc) = (x.len(), r.len(), g.len());
     let mut jr = DMatrix::<f64>::zeros(m, d);
     let mut jg = vec![DVector::<f64>::zeros(d); nc];
-    let (mut r2, mut g2) = (Vec::new(), Vec::new());
+    let (mut r2, mut g2, mut xp) = (Vec::new(), Vec::new(), x.to_vec());
     for k in 0..d {
         let w = problem.upper[k] - problem.lower[k];
-        let closes = |h: f64, s: &mut EvalScratch<'p>, r2: &mut Vec<f64>, g2: &mut Vec<f64>| {
-            let mut xp = x.to_vec();
-            xp[k] += h * w;
+        let mut closes = |h: f64, s: &mut EvalScratch<'p>, r2: &mut Vec<f64>, g2: &mut Vec<f64>| {
+            xp[k] = x[k] + h * w;
             residuals_and_slacks(problem, &xp, s, r2, g2).is_some() && r2.len() == m && g2.len() == nc
         };
         *evals += 1;
@@ -119,6 +102,7 @@ fn model<'p>(
             }
             -DIFF_STEP
         };
+        xp[k] = x[k];
         for i in 0..m {
             jr[(i, k)] = (r2[i] - r[i]) / h;
         }

@@ -174,6 +174,8 @@ pub struct EvalScratch<'a> {
     scratch: Scratch,
     feasibility: Feasibility,
     rigid: Vec<Vec2>,
+    /// The whole-revolution constraints' slacks of the last full evaluation.
+    slacks: Vec<f64>,
 }
 
 impl EvalScratch<'_> {
@@ -353,6 +355,7 @@ impl Problem {
             scratch: Scratch::new(&self.linkage),
             feasibility: Feasibility::default(),
             rigid: vec![Vec2::ZERO; self.linkage.joints.len()],
+            slacks: Vec::new(),
         }
     }
 
@@ -406,31 +409,40 @@ impl Problem {
             }
         }
         self.evaluator.feasibility(p, &mut s.scratch, &mut s.feasibility);
-        let f = &s.feasibility;
-        let xi = self.settings.xi_mm;
-        let mut v = grashof;
-        v += f.dyad_margins_mm.iter().map(|&m| (xi - m).max(0.0)).sum::<f64>();
-        v += RAD_TO_MM
-            * f.limit_slack_rad
-                .iter()
-                .map(|&sl| (LIMIT_CLEARANCE_RAD - sl).max(0.0))
-                .sum::<f64>();
-        if let Some(e) = self.settings.max_extent_mm {
-            v += (f.extent_mm - e).max(0.0);
-        }
-        if let Some((w, h)) = self.settings.max_footprint_mm {
-            v += (f.footprint_mm[0] - w).max(0.0) + (f.footprint_mm[1] - h).max(0.0);
-        }
-        if let Some(mu) = self.settings.min_transmission_deg {
-            let mu = mu.to_radians();
-            v += RAD_TO_MM * f.transmission_rad.iter().map(|&t| (mu - t).max(0.0)).sum::<f64>();
-        }
+        s.slacks.clear();
+        self.sweep_slacks(&s.feasibility, &mut s.slacks);
+        let mut v = grashof + s.slacks.iter().map(|&g| (-g).max(0.0)).sum::<f64>();
         // A closing failure at a reference point always shows as a negative margin;
         // keep such a candidate infeasible even at ξ = 0.
         if !j.is_finite() && v == 0.0 {
             v = f64::MIN_POSITIVE;
         }
         (Fitness { violation: v, j }, true)
+    }
+
+    /// The whole-revolution constraints as signed slacks (≥ 0 when met; mm, radians
+    /// counted as [`RAD_TO_MM`] mm each) appended to `out`: every dyad's margin over ξ, every
+    /// output's distance inside its limits less the clearance, then the extent,
+    /// footprint and transmission limits that are set. A candidate's violation is the
+    /// Grashof part plus the sum of the negative ones.
+    fn sweep_slacks(&self, f: &Feasibility, out: &mut Vec<f64>) {
+        let set = &self.settings;
+        out.extend(f.dyad_margins_mm.iter().map(|m| m - set.xi_mm));
+        out.extend(
+            f.limit_slack_rad
+                .iter()
+                .map(|sl| RAD_TO_MM * (sl - LIMIT_CLEARANCE_RAD)),
+        );
+        if let Some(e) = set.max_extent_mm {
+            out.push(e - f.extent_mm);
+        }
+        if let Some((w, h)) = set.max_footprint_mm {
+            out.extend([w - f.footprint_mm[0], h - f.footprint_mm[1]]);
+        }
+        if let Some(mu) = set.min_transmission_deg {
+            let mu = mu.to_radians();
+            out.extend(f.transmission_rad.iter().map(|t| RAD_TO_MM * (t - mu)));
+        }
     }
 
     /// Fitness of a whole design's values under this problem, or `None` when they are
