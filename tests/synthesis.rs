@@ -92,8 +92,17 @@ fn ga_reaches_the_thesis_j_from_random_starts() {
 fn the_same_seed_gives_the_same_result_on_one_or_two_threads() {
     let gait = Gait::thesis();
     let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    // The thesis's hip four-bar as hints (as the procedure gives), so that the hinted
+    // fresh restarts are covered too.
+    let thesis = Design::thesis();
+    let hints: Vec<(String, f64)> = thesis.linkage.params[..4]
+        .iter()
+        .zip(&thesis.values)
+        .map(|(p, &v)| (p.name.clone(), v))
+        .collect();
     for method in [Method::DifferentialEvolution, Method::Genetic] {
         let settings = Settings {
+            hints: hints.clone(),
             method,
             generations: Some(1500),
             budget: None,

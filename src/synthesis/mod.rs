@@ -1163,14 +1163,12 @@ pub fn run_with_clock(
         } else {
             None
         };
-        let xs = match origin {
-            Some((i, spread)) => around(problem, &niches.members[i].0.x, np, spread, &mut rng),
-            None => draw(problem, OVERSAMPLE * np, &hints, &mut rng),
+        let n;
+        (pop, n) = match origin {
+            Some((i, spread)) => evaluated(problem, around(problem, &niches.members[i].0.x, np, spread, &mut rng)),
+            None => fresh_restart(problem, np, &hints, &mut rng),
         };
-        let fit = evaluate_all(problem, &xs, None);
-        evaluations += xs.len() as u64;
-        pop = xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect();
-        keep_best(&mut pop, np);
+        evaluations += n;
         jade = Jade::new();
         mark = (best_member(&pop).f, generation);
     }
@@ -1263,6 +1261,38 @@ fn draw(problem: &Problem, n: usize, hints: &[(usize, f64)], rng: &mut Rng) -> V
         }
     }
     xs
+}
+
+/// The members for `xs`, evaluated, and the evaluations made.
+fn evaluated(problem: &Problem, xs: Vec<Vec<f64>>) -> (Vec<Member>, u64) {
+    let fit = evaluate_all(problem, &xs, None);
+    let n = xs.len() as u64;
+    (xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect(), n)
+}
+
+/// A fresh population after a restart: the best `np` of [`OVERSAMPLE`] × `np` draws,
+/// then the hints put into every fourth of them; and the evaluations made. The hints go
+/// in after the selection: hinted draws usually rank best, so hinting before it gave
+/// every kept member the same hinted genes (in the procedure, one hip four-bar for the
+/// whole population, which held the A-family candidates in a worse basin).
+fn fresh_restart(problem: &Problem, np: usize, hints: &[(usize, f64)], rng: &mut Rng) -> (Vec<Member>, u64) {
+    let (mut pop, mut n) = evaluated(problem, draw(problem, OVERSAMPLE * np, &[], rng));
+    keep_best(&mut pop, np);
+    if hints.is_empty() {
+        return (pop, n);
+    }
+    let mut xs: Vec<Vec<f64>> = pop.iter().step_by(4).map(|m| m.x.clone()).collect();
+    for x in &mut xs {
+        for &(k, v) in hints {
+            x[k] = v;
+        }
+    }
+    let (hinted, m) = evaluated(problem, xs);
+    n += m;
+    for (member, h) in pop.iter_mut().step_by(4).zip(hinted) {
+        *member = h;
+    }
+    (pop, n)
 }
 
 /// Keeps the `np` best members (Deb's rules; ties keep the earlier).
@@ -1722,4 +1752,38 @@ fn ga_generation(problem: &Problem, pop: &mut Vec<Member>, rng: &mut Rng) -> u64
     all.truncate(np);
     *pop = all;
     np as u64
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::design::Design;
+    use crate::gait::Gait;
+
+    #[test]
+    fn a_restart_hints_every_fourth_member_and_keeps_the_rest_diverse() {
+        // D112 with its first four genes hinted at the thesis's values: hinted draws
+        // rank best, so hinting before the oversampled selection kept them all.
+        let thesis = Design::thesis();
+        let problem = Problem::new(&thesis, &Gait::thesis(), ProblemSettings::default()).unwrap();
+        let genes = problem.genes(&thesis.values);
+        let hints: Vec<(usize, f64)> = (0..4).map(|k| (k, genes[k])).collect();
+        let np = 48;
+        let (pop, n) = fresh_restart(&problem, np, &hints, &mut Rng::new(7));
+        assert_eq!(pop.len(), np);
+        let hinted = |m: &Member| hints.iter().all(|&(k, v)| m.x[k] == v);
+        assert_eq!(pop.iter().filter(|m| hinted(m)).count(), np / 4);
+        assert_eq!(n, (OVERSAMPLE * np + np / 4) as u64);
+        for (i, m) in pop.iter().enumerate() {
+            assert_eq!(hinted(m), i % 4 == 0, "member {i}");
+            // Each member's fitness is its own vector's.
+            let (f, _) = problem.evaluate(&m.x, None, &mut problem.scratch());
+            assert_eq!(m.f, f, "member {i}");
+        }
+        // Without hints a restart is the oversampled selection alone.
+        let (plain, n) = fresh_restart(&problem, np, &[], &mut Rng::new(7));
+        assert_eq!(n, (OVERSAMPLE * np) as u64);
+        assert!(plain.iter().all(|m| !hinted(m)));
+    }
 }
