@@ -782,10 +782,15 @@ const NICHE_EVERY: usize = 4;
 /// new basin (measured at 30 s, seeds 1–10: worst J 0.00575 against 0.00610 without).
 const NICHE_TRIES: u32 = 3;
 
-/// A fresh draw at a restart takes the best `np` of this many times `np` candidates:
-/// the later runs then start nearer the good basins (measured: median J at 10 s 0.0057
-/// against 0.0065 without). The first population is not oversampled, which would
-/// double the time to a first usable design.
+/// Every other fresh draw at a restart takes the best `np` of this many times `np`
+/// candidates: those runs start nearer the good basins (measured: median J at 10 s
+/// 0.0057 against 0.0065 without) and find D112's long-link optimum (J 0.0038 at links
+/// ≤ 600 mm) fastest. The others are plain draws of `np`: under a tight constraint (a
+/// transmission-angle limit) only a few draws are feasible, the selection keeps just
+/// those and the run converges on them (fresh runs then ended at J 0.1–0.4 instead of
+/// 0.005–0.012); plain draws also find the small-four-bar basin (J 0.0046, the optimum
+/// at links ≤ 400 mm) more often. The first population is not oversampled, which
+/// would double the time to a first usable design.
 const OVERSAMPLE: usize = 4;
 
 /// Candidates evaluated between two looks at the clock and the cancel flag while the
@@ -1122,6 +1127,8 @@ pub fn run_with_clock(
     let mut origin: Option<(usize, f64)> = None;
     // The run's best and the generation it was taken, for the stagnation rule.
     let mut mark = (best_member(&pop).f, 0usize);
+    // Fresh restarts so far (every other one oversampled).
+    let mut fresh = 0usize;
     loop {
         let best = niches.best_with(best_member(&pop));
         history.push(best.f.feasible().then_some(best.f.j));
@@ -1166,7 +1173,11 @@ pub fn run_with_clock(
         let n;
         (pop, n) = match origin {
             Some((i, spread)) => evaluated(problem, around(problem, &niches.members[i].0.x, np, spread, &mut rng)),
-            None => fresh_restart(problem, np, &hints, &mut rng),
+            None => {
+                fresh += 1;
+                let times = if fresh.is_multiple_of(2) { OVERSAMPLE } else { 1 };
+                fresh_restart(problem, np, times, &hints, &mut rng)
+            }
         };
         evaluations += n;
         jade = Jade::new();
@@ -1270,13 +1281,20 @@ fn evaluated(problem: &Problem, xs: Vec<Vec<f64>>) -> (Vec<Member>, u64) {
     (xs.into_iter().zip(fit).map(|(x, (f, _))| Member { x, f }).collect(), n)
 }
 
-/// A fresh population after a restart: the best `np` of [`OVERSAMPLE`] × `np` draws,
-/// then the hints put into every fourth of them; and the evaluations made. The hints go
-/// in after the selection: hinted draws usually rank best, so hinting before it gave
-/// every kept member the same hinted genes (in the procedure, one hip four-bar for the
-/// whole population, which held the A-family candidates in a worse basin).
-fn fresh_restart(problem: &Problem, np: usize, hints: &[(usize, f64)], rng: &mut Rng) -> (Vec<Member>, u64) {
-    let (mut pop, mut n) = evaluated(problem, draw(problem, OVERSAMPLE * np, &[], rng));
+/// A fresh population after a restart: the best `np` of `times` × `np` draws (see
+/// [`OVERSAMPLE`]), then the hints put into every fourth of them; and the evaluations
+/// made. The hints go in after the selection: hinted draws usually rank best, so
+/// hinting before it gave every kept member the same hinted genes (in the procedure,
+/// one hip four-bar for the whole population, which held the A-family candidates in a
+/// worse basin).
+fn fresh_restart(
+    problem: &Problem,
+    np: usize,
+    times: usize,
+    hints: &[(usize, f64)],
+    rng: &mut Rng,
+) -> (Vec<Member>, u64) {
+    let (mut pop, mut n) = evaluated(problem, draw(problem, times.max(1) * np, &[], rng));
     keep_best(&mut pop, np);
     if hints.is_empty() {
         return (pop, n);
@@ -1770,7 +1788,7 @@ mod tests {
         let genes = problem.genes(&thesis.values);
         let hints: Vec<(usize, f64)> = (0..4).map(|k| (k, genes[k])).collect();
         let np = 48;
-        let (pop, n) = fresh_restart(&problem, np, &hints, &mut Rng::new(7));
+        let (pop, n) = fresh_restart(&problem, np, OVERSAMPLE, &hints, &mut Rng::new(7));
         assert_eq!(pop.len(), np);
         let hinted = |m: &Member| hints.iter().all(|&(k, v)| m.x[k] == v);
         assert_eq!(pop.iter().filter(|m| hinted(m)).count(), np / 4);
@@ -1781,8 +1799,12 @@ mod tests {
             let (f, _) = problem.evaluate(&m.x, None, &mut problem.scratch());
             assert_eq!(m.f, f, "member {i}");
         }
+        // A plain draw (every other fresh restart) is hinted alike.
+        let (plain, n) = fresh_restart(&problem, np, 1, &hints, &mut Rng::new(7));
+        assert_eq!(n, (np + np / 4) as u64);
+        assert_eq!(plain.iter().filter(|m| hinted(m)).count(), np / 4);
         // Without hints a restart is the oversampled selection alone.
-        let (plain, n) = fresh_restart(&problem, np, &[], &mut Rng::new(7));
+        let (plain, n) = fresh_restart(&problem, np, OVERSAMPLE, &[], &mut Rng::new(7));
         assert_eq!(n, (OVERSAMPLE * np) as u64);
         assert!(plain.iter().all(|m| !hinted(m)));
     }
