@@ -787,9 +787,9 @@ const NICHE_TRIES: u32 = 3;
 /// 0.0057 against 0.0065 without) and find D112's long-link optimum (J 0.0038 at links
 /// ≤ 600 mm) fastest. The others are plain draws of `np`: under a tight constraint (a
 /// transmission-angle limit) only a few draws are feasible, the selection keeps just
-/// those and the run converges on them (fresh runs then ended at J 0.1–0.4 instead of
-/// 0.005–0.012); plain draws also find the small-four-bar basin (J 0.0046, the optimum
-/// at links ≤ 400 mm) more often. The first population is not oversampled, which
+/// those and the run converges on them (transmission ≥ 30°, seed 1: fresh runs ended at
+/// a median J of 0.12, against 0.011 from plain draws); plain draws also find the
+/// small-four-bar basin (J 0.0046, the optimum at links ≤ 400 mm) more often. The first population is not oversampled, which
 /// would double the time to a first usable design.
 const OVERSAMPLE: usize = 4;
 
