@@ -9,7 +9,9 @@
 //! when it is negative. The processor type byte of the parameter section says how
 //! numbers are stored: 84 Intel (little-endian), 85 DEC (little-endian integers, VAX
 //! F-floating floats), 86 MIPS (big-endian). A point sample whose residual word is
-//! negative is invalid (a gap).
+//! negative is invalid (a gap), and so is one stored as exactly (0, 0, 0): programs that
+//! rewrite a file fill the frames outside their processed range with zeros and a
+//! positive residual.
 //!
 //! Events are read from the `EVENT` group (`LABELS`, `CONTEXTS`, `TIMES` as a 2 × n
 //! array of minutes and seconds from the start of the capture, so that frame `f`
@@ -129,6 +131,11 @@ pub struct C3d {
     pub frames: usize,
     /// Events from the `EVENT` group, in time order.
     pub events: Vec<Event>,
+    /// Per point channel, how many frames hold exactly (0, 0, 0), read as missing.
+    pub zeroed: Vec<usize>,
+    /// What the reader tolerated and the user should know (e.g. a parameter section
+    /// longer than the header declares).
+    pub warnings: Vec<String>,
     /// Point samples per frame and channel: `None` where the residual marks a gap.
     points: Vec<Option<[f32; 3]>>,
 }
@@ -191,19 +198,31 @@ impl From<Vec<String>> for ParamData {
     }
 }
 
-/// Reads the parameter section starting at `start`.
-fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<String, Param>), C3dError> {
+/// The processor type byte of the parameter section at `start`.
+fn processor_at(bytes: &[u8], start: usize) -> Result<Processor, C3dError> {
     if bytes.len() < start + 4 {
         return err("file ends before its parameter section");
     }
-    let processor = match bytes[start + 3] {
+    Ok(match bytes[start + 3] {
         84 => Processor::Intel,
         85 => Processor::Dec,
         86 => Processor::Mips,
         t => return err(format!("processor type {t} at byte {} is not 84, 85 or 86", start + 3)),
-    };
+    })
+}
+
+/// The parameters, and a warning when they run past the section's declared size.
+type Params = (BTreeMap<String, Param>, Option<String>);
+
+/// Reads the parameter section starting at `start`. It ends where the header's data
+/// section starts (`data_block`, 1-based) when that lies further than the section's
+/// declared block count: some writers declare too few blocks, and other readers (BTK,
+/// ezc3d) read on to the data.
+fn parse_params(bytes: &[u8], start: usize, processor: Processor, data_block: usize) -> Result<Params, C3dError> {
     let blocks = usize::from(bytes[start + 2]).max(1);
-    let end = (start + blocks * 512).min(bytes.len());
+    let declared = start + blocks * 512;
+    let data_at = data_block.saturating_sub(1).saturating_mul(512);
+    let end = declared.max(data_at).min(bytes.len());
     let section = &bytes[..end];
     let mut groups: BTreeMap<u8, String> = BTreeMap::new();
     let mut pending: Vec<(u8, String, Param)> = Vec::new();
@@ -211,6 +230,7 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
         bytes: section,
         pos: start + 4,
     };
+    let mut furthest = c.pos;
     while c.pos + 2 <= section.len() {
         let entry = c.pos;
         let name_len = c.i8()?.unsigned_abs() as usize;
@@ -243,6 +263,7 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
             let data = parse_value(processor, kind, &dims, raw)?;
             pending.push((id.unsigned_abs(), name, Param { dims, data }));
         }
+        furthest = furthest.max(c.pos);
         if offset <= 0 {
             break;
         }
@@ -257,7 +278,12 @@ fn parse_params(bytes: &[u8], start: usize) -> Result<(Processor, BTreeMap<Strin
         let group = groups.get(&id).cloned().unwrap_or_else(|| format!("GROUP{id}"));
         params.insert(format!("{group}:{name}"), p);
     }
-    Ok((processor, params))
+    let overrun = (furthest > declared).then(|| {
+        format!(
+            "the parameter section runs to byte {furthest}, past the {blocks} block(s) its header declares (byte {declared}); read on up to the data section"
+        )
+    });
+    Ok((params, overrun))
 }
 
 impl C3d {
@@ -273,8 +299,9 @@ impl C3d {
             return err(format!("byte 2 is {:#04x}, not the C3D key 0x50", bytes[1]));
         }
         let param_block = usize::from(bytes[0]).max(1);
-        let (processor, params) = parse_params(bytes, (param_block - 1) * 512)?;
+        let processor = processor_at(bytes, (param_block - 1) * 512)?;
         let hw = |w: usize| processor.i16([bytes[2 * w], bytes[2 * w + 1]]);
+        let (params, overrun) = parse_params(bytes, (param_block - 1) * 512, processor, hw(8) as u16 as usize)?;
         let hf = |w: usize| processor.f32([bytes[2 * w], bytes[2 * w + 1], bytes[2 * w + 2], bytes[2 * w + 3]]);
         let get = |k: &str| params.get(k).and_then(Param::first);
         let used = get("POINT:USED").unwrap_or(f64::from(hw(1) as u16)).max(0.0) as usize;
@@ -310,6 +337,8 @@ impl C3d {
             rate,
             first_frame,
             frames,
+            zeroed: Vec::new(),
+            warnings: overrun.into_iter().collect(),
             points: Vec::new(),
         };
         c3d.read_points(bytes, data_start, used, analog_per_frame, scale)?;
@@ -340,6 +369,7 @@ impl C3d {
         let p = self.processor;
         let s = scale.abs() as f32;
         let mut points = Vec::with_capacity(used * self.frames);
+        self.zeroed = vec![0; used];
         for f in 0..self.frames {
             let frame = &bytes[start + f * frame_bytes..start + (f + 1) * frame_bytes];
             for k in 0..used {
@@ -356,7 +386,9 @@ impl C3d {
                 } else {
                     [v[0] * s, v[1] * s, v[2] * s]
                 };
-                let ok = v[3] >= 0.0 && xyz.iter().all(|x| x.is_finite());
+                let zero = xyz == [0.0; 3];
+                self.zeroed[k] += usize::from(zero && v[3] >= 0.0);
+                let ok = v[3] >= 0.0 && !zero && xyz.iter().all(|x| x.is_finite());
                 points.push(ok.then_some(xyz));
             }
         }

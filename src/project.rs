@@ -358,7 +358,8 @@ fn plain_joint_name(name: &str) -> bool {
 
 /// Loads a reference gait for a study: a thesis-style table
 /// (`gait_cycle_percent,<joint>_<unit>,…` with plain joint names) as it is, an `exolink-gait` file, or any lab
-/// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D) with its import report.
+/// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D, GCD, spreadsheets) with its
+/// import report.
 pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportError> {
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv

@@ -7,6 +7,7 @@
 
 mod common;
 
+use common::lab;
 use egui_kittest::{Harness, SnapshotOptions, kittest::Queryable};
 use exolink::Design;
 use exolink::app::{AppOptions, Clock, ExolinkApp};
@@ -41,7 +42,9 @@ fn root() -> PathBuf {
 fn gpu() -> Gpu {
     match Gpu::new() {
         Ok(g) => g,
-        Err(e) => panic!("GUI tests need a graphics adapter (CI installs mesa-vulkan-drivers): {e}"),
+        Err(e) => panic!(
+            "GUI tests need a graphics adapter (scripts/test installs Mesa's lavapipe, mesa-vulkan-drivers): {e}"
+        ),
     }
 }
 
@@ -664,10 +667,6 @@ fn new_with_unsaved_changes_asks_first() {
     h.run();
     assert_eq!(h.state().doc().design, Design::thesis());
     assert!(!h.state().history().is_dirty());
-}
-
-fn lab(name: &str) -> PathBuf {
-    root().join("tests/data/lab").join(name)
 }
 
 fn scripted(data: &Path, paths: Vec<PathBuf>) -> Harness<'static, ExolinkApp> {

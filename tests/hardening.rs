@@ -4,6 +4,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -167,7 +169,7 @@ const HOSTILE: [&str; 9] = [
 
 #[test]
 fn every_numeric_option_of_every_command_fails_cleanly_or_works() {
-    let data = std::fs::canonicalize("tests/data/lab").unwrap();
+    let data = std::fs::canonicalize(common::shared_data().join("lab")).unwrap();
     let mut cases: Vec<(Vec<String>, String, &str)> = Vec::new();
     for cmd in subcommands() {
         let options = value_options(&cmd);

@@ -1,5 +1,5 @@
-//! Gait import from real, public lab files (tests/data/lab, sources and licences in
-//! SOURCES.md there): C3D from Vicon Nexus / Plug-in Gait with events, subject-prefixed
+//! Gait import from real, public lab files (`../shared/data/lab`; sources and
+//! licences in tests/data/lab/SOURCES.md): C3D from Vicon Nexus / Plug-in Gait with events, subject-prefixed
 //! labels, DEC integer storage, gaps and markers only; OpenSim IK files with several
 //! strides, one stride and exactly one cycle. References are outside this project:
 //! the channels as read by ezc3d (the `*.expected_right_stride.csv` files), heel
@@ -7,16 +7,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use exolink::gait_import::{ImportOptions, import_path, kinematic_heel_strikes};
-use std::path::{Path, PathBuf};
+mod common;
+use common::{derived, lab};
 
-fn lab(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lab").join(name)
-}
+use exolink::gait_import::{ImportOptions, import_path, kinematic_heel_strikes};
 
 /// (time s, hip deg, knee deg) rows of a reference CSV written with ezc3d.
 fn expected(name: &str) -> Vec<[f64; 3]> {
-    let text = std::fs::read_to_string(lab(name)).unwrap();
+    let text = std::fs::read_to_string(derived(name)).unwrap();
     text.lines()
         .skip(1)
         .map(|l| {
@@ -129,6 +127,9 @@ fn a_markers_only_c3d_is_a_clear_error() {
         "{e}"
     );
 }
+
+#[path = "lab_files/vendors.rs"]
+mod vendors;
 
 #[test]
 fn kinematic_heel_strikes_agree_with_the_force_plates() {
@@ -442,31 +443,54 @@ fn a_short_gap_inside_the_stride_is_filled_with_a_warning() {
 }
 
 #[test]
-fn a_long_gap_is_an_error_unless_the_stride_chosen_avoids_it() {
-    // 0.25 s missing at 7.0 s, after the last right foot strike used.
+fn a_long_gap_sets_aside_the_strides_over_it_and_is_an_error_inside_the_only_one() {
+    // 0.25 s missing at 7.0 s, after the last right foot strike used: no stride lies
+    // over it, so the import is the intact file's, with a warning naming the gap.
     let bytes = with_hip_gap(7.0, 7.25);
-    let e = exolink::gait_import::from_c3d(&bytes, "gap", &ImportOptions::default())
-        .unwrap_err()
-        .to_string();
+    let opts = ImportOptions::default();
+    let (g, r) = exolink::gait_import::from_c3d(&bytes, "gap", &opts).unwrap();
+    let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
+    let (whole, rw) = exolink::gait_import::from_c3d(&intact, "whole", &opts).unwrap();
+    assert_eq!(g.joints, whole.joints);
+    assert_eq!(r.strides, rw.strides);
     assert!(
-        e.contains("RHipAngles has a gap of 30 frames") && e.contains("--stride"),
-        "{e}"
+        r.warnings
+            .iter()
+            .any(|w| w.contains("RHipAngles has a gap of 30 frames") && w.contains("no stride")),
+        "{:?}",
+        r.warnings
     );
-    // The stride the error suggests: the gap is outside it and the import goes on.
+    // The stride chosen avoids the gap: untouched by it.
     let stride = ImportOptions {
         stride: Some((4.525, 5.5834)),
         ..ImportOptions::default()
     };
     let (g, _) = exolink::gait_import::from_c3d(&bytes, "gap", &stride).unwrap();
-    let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
     let (whole, _) = exolink::gait_import::from_c3d(&intact, "whole", &stride).unwrap();
     assert_eq!(g.joints, whole.joints, "the stride is untouched by the gap");
-    // A long gap inside the chosen stride stays an error.
+    // A long gap inside the only stride: an error that says what and how to go on.
     let inside = with_hip_gap(5.0, 5.25);
     let e = exolink::gait_import::from_c3d(&inside, "gap", &stride)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("gap of 30 frames"), "{e}");
+    assert!(e.contains("gap of 30 frames") && e.contains("--stride"), "{e}");
+    // Inside the first of the file's two strides: that one is set aside and named, the
+    // mean is the second stride's alone.
+    let (g, r) = exolink::gait_import::from_c3d(&inside, "gap", &opts).unwrap();
+    assert_eq!(r.strides, vec![rw.strides[1]], "{r:?}");
+    assert!(
+        r.excluded_strides.len() == 1 && r.excluded_strides[0].contains("gap of 30 frames"),
+        "{:?}",
+        r.excluded_strides
+    );
+    let second = ImportOptions {
+        stride: Some((rw.strides[1][0], rw.strides[1][1])),
+        ..ImportOptions::default()
+    };
+    let (alone, _) = exolink::gait_import::from_c3d(&intact, "second", &second).unwrap();
+    for j in 0..2 {
+        assert_eq!(g.joints[j].values_rad, alone.joints[j].values_rad);
+    }
 }
 
 /// normal_gait.mot (one closed cycle, 0–1 s, rows every 0.02 s) five times in a row;

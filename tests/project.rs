@@ -3,14 +3,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+use common::lab;
+
 use exolink::edit::{Document, SpringSetting};
 use exolink::evaluate::{Evaluator, evaluate};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-fn lab(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lab").join(name)
-}
 
 fn exolink(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_exolink")).args(args).output().unwrap()

@@ -1,5 +1,6 @@
 //! Exports opened by a tool no one here wrote: the DXF read, audited and drawn by
-//! ezdxf (`tests/clients/dxf_check.py`; `.ci/run` installs ezdxf and pillow). The
+//! ezdxf (`tests/clients/dxf_check.py`; `scripts/test` installs ezdxf and pillow and
+//! names the interpreter in `EXOLINK_PYTHON`). The
 //! expected geometry comes from the hand solution of D112 in `tests/common`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -21,11 +22,15 @@ fn exolink(dir: &Path, args: &[&str]) -> std::process::Output {
 /// What ezdxf sees in `file`.
 fn ezdxf(file: &Path) -> Value {
     let script = std::fs::canonicalize("tests/clients/dxf_check.py").unwrap();
-    let out = Command::new("python3")
+    // scripts/test installs ezdxf and pillow into a virtual environment and names it here.
+    let python = std::env::var_os("EXOLINK_PYTHON").unwrap_or_else(|| "python3".into());
+    let out = Command::new(&python)
         .arg(script)
         .arg(file)
         .output()
-        .expect("python3 runs (`.ci/run` installs it with ezdxf and pillow)");
+        .unwrap_or_else(|e| {
+            panic!("{python:?} does not run ({e}): scripts/test installs Python with ezdxf and pillow")
+        });
     assert!(
         out.status.success(),
         "ezdxf could not read {}: {}",

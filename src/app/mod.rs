@@ -124,8 +124,8 @@ impl Dialogs {
 /// File kinds the app opens as studies, and those it imports as gaits.
 const STUDY_FILTERS: &[(&str, &[&str])] = &[("exolink project or design", &["exoproj", "json"])];
 const GAIT_FILTERS: &[(&str, &[&str])] = &[(
-    "gait (C3D, OpenSim, CSV, exolink-gait)",
-    &["c3d", "mot", "sto", "csv", "json"],
+    "gait (C3D, OpenSim, CSV, GCD, spreadsheet, exolink-gait)",
+    &["c3d", "mot", "sto", "csv", "gcd", "xlsx", "xlsm", "xls", "ods", "json"],
 )];
 
 impl Default for AppOptions {
@@ -1348,14 +1348,15 @@ impl ExolinkApp {
 }
 
 /// True for files the app imports as a gait rather than opens as a study: C3D,
-/// OpenSim motion/storage, CSV tables and `exolink-gait` JSON files.
+/// OpenSim motion/storage, CSV tables, Vicon GCD files, spreadsheets and `exolink-gait`
+/// JSON files.
 fn is_gait_file(path: &Path) -> bool {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
         .unwrap_or_default();
     match ext.as_str() {
-        "c3d" | "mot" | "sto" | "csv" | "txt" => true,
+        "c3d" | "mot" | "sto" | "csv" | "txt" | "gcd" | "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => true,
         "json" => std::fs::read_to_string(path)
             .ok()
             .and_then(|t| crate::project::format_of(&t))

@@ -8,7 +8,8 @@ pub(crate) enum GaitCommand {
     /// Read joint angles, cut one stride, resample to the phase grid, check, show what
     /// was done, and write an `exolink-gait` JSON file for `analyze`/`synth --gait`.
     Import {
-        /// CSV (time or phase column, hip and knee columns), .mot/.sto or .c3d.
+        /// CSV (time or phase column, hip and knee columns), .mot/.sto, .c3d, a Vicon GCD
+        /// file or a spreadsheet (.xlsx, .xls, .ods).
         file: PathBuf,
         /// Which leg.
         #[arg(long, default_value = "right", value_parser = ["right", "left"])]
@@ -23,6 +24,9 @@ pub(crate) enum GaitCommand {
         /// detected by magnitude, larger values need the unit stated except in OpenSim files).
         #[arg(long, value_parser = ["deg", "rad", "1e-2rad"])]
         units: Option<String>,
+        /// The group of mean/SD columns a long-layout spreadsheet gives (e.g. `Free`).
+        #[arg(long)]
+        group: Option<String>,
         /// One stride T0:T1 in the file's time (s).
         #[arg(long, value_name = "T0:T1", value_parser = parse_stride)]
         stride: Option<(f64, f64)>,
@@ -62,6 +66,7 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         hip,
         knee,
         units,
+        group,
         stride,
         points,
         thigh,
@@ -80,6 +85,7 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         }),
         stride,
         points: Some(points),
+        group,
     };
     let (gait, report) = import_path(&file, &opts).with_context(|| format!("cannot import {}", file.display()))?;
     println!("Imported {} ({})", file.display(), report.format);

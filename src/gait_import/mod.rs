@@ -7,7 +7,11 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
 
+mod gcd;
+mod sheet;
 mod strides;
+pub use gcd::from_gcd;
+pub use sheet::from_spreadsheet;
 pub use strides::kinematic_heel_strikes;
 use strides::{Averaged, lerp, mean_sd, outliers, periodic_curve, sample_stride};
 
@@ -77,6 +81,9 @@ pub struct ImportOptions {
     pub stride: Option<(f64, f64)>,
     /// Phase points of the result (default 21: 0, 5, …, 100 %; 4 to 10 000).
     pub points: Option<usize>,
+    /// Which group of mean/SD columns a long-layout spreadsheet gives (e.g. a speed such
+    /// as `Free`; default: the only one).
+    pub group: Option<String>,
 }
 
 /// What the importer did, to show before the gait is used.
@@ -245,6 +252,24 @@ fn unit_of(name: &str) -> (String, Option<AngleUnit>) {
             return (stem.trim().to_string(), Some(unit));
         }
     }
+    // A unit word anywhere else in the name (`hip_angle_deg_mean`).
+    let units = [
+        ("1e-2rad", AngleUnit::CentiRadians),
+        ("deg", AngleUnit::Degrees),
+        ("degrees", AngleUnit::Degrees),
+        ("rad", AngleUnit::Radians),
+        ("radians", AngleUnit::Radians),
+    ];
+    let tokens: Vec<&str> = lower
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '-'))
+        .filter(|w| !w.is_empty())
+        .collect();
+    for (word, unit) in units {
+        if tokens.contains(&word) {
+            let stem: Vec<&str> = tokens.iter().copied().filter(|w| *w != word).collect();
+            return (stem.join("_"), Some(unit));
+        }
+    }
     (lower, None)
 }
 
@@ -289,7 +314,10 @@ fn column_score(name: &str, joint: &str, side: Side) -> i32 {
     if !stem.contains(joint) {
         return -1;
     }
-    let mut s = 1;
+    // OpenSim's own coordinate names win over look-alikes (`knee_angle_r_beta`).
+    let tag = if side == Side::Right { 'r' } else { 'l' };
+    let exact = if joint == "hip" { "hip_flexion_" } else { "knee_angle_" };
+    let mut s = if stem == format!("{exact}{tag}") { 11 } else { 1 };
     if own
         .iter()
         .any(|o| stem.ends_with(o) || stem.starts_with(o) || stem.contains(o))
@@ -378,6 +406,8 @@ struct Series {
     pelvis: Option<Vec<f64>>,
     /// Heel strikes (s) of the chosen side from the file's events, with their name.
     events: Option<(String, Vec<f64>)>,
+    /// Long stretches of missing data, bridged; strides overlapping one are set aside.
+    gaps: Vec<Gap>,
     /// What the reader already noticed.
     warnings: Vec<String>,
 }
@@ -395,12 +425,20 @@ fn detect_units(values: &[f64], degrees_or_radians: bool) -> Option<AngleUnit> {
 }
 
 /// The first column's meaning from its name (and, for a bare `phase`, its values).
-fn time_base_of(src: &str, table: &Table) -> Result<TimeBase, ImportError> {
+fn time_base_of(src: &str, table: &Table, warnings: &mut Vec<String>) -> Result<TimeBase, ImportError> {
     let t_name = unit_of(&table.names[0]).0;
     if t_name.contains("time") {
         return Ok(TimeBase::Seconds);
     }
     if t_name.contains("percent") || t_name.contains('%') || t_name.contains("pct") {
+        let max = table.rows.iter().map(|r| r[0]).fold(f64::NEG_INFINITY, f64::max);
+        if max <= 1.0 + 1e-9 {
+            warnings.push(format!(
+                "`{}` says percent but runs 0–{max}: read as fractions of the cycle",
+                table.names[0]
+            ));
+            return Ok(TimeBase::Fraction);
+        }
         return Ok(TimeBase::Percent);
     }
     if t_name.contains("phase") || t_name.contains("cycle") {
@@ -433,7 +471,8 @@ fn series_from_table(
         source_name: src.into(),
         message: m,
     };
-    let time_base = time_base_of(src, &table)?;
+    let mut warnings = Vec::new();
+    let time_base = time_base_of(src, &table, &mut warnings)?;
     let (hi, hsd) = find_column(&table.names, "hip", opts.side, opts.hip.as_deref()).map_err(data)?;
     let (ki, ksd) = find_column(&table.names, "knee", opts.side, opts.knee.as_deref()).map_err(data)?;
     let col = |i: usize| -> Vec<f64> { table.rows.iter().map(|r| r[i]).collect() };
@@ -505,8 +544,23 @@ fn series_from_table(
         sd,
         pelvis,
         events: None,
-        warnings: Vec::new(),
+        gaps: Vec::new(),
+        warnings,
     })
+}
+
+/// Hip and knee range of motion (rad) below both of which a recording without events
+/// is not walking and no strides are looked for in it: a static trial moves a fraction
+/// of a degree, while even half a stride moves the hip some 35° (and a stiff-knee gait
+/// keeps more than 15° at the knee). The same bounds make an imported stride's range
+/// "very small".
+const STILL_HIP_RAD: f64 = 0.1;
+/// See [`STILL_HIP_RAD`].
+const STILL_KNEE_RAD: f64 = 0.2;
+
+/// Largest minus smallest value.
+fn range_of(v: &[f64]) -> f64 {
+    v.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) - v.iter().fold(f64::INFINITY, |a, &b| a.min(b))
 }
 
 /// The strides of a recording and how they were found.
@@ -540,6 +594,17 @@ fn find_strides(src: &str, s: &Series, warnings: &mut Vec<String>) -> Result<Str
             "{} {name} event(s) inside the data: heel strikes found from the kinematics instead",
             hs.len()
         ));
+    }
+    let (hip_rom, knee_rom) = (range_of(&s.hip), range_of(&s.knee));
+    if hip_rom < STILL_HIP_RAD && knee_rom < STILL_KNEE_RAD {
+        return Err(ImportError::Data {
+            source_name: src.into(),
+            message: format!(
+                "no heel-strike events and no gait-like motion: the hip moves {:.1}° and the knee {:.1}° over the whole recording (walking moves each tens of degrees); a static or non-walking trial? Give --stride T0:T1 to use it anyway",
+                hip_rom.to_degrees(),
+                knee_rom.to_degrees()
+            ),
+        });
     }
     let pelvis = s.pelvis.as_deref();
     let hs = kinematic_heel_strikes(&s.t, &s.hip, &s.knee, pelvis);
@@ -726,11 +791,36 @@ fn recording_curves(
             .collect()
     };
     let (hips, knees) = (cut(&s.hip), cut(&s.knee));
-    let durations: Vec<f64> = st.list.iter().map(|(a, b)| b - a).collect();
-    let why = outliers(&durations, &hips, &knees);
     let mut excluded = Vec::new();
+    // Strides over a long stretch of missing data are set aside first; the rest are
+    // checked for outliers among themselves.
+    let gap_in = |&(a, b): &(f64, f64)| s.gaps.iter().find(|g| g.t0 <= b && g.t1 >= a);
+    let whole: Vec<usize> = (0..st.list.len()).filter(|&i| gap_in(&st.list[i]).is_none()).collect();
+    for stride in &st.list {
+        if let Some(g) = gap_in(stride) {
+            excluded.push(format!("{:.3}–{:.3} s: {}", stride.0, stride.1, g.what));
+        }
+    }
+    if whole.is_empty() {
+        let what: Vec<&str> = s.gaps.iter().map(|g| g.what.as_str()).collect();
+        return Err(ImportError::Data {
+            source_name: src.into(),
+            message: format!(
+                "every stride holds missing data: {} — fill it in the lab software or give --stride round it",
+                what.join("; ")
+            ),
+        });
+    }
+    for g in &s.gaps {
+        if !st.list.iter().any(|&(a, b)| g.t0 <= b && g.t1 >= a) {
+            warnings.push(format!("{}; no stride used lies over it", g.what));
+        }
+    }
+    let pick_all = |c: &[Vec<f64>]| whole.iter().map(|&i| c[i].clone()).collect::<Vec<_>>();
+    let durations: Vec<f64> = whole.iter().map(|&i| st.list[i].1 - st.list[i].0).collect();
+    let why = outliers(&durations, &pick_all(&hips), &pick_all(&knees));
     let mut keep = Vec::new();
-    for (i, w) in why.iter().enumerate() {
+    for (w, &i) in why.iter().zip(&whole) {
         let (a, b) = st.list[i];
         match w {
             Some(w) if why.iter().filter(|x| x.is_none()).count() > 0 => excluded.push(format!("{a:.3}–{b:.3} s: {w}")),
@@ -785,9 +875,7 @@ fn finish(src: &str, mut s: Series, opts: &ImportOptions) -> Result<(Gait, Impor
     for e in &c.excluded {
         warnings.push(format!("stride set aside: {e}"));
     }
-    let rom =
-        |v: &[f64]| v.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) - v.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-    if rom(&c.knee) < 0.2 || rom(&c.hip) < 0.1 {
+    if range_of(&c.knee) < STILL_KNEE_RAD || range_of(&c.hip) < STILL_HIP_RAD {
         warnings.push("very small range of motion: check the columns and units".into());
     }
     let joint = |name: &str, values_rad: Vec<f64>, sd_rad: Option<Vec<f64>>| GaitJoint {
@@ -880,15 +968,28 @@ pub fn from_opensim(text: &str, source: &str, opts: &ImportOptions) -> Result<(G
 /// Longest gap (s) in an angle channel that is filled by linear interpolation.
 pub const MAX_FILLED_GAP_S: f64 = 0.1;
 
-/// Fills short interior gaps of `v` linearly; a long one is an error naming the
-/// channel and its times. Leading and trailing gaps are left as `None` for the caller
-/// to trim.
+/// An interior stretch of a channel longer than [`MAX_FILLED_GAP_S`]: bridged by a
+/// straight line so the recording stays continuous, and every stride that overlaps it
+/// is set aside.
+#[derive(Clone, Debug)]
+struct Gap {
+    /// Time of the first and last missing frame (s).
+    t0: f64,
+    t1: f64,
+    /// Says which channel, how many frames and where.
+    what: String,
+}
+
+/// Fills interior gaps of `v` linearly: a short one with a warning, a long one recorded
+/// in `long` (strides overlapping it are set aside). Leading and trailing gaps are left
+/// as `None` for the caller to trim.
 fn fill_gaps(
     label: &str,
     t: &[f64],
     v: &mut [Option<f64>],
     rate: f64,
     warnings: &mut Vec<String>,
+    long: &mut Vec<Gap>,
 ) -> Result<(), String> {
     let max_frames = ((MAX_FILLED_GAP_S * rate).floor() as usize).max(1);
     let (Some(a), Some(b)) = (v.iter().position(Option::is_some), v.iter().rposition(Option::is_some)) else {
@@ -902,25 +1003,81 @@ fn fill_gaps(
         }
         let end = (i + 1..=b).find(|&k| v[k].is_some()).unwrap_or(b);
         let len = end - i - 1;
-        if len > max_frames {
-            return Err(format!(
-                "{label} has a gap of {len} frames ({:.3}–{:.3} s); at most {max_frames} frames ({MAX_FILLED_GAP_S} s) are filled — fill it in the lab software or give --stride round it",
-                t[i + 1],
-                t[end - 1]
-            ));
-        }
         let (y0, y1) = (v[i].unwrap_or_default(), v[end].unwrap_or_default());
         for k in i + 1..end {
             let u = (k - i) as f64 / (end - i) as f64;
             v[k] = Some(y0 + u * (y1 - y0));
         }
-        warnings.push(format!(
-            "{label}: filled a gap of {len} frame(s) at {:.3} s by interpolation",
-            t[i + 1]
-        ));
+        if len > max_frames {
+            long.push(Gap {
+                t0: t[i + 1],
+                t1: t[end - 1],
+                what: format!(
+                    "{label} has a gap of {len} frames ({:.3}–{:.3} s); at most {max_frames} frames ({MAX_FILLED_GAP_S} s) are filled",
+                    t[i + 1],
+                    t[end - 1]
+                ),
+            });
+        } else {
+            warnings.push(format!(
+                "{label}: filled a gap of {len} frame(s) at {:.3} s by interpolation",
+                t[i + 1]
+            ));
+        }
         i = end;
     }
     Ok(())
+}
+
+/// The point channel for a joint: the one named with `--hip`/`--knee`, else `default`
+/// (`RHipAngles`), else the only channel whose name begins with it (a vendor suffix
+/// such as `RHipAnglesV`, taken with a warning). Otherwise the error lists the angle
+/// channels the file has and the flag that picks one.
+fn c3d_channel(
+    c3d: &crate::c3d::C3d,
+    given: Option<&str>,
+    default: &str,
+    joint: &str,
+    warnings: &mut Vec<String>,
+) -> Result<usize, String> {
+    let angles: Vec<&str> = c3d
+        .labels
+        .iter()
+        .filter(|l| l.to_lowercase().contains("angle"))
+        .map(String::as_str)
+        .collect();
+    let listed = || {
+        if angles.is_empty() {
+            "no angle channels: a file of markers only needs its model outputs (Plug-in Gait or CGM) computed first"
+                .to_string()
+        } else {
+            format!(
+                "angle channels in the file: {}; name the {joint} channel with --{joint}",
+                angles.join(", ")
+            )
+        }
+    };
+    if let Some(g) = given {
+        return c3d.find_label(g).ok_or_else(|| format!("no {g} channel; {}", listed()));
+    }
+    if let Some(i) = c3d.find_label(default) {
+        return Ok(i);
+    }
+    let stem = default.to_lowercase();
+    let bare = |l: &str| l.rsplit(':').next().unwrap_or(l).to_lowercase();
+    let candidates: Vec<usize> = (0..c3d.labels.len())
+        .filter(|&i| bare(&c3d.labels[i]).starts_with(&stem))
+        .collect();
+    match candidates.as_slice() {
+        [one] => {
+            warnings.push(format!(
+                "no {default} channel: took {}, the only channel whose name begins so (name another with --{joint})",
+                c3d.labels[*one]
+            ));
+            Ok(*one)
+        }
+        _ => Err(format!("no {default} channel; {}", listed())),
+    }
 }
 
 /// Imports joint angles from a C3D file ([`crate::c3d`]): the point channels
@@ -938,19 +1095,24 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
     };
     let c3d = crate::c3d::C3d::parse(bytes).map_err(|e| data(format!("not a readable C3D file: {e}")))?;
     let prefix = if opts.side == Side::Right { 'R' } else { 'L' };
-    let find = |given: Option<&str>, stem: &str| -> Result<usize, ImportError> {
-        let name = given.map_or_else(|| format!("{prefix}{stem}"), str::to_string);
-        c3d.find_label(&name).ok_or_else(|| {
-            let angles: Vec<&str> = c3d.labels.iter().filter(|l| l.contains("Angles")).map(String::as_str).collect();
-            data(format!(
-                "no {name} channel; angle channels in the file: {} — a file of markers only needs its model outputs (Plug-in Gait or CGM) computed first",
-                if angles.is_empty() { "none".to_string() } else { angles.join(", ") }
-            ))
-        })
-    };
+    let mut warnings = c3d.warnings.clone();
     let (hi, ki) = (
-        find(opts.hip.as_deref(), "HipAngles")?,
-        find(opts.knee.as_deref(), "KneeAngles")?,
+        c3d_channel(
+            &c3d,
+            opts.hip.as_deref(),
+            &format!("{prefix}HipAngles"),
+            "hip",
+            &mut warnings,
+        )
+        .map_err(data)?,
+        c3d_channel(
+            &c3d,
+            opts.knee.as_deref(),
+            &format!("{prefix}KneeAngles"),
+            "knee",
+            &mut warnings,
+        )
+        .map_err(data)?,
     );
     if hi >= c3d.channels() || ki >= c3d.channels() {
         return Err(data(format!(
@@ -962,7 +1124,15 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
     }
     let scale = opts.units.unwrap_or(AngleUnit::Degrees).to_rad();
     let t: Vec<f64> = (0..c3d.frames).map(|i| c3d.frame_time(i)).collect();
-    let mut warnings = Vec::new();
+    for ch in [hi, ki] {
+        if let Some(&n) = c3d.zeroed.get(ch).filter(|&&n| n > 0) {
+            warnings.push(format!(
+                "{}: {n} frame(s) hold exactly (0, 0, 0), read as missing data",
+                c3d.labels[ch]
+            ));
+        }
+    }
+    let mut gaps = Vec::new();
     // With --stride only its frames (and one either side) count: a gap elsewhere in
     // the recording neither needs filling nor stops the import.
     let dt = 1.0 / c3d.rate.max(1e-9);
@@ -974,7 +1144,7 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
             .enumerate()
             .map(|(k, x)| x.filter(|_| in_window(k)).map(|a| a * scale))
             .collect();
-        fill_gaps(&c3d.labels[ch], &t, &mut v, c3d.rate, &mut warnings).map_err(data)?;
+        fill_gaps(&c3d.labels[ch], &t, &mut v, c3d.rate, &mut warnings, &mut gaps).map_err(data)?;
         Ok(v)
     };
     let (hip, knee) = (chan(hi)?, chan(ki)?);
@@ -1027,13 +1197,15 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
         sd: None,
         pelvis,
         events: (has_events || !strikes.is_empty()).then(|| (format!("{side_name} Foot Strike"), strikes)),
+        gaps,
         warnings,
     };
     finish(source, series, opts)
 }
 
-/// Imports a gait file by its extension: `.csv`/`.txt`, `.mot`/`.sto`, `.c3d`, or
-/// `.json` (an `exolink-gait` file).
+/// Imports a gait file by its extension: `.csv`/`.txt`, `.mot`/`.sto`, `.c3d`, `.gcd`
+/// (or any text starting `#!DST`), a spreadsheet (`.xlsx`, `.xlsm`, `.xlsb`, `.xls`,
+/// `.ods`), or `.json` (an `exolink-gait` file).
 pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportReport), ImportError> {
     let io = |m: String| ImportError::Io {
         path: path.display().to_string(),
@@ -1055,6 +1227,10 @@ pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportRep
         "c3d" => {
             let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
             from_c3d(&bytes, &name, opts)
+        }
+        "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => {
+            let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+            from_spreadsheet(&bytes, &name, opts)
         }
         _ => {
             let text = std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?;
@@ -1080,6 +1256,7 @@ pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportRep
                     });
                     Ok((f.to_gait(&name)?, report))
                 }
+                _ if ext == "gcd" || text.trim_start().starts_with("#!DST") => from_gcd(&text, &name, opts),
                 _ => from_csv(&text, &name, opts),
             }
         }

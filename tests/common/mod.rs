@@ -6,6 +6,40 @@
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::path::{Path, PathBuf};
+
+/// The folder of third-party test data (lab recordings, normative tables): the variable
+/// `EXOLINK_TEST_DATA` where set, else `../shared/data` beside the repository. Those files
+/// come from other public repositories and are never committed here;
+/// `scripts/fetch-test-data` downloads them at their pinned commits.
+pub fn shared_data() -> PathBuf {
+    let dir = std::env::var_os("EXOLINK_TEST_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
+    assert!(
+        dir.join("lab").is_dir(),
+        "third-party test data not found at {} (no lab/ folder): run scripts/fetch-test-data, \
+         or set EXOLINK_TEST_DATA to a folder holding lab/ and normative/",
+        dir.display()
+    );
+    dir
+}
+
+/// A public lab recording, e.g. `lab("normal_gait.mot")`.
+pub fn lab(name: &str) -> PathBuf {
+    shared_data().join("lab").join(name)
+}
+
+/// A published normative table, e.g. `normative("fda_gait_39boys_mean.csv")`.
+pub fn normative(name: &str) -> PathBuf {
+    shared_data().join("normative").join(name)
+}
+
+/// A file made in this project about the lab recordings (expected values read with
+/// independent tools; `tests/data/lab/SOURCES.md` says how).
+pub fn derived(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lab").join(name)
+}
 
 /// Thesis Table 4.1: gait %, hip and knee angle in 1e-2 rad (Bovi et al. 2011).
 pub const TABLE_4_1: [(f64, f64, f64); 21] = [
