@@ -2,7 +2,7 @@
 //! over tracking (J), motor energy per cycle, peak motor torque and footprint, under
 //! the synthesis constraints (closure over the revolution, Grashof crank-rockers,
 //! singularity margin ξ, joint limits, bounds) and the engineering ones (transmission
-//! angle, footprint box, largest link) of [`ProblemSettings`].
+//! angle, footprint box, largest link) of [`ProblemSettings`](crate::synthesis::ProblemSettings).
 //!
 //! The search is generalised differential evolution (GDE3: Kukkonen and Lampinen,
 //! "GDE3: the third evolution step of generalized differential evolution", IEEE CEC

@@ -31,9 +31,11 @@ fn cell(d: &Data) -> Cell {
     }
 }
 
-/// The first sheet with at least a header and one data row, as rows of cells (row
-/// numbers 1-based as the spreadsheet shows them).
-fn first_table(bytes: &[u8], src: &str) -> Result<(String, Vec<(usize, Vec<Cell>)>), ImportError> {
+/// Rows of cells, each with its row number (1-based, as the spreadsheet shows it).
+type Rows = Vec<(usize, Vec<Cell>)>;
+
+/// The first sheet with at least a header and one data row: its name and rows.
+fn first_table(bytes: &[u8], src: &str) -> Result<(String, Rows), ImportError> {
     let data = |m: String| ImportError::Data {
         source_name: src.into(),
         message: m,
@@ -45,7 +47,7 @@ fn first_table(bytes: &[u8], src: &str) -> Result<(String, Vec<(usize, Vec<Cell>
             .worksheet_range(&name)
             .map_err(|e| data(format!("sheet `{name}`: {e}")))?;
         let top = range.start().map_or(0, |(r, _)| r as usize);
-        let rows: Vec<(usize, Vec<Cell>)> = range
+        let rows: Rows = range
             .rows()
             .enumerate()
             .map(|(i, r)| (top + i + 1, r.iter().map(cell).collect::<Vec<_>>()))
