@@ -17,7 +17,7 @@
 //! Each feasible candidate gets its own mass model from its dimensions
 //! ([`MassModel::of_material`]) and an inverse-dynamics cycle at the chosen speed.
 
-use crate::dynamics::{CrankMotion, DynamicsSettings, LinkMaterial, MassModel, Subject, inverse_dynamics};
+use crate::dynamics::{CrankMotion, DynamicsPlan, DynamicsSettings, LinkMaterial, MassModel, Subject};
 use crate::rng::Rng;
 use crate::synthesis::{EvalScratch, Problem, StopReason};
 use rayon::prelude::*;
@@ -56,6 +56,9 @@ pub struct CoDesign {
     pub caps: Option<Caps>,
     /// Whether energy and torque count the optimal springs of each front design.
     pub springs: SpringMode,
+    /// The inverse-dynamics plan of `problem`'s linkage ([`DynamicsPlan::new`]), made
+    /// once for every candidate.
+    pub dynamics: DynamicsPlan,
 }
 
 /// Springs in the co-design's energy objective.
@@ -215,7 +218,7 @@ impl CoDesign {
         };
         let settings = self.dynamics_at(self.dynamics_samples);
         let sizing = MassModel::of_material(&self.problem.linkage, p, &self.material, Some(&self.subject))
-            .and_then(|m| inverse_dynamics(p, &m, &settings))
+            .and_then(|m| self.dynamics.cycle(p, &m, &settings))
             .map(|c| c.sizing());
         match sizing {
             Ok(z) if z.energy_j.is_finite() && z.peak_torque_nm.is_finite() => {
@@ -249,7 +252,7 @@ impl CoDesign {
         let prepared = design.prepare();
         let settings = self.dynamics_at(crate::metrics::METRIC_SAMPLES);
         MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject))
-            .and_then(|m| inverse_dynamics(&prepared, &m, &settings))
+            .and_then(|m| self.dynamics.cycle(&prepared, &m, &settings))
             .is_ok_and(|cycle| {
                 let z = cycle.sizing();
                 c.violation(z.energy_j, z.peak_torque_nm) == 0.0

@@ -156,8 +156,10 @@ fn json_of(args: &[&str]) -> serde_json::Value {
 }
 
 fn small_codesign() -> CoDesign {
+    let problem = Problem::new(&Design::thesis(), &exolink::Gait::thesis(), ProblemSettings::default()).unwrap();
     CoDesign {
-        problem: Problem::new(&Design::thesis(), &exolink::Gait::thesis(), ProblemSettings::default()).unwrap(),
+        dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage).unwrap(),
+        problem,
         material: LinkMaterial::default(),
         subject: Subject::default(),
         speed_fraction: 0.25,

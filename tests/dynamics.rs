@@ -797,3 +797,35 @@ fn the_spring_savings_agree_with_an_independent_brute_force_search_from_above_an
         lib("knee")
     );
 }
+
+#[test]
+fn one_dynamics_plan_serves_every_design_of_its_topology_and_refuses_another() {
+    // The plan is made once for D112's topology; two designs of that topology with
+    // different dimensions and mass models solve exactly as a fresh plan each does.
+    let d = Design::thesis();
+    let plan = DynamicsPlan::new(&d.linkage).unwrap();
+    let settings = DynamicsSettings::default();
+    let thesis = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    assert_eq!(
+        plan.cycle(&thesis, &mass, &settings).unwrap(),
+        inverse_dynamics(&thesis, &mass, &settings).unwrap()
+    );
+    let mut longer = d.clone();
+    longer.values[1] *= 1.01;
+    let p = longer.prepare();
+    let mass =
+        MassModel::of_material(&longer.linkage, &p, &LinkMaterial::default(), Some(&Subject::default())).unwrap();
+    assert_eq!(
+        plan.cycle(&p, &mass, &settings).unwrap(),
+        inverse_dynamics(&p, &mass, &settings).unwrap()
+    );
+    // Another topology: refused, not solved with the wrong pairs.
+    let (_, lk) = parse_design("KGC122").unwrap();
+    let v = find_assembling_values(&lk, 5, 5000, 360, 2.0).unwrap();
+    let other = lk.prepare(&v).unwrap();
+    let mass = MassModel::estimate(&lk, &other, 0.25, Some(&Subject::default())).unwrap();
+    let e = plan.cycle(&other, &mass, &settings).unwrap_err();
+    assert!(e.to_string().contains("another linkage topology"), "{e}");
+    assert!(DynamicsPlan::new(&lk).unwrap().cycle(&other, &mass, &settings).is_ok());
+}

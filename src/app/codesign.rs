@@ -88,7 +88,12 @@ impl ExolinkApp {
             .ok()
             .and_then(|_| crate::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
             .map(|r| r.best);
+        let dynamics = match crate::dynamics::DynamicsPlan::new(&problem.linkage) {
+            Ok(d) => d,
+            Err(e) => return self.toast_error(format!("Co-design: {e}")),
+        };
         let co = CoDesign {
+            dynamics,
             problem: problem.clone(),
             material: crate::dynamics::LinkMaterial::default(),
             subject,

@@ -150,8 +150,10 @@ const HV_REFERENCE: [f64; 4] = [0.1, 20.0, 6.0, 900.0];
 fn bench_pareto(a: &BenchArgs) -> Result<()> {
     use exolink::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, hypervolume, run};
     use exolink::synthesis::{Problem, ProblemSettings};
+    let problem = Problem::new(&Design::thesis(), &Gait::thesis(), ProblemSettings::default())?;
     let co = CoDesign {
-        problem: Problem::new(&Design::thesis(), &Gait::thesis(), ProblemSettings::default())?,
+        dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage)?,
+        problem,
         material: exolink::dynamics::LinkMaterial::default(),
         subject: exolink::dynamics::Subject::default(),
         speed_fraction: exolink::dynamics::DEFAULT_SPEED_FRACTION,

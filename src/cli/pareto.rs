@@ -118,6 +118,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         None => Vec::new(),
     };
     let co = CoDesign {
+        dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage)?,
         problem,
         material: exolink::dynamics::LinkMaterial::default(),
         subject: study.subject.subject(),

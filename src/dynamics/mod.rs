@@ -5,18 +5,17 @@
 //! Units: SI (m, kg, s, N, N·m) throughout; lengths from the kinematics (mm) are
 //! converted here, once. Gravity 9.81 m/s² along −y.
 //!
-//! Newton–Euler: every revolute pair (a joint shared by two bodies) carries an unknown
-//! reaction force, the crank an unknown motor torque. Each moving link gives three
-//! equations (force balance in x, y and moments about its frame origin), so a
-//! one-degree-of-freedom linkage gives a square system (3n = 2j + 1), solved with
-//! nalgebra's LU at each instant — for any topology, not a hand-written matrix.
+//! Inverse dynamics: Newton–Euler equations assembled from any topology (see
+//! [`DynamicsPlan`]).
 
 use crate::geom::Vec2;
 use crate::kinematics::{KinematicsError, Motion, Prepared};
 use crate::model::{Direction, JointId, LinkId, Linkage};
-use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::f64::consts::TAU;
+
+mod inverse;
+pub use inverse::{DynamicsPlan, inverse_dynamics};
 
 /// Gravitational acceleration (m/s²), along −y.
 pub const GRAVITY: f64 = 9.81;
@@ -28,7 +27,7 @@ pub const DEFAULT_SPEED_FRACTION: f64 = 0.25;
 pub const THESIS_RELEASE_SHARPNESS: f64 = 300.0;
 
 /// The thesis's Table 7.2 (type D link masses with thigh and shank included).
-pub const THESIS_MASS_CSV: &str = include_str!("../assets/link_mass_table7_2.csv");
+pub const THESIS_MASS_CSV: &str = include_str!("../../assets/link_mass_table7_2.csv");
 
 /// Why dynamics cannot be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -776,238 +775,6 @@ pub fn spring_torque_at(s: &Spring, theta: &[f64], period: f64, k: usize) -> f64
             tau
         }
     }
-}
-
-/// Inverse dynamics over one cycle: motor torque, reactions and energies at every
-/// sample, for any linkage, with springs and friction.
-pub fn inverse_dynamics(
-    p: &Prepared<'_>,
-    mass: &MassModel,
-    settings: &DynamicsSettings,
-) -> Result<Cycle, DynamicsError> {
-    let lk = p.linkage();
-    let n = settings.samples.max(8);
-    let (period, crank) = crank_samples(p, &settings.crank, n)?;
-    let n = crank.len();
-    for e in &mass.elements {
-        if e.link >= lk.links.len() || e.com.from >= lk.joints.len() || e.com.toward >= lk.joints.len() {
-            return Err(DynamicsError::MassModel(format!(
-                "element `{}` refers to a link or joint the linkage lacks",
-                e.name
-            )));
-        }
-        if e.com.from == e.com.toward || !(e.com.r_m.is_finite() && e.com.gamma_rad.is_finite()) {
-            return Err(DynamicsError::MassModel(format!(
-                "element `{}`: its COM needs two different joints and a finite arm",
-                e.name
-            )));
-        }
-        if !(e.mass_kg.is_finite() && e.mass_kg >= 0.0 && e.inertia_kgm2.is_finite() && e.inertia_kgm2 >= 0.0) {
-            return Err(DynamicsError::MassModel(format!(
-                "element `{}` has a negative or non-finite mass or inertia",
-                e.name
-            )));
-        }
-    }
-    let out_index: Vec<usize> = settings
-        .springs
-        .iter()
-        .map(|s| {
-            lk.outputs
-                .iter()
-                .position(|o| o.name == s.output)
-                .ok_or_else(|| DynamicsError::Settings(format!("no output `{}` for a spring", s.output)))
-        })
-        .collect::<Result<_, _>>()?;
-
-    // Bodies: 0 = ground, 1 + link id. Revolute pairs from each joint's bodies.
-    let bodies_of = |j: JointId| -> Vec<usize> {
-        let mut b = Vec::new();
-        if lk.ground_joints.contains(&j) {
-            b.push(0);
-        }
-        for (li, l) in lk.links.iter().enumerate() {
-            if l.joints.contains(&j) {
-                b.push(1 + li);
-            }
-        }
-        b
-    };
-    let mut pairs: Vec<(JointId, usize, usize)> = Vec::new();
-    for j in 0..lk.joints.len() {
-        let b = bodies_of(j);
-        for &other in b.iter().skip(1) {
-            pairs.push((j, b[0], other));
-        }
-    }
-    let nl = lk.links.len();
-    let unknowns = 2 * pairs.len() + 1;
-    if unknowns != 3 * nl {
-        return Err(DynamicsError::MassModel(format!(
-            "{} unknowns for {} equations: not a one-degree-of-freedom linkage",
-            unknowns,
-            3 * nl
-        )));
-    }
-    let (crank_link, ..) = lk.crank();
-
-    // Kinematics at every sample, and output angles followed continuously.
-    let mut motions = Vec::with_capacity(n);
-    let mut track = OutputTrack {
-        angle: Vec::with_capacity(n),
-        rate: Vec::with_capacity(n),
-    };
-    let no = lk.outputs.len();
-    for (k, &(phi, w, a)) in crank.iter().enumerate() {
-        let mut m = Motion::default();
-        p.motion(phi, w, a, &mut m)
-            .map_err(|f| p.describe(f, k as f64 / n as f64))?;
-        let mut ang = vec![0.0; no];
-        p.outputs(&m.pos, &mut ang);
-        if let Some(prev) = track.angle.last() {
-            for (v, &q) in ang.iter_mut().zip(prev) {
-                *v = crate::geom::unwrap_near(*v, q);
-            }
-        }
-        let (mut rate, mut acc) = (vec![0.0; no], vec![0.0; no]);
-        p.output_rates(&m, &mut rate, &mut acc);
-        track.angle.push(ang);
-        track.rate.push(rate);
-        motions.push(m);
-    }
-    let spring_tau = spring_torques(&settings.springs, &out_index, &track, period);
-
-    let g = Vec2::new(0.0, -GRAVITY);
-    let mut samples = Vec::with_capacity(n);
-    let mut a = DMatrix::<f64>::zeros(3 * nl, unknowns);
-    let mut rhs = DVector::<f64>::zeros(3 * nl);
-    for (k, m) in motions.iter().enumerate() {
-        a.fill(0.0);
-        rhs.fill(0.0);
-        // SI positions, velocities, accelerations.
-        let pos = |j: JointId| 1e-3 * m.pos[j];
-        // Equations of link L: rows 3L (Fx), 3L+1 (Fy), 3L+2 (moment about its frame
-        // origin O_L).
-        let origin = |l: usize| pos(lk.links[l].frame.0);
-        for (pi, &(j, b0, b1)) in pairs.iter().enumerate() {
-            let col = 2 * pi;
-            // Force F on b1 from b0; −F on b0.
-            for (body, sign) in [(b1, 1.0), (b0, -1.0)] {
-                if body == 0 {
-                    continue;
-                }
-                let l = body - 1;
-                let r = pos(j) - origin(l);
-                a[(3 * l, col)] += sign;
-                a[(3 * l + 1, col + 1)] += sign;
-                // r × F = r.x F.y − r.y F.x
-                a[(3 * l + 2, col)] += -sign * r.y;
-                a[(3 * l + 2, col + 1)] += sign * r.x;
-            }
-        }
-        // Motor torque on the crank (reaction on the ground).
-        a[(3 * crank_link + 2, unknowns - 1)] = 1.0;
-        // Inertia and gravity: Σ m (a_c − g) and Σ [I α + (c − O) × m (a_c − g)].
-        let mut kinetic = 0.0;
-        let mut potential = 0.0;
-        for e in &mass.elements {
-            let l = e.link;
-            let (c, v, acc) = com_state(m, e, lk);
-            let f = e.mass_kg * (acc - g);
-            let r = c - origin(l);
-            rhs[3 * l] += f.x;
-            rhs[3 * l + 1] += f.y;
-            rhs[3 * l + 2] += e.inertia_kgm2 * m.alpha[l] + r.cross(f);
-            kinetic += 0.5 * e.mass_kg * v.norm2() + 0.5 * e.inertia_kgm2 * m.omega[l] * m.omega[l];
-            potential += e.mass_kg * GRAVITY * c.y;
-        }
-        // Springs: torque T on the output's measured link, −T on its reference link.
-        let mut spring_power = 0.0;
-        let mut taus = Vec::with_capacity(settings.springs.len());
-        for (si, &oi) in out_index.iter().enumerate() {
-            let t = spring_tau[si][k];
-            taus.push(t);
-            spring_power += t * track.rate[k][oi];
-            let o = &lk.outputs[oi];
-            for (d, sign) in [(o.direction, 1.0), (o.relative_to, -1.0)] {
-                if let Some(l) = link_of_direction(lk, d) {
-                    rhs[3 * l + 2] -= sign * t;
-                }
-            }
-        }
-        // Friction: a torque opposing each pair's relative rotation.
-        let mut friction_power = 0.0;
-        let fr = settings.friction;
-        if fr.viscous_nms != 0.0 || fr.coulomb_nm != 0.0 {
-            let w = |b: usize| if b == 0 { 0.0 } else { m.omega[b - 1] };
-            for &(_, b0, b1) in &pairs {
-                let rel = w(b1) - w(b0);
-                let t = -(fr.viscous_nms * rel + fr.coulomb_nm * (rel / 1e-3).tanh());
-                friction_power -= t * rel;
-                if b1 != 0 {
-                    rhs[3 * (b1 - 1) + 2] -= t;
-                }
-                if b0 != 0 {
-                    rhs[3 * (b0 - 1) + 2] += t;
-                }
-            }
-        }
-        // Gait phase from the crank angle (differs from the time fraction when the
-        // crank speed varies).
-        let phase = p.phase_of(crank[k].0);
-        let x = a.clone().lu().solve(&rhs).ok_or(DynamicsError::Singular { phase })?;
-        if x.iter().any(|v| !v.is_finite()) {
-            return Err(DynamicsError::Singular { phase });
-        }
-        let tau = x[unknowns - 1];
-        let omega = crank[k].1;
-        samples.push(DynSample {
-            time_s: period * k as f64 / n as f64,
-            phase,
-            crank_rad: crank[k].0,
-            crank_speed: omega,
-            torque_nm: tau,
-            power_w: tau * omega,
-            kinetic_j: kinetic,
-            potential_j: potential,
-            spring_power_w: spring_power,
-            friction_power_w: friction_power,
-            spring_torque_nm: taus,
-            reactions_n: (0..pairs.len()).map(|i| Vec2::new(x[2 * i], x[2 * i + 1])).collect(),
-        });
-    }
-    let name = |b: usize| (b > 0).then(|| lk.links[b - 1].name.clone());
-    Ok(Cycle {
-        period_s: period,
-        pairs: pairs
-            .iter()
-            .map(|&(j, b0, b1)| (lk.joints[j].clone(), name(b0), name(b1)))
-            .collect(),
-        samples,
-    })
-}
-
-fn link_of_direction(lk: &Linkage, d: Direction) -> Option<LinkId> {
-    match d {
-        Direction::GroundX => None,
-        Direction::Joints(a, b) => lk
-            .links
-            .iter()
-            .position(|l| l.joints.contains(&a) && l.joints.contains(&b)),
-    }
-}
-
-/// Position, velocity and acceleration (SI) of a mass element's COM.
-fn com_state(m: &Motion, e: &MassElement, _lk: &Linkage) -> (Vec2, Vec2, Vec2) {
-    let (pf, pt) = (1e-3 * m.pos[e.com.from], 1e-3 * m.pos[e.com.toward]);
-    let d = pt - pf;
-    let u = (1.0 / d.norm()) * d;
-    let r = e.com.r_m * u.rotate_cs(e.com.gamma_rad.cos(), e.com.gamma_rad.sin());
-    let (w, al) = (m.omega[e.link], m.alpha[e.link]);
-    let c = pf + r;
-    let v = 1e-3 * m.vel[e.com.from] + w * r.perp();
-    let a = 1e-3 * m.acc[e.com.from] + al * r.perp() - (w * w) * r;
-    (c, v, a)
 }
 
 // ---- Spring optimisation ----
