@@ -176,8 +176,8 @@ pub struct SynthesisSetting {
     pub seed: u64,
     /// Largest link (mm); 0 = no limit.
     pub max_link_mm: f64,
-    /// The thesis's genetic algorithm instead of differential evolution (JADE).
-    pub genetic: bool,
+    /// The optimiser.
+    pub method: crate::synthesis::Method,
 }
 
 /// Analysis settings saved with the study.
@@ -200,10 +200,10 @@ impl Default for StudySettings {
             xi_mm: 5.0,
             min_transmission_deg: 0.0,
             synthesis: SynthesisSetting {
-                budget_s: 10.0,
+                budget_s: crate::synthesis::DEFAULT_BUDGET_S,
                 seed: 1,
                 max_link_mm: 0.0,
-                genetic: false,
+                method: crate::synthesis::Method::default(),
             },
         }
     }

@@ -108,7 +108,8 @@ pub struct AnalysisEntry {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SynthesisEntry {
-    /// `de` (JADE) or `ga`.
+    /// `de` (JADE) or `ga` ([`crate::synthesis::Method::code`]); read as text so that
+    /// an unknown one is reported with its field.
     pub method: String,
     /// Seed.
     pub seed: u64,
@@ -180,7 +181,7 @@ impl ProjectFile {
                 min_transmission_deg: st.min_transmission_deg,
             },
             synthesis: SynthesisEntry {
-                method: if st.synthesis.genetic { "ga" } else { "de" }.into(),
+                method: st.synthesis.method.code().into(),
                 seed: st.synthesis.seed,
                 budget_s: st.synthesis.budget_s,
                 max_link_mm: st.synthesis.max_link_mm,
@@ -242,11 +243,12 @@ impl ProjectFile {
         let (hip, knee) = (self.springs.hip.clone(), self.springs.knee.clone());
         hip.check().map_err(|m| field("springs.hip", m))?;
         knee.check().map_err(|m| field("springs.knee", m))?;
-        let genetic = match self.synthesis.method.as_str() {
-            "de" => false,
-            "ga" => true,
-            m => return Err(field("synthesis.method", format!("`{m}` is not `de` or `ga`"))),
-        };
+        let method = crate::synthesis::Method::from_code(&self.synthesis.method).ok_or_else(|| {
+            field(
+                "synthesis.method",
+                format!("`{}` is not `de` or `ga`", self.synthesis.method),
+            )
+        })?;
         let settings = StudySettings {
             speed_fraction: self.analysis.speed_fraction,
             xi_mm: self.analysis.xi_mm,
@@ -255,7 +257,7 @@ impl ProjectFile {
                 budget_s: self.synthesis.budget_s,
                 seed: self.synthesis.seed,
                 max_link_mm: self.synthesis.max_link_mm,
-                genetic,
+                method,
             },
         };
         settings.check().map_err(|m| field("analysis/synthesis", m))?;

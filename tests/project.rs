@@ -40,7 +40,7 @@ fn study() -> Document {
     doc.settings.xi_mm = 7.0;
     doc.settings.min_transmission_deg = 30.0;
     doc.settings.synthesis.seed = 42;
-    doc.settings.synthesis.genetic = true;
+    doc.settings.synthesis.method = exolink::synthesis::Method::Genetic;
     doc
 }
 

@@ -646,7 +646,13 @@ impl ExolinkApp {
             drags.push(ui.add(link).labelled_by(l.id));
             ui.end_row();
             ui.label("Method");
-            ui.checkbox(&mut su.genetic, "genetic algorithm (else JADE)");
+            let mut genetic = su.method == Method::Genetic;
+            ui.checkbox(&mut genetic, "genetic algorithm (else JADE)");
+            su.method = if genetic {
+                Method::Genetic
+            } else {
+                Method::DifferentialEvolution
+            };
             ui.end_row();
         });
         if st != before {
@@ -828,11 +834,7 @@ impl ExolinkApp {
         let su = st.synthesis.clone();
         let problem = st.problem_settings();
         let settings = Settings {
-            method: if su.genetic {
-                Method::Genetic
-            } else {
-                Method::DifferentialEvolution
-            },
+            method: su.method,
             budget: Some(Duration::from_secs_f64(su.budget_s)),
             seed: su.seed,
             ..Settings::default()

@@ -27,8 +27,8 @@ pub(crate) struct BenchArgs {
     #[arg(long)]
     robust: bool,
     /// With --robust: the optimiser (de or ga).
-    #[arg(long, default_value = "de", value_parser = ["de", "ga"])]
-    method: String,
+    #[arg(long, value_enum, default_value_t = exolink::synthesis::Method::DifferentialEvolution)]
+    method: exolink::synthesis::Method,
     /// With --robust: the first seed (seeds run from it on).
     #[arg(long, default_value_t = 1, value_parser = count(0, 1_000_000))]
     first_seed: usize,
@@ -289,7 +289,7 @@ fn cancel_latency(problem: &exolink::synthesis::Problem, seeds: usize) {
 
 /// `exolink bench --robust`: the trajectory of best J over time for each seed.
 fn bench_robust(a: &BenchArgs) -> Result<()> {
-    use exolink::synthesis::{Method, Problem, ProblemSettings, run};
+    use exolink::synthesis::{Problem, ProblemSettings, run};
     let design = design_from_arg("D112")?;
     let gait = Gait::thesis();
     let problem = Problem::new(
@@ -313,7 +313,7 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
         if a.compact { 400 } else { 600 },
         a.min_transmission
             .map_or(String::new(), |m| format!(", transmission ≥ {m}°")),
-        a.method,
+        a.method.code(),
         rayon::current_num_threads()
     );
     let head: Vec<String> = marks.iter().map(|m| format!("J@{m:.1}s")).collect();
@@ -324,11 +324,7 @@ fn bench_robust(a: &BenchArgs) -> Result<()> {
     for seed in a.first_seed..a.first_seed + a.seeds {
         let mut trace: Vec<(f64, f64)> = Vec::new();
         let settings = Settings {
-            method: if a.method == "ga" {
-                Method::Genetic
-            } else {
-                Method::DifferentialEvolution
-            },
+            method: a.method,
             seed: seed as u64,
             budget: Some(a.budget),
             polish_evaluations: 0,

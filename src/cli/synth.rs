@@ -12,13 +12,14 @@ pub(crate) struct SynthArgs {
     design: String,
     /// Optimiser: `de` (differential evolution) or `ga` (genetic algorithm); default:
     /// the study's (`de`).
-    #[arg(long, value_parser = ["de", "ga"])]
-    method: Option<String>,
+    #[arg(long, value_enum)]
+    method: Option<exolink::synthesis::Method>,
     /// Random seed; the same seed gives the same result on any number of threads;
     /// default: the study's (1).
     #[arg(long)]
     seed: Option<u64>,
-    /// Time budget, e.g. 30s, 500ms, 2m; default: 30 s (a project: its last budget).
+    /// Time budget, e.g. 30s, 500ms, 2m; default: the study's (30 s; a project: its
+    /// last budget).
     #[arg(long, value_parser = parse_duration)]
     budget: Option<std::time::Duration>,
     /// Stop after this many generations (also).
@@ -84,7 +85,7 @@ pub(crate) struct SynthArgs {
 
 /// `exolink synth`.
 pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
-    use exolink::synthesis::{Method, Problem, ProblemSettings, run};
+    use exolink::synthesis::{Problem, ProblemSettings, run};
     let study = study_from_arg(&a.design)?;
     let design = study.design.clone();
     let gait = match a.gait.as_deref() {
@@ -121,14 +122,12 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         thigh_mm: thigh,
     };
     let problem = Problem::new(&design, &gait, problem_settings.clone())?;
-    let genetic = a.method.as_deref().map_or(last.genetic, |m| m == "ga");
-    let budget = a.budget.unwrap_or_else(|| study_budget(&a.design, &study));
+    let method = a.method.unwrap_or(last.method);
+    let budget = a
+        .budget
+        .unwrap_or_else(|| std::time::Duration::from_secs_f64(last.budget_s));
     let settings = Settings {
-        method: if genetic {
-            Method::Genetic
-        } else {
-            Method::DifferentialEvolution
-        },
+        method,
         population: a.population,
         generations: a.generations,
         budget: Some(budget),
@@ -182,7 +181,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
             "{}",
             serde_json::to_string_pretty(&json!({
                 "settings": {
-                    "method": if genetic { "ga" } else { "de" },
+                    "method": method.code(),
                     "seed": settings.seed,
                     "budget_s": budget.as_secs_f64(),
                     "xi_mm": xi,
@@ -238,17 +237,4 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         anyhow::bail!("{}", w.message);
     }
     Ok(())
-}
-
-/// The budget when `--budget` is not given: a project's last synthesis budget, else 30 s.
-fn study_budget(arg: &str, study: &exolink::edit::Document) -> std::time::Duration {
-    let project = std::fs::read_to_string(arg)
-        .ok()
-        .and_then(|t| exolink::project::format_of(&t))
-        .is_some_and(|f| f == exolink::project::PROJECT_FORMAT);
-    if project {
-        std::time::Duration::from_secs_f64(study.settings.synthesis.budget_s)
-    } else {
-        std::time::Duration::from_secs(30)
-    }
 }

@@ -634,15 +634,41 @@ pub(crate) use local::{constrained_gauss_newton, nelder_mead};
 
 // ---- Runs ----
 
-/// Which optimiser.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
+/// Which optimiser: one type for the run settings, the study, the project file and
+/// the command line (`de`, `ga` in files and flags).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
 pub enum Method {
     /// Differential evolution (JADE).
+    #[default]
+    #[serde(rename = "de")]
+    #[value(name = "de")]
     DifferentialEvolution,
     /// Real-coded genetic algorithm (the thesis's method).
+    #[serde(rename = "ga")]
+    #[value(name = "ga")]
     Genetic,
 }
+
+impl Method {
+    /// The name files and flags use: `de` or `ga`.
+    pub fn code(self) -> &'static str {
+        match self {
+            Method::DifferentialEvolution => "de",
+            Method::Genetic => "ga",
+        }
+    }
+
+    /// The method a name (`de`, `ga`) stands for.
+    pub fn from_code(code: &str) -> Option<Method> {
+        [Method::DifferentialEvolution, Method::Genetic]
+            .into_iter()
+            .find(|m| m.code() == code)
+    }
+}
+
+/// The synthesis time budget (s) when none is given, for the app and the command line
+/// alike.
+pub const DEFAULT_BUDGET_S: f64 = 30.0;
 
 /// Where [`save_result`] put a result, and what to tell the user.
 #[derive(Clone, Debug, PartialEq)]
