@@ -14,6 +14,7 @@ use crate::dynamics::{DynamicsError, GRAVITY, MassModel, NORMAL_CYCLE_S};
 use crate::kinematics::{Motion, Prepared};
 use serde::Serialize;
 use std::f64::consts::TAU;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A clamped B-spline basis on [t0, t1] with uniform interior knots.
 #[derive(Clone, Debug, PartialEq)]
@@ -346,6 +347,19 @@ pub fn predictive_dynamics(
     mass: &MassModel,
     settings: &PdSettings,
 ) -> Result<PdResult, DynamicsError> {
+    predictive_dynamics_until(p, mass, settings, &AtomicBool::new(false))
+}
+
+/// [`predictive_dynamics`] that stops when `cancel` is set: each start's SQP then runs
+/// out on evaluations that cost nothing, no further start begins, and the result is
+/// [`DynamicsError::Cancelled`].
+pub fn predictive_dynamics_until(
+    p: &Prepared<'_>,
+    mass: &MassModel,
+    settings: &PdSettings,
+    cancel: &AtomicBool,
+) -> Result<PdResult, DynamicsError> {
+    let cancelled = || cancel.load(Ordering::Relaxed);
     let lk = p.linkage();
     if !(settings.speed_fraction.is_finite() && settings.speed_fraction > 0.0) {
         return Err(DynamicsError::Settings("speed fraction must be positive".into()));
@@ -418,6 +432,12 @@ pub fn predictive_dynamics(
     let eps = 1e-3 * p_scale;
 
     let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
+        if cancelled() {
+            if let Some(g) = grad {
+                g.fill(0.0);
+            }
+            return f64::INFINITY;
+        }
         let (z, sp) = x.split_at(nz);
         let q = pd.control_points(z);
         let f = pd.energy(&q, sp, eps);
@@ -500,13 +520,14 @@ pub fn predictive_dynamics(
     if ns >= 2 && spring_starts.is_empty() {
         let mut combined = Vec::with_capacity(3 * ns);
         for name in &settings.springs {
-            let single = predictive_dynamics(
+            let single = predictive_dynamics_until(
                 p,
                 mass,
                 &PdSettings {
                     springs: vec![name.clone()],
                     ..settings.clone()
                 },
+                cancel,
             )?;
             let (_, on, off, k) = &single.springs[0];
             combined.extend([*on, *off, *k]);
@@ -533,6 +554,9 @@ pub fn predictive_dynamics(
         x0s.push(x0);
     }
     for x0 in x0s {
+        if cancelled() {
+            return Err(DynamicsError::Cancelled);
+        }
         let stop = slsqp::StopTols {
             ftol_rel: 1e-10,
             ..slsqp::StopTols::default()
@@ -554,6 +578,9 @@ pub fn predictive_dynamics(
         if best.as_ref().is_none_or(|b| e < b.0) {
             best = Some((e, x));
         }
+    }
+    if cancelled() {
+        return Err(DynamicsError::Cancelled);
     }
     let (energy, x) = best.ok_or_else(|| DynamicsError::Settings("no start".into()))?;
     if !energy.is_finite() {

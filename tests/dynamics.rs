@@ -829,3 +829,35 @@ fn one_dynamics_plan_serves_every_design_of_its_topology_and_refuses_another() {
     assert!(e.to_string().contains("another linkage topology"), "{e}");
     assert!(DynamicsPlan::new(&lk).unwrap().cycle(&other, &mass, &settings).is_ok());
 }
+
+#[test]
+fn predictive_dynamics_stops_when_cancelled() {
+    use exolink::predictive::{PdSettings, predictive_dynamics, predictive_dynamics_until};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let d = Design::thesis();
+    let p = d.prepare();
+    let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+    let settings = PdSettings {
+        springs: vec!["hip".into(), "knee".into()],
+        ..PdSettings::default()
+    };
+    let cancel = AtomicBool::new(true);
+    let e = predictive_dynamics_until(&p, &mass, &settings, &cancel).unwrap_err();
+    assert_eq!(e, DynamicsError::Cancelled);
+    // Cancelled while it runs, from another thread as the app's Cancel is: the whole
+    // multistart (three SQP problems, each several starts) takes far longer than the
+    // 20 ms after which the flag is set, and the run ends `Cancelled`, not with a result.
+    let never = AtomicBool::new(false);
+    let whole = predictive_dynamics_until(&p, &mass, &settings, &never).unwrap();
+    assert!(whole.energy_j.is_finite());
+    let cancel = AtomicBool::new(false);
+    let result = std::thread::scope(|s| {
+        let run = s.spawn(|| predictive_dynamics_until(&p, &mass, &settings, &cancel));
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        cancel.store(true, Ordering::Relaxed);
+        run.join().unwrap()
+    });
+    assert_eq!(result.unwrap_err(), DynamicsError::Cancelled);
+    // Not cancelled, the same settings finish (and equal the plain call).
+    assert_eq!(whole, predictive_dynamics(&p, &mass, &settings).unwrap());
+}

@@ -5,7 +5,7 @@
 use crate::design::Design;
 use crate::dynamics::{MassModel, SpringCase, SpringKind, SpringStudy, thesis_cases};
 use crate::gait::Gait;
-use crate::predictive::{PdResult, PdSettings, predictive_dynamics};
+use crate::predictive::{PdResult, PdSettings, predictive_dynamics_until};
 use crate::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
 use crate::synthesis::{self, Candidate, Problem, ProblemSettings, Progress};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -231,7 +231,7 @@ pub fn start_springs(
 /// on `springs`.
 pub fn start_pd(design: &Design, mass: MassModel, speed: f64, springs: Vec<String>) -> Task<PdResult> {
     let design = design.clone();
-    Task::spawn("predictive dynamics", move |_cancel, status| {
+    Task::spawn("predictive dynamics", move |cancel, status| {
         if let Ok(mut s) = status.lock() {
             *s = format!(
                 "SQP, springs: {}",
@@ -247,7 +247,7 @@ pub fn start_pd(design: &Design, mass: MassModel, speed: f64, springs: Vec<Strin
             springs,
             ..Default::default()
         };
-        predictive_dynamics(&design.prepare(), &mass, &settings).map_err(|e| e.to_string())
+        predictive_dynamics_until(&design.prepare(), &mass, &settings, cancel).map_err(|e| e.to_string())
     })
 }
 

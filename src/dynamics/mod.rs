@@ -47,6 +47,9 @@ pub enum DynamicsError {
     /// A setting out of range.
     #[error("dynamics settings: {0}")]
     Settings(String),
+    /// The computation was cancelled before it finished.
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// Where a mass element's centre of mass sits on its link: `r_m` from joint `from`, at
