@@ -6,12 +6,7 @@ mod common;
 
 use std::process::Command;
 
-fn exolink(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_exolink"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use common::exolink;
 
 #[test]
 fn analyze_json_reports_the_thesis_design() {
@@ -90,7 +85,7 @@ fn no_arguments_prints_help_or_runs_the_app() {
         );
     } else {
         // Without the GUI feature the bare command prints help.
-        let out = exolink(&[]);
+        let out = exolink::<&str>(&[]);
         assert!(out.status.success());
         assert!(String::from_utf8_lossy(&out.stdout).contains("analyze"));
     }

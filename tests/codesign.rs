@@ -148,12 +148,7 @@ fn engineering_constraints_are_named_when_violated() {
     assert!(e.to_string().contains("footprint"), "{e}");
 }
 
-/// What `exolink ARGS` prints as JSON.
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_exolink")).args(args).output().unwrap();
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr)))
-}
+use common::exolink_json as json_of;
 
 fn small_codesign() -> CoDesign {
     let problem = Problem::new(&Design::thesis(), &exolink::Gait::thesis(), ProblemSettings::default()).unwrap();

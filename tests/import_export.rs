@@ -190,10 +190,7 @@ fn a_gait_file_round_trips_and_feeds_the_tools() {
     assert_eq!(back, g);
     assert_eq!(GaitFile::parse(&file.to_json(), "x").unwrap(), file);
     // The CLI uses it.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
-        .args(["analyze", "--json", "--gait", path.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = common::exolink(&["analyze", "--json", "--gait", path.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 

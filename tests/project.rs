@@ -4,16 +4,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
-use common::lab;
+use common::{exolink, lab};
 
 use exolink::edit::{Document, SpringSetting};
 use exolink::evaluate::{Evaluator, evaluate};
 use std::path::Path;
-use std::process::Command;
-
-fn exolink(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_exolink")).args(args).output().unwrap()
-}
 
 /// A study with everything set away from its default: an imported lab gait, springs,
 /// the user's body mass and height, speed, ξ and synthesis settings.

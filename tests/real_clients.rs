@@ -11,13 +11,7 @@ use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
-fn exolink(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_exolink"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap()
-}
+use common::exolink_in as exolink;
 
 /// What ezdxf sees in `file`.
 fn ezdxf(file: &Path) -> Value {

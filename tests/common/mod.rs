@@ -8,6 +8,27 @@
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::path::{Path, PathBuf};
 
+/// Runs the exolink binary under test with `args` in the test's working directory.
+pub fn exolink<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> std::process::Output {
+    exolink_in(Path::new("."), args)
+}
+
+/// Runs the exolink binary under test with `args` in `dir`.
+pub fn exolink_in<S: AsRef<std::ffi::OsStr>>(dir: &Path, args: &[S]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("the exolink binary does not run: {e}"))
+}
+
+/// What `exolink ARGS` prints as JSON (a failure names the command and its stderr).
+pub fn exolink_json<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S]) -> serde_json::Value {
+    let out = exolink(args);
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("{args:?}: {e}: {}", String::from_utf8_lossy(&out.stderr)))
+}
+
 /// The folder of third-party test data (lab recordings, normative tables): the variable
 /// `EXOLINK_TEST_DATA` where set, else `../shared/data` beside the repository. Those files
 /// come from other public repositories and are never committed here;
