@@ -369,16 +369,7 @@ pub fn predictive_dynamics_until(
             "at least 6 control points and 20 samples".into(),
         ));
     }
-    let spring_out: Vec<usize> = settings
-        .springs
-        .iter()
-        .map(|n| {
-            lk.outputs
-                .iter()
-                .position(|o| o.name == *n)
-                .ok_or_else(|| DynamicsError::Settings(format!("no output `{n}`")))
-        })
-        .collect::<Result<_, _>>()?;
+    let spring_out = crate::dynamics::output_indices(lk, settings.springs.iter().map(String::as_str))?;
     let period = NORMAL_CYCLE_S / settings.speed_fraction;
     let spline = BSpline::clamped_uniform(settings.control_points, 4, 0.0, period);
     let n = spline.n;

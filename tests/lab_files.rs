@@ -35,26 +35,31 @@ fn at(rows: &[[f64; 3]], t: f64, c: usize) -> f64 {
 /// Imports `file` and checks every grid point against the ezc3d reference stride.
 fn matches_reference(file: &str, reference: &str, tol_deg: f64) -> exolink::gait_import::ImportReport {
     let (g, r) = import_path(&lab(file), &ImportOptions::default()).unwrap_or_else(|e| panic!("{file}: {e}"));
+    assert!(r.stride_from.contains("Right Foot Strike events"), "{}", r.stride_from);
+    assert_reference(&g, &r, reference, tol_deg);
+    r
+}
+
+/// Every grid point of an import against the ezc3d reference stride `reference`
+/// (times and degrees), to `tol_deg`; the stride is the reference's to 1e-4 s.
+fn assert_reference(g: &exolink::Gait, r: &exolink::gait_import::ImportReport, reference: &str, tol_deg: f64) {
     let rows = expected(reference);
     let (t0, t1) = (rows[0][0], rows[rows.len() - 1][0]);
     assert!(
         (r.stride[0] - t0).abs() < 1e-4 && (r.stride[1] - t1).abs() < 1e-4,
-        "{file}: stride {:?} vs events {t0}–{t1}",
+        "{reference}: stride {:?} vs events {t0}–{t1}",
         r.stride
     );
-    assert!(r.stride_from.contains("Right Foot Strike events"), "{}", r.stride_from);
     for (k, &u) in g.phases.iter().enumerate() {
         let t = r.stride[0] + u * (r.stride[1] - r.stride[0]);
         for (j, c) in [(0, 1), (1, 2)] {
-            let want = at(&rows, t, c).to_radians();
-            let got = g.joints[j].values_rad[k];
+            let (got, want) = (g.joints[j].values_rad[k], at(&rows, t, c).to_radians());
             assert!(
                 (got - want).abs() < tol_deg.to_radians(),
-                "{file} joint {j} at {u}: {got} vs {want}"
+                "{reference} joint {j} at {u}: {got} vs {want}"
             );
         }
     }
-    r
 }
 
 #[test]

@@ -251,16 +251,7 @@ fn check_mass(lk: &Linkage, mass: &MassModel) -> Result<(), DynamicsError> {
 
 /// The output each spring acts on.
 fn spring_outputs(lk: &Linkage, settings: &DynamicsSettings) -> Result<Vec<usize>, DynamicsError> {
-    settings
-        .springs
-        .iter()
-        .map(|s| {
-            lk.outputs
-                .iter()
-                .position(|o| o.name == s.output)
-                .ok_or_else(|| DynamicsError::Settings(format!("no output `{}` for a spring", s.output)))
-        })
-        .collect()
+    super::output_indices(lk, settings.springs.iter().map(|s| s.output.as_str()))
 }
 
 /// Kinematics at every crank state, and the output angles followed continuously with

@@ -17,6 +17,22 @@ use std::f64::consts::TAU;
 mod inverse;
 pub use inverse::{DynamicsPlan, inverse_dynamics};
 
+/// The index of each named output of `lk`; an error names the first it lacks.
+pub(crate) fn output_indices<'a>(
+    lk: &Linkage,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<Vec<usize>, DynamicsError> {
+    names
+        .into_iter()
+        .map(|n| {
+            lk.outputs
+                .iter()
+                .position(|o| o.name == n)
+                .ok_or_else(|| DynamicsError::Settings(format!("no output `{n}` for a spring")))
+        })
+        .collect()
+}
+
 /// Gravitational acceleration (m/s²), along −y.
 pub const GRAVITY: f64 = 9.81;
 /// Duration (s) of the normal gait cycle (thesis: 1.074 s).

@@ -5,31 +5,9 @@
 //! independent reading: the ezc3d channels of the original, or the published table
 //! parsed here.
 
-use super::{at, expected, lab};
+use super::{assert_reference, lab};
 use crate::common::normative;
-use exolink::gait_import::{ImportOptions, ImportReport, Side, from_c3d, from_csv, from_opensim, import_path};
-
-/// Every grid point of an import against the ezc3d reference stride `reference`
-/// (times and degrees), to `tol_deg`.
-fn assert_reference(g: &exolink::Gait, r: &ImportReport, reference: &str, tol_deg: f64) {
-    let rows = expected(reference);
-    let (t0, t1) = (rows[0][0], rows[rows.len() - 1][0]);
-    assert!(
-        (r.stride[0] - t0).abs() < 1e-4 && (r.stride[1] - t1).abs() < 1e-4,
-        "stride {:?} vs events {t0}–{t1}",
-        r.stride
-    );
-    for (k, &u) in g.phases.iter().enumerate() {
-        let t = t0 + u * (t1 - t0);
-        for (j, c) in [(0, 1), (1, 2)] {
-            let (got, want) = (g.joints[j].values_rad[k], at(&rows, t, c).to_radians());
-            assert!(
-                (got - want).abs() < tol_deg.to_radians(),
-                "joint {j} at {u}: {got} vs {want}"
-            );
-        }
-    }
-}
+use exolink::gait_import::{ImportOptions, Side, from_c3d, from_csv, from_opensim, import_path};
 
 /// Where frame `i`, point `p`, word `w` (0 x, 1 y, 2 z, 3 residual) of an Intel
 /// float-storage C3D file lies.
