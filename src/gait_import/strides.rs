@@ -26,9 +26,10 @@ pub fn kinematic_heel_strikes(t: &[f64], hip: &[f64], knee: &[f64], pelvis: Opti
     if !(range > 0.0) {
         return Vec::new();
     }
+    let prominence = prominences(&d);
     let mut peaks: Vec<usize> = (1..d.len().saturating_sub(1))
         .filter(|&i| d[i] >= d[i - 1] && d[i] > d[i + 1])
-        .filter(|&i| prominence(&d, i) >= 0.5 * range)
+        .filter(|&i| prominence[i] >= 0.5 * range)
         .collect();
     // Of two peaks closer than 0.4 s, keep the higher.
     let mut kept: Vec<usize> = Vec::new();
@@ -60,30 +61,48 @@ pub fn kinematic_heel_strikes(t: &[f64], hip: &[f64], knee: &[f64], pelvis: Opti
     hs
 }
 
-/// Height of peak `i` above the higher of the lowest points between it and the
-/// nearest higher sample on each side. A side that reaches the end of the recording
-/// without a higher sample (the recording starts or stops mid-stride) does not count
-/// while the other side has one; when neither has, the lower side is the base.
-fn prominence(d: &[f64], i: usize) -> f64 {
-    let side = |it: &mut dyn Iterator<Item = usize>| {
-        let mut low = d[i];
-        for k in it {
-            if d[k] > d[i] {
-                return (low, true);
+/// Every sample's prominence: its height above the higher of the lowest points between
+/// it and the nearest higher sample on each side. A side that reaches the end of the
+/// recording without a higher sample (the recording starts or stops mid-stride) does
+/// not count while the other side has one; when neither has, the lower side is the
+/// base. Linear in the samples (a 10-minute 1 kHz recording has 600 000).
+fn prominences(d: &[f64]) -> Vec<f64> {
+    let left = side_lows(d.iter().copied());
+    let mut right = side_lows(d.iter().rev().copied());
+    right.reverse();
+    (0..d.len())
+        .map(|i| {
+            let base = match (left[i], right[i]) {
+                ((l, true), (r, true)) => l.max(r),
+                ((l, true), _) => l,
+                (_, (r, true)) => r,
+                ((l, false), (r, false)) => l.min(r),
+            };
+            d[i] - base
+        })
+        .collect()
+}
+
+/// For each sample of `values` in order: the lowest value since the nearest earlier
+/// sample higher than it (itself included), and whether there is one (else the lowest
+/// since the start). A stack of the samples not yet surpassed, each with the lowest
+/// value over the stretch it stands for, makes it one pass.
+fn side_lows(values: impl Iterator<Item = f64>) -> Vec<(f64, bool)> {
+    let mut stack: Vec<(f64, f64)> = Vec::new();
+    let mut out = Vec::new();
+    for v in values {
+        let mut low = v;
+        while let Some(&(top, top_low)) = stack.last() {
+            if top > v {
+                break;
             }
-            low = low.min(d[k]);
+            low = low.min(top_low);
+            stack.pop();
         }
-        (low, false)
-    };
-    let left = side(&mut (0..i).rev());
-    let right = side(&mut (i + 1..d.len()));
-    let base = match (left, right) {
-        ((l, true), (r, true)) => l.max(r),
-        ((l, true), _) => l,
-        (_, (r, true)) => r,
-        ((l, false), (r, false)) => l.min(r),
-    };
-    d[i] - base
+        out.push((low, !stack.is_empty()));
+        stack.push((v, low));
+    }
+    out
 }
 
 /// Time of the vertex of the parabola through samples i−1, i, i+1.
@@ -234,4 +253,47 @@ pub fn periodic_curve(phases: &[f64], v: &[f64], s: f64) -> f64 {
     let u = (s - t0) / h;
     let (u2, u3) = (u * u, u * u * u);
     (2.0 * u3 - 3.0 * u2 + 1.0) * y0 + (u3 - 2.0 * u2 + u) * h * m0 + (-2.0 * u3 + 3.0 * u2) * y1 + (u3 - u2) * h * m1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::prominences;
+
+    /// The definition, sample by sample: walk each way to the nearest higher sample.
+    fn brute(d: &[f64], i: usize) -> f64 {
+        let side = |it: &mut dyn Iterator<Item = usize>| {
+            let mut low = d[i];
+            for k in it {
+                if d[k] > d[i] {
+                    return (low, true);
+                }
+                low = low.min(d[k]);
+            }
+            (low, false)
+        };
+        let base = match (side(&mut (0..i).rev()), side(&mut (i + 1..d.len()))) {
+            ((l, true), (r, true)) => l.max(r),
+            ((l, true), _) => l,
+            (_, (r, true)) => r,
+            ((l, false), (r, false)) => l.min(r),
+        };
+        d[i] - base
+    }
+
+    #[test]
+    fn prominences_in_one_pass_are_the_definitions() {
+        let mut rng = crate::rng::Rng::new(3);
+        for n in [1, 2, 3, 10, 200] {
+            for levels in [3.0, 1000.0] {
+                // Few levels make ties (plateaus), many make a noisy gait-like signal.
+                let d: Vec<f64> = (0..n)
+                    .map(|i| (i as f64 * 0.3).sin() + (rng.uniform() * levels).floor() / levels)
+                    .collect();
+                let fast = prominences(&d);
+                for i in 0..n {
+                    assert_eq!(fast[i], brute(&d, i), "n {n}, sample {i}");
+                }
+            }
+        }
+    }
 }
