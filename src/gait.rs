@@ -213,6 +213,16 @@ impl Gait {
                     j.name
                 )));
             }
+            // No hip or knee moves beyond ±180°: a value past it is corrupt or in the
+            // wrong unit, and would make any design look perfect or fail.
+            if let Some(k) = j.values_rad.iter().position(|v| v.abs() > std::f64::consts::PI) {
+                return Err(GaitError::Table(format!(
+                    "joint `{}` reaches {:.4e} rad at {:.1} % of the cycle: no joint angle lies beyond ±180° (a corrupt value or the wrong unit?)",
+                    j.name,
+                    j.values_rad[k],
+                    100.0 * phases[k]
+                )));
+            }
             let bad_sd = |sd: &Vec<f64>| sd.len() != phases.len() || sd.iter().any(|v| !(v.is_finite() && *v >= 0.0));
             if j.sd_rad.as_ref().is_some_and(bad_sd) {
                 return Err(GaitError::Table(format!(

@@ -412,6 +412,25 @@ struct Series {
     warnings: Vec<String>,
 }
 
+/// A stated unit of radians over values that can only be degrees (beyond ±2π yet
+/// within ±360) is a contradiction, reported with where the unit was stated.
+fn stated_unit_fits(name: &str, unit: AngleUnit, values: &[f64], by_flag: bool, by_name: bool) -> Result<(), String> {
+    let max = values.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if unit != AngleUnit::Radians || max <= std::f64::consts::TAU || max > 360.0 {
+        return Ok(());
+    }
+    let stated = if by_flag {
+        "--units says radians"
+    } else if by_name {
+        "its name says radians"
+    } else {
+        "the file's header says radians (inDegrees=no)"
+    };
+    Err(format!(
+        "column `{name}`: {stated}, but its values reach {max:.1}, which only degrees can be; state the unit that is true (--units deg)"
+    ))
+}
+
 /// Detects the unit from magnitudes: no human hip or knee moves more than ±3.5 rad,
 /// so smaller values are radians; larger ones are degrees only when the source can
 /// hold nothing else (`degrees_or_radians`), else unknown.
@@ -475,6 +494,23 @@ fn series_from_table(
     let time_base = time_base_of(src, &table, &mut warnings)?;
     let (hi, hsd) = find_column(&table.names, "hip", opts.side, opts.hip.as_deref()).map_err(data)?;
     let (ki, ksd) = find_column(&table.names, "knee", opts.side, opts.knee.as_deref()).map_err(data)?;
+    if hi == ki {
+        return Err(data(format!(
+            "the hip and the knee would both be column `{}`: name two different columns",
+            table.names[hi]
+        )));
+    }
+    if let Some(&i) = [hi, ki].iter().find(|&&i| i == 0) {
+        return Err(data(format!(
+            "`{}` is the {} column, not a joint angle",
+            table.names[i],
+            if time_base == TimeBase::Seconds {
+                "time"
+            } else {
+                "phase"
+            }
+        )));
+    }
     let col = |i: usize| -> Vec<f64> { table.rows.iter().map(|r| r[i]).collect() };
     let (raw_h, raw_k) = (col(hi), col(ki));
     for i in [hi, ki] {
@@ -489,7 +525,9 @@ fn series_from_table(
     // OpenSim files are detected past radians' range: OpenSim writes degrees or radians,
     // while a table in degrees cannot be told from one in 1e-2 rad by its values.
     let unit_for = |name: &str, values: &[f64]| match opts.units.or(unit_of(name).1).or(header_units) {
-        Some(u) => Ok((u, false)),
+        Some(u) => stated_unit_fits(name, u, values, opts.units.is_some(), unit_of(name).1.is_some())
+            .map(|()| (u, false))
+            .map_err(data),
         None => detect_units(values, format == "opensim")
             .map(|u| (u, true))
             .ok_or_else(|| {
