@@ -82,7 +82,10 @@ impl DynamicsPlan {
         settings: &DynamicsSettings,
     ) -> Result<Cycle, DynamicsError> {
         let lk = p.linkage();
-        if topology(lk) != self.topology {
+        let same = lk.ground_joints == self.topology.0
+            && lk.links.len() == self.topology.1.len()
+            && lk.links.iter().zip(&self.topology.1).all(|(l, j)| l.joints == *j);
+        if !same {
             return Err(DynamicsError::Settings(
                 "the dynamics plan was made for another linkage topology".into(),
             ));
@@ -95,12 +98,10 @@ impl DynamicsPlan {
         let n = crank.len();
         let mut system = System::new(3 * lk.links.len());
         let mut samples = Vec::with_capacity(n);
+        let mut springs: Vec<(usize, f64)> = Vec::with_capacity(out_index.len());
         for (k, m) in motions.iter().enumerate() {
-            let springs: Vec<(usize, f64)> = out_index
-                .iter()
-                .enumerate()
-                .map(|(s, &o)| (o, spring_tau[s][k]))
-                .collect();
+            springs.clear();
+            springs.extend(out_index.iter().enumerate().map(|(s, &o)| (o, spring_tau[s][k])));
             let (energy, spring_power) = self.assemble(&mut system, lk, m, mass, &springs, &track.rate[k]);
             let friction_power = self.friction(&mut system, m, settings);
             // Gait phase from the crank angle (differs from the time fraction when the
