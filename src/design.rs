@@ -15,7 +15,6 @@ use crate::model::{
     AngleRef, Branch, Direction, GroundAt, Linkage, LinkageBuilder, ModelError, ParamError, Step, Unit,
 };
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The `format` string every design file carries.
@@ -47,22 +46,9 @@ pub struct Design {
 /// Why a design could not be read, written or used.
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
-    /// File system trouble.
-    #[error("{path}: {error}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        error: std::io::Error,
-    },
-    /// The file is larger than [`MAX_FILE_BYTES`].
-    #[error("{path}: file is {bytes} bytes; design files are at most {MAX_FILE_BYTES} bytes")]
-    TooLarge {
-        /// The file.
-        path: PathBuf,
-        /// Its size.
-        bytes: u64,
-    },
+    /// The file could not be read or written, or is larger than [`MAX_FILE_BYTES`].
+    #[error(transparent)]
+    File(#[from] crate::files::FileError),
     /// JSON syntax or schema error (missing, extra or mistyped field, unknown element).
     #[error("design file, line {line}, column {column}: {message}")]
     Syntax {
@@ -398,8 +384,16 @@ impl DesignFile {
         }
     }
 
-    /// Compiles into a [`Design`], checking every element; does not check assembly.
+    /// Compiles into a [`Design`], checking every element (the `format` and
+    /// `schema_version` too, wherever the file was read from: alone or inside a
+    /// project); does not check assembly.
     pub fn to_design(&self) -> Result<Design, DesignError> {
+        if self.format != FORMAT_NAME || self.schema_version != SCHEMA_VERSION {
+            return Err(DesignError::Format(format!(
+                "format `{}` version {} is not {FORMAT_NAME} version {SCHEMA_VERSION}",
+                self.format, self.schema_version
+            )));
+        }
         let mut b = LinkageBuilder::new();
         let mut values = Vec::with_capacity(self.parameters.len());
         for (i, p) in self.parameters.iter().enumerate() {
@@ -412,7 +406,7 @@ impl DesignFile {
                     if !(v.is_finite() && v > 0.0) {
                         return Err(field_err(
                             at("length_mm"),
-                            format!("must be a positive finite length, got {v}"),
+                            format!("must be a positive finite length, got {}", crate::text::num(v)),
                         ));
                     }
                     (Unit::Millimetre, v, p.bounds_mm.unwrap_or([10.0, 600.0]))
@@ -545,25 +539,14 @@ impl Design {
 
     /// Reads a design file (at most [`MAX_FILE_BYTES`]) and checks it fully.
     pub fn load(path: &Path) -> Result<Design, DesignError> {
-        let io = |error| DesignError::Io {
-            path: path.to_path_buf(),
-            error,
-        };
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if meta.len() > MAX_FILE_BYTES {
-            return Err(DesignError::TooLarge {
-                path: path.to_path_buf(),
-                bytes: meta.len(),
-            });
-        }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        let text = crate::files::read_text_capped(path, MAX_FILE_BYTES, "design files")?;
         Design::from_json(&text)
     }
 
     /// Writes the design atomically: a temporary file in the same directory, flushed to
     /// disk, then renamed over `path`. On failure the old file is untouched.
     pub fn save(&self, path: &Path) -> Result<(), DesignError> {
-        write_atomic(path, self.to_file().to_json().as_bytes())
+        Ok(crate::files::write_atomic(path, self.to_file().to_json().as_bytes())?)
     }
 
     /// The design as JSON text.
@@ -797,52 +780,4 @@ pub fn sibling_path(path: &Path, tag: &str) -> PathBuf {
         None => format!("{stem}.{tag}"),
     };
     path.with_file_name(name)
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory and a
-/// rename, so readers see the old file or the new one, never half of one.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DesignError> {
-    let io = |error| DesignError::Io {
-        path: path.to_path_buf(),
-        error,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")))?;
-    // A fresh name per attempt: a leftover from a crash or a concurrent save never
-    // blocks this one.
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let mut attempt = 0;
-    let (tmp, mut f) = loop {
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(file_name);
-        tmp_name.push(format!(".{}-{n}.tmp", std::process::id()));
-        let tmp = dir.join(tmp_name);
-        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
-            Ok(f) => break (tmp, f),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => attempt += 1,
-            Err(e) => return Err(io(e)),
-        }
-    };
-    let result = (|| {
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    // Make the rename itself durable (best effort: not every platform can sync a
-    // directory).
-    if let Ok(d) = std::fs::File::open(&dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }

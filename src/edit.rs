@@ -68,11 +68,17 @@ impl SpringSetting {
     pub fn check(&self) -> Result<(), String> {
         for (name, v) in [("t_on", self.t_on_percent), ("t_off", self.t_off_percent)] {
             if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
-                return Err(format!("{name} must be 0–100 % of the cycle, got {v}"));
+                return Err(format!(
+                    "{name} must be 0–100 % of the cycle, got {}",
+                    crate::text::num(v)
+                ));
             }
         }
         if !(self.k_nm_per_rad.is_finite() && self.k_nm_per_rad >= 0.0) {
-            return Err(format!("stiffness must be ≥ 0 N·m/rad, got {}", self.k_nm_per_rad));
+            return Err(format!(
+                "stiffness must be ≥ 0 N·m/rad, got {}",
+                crate::text::num(self.k_nm_per_rad)
+            ));
         }
         if !self.rest_rad.is_finite() {
             return Err("rest angle must be finite".into());
@@ -108,12 +114,15 @@ impl SubjectSetting {
     /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         if !(self.body_mass_kg.is_finite() && (20.0..=250.0).contains(&self.body_mass_kg)) {
-            return Err(format!("body mass must be 20–250 kg, got {}", self.body_mass_kg));
+            return Err(format!(
+                "body mass must be 20–250 kg, got {}",
+                crate::text::num(self.body_mass_kg)
+            ));
         }
         if let Some(h) = self.height_m
             && !(h.is_finite() && (0.5..=2.5).contains(&h))
         {
-            return Err(format!("height must be 0.5–2.5 m, got {h}"));
+            return Err(format!("height must be 0.5–2.5 m, got {}", crate::text::num(h)));
         }
         Ok(())
     }
@@ -226,15 +235,26 @@ impl StudySettings {
     pub fn check(&self) -> Result<(), String> {
         let s = &self.synthesis;
         for (name, v, lo, hi) in [
-            ("speed", self.speed_fraction, 0.01, 2.0),
+            (
+                "speed",
+                self.speed_fraction,
+                crate::dynamics::SPEED_FRACTION_RANGE.0,
+                crate::dynamics::SPEED_FRACTION_RANGE.1,
+            ),
             ("ξ (mm)", self.xi_mm, 0.0, 100.0),
             ("transmission limit (deg)", self.min_transmission_deg, 0.0, 89.0),
             ("synthesis budget (s)", s.budget_s, 0.1, 86_400.0),
             ("largest link (mm)", s.max_link_mm, 0.0, 10_000.0),
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return Err(format!("{name} must be {lo}–{hi}, got {v}"));
+                return Err(format!("{name} must be {lo}–{hi}, got {}", crate::text::num(v)));
             }
+        }
+        if s.max_link_mm > 0.0 && s.max_link_mm < 1.0 {
+            return Err(format!(
+                "largest link (mm) must be 0 (none) or at least 1 mm, got {}",
+                crate::text::num(s.max_link_mm)
+            ));
         }
         Ok(())
     }

@@ -77,38 +77,37 @@ pub fn cycle_csv(doc: &Document, samples: usize) -> Result<String, ExportError> 
     let spring_list: Vec<_> = springs.springs.iter().map(|s| s.spring.clone()).collect();
     let tau_s = study.torque(&spring_list);
     let n = study.tau0.len();
-    let mut s = String::from("time_s,phase,crank_rad");
-    for o in &lk.outputs {
-        let _ = write!(s, ",{}_rad", o.name);
-    }
-    for j in &lk.joints {
-        let _ = write!(s, ",{j}_x_mm,{j}_y_mm");
-    }
-    s.push_str(",torque_nm,power_w,torque_with_springs_nm,power_with_springs_w\n");
+    let mut header: Vec<String> = vec!["time_s".into(), "phase".into(), "crank_rad".into()];
+    header.extend(lk.outputs.iter().map(|o| format!("{}_rad", o.name)));
+    header.extend(
+        lk.joints
+            .iter()
+            .flat_map(|j| [format!("{j}_x_mm"), format!("{j}_y_mm")]),
+    );
+    header.extend(["torque_nm", "power_w", "torque_with_springs_nm", "power_with_springs_w"].map(String::from));
+    let mut t = crate::text::CsvTable::new(header);
     let mut m = Motion::default();
     for k in 0..n {
         let phase = k as f64 / n as f64;
         let phi = p.crank_angle(phase);
         p.motion(phi, study.omega[k], 0.0, &mut m)
             .map_err(|f| p.describe(f, phase))?;
-        let _ = write!(s, "{:.6},{phase:.6},{phi:.9}", study.period_s * phase);
-        for o in 0..lk.outputs.len() {
-            let _ = write!(s, ",{:.9}", study.theta[o][k]);
-        }
-        for q in &m.pos {
-            let _ = write!(s, ",{:.6},{:.6}", q.x, q.y);
-        }
-        let w = study.omega[k];
-        let _ = writeln!(
-            s,
-            ",{:.9},{:.9},{:.9},{:.9}",
-            study.tau0[k],
-            study.tau0[k] * w,
-            tau_s[k],
-            tau_s[k] * w
+        let mut row = vec![
+            format!("{:.6}", study.period_s * phase),
+            format!("{phase:.6}"),
+            format!("{phi:.9}"),
+        ];
+        row.extend((0..lk.outputs.len()).map(|o| format!("{:.9}", study.theta[o][k])));
+        row.extend(
+            m.pos
+                .iter()
+                .flat_map(|q| [format!("{:.6}", q.x), format!("{:.6}", q.y)]),
         );
+        let w = study.omega[k];
+        row.extend([study.tau0[k], study.tau0[k] * w, tau_s[k], tau_s[k] * w].map(|v| format!("{v:.9}")));
+        t.row(row);
     }
-    Ok(s)
+    Ok(t.finish())
 }
 
 /// An SVG drawing of the design at `phase`: the schematic with joint letters and each
@@ -302,22 +301,8 @@ impl DxfOptions {
     }
 
     fn check(&self, design: &Design) -> Result<(), ExportError> {
-        let widest = self.hole_at.iter().map(|h| h.1).fold(self.hole_diameter_mm, f64::max);
-        if !(self.link_width_mm.is_finite() && self.link_width_mm > widest && self.hole_diameter_mm > 0.0) {
-            return Err(ExportError::Settings(format!(
-                "the link width ({} mm) must exceed every hole diameter (largest {widest} mm), all positive",
-                self.link_width_mm
-            )));
-        }
-        for (j, d) in &self.hole_at {
-            if design.linkage.joint_id(j).is_none() || !(d.is_finite() && *d > 0.0) {
-                return Err(ExportError::Settings(format!(
-                    "hole at {j}: no such joint in {}, or {d} mm is not a diameter",
-                    design.name
-                )));
-            }
-        }
-        Ok(())
+        crate::parts::check_holes(design, self.link_width_mm, self.hole_diameter_mm, &self.hole_at)
+            .map_err(|e| ExportError::Settings(e.to_string()))
     }
 }
 

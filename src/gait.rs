@@ -54,6 +54,47 @@ pub enum GaitError {
     Table(String),
 }
 
+/// The largest gap between samples (as a fraction of the cycle, the wrap from the last
+/// sample to the next cycle's 0 included) a gait may have: 2.5 median steps, and never
+/// less than 10 % of the cycle (so a table that is dense in one part and coarse in the
+/// rest still passes). The thesis table samples every 5 %.
+fn largest_gap_allowed(median_step: f64) -> f64 {
+    (2.5 * median_step).max(0.1)
+}
+
+/// `Ok` when sorted phases in [0, 1] starting at 0 cover the whole cycle: no gap (the
+/// wrap from the last phase to 1 included) wider than [`largest_gap_allowed`]. A table
+/// of 0–30 % would otherwise be read periodically and scored on a third of the
+/// stride.
+pub fn check_coverage(phases: &[f64]) -> Result<(), GaitError> {
+    let Some(&last) = phases.last() else {
+        return Err(GaitError::Table("no samples".into()));
+    };
+    let mut steps: Vec<f64> = phases.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.push(1.0 - last);
+    let (k, gap) = steps
+        .iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
+    let mut sorted: Vec<f64> = steps[..steps.len() - 1].to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+    if gap > largest_gap_allowed(median) + 1e-9 {
+        let from = phases[k];
+        let to = phases.get(k + 1).copied().unwrap_or(1.0);
+        return Err(GaitError::Table(format!(
+            "the samples cover {:.1}–{:.1} % of the cycle with no sample between {:.1} % and {:.1} %: a gait must cover the whole cycle",
+            100.0 * phases[0],
+            100.0 * last,
+            100.0 * from,
+            100.0 * to
+        )));
+    }
+    Ok(())
+}
+
 /// Thesis eq. 4.22 limits (rad), the hip corrected to −0.52 < θ < 1.92 (the printed
 /// range is a typo).
 pub fn thesis_limits(joint: &str) -> Option<(f64, f64)> {
@@ -177,7 +218,11 @@ impl Gait {
         Gait::new(source, phases, joints)
     }
 
-    /// Builds and checks a gait: at least 4 samples, first phase 0, increasing, in [0, 1].
+    /// Builds and checks a gait, the one check every gait passes wherever it enters
+    /// (import, `--gait`, a project file, the app): at least 4 samples, first phase 0,
+    /// increasing in [0, 1] and covering the whole cycle ([`check_coverage`]); per
+    /// joint a finite value per phase within ±180°, limits inside ±180°, and an SD ≥ 0
+    /// per phase when there is a band.
     pub fn new(source: &str, phases: Vec<f64>, joints: Vec<GaitJoint>) -> Result<Gait, GaitError> {
         if phases.len() < 4 {
             return Err(GaitError::Table(format!(
@@ -191,6 +236,7 @@ impl Gait {
         if phases.windows(2).any(|w| w[1] <= w[0]) || phases.iter().any(|p| !(0.0..=1.0).contains(p)) {
             return Err(GaitError::Table("phases must increase within [0, 1]".into()));
         }
+        check_coverage(&phases)?;
         if joints.is_empty() {
             return Err(GaitError::Table("a gait needs at least one joint".into()));
         }
@@ -199,10 +245,12 @@ impl Gait {
                 return Err(GaitError::Table(format!("joint `{}` appears twice", j.name)));
             }
             let (lo, hi) = j.limits_rad;
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi && lo >= -PI && hi <= PI) {
                 return Err(GaitError::Table(format!(
-                    "joint `{}`: limits [{lo}, {hi}] are not usable",
-                    j.name
+                    "joint `{}`: limits [{}, {}] rad are not a range within ±π (±180°)",
+                    j.name,
+                    crate::text::num(lo),
+                    crate::text::num(hi)
                 )));
             }
         }
@@ -236,6 +284,33 @@ impl Gait {
             phases,
             joints,
         })
+    }
+
+    /// A line per joint whose reference leaves its safety limits: how far, and where.
+    /// Such a gait is valid (a device may be held safer than the recording), but no
+    /// design that stays inside the limits can follow it there.
+    pub fn limit_excursions(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for j in &self.joints {
+            let (lo, hi) = j.limits_rad;
+            let worst = j
+                .values_rad
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| (k, v, (lo - v).max(v - hi)))
+                .max_by(|a, b| a.2.total_cmp(&b.2));
+            if let Some((k, v, by)) = worst
+                && by > 0.0
+            {
+                out.push(format!(
+                    "the {} reaches {v:.3} rad ({:.1}°) at {:.0} % of the cycle, {by:.3} rad outside its safety limits {lo:.2}–{hi:.2} rad: designs are kept inside the limits, so none can follow the gait there",
+                    j.name,
+                    v.to_degrees(),
+                    100.0 * self.phases[k]
+                ));
+            }
+        }
+        out
     }
 
     /// Index of the joint called `name`.

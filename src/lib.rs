@@ -26,6 +26,7 @@ pub mod dynamics;
 pub mod edit;
 pub mod evaluate;
 pub mod export;
+pub mod files;
 pub mod gait;
 pub mod gait_import;
 pub mod geom;
@@ -43,6 +44,7 @@ pub mod report;
 pub mod rng;
 pub mod schematic;
 pub mod synthesis;
+pub mod text;
 pub mod type_synthesis;
 
 pub use design::Design;

@@ -367,7 +367,10 @@ impl LinkageBuilder {
         if unit == Unit::Millimetre && lower < 0.0 {
             return Err(invalid(
                 format!("parameter `{name}`"),
-                format!("a length's lower bound cannot be negative, got {lower}"),
+                format!(
+                    "a length's lower bound cannot be negative, got {}",
+                    crate::text::num(lower)
+                ),
             ));
         }
         limit(self.params.len(), "parameters")?;
@@ -1024,7 +1027,7 @@ pub enum ParamError {
         name: String,
     },
     /// A length that is zero or negative.
-    #[error("length `{name}` must be positive, got {value} mm")]
+    #[error("length `{name}` must be positive, got {} mm", crate::text::num(*value))]
     NonPositiveLength {
         /// Parameter name.
         name: String,

@@ -133,6 +133,45 @@ pub fn pack(parts: &[Part], sheet_mm: (f64, f64), gap_mm: f64) -> Result<Vec<Pla
     Ok(out)
 }
 
+/// Checks the holes a drawing or a bill of materials makes: every named joint exists,
+/// every diameter is positive and finite, and every hole is narrower than the links
+/// (`width_mm`) it is drilled in. The DXF and the bill of materials both call it, so
+/// neither lists a part the other refuses.
+pub fn check_holes(design: &Design, width_mm: f64, pin_mm: f64, hole_at: &[(String, f64)]) -> Result<(), PartsError> {
+    use crate::text::num;
+    let diameter = |d: f64| d.is_finite() && d > 0.0;
+    if !(width_mm.is_finite() && width_mm > 0.0 && diameter(pin_mm)) {
+        return Err(PartsError::Layout(format!(
+            "link width {} mm and pin hole Ø{} mm must be positive",
+            num(width_mm),
+            num(pin_mm)
+        )));
+    }
+    if pin_mm >= width_mm {
+        return Err(PartsError::Layout(format!(
+            "the pin hole (Ø{} mm) must be narrower than the links ({} mm wide)",
+            num(pin_mm),
+            num(width_mm)
+        )));
+    }
+    for (j, d) in hole_at {
+        if design.linkage.joint_id(j).is_none() {
+            return Err(PartsError::Layout(format!(
+                "hole at {j}: {} has no such joint",
+                design.name
+            )));
+        }
+        if !diameter(*d) || *d >= width_mm {
+            return Err(PartsError::Layout(format!(
+                "hole at {j}: Ø{} mm must be a positive diameter narrower than the links ({} mm wide)",
+                num(*d),
+                num(width_mm)
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The bill of materials as CSV: one row per link (hole-centre distances, outline
 /// size, material, thickness, mass from [`MassModel::of_material`]), then the pins (one
 /// per joint shared by two links or a link and the ground) and bearings (one per hole
@@ -145,17 +184,20 @@ pub fn bom_csv(
     pin_mm: f64,
     hole_at: &[(String, f64)],
 ) -> Result<String, PartsError> {
-    if let Some((j, _)) = hole_at.iter().find(|(j, _)| design.linkage.joint_id(j).is_none()) {
-        return Err(PartsError::Layout(format!(
-            "hole at {j}: {} has no such joint",
-            design.name
-        )));
-    }
+    check_holes(design, material.width_mm, pin_mm, hole_at)?;
     let parts = flat_parts(design, material.width_mm)?;
     let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, None)?;
-    let mut s = String::from(
-        "item,name,quantity,hole_centres_mm,outline_width_mm,outline_height_mm,material,thickness_mm,mass_kg\n",
-    );
+    let mut t = crate::text::CsvTable::new([
+        "item",
+        "name",
+        "quantity",
+        "hole_centres_mm",
+        "outline_width_mm",
+        "outline_height_mm",
+        "material",
+        "thickness_mm",
+        "mass_kg",
+    ]);
     for p in &parts {
         let m = mass
             .elements
@@ -168,15 +210,17 @@ pub fn bom_csv(
             .map(|(n, d)| format!("{n} {d:.2}"))
             .collect();
         let size = p.size();
-        s += &format!(
-            "link,{},1,{},{:.1},{:.1},{},{},{m:.4}\n",
-            p.name,
+        t.row([
+            "link".to_string(),
+            p.name.clone(),
+            "1".into(),
             centres.join("; "),
-            size.x,
-            size.y,
-            material.name,
-            material.thickness_mm
-        );
+            format!("{:.1}", size.x),
+            format!("{:.1}", size.y),
+            material.name.clone(),
+            material.thickness_mm.to_string(),
+            format!("{m:.4}"),
+        ]);
     }
     let lk = &design.linkage;
     let pins = (0..lk.joints.len())
@@ -185,7 +229,20 @@ pub fn bom_csv(
             links >= 2 || (links == 1 && lk.ground_joints.contains(&j))
         })
         .count();
-    s += &format!("pin,Ø{pin_mm} mm shoulder pin,{pins},,,,steel,,\n");
+    let other = |item: &str, name: String, n: usize, material: &str| {
+        [
+            item.to_string(),
+            name,
+            n.to_string(),
+            String::new(),
+            String::new(),
+            String::new(),
+            material.into(),
+            String::new(),
+            String::new(),
+        ]
+    };
+    t.row(other("pin", format!("Ø{pin_mm} mm shoulder pin"), pins, "steel"));
     // Holes by diameter: bushings at the pin size, bearings at any other.
     let mut by_size: Vec<(f64, usize)> = Vec::new();
     for (joint, _) in parts.iter().flat_map(|p| &p.holes) {
@@ -197,11 +254,8 @@ pub fn bom_csv(
     }
     by_size.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (d, n) in by_size {
-        if d == pin_mm {
-            s += &format!("bearing,Ø{d} mm flanged bushing,{n},,,,,,\n");
-        } else {
-            s += &format!("bearing,Ø{d} mm bearing seat,{n},,,,,,\n");
-        }
+        let what = if d == pin_mm { "flanged bushing" } else { "bearing seat" };
+        t.row(other("bearing", format!("Ø{d} mm {what}"), n, ""));
     }
-    Ok(s)
+    Ok(t.finish())
 }

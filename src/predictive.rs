@@ -361,9 +361,7 @@ pub fn predictive_dynamics_until(
 ) -> Result<PdResult, DynamicsError> {
     let cancelled = || cancel.load(Ordering::Relaxed);
     let lk = p.linkage();
-    if !(settings.speed_fraction.is_finite() && settings.speed_fraction > 0.0) {
-        return Err(DynamicsError::Settings("speed fraction must be positive".into()));
-    }
+    crate::dynamics::check_speed_fraction(settings.speed_fraction)?;
     if settings.control_points < 6 || settings.samples < 20 {
         return Err(DynamicsError::Settings(
             "at least 6 control points and 20 samples".into(),

@@ -271,9 +271,20 @@ pub fn run_procedure(
 
 /// The results table as CSV (one row per design; errors in rad, lengths in mm).
 pub fn table_csv(result: &ProcedureResult) -> String {
-    let mut s = String::from(
-        "design,type,feasible,acceptable,objective_j,hip_max_error_rad,hip_rms_error_rad,knee_max_error_rad,knee_rms_error_rad,min_margin_mm,largest_link_mm,elapsed_s\n",
-    );
+    let mut t = crate::text::CsvTable::new([
+        "design",
+        "type",
+        "feasible",
+        "acceptable",
+        "objective_j",
+        "hip_max_error_rad",
+        "hip_rms_error_rad",
+        "knee_max_error_rad",
+        "knee_rms_error_rad",
+        "min_margin_mm",
+        "largest_link_mm",
+        "elapsed_s",
+    ]);
     for r in std::iter::once(&result.hip).chain(&result.table) {
         let err = |n: &str| {
             r.errors
@@ -285,17 +296,20 @@ pub fn table_csv(result: &ProcedureResult) -> String {
         };
         let (hm, hr) = err("hip");
         let (km, kr) = err("knee");
-        s.push_str(&format!(
-            "{},{},{},{},{},{hm},{hr},{km},{kr},{},{:.3},{:.2}\n",
-            r.design,
-            r.type_name,
-            r.feasible,
-            r.acceptable,
+        t.row([
+            r.design.clone(),
+            r.type_name.clone(),
+            r.feasible.to_string(),
+            r.acceptable.to_string(),
             r.objective_j.map_or(String::new(), |j| format!("{j:.6}")),
+            hm,
+            hr,
+            km,
+            kr,
             r.min_margin_mm.map_or(String::new(), |m| format!("{m:.3}")),
-            r.largest_link_mm,
-            r.elapsed_s
-        ));
+            format!("{:.3}", r.largest_link_mm),
+            format!("{:.2}", r.elapsed_s),
+        ]);
     }
-    s
+    t.finish()
 }

@@ -4,7 +4,7 @@
 //! and read back identically. The app and the command line both open and save studies
 //! through here; a plain design file opens as a study with default settings.
 
-use crate::design::{self, Design, DesignError, DesignFile};
+use crate::design::{Design, DesignError, DesignFile};
 use crate::edit::{Document, GaitSetting, SpringSetting, StudySettings, SubjectSetting, SynthesisSetting};
 use crate::gait::Gait;
 use crate::gait_import::{GaitFileJoint, ImportReport};
@@ -219,8 +219,10 @@ impl ProjectFile {
             return Err(field(
                 "subject.thigh_length_mm",
                 format!(
-                    "{t} mm differs from the design's thigh parameter {} = {} mm",
-                    design.linkage.params[i].name, design.values[i]
+                    "{} mm differs from the design's thigh parameter {} = {} mm",
+                    crate::text::num(t),
+                    design.linkage.params[i].name,
+                    crate::text::num(design.values[i])
                 ),
             ));
         }
@@ -289,14 +291,7 @@ pub fn load(path: &Path) -> Result<Document, ProjectError> {
         path: path.to_path_buf(),
         message: m,
     };
-    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
-    if meta.len() > MAX_PROJECT_BYTES {
-        return Err(io(format!(
-            "{} bytes; project files are at most {MAX_PROJECT_BYTES} bytes",
-            meta.len()
-        )));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?;
+    let text = crate::files::read_text_capped(path, MAX_PROJECT_BYTES, "project files").map_err(|e| io(e.reason()))?;
     from_json(&text, path)
 }
 
@@ -345,9 +340,9 @@ pub fn from_json(text: &str, path: &Path) -> Result<Document, ProjectError> {
 /// Saves a study atomically (a temporary file renamed over `path`): a reader sees the
 /// old file or the new one, never half of one.
 pub fn save(doc: &Document, path: &Path) -> Result<(), ProjectError> {
-    design::write_atomic(path, ProjectFile::of(doc).to_json().as_bytes()).map_err(|e| ProjectError::Io {
+    crate::files::write_atomic(path, ProjectFile::of(doc).to_json().as_bytes()).map_err(|e| ProjectError::Io {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        message: e.reason(),
     })
 }
 
@@ -365,7 +360,7 @@ fn plain_joint_name(name: &str) -> bool {
 pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportError> {
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv
-        && let Ok(text) = std::fs::read_to_string(path)
+        && let Ok(text) = crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files")
         && let Ok(gait) = Gait::from_csv(&text, &path.display().to_string())
         && gait.joints.iter().all(|j| plain_joint_name(&j.name))
     {
@@ -384,7 +379,7 @@ pub fn gait_file_subject(path: &Path) -> Option<crate::gait_import::SubjectData>
     if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         return None;
     }
-    let text = std::fs::read_to_string(path).ok()?;
+    let text = crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files").ok()?;
     let f = crate::gait_import::GaitFile::parse(&text, "gait").ok()?;
     let s = f.subject;
     (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)

@@ -7,12 +7,14 @@ use crate::gait::Gait;
 use crate::metrics::Metrics;
 use serde_json::{Map, Value, json};
 
-/// The `analyze --json` object. With the design's [`Metrics`] (when it closes) it also
-/// carries `min_transmission_deg` (worst of min(μ, 180° − μ) over dyads and cycle),
+/// The `analyze --json` object. With the design's [`Metrics`] it also carries
+/// `min_transmission_deg` (worst of min(μ, 180° − μ) over dyads and cycle),
 /// `worst_transmission_dyad`, `extent_mm` (largest side of the bounding box of every
 /// joint over the cycle), `footprint_mm` ([width, height]), and the study's
-/// `energy_j`, `peak_torque_nm` and `mass_kg` (no springs).
-pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Option<&Metrics>) -> Value {
+/// `energy_j`, `peak_torque_nm` and `mass_kg` (no springs). When they cannot be
+/// computed, those fields are `null` and `metrics_error` says why: a figure is never
+/// left out without a word.
+pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Result<&Metrics, &str>) -> Value {
     let per_output = |f: fn(&crate::evaluate::OutputFit) -> f64| {
         Value::Object(
             e.outputs
@@ -55,14 +57,32 @@ pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Option<&Metr
         "grashof": e.four_bars,
         "samples": samples,
     });
-    if let (Some(m), Some(o)) = (m, v.as_object_mut()) {
-        o.insert("min_transmission_deg".into(), json!(m.min_transmission_deg));
-        o.insert("worst_transmission_dyad".into(), json!(m.worst_dyad));
-        o.insert("extent_mm".into(), json!(m.extent_mm));
-        o.insert("footprint_mm".into(), json!(m.footprint_mm));
-        o.insert("energy_j".into(), json!(m.energy_j));
-        o.insert("peak_torque_nm".into(), json!(m.peak_torque_nm));
-        o.insert("mass_kg".into(), json!(m.mass_kg));
+    let figures = [
+        "min_transmission_deg",
+        "worst_transmission_dyad",
+        "extent_mm",
+        "footprint_mm",
+        "energy_j",
+        "peak_torque_nm",
+        "mass_kg",
+    ];
+    let values = match m {
+        Ok(m) => [
+            json!(m.min_transmission_deg),
+            json!(m.worst_dyad),
+            json!(m.extent_mm),
+            json!(m.footprint_mm),
+            json!(m.energy_j),
+            json!(m.peak_torque_nm),
+            json!(m.mass_kg),
+        ],
+        Err(_) => std::array::from_fn(|_| Value::Null),
+    };
+    if let Some(o) = v.as_object_mut() {
+        for (k, x) in figures.into_iter().zip(values) {
+            o.insert(k.into(), x);
+        }
+        o.insert("metrics_error".into(), m.err().map_or(Value::Null, |e| json!(e)));
     }
     v
 }

@@ -78,7 +78,10 @@ fn a_save_into_a_missing_folder_or_onto_a_folder_fails_and_touches_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("no such dir").join("d.json");
     let e = Design::thesis().save(&missing).unwrap_err();
-    assert!(matches!(e, DesignError::Io { .. }), "{e}");
+    assert!(
+        matches!(e, DesignError::File(exolink::files::FileError::Io { .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("no such dir"), "{e}");
     // Saving onto a directory fails and the directory is still there, untouched.
     let target = dir.path().join("occupied");
@@ -247,13 +250,16 @@ fn a_design_that_cannot_close_names_the_dyad_and_phase() {
 }
 
 #[test]
-fn oversized_files_are_refused_before_reading() {
+fn oversized_files_are_refused_unread() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("huge.json");
     let f = std::fs::File::create(&path).unwrap();
     f.set_len(exolink::design::MAX_FILE_BYTES + 1).unwrap();
     let e = Design::load(&path).unwrap_err();
-    assert!(matches!(e, DesignError::TooLarge { .. }), "{e}");
+    assert!(
+        matches!(e, DesignError::File(exolink::files::FileError::TooLarge { .. })),
+        "{e}"
+    );
     let e = Design::load(&dir.path().join("absent.json")).unwrap_err();
     assert!(e.to_string().contains("absent.json"), "{e}");
 }

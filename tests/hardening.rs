@@ -5,6 +5,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+#[path = "hardening/no_silent_wrong.rs"]
+mod no_silent_wrong;
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -155,13 +157,15 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
 }
 
 /// Values that have no meaning for most options, and two that are ordinary.
-const HOSTILE: [&str; 9] = [
+const HOSTILE: [&str; 11] = [
     "nan",
     "inf",
     "-inf",
     "-1",
     "0",
     "1e30",
+    "1e-320",
+    "1e308",
     "99999999999999999999",
     "",
     "0.5",
@@ -239,6 +243,16 @@ fn one_case(cmd: &[String], opt: &str, value: &str, data: &Path) -> Result<(), S
     }
     if err.contains("panicked") {
         return Err(format!("{what}: panicked: {err}"));
+    }
+    if let Some(line) = err.lines().find(|l| no_silent_wrong::has_long_number(l)) {
+        return Err(format!("{what}: a number printed in full: {line}"));
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // A figure printed as NaN or ±inf (a path such as `--out=inf` is not a figure).
+    let odd = |t: &str| t.parse::<f64>().is_ok_and(|v| !v.is_finite());
+    let figures = stdout.split(|c: char| c.is_whitespace() || c == ',' || c == ':');
+    if out.status.success() && !["inf", "nan"].iter().any(|w| value.contains(w)) && figures.into_iter().any(odd) {
+        return Err(format!("{what}: exit 0 with a NaN or infinite figure:\n{stdout}"));
     }
     check_files(dir.path(), &what);
     Ok(())

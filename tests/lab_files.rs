@@ -271,7 +271,16 @@ fn a_mean_and_sd_table_takes_the_means_and_keeps_the_sd_as_the_band() {
         let sd = g.joints[1].sd_rad.as_ref().unwrap()[k];
         assert!((sd - (5.0 + s).to_radians()).abs() < 1e-12);
     }
-    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    // Its knee straightens to 3.3°, past the thesis's 0.09 rad (5.2°) limit: the one
+    // warning, and it says so.
+    let min_knee = rows.iter().map(|r| r.2).fold(f64::INFINITY, f64::min);
+    assert!(min_knee.to_radians() < 0.09);
+    assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+    assert!(
+        r.warnings[0].contains("knee reaches") && r.warnings[0].contains("0.09–2.53"),
+        "{:?}",
+        r.warnings
+    );
 }
 
 #[test]

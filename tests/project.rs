@@ -329,3 +329,102 @@ fn the_subject_a_gait_file_carries_comes_with_it_into_the_study() {
         v["objective_j"]
     );
 }
+
+/// The JSON pointers of every number in `v`, and of every object member (to delete).
+fn leaves(v: &serde_json::Value, at: String, numbers: &mut Vec<String>, members: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Number(_) => numbers.push(at),
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                leaves(x, format!("{at}/{i}"), numbers, members);
+            }
+        }
+        serde_json::Value::Object(o) => {
+            for (k, x) in o {
+                let p = format!("{at}/{k}");
+                members.push(p.clone());
+                leaves(x, p, numbers, members);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Everything a study that loaded must mean: the gait passes the gait check again,
+/// the settings and subject are in range, J is a finite number or none, and every
+/// engineering figure is finite.
+fn check_meaning(doc: &Document) -> Result<(), String> {
+    let g = &doc.gait.gait;
+    let pi = std::f64::consts::PI;
+    for j in &g.joints {
+        let (lo, hi) = j.limits_rad;
+        if !(-pi <= lo && lo < hi && hi <= pi) || j.values_rad.iter().any(|v| !(v.abs() <= pi)) {
+            return Err(format!(
+                "joint {}: limits {:?} or values beyond ±π",
+                j.name, j.limits_rad
+            ));
+        }
+    }
+    let last = g.phases[g.phases.len() - 1];
+    let widest = g.phases.windows(2).map(|w| w[1] - w[0]).fold(1.0 - last, f64::max);
+    if widest > 0.25 {
+        return Err(format!("the gait has a gap of {widest} of the cycle"));
+    }
+    doc.settings.check()?;
+    doc.subject.check()?;
+    let ev = Evaluator::new(g, &doc.design.linkage).map_err(|e| e.to_string())?;
+    let e = evaluate(&ev, &doc.design.prepare(), 180);
+    if e.objective_j.is_some_and(|j| !(j.is_finite() && j >= 0.0)) {
+        return Err(format!("J = {:?}", e.objective_j));
+    }
+    if let Ok(m) = exolink::metrics::of_study(doc) {
+        let all = [
+            m.energy_j,
+            m.peak_torque_nm,
+            m.mass_kg,
+            m.extent_mm,
+            m.min_transmission_deg,
+        ];
+        if !all.iter().all(|v| v.is_finite()) {
+            return Err(format!("a figure is not finite: {m:?}"));
+        }
+    }
+    Ok(())
+}
+
+use proptest::prelude::*;
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// The audit's project-file fuzzer: one number set to a value without meaning, or
+    /// one member deleted, anywhere in the thesis study. It loads to a study that
+    /// means something, or fails with the file named.
+    #[test]
+    fn a_mutated_project_loads_to_a_meaningful_study_or_a_named_error(
+        pick in any::<prop::sample::Index>(),
+        delete in any::<bool>(),
+        value in prop_oneof![
+            Just(1e308), Just(-1e308), Just(1e-320), Just(0.0), Just(-1.0), Just(1e9), Just(7.0), -10.0f64..10.0
+        ],
+    ) {
+        let doc = Document::new(exolink::Design::thesis());
+        let mut v: serde_json::Value =
+            serde_json::from_str(&exolink::project::ProjectFile::of(&doc).to_json()).unwrap();
+        let (mut numbers, mut members) = (Vec::new(), Vec::new());
+        leaves(&v, String::new(), &mut numbers, &mut members);
+        if delete {
+            let at = &members[pick.index(members.len())];
+            let (parent, key) = at.rsplit_once('/').unwrap();
+            v.pointer_mut(parent).and_then(|p| p.as_object_mut()).unwrap().remove(key);
+        } else {
+            let at = &numbers[pick.index(numbers.len())];
+            *v.pointer_mut(at).unwrap() = serde_json::json!(value);
+        }
+        let path = Path::new("fuzzed.exoproj");
+        match exolink::project::from_json(&v.to_string(), path) {
+            Ok(doc) => prop_assert!(check_meaning(&doc).is_ok(), "{}", check_meaning(&doc).unwrap_err()),
+            Err(e) => prop_assert!(e.to_string().contains("fuzzed.exoproj"), "{e}"),
+        }
+    }
+}

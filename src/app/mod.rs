@@ -684,7 +684,7 @@ impl ExolinkApp {
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
         };
-        crate::design::write_atomic(path, &bytes).map_err(|e| e.to_string())
+        crate::files::write_atomic(path, &bytes).map_err(|e| e.to_string())
     }
 
     /// The canvas as a PNG at twice its on-screen size, drawn by the same renderer.
@@ -707,7 +707,7 @@ impl ExolinkApp {
         let scene = self.scene_at(&pose, None);
         let rgba = crate::render::render_rgba(&gpu, &scene, &v, w, h).map_err(|e| e.to_string())?;
         let png = crate::render::encode_png(&rgba, w, h)?;
-        crate::design::write_atomic(path, &png).map_err(|e| e.to_string())
+        crate::files::write_atomic(path, &png).map_err(|e| e.to_string())
     }
 
     // ---- Drawing ----
@@ -1357,7 +1357,7 @@ fn is_gait_file(path: &Path) -> bool {
         .unwrap_or_default();
     match ext.as_str() {
         "c3d" | "mot" | "sto" | "csv" | "txt" | "gcd" | "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => true,
-        "json" => std::fs::read_to_string(path)
+        "json" => crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files")
             .ok()
             .and_then(|t| crate::project::format_of(&t))
             .is_some_and(|f| f == "exolink-gait"),

@@ -14,11 +14,15 @@ pub(crate) fn analyze(
     let (design, gait) = (&doc.design, &doc.gait.gait);
     let ev = Evaluator::new(gait, &design.linkage)?;
     let result = evaluate(&ev, &design.prepare(), samples);
+    let metrics = exolink::metrics::of_study(&doc);
+    if let Err(e) = &metrics {
+        eprintln!("warning: no dynamics or engineering figures for this design: {e}");
+    }
     if as_json {
-        let metrics = exolink::metrics::of_study(&doc).ok();
+        let m = metrics.as_ref().map_err(String::as_str);
         println!(
             "{}",
-            serde_json::to_string_pretty(&report_json(design, gait, &result, metrics.as_ref()))?
+            serde_json::to_string_pretty(&report_json(design, gait, &result, m))?
         );
     } else {
         print!("{}", report_text(design, gait, &result, xi));

@@ -75,14 +75,16 @@ pub(crate) fn count(lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, Stri
     }
 }
 
-/// Gait speed as a fraction of normal walking (normal cycle 1.074 s).
+/// Gait speed as a fraction of normal walking (normal cycle 1.074 s), in the range
+/// every study takes ([`exolink::dynamics::SPEED_FRACTION_RANGE`]).
 pub(crate) fn speed(s: &str) -> Result<f64, String> {
-    positive(2.0, "× normal walking speed")(s)
+    let (lo, hi) = exolink::dynamics::SPEED_FRACTION_RANGE;
+    real(lo, hi, "× normal walking speed")(s)
 }
 
-/// A length in millimetres, above 0 and at most 10 m.
+/// A length in millimetres, from 1 mm (no part is smaller) to 10 m.
 pub(crate) fn length_mm(s: &str) -> Result<f64, String> {
-    positive(10_000.0, "mm")(s)
+    real(1.0, 10_000.0, "mm")(s)
 }
 
 /// The singularity margin ξ (mm).

@@ -31,14 +31,14 @@ pub(crate) struct ExportArgs {
     #[arg(long, default_value_t = 360, value_parser = count(exolink::export::CSV_SAMPLES.0, exolink::export::CSV_SAMPLES.1))]
     samples: usize,
     /// DXF: width of each link outline (mm).
-    #[arg(long, default_value_t = 20.0, value_parser = positive(200.0, "mm"))]
+    #[arg(long, default_value_t = 20.0, value_parser = real(1.0, 200.0, "mm"))]
     link_width: f64,
     /// DXF and BOM: another hole diameter at one joint, JOINT=MM (e.g. a bearing seat
     /// `A=10`); repeatable.
     #[arg(long = "hole-at", value_name = "JOINT=MM", value_parser = parse_hole_at)]
     hole_at: Vec<(String, f64)>,
     /// DXF: hole diameter at the joints (mm).
-    #[arg(long, default_value_t = 6.0, value_parser = positive(100.0, "mm"))]
+    #[arg(long, default_value_t = 6.0, value_parser = real(0.5, 100.0, "mm"))]
     hole: f64,
     /// GIF: frames per cycle.
     #[arg(long, default_value_t = 48, value_parser = count(exolink::export::GIF_FRAMES.0, exolink::export::GIF_FRAMES.1))]
@@ -93,7 +93,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),
     };
-    exolink::design::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;
+    exolink::files::write_atomic(&a.out, &bytes).with_context(|| format!("cannot write {}", a.out.display()))?;
     println!("wrote {} ({} bytes)", a.out.display(), bytes.len());
     Ok(())
 }

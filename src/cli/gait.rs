@@ -141,7 +141,7 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         height_m: height,
     };
     let f = GaitFile::new(&gait, subject, Some(report));
-    exolink::design::write_atomic(&out, f.to_json().as_bytes())?;
+    exolink::files::write_atomic(&out, f.to_json().as_bytes())?;
     println!("\nwrote {}", out.display());
     Ok(())
 }

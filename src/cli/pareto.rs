@@ -198,6 +198,36 @@ fn reference_metrics(r: &str, study: &exolink::edit::Document) -> Result<exolink
         .with_context(what)
 }
 
+/// The columns of `front.csv` before the design's parameters.
+const FRONT_COLUMNS: [&str; 13] = [
+    "rank",
+    "file",
+    "objective_j",
+    "energy_j",
+    "peak_torque_nm",
+    "energy_without_springs_j",
+    "peak_torque_without_springs_nm",
+    "extent_mm",
+    "footprint_w_mm",
+    "footprint_h_mm",
+    "min_transmission_deg",
+    "worst_dyad",
+    "mass_kg",
+];
+
+/// True for the files a `pareto --out` folder holds: `front.csv` and `front_NNN.exoproj`
+/// (and what a killed save of one leaves).
+fn front_file(name: &str) -> bool {
+    // A hidden `.front….tmp` is what a save killed mid-write leaves.
+    let leftover = name.starts_with(".front") && name.ends_with(".tmp");
+    leftover
+        || name == "front.csv"
+        || name
+            .strip_prefix("front_")
+            .and_then(|n| n.strip_suffix(".exoproj"))
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
 /// One front design as re-measured from its file.
 struct Row {
     /// Its figures without springs, as `analyze` reports them.
@@ -220,15 +250,17 @@ fn write_front(
     co: &exolink::pareto::CoDesign,
     outcome: &exolink::pareto::Outcome,
 ) -> Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
-    let names: Vec<String> = co.problem.linkage.params.iter().map(|p| p.name.clone()).collect();
-    let mut csv = String::from(
-        "rank,file,objective_j,energy_j,peak_torque_nm,energy_without_springs_j,peak_torque_without_springs_nm,extent_mm,footprint_w_mm,footprint_h_mm,min_transmission_deg,worst_dyad,mass_kg",
-    );
-    for n in &names {
-        csv += &format!(",{n}");
+    if outcome.front.is_empty() {
+        eprintln!("no design on the front: {} left as it was", a.out.display());
+        nothing_found(outcome)?;
+        anyhow::bail!("no design on the front");
     }
-    csv.push('\n');
+    // The run is written to a folder beside --out and swapped in whole: a killed run
+    // leaves the previous folder as it was, and the folder never mixes two runs.
+    let staged = exolink::files::StagedDir::new(&a.out, front_file)?;
+    let mut header: Vec<String> = FRONT_COLUMNS.iter().map(|c| c.to_string()).collect();
+    header.extend(co.problem.linkage.params.iter().map(|p| p.name.clone()));
+    let mut csv = exolink::text::CsvTable::new(header);
     let reference = study
         .design
         .linkage
@@ -253,31 +285,31 @@ fn write_front(
         }
         let m = exolink::metrics::of_study(&doc).map_err(anyhow::Error::msg)?;
         let sprung = exolink::metrics::with_springs(&doc).map_err(anyhow::Error::msg)?;
-        let file = a.out.join(format!("front_{:03}.exoproj", k + 1));
-        exolink::project::save(&doc, &file)?;
+        let name = format!("front_{:03}.exoproj", k + 1);
+        let file = a.out.join(&name);
+        exolink::project::save(&doc, &staged.path(&name))?;
         // Like with like: the bare machine against the bare thesis design.
         let beats = reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
         let (e, t) = sprung.unwrap_or((m.energy_j, m.peak_torque_nm));
-        csv += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            k + 1,
-            file.display(),
-            m.objective_j,
-            e,
-            t,
-            m.energy_j,
-            m.peak_torque_nm,
-            m.extent_mm,
-            m.footprint_mm[0],
-            m.footprint_mm[1],
-            m.min_transmission_deg,
-            m.worst_dyad,
-            m.mass_kg
+        let mut row = vec![(k + 1).to_string(), file.display().to_string()];
+        row.extend(
+            [
+                m.objective_j,
+                e,
+                t,
+                m.energy_j,
+                m.peak_torque_nm,
+                m.extent_mm,
+                m.footprint_mm[0],
+                m.footprint_mm[1],
+                m.min_transmission_deg,
+            ]
+            .map(|v| v.to_string()),
         );
-        for v in &doc.design.values {
-            csv += &format!(",{v}");
-        }
-        csv.push('\n');
+        row.push(m.worst_dyad.clone());
+        row.push(m.mass_kg.to_string());
+        row.extend(doc.design.values.iter().map(|v| v.to_string()));
+        csv.row(row);
         rows.push(Row {
             energy_j: e,
             peak_torque_nm: t,
@@ -287,8 +319,9 @@ fn write_front(
             beats,
         });
     }
+    exolink::files::write_atomic(&staged.path("front.csv"), csv.finish().as_bytes())?;
+    staged.commit()?;
     let csv_path = a.out.join("front.csv");
-    exolink::design::write_atomic(&csv_path, csv.as_bytes())?;
     if a.json {
         let front: Vec<Value> = rows
             .iter()

@@ -137,7 +137,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
     })?;
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-        exolink::design::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
+        exolink::files::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
         for r in std::iter::once(&result.hip).chain(&result.table) {
             let out = dir.join(format!("{}.json", r.design));
             let saved = save_row(r, &gait, &settings.problem, &out, a.force)?;

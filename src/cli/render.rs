@@ -18,7 +18,7 @@ pub(crate) fn render(design: Option<&Path>, phase: f64, (w, h): (u32, u32), out:
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let png = exolink::render::encode_png(&rgba, w, h).map_err(|e| anyhow::anyhow!("PNG encoding: {e}"))?;
-    exolink::design::write_atomic(out, &png).with_context(|| format!("cannot write {}", out.display()))?;
+    exolink::files::write_atomic(out, &png).with_context(|| format!("cannot write {}", out.display()))?;
     times.sort_by(f64::total_cmp);
     println!(
         "wrote {} ({w}×{h}, {} shapes) on {}; device setup {:.0} ms, frame {:.1} ms (median of {})",

@@ -129,7 +129,7 @@ pub(crate) fn write_catalogue(
             let doc = svg(&lk, &values, 0.0, &title_text, &t.description, &Style::default())
                 .map_err(|e| anyhow::anyhow!("type {}: {e}", t.name))?;
             let file = format!("{}.svg", t.name);
-            exolink::design::write_atomic(&dir.join(&file), doc.as_bytes())?;
+            exolink::files::write_atomic(&dir.join(&file), doc.as_bytes())?;
             html.push_str(&format!(
                 "<figure><img src=\"{file}\" width=\"320\" alt=\"{}\"><figcaption><b>{}</b> {} — {}</figcaption></figure>\n",
                 xml_escape(&t.name),
@@ -141,7 +141,7 @@ pub(crate) fn write_catalogue(
         html.push_str("</div>\n");
     }
     html.push_str("</body></html>\n");
-    exolink::design::write_atomic(&dir.join("index.html"), html.as_bytes())?;
+    exolink::files::write_atomic(&dir.join("index.html"), html.as_bytes())?;
     eprintln!(
         "wrote {} schematics and index.html to {}",
         groups.iter().map(|g| g.1.len()).sum::<usize>(),

@@ -39,6 +39,26 @@ pub const GRAVITY: f64 = 9.81;
 pub const NORMAL_CYCLE_S: f64 = 1.074;
 /// Default speed: a quarter of normal walking, as the thesis's prototype.
 pub const DEFAULT_SPEED_FRACTION: f64 = 0.25;
+/// The speeds (fraction of normal walking) a study and the command line take: from a
+/// hundredth of normal walking (a 107 s cycle) to twice it.
+pub const SPEED_FRACTION_RANGE: (f64, f64) = (0.01, 2.0);
+
+/// `Ok` for a speed fraction the dynamics can compute with: positive, with a finite
+/// cycle time and a crank speed whose square is a normal number (a subnormal speed such
+/// as 1e-320 would give an infinite cycle and NaN figures). Studies are held to the
+/// narrower [`SPEED_FRACTION_RANGE`]; the library also takes quasi-static speeds.
+pub fn check_speed_fraction(f: f64) -> Result<(), DynamicsError> {
+    let omega = TAU * f / NORMAL_CYCLE_S;
+    if f.is_finite() && f > 0.0 && (NORMAL_CYCLE_S / f).is_finite() && (omega * omega).is_normal() {
+        Ok(())
+    } else {
+        Err(DynamicsError::Settings(format!(
+            "speed fraction {} gives no finite cycle time and crank speed",
+            crate::text::num(f)
+        )))
+    }
+}
+
 /// The thesis's switching sharpness (eq. 6.14), per second.
 pub const THESIS_RELEASE_SHARPNESS: f64 = 300.0;
 
@@ -314,7 +334,8 @@ impl LinkMaterial {
         ] {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return Err(DynamicsError::MassModel(format!(
-                    "material {name} must be {lo}–{hi}, got {v}"
+                    "material {name} must be {lo}–{hi}, got {}",
+                    crate::text::num(v)
                 )));
             }
         }
@@ -701,11 +722,7 @@ type CrankState = (f64, f64, f64);
 fn crank_samples(p: &Prepared<'_>, crank: &CrankMotion, n: usize) -> Result<(f64, Vec<CrankState>), DynamicsError> {
     match crank {
         CrankMotion::Constant { speed_fraction } => {
-            if !(speed_fraction.is_finite() && *speed_fraction > 0.0) {
-                return Err(DynamicsError::Settings(format!(
-                    "speed fraction must be positive, got {speed_fraction}"
-                )));
-            }
+            check_speed_fraction(*speed_fraction)?;
             let period = NORMAL_CYCLE_S / speed_fraction;
             // Clockwise crank: φ = β − 2π·t/T.
             let omega = -TAU / period;
@@ -1108,7 +1125,8 @@ impl SpringStudy {
     ) -> Result<SpringCase, DynamicsError> {
         if !(k_max.is_finite() && k_max > 0.0) {
             return Err(DynamicsError::Settings(format!(
-                "largest stiffness must be positive, got {k_max}"
+                "largest stiffness must be positive, got {}",
+                crate::text::num(k_max)
             )));
         }
         let idx: Vec<usize> = outputs
@@ -1268,11 +1286,7 @@ pub fn pendulum_study(
         .iter()
         .position(|o| o.name == "hip")
         .ok_or_else(|| DynamicsError::Settings("the pendulum study needs a `hip` output".into()))?;
-    if !(speed.is_finite() && speed > 0.0) {
-        return Err(DynamicsError::Settings(format!(
-            "speed fraction must be positive, got {speed}"
-        )));
-    }
+    check_speed_fraction(speed)?;
     let n = samples.max(8);
     let period = NORMAL_CYCLE_S / speed;
     let omega = -TAU / period;

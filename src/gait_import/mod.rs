@@ -677,17 +677,18 @@ fn closed_cycle(src: &str, s: &Series, hs: &[f64]) -> Result<Strides, ImportErro
     let (first, last) = (s.t[0], s.t[n - 1]);
     let duration = last - first;
     if !closes(s) {
-        let found: Vec<String> = hs.iter().map(|h| format!("{h:.3} s")).collect();
+        let found: Vec<String> = hs.iter().map(|h| format!("{} s", crate::text::fixed(*h, 3))).collect();
         return Err(ImportError::Data {
             source_name: src.into(),
             message: format!(
-                "shorter than one stride: {} heel strike(s) found from the kinematics ({}) in {duration:.3} s, and the recording is not one closed cycle; give --stride T0:T1",
+                "shorter than one stride: {} heel strike(s) found from the kinematics ({}) in {} s, and the recording is not one closed cycle; give --stride T0:T1",
                 hs.len(),
                 if found.is_empty() {
                     "none".to_string()
                 } else {
                     found.join(", ")
-                }
+                },
+                crate::text::fixed(duration, 3)
             ),
         });
     }
@@ -898,7 +899,9 @@ fn finish(src: &str, mut s: Series, opts: &ImportOptions) -> Result<(Gait, Impor
     let inside = s.t.iter().filter(|&&x| x >= t0 - 1e-9 && x <= t1 + 1e-9).count();
     if inside < 8 && s.time_base == TimeBase::Seconds {
         return Err(data(format!(
-            "only {inside} samples inside the stride [{t0}, {t1}]; need at least 8"
+            "only {inside} samples inside the stride [{}, {}] s; need at least 8",
+            crate::text::fixed(t0, 3),
+            crate::text::fixed(t1, 3)
         )));
     }
     let n = grid.len();
@@ -924,6 +927,7 @@ fn finish(src: &str, mut s: Series, opts: &ImportOptions) -> Result<(Gait, Impor
     };
     let joints = vec![joint("hip", c.hip, c.hip_sd), joint("knee", c.knee, c.knee_sd)];
     let gait = Gait::new(src, grid, joints).map_err(|e| data(e.to_string()))?;
+    warnings.extend(gait.limit_excursions());
     let report = ImportReport {
         format: s.format,
         columns: s.columns,
@@ -1249,29 +1253,17 @@ pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportRep
         path: path.display().to_string(),
         message: m,
     };
-    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
-    if meta.len() > MAX_GAIT_BYTES {
-        return Err(io(format!(
-            "{} bytes; gait files are at most {MAX_GAIT_BYTES} bytes",
-            meta.len()
-        )));
-    }
+    let bytes = crate::files::read_capped(path, MAX_GAIT_BYTES, "gait files").map_err(|e| io(e.reason()))?;
     let name = path.display().to_string();
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_lowercase())
         .unwrap_or_default();
     match ext.as_str() {
-        "c3d" => {
-            let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
-            from_c3d(&bytes, &name, opts)
-        }
-        "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => {
-            let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
-            from_spreadsheet(&bytes, &name, opts)
-        }
+        "c3d" => from_c3d(&bytes, &name, opts),
+        "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => from_spreadsheet(&bytes, &name, opts),
         _ => {
-            let text = std::fs::read_to_string(path).map_err(|e| io(e.to_string()))?;
+            let text = String::from_utf8(bytes).map_err(|_| io("not UTF-8 text".into()))?;
             match ext.as_str() {
                 "mot" | "sto" => from_opensim(&text, &name, opts),
                 "json" => {

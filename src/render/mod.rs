@@ -380,9 +380,9 @@ pub fn render_png(
         path: path.to_path_buf(),
         message,
     })?;
-    crate::design::write_atomic(path, &png).map_err(|e| RenderError::Write {
+    crate::files::write_atomic(path, &png).map_err(|e| RenderError::Write {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        message: e.reason(),
     })
 }
 

@@ -256,8 +256,11 @@ impl Problem {
             base[i] = *v;
         }
         if let Some(m) = settings.max_link_mm {
-            if !(m.is_finite() && m > 0.0) {
-                return Err(SynthError::Settings(format!("largest link must be positive, got {m}")));
+            if !(m.is_finite() && m >= 1.0) {
+                return Err(SynthError::Settings(format!(
+                    "largest link must be at least 1 mm, got {}",
+                    crate::text::num(m)
+                )));
             }
             for p in linkage
                 .params

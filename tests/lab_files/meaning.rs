@@ -67,3 +67,56 @@ fn the_hip_and_knee_are_two_columns_and_neither_is_the_time() {
     // Without the flags the file imports.
     assert!(from_opensim(&text, "s.mot", &ImportOptions::default()).is_ok());
 }
+
+mod fuzzed {
+    use exolink::gait_import::{ImportOptions, from_csv};
+    use proptest::prelude::*;
+
+    /// The thesis table (Table 4.1 in 1e-2 rad) with `edits` applied: a cell set to a
+    /// value, or the rows from one on dropped.
+    fn edited(edits: &[(prop::sample::Index, prop::sample::Index, f64)], cut: Option<usize>) -> String {
+        let mut rows: Vec<[f64; 3]> = crate::common::TABLE_4_1.iter().map(|r| [r.0, r.1, r.2]).collect();
+        for (r, c, v) in edits {
+            let (r, c) = (r.index(rows.len()), c.index(3));
+            rows[r][c] = *v;
+        }
+        if let Some(n) = cut {
+            rows.truncate(n.max(1));
+        }
+        let mut s = String::from("gait_cycle_percent,hip_1e-2rad,knee_1e-2rad\n");
+        for r in rows {
+            s += &format!("{},{},{}\n", r[0], r[1], r[2]);
+        }
+        s
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+        /// The audit's gait-table fuzzer: any gait either reader accepts is one a
+        /// design can be scored on — finite, within ±180°, covering the whole cycle.
+        #[test]
+        fn an_accepted_gait_table_is_finite_physiological_and_whole(
+            edits in proptest::collection::vec((
+                any::<prop::sample::Index>(),
+                any::<prop::sample::Index>(),
+                prop_oneof![Just(1e308), Just(-1e300), Just(1e-320), Just(400.0), Just(-400.0), -200.0f64..200.0],
+            ), 0..3),
+            cut in proptest::option::of(1usize..21),
+        ) {
+            let text = edited(&edits, cut);
+            let accepted = [
+                exolink::gait::Gait::from_csv(&text, "t.csv").ok(),
+                from_csv(&text, "t.csv", &ImportOptions::default()).ok().map(|(g, _)| g),
+            ];
+            for g in accepted.into_iter().flatten() {
+                for j in &g.joints {
+                    prop_assert!(j.values_rad.iter().all(|v| v.is_finite() && v.abs() <= std::f64::consts::PI), "{text}");
+                }
+                prop_assert!(exolink::gait::check_coverage(&g.phases).is_ok(), "{text}");
+                let widest = g.phases.windows(2).map(|w| w[1] - w[0]).chain([1.0 - g.phases[g.phases.len() - 1]]).fold(0.0, f64::max);
+                prop_assert!(widest <= 0.25 + 1e-9, "a gap of {widest} in {text}");
+            }
+        }
+    }
+}

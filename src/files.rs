@@ -1,0 +1,353 @@
+//! The user's files, read and written so that nothing is lost: reads stop at a size
+//! cap counted in bytes actually read (a device such as `/dev/zero` reports no length);
+//! writes go through a temporary file and a rename, follow a symbolic link to the file
+//! it names, keep that file's permissions, and refuse to replace anything that is not a
+//! regular file; a folder of results is built beside its destination and swapped in
+//! whole.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// A file that could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The operating system refused.
+    #[error("{}: {error}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        error: std::io::Error,
+    },
+    /// The file holds more than `max` bytes.
+    #[error("{}: more than {max} bytes; {what} are at most {max} bytes", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The cap (bytes).
+        max: u64,
+        /// What kind of file was expected (`gait files`).
+        what: &'static str,
+    },
+    /// The path names something other than a regular file (a device, a folder).
+    #[error("{}: {kind}, not a regular file; give a file path", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is.
+        kind: &'static str,
+    },
+    /// A results folder that holds files exolink did not write.
+    #[error("{}: {message}", path.display())]
+    Folder {
+        /// The folder.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl FileError {
+    /// The message without the path, for an error that names the path itself.
+    pub fn reason(&self) -> String {
+        match self {
+            FileError::Io { error, .. } => error.to_string(),
+            FileError::TooLarge { max, what, .. } => format!("more than {max} bytes; {what} are at most {max} bytes"),
+            FileError::NotAFile { kind, .. } => format!("{kind}, not a regular file; give a file path"),
+            FileError::Folder { message, .. } => message.clone(),
+        }
+    }
+}
+
+fn io_at(path: &Path) -> impl Fn(std::io::Error) -> FileError + '_ {
+    move |error| FileError::Io {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+/// Reads at most `max` bytes of `path`; more is [`FileError::TooLarge`] (`what` names
+/// the kind of file in the message). A folder is [`FileError::NotAFile`].
+pub fn read_capped(path: &Path, max: u64, what: &'static str) -> Result<Vec<u8>, FileError> {
+    let f = std::fs::File::open(path).map_err(io_at(path))?;
+    if f.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err(FileError::NotAFile {
+            path: path.to_path_buf(),
+            kind: "a folder",
+        });
+    }
+    let mut bytes = Vec::new();
+    f.take(max.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io_at(path))?;
+    if bytes.len() as u64 > max {
+        return Err(FileError::TooLarge {
+            path: path.to_path_buf(),
+            max,
+            what,
+        });
+    }
+    Ok(bytes)
+}
+
+/// [`read_capped`] as UTF-8 text; other bytes are an error naming the file.
+pub fn read_text_capped(path: &Path, max: u64, what: &'static str) -> Result<String, FileError> {
+    String::from_utf8(read_capped(path, max, what)?).map_err(|e| FileError::Io {
+        path: path.to_path_buf(),
+        error: std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text ({e})")),
+    })
+}
+
+/// What is at `path` when it is not a regular file: a device, a folder, a pipe.
+fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
+    let t = meta.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() {
+        return Some("a folder");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_char_device() || t.is_block_device() {
+            return Some("a device");
+        }
+        if t.is_fifo() {
+            return Some("a pipe");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// The file a write to `path` must replace: `path` itself, or the file its chain of
+/// symbolic links names (a link is kept and its target written, as editors do).
+fn write_target(path: &Path) -> Result<PathBuf, FileError> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let to = std::fs::read_link(&p).map_err(io_at(&p))?;
+                p = match p.parent() {
+                    Some(dir) => dir.join(to),
+                    None => to,
+                };
+            }
+            Ok(m) => {
+                return match not_a_file(&m) {
+                    Some(kind) => Err(FileError::NotAFile { path: p, kind }),
+                    None => Ok(p),
+                };
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(p),
+            Err(e) => return Err(io_at(&p)(e)),
+        }
+    }
+    Err(FileError::Io {
+        path: path.to_path_buf(),
+        error: std::io::Error::other("too many levels of symbolic links"),
+    })
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename,
+/// so readers see the old file or the new one, never half of one. A symbolic link is
+/// followed (its target is replaced, the link stays); the replaced file's permissions
+/// are kept; a device, folder or pipe at `path` is refused and left alone.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let target = write_target(path)?;
+    let io = io_at(&target);
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let file_name = target
+        .file_name()
+        .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")))?;
+    let (tmp, mut f) = fresh_temp(&dir, file_name).map_err(&io)?;
+    let result = (|| {
+        if let Ok(m) = std::fs::metadata(&target) {
+            f.set_permissions(m.permissions())?;
+        }
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, &target)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    sync_dir(&dir);
+    Ok(())
+}
+
+/// A new temporary file `.NAME.PID-N.tmp` in `dir`: a fresh name per attempt, so a
+/// leftover from a crash or a concurrent save never blocks this one.
+fn fresh_temp(dir: &Path, file_name: &std::ffi::OsStr) -> std::io::Result<(PathBuf, std::fs::File)> {
+    let mut attempt = 0;
+    loop {
+        let tmp = dir.join(temp_name(file_name, "tmp"));
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 100 => attempt += 1,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+fn temp_name(file_name: &std::ffi::OsStr, tag: &str) -> std::ffi::OsString {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let mut name = std::ffi::OsString::from(".");
+    name.push(file_name);
+    name.push(format!(".{}-{n}.{tag}", std::process::id()));
+    name
+}
+
+/// Makes a rename durable (best effort: not every platform can sync a folder).
+fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+}
+
+/// A folder of results built beside its destination and swapped in whole by
+/// [`StagedDir::commit`]: a run killed while writing leaves the previous folder as it
+/// was (and a hidden `.NAME.PID-N.partial` folder beside it), and the committed folder
+/// holds exactly this run's files. Dropped without a commit, the staging folder is
+/// removed.
+pub struct StagedDir {
+    staging: PathBuf,
+    target: PathBuf,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// Starts a folder that will replace `target`. `owns(entry name)` says which files
+    /// a previous run of the same command writes: a `target` holding anything else is
+    /// refused (it is not this command's folder, and a swap would lose those files).
+    pub fn new(target: &Path, owns: impl Fn(&str) -> bool) -> Result<StagedDir, FileError> {
+        if let Ok(m) = std::fs::symlink_metadata(target) {
+            if !m.is_dir() {
+                return Err(FileError::Folder {
+                    path: target.to_path_buf(),
+                    message: "exists and is not a folder".into(),
+                });
+            }
+            let entries = std::fs::read_dir(target).map_err(io_at(target))?;
+            for e in entries {
+                let name = e.map_err(io_at(target))?.file_name().to_string_lossy().into_owned();
+                if !owns(&name) {
+                    return Err(FileError::Folder {
+                        path: target.to_path_buf(),
+                        message: format!(
+                            "holds `{name}`, which this command did not write; give a new or empty folder (the whole folder is replaced)"
+                        ),
+                    });
+                }
+            }
+        }
+        let name = target
+            .file_name()
+            .ok_or_else(|| FileError::Folder {
+                path: target.to_path_buf(),
+                message: "not a folder name".into(),
+            })?
+            .to_os_string();
+        let parent = match target.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(io_at(&parent))?;
+        let staging = parent.join(temp_name(&name, "partial"));
+        std::fs::create_dir(&staging).map_err(io_at(&staging))?;
+        Ok(StagedDir {
+            staging,
+            target: target.to_path_buf(),
+            committed: false,
+        })
+    }
+
+    /// Where to write a file that will be `target/name`.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Replaces the destination by the staged folder: the old folder is renamed aside,
+    /// the new one into place, the old one removed.
+    pub fn commit(mut self) -> Result<(), FileError> {
+        let old = self
+            .target
+            .with_file_name(temp_name(self.target.file_name().unwrap_or_default(), "old"));
+        let had_old = self.target.exists();
+        if had_old {
+            std::fs::rename(&self.target, &old).map_err(io_at(&self.target))?;
+        }
+        if let Err(e) = std::fs::rename(&self.staging, &self.target) {
+            if had_old {
+                let _ = std::fs::rename(&old, &self.target);
+            }
+            return Err(io_at(&self.target)(e));
+        }
+        self.committed = true;
+        if let Some(dir) = self.target.parent() {
+            sync_dir(if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            });
+        }
+        if had_old {
+            std::fs::remove_dir_all(&old).map_err(io_at(&old))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_stop_at_the_cap_on_a_device_that_never_ends() {
+        let e = read_capped(Path::new("/dev/zero"), 1000, "test files").unwrap_err();
+        assert!(matches!(e, FileError::TooLarge { max: 1000, .. }), "{e}");
+    }
+
+    #[test]
+    fn a_staged_folder_replaces_the_old_one_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("front_001.exoproj"), "old").unwrap();
+        std::fs::write(out.join("front_002.exoproj"), "old").unwrap();
+        let owns = |n: &str| n.starts_with("front");
+        let s = StagedDir::new(&out, owns).unwrap();
+        std::fs::write(s.path("front_001.exoproj"), "new").unwrap();
+        drop(s);
+        assert_eq!(std::fs::read_to_string(out.join("front_002.exoproj")).unwrap(), "old");
+        let s = StagedDir::new(&out, owns).unwrap();
+        std::fs::write(s.path("front_001.exoproj"), "new").unwrap();
+        s.commit().unwrap();
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("run")], "nothing left beside it");
+        assert!(!out.join("front_002.exoproj").exists());
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        assert!(matches!(StagedDir::new(&out, owns), Err(FileError::Folder { .. })));
+    }
+}
