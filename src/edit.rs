@@ -231,6 +231,19 @@ impl StudySettings {
         }
     }
 
+    /// The optimiser settings of a synthesis of this study: its method, seed and
+    /// budget, the rest at their defaults. The one place the command line (whose flags
+    /// then override) and the app turn a study into a synthesis run.
+    pub fn synthesis_settings(&self) -> crate::synthesis::Settings {
+        let s = &self.synthesis;
+        crate::synthesis::Settings {
+            method: s.method,
+            budget: Some(std::time::Duration::from_secs_f64(s.budget_s)),
+            seed: s.seed,
+            ..crate::synthesis::Settings::default()
+        }
+    }
+
     /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         let s = &self.synthesis;

@@ -869,6 +869,16 @@ impl Linkage {
         3 * (n - 1) - 2 * self.revolute_pairs() as i64
     }
 
+    /// The parameter that is the user's thigh length (hip to knee, mm): the fixed
+    /// length whose meaning names the thigh, as type synthesis and the thesis design
+    /// write it ("thigh HK, measured on the user"). The one rule that project files,
+    /// gait files' subject data, synthesis and the command line read.
+    pub fn thigh_param(&self) -> Option<ParamId> {
+        self.params
+            .iter()
+            .position(|p| p.fixed && p.unit == Unit::Millimetre && p.meaning.starts_with("thigh"))
+    }
+
     /// Looks up a parameter by name.
     pub fn param_id(&self, name: &str) -> Option<ParamId> {
         self.params.iter().position(|p| p.name == name)

@@ -61,6 +61,42 @@ pub struct CoDesign {
     pub dynamics: DynamicsPlan,
 }
 
+/// What a co-design asks of its study beyond the study itself.
+#[derive(Clone, Debug)]
+pub struct CoDesignRequest {
+    /// The constraints: the study's ([`crate::edit::StudySettings::problem_settings`])
+    /// with any the user overrides.
+    pub limits: crate::synthesis::ProblemSettings,
+    /// Largest acceptable J (rad²).
+    pub max_j: f64,
+    /// A reference to be at least as good as on every figure ([`dominate`]).
+    pub dominate: Option<crate::metrics::Metrics>,
+    /// Springs in the energy objective.
+    pub springs: SpringMode,
+}
+
+impl CoDesign {
+    /// The co-design of `doc`'s design type for its gait, subject and speed: the one
+    /// place the command line and the app turn a study into a co-design. A reference
+    /// to dominate tightens the limits and caps the dynamics figures.
+    pub fn of_study(doc: &crate::edit::Document, req: CoDesignRequest) -> Result<CoDesign, String> {
+        let mut limits = req.limits;
+        let held = req.dominate.as_ref().map(|m| dominate(&mut limits, req.max_j, m));
+        let problem = Problem::new(&doc.design, &doc.gait.gait, limits).map_err(|e| e.to_string())?;
+        Ok(CoDesign {
+            dynamics: DynamicsPlan::new(&problem.linkage).map_err(|e| e.to_string())?,
+            problem,
+            material: LinkMaterial::default(),
+            subject: doc.subject.subject(),
+            speed_fraction: doc.settings.speed_fraction,
+            dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
+            max_j: held.map_or(req.max_j, |h| h.0),
+            caps: held.map(|h| h.1),
+            springs: req.springs,
+        })
+    }
+}
+
 /// Springs in the co-design's energy objective.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub enum SpringMode {
@@ -330,6 +366,20 @@ impl Default for ParetoSettings {
 }
 
 impl ParetoSettings {
+    /// The run settings a study gives a co-design (its seed; the default population
+    /// and archive), starting from `starts`; a run that must dominate a reference gets
+    /// no tracking starts (the energy-hungry tracking designs mislead it). The budget
+    /// is the caller's: the app gives the study's, the command line its `--budget`.
+    pub fn of_study(st: &crate::edit::StudySettings, dominate: bool, starts: Vec<Vec<f64>>) -> ParetoSettings {
+        let d = ParetoSettings::default();
+        ParetoSettings {
+            seed: st.synthesis.seed,
+            starts,
+            tracking_starts: if dominate { 0 } else { d.tracking_starts },
+            ..d
+        }
+    }
+
     /// Checks the ranges; the message names the setting.
     pub fn check(&self) -> Result<(), String> {
         if !(8..=10_000).contains(&self.population) {

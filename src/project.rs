@@ -141,13 +141,9 @@ pub struct ProjectFile {
     pub synthesis: SynthesisEntry,
 }
 
-/// Index of the design's measured thigh length (the fixed millimetre parameter).
+/// Index of the design's measured thigh length ([`crate::model::Linkage::thigh_param`]).
 pub fn thigh_param(design: &Design) -> Option<usize> {
-    design
-        .linkage
-        .params
-        .iter()
-        .position(|p| p.fixed && p.unit == crate::model::Unit::Millimetre)
+    design.linkage.thigh_param()
 }
 
 impl ProjectFile {

@@ -7,7 +7,7 @@ use super::ExolinkApp;
 use super::panels::Preview;
 use crate::edit::Command;
 use crate::metrics::Metrics;
-use crate::pareto::{CoDesign, Job, ParetoSettings, Point, SEARCH_DYNAMICS_SAMPLES};
+use crate::pareto::{CoDesign, Job, ParetoSettings, Point};
 use egui_plot::{Legend, Plot, PlotPoints, Points};
 
 /// A co-design run and what the plot shows of it.
@@ -65,7 +65,6 @@ impl ExolinkApp {
     pub fn start_codesign(&mut self, dominate: bool) {
         let doc = self.good_study();
         let st = &doc.settings;
-        let mut limits = st.problem_settings();
         let bar = if dominate {
             match crate::metrics::of_study(&doc) {
                 Ok(m) => Some(m),
@@ -74,12 +73,17 @@ impl ExolinkApp {
         } else {
             None
         };
-        let held = bar.as_ref().map(|m| crate::pareto::dominate(&mut limits, 0.1, m));
-        let problem = crate::synthesis::Problem::new(&doc.design, &doc.gait.gait, limits);
-        let problem = match problem {
-            Ok(p) => p,
+        let request = crate::pareto::CoDesignRequest {
+            limits: st.problem_settings(),
+            max_j: 0.1,
+            dominate: bar,
+            springs: crate::pareto::SpringMode::None,
+        };
+        let co = match CoDesign::of_study(&doc, request) {
+            Ok(c) => c,
             Err(e) => return self.toast_error(format!("Co-design: {e}")),
         };
+        let problem = co.problem.clone();
         let subject = doc.subject.subject();
         let reference = doc
             .design
@@ -88,32 +92,9 @@ impl ExolinkApp {
             .ok()
             .and_then(|_| crate::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
             .map(|r| r.best);
-        let dynamics = match crate::dynamics::DynamicsPlan::new(&problem.linkage) {
-            Ok(d) => d,
-            Err(e) => return self.toast_error(format!("Co-design: {e}")),
-        };
-        let co = CoDesign {
-            dynamics,
-            problem: problem.clone(),
-            material: crate::dynamics::LinkMaterial::default(),
-            subject,
-            speed_fraction: st.speed_fraction,
-            dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-            max_j: held.map_or(0.1, |h| h.0),
-            caps: held.map(|h| h.1),
-            springs: crate::pareto::SpringMode::None,
-        };
         let settings = ParetoSettings {
-            seed: st.synthesis.seed,
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
-            starts: vec![doc.design.values.clone()],
-            // Beating a design's energy: the energy-hungry tracking starts mislead.
-            tracking_starts: if dominate {
-                0
-            } else {
-                ParetoSettings::default().tracking_starts
-            },
-            ..ParetoSettings::default()
+            ..ParetoSettings::of_study(st, dominate, vec![doc.design.values.clone()])
         };
         self.panels.codesign = Some(CodesignState {
             job: Job::spawn(co, settings),

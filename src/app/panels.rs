@@ -830,15 +830,8 @@ impl ExolinkApp {
     /// Starts dimensional synthesis of the current design's type with the panel's
     /// settings (one synthesis at a time).
     pub fn start_synthesis(&mut self) {
-        let st = self.doc().settings.clone();
-        let su = st.synthesis.clone();
-        let problem = st.problem_settings();
-        let settings = Settings {
-            method: su.method,
-            budget: Some(Duration::from_secs_f64(su.budget_s)),
-            seed: su.seed,
-            ..Settings::default()
-        };
+        let st = &self.doc().settings;
+        let (problem, settings) = (st.problem_settings(), st.synthesis_settings());
         self.start_synthesis_with(problem, settings, None);
     }
 

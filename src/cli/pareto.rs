@@ -26,7 +26,7 @@ pub(crate) struct ParetoArgs {
     #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
     /// Population size.
-    #[arg(long, default_value_t = 64, value_parser = count(8, 10_000))]
+    #[arg(long, default_value_t = ParetoSettings::default().population, value_parser = count(8, 10_000))]
     population: usize,
     /// Crank speed as a fraction of normal walking; default: the study's (0.25).
     #[arg(long, value_parser = speed)]
@@ -79,8 +79,8 @@ pub(crate) struct ParetoArgs {
 
 /// `exolink pareto`.
 pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
-    use exolink::pareto::{CoDesign, SEARCH_DYNAMICS_SAMPLES, run};
-    use exolink::synthesis::{Problem, ProblemSettings};
+    use exolink::pareto::{CoDesign, run};
+    use exolink::synthesis::ProblemSettings;
     let mut study = study_from_arg(&a.design)?;
     if let Some(v) = a.speed {
         study.settings.speed_fraction = v;
@@ -96,7 +96,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     let mu = a
         .min_transmission
         .or((study.settings.min_transmission_deg > 0.0).then_some(study.settings.min_transmission_deg));
-    let mut limits = ProblemSettings {
+    let limits = ProblemSettings {
         xi_mm: xi,
         max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
         max_extent_mm: a.max_extent,
@@ -104,9 +104,6 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         min_transmission_deg: mu,
         ..ProblemSettings::default()
     };
-    // A reference's figures tighten the limits given (never loosen them).
-    let held = bar.as_ref().map(|m| exolink::pareto::dominate(&mut limits, a.max_j, m));
-    let problem = Problem::new(&study.design, &study.gait.gait, limits)?;
     let starts = match &a.from {
         Some(p) => {
             let mine = load_study(Some(p))?.design;
@@ -117,33 +114,27 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         }
         None => Vec::new(),
     };
-    let co = CoDesign {
-        dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage)?,
-        problem,
-        material: exolink::dynamics::LinkMaterial::default(),
-        subject: study.subject.subject(),
-        speed_fraction: study.settings.speed_fraction,
-        dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
-        max_j: held.map_or(a.max_j, |h| h.0),
-        caps: held.map(|h| h.1),
-        springs: if a.springs == "both" {
-            exolink::pareto::SpringMode::Both
-        } else {
-            exolink::pareto::SpringMode::None
-        },
+    let springs = if a.springs == "both" {
+        exolink::pareto::SpringMode::Both
+    } else {
+        exolink::pareto::SpringMode::None
     };
+    // A reference's figures tighten the limits given (never loosen them).
+    let request = exolink::pareto::CoDesignRequest {
+        limits,
+        max_j: a.max_j,
+        dominate: bar,
+        springs,
+    };
+    let co = CoDesign::of_study(&study, request).map_err(anyhow::Error::msg)?;
+    let of_study = ParetoSettings::of_study(&study.settings, a.dominate.is_some(), starts);
     let settings = ParetoSettings {
-        seed: a.seed.unwrap_or(study.settings.synthesis.seed),
+        seed: a.seed.unwrap_or(of_study.seed),
         population: a.population,
         budget: Some(a.budget),
         generations: a.generations,
-        starts,
-        tracking_starts: a.tracking_starts.unwrap_or(if a.dominate.is_some() {
-            0
-        } else {
-            ParetoSettings::default().tracking_starts
-        }),
-        ..ParetoSettings::default()
+        tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
+        ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);

@@ -26,7 +26,7 @@ pub(crate) struct SynthArgs {
     #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
     /// Population size.
-    #[arg(long, default_value_t = 48, value_parser = count(exolink::synthesis::POPULATION.0, exolink::synthesis::POPULATION.1))]
+    #[arg(long, default_value_t = Settings::default().population, value_parser = count(exolink::synthesis::POPULATION.0, exolink::synthesis::POPULATION.1))]
     population: usize,
     /// Stop once a feasible design reaches this J (rad²).
     #[arg(long, value_parser = real(0.0, 1000.0, "rad²"))]
@@ -59,7 +59,7 @@ pub(crate) struct SynthArgs {
     gait: Option<PathBuf>,
     /// Polish evaluations at the end, for each of constrained Gauss–Newton and
     /// Nelder–Mead (0 = none).
-    #[arg(long, default_value_t = 3000, value_parser = count(0, 1_000_000))]
+    #[arg(long, default_value_t = Settings::default().polish_evaluations, value_parser = count(0, 1_000_000))]
     polish: usize,
     /// Polish the population's best with constrained Gauss–Newton every N generations (0 = never).
     #[arg(long, default_value_t = Settings::default().local_search_every, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
@@ -99,16 +99,9 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         .and_then(exolink::project::gait_file_subject)
         .and_then(|s| s.thigh_length_mm);
     let thigh = a.thigh.or(gait_thigh);
-    if a.thigh.is_some()
-        && !design
-            .linkage
-            .params
-            .iter()
-            .any(|p| p.fixed && p.meaning.contains("thigh"))
-    {
+    if a.thigh.is_some() && design.linkage.thigh_param().is_none() {
         anyhow::bail!("--thigh: this design has no fixed thigh length");
     }
-    let last = &study.settings.synthesis;
     let of_study = study.settings.problem_settings();
     let xi = a.xi.unwrap_or(of_study.xi_mm);
     let problem_settings = ProblemSettings {
@@ -122,21 +115,22 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         thigh_mm: thigh,
     };
     let problem = Problem::new(&design, &gait, problem_settings.clone())?;
-    let method = a.method.unwrap_or(last.method);
+    let of_study = study.settings.synthesis_settings();
     let budget = a
         .budget
-        .unwrap_or_else(|| std::time::Duration::from_secs_f64(last.budget_s));
+        .or(of_study.budget)
+        .unwrap_or_else(|| std::time::Duration::from_secs_f64(exolink::synthesis::DEFAULT_BUDGET_S));
     let settings = Settings {
-        method,
+        method: a.method.unwrap_or(of_study.method),
         population: a.population,
         generations: a.generations,
         budget: Some(budget),
         target_j: a.target,
-        seed: a.seed.unwrap_or(last.seed),
+        seed: a.seed.unwrap_or(of_study.seed),
         polish_evaluations: a.polish,
         local_search_every: a.local_search_every,
         restart_after: a.restart_after,
-        hints: Vec::new(),
+        ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
     let bar = if a.quiet || a.json {
@@ -181,7 +175,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
             "{}",
             serde_json::to_string_pretty(&json!({
                 "settings": {
-                    "method": method.code(),
+                    "method": settings.method.code(),
                     "seed": settings.seed,
                     "budget_s": budget.as_secs_f64(),
                     "xi_mm": xi,

@@ -234,13 +234,9 @@ impl Problem {
             }
         }
         let find = |lk: &Linkage, n: &str| lk.param_id(n).ok_or_else(|| SynthError::UnknownParameter(n.into()));
-        let thigh = settings.thigh_mm.and_then(|t| {
-            linkage
-                .params
-                .iter()
-                .find(|p| p.fixed && p.meaning.contains("thigh"))
-                .map(|p| (p.name.clone(), t))
-        });
+        let thigh = settings
+            .thigh_mm
+            .and_then(|t| linkage.thigh_param().map(|i| (linkage.params[i].name.clone(), t)));
         for (name, v) in settings.fixed.iter().chain(thigh.iter()) {
             let i = find(&linkage, name)?;
             let p = &mut linkage.params[i];
