@@ -63,7 +63,7 @@ fn largest_gap_allowed(median_step: f64) -> f64 {
 }
 
 /// `Ok` when sorted phases in [0, 1] starting at 0 cover the whole cycle: no gap (the
-/// wrap from the last phase to 1 included) wider than [`largest_gap_allowed`]. A table
+/// wrap from the last phase to 1 included) wider than 2.5 median steps or 10 % of the cycle, whichever is more. A table
 /// of 0–30 % would otherwise be read periodically and scored on a third of the
 /// stride.
 pub fn check_coverage(phases: &[f64]) -> Result<(), GaitError> {

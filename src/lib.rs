@@ -20,6 +20,8 @@
 
 #[cfg(feature = "gui")]
 pub mod app;
+#[cfg(test)]
+mod architecture;
 pub mod c3d;
 pub mod design;
 pub mod dynamics;

@@ -414,3 +414,61 @@ pub fn with_gait_file(doc: &Document, path: &Path) -> Result<(Document, Vec<Stri
     }
     Ok((out, taken))
 }
+
+/// Where [`save_result`] put a result, and what to tell the user.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Saved {
+    /// The file now holding the result.
+    pub path: std::path::PathBuf,
+    /// False when the result went beside the asked-for file instead of into it.
+    pub replaced_as_asked: bool,
+    /// One sentence for people: where it went and why.
+    pub message: String,
+}
+
+/// Saves a synthesis `result` (fitness `fitness` under `problem`) to `out`, unless that would
+/// replace a file with something worse: an infeasible result, or a feasible one with a
+/// higher J than the feasible design already in `out` (compared under `problem`).
+/// Such a result goes beside `out` (`mine.infeasible.json`, `mine.worse.json`) and
+/// `out` is kept; `force` replaces `out` whatever the result.
+pub fn save_result(
+    problem: &crate::synthesis::Problem,
+    result: &Design,
+    fitness: crate::synthesis::Fitness,
+    out: &std::path::Path,
+    force: bool,
+) -> Result<Saved, crate::design::DesignError> {
+    let existing = out
+        .exists()
+        .then(|| load(out).ok())
+        .flatten()
+        .and_then(|doc| problem.fitness_of(&doc.design.values));
+    let divert = if force {
+        None
+    } else if !fitness.feasible() {
+        out.exists().then_some("infeasible")
+    } else {
+        existing.filter(|e| e.feasible() && e.j < fitness.j).map(|_| "worse")
+    };
+    let path = match divert {
+        Some(tag) => crate::design::sibling_path(out, tag),
+        None => out.to_path_buf(),
+    };
+    result.save(&path)?;
+    let (o, p) = (out.display(), path.display());
+    let message = match (divert, existing) {
+        (Some("worse"), Some(e)) => format!(
+            "the result (J = {:.6}) is worse than the feasible design in {o} (J = {:.6}): that file is kept and the result was written to {p} (--force replaces it)",
+            fitness.j, e.j
+        ),
+        (Some(_), _) => format!(
+            "the result is infeasible: {o} is kept as it was and the result was written to {p} (--force replaces it)"
+        ),
+        (None, _) => format!("wrote {p}"),
+    };
+    Ok(Saved {
+        path,
+        replaced_as_asked: divert.is_none(),
+        message,
+    })
+}

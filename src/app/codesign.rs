@@ -4,7 +4,7 @@
 //! clicking applies it (one undo step).
 
 use super::ExolinkApp;
-use super::panels::Preview;
+use super::preview::Preview;
 use crate::edit::Command;
 use crate::metrics::Metrics;
 use crate::pareto::{CoDesign, Job, ParetoSettings, Point};

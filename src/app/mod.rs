@@ -8,6 +8,7 @@ mod codesign;
 pub mod jobs;
 mod panels;
 mod plots;
+mod preview;
 
 pub use panels::Export;
 
@@ -722,7 +723,7 @@ impl ExolinkApp {
 
     /// The scene of the last good design in `pose` — or of the synthesis's best so far
     /// when `preview` is given (its pose, then).
-    fn scene_at(&self, pose: &[Vec2], preview: Option<&panels::Preview>) -> Scene {
+    fn scene_at(&self, pose: &[Vec2], preview: Option<&preview::Preview>) -> Scene {
         let (design, traces) = match preview {
             Some(p) => (&p.design, Some(&p.traces)),
             None => (&self.good, self.analysis.as_ref().map(|a| &a.traces)),

@@ -3,6 +3,7 @@
 
 use super::ExolinkApp;
 use super::jobs::{SynthesisJob, Task, start_pd, start_procedure, start_springs};
+use super::preview::Preview;
 use crate::design::Design;
 use crate::dynamics::SpringCase;
 use crate::edit::{Command, SpringJoint, SpringSetting};
@@ -10,7 +11,6 @@ use crate::geom::Vec2;
 use crate::model::Unit;
 use crate::predictive::PdResult;
 use crate::procedure::{Candidates, ProcedureResult, ProcedureSettings};
-use crate::render::Traces;
 use crate::synthesis::{Method, ProblemSettings, Settings};
 use crate::type_synthesis::{LinkageType, find_assembling_values, find_schematic_values, find_type, leg_family};
 use std::time::Duration;
@@ -62,28 +62,6 @@ pub struct TypeThumb {
 pub struct SynthUi {
     /// Show the best-so-far on the canvas while it runs.
     pub preview: bool,
-}
-
-/// The synthesis's best so far, solved for the canvas.
-#[derive(Clone, Debug)]
-pub struct Preview {
-    values: Vec<f64>,
-    /// The candidate as a design.
-    pub design: Design,
-    /// Its joint paths.
-    pub traces: Traces,
-}
-
-impl Preview {
-    /// A design solved for the canvas (`None` when it does not close).
-    pub fn of(design: Design) -> Option<Preview> {
-        let traces = Traces::of(&design, 120).ok()?;
-        Some(Preview {
-            values: design.values.clone(),
-            design,
-            traces,
-        })
-    }
 }
 
 /// State of the panels and the background jobs.
@@ -154,13 +132,9 @@ impl PanelState {
             done |= j.poll();
             // Re-solve the preview only when the best candidate changed.
             match j.best().filter(|_| j.running() && self.synth_ui.preview) {
-                Some(best) if self.preview.as_ref().is_none_or(|p| p.values != best.values) => {
+                Some(best) if self.preview.as_ref().is_none_or(|p| !p.shows(&best.values)) => {
                     let design = j.design_of(&best);
-                    self.preview = Traces::of(&design, 120).ok().map(|traces| Preview {
-                        values: best.values,
-                        design,
-                        traces,
-                    });
+                    self.preview = Preview::keyed(best.values, design);
                 }
                 Some(_) => {}
                 None => self.preview = None,

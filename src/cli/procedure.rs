@@ -59,7 +59,7 @@ pub(crate) struct ProcedureArgs {
     force: bool,
 }
 
-/// Saves one row's design with [`exolink::synthesis::save_result`], judged under the
+/// Saves one row's design with [`exolink::project::save_result`], judged under the
 /// procedure's constraints.
 fn save_row(
     r: &exolink::procedure::Row,
@@ -67,14 +67,14 @@ fn save_row(
     problem: &exolink::synthesis::ProblemSettings,
     out: &Path,
     force: bool,
-) -> Result<exolink::synthesis::Saved> {
+) -> Result<exolink::project::Saved> {
     let p = exolink::synthesis::Problem::new(&r.result, gait, problem.clone())?;
     // The row's own verdict where its values are not this problem's (a fixed thigh).
     let fitness = p.fitness_of(&r.result.values).unwrap_or(exolink::synthesis::Fitness {
         violation: if r.feasible { 0.0 } else { 1.0 },
         j: r.objective_j.unwrap_or(f64::INFINITY),
     });
-    exolink::synthesis::save_result(&p, &r.result, fitness, out, force)
+    exolink::project::save_result(&p, &r.result, fitness, out, force)
         .with_context(|| format!("cannot write {}", out.display()))
 }
 

@@ -165,7 +165,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     let result = problem.design(&outcome.best.values, &name);
     let written = match &a.out {
         Some(out) => Some(
-            exolink::synthesis::save_result(&problem, &result, outcome.best.fitness, out, a.force)
+            exolink::project::save_result(&problem, &result, outcome.best.fitness, out, a.force)
                 .with_context(|| format!("cannot write {}", out.display()))?,
         ),
         None => None,
