@@ -14,7 +14,7 @@ fn analyze_json_reports_the_thesis_design() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let j = v["objective_j"].as_f64().unwrap();
-    assert!((j - common::d112_j()).abs() < 1e-9, "{j}");
+    assert!(approx::abs_diff_eq!(j, common::d112_j(), epsilon = 1e-9), "{j}");
     // J, max and RMS errors again from the reported samples and weights (eq. 3.5).
     let samples = v["samples"].as_array().unwrap();
     let mut j_again = 0.0;
@@ -27,10 +27,16 @@ fn analyze_json_reports_the_thesis_design() {
         j_again += w * e.iter().map(|x| x * x).sum::<f64>();
         let max = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
-        assert!((v["max_error_rad"][key].as_f64().unwrap() - max).abs() < 1e-12, "{key}");
-        assert!((v["rms_error_rad"][key].as_f64().unwrap() - rms).abs() < 1e-12, "{key}");
+        assert!(
+            approx::abs_diff_eq!(v["max_error_rad"][key].as_f64().unwrap(), max, epsilon = 1e-12),
+            "{key}"
+        );
+        assert!(
+            approx::abs_diff_eq!(v["rms_error_rad"][key].as_f64().unwrap(), rms, epsilon = 1e-12),
+            "{key}"
+        );
     }
-    assert!((j_again - j).abs() < 1e-12, "{j_again} vs {j}");
+    assert!(approx::abs_diff_eq!(j_again, j, epsilon = 1e-12), "{j_again} vs {j}");
     assert!(v["min_singularity_margin_mm"].as_f64().unwrap() > 5.0);
     let loops = v["grashof"].as_array().unwrap();
     assert_eq!(loops.len(), 2);
@@ -38,10 +44,14 @@ fn analyze_json_reports_the_thesis_design() {
     assert_eq!(samples.len(), 21);
     assert_eq!(samples[0]["phase"].as_f64(), Some(0.0));
     let (hip0, knee0) = common::angles(0.0);
-    assert!((samples[0]["hip_rad"].as_f64().unwrap() - hip0).abs() < 1e-9);
-    assert!((samples[0]["knee_rad"].as_f64().unwrap() - knee0).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(samples[0]["hip_rad"].as_f64().unwrap(), hip0, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(samples[0]["knee_rad"].as_f64().unwrap(), knee0, epsilon = 1e-9);
     // The reference is thesis Table 4.1 as printed.
-    assert!((samples[14]["knee_reference_rad"].as_f64().unwrap() - common::TABLE_4_1[14].2 / 100.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(
+        samples[14]["knee_reference_rad"].as_f64().unwrap(),
+        common::TABLE_4_1[14].2 / 100.0,
+        epsilon = 1e-12
+    );
     assert!(samples[20]["knee_rad"].is_number());
 }
 
@@ -162,7 +172,7 @@ fn synth_writes_a_design_that_analyze_reads() {
     let a = exolink(&["analyze", out_file.to_str().unwrap(), "--json"]);
     assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
     let av: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
-    assert!((av["objective_j"].as_f64().unwrap() - j).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(av["objective_j"].as_f64().unwrap(), j, epsilon = 1e-9);
     assert!(av["min_singularity_margin_mm"].as_f64().unwrap() >= 5.0 - 1e-6);
 }
 
@@ -195,7 +205,7 @@ fn dynamics_springs_and_pendulum_json() {
     // cycle, peak = max |τ|; the cycle lasts 1.074 s / 0.25 (thesis timing).
     let samples = v["samples"].as_array().unwrap();
     let period = v["period_s"].as_f64().unwrap();
-    assert!((period - 1.074 / 0.25).abs() < 1e-9, "{period}");
+    assert!(approx::abs_diff_eq!(period, 1.074 / 0.25, epsilon = 1e-9), "{period}");
     let dt = period / samples.len() as f64;
     let energy: f64 = samples.iter().map(|s| s["power_w"].as_f64().unwrap().abs() * dt).sum();
     let peak = samples
@@ -203,17 +213,21 @@ fn dynamics_springs_and_pendulum_json() {
         .map(|s| s["torque_nm"].as_f64().unwrap().abs())
         .fold(0.0, f64::max);
     assert!(
-        (v["energy_j"].as_f64().unwrap() - energy).abs() < 1e-9 * energy,
+        approx::abs_diff_eq!(v["energy_j"].as_f64().unwrap(), energy, epsilon = 1e-9 * energy),
         "{energy}"
     );
     assert!(
-        (v["peak_torque_nm"].as_f64().unwrap() - peak).abs() < 1e-9 * peak,
+        approx::abs_diff_eq!(v["peak_torque_nm"].as_f64().unwrap(), peak, epsilon = 1e-9 * peak),
         "{peak}"
     );
     // Power is torque times the crank's speed, 2π per cycle.
     for s in samples {
         let p = s["torque_nm"].as_f64().unwrap() * std::f64::consts::TAU / period;
-        assert!((s["power_w"].as_f64().unwrap().abs() - p.abs()).abs() < 1e-9 * (1.0 + p.abs()));
+        approx::assert_abs_diff_eq!(
+            s["power_w"].as_f64().unwrap().abs(),
+            p.abs(),
+            epsilon = 1e-9 * (1.0 + p.abs())
+        );
     }
     let out = exolink(&["springs", "--case", "both", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

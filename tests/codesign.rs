@@ -52,11 +52,11 @@ fn a_longer_link_is_heavier_and_its_centre_of_mass_moves() {
         b.mass_kg
     );
     // Its centre of mass stays at mid-length: half the extra length further from I.
-    assert!((1e3 * (b.com.r_m - a.com.r_m) - 23.65 / 2.0).abs() < 1e-6);
+    approx::assert_abs_diff_eq!(1e3 * (b.com.r_m - a.com.r_m), 23.65 / 2.0, epsilon = 1e-6);
     // The straight bar IJ: L = 396.35 mm at 0.27 kg/m plus its round ends.
     let expected =
         material.density_kg_m3 * 1e-9 * material.thickness_mm * (396.35 * 20.0 + std::f64::consts::PI * 100.0);
-    assert!((a.mass_kg - expected).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(a.mass_kg, expected, epsilon = 1e-9);
 }
 
 #[test]
@@ -67,7 +67,10 @@ fn material_model_at_the_thesis_dimensions_is_near_table_7_2() {
     let m = MassModel::of_material(&d.linkage, &d.prepare(), &LinkMaterial::default(), None).unwrap();
     for name in ["link BC", "link EG", "link IJ"] {
         let (t, x) = (element(&table, name).mass_kg, element(&m, name).mass_kg);
-        assert!((x / t - 1.0).abs() < 0.25, "{name}: Table 7.2 {t} kg, material {x} kg");
+        assert!(
+            approx::abs_diff_eq!(x / t, 1.0, epsilon = 0.25),
+            "{name}: Table 7.2 {t} kg, material {x} kg"
+        );
     }
 }
 
@@ -77,7 +80,7 @@ fn d112_metrics_match_the_thesis_figures() {
     // figures, from the thesis design's geometry).
     let m = exolink::metrics::of_study(&Document::new(Design::thesis())).unwrap();
     assert!(
-        (m.min_transmission_deg - 27.6).abs() < 0.05,
+        approx::abs_diff_eq!(m.min_transmission_deg, 27.6, epsilon = 0.05),
         "{}",
         m.min_transmission_deg
     );
@@ -87,7 +90,7 @@ fn d112_metrics_match_the_thesis_figures() {
         "{:?}",
         m.footprint_mm
     );
-    assert!((m.objective_j - common::d112_j()).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(m.objective_j, common::d112_j(), epsilon = 1e-9);
 }
 
 #[test]
@@ -112,7 +115,7 @@ fn the_transmission_angle_is_the_angle_at_the_middle_joint() {
     let (deg, name) = exolink::metrics::worst_transmission(&d, &f);
     assert_eq!(name, "D–E–G");
     assert!(
-        (deg - worst.to_degrees()).abs() < 1e-9,
+        approx::abs_diff_eq!(deg, worst.to_degrees(), epsilon = 1e-9),
         "{deg} vs {}",
         worst.to_degrees()
     );
@@ -230,18 +233,18 @@ fn search_dynamics_are_close_to_the_reported_ones() {
         let mass = MassModel::of_material(&design.linkage, &design.prepare(), &co.material, Some(&co.subject)).unwrap();
         let m = exolink::metrics::metrics(&design, &exolink::Gait::thesis(), &mass, 0.25).unwrap();
         assert!(
-            (p.objectives[1] / m.energy_j - 1.0).abs() < 0.01,
+            approx::abs_diff_eq!(p.objectives[1] / m.energy_j, 1.0, epsilon = 0.01),
             "energy {} vs {}",
             p.objectives[1],
             m.energy_j
         );
         assert!(
-            (p.objectives[2] / m.peak_torque_nm - 1.0).abs() < 0.01,
+            approx::abs_diff_eq!(p.objectives[2] / m.peak_torque_nm, 1.0, epsilon = 0.01),
             "torque {} vs {}",
             p.objectives[2],
             m.peak_torque_nm
         );
-        assert!((p.objectives[0] - m.objective_j).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(p.objectives[0], m.objective_j, epsilon = 1e-12);
     }
 }
 
@@ -251,9 +254,9 @@ fn hypervolume_of_known_fronts() {
     let reference = [1.0; 4];
     // One point at the middle of every axis dominates 1/16 of the box.
     let hv = hypervolume(&[[0.5; 4]], ideal, reference, 20_000);
-    assert!((hv - 1.0 / 16.0).abs() < 0.005, "{hv}");
+    assert!(approx::abs_diff_eq!(hv, 1.0 / 16.0, epsilon = 0.005), "{hv}");
     // A point at the ideal dominates everything; one beyond the reference nothing.
-    assert!((hypervolume(&[[0.0; 4]], ideal, reference, 1000) - 1.0).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(hypervolume(&[[0.0; 4]], ideal, reference, 1000), 1.0, epsilon = 1e-12);
     assert_eq!(hypervolume(&[[1.5, 0.0, 0.0, 0.0]], ideal, reference, 1000), 0.0);
 }
 
@@ -409,7 +412,10 @@ fn a_search_that_finds_nothing_within_the_caps_says_what_the_closest_violates() 
     // The caps themselves: zero within, in proportion to the excess over.
     let c = co.caps.unwrap();
     assert_eq!(c.violation(4.5, 1.0), 0.0);
-    assert!((c.violation(4.95, 1.0) - 10.0).abs() < 1e-9, "10 % over counts 10 mm");
+    assert!(
+        approx::abs_diff_eq!(c.violation(4.95, 1.0), 10.0, epsilon = 1e-9),
+        "10 % over counts 10 mm"
+    );
 }
 
 #[test]
@@ -443,9 +449,17 @@ fn a_front_with_springs_carries_them_in_its_files_and_dynamics_agrees() {
         let d = json_of(&["dynamics", file, "--json"]);
         assert!(p["springs"].as_array().is_some_and(|s| !s.is_empty()), "{p}");
         let both = f(&d["springs"]["energy_cases_j"]["both"]);
-        assert!((f(&p["energy_j"]) - both).abs() < 1e-9, "{} vs {both}", p["energy_j"]);
-        assert!((f(&p["peak_torque_nm"]) - f(&d["springs"]["peak_torque_nm"])).abs() < 1e-9);
-        assert!((f(&p["energy_without_springs_j"]) - f(&d["energy_j"])).abs() < 1e-9);
+        assert!(
+            approx::abs_diff_eq!(f(&p["energy_j"]), both, epsilon = 1e-9),
+            "{} vs {both}",
+            p["energy_j"]
+        );
+        approx::assert_abs_diff_eq!(
+            f(&p["peak_torque_nm"]),
+            f(&d["springs"]["peak_torque_nm"]),
+            epsilon = 1e-9
+        );
+        approx::assert_abs_diff_eq!(f(&p["energy_without_springs_j"]), f(&d["energy_j"]), epsilon = 1e-9);
         // Optimal springs (stiffness 0 allowed) never cost energy; they were chosen on
         // the search's coarser samples, hence the 1 %.
         assert!(both <= 1.01 * f(&d["energy_j"]), "{both} vs {}", d["energy_j"]);

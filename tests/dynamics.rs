@@ -158,7 +158,7 @@ fn a_linkage_with_all_mass_on_the_thigh_drives_a_pendulum() {
     for (k, s) in c.samples.iter().enumerate() {
         let expected = ps.tau0[k] * ps.omega[k] / s.crank_speed;
         assert!(
-            (s.torque_nm - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+            approx::abs_diff_eq!(s.torque_nm, expected, epsilon = 1e-9 * (1.0 + expected.abs())),
             "sample {k}: {} vs {expected}",
             s.torque_nm
         );
@@ -218,7 +218,7 @@ fn a_static_thigh_is_held_by_the_torque_the_weight_needs() {
         let dv = (c.samples[(k + 1) % n].potential_j - c.samples[(k + n - 1) % n].potential_j) / (2.0 * -dphi);
         let tau = c.samples[k].torque_nm;
         assert!(
-            (tau - dv).abs() < 1e-3 * (1.0 + dv.abs()),
+            approx::abs_diff_eq!(tau, dv, epsilon = 1e-3 * (1.0 + dv.abs())),
             "sample {k}: τ {tau} vs dV/dφ {dv}"
         );
     }
@@ -258,9 +258,9 @@ fn the_spring_decomposition_matches_full_inverse_dynamics() {
     .unwrap();
     let tau = study.torque(&springs);
     for (a, s) in tau.iter().zip(&full.samples) {
-        assert!((a - s.torque_nm).abs() < 1e-9 * (1.0 + a.abs()));
+        approx::assert_abs_diff_eq!(*a, s.torque_nm, epsilon = 1e-9 * (1.0 + a.abs()));
     }
-    assert!((study.energy(&springs) - full.sizing().energy_j).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(study.energy(&springs), full.sizing().energy_j, epsilon = 1e-9);
 }
 
 #[test]
@@ -290,14 +290,18 @@ fn clutched_springs_meet_or_beat_the_thesis_savings() {
             },
         )
         .unwrap();
-        assert!((full.sizing().energy_j - c.energy_j).abs() < 1e-9, "{}", c.case);
+        assert!(
+            approx::abs_diff_eq!(full.sizing().energy_j, c.energy_j, epsilon = 1e-9),
+            "{}",
+            c.case
+        );
     }
     // Both springs: every start ends at the same energy.
     let both = cases.iter().find(|x| x.case == "both").unwrap();
     assert!(both.starts_energy_j.len() >= 2);
     for e in &both.starts_energy_j {
         assert!(
-            (e - both.energy_j).abs() < 1e-3 * both.energy_j,
+            approx::abs_diff_eq!(*e, both.energy_j, epsilon = 1e-3 * both.energy_j),
             "{:?}",
             both.starts_energy_j
         );
@@ -388,7 +392,7 @@ fn the_reduced_model_is_the_newton_euler_solution() {
             let r = reduced_at(&p, &mass, s.crank_rad, &mut m).unwrap();
             let tau = 0.5 * r.dm * s.crank_speed * s.crank_speed + r.dv;
             assert!(
-                (tau - s.torque_nm).abs() < 1e-9 * (1.0 + tau.abs()),
+                approx::abs_diff_eq!(tau, s.torque_nm, epsilon = 1e-9 * (1.0 + tau.abs())),
                 "{tau} vs {}",
                 s.torque_nm
             );
@@ -405,19 +409,22 @@ fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
     for k in 0..50 {
         let t = 2.0 * k as f64 / 49.0;
         let sum: f64 = b.basis(t).iter().map(|x| x[0]).sum();
-        assert!((sum - 1.0).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(sum, 1.0, epsilon = 1e-12);
         if (0.01..1.99).contains(&t) {
             let h = 1e-5;
             let [f, d1, d2] = b.eval(&q, t);
             let (fp, fm) = (b.eval(&q, t + h)[0], b.eval(&q, t - h)[0]);
-            assert!((d1 - (fp - fm) / (2.0 * h)).abs() < 1e-6 * (1.0 + d1.abs()));
+            approx::assert_abs_diff_eq!(d1, (fp - fm) / (2.0 * h), epsilon = 1e-6 * (1.0 + d1.abs()));
             let (dp, dm) = (b.eval(&q, t + h)[1], b.eval(&q, t - h)[1]);
-            assert!((d2 - (dp - dm) / (2.0 * h)).abs() < 1e-4 * (1.0 + d2.abs()));
+            approx::assert_abs_diff_eq!(d2, (dp - dm) / (2.0 * h), epsilon = 1e-4 * (1.0 + d2.abs()));
             // The value and its derivatives are the basis functions' sums, weighted.
             let basis = b.basis(t);
             for (m, got) in [f, d1, d2].into_iter().enumerate() {
                 let want: f64 = basis.iter().zip(&q).map(|(x, qi)| x[m] * qi).sum();
-                assert!((got - want).abs() < 1e-12 * (1.0 + want.abs()), "derivative {m} at {t}");
+                assert!(
+                    approx::abs_diff_eq!(got, want, epsilon = 1e-12 * (1.0 + want.abs())),
+                    "derivative {m} at {t}"
+                );
             }
         }
     }
@@ -430,7 +437,11 @@ fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
         .energy_j;
     // No springs, the thesis's equality constraints: the same energy as ID (< 0.1 %).
     let pd = predictive_dynamics(&p, &mass, &PdSettings::default()).unwrap();
-    assert!((pd.energy_j - id).abs() < 1e-3 * id, "PD {} vs ID {id}", pd.energy_j);
+    assert!(
+        approx::abs_diff_eq!(pd.energy_j, id, epsilon = 1e-3 * id),
+        "PD {} vs ID {id}",
+        pd.energy_j
+    );
     assert!(pd.max_timing_error < 1e-9);
     // A hip spring: PD's SQP with multistart lands where the exhaustive ID search does
     // (PD windows cannot wrap past the cycle's end, so allow a little).
@@ -509,7 +520,11 @@ fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
     )
     .unwrap();
     let e = check.sizing().energy_j;
-    assert!((e - var.energy_j).abs() < 2e-3 * e, "ID {e} vs PD {}", var.energy_j);
+    assert!(
+        approx::abs_diff_eq!(e, var.energy_j, epsilon = 2e-3 * e),
+        "ID {e} vs PD {}",
+        var.energy_j
+    );
 }
 
 #[test]
@@ -525,7 +540,10 @@ fn linear_strap_on_springs_have_the_right_geometry_and_balance_energy() {
         let shank_dir = -std::f64::consts::FRAC_PI_2 - knee;
         let p1 = 0.242 * Vec2::from_angle(thigh_dir - a3);
         let p2 = 0.15091 * Vec2::from_angle(shank_dir + a4);
-        assert!(((p2 - p1).norm() - g.length(knee)).abs() < 1e-12, "knee {knee}");
+        assert!(
+            approx::abs_diff_eq!((p2 - p1).norm(), g.length(knee), epsilon = 1e-12),
+            "knee {knee}"
+        );
         // Torque is −k·Δl·dd/dθ: by virtual work, the derivative of the stored energy.
         let (t, h) = (g.unit_torque(knee, 0.0), 1e-6);
         let e = |x: f64| 0.5 * (g.length(x) - g.length(0.0)).max(0.0).powi(2);
@@ -576,7 +594,7 @@ fn linear_strap_on_springs_have_the_right_geometry_and_balance_energy() {
     )
     .unwrap();
     // The fast decomposition holds for linear springs as well.
-    assert!((study.energy(&springs) - full.sizing().energy_j).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(study.energy(&springs), full.sizing().energy_j, epsilon = 1e-9);
     // Optimised linear springs save energy too, and two windows do at least as well as one.
     let geom = |o: &str| {
         if o == "hip" {
@@ -609,9 +627,9 @@ fn estimated_masses_have_the_inertia_of_uniform_bars() {
         let l = &lk.links[e.link];
         if l.joints.len() == 2 {
             let len = 1e-3 * (pose[l.joints[1]] - pose[l.joints[0]]).norm();
-            assert!((e.mass_kg - 0.25 * len).abs() < 1e-12);
+            approx::assert_abs_diff_eq!(e.mass_kg, 0.25 * len, epsilon = 1e-12);
             assert!(
-                (e.inertia_kgm2 - e.mass_kg * len * len / 12.0).abs() < 1e-12,
+                approx::abs_diff_eq!(e.inertia_kgm2, e.mass_kg * len * len / 12.0, epsilon = 1e-12),
                 "{}",
                 l.name
             );

@@ -56,7 +56,10 @@ fn interpolation_is_exact_at_samples_smooth_and_periodic() {
         let knot = 0.35;
         let left = (g.interpolate(j, knot) - g.interpolate(j, knot - h)) / h;
         let right = (g.interpolate(j, knot + h) - g.interpolate(j, knot)) / h;
-        assert!((left - right).abs() < 1e-4 * (1.0 + left.abs()), "{left} vs {right}");
+        assert!(
+            approx::abs_diff_eq!(left, right, epsilon = 1e-4 * (1.0 + left.abs())),
+            "{left} vs {right}"
+        );
         // Between samples it stays near them (no overshoot beyond the neighbours' span
         // by more than a little).
         let mid = g.interpolate(j, 0.725);

@@ -230,7 +230,7 @@ fn default_window_shows_the_thesis_design() {
     assert!(app.invalid().is_none());
     let j = app.analysis().unwrap().evaluation.objective_j.unwrap();
     let hand = common::d112_j();
-    assert!((j - hand).abs() < 1e-9, "J = {j}, by hand {hand}");
+    assert!(approx::abs_diff_eq!(j, hand, epsilon = 1e-9), "J = {j}, by hand {hand}");
     h.get_by_label("Choose type…");
     h.get_by_label_contains(&format!("J = {hand:.6}"));
     h.snapshot_options("app_default", &app_snapshot_options());
@@ -405,10 +405,14 @@ fn play_scrub_and_step_move_the_animation() {
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "gait %")
         .set_value_accesskit(50.0);
     h.run();
-    assert!((h.state().anim.phase - 0.5).abs() < 1e-9, "{}", h.state().anim.phase);
+    assert!(
+        approx::abs_diff_eq!(h.state().anim.phase, 0.5, epsilon = 1e-9),
+        "{}",
+        h.state().anim.phase
+    );
     h.key_press(egui::Key::ArrowRight);
     h.run();
-    assert!((h.state().anim.phase - (0.5 + 1.0 / 360.0)).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(h.state().anim.phase, (0.5 + 1.0 / 360.0), epsilon = 1e-9);
 }
 
 #[test]
@@ -914,7 +918,7 @@ fn a_rigid_link_covers_the_same_area_at_every_orientation() {
             let rgba = render::render_rgba(&gpu, &scene, &view, w, h).unwrap();
             let covered: f64 = rgba.chunks(4).map(|px| f64::from(px[0]) / 255.0).sum();
             assert!(
-                (covered / expected - 1.0).abs() < 0.02,
+                approx::abs_diff_eq!(covered / expected, 1.0, epsilon = 0.02),
                 "offset {off} mm at {}°: {covered:.0} px, expected {expected:.0}",
                 k * 5
             );

@@ -76,7 +76,7 @@ fn a_csv_without_a_unit_beyond_radians_is_an_error_until_the_unit_is_given() {
     assert!(!report.units_detected);
     for j in 0..2 {
         for (a, b) in g.joints[j].values_rad.iter().zip(&thesis.joints[j].values_rad) {
-            assert!((a - b).abs() < 1e-12);
+            approx::assert_abs_diff_eq!(a, b, epsilon = 1e-12);
         }
     }
     // The same table in 1e-2 rad, said so by the header, reads back the thesis values.
@@ -97,7 +97,11 @@ fn a_csv_without_a_unit_beyond_radians_is_an_error_until_the_unit_is_given() {
         .collect::<Vec<_>>()
         .join("\n");
     let (g, _) = from_csv(&centi, "centi.csv", &ImportOptions::default()).unwrap();
-    assert!((g.joints[1].values_rad[16] - thesis.joints[1].values_rad[16]).abs() < 1e-12);
+    approx::assert_abs_diff_eq!(
+        g.joints[1].values_rad[16],
+        thesis.joints[1].values_rad[16],
+        epsilon = 1e-12
+    );
 }
 
 #[test]
@@ -150,7 +154,10 @@ fn an_opensim_motion_file_gives_the_stride_with_opensim_conventions() {
     for i in 0..20 {
         for j in 0..2 {
             let want = thesis.joints[j].values_rad[i];
-            assert!((g.joints[j].values_rad[i] - want).abs() < 2e-4, "phase {i} joint {j}");
+            assert!(
+                approx::abs_diff_eq!(g.joints[j].values_rad[i], want, epsilon = 2e-4),
+                "phase {i} joint {j}"
+            );
         }
     }
     // Without a stride or events the heel strikes come from the kinematics: strides of
@@ -375,7 +382,7 @@ fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
     let ti = header.iter().position(|h| *h == "torque_nm").unwrap();
     for (k, line) in lines[1..].iter().enumerate() {
         let v: f64 = line.split(',').nth(ti).unwrap().parse().unwrap();
-        assert!((v - id.samples[k].torque_nm).abs() < 1e-6);
+        approx::assert_abs_diff_eq!(v, id.samples[k].torque_nm, epsilon = 1e-6);
     }
     // GIF: decodes to the frames asked for.
     let bytes = gif(&d, 12, 200, 160, 0.25).unwrap();
@@ -543,7 +550,7 @@ fn a_c3d_file_written_by_the_test_imports_per_side() {
                 let want = thesis.interpolate(j, ph + shift);
                 // Float32 storage and 100 Hz linear resampling.
                 assert!(
-                    (g.joints[j].values_rad[i] - want).abs() < 3e-3,
+                    approx::abs_diff_eq!(g.joints[j].values_rad[i], want, epsilon = 3e-3),
                     "{side:?} phase {ph} joint {j}"
                 );
             }

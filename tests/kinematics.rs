@@ -103,7 +103,7 @@ fn thesis_d112_reproduces_the_reference_gait() {
     // J of the published (rounded) D112 parameters against Table 4.1, recomputed by
     // hand-written circle intersections and eq. 3.5 in `tests/common`.
     let hand = common::d112_j();
-    assert!((j - hand).abs() < 1e-9, "J = {j}, by hand {hand}");
+    assert!(approx::abs_diff_eq!(j, hand, epsilon = 1e-9), "J = {j}, by hand {hand}");
     let e = evaluate(&ev, &p, 720);
     assert_abs_diff_eq!(e.objective_j.unwrap(), j, epsilon = 1e-12);
     assert!(e.sweep.assembles());
@@ -122,7 +122,11 @@ fn thesis_d112_reproduces_the_reference_gait() {
         .iter()
         .max_by(|a, b| a.exo_rad[1].total_cmp(&b.exo_rad[1]))
         .expect("samples");
-    assert!((peak.phase - 0.70).abs() < 0.051, "knee peak at {}", peak.phase);
+    assert!(
+        approx::abs_diff_eq!(peak.phase, 0.70, epsilon = 0.051),
+        "knee peak at {}",
+        peak.phase
+    );
     // Periodic: 0 % and 100 % are the same pose.
     let first = &e.samples[0];
     let last = &e.samples[20];

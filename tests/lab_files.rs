@@ -55,7 +55,7 @@ fn assert_reference(g: &exolink::Gait, r: &exolink::gait_import::ImportReport, r
         for (j, c) in [(0, 1), (1, 2)] {
             let (got, want) = (g.joints[j].values_rad[k], at(&rows, t, c).to_radians());
             assert!(
-                (got - want).abs() < tol_deg.to_radians(),
+                approx::abs_diff_eq!(got, want, epsilon = tol_deg.to_radians()),
                 "{reference} joint {j} at {u}: {got} vs {want}"
             );
         }
@@ -93,7 +93,7 @@ fn several_strides_are_averaged_with_an_sd_band() {
     let (g, r) = import_path(&lab("FunctionalWalk.c3d"), &ImportOptions::default()).unwrap();
     assert_eq!(r.strides.len(), 2, "both strides are kept: {r:?}");
     let rows = expected("FunctionalWalk.expected_right_stride.csv");
-    assert!((r.strides[0][0] - rows[0][0]).abs() < 1e-4);
+    approx::assert_abs_diff_eq!(r.strides[0][0], rows[0][0], epsilon = 1e-4);
     let sd = g.joints[1].sd_rad.as_ref().expect("SD band of two strides");
     assert!(sd.iter().all(|&s| s >= 0.0) && sd.iter().any(|&s| s > 0.0));
     // The first stride alone, given explicitly, is the file's channel.
@@ -112,13 +112,13 @@ fn several_strides_are_averaged_with_an_sd_band() {
         let sd = g.joints[j].sd_rad.as_ref().unwrap();
         for k in 0..g.phases.len() {
             let (a, b) = (g1.joints[j].values_rad[k], g2.joints[j].values_rad[k]);
-            assert!((g.joints[j].values_rad[k] - (a + b) / 2.0).abs() < 1e-9);
-            assert!((sd[k] - (a - b).abs() / 2f64.sqrt()).abs() < 1e-9);
+            approx::assert_abs_diff_eq!(g.joints[j].values_rad[k], (a + b) / 2.0, epsilon = 1e-9);
+            approx::assert_abs_diff_eq!(sd[k], (a - b).abs() / 2f64.sqrt(), epsilon = 1e-9);
         }
     }
     for (k, &u) in g1.phases.iter().enumerate() {
         let t = rows[0][0] + u * (rows[rows.len() - 1][0] - rows[0][0]);
-        assert!((g1.joints[1].values_rad[k] - at(&rows, t, 2).to_radians()).abs() < 1e-5);
+        approx::assert_abs_diff_eq!(g1.joints[1].values_rad[k], at(&rows, t, 2).to_radians(), epsilon = 1e-5);
     }
 }
 
@@ -145,8 +145,16 @@ fn kinematic_heel_strikes_agree_with_the_force_plates() {
     let (g, r) = import_path(&lab("subject01_walk_IK.mot"), &ImportOptions::default()).unwrap();
     assert!(r.stride_from.contains("kinematics"), "{}", r.stride_from);
     assert_eq!(r.strides.len(), 1, "{r:?}");
-    assert!((r.stride[0] - 0.618).abs() < 0.05, "{:?}", r.stride);
-    assert!((r.stride[1] - 1.853).abs() < 0.05, "{:?}", r.stride);
+    assert!(
+        approx::abs_diff_eq!(r.stride[0], 0.618, epsilon = 0.05),
+        "{:?}",
+        r.stride
+    );
+    assert!(
+        approx::abs_diff_eq!(r.stride[1], 1.853, epsilon = 0.05),
+        "{:?}",
+        r.stride
+    );
     // Knee flexion peaks in swing, about 70 % of the cycle.
     let k = &g.joints[1].values_rad;
     let peak = (0..k.len()).max_by(|&a, &b| k[a].total_cmp(&k[b])).unwrap();
@@ -214,7 +222,7 @@ fn an_opensim_file_of_exactly_one_cycle_is_that_cycle() {
         .collect();
     for (k, &u) in g.phases.iter().enumerate().step_by(2) {
         let row = rows.iter().find(|r| (r[0] - u).abs() < 1e-9).unwrap();
-        assert!((g.joints[0].values_rad[k] - row[4].to_radians()).abs() < 1e-9);
+        approx::assert_abs_diff_eq!(g.joints[0].values_rad[k], row[4].to_radians(), epsilon = 1e-9);
         assert!((g.joints[1].values_rad[k] + row[7].to_radians()).abs() < 1e-9);
     }
 }
@@ -265,11 +273,11 @@ fn a_mean_and_sd_table_takes_the_means_and_keeps_the_sd_as_the_band() {
     assert_eq!(r.columns[2], "knee_flexion_mean_deg");
     assert_eq!(r.sd_columns.as_ref().unwrap()[1], "knee_flexion_sd_deg");
     for (k, (s, h, kn)) in rows.iter().enumerate() {
-        assert!((g.phases[k] - s).abs() < 1e-12);
-        assert!((g.joints[0].values_rad[k] - h.to_radians()).abs() < 1e-12);
-        assert!((g.joints[1].values_rad[k] - kn.to_radians()).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(g.phases[k], s, epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(g.joints[0].values_rad[k], h.to_radians(), epsilon = 1e-12);
+        approx::assert_abs_diff_eq!(g.joints[1].values_rad[k], kn.to_radians(), epsilon = 1e-12);
         let sd = g.joints[1].sd_rad.as_ref().unwrap()[k];
-        assert!((sd - (5.0 + s).to_radians()).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(sd, (5.0 + s).to_radians(), epsilon = 1e-12);
     }
     // Its knee straightens to 3.3°, past the thesis's 0.09 rad (5.2°) limit: the one
     // warning, and it says so.
@@ -295,12 +303,16 @@ fn a_table_sampled_between_the_ends_is_read_periodically_not_stretched() {
     // Every odd grid point (2.5 %, 7.5 %, …) is a table row: exactly its value.
     for (i, (s, h, _)) in rows.iter().enumerate() {
         let k = 2 * i + 1;
-        assert!((g.phases[k] - s).abs() < 1e-12, "{} vs {s}", g.phases[k]);
-        assert!((g.joints[0].values_rad[k] - h.to_radians()).abs() < 1e-9);
+        assert!(
+            approx::abs_diff_eq!(g.phases[k], s, epsilon = 1e-12),
+            "{} vs {s}",
+            g.phases[k]
+        );
+        approx::assert_abs_diff_eq!(g.joints[0].values_rad[k], h.to_radians(), epsilon = 1e-9);
     }
     // Between rows, and across the wrap at 0 %, the periodic curve is close to the truth.
     let hip0 = g.joints[0].values_rad[0].to_degrees();
-    assert!((hip0 - 30.0).abs() < 0.1, "hip at 0 % = {hip0}");
+    assert!(approx::abs_diff_eq!(hip0, 30.0, epsilon = 0.1), "hip at 0 % = {hip0}");
 }
 
 #[test]
@@ -559,7 +571,11 @@ fn an_abnormal_stride_among_several_is_set_aside_and_named() {
     assert!(rc.excluded_strides.is_empty(), "{rc:?}");
     for j in 0..2 {
         for (a, b) in g.joints[j].values_rad.iter().zip(&clean.joints[j].values_rad) {
-            assert!((a - b).abs() < 0.02, "{} {a} vs {b}", g.joints[j].name);
+            assert!(
+                approx::abs_diff_eq!(a, b, epsilon = 0.02),
+                "{} {a} vs {b}",
+                g.joints[j].name
+            );
         }
         let sd = g.joints[j].sd_rad.as_ref().unwrap();
         assert!(

@@ -67,7 +67,7 @@ fn the_command_line_reads_the_studys_gait_subject_and_speed() {
     let ev = Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap();
     let j = evaluate(&ev, &doc.design.prepare(), 720).objective_j.unwrap();
     assert!(
-        (v["objective_j"].as_f64().unwrap() - j).abs() < 1e-12,
+        approx::abs_diff_eq!(v["objective_j"].as_f64().unwrap(), j, epsilon = 1e-12),
         "{} vs {j}",
         v["objective_j"]
     );
@@ -80,7 +80,7 @@ fn the_command_line_reads_the_studys_gait_subject_and_speed() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let mass = doc.mass_model().unwrap().total_kg();
     assert!(
-        (v["mass_kg"].as_f64().unwrap() - mass).abs() < 1e-9,
+        approx::abs_diff_eq!(v["mass_kg"].as_f64().unwrap(), mass, epsilon = 1e-9),
         "{} vs {mass}",
         v["mass_kg"]
     );
@@ -101,7 +101,7 @@ fn body_mass_on_the_command_line_applies_to_the_thesis_design_too() {
     doc.subject.thesis_masses = false;
     doc.subject.body_mass_kg = 90.0;
     let want = doc.mass_model().unwrap().total_kg();
-    assert!((v["mass_kg"].as_f64().unwrap() - want).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(v["mass_kg"].as_f64().unwrap(), want, epsilon = 1e-9);
 }
 
 #[test]
@@ -148,7 +148,11 @@ fn dynamics_of_a_study_reports_its_springs_as_the_full_inverse_dynamics_gives_th
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let cases = &v["springs"]["energy_cases_j"];
     // Without springs: the command's own energy figure.
-    assert!((cases["none"].as_f64().unwrap() - v["energy_j"].as_f64().unwrap()).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(
+        cases["none"].as_f64().unwrap(),
+        v["energy_j"].as_f64().unwrap(),
+        epsilon = 1e-9
+    );
     // With them: the spring study superposes spring torques on the springless motor
     // torque; the full inverse dynamics with the springs as joint torques is another
     // computation of the same thing.
@@ -163,8 +167,16 @@ fn dynamics_of_a_study_reports_its_springs_as_the_full_inverse_dynamics_gives_th
         .unwrap()
         .sizing();
     let both = cases["both"].as_f64().unwrap();
-    assert!((both / full.energy_j - 1.0).abs() < 1e-6, "{both} vs {}", full.energy_j);
-    assert!((v["springs"]["peak_torque_nm"].as_f64().unwrap() / full.peak_torque_nm - 1.0).abs() < 1e-6);
+    assert!(
+        approx::abs_diff_eq!(both / full.energy_j, 1.0, epsilon = 1e-6),
+        "{both} vs {}",
+        full.energy_j
+    );
+    approx::assert_abs_diff_eq!(
+        v["springs"]["peak_torque_nm"].as_f64().unwrap() / full.peak_torque_nm,
+        1.0,
+        epsilon = 1e-6
+    );
     assert_eq!(doc.springs().len(), 2);
     assert!(
         (both - cases["none"].as_f64().unwrap()).abs() > 1e-3,
@@ -255,7 +267,7 @@ fn a_normative_table_with_mean_and_sd_columns_loads_as_the_means_with_the_band()
     assert_eq!(names, ["hip", "knee"]);
     let hip = &g.gait.joints[0];
     assert!(
-        (hip.values_rad[0] - 35f64.to_radians()).abs() < 1e-9,
+        approx::abs_diff_eq!(hip.values_rad[0], 35f64.to_radians(), epsilon = 1e-9),
         "{:?}",
         hip.values_rad
     );
@@ -324,7 +336,7 @@ fn the_subject_a_gait_file_carries_comes_with_it_into_the_study() {
     let ev = Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap();
     let j = evaluate(&ev, &doc.design.prepare(), 720).objective_j.unwrap();
     assert!(
-        (v["objective_j"].as_f64().unwrap() - j).abs() < 1e-12,
+        approx::abs_diff_eq!(v["objective_j"].as_f64().unwrap(), j, epsilon = 1e-12),
         "{} vs {j}",
         v["objective_j"]
     );

@@ -106,7 +106,7 @@ fn the_parts_dxf_opens_clean_in_ezdxf_with_every_link_flat_apart_and_labelled() 
         assert!(circles.iter().all(|c| (c[2].as_f64().unwrap() - 3.0).abs() < 1e-9));
         // Laid flat, the holes keep the link's true centre distances.
         for (a, b) in centre_distances(circles).iter().zip(&want) {
-            assert!((a - b).abs() < 1e-6, "{name}: {a} vs hand {b}");
+            assert!(approx::abs_diff_eq!(a, b, epsilon = 1e-6), "{name}: {a} vs hand {b}");
         }
         let polys = l["polylines"].as_array().unwrap();
         assert_eq!(polys.len(), 1, "{name}");
@@ -204,7 +204,10 @@ fn the_bill_of_materials_lists_every_link_with_masses_from_its_geometry() {
         let row = links.iter().find(|x| x[1] == name).unwrap();
         let mass: f64 = row[8].parse().unwrap();
         let expect = rho * t * (2.0 * r * want[0] * 1e-3 + std::f64::consts::PI * r * r);
-        assert!((mass - expect).abs() < 1e-4, "{name}: {mass} kg vs {expect}");
+        assert!(
+            approx::abs_diff_eq!(mass, expect, epsilon = 1e-4),
+            "{name}: {mass} kg vs {expect}"
+        );
         assert!(row[3].contains(&format!("{:.2}", want[0])), "{row:?}");
     }
     // One pin per joint between two bodies (10 in D112), one bushing per hole (17).

@@ -75,7 +75,11 @@ fn de_reaches_the_thesis_j_from_random_starts() {
     assert_eq!(out.stopped, StopReason::Target, "{out:?}");
     assert!(out.feasible && out.best.fitness.j <= 0.0542);
     let j = assert_feasible(&problem.design(&out.best.values, "r"), 5.0);
-    assert!((j - out.best.fitness.j).abs() < 1e-9, "{j} vs {}", out.best.fitness.j);
+    assert!(
+        approx::abs_diff_eq!(j, out.best.fitness.j, epsilon = 1e-9),
+        "{j} vs {}",
+        out.best.fitness.j
+    );
 }
 
 #[test]
@@ -185,7 +189,7 @@ fn restarts_never_lose_the_best_and_improve_on_a_single_run() {
         single.best.fitness.j
     );
     let j = assert_feasible(&problem.design(&restarted.best.values, "r"), 5.0);
-    assert!((j - restarted.best.fitness.j).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(j, restarted.best.fitness.j, epsilon = 1e-9);
 }
 
 #[test]
@@ -381,7 +385,7 @@ fn another_thigh_and_another_gait_are_used() {
     assert_eq!(d.value("l12"), Some(400.0));
     let ev = Evaluator::new(&gait, &d.linkage).unwrap();
     let e = evaluate(&ev, &d.prepare(), 720);
-    assert!((e.objective_j.unwrap() - out.best.fitness.j).abs() < 1e-9);
+    approx::assert_abs_diff_eq!(e.objective_j.unwrap(), out.best.fitness.j, epsilon = 1e-9);
 }
 
 #[test]

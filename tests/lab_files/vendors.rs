@@ -190,7 +190,11 @@ fn a_newer_opensim_model_with_knee_beta_and_positive_knee_flexion_imports() {
     assert!(ro.knee_negated && !r.knee_negated, "the sign comes from the data");
     for j in 0..2 {
         for (a, b) in g.joints[j].values_rad.iter().zip(&orig.joints[j].values_rad) {
-            assert!((a - b).abs() < 1e-12, "{} {a} vs {b}", g.joints[j].name);
+            assert!(
+                approx::abs_diff_eq!(a, b, epsilon = 1e-12),
+                "{} {a} vs {b}",
+                g.joints[j].name
+            );
         }
     }
 }
@@ -215,18 +219,18 @@ fn schwartz(speed: &str) -> Vec<[f64; 5]> {
 fn assert_table(g: &exolink::Gait, rows: &[[f64; 5]]) {
     assert_eq!(g.phases.len(), rows.len());
     for (k, row) in rows.iter().enumerate() {
-        assert!((g.phases[k] - row[0] / 100.0).abs() < 1e-12);
+        approx::assert_abs_diff_eq!(g.phases[k], row[0] / 100.0, epsilon = 1e-12);
         for (j, c) in [(0, 1), (1, 3)] {
             let joint = &g.joints[j];
             assert!(
-                (joint.values_rad[k] - row[c].to_radians()).abs() < 1e-9,
+                approx::abs_diff_eq!(joint.values_rad[k], row[c].to_radians(), epsilon = 1e-9),
                 "{} at {}",
                 joint.name,
                 row[0]
             );
             let sd = joint.sd_rad.as_ref().expect("the SD band")[k];
             assert!(
-                (sd - row[c + 1].to_radians()).abs() < 1e-9,
+                approx::abs_diff_eq!(sd, row[c + 1].to_radians(), epsilon = 1e-9),
                 "{} SD at {}",
                 joint.name,
                 row[0]
