@@ -327,6 +327,45 @@ mod tests {
     }
 
     #[test]
+    fn two_writers_on_one_file_leave_one_of_their_files_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("shared.json");
+        let contents: Vec<Vec<u8>> = (0..2u8).map(|w| vec![b'a' + w; 200_000]).collect();
+        write_atomic(&path, &contents[0]).unwrap();
+        std::thread::scope(|s| {
+            for c in &contents {
+                let path = &path;
+                s.spawn(move || {
+                    for _ in 0..40 {
+                        write_atomic(path, c).unwrap();
+                    }
+                });
+            }
+            s.spawn(|| {
+                for _ in 0..200 {
+                    let now = std::fs::read(&path).unwrap();
+                    assert!(contents.contains(&now), "a reader saw {} bytes of neither", now.len());
+                }
+            });
+        });
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(left.len(), 1, "temporary files left beside it");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_save_keeps_the_permissions_of_the_file_it_replaces() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("patient.exoproj");
+        std::fs::write(&path, "old").unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic(&path, b"new").unwrap();
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600, "a private file became readable by others");
+    }
+
+    #[test]
     fn a_staged_folder_replaces_the_old_one_whole_or_not_at_all() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("run");

@@ -360,3 +360,42 @@ fn a_device_that_never_ends_is_read_only_up_to_the_size_cap() {
         assert!(err.contains("more than") && err.contains("bytes"), "{args}: {err}");
     }
 }
+
+#[test]
+fn a_save_killed_at_any_moment_leaves_the_old_file_or_the_whole_new_one() {
+    // The audit's SIGKILL fuzzer: a long export killed at moments spread over its run,
+    // the last ones near its end where it writes. The file is always whole.
+    let dir = tempfile::tempdir().unwrap();
+    let args = |out: &str| -> Vec<String> {
+        format!("export --format csv --samples 20000 --out {out}")
+            .split(' ')
+            .map(String::from)
+            .collect()
+    };
+    let t0 = std::time::Instant::now();
+    let full = run_in(dir.path(), &args("new.csv"), Duration::from_secs(120)).unwrap();
+    let took = t0.elapsed();
+    assert!(full.status.success(), "{}", String::from_utf8_lossy(&full.stderr));
+    let new = std::fs::read(dir.path().join("new.csv")).unwrap();
+    let old = b"time_s,phase\n0,0\n".to_vec();
+    for f in [0.2, 0.5, 0.8, 0.9, 0.95, 0.98, 1.0, 1.02] {
+        let out = dir.path().join("c.csv");
+        std::fs::write(&out, &old).unwrap();
+        let mut child = std::process::Command::new(super::exe())
+            .args(args("c.csv"))
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(took.mul_f64(f));
+        let _ = child.kill();
+        let _ = child.wait();
+        let now = std::fs::read(&out).unwrap();
+        assert!(
+            now == old || now == new,
+            "killed at {f} of the run: {} bytes, neither file",
+            now.len()
+        );
+    }
+}
