@@ -600,6 +600,8 @@ fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
     }
     h.step();
     assert!(!h.state().previewing(), "the preview outlived the run");
+    // A cancelled run says so (it used to read "finished 100 %").
+    h.get_by_label_contains("synthesis cancelled");
     // The document is untouched until the result is applied.
     assert_eq!(h.state().history().undo_len(), 0);
     assert_eq!(h.state().doc().design, Design::thesis());

@@ -479,3 +479,40 @@ fn the_thigh_length_reaches_every_leg_type() {
     .unwrap_err();
     assert!(e.to_string().contains("fixed"), "{e}");
 }
+
+/// A clock the test sets by hand (ms).
+struct HandClock(std::sync::atomic::AtomicU64);
+
+impl exolink::synthesis::Clock for HandClock {
+    fn elapsed(&self) -> Duration {
+        Duration::from_millis(self.0.load(std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+#[test]
+fn time_spent_paused_is_not_budget() {
+    // Paused after generation 2 of a 1 s budget while 5 s pass: resumed, the run still
+    // has its budget and reaches its generation limit (it used to end at once, the
+    // pause having used the budget up).
+    let gait = Gait::thesis();
+    let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
+    let settings = Settings {
+        generations: Some(10),
+        budget: Some(Duration::from_secs(1)),
+        polish_evaluations: 0,
+        ..Settings::default()
+    };
+    let clock = std::sync::Arc::new(HandClock(std::sync::atomic::AtomicU64::new(0)));
+    let job = Job::spawn_with_clock(problem, settings, Some(2), clock.clone());
+    let t = Instant::now();
+    while !job.is_paused() {
+        assert!(t.elapsed() < Duration::from_secs(120), "never paused");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    clock.0.store(5_000, std::sync::atomic::Ordering::Relaxed);
+    job.resume();
+    let out = job.join().unwrap();
+    assert_eq!(out.stopped, StopReason::Generations);
+    assert_eq!(out.generations, 10);
+    assert!(out.elapsed_s < 1.0, "{} s of budget counted", out.elapsed_s);
+}

@@ -657,7 +657,17 @@ impl ExolinkApp {
             }
         });
         if self.panels.synth.is_some() {
-            let state = if running { "running" } else { "finished" };
+            let cancelled = self
+                .panels
+                .synth
+                .as_ref()
+                .and_then(|j| j.outcome.as_ref())
+                .is_some_and(|o| o.stopped == crate::synthesis::StopReason::Cancelled);
+            let state = match (running, cancelled) {
+                (true, _) => "running",
+                (false, true) => "cancelled",
+                (false, false) => "finished",
+            };
             if ui
                 .link(format!(
                     "Synthesis {state}: progress, result and convergence in the Synthesis tab"
@@ -721,22 +731,29 @@ impl ExolinkApp {
         let Some(job) = &self.panels.synth else { return };
         let elapsed = self.panels.synth_ended.unwrap_or(now) - self.panels.synth_started;
         let progress = job.progress();
+        let cancelled = job
+            .outcome
+            .as_ref()
+            .is_some_and(|o| o.stopped == crate::synthesis::StopReason::Cancelled);
+        // The budget's share from the run's own clock, which stops while it is paused.
         let frac = match (job.generations, job.budget_s, &progress) {
-            _ if !job.running() => 1.0,
+            _ if !job.running() && !cancelled => 1.0,
             (Some(g), _, Some(p)) => p.generation as f64 / g.max(1) as f64,
-            (_, Some(b), _) => elapsed / b.max(1e-9),
+            (_, Some(b), Some(p)) => p.elapsed_s / b.max(1e-9),
             _ => 0.0,
-        };
+        }
+        .clamp(0.0, 1.0);
         let paused = job.is_paused();
         let text = match (job.running(), paused) {
             (true, true) => "paused",
             (true, false) => "running",
+            _ if cancelled => "cancelled",
             _ => "finished",
         };
         let running = job.running();
         ui.horizontal(|ui| {
             ui.add(
-                egui::ProgressBar::new(frac.clamp(0.0, 1.0) as f32)
+                egui::ProgressBar::new(frac as f32)
                     .desired_width(260.0)
                     .text(format!("synthesis {text} {:.0} %", frac * 100.0)),
             );
@@ -876,13 +893,20 @@ impl ExolinkApp {
 
     pub(super) fn collect_job_results(&mut self) {
         if let Some(o) = self.panels.synth.as_ref().and_then(|j| j.outcome.as_ref()) {
+            let how = if o.stopped == crate::synthesis::StopReason::Cancelled {
+                "cancelled"
+            } else {
+                "finished"
+            };
             let msg = if o.feasible {
                 format!(
-                    "Synthesis finished: J = {:.6} after {} generations",
-                    o.best.fitness.j, o.generations
+                    "Synthesis {how}: J = {:.6} after {} generations{}",
+                    o.best.fitness.j,
+                    o.generations,
+                    if how == "cancelled" { " (the best so far)" } else { "" }
                 )
             } else {
-                "Synthesis finished without a feasible design".to_string()
+                format!("Synthesis {how} without a feasible design")
             };
             self.toast(msg);
         }

@@ -918,6 +918,27 @@ struct PauseState {
     pause_after: Option<usize>,
 }
 
+/// A job's clock: its own clock less the time the job spent paused.
+struct PausableClock {
+    inner: Arc<dyn Clock + Send>,
+    paused: Mutex<Duration>,
+}
+
+impl PausableClock {
+    fn add_pause(&self, d: Duration) {
+        if let Ok(mut p) = self.paused.lock() {
+            *p += d;
+        }
+    }
+}
+
+impl Clock for PausableClock {
+    fn elapsed(&self) -> Duration {
+        let paused = self.paused.lock().map(|p| *p).unwrap_or_default();
+        self.inner.elapsed().saturating_sub(paused)
+    }
+}
+
 /// Handle to a run on a background thread: progress, best-so-far, pause and cancel.
 #[derive(Debug)]
 pub struct Job {
@@ -935,9 +956,20 @@ impl Job {
     }
 
     /// As [`Job::spawn`], pausing by itself once generation `pause_after` is done (a
-    /// deterministic point to inspect a running job; [`Job::resume`] goes on). A paused
-    /// run's time budget keeps counting wall time.
+    /// deterministic point to inspect a running job; [`Job::resume`] goes on). The time
+    /// budget is wall time less the time spent paused: a paused run's budget waits.
     pub fn spawn_pausing_after(problem: Problem, settings: Settings, pause_after: Option<usize>) -> Job {
+        Job::spawn_with_clock(problem, settings, pause_after, Arc::new(WallClock::start()))
+    }
+
+    /// As [`Job::spawn_pausing_after`], with the budget measured on `clock` (less the
+    /// time spent paused, measured on the same clock).
+    pub fn spawn_with_clock(
+        problem: Problem,
+        settings: Settings,
+        pause_after: Option<usize>,
+        clock: Arc<dyn Clock + Send>,
+    ) -> Job {
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(Shared::default()));
         let pause = Arc::new((
@@ -949,7 +981,11 @@ impl Job {
         ));
         let (c, sh, pz) = (cancel.clone(), shared.clone(), pause.clone());
         let handle = std::thread::spawn(move || {
-            run(&problem, &settings, &c, |p, best| {
+            let clock = PausableClock {
+                inner: clock,
+                paused: Mutex::new(Duration::ZERO),
+            };
+            run_with_clock(&problem, &settings, &c, &clock, |p, best| {
                 if let Ok(mut g) = sh.lock() {
                     g.history.push(p.best.feasible().then_some(p.best.j));
                     g.progress = Some(p.clone());
@@ -961,6 +997,7 @@ impl Job {
                         st.pause_after = None;
                         st.paused = true;
                     }
+                    let since = clock.inner.elapsed();
                     while st.paused && !c.load(Ordering::Relaxed) {
                         st = match cv.wait(st) {
                             Ok(st) => st,
@@ -968,6 +1005,7 @@ impl Job {
                             Err(_) => return,
                         };
                     }
+                    clock.add_pause(clock.inner.elapsed().saturating_sub(since));
                 }
             })
         });
