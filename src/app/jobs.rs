@@ -134,6 +134,13 @@ impl SynthesisJob {
         self.job.is_some()
     }
 
+    /// True once it ended because it was cancelled.
+    pub fn cancelled(&self) -> bool {
+        self.outcome
+            .as_ref()
+            .is_some_and(|o| o.stopped == synthesis::StopReason::Cancelled)
+    }
+
     /// Asks it to stop; the best so far becomes the outcome.
     pub fn cancel(&self) {
         if let Some(j) = &self.job {

@@ -657,12 +657,7 @@ impl ExolinkApp {
             }
         });
         if self.panels.synth.is_some() {
-            let cancelled = self
-                .panels
-                .synth
-                .as_ref()
-                .and_then(|j| j.outcome.as_ref())
-                .is_some_and(|o| o.stopped == crate::synthesis::StopReason::Cancelled);
+            let cancelled = self.panels.synth.as_ref().is_some_and(SynthesisJob::cancelled);
             let state = match (running, cancelled) {
                 (true, _) => "running",
                 (false, true) => "cancelled",
@@ -731,10 +726,7 @@ impl ExolinkApp {
         let Some(job) = &self.panels.synth else { return };
         let elapsed = self.panels.synth_ended.unwrap_or(now) - self.panels.synth_started;
         let progress = job.progress();
-        let cancelled = job
-            .outcome
-            .as_ref()
-            .is_some_and(|o| o.stopped == crate::synthesis::StopReason::Cancelled);
+        let cancelled = job.cancelled();
         // The budget's share from the run's own clock, which stops while it is paused.
         let frac = match (job.generations, job.budget_s, &progress) {
             _ if !job.running() && !cancelled => 1.0,
@@ -892,12 +884,10 @@ impl ExolinkApp {
     }
 
     pub(super) fn collect_job_results(&mut self) {
-        if let Some(o) = self.panels.synth.as_ref().and_then(|j| j.outcome.as_ref()) {
-            let how = if o.stopped == crate::synthesis::StopReason::Cancelled {
-                "cancelled"
-            } else {
-                "finished"
-            };
+        if let Some(j) = &self.panels.synth
+            && let Some(o) = &j.outcome
+        {
+            let how = if j.cancelled() { "cancelled" } else { "finished" };
             let msg = if o.feasible {
                 format!(
                     "Synthesis {how}: J = {:.6} after {} generations{}",
