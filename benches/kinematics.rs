@@ -7,7 +7,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use exolink::evaluate::{Evaluator, Scratch, sweep};
-use exolink::kinematics::Motion;
+use exolink::linkage::kinematics::Motion;
 use exolink::{Design, Gait};
 use std::hint::black_box;
 

@@ -30,14 +30,24 @@ fn modules(src: &Path) -> BTreeMap<String, Vec<PathBuf>> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         if p.is_dir() {
-            let files = std::fs::read_dir(&p).into_iter().flatten().flatten().map(|f| f.path());
-            out.entry(stem)
-                .or_default()
-                .extend(files.filter(|f| f.extension().is_some_and(|x| x == "rs")));
+            out.entry(stem).or_default().extend(rust_files(&p));
         } else if stem == "main" {
             out.entry("cli".into()).or_default().push(p);
         } else if !matches!(stem.as_str(), "lib" | "architecture") {
             out.entry(stem).or_default().push(p);
+        }
+    }
+    out
+}
+
+/// Every `.rs` file under `dir`, at any depth.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for p in std::fs::read_dir(dir).into_iter().flatten().flatten().map(|e| e.path()) {
+        if p.is_dir() {
+            out.extend(rust_files(&p));
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
         }
     }
     out

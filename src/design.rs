@@ -9,11 +9,8 @@
 //! writes a temporary file beside the target and renames it over the target.
 
 use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, sweep};
-use crate::kinematics::{KinematicsError, Prepared};
-use crate::model::DyadSide;
-use crate::model::{
-    AngleRef, Branch, Direction, GroundAt, Linkage, LinkageBuilder, ModelError, ParamError, Step, Unit,
-};
+use crate::linkage::kinematics::{KinematicsError, Prepared};
+use crate::linkage::model::{Direction, Linkage, LinkageBuilder, ModelError, ParamError, Unit};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -161,139 +158,7 @@ pub struct LinkEntry {
     pub joints: Vec<String>,
 }
 
-/// One solve step (externally tagged: `{"dyad": {...}}`).
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum StepEntry {
-    /// Ground pivot at fixed coordinates.
-    Ground(GroundEntry),
-    /// Ground pivot at a distance and direction from another.
-    GroundPolar(GroundPolarEntry),
-    /// The input crank.
-    Crank(CrankEntry),
-    /// A point fixed on a link.
-    Point(PointEntry),
-    /// An RRR dyad.
-    Dyad(DyadEntry),
-}
-
-/// See [`StepEntry::Ground`].
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct GroundEntry {
-    /// Joint placed.
-    pub joint: String,
-    /// x (mm).
-    pub x_mm: f64,
-    /// y (mm).
-    pub y_mm: f64,
-}
-
-/// See [`StepEntry::GroundPolar`].
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct GroundPolarEntry {
-    /// Joint placed.
-    pub joint: String,
-    /// Ground joint measured from.
-    pub from: String,
-    /// Length parameter.
-    pub length: String,
-    /// Angle parameter.
-    pub angle: String,
-}
-
-/// See [`StepEntry::Crank`].
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct CrankEntry {
-    /// Crank link.
-    pub link: String,
-    /// Ground pivot.
-    pub pivot: String,
-    /// Joint placed.
-    pub tip: String,
-    /// Length parameter.
-    pub length: String,
-    /// Start-angle parameter (β).
-    pub start_angle: String,
-}
-
-/// See [`StepEntry::Point`].
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct PointEntry {
-    /// Joint placed.
-    pub joint: String,
-    /// Link it is fixed on.
-    pub link: String,
-    /// Joint the offset starts from.
-    pub origin: String,
-    /// Direction the angle is measured from.
-    pub reference: [String; 2],
-    /// Length parameter.
-    pub length: String,
-    /// Angle parameter, if any.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub angle: Option<String>,
-    /// Constant angle added (rad).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub angle_offset_rad: f64,
-}
-
-/// See [`StepEntry::Dyad`].
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct DyadEntry {
-    /// Known joint on the first link.
-    pub first: String,
-    /// Joint placed.
-    pub joint: String,
-    /// Known joint on the second link.
-    pub second: String,
-    /// First link.
-    pub first_link: String,
-    /// First link's length parameter.
-    pub first_length: String,
-    /// Second link.
-    pub second_link: String,
-    /// Second link's length parameter.
-    pub second_length: String,
-    /// `left` or `right` of first → second.
-    pub branch: BranchEntry,
-    /// Which link (`first` or `second`, default `second`) is the loop's solved output
-    /// link, for the thesis's configuration digits.
-    #[serde(default = "default_solved", skip_serializing_if = "is_second")]
-    pub solved_link: SideEntry,
-}
-
-/// Dyad side spelling in files.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SideEntry {
-    /// See [`DyadSide::First`].
-    First,
-    /// See [`DyadSide::Second`].
-    Second,
-}
-
-fn default_solved() -> SideEntry {
-    SideEntry::Second
-}
-
-fn is_second(s: &SideEntry) -> bool {
-    *s == SideEntry::Second
-}
-
-/// Branch spelling in files.
-#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum BranchEntry {
-    /// See [`Branch::Left`].
-    Left,
-    /// See [`Branch::Right`].
-    Right,
-}
+pub use crate::linkage::groups::StepEntry;
 
 /// An output angle.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
@@ -448,38 +313,7 @@ impl DesignFile {
             })?;
         }
         for (i, s) in self.steps.iter().enumerate() {
-            let r = match s {
-                StepEntry::Ground(g) => b.ground_fixed(&g.joint, g.x_mm, g.y_mm),
-                StepEntry::GroundPolar(g) => b.ground_polar(&g.joint, &g.from, &g.length, &g.angle),
-                StepEntry::Crank(c) => b.crank(&c.link, &c.pivot, &c.tip, &c.length, &c.start_angle),
-                StepEntry::Point(p) => b.point(
-                    &p.joint,
-                    &p.link,
-                    &p.origin,
-                    (&p.reference[0], &p.reference[1]),
-                    &p.length,
-                    p.angle.as_deref(),
-                    p.angle_offset_rad,
-                ),
-                StepEntry::Dyad(d) => b
-                    .dyad(
-                        &d.first,
-                        &d.joint,
-                        &d.second,
-                        &d.first_link,
-                        &d.first_length,
-                        &d.second_link,
-                        &d.second_length,
-                        match d.branch {
-                            BranchEntry::Left => Branch::Left,
-                            BranchEntry::Right => Branch::Right,
-                        },
-                    )
-                    .and_then(|()| match d.solved_link {
-                        SideEntry::First => b.dyad_solved_link(&d.joint, DyadSide::First),
-                        SideEntry::Second => Ok(()),
-                    }),
-            };
+            let r = s.add_to(&mut b);
             r.map_err(|error| DesignError::Model {
                 field: format!("steps[{i}]"),
                 error,
@@ -649,81 +483,7 @@ impl Design {
                 joints: l.joints.iter().map(|&j| jn(j)).collect(),
             })
             .collect();
-        let steps = lk
-            .steps
-            .iter()
-            .map(|s| match *s {
-                Step::Ground { joint, at } => match at {
-                    GroundAt::Fixed { x_mm, y_mm } => StepEntry::Ground(GroundEntry {
-                        joint: jn(joint),
-                        x_mm,
-                        y_mm,
-                    }),
-                    GroundAt::Polar { from, length, angle } => StepEntry::GroundPolar(GroundPolarEntry {
-                        joint: jn(joint),
-                        from: jn(from),
-                        length: pn(length),
-                        angle: pn(angle),
-                    }),
-                },
-                Step::Crank {
-                    link,
-                    pivot,
-                    tip,
-                    length,
-                    start_angle,
-                } => StepEntry::Crank(CrankEntry {
-                    link: lk.links[link].name.clone(),
-                    pivot: jn(pivot),
-                    tip: jn(tip),
-                    length: pn(length),
-                    start_angle: pn(start_angle),
-                }),
-                Step::Point {
-                    joint,
-                    link,
-                    origin,
-                    reference,
-                    length,
-                    angle: AngleRef { param, offset_rad },
-                } => StepEntry::Point(PointEntry {
-                    joint: jn(joint),
-                    link: lk.links[link].name.clone(),
-                    origin: jn(origin),
-                    reference: [jn(reference.0), jn(reference.1)],
-                    length: pn(length),
-                    angle: param.map(pn),
-                    angle_offset_rad: offset_rad,
-                }),
-                Step::Dyad {
-                    first,
-                    joint,
-                    second,
-                    first_link,
-                    first_length,
-                    second_link,
-                    second_length,
-                    branch,
-                    solved,
-                } => StepEntry::Dyad(DyadEntry {
-                    first: jn(first),
-                    joint: jn(joint),
-                    second: jn(second),
-                    first_link: lk.links[first_link].name.clone(),
-                    first_length: pn(first_length),
-                    second_link: lk.links[second_link].name.clone(),
-                    second_length: pn(second_length),
-                    branch: match branch {
-                        Branch::Left => BranchEntry::Left,
-                        Branch::Right => BranchEntry::Right,
-                    },
-                    solved_link: match solved {
-                        DyadSide::First => SideEntry::First,
-                        DyadSide::Second => SideEntry::Second,
-                    },
-                }),
-            })
-            .collect();
+        let steps = lk.steps.iter().map(|s| s.to_entry(lk)).collect();
         let dir = |d: Direction| match d {
             Direction::GroundX => None,
             Direction::Joints(a, b) => Some([jn(a), jn(b)]),

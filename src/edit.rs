@@ -8,7 +8,7 @@ use crate::design::Design;
 use crate::dynamics::{Engagement, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
 use crate::gait::Gait;
 use crate::gait_import::ImportReport;
-use crate::model::ParamError;
+use crate::linkage::model::ParamError;
 
 /// One clutched-spring mechanism as the user sets it (also its form in project files).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -5,8 +5,8 @@
 
 use crate::gait::Gait;
 use crate::geom::{Vec2, unwrap_near, wrap_pi};
-use crate::kinematics::{Batch, KinematicsError, Prepared, SolveFailure};
-use crate::model::{Direction, Linkage, Step};
+use crate::linkage::kinematics::{Batch, KinematicsError, Prepared, SolveFailure};
+use crate::linkage::model::{Direction, Linkage};
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -382,7 +382,7 @@ impl Evaluator {
             // The output's extreme can fall between samples: refine it.
             if n >= 3 {
                 let (a, c) = (cos_at((worst_i + n - 1) % n), cos_at((worst_i + 1) % n));
-                worst = worst.min(crate::kinematics::parabola_min(a, worst, c));
+                worst = worst.min(crate::linkage::kinematics::parabola_min(a, worst, c));
             }
             let slack = half - worst.clamp(-1.0, 1.0).acos();
             out.limit_slack_rad.push(slack);
@@ -402,9 +402,9 @@ impl Evaluator {
         out.footprint_mm = [x1 - x0, y1 - y0];
         out.transmission_rad.clear();
         for (_, step) in lk.dyad_steps() {
-            let crate::model::Step::Dyad {
+            let Some(&crate::linkage::groups::Dyad {
                 first, joint, second, ..
-            } = *step
+            }) = step.as_dyad()
             else {
                 continue;
             };
@@ -533,18 +533,20 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
                 break;
             }
             reached[di] += 1;
-            let (a, b) = p.dyad_lengths(st).unwrap_or((0.0, 0.0));
-            let d = if failed_step == Some(st) {
-                res.err().map_or(0.0, |f| f.span_mm)
-            } else {
-                let Step::Dyad { first, second, .. } = lk.steps[st] else {
-                    continue;
-                };
-                (pos[second] - pos[first]).norm()
+            let failed = res.err().filter(|f| f.step == st);
+            let d = match (failed, lk.steps[st].as_dyad()) {
+                (Some(f), _) => f.span_mm,
+                (None, Some(d)) => (pos[d.second] - pos[d.first]).norm(),
+                (None, None) => f64::NAN,
             };
-            span[di][0] = span[di][0].min(d);
-            span[di][1] = span[di][1].max(d);
-            let m = (d - (a - b).abs()).min(a + b - d);
+            if !d.is_nan() {
+                span[di][0] = span[di][0].min(d);
+                span[di][1] = span[di][1].max(d);
+            }
+            let m = match failed {
+                Some(f) => f.margin_mm,
+                None => p.group_margin(st, &pos).unwrap_or(f64::INFINITY),
+            };
             if m < worst[di].0 {
                 worst[di] = (m, phase);
             }
@@ -678,9 +680,9 @@ pub fn four_bars(p: &Prepared<'_>) -> Vec<FourBar> {
     let on_crank = |j: usize| j != pivot && lk.links[crank_link].joints.contains(&j);
     let mut found = Vec::new();
     for (st, step) in lk.dyad_steps() {
-        let Step::Dyad {
+        let Some(&crate::linkage::groups::Dyad {
             first, joint, second, ..
-        } = *step
+        }) = step.as_dyad()
         else {
             continue;
         };

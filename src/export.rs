@@ -7,7 +7,7 @@ use crate::edit::Document;
 use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
 use crate::gait::Gait;
 use crate::geom::Vec2;
-use crate::kinematics::Motion;
+use crate::linkage::kinematics::Motion;
 use crate::schematic::{self, Style, xml_escape};
 use std::fmt::Write;
 
@@ -16,7 +16,7 @@ use std::fmt::Write;
 pub enum ExportError {
     /// The design does not assemble where it must be drawn.
     #[error("{0}")]
-    Kinematics(#[from] crate::kinematics::KinematicsError),
+    Kinematics(#[from] crate::linkage::kinematics::KinematicsError),
     /// Dynamics failed.
     #[error("{0}")]
     Dynamics(#[from] crate::dynamics::DynamicsError),

@@ -2,10 +2,10 @@
 //! from one motor, above all leg exoskeletons moving hip and knee through a human gait.
 //!
 //! The numerical core (this crate without the `gui` feature) has no GUI dependencies:
-//! - [`model`]: a linkage topology as data — ground pivots, one crank, points on links
-//!   and RRR dyads with explicit branches — compiled into ordered solve steps over one
-//!   flat, named parameter vector;
-//! - [`kinematics`]: exact positions, velocities and accelerations;
+//! - [`linkage`]: a linkage topology as data — ground pivots, one crank, points on links
+//!   and Assur groups (one file per kind) with explicit assembly modes — compiled into
+//!   ordered solve steps over one flat, named parameter vector, and its exact
+//!   positions, velocities and accelerations;
 //! - [`gait`]: reference gaits (thesis Table 4.1 embedded) and interpolation;
 //! - [`evaluate`]: objective J, errors, limits, Grashof classes, assemblability sweep;
 //! - [`design`]: designs and their JSON files;
@@ -32,9 +32,8 @@ pub mod files;
 pub mod gait;
 pub mod gait_import;
 pub mod geom;
-pub mod kinematics;
+pub mod linkage;
 pub mod metrics;
-pub mod model;
 pub mod pareto;
 pub mod parts;
 pub mod predictive;
@@ -52,4 +51,4 @@ pub mod type_synthesis;
 pub use design::Design;
 pub use gait::Gait;
 pub use geom::Vec2;
-pub use model::{Branch, Linkage, LinkageBuilder};
+pub use linkage::model::{Branch, Linkage, LinkageBuilder};

@@ -47,7 +47,7 @@ impl Part {
 pub enum PartsError {
     /// The design does not assemble.
     #[error("{0}")]
-    Kinematics(#[from] crate::kinematics::KinematicsError),
+    Kinematics(#[from] crate::linkage::kinematics::KinematicsError),
     /// The mass model failed.
     #[error("{0}")]
     Dynamics(#[from] crate::dynamics::DynamicsError),

@@ -11,7 +11,7 @@
 //! window on the hip/knee timing so a variable-speed motor profile can save energy.
 
 use crate::dynamics::{DynamicsError, GRAVITY, MassModel, NORMAL_CYCLE_S};
-use crate::kinematics::{Motion, Prepared};
+use crate::linkage::kinematics::{Motion, Prepared};
 use serde::Serialize;
 use std::f64::consts::TAU;
 use std::sync::atomic::{AtomicBool, Ordering};

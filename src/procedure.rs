@@ -5,7 +5,7 @@
 use crate::design::Design;
 use crate::evaluate::{Evaluator, evaluate};
 use crate::gait::Gait;
-use crate::model::Unit;
+use crate::linkage::model::Unit;
 use crate::synthesis::{Outcome, Problem, ProblemSettings, Settings, SynthError, run};
 use crate::type_synthesis::{LinkageType, leg_family, leg_fourbar};
 use rayon::prelude::*;

@@ -141,7 +141,7 @@ pub struct ProjectFile {
     pub synthesis: SynthesisEntry,
 }
 
-/// Index of the design's measured thigh length ([`crate::model::Linkage::thigh_param`]).
+/// Index of the design's measured thigh length ([`crate::linkage::model::Linkage::thigh_param`]).
 pub fn thigh_param(design: &Design) -> Option<usize> {
     design.linkage.thigh_param()
 }

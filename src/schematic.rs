@@ -3,8 +3,8 @@
 //! (`exolink types --svg DIR`) and as the GUI's type thumbnails.
 
 use crate::geom::Vec2;
-use crate::kinematics::KinematicsError;
-use crate::model::{Direction, Linkage};
+use crate::linkage::kinematics::KinematicsError;
+use crate::linkage::model::{Direction, Linkage};
 use std::fmt::Write;
 
 /// Size and look of a schematic.

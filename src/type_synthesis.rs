@@ -17,7 +17,8 @@
 
 use crate::evaluate::sweep;
 use crate::geom::Vec2;
-use crate::model::{Branch, DyadSide, Linkage, LinkageBuilder, ModelError, Step, Unit};
+use crate::linkage::groups::{Dyad, PoseRanges, PoseSampler};
+use crate::linkage::model::{Branch, DyadSide, Linkage, LinkageBuilder, ModelError, Step, Unit};
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -984,7 +985,7 @@ pub fn find_assembling_values(
     samples: usize,
     margin_mm: f64,
 ) -> Option<Vec<f64>> {
-    search_assembling(linkage, seed, tries, samples, margin_mm, &PoseRanges::COMPACT, 1)
+    search_assembling(linkage, seed, tries, samples, margin_mm, &COMPACT, 1)
         .into_iter()
         .next()
 }
@@ -993,7 +994,7 @@ pub fn find_assembling_values(
 /// [`find_assembling_values`]), the one whose joints are spread out most evenly (the
 /// largest smallest distance between two joints, relative to the drawing's size).
 pub fn find_schematic_values(linkage: &Linkage, seed: u64) -> Option<Vec<f64>> {
-    let found = search_assembling(linkage, seed, 20_000, 360, 3.0, &PoseRanges::DRAWING, 40);
+    let found = search_assembling(linkage, seed, 20_000, 360, 3.0, &DRAWING, 40);
     let score = |v: &Vec<f64>| -> f64 {
         let Ok(p) = linkage.prepare(v) else { return 0.0 };
         let Ok(pos) = p.pose_at_phase(0.0) else { return 0.0 };
@@ -1011,27 +1012,20 @@ pub fn find_schematic_values(linkage: &Linkage, seed: u64) -> Option<Vec<f64>> {
     found.into_iter().max_by(|a, b| score(a).total_cmp(&score(b)))
 }
 
-/// Ranges (mm) random poses are drawn from.
-struct PoseRanges {
-    crank: (f64, f64),
-    ground: (f64, f64),
-    point: (f64, f64),
-}
-
-impl PoseRanges {
-    /// A short crank: assembles easily.
-    const COMPACT: PoseRanges = PoseRanges {
-        crank: (15.0, 35.0),
-        ground: (90.0, 260.0),
-        point: (50.0, 160.0),
-    };
-    /// A longer crank and spread-out joints, for drawings.
-    const DRAWING: PoseRanges = PoseRanges {
-        crank: (35.0, 70.0),
-        ground: (140.0, 300.0),
-        point: (80.0, 180.0),
-    };
-}
+/// Random poses with a short crank: they assemble easily.
+const COMPACT: PoseRanges = PoseRanges {
+    crank: (15.0, 35.0),
+    ground: (90.0, 260.0),
+    point: (50.0, 160.0),
+    length: LENGTH_BOUNDS_MM,
+};
+/// A longer crank and spread-out joints, for drawings.
+const DRAWING: PoseRanges = PoseRanges {
+    crank: (35.0, 70.0),
+    ground: (140.0, 300.0),
+    point: (80.0, 180.0),
+    length: LENGTH_BOUNDS_MM,
+};
 
 fn search_assembling(
     linkage: &Linkage,
@@ -1050,73 +1044,16 @@ fn search_assembling(
         .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
         .collect();
     'attempt: for _ in 0..tries {
-        let mut pose = vec![Vec2::ZERO; linkage.joints.len()];
-        for step in &linkage.steps {
-            match *step {
-                Step::Ground { joint, at } => {
-                    pose[joint] = match at {
-                        crate::model::GroundAt::Fixed { x_mm, y_mm } => Vec2::new(x_mm, y_mm),
-                        crate::model::GroundAt::Polar { from, angle, .. } => {
-                            let (lo, hi) = (linkage.params[angle].lower, linkage.params[angle].upper);
-                            pose[from]
-                                + rng.range(ranges.ground.0, ranges.ground.1) * Vec2::from_angle(rng.range(lo, hi))
-                        }
-                    }
-                }
-                Step::Crank { pivot, tip, .. } => {
-                    pose[tip] =
-                        pose[pivot] + rng.range(ranges.crank.0, ranges.crank.1) * Vec2::from_angle(rng.range(0.0, TAU));
-                }
-                Step::Point {
-                    joint,
-                    origin,
-                    reference,
-                    length,
-                    angle,
-                    ..
-                } => {
-                    let p = &linkage.params[length];
-                    let l = if p.fixed {
-                        p.lower
-                    } else {
-                        rng.range(ranges.point.0, ranges.point.1)
-                    };
-                    let a = angle.offset_rad
-                        + angle.param.map_or(0.0, |q| {
-                            let s = &linkage.params[q];
-                            rng.range(s.lower, s.upper)
-                        });
-                    let r = pose[reference.1] - pose[reference.0];
-                    pose[joint] = pose[origin] + (l / r.norm()) * r.rotate_cs(a.cos(), a.sin());
-                }
-                Step::Dyad {
-                    first,
-                    joint,
-                    second,
-                    branch,
-                    ..
-                } => {
-                    let (p1, p2) = (pose[first], pose[second]);
-                    let d = p2 - p1;
-                    let dn = d.norm();
-                    if dn < 20.0 {
-                        continue 'attempt;
-                    }
-                    // A middle joint off the line on the wanted side, making a
-                    // well-conditioned triangle.
-                    let along = rng.range(0.25, 0.75);
-                    let off = rng.range(0.35, 0.9) * dn.max(80.0);
-                    let q = p1 + along * d + (branch.sign() * off / dn) * d.perp();
-                    let (a, b) = ((q - p1).norm(), (q - p2).norm());
-                    if !(LENGTH_BOUNDS_MM.0..=LENGTH_BOUNDS_MM.1).contains(&a)
-                        || !(LENGTH_BOUNDS_MM.0..=LENGTH_BOUNDS_MM.1).contains(&b)
-                    {
-                        continue 'attempt;
-                    }
-                    pose[joint] = q;
-                }
-            }
+        let mut sampler = PoseSampler {
+            lk: linkage,
+            rng: &mut rng,
+            ranges,
+            pose: vec![Vec2::ZERO; linkage.joints.len()],
+        };
+        if !linkage.steps.iter().all(|s| s.sample_pose(&mut sampler)) {
+            continue 'attempt;
         }
+        let pose = sampler.pose;
         let Ok((fitted, values)) = linkage.fit_pose(&pose, &base) else {
             continue;
         };
@@ -1168,9 +1105,9 @@ pub fn constraint_set(linkage: &Linkage) -> ConstraintSet {
     let mut dyads = Vec::new();
     for (st, s) in linkage.dyad_steps() {
         dyads.push(linkage.dyad_name(st));
-        if let Step::Dyad {
+        if let Some(&Dyad {
             first, joint, second, ..
-        } = *s
+        }) = s.as_dyad()
         {
             let g = |j: usize| linkage.ground_joints.contains(&j);
             if (on_crank(first) && g(second)) || (on_crank(second) && g(first)) {
@@ -1219,49 +1156,27 @@ pub fn check_structure(linkage: &Linkage) -> Result<(), String> {
     let mut placed = vec![false; linkage.joints.len()];
     let mut positioned = vec![false; linkage.links.len()];
     for s in &linkage.steps {
-        let needs: Vec<usize> = match *s {
-            Step::Ground { at, .. } => match at {
-                crate::model::GroundAt::Polar { from, .. } => vec![from],
-                crate::model::GroundAt::Fixed { .. } => vec![],
-            },
-            Step::Crank { pivot, link, .. } => {
-                positioned[link] = true;
-                vec![pivot]
-            }
-            Step::Point {
-                origin,
-                reference,
-                link,
-                ..
-            } => {
-                if !positioned[link] {
-                    return Err(format!(
-                        "a point is placed on link {} before it is positioned",
-                        linkage.links[link].name
-                    ));
-                }
-                vec![origin, reference.0, reference.1]
-            }
-            Step::Dyad {
-                first,
-                second,
-                first_link,
-                second_link,
-                ..
-            } => {
-                positioned[first_link] = true;
-                positioned[second_link] = true;
-                vec![first, second]
-            }
-        };
+        if let Step::Point(pt) = s
+            && !positioned[pt.link]
+        {
+            return Err(format!(
+                "a point is placed on link {} before it is positioned",
+                linkage.links[pt.link].name
+            ));
+        }
+        for l in s.positions_links() {
+            positioned[l] = true;
+        }
+        let needs = s.needs();
         if let Some(&m) = needs.iter().find(|&&m| !placed[m]) {
             return Err(format!("joint {} is used before it is placed", linkage.joints[m]));
         }
-        let p = s.placed_joint();
-        if placed[p] {
-            return Err(format!("joint {} is placed twice", linkage.joints[p]));
+        for &p in s.placed() {
+            if placed[p] {
+                return Err(format!("joint {} is placed twice", linkage.joints[p]));
+            }
+            placed[p] = true;
         }
-        placed[p] = true;
     }
     if let Some(j) = placed.iter().position(|p| !p) {
         return Err(format!("joint {} is never placed", linkage.joints[j]));

@@ -231,7 +231,7 @@ fn a_design_that_cannot_close_names_the_dyad_and_phase() {
     let msg = e.to_string();
     assert!(msg.contains("I–J–K"), "{msg}");
     let DesignError::Assembly {
-        error: exolink::kinematics::KinematicsError::CannotAssemble { phase, .. },
+        error: exolink::linkage::kinematics::KinematicsError::CannotAssemble { phase, .. },
         ..
     } = e
     else {

@@ -387,7 +387,7 @@ fn the_reduced_model_is_the_newton_euler_solution() {
             },
         )
         .unwrap();
-        let mut m = exolink::kinematics::Motion::default();
+        let mut m = exolink::linkage::kinematics::Motion::default();
         for s in &c.samples {
             let r = reduced_at(&p, &mass, s.crank_rad, &mut m).unwrap();
             let tau = 0.5 * r.dm * s.crank_speed * s.crank_speed + r.dv;

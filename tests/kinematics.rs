@@ -8,8 +8,9 @@ mod common;
 
 use approx::assert_abs_diff_eq;
 use exolink::evaluate::{Evaluator, Scratch, evaluate};
-use exolink::kinematics::{KinematicsError, Motion};
-use exolink::model::{Step, Unit};
+use exolink::linkage::groups::Dyad;
+use exolink::linkage::kinematics::{KinematicsError, Motion};
+use exolink::linkage::model::Unit;
 use exolink::{Branch, Design, Gait, Linkage, LinkageBuilder, Vec2};
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -339,14 +340,10 @@ fn random_linkage(seed: u64, dyads: usize) -> RandomLinkage {
 /// to a singularity, where finite differences are meaningless.
 fn min_transmission_sine(lk: &Linkage, pos: &[Vec2]) -> f64 {
     lk.dyad_steps()
-        .filter_map(|(_, s)| match *s {
-            Step::Dyad {
-                first, joint, second, ..
-            } => {
-                let (r1, r2) = (pos[joint] - pos[first], pos[joint] - pos[second]);
-                Some((r1.cross(r2) / (r1.norm() * r2.norm())).abs())
-            }
-            _ => None,
+        .filter_map(|(_, s)| s.as_dyad())
+        .map(|d| {
+            let (r1, r2) = (pos[d.joint] - pos[d.first], pos[d.joint] - pos[d.second]);
+            (r1.cross(r2) / (r1.norm() * r2.norm())).abs()
         })
         .fold(1.0, f64::min)
 }
@@ -415,7 +412,7 @@ fn random_linkage_case(seed: u64, dyads: usize, dphi: f64, omega: f64, alpha: f6
     let mut m = Motion::default();
     p.motion(phi, omega, alpha, &mut m).expect("motion");
     // The batched solver gives the same positions as the one-at-a-time one.
-    let mut batch = exolink::kinematics::Batch::new();
+    let mut batch = exolink::linkage::kinematics::Batch::new();
     let phis = [phi, r.phi0, 0.5 * (phi + r.phi0)];
     let (dx, dy): (Vec<f64>, Vec<f64>) = phis.iter().map(|f| (f.cos(), f.sin())).unzip();
     p.positions_batch(&dx, &dy, &mut batch).expect("batch assembles");
@@ -617,7 +614,7 @@ proptest! {
             Ok(pos) => {
                 // Closure: every dyad's links have their lengths.
                 for (st, s) in d.linkage.dyad_steps() {
-                    let Step::Dyad { first, joint, second, .. } = *s else { continue };
+                    let Some(&Dyad { first, joint, second, .. }) = s.as_dyad() else { continue };
                     let (a, b) = p.dyad_lengths(st).expect("dyad");
                     prop_assert!(((pos[joint] - pos[first]).norm() - a).abs() < 1e-9);
                     prop_assert!(((pos[joint] - pos[second]).norm() - b).abs() < 1e-9);
@@ -636,7 +633,7 @@ proptest! {
 
 #[test]
 fn a_sampled_minimum_is_refined_between_samples() {
-    use exolink::kinematics::parabola_min;
+    use exolink::linkage::kinematics::parabola_min;
     // (x − 0.3)² sampled at −1, 0, 1: its minimum 0 lies between the samples.
     let f = |x: f64| (x - 0.3) * (x - 0.3);
     assert_abs_diff_eq!(parabola_min(f(-1.0), f(0.0), f(1.0)), 0.0, epsilon = 1e-12);

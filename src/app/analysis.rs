@@ -7,7 +7,7 @@ use crate::dynamics::{DynamicsSettings, SpringStudy};
 use crate::edit::Document;
 use crate::evaluate::{Evaluation, Evaluator, evaluate};
 use crate::geom::{Vec2, unwrap_near};
-use crate::kinematics::dyad_joints;
+use crate::linkage::kinematics::dyad_joints;
 use crate::render::Traces;
 
 /// Samples per cycle of the plotted curves.

@@ -8,7 +8,7 @@ use crate::design::Design;
 use crate::dynamics::SpringCase;
 use crate::edit::{Command, SpringJoint, SpringSetting};
 use crate::geom::Vec2;
-use crate::model::Unit;
+use crate::linkage::model::Unit;
 use crate::predictive::PdResult;
 use crate::procedure::{Candidates, ProcedureResult, ProcedureSettings};
 use crate::synthesis::{Method, ProblemSettings, Settings};

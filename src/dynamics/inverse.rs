@@ -14,8 +14,8 @@ use super::{
     crank_samples, spring_torques,
 };
 use crate::geom::Vec2;
-use crate::kinematics::{Motion, Prepared};
-use crate::model::{Direction, JointId, LinkId, Linkage};
+use crate::linkage::kinematics::{Motion, Prepared};
+use crate::linkage::model::{Direction, JointId, LinkId, Linkage};
 use nalgebra::{DMatrix, DVector};
 
 /// A revolute pair: the joint and its two bodies (0 = the ground, 1 + link id); the

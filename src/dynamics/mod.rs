@@ -9,8 +9,8 @@
 //! [`DynamicsPlan`]).
 
 use crate::geom::Vec2;
-use crate::kinematics::{KinematicsError, Motion, Prepared};
-use crate::model::{Direction, JointId, LinkId, Linkage};
+use crate::linkage::kinematics::{KinematicsError, Motion, Prepared};
+use crate::linkage::model::{Direction, JointId, LinkId, Linkage};
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -377,7 +377,14 @@ fn outline(pts: &[Vec2]) -> (f64, f64, Vec2, f64) {
 }
 
 /// The mass element of link `li` with its COM at `c` (m).
-fn link_element(li: usize, l: &crate::model::LinkSpec, pos: &[Vec2], c: Vec2, m: f64, inertia: f64) -> MassElement {
+fn link_element(
+    li: usize,
+    l: &crate::linkage::model::LinkSpec,
+    pos: &[Vec2],
+    c: Vec2,
+    m: f64,
+    inertia: f64,
+) -> MassElement {
     let (o, t) = l.frame;
     let arm = c - 1e-3 * pos[o];
     let dir = 1e-3 * (pos[t] - pos[o]);

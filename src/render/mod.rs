@@ -39,7 +39,7 @@ pub enum RenderError {
     Readback(String),
     /// The design cannot be posed at the phase asked for.
     #[error("{0}")]
-    Kinematics(#[from] crate::kinematics::KinematicsError),
+    Kinematics(#[from] crate::linkage::kinematics::KinematicsError),
     /// Writing the PNG failed.
     #[error("{path}: {message}")]
     Write {

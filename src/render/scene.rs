@@ -4,8 +4,8 @@
 
 use crate::design::Design;
 use crate::geom::Vec2;
-use crate::kinematics::KinematicsError;
-use crate::model::{Direction, Linkage};
+use crate::linkage::kinematics::KinematicsError;
+use crate::linkage::model::{Direction, Linkage};
 use crate::schematic;
 
 /// An RGBA colour, components 0–1 in sRGB ("gamma") space, not premultiplied.

@@ -26,7 +26,7 @@ use crate::design::Design;
 use crate::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
 use crate::gait::Gait;
 use crate::geom::Vec2;
-use crate::model::{Linkage, ParamId, Step, Unit};
+use crate::linkage::model::{Linkage, ParamId, Unit};
 use crate::type_synthesis::find_assembling_values;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -169,7 +169,7 @@ pub struct Problem {
 #[derive(Clone, Debug)]
 pub struct EvalScratch<'a> {
     /// This problem's linkage with the last candidate's values (updated in place).
-    prepared: Option<crate::kinematics::Prepared<'a>>,
+    prepared: Option<crate::linkage::kinematics::Prepared<'a>>,
     values: Vec<f64>,
     scratch: Scratch,
     feasibility: Feasibility,
@@ -185,7 +185,7 @@ impl EvalScratch<'_> {
     }
 
     /// The prepared linkage of the last candidate evaluated.
-    pub fn prepared(&self) -> Option<&crate::kinematics::Prepared<'_>> {
+    pub fn prepared(&self) -> Option<&crate::linkage::kinematics::Prepared<'_>> {
         self.prepared.as_ref()
     }
 }
@@ -574,15 +574,16 @@ fn crank_loops(lk: &Linkage) -> Vec<Loop> {
     let on_crank = |j: usize| j != pivot && lk.links[crank_link].joints.contains(&j);
     let ground = |j: usize| lk.ground_joints.contains(&j);
     lk.dyad_steps()
-        .filter_map(|(st, s)| match *s {
-            Step::Dyad { first, second, .. } if on_crank(first) && ground(second) => Some(Loop {
+        .filter_map(|(st, s)| s.as_dyad().map(|d| (st, d)))
+        .filter_map(|(st, &crate::linkage::groups::Dyad { first, second, .. })| match () {
+            () if on_crank(first) && ground(second) => Some(Loop {
                 pivot,
                 crank_joint: first,
                 ground_joint: second,
                 step: st,
                 crank_first: true,
             }),
-            Step::Dyad { first, second, .. } if on_crank(second) && ground(first) => Some(Loop {
+            () if on_crank(second) && ground(first) => Some(Loop {
                 pivot,
                 crank_joint: second,
                 ground_joint: first,
@@ -595,7 +596,7 @@ fn crank_loops(lk: &Linkage) -> Vec<Loop> {
 }
 
 fn loop_name(lk: &Linkage, l: &Loop) -> String {
-    let mid = lk.steps[l.step].placed_joint();
+    let mid = lk.steps[l.step].placed()[0];
     format!(
         "{}–{}–{}–{}",
         lk.joints[l.pivot], lk.joints[l.crank_joint], lk.joints[mid], lk.joints[l.ground_joint]
@@ -603,13 +604,13 @@ fn loop_name(lk: &Linkage, l: &Loop) -> String {
 }
 
 /// Crank-rocker violation (mm) of a loop: crank shortest, coupler longest, Grashof.
-fn loop_violation(p: &crate::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> f64 {
+fn loop_violation(p: &crate::linkage::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> f64 {
     loop_slacks(p, l, rigid).iter().map(|s| (-s).max(0.0)).sum()
 }
 
 /// Signed slacks (mm, ≥ 0 when met) of a loop's conditions: crank shortest, coupler
 /// longest, Grashof (s + l ≤ p + q).
-fn loop_slacks(p: &crate::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> [f64; 3] {
+fn loop_slacks(p: &crate::linkage::kinematics::Prepared<'_>, l: &Loop, rigid: &[Vec2]) -> [f64; 3] {
     let Some((a, b)) = p.dyad_lengths(l.step) else {
         return [0.0; 3];
     };

@@ -4,7 +4,7 @@
 //! A [`Linkage`] is data, not code. Every type — the thesis's type D and every type the
 //! type synthesis generates — is a list of [`Step`]s: ground pivots, one crank, points
 //! fixed on already-placed links, and RRR dyads with an explicit [`Branch`]. The solver
-//! in [`crate::kinematics`] walks the steps in order; there are no per-type loop
+//! in [`crate::linkage::kinematics`] walks the steps in order; there are no per-type loop
 //! equations anywhere.
 //!
 //! Build a linkage with [`LinkageBuilder`], which checks names, solve order, link
@@ -98,28 +98,6 @@ impl Branch {
     }
 }
 
-/// How a ground pivot is placed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum GroundAt {
-    /// Fixed coordinates (mm).
-    Fixed {
-        /// x (mm).
-        x_mm: f64,
-        /// y (mm).
-        y_mm: f64,
-    },
-    /// At `length` (mm parameter) and `angle` (rad parameter, from +x) from another
-    /// ground joint — the thesis's H = l4·e^{iα1}.
-    Polar {
-        /// The ground joint measured from.
-        from: JointId,
-        /// Distance parameter.
-        length: ParamId,
-        /// Direction parameter.
-        angle: ParamId,
-    },
-}
-
 /// An angle made of an optional parameter plus a constant (rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AngleRef {
@@ -129,89 +107,7 @@ pub struct AngleRef {
     pub offset_rad: f64,
 }
 
-/// One solve step; each places exactly one joint (and for cranks and dyads, fixes the
-/// angle of one or two links).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Step {
-    /// A pivot on the ground (frame) link.
-    Ground {
-        /// The joint placed.
-        joint: JointId,
-        /// Where.
-        at: GroundAt,
-    },
-    /// The input crank: `tip = pivot + length·e^{iφ1}`, φ1 = start − 2π·phase (the crank
-    /// turns clockwise, one turn per gait cycle).
-    Crank {
-        /// The crank link; its angle is φ1.
-        link: LinkId,
-        /// Ground pivot.
-        pivot: JointId,
-        /// The joint placed.
-        tip: JointId,
-        /// Crank length parameter (mm).
-        length: ParamId,
-        /// Crank angle at phase 0 (rad), the thesis's β.
-        start_angle: ParamId,
-    },
-    /// A point fixed on an already placed link: `joint = origin + length·R(angle)·û`,
-    /// û the unit vector from `reference.0` to `reference.1` (both on `link`).
-    Point {
-        /// The joint placed.
-        joint: JointId,
-        /// The rigid link it belongs to.
-        link: LinkId,
-        /// Joint the offset is measured from.
-        origin: JointId,
-        /// Direction on the link the angle is measured from.
-        reference: (JointId, JointId),
-        /// Distance parameter (mm).
-        length: ParamId,
-        /// Angle from the reference direction (rad, counter-clockwise).
-        angle: AngleRef,
-    },
-    /// An RRR dyad: two links `first–joint` and `second–joint` meeting at the new joint.
-    Dyad {
-        /// Known joint at the far end of `first_link`.
-        first: JointId,
-        /// The joint placed (the dyad's middle joint).
-        joint: JointId,
-        /// Known joint at the far end of `second_link`.
-        second: JointId,
-        /// Link carrying `first` and `joint`; its angle is that of `first → joint`.
-        first_link: LinkId,
-        /// Length `first–joint` (mm).
-        first_length: ParamId,
-        /// Link carrying `second` and `joint`; its angle is that of `second → joint`.
-        second_link: LinkId,
-        /// Length `second–joint` (mm).
-        second_length: ParamId,
-        /// Assembly branch.
-        branch: Branch,
-        /// The link whose angle the thesis's eq. 3.2 solves for in this loop (its loop's
-        /// output link); it fixes how `branch` reads as a configuration digit.
-        solved: DyadSide,
-    },
-}
-
-/// One of a dyad's two links.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum DyadSide {
-    /// The link from the first known joint to the middle joint.
-    First,
-    /// The link from the second known joint to the middle joint.
-    Second,
-}
-
-impl Step {
-    /// The joint this step places.
-    pub fn placed_joint(&self) -> JointId {
-        match *self {
-            Step::Ground { joint, .. } | Step::Point { joint, .. } | Step::Dyad { joint, .. } => joint,
-            Step::Crank { tip, .. } => tip,
-        }
-    }
-}
+pub use super::groups::{DyadSide, Step};
 
 /// A direction on a link, from one of its joints to another; or the ground's +x axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -309,7 +205,7 @@ pub enum ModelError {
     },
 }
 
-fn invalid(context: impl Into<String>, message: impl Into<String>) -> ModelError {
+pub(crate) fn invalid(context: impl Into<String>, message: impl Into<String>) -> ModelError {
     ModelError::Invalid {
         context: context.into(),
         message: message.into(),
@@ -430,7 +326,7 @@ impl LinkageBuilder {
         Ok(id)
     }
 
-    fn param_of(&self, ctx: &str, name: &str, unit: Unit) -> Result<ParamId, ModelError> {
+    pub(crate) fn param_of(&self, ctx: &str, name: &str, unit: Unit) -> Result<ParamId, ModelError> {
         let id = *self.param_ids.get(name).ok_or_else(|| ModelError::Unknown {
             context: ctx.into(),
             kind: "parameter",
@@ -449,7 +345,7 @@ impl LinkageBuilder {
         Ok(id)
     }
 
-    fn placed_joint(&self, ctx: &str, name: &str) -> Result<JointId, ModelError> {
+    pub(crate) fn placed_joint(&self, ctx: &str, name: &str) -> Result<JointId, ModelError> {
         let id = *self.joint_ids.get(name).ok_or_else(|| ModelError::Unknown {
             context: ctx.into(),
             kind: "joint",
@@ -464,7 +360,7 @@ impl LinkageBuilder {
         Ok(id)
     }
 
-    fn new_joint(&mut self, ctx: &str, name: &str) -> Result<JointId, ModelError> {
+    pub(crate) fn new_joint(&mut self, ctx: &str, name: &str) -> Result<JointId, ModelError> {
         let id = self.joint_id_or_declare(name)?;
         if self.placed[id] {
             return Err(invalid(
@@ -475,7 +371,7 @@ impl LinkageBuilder {
         Ok(id)
     }
 
-    fn link_of(&self, ctx: &str, name: &str) -> Result<LinkId, ModelError> {
+    pub(crate) fn link_of(&self, ctx: &str, name: &str) -> Result<LinkId, ModelError> {
         self.link_ids.get(name).copied().ok_or_else(|| ModelError::Unknown {
             context: ctx.into(),
             kind: "link",
@@ -483,7 +379,7 @@ impl LinkageBuilder {
         })
     }
 
-    fn require_on_link(&self, ctx: &str, link: LinkId, joint: JointId) -> Result<(), ModelError> {
+    pub(crate) fn require_on_link(&self, ctx: &str, link: LinkId, joint: JointId) -> Result<(), ModelError> {
         if self.links[link].1.contains(&joint) {
             Ok(())
         } else {
@@ -494,7 +390,7 @@ impl LinkageBuilder {
         }
     }
 
-    fn set_frame(&mut self, ctx: &str, link: LinkId, frame: (JointId, JointId)) -> Result<(), ModelError> {
+    pub(crate) fn set_frame(&mut self, ctx: &str, link: LinkId, frame: (JointId, JointId)) -> Result<(), ModelError> {
         if self.links[link].2.is_some() {
             return Err(invalid(
                 ctx,
@@ -508,187 +404,38 @@ impl LinkageBuilder {
         Ok(())
     }
 
-    fn push_step(&mut self, step: Step) -> Result<(), ModelError> {
+    pub(crate) fn push_step(&mut self, step: Step) -> Result<(), ModelError> {
         limit(self.steps.len(), "steps")?;
-        self.placed[step.placed_joint()] = true;
+        for &j in step.placed() {
+            self.placed[j] = true;
+        }
         self.steps.push(step);
         Ok(())
     }
 
-    /// Places a ground pivot at fixed coordinates (mm).
-    pub fn ground_fixed(&mut self, joint: &str, x_mm: f64, y_mm: f64) -> Result<(), ModelError> {
-        let ctx = format!("ground pivot `{joint}`");
-        if !(x_mm.is_finite() && y_mm.is_finite()) {
-            return Err(invalid(ctx, "coordinates must be finite"));
-        }
-        let j = self.new_joint(&ctx, joint)?;
+    /// Records a joint as a ground pivot.
+    pub(crate) fn add_ground_joint(&mut self, j: JointId) {
         self.ground_joints.push(j);
-        self.push_step(Step::Ground {
-            joint: j,
-            at: GroundAt::Fixed { x_mm, y_mm },
-        })
     }
 
-    /// Places a ground pivot at `length`·e^{i·angle} from another ground pivot.
-    pub fn ground_polar(&mut self, joint: &str, from: &str, length: &str, angle: &str) -> Result<(), ModelError> {
-        let ctx = format!("ground pivot `{joint}`");
-        let f = self.placed_joint(&ctx, from)?;
-        if !self.ground_joints.contains(&f) {
-            return Err(invalid(&ctx, format!("`{from}` is not a ground pivot")));
-        }
-        let length = self.param_of(&ctx, length, Unit::Millimetre)?;
-        let angle = self.param_of(&ctx, angle, Unit::Radian)?;
-        let j = self.new_joint(&ctx, joint)?;
-        self.ground_joints.push(j);
-        self.push_step(Step::Ground {
-            joint: j,
-            at: GroundAt::Polar { from: f, length, angle },
-        })
+    /// True when `j` is a ground pivot.
+    pub(crate) fn is_ground(&self, j: JointId) -> bool {
+        self.ground_joints.contains(&j)
     }
 
-    /// Adds the input crank.
-    pub fn crank(
-        &mut self,
-        link: &str,
-        pivot: &str,
-        tip: &str,
-        length: &str,
-        start_angle: &str,
-    ) -> Result<(), ModelError> {
-        let ctx = format!("crank `{link}`");
-        if self.steps.iter().any(|s| matches!(s, Step::Crank { .. })) {
-            return Err(invalid(ctx, "a linkage has exactly one crank"));
-        }
-        let l = self.link_of(&ctx, link)?;
-        let p = self.placed_joint(&ctx, pivot)?;
-        if !self.ground_joints.contains(&p) {
-            return Err(invalid(&ctx, format!("pivot `{pivot}` is not a ground pivot")));
-        }
-        let length = self.param_of(&ctx, length, Unit::Millimetre)?;
-        let start_angle = self.param_of(&ctx, start_angle, Unit::Radian)?;
-        let t = self.new_joint(&ctx, tip)?;
-        self.require_on_link(&ctx, l, p)?;
-        self.require_on_link(&ctx, l, t)?;
-        self.set_frame(&ctx, l, (p, t))?;
-        self.push_step(Step::Crank {
-            link: l,
-            pivot: p,
-            tip: t,
-            length,
-            start_angle,
-        })
+    /// True when an earlier step fixed the angle of `link`.
+    pub(crate) fn is_positioned(&self, link: LinkId) -> bool {
+        self.links[link].2.is_some()
     }
 
-    /// Adds a point fixed on an already positioned link.
-    #[allow(clippy::too_many_arguments)]
-    pub fn point(
-        &mut self,
-        joint: &str,
-        link: &str,
-        origin: &str,
-        reference: (&str, &str),
-        length: &str,
-        angle_param: Option<&str>,
-        angle_offset_rad: f64,
-    ) -> Result<(), ModelError> {
-        let ctx = format!("point `{joint}`");
-        if !angle_offset_rad.is_finite() {
-            return Err(invalid(ctx, "angle_offset_rad must be finite"));
-        }
-        let l = self.link_of(&ctx, link)?;
-        if self.links[l].2.is_none() {
-            return Err(invalid(
-                &ctx,
-                format!("link `{link}` is not positioned yet (its crank or dyad step must come first)"),
-            ));
-        }
-        let o = self.placed_joint(&ctx, origin)?;
-        let r0 = self.placed_joint(&ctx, reference.0)?;
-        let r1 = self.placed_joint(&ctx, reference.1)?;
-        if r0 == r1 {
-            return Err(invalid(&ctx, "the reference direction needs two different joints"));
-        }
-        let length = self.param_of(&ctx, length, Unit::Millimetre)?;
-        let param = match angle_param {
-            Some(a) => Some(self.param_of(&ctx, a, Unit::Radian)?),
-            None => None,
-        };
-        let j = self.new_joint(&ctx, joint)?;
-        for id in [o, r0, r1, j] {
-            self.require_on_link(&ctx, l, id)?;
-        }
-        self.push_step(Step::Point {
-            joint: j,
-            link: l,
-            origin: o,
-            reference: (r0, r1),
-            length,
-            angle: AngleRef {
-                param,
-                offset_rad: angle_offset_rad,
-            },
-        })
+    /// True when a step of this kind was added.
+    pub(crate) fn has_step(&self, kind: &str) -> bool {
+        self.steps.iter().any(|s| s.kind() == kind)
     }
 
-    /// Adds an RRR dyad `first – joint – second`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn dyad(
-        &mut self,
-        first: &str,
-        joint: &str,
-        second: &str,
-        first_link: &str,
-        first_length: &str,
-        second_link: &str,
-        second_length: &str,
-        branch: Branch,
-    ) -> Result<(), ModelError> {
-        let ctx = format!("dyad {first}–{joint}–{second}");
-        let f = self.placed_joint(&ctx, first)?;
-        let s = self.placed_joint(&ctx, second)?;
-        if f == s {
-            return Err(invalid(ctx, "the two known joints must differ"));
-        }
-        let fl = self.link_of(&ctx, first_link)?;
-        let sl = self.link_of(&ctx, second_link)?;
-        if fl == sl {
-            return Err(invalid(ctx, "the two dyad links must differ"));
-        }
-        let a = self.param_of(&ctx, first_length, Unit::Millimetre)?;
-        let b = self.param_of(&ctx, second_length, Unit::Millimetre)?;
-        let j = self.new_joint(&ctx, joint)?;
-        self.require_on_link(&ctx, fl, f)?;
-        self.require_on_link(&ctx, fl, j)?;
-        self.require_on_link(&ctx, sl, s)?;
-        self.require_on_link(&ctx, sl, j)?;
-        self.set_frame(&ctx, fl, (f, j))?;
-        self.set_frame(&ctx, sl, (s, j))?;
-        self.push_step(Step::Dyad {
-            first: f,
-            joint: j,
-            second: s,
-            first_link: fl,
-            first_length: a,
-            second_link: sl,
-            second_length: b,
-            branch,
-            solved: DyadSide::Second,
-        })
-    }
-
-    /// Marks which link of the dyad placing `joint` is its loop's solved (output) link,
-    /// for configuration digits (see [`Linkage::configuration_code`]). The default is
-    /// [`DyadSide::Second`].
-    pub fn dyad_solved_link(&mut self, joint: &str, side: DyadSide) -> Result<(), ModelError> {
-        let ctx = format!("dyad placing `{joint}`");
-        let j = self.placed_joint(&ctx, joint)?;
-        match self.steps.iter_mut().find(|s| s.placed_joint() == j) {
-            Some(Step::Dyad { solved, .. }) => {
-                *solved = side;
-                Ok(())
-            }
-            _ => Err(invalid(ctx, "no dyad places this joint")),
-        }
+    /// The step that places `j`, to amend it.
+    pub(crate) fn step_placing_mut(&mut self, j: JointId) -> Option<&mut Step> {
+        self.steps.iter_mut().find(|s| s.placed().contains(&j))
     }
 
     fn direction(&self, ctx: &str, d: Option<(&str, &str)>) -> Result<Direction, ModelError> {
@@ -769,7 +516,11 @@ impl LinkageBuilder {
             };
             links.push(LinkSpec { name, joints, frame });
         }
-        if !self.steps.iter().any(|s| matches!(s, Step::Crank { .. })) {
+        if !self
+            .steps
+            .iter()
+            .any(|s| s.kind() == <super::groups::Crank as super::groups::Group>::KIND)
+        {
             return Err(invalid("linkage", "has no crank"));
         }
         if self.outputs.is_empty() {
@@ -779,23 +530,7 @@ impl LinkageBuilder {
         // placed by a step that knows the link; otherwise the link is not rigid.
         for (li, l) in links.iter().enumerate() {
             for &j in &l.joints {
-                let placed_on_link = self.steps.iter().any(|s| match *s {
-                    // A ground pivot on a moving link is fixed on it by that link's crank or dyad step.
-                    Step::Ground { .. } => false,
-                    Step::Crank { link, pivot, tip, .. } => link == li && (j == pivot || j == tip),
-                    Step::Point { joint, link, .. } => link == li && joint == j,
-                    Step::Dyad {
-                        first,
-                        joint,
-                        second,
-                        first_link,
-                        second_link,
-                        ..
-                    } => {
-                        (first_link == li && (j == first || j == joint))
-                            || (second_link == li && (j == second || j == joint))
-                    }
-                });
+                let placed_on_link = self.steps.iter().any(|s| s.fixes(li, j));
                 if !placed_on_link {
                     return Err(invalid(
                         format!("link `{}`", l.name),
@@ -894,96 +629,74 @@ impl Linkage {
         self.links.iter().position(|l| l.name == name)
     }
 
-    /// Indices into [`Linkage::steps`] of the dyads, in solve order.
+    /// Indices into [`Linkage::steps`] of the groups that can fail to close (dyads and
+    /// every higher Assur group), in solve order.
     pub fn dyad_steps(&self) -> impl Iterator<Item = (usize, &Step)> {
-        self.steps
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| matches!(s, Step::Dyad { .. }))
+        self.steps.iter().enumerate().filter(|(_, s)| s.closes())
     }
 
-    /// A dyad's display name `first–joint–second`, e.g. `I–J–K`.
+    /// A group's display name, e.g. `I–J–K` for a dyad.
     pub fn dyad_name(&self, step: usize) -> String {
         match self.steps.get(step) {
-            Some(Step::Dyad {
-                first, joint, second, ..
-            }) => format!(
-                "{}–{}–{}",
-                self.joints[*first], self.joints[*joint], self.joints[*second]
-            ),
-            _ => format!("step {step}"),
+            Some(s) => s.name(self),
+            None => format!("step {step}"),
         }
     }
 
-    /// The crank step's fields: (link, pivot, tip, length, start angle).
-    pub fn crank(&self) -> (LinkId, JointId, JointId, ParamId, ParamId) {
+    /// The crank step.
+    pub fn crank_step(&self) -> &super::groups::Crank {
         for s in &self.steps {
-            if let Step::Crank {
-                link,
-                pivot,
-                tip,
-                length,
-                start_angle,
-            } = *s
-            {
-                return (link, pivot, tip, length, start_angle);
+            if let Step::Crank(c) = s {
+                return c;
             }
         }
         // Invariant: `LinkageBuilder::build` rejects a linkage without a crank.
         unreachable!("a built Linkage always has a crank")
     }
 
-    /// The configuration as one letter per dyad: `L` (left) or `R` (right) of the line
-    /// from its first to its second known joint.
-    pub fn branch_code(&self) -> String {
-        self.steps
-            .iter()
-            .filter_map(|s| match s {
-                Step::Dyad { branch, .. } => Some(match branch {
-                    Branch::Left => 'L',
-                    Branch::Right => 'R',
-                }),
-                _ => None,
-            })
-            .collect()
+    /// The crank step's fields: (link, pivot, tip, length, start angle).
+    pub fn crank(&self) -> (LinkId, JointId, JointId, ParamId, ParamId) {
+        let c = self.crank_step();
+        (c.link, c.pivot, c.tip, c.length, c.start_angle)
     }
 
-    /// The configuration in the thesis's notation (Fig. 3.4): one digit per loop, in
-    /// solve order. Digit 1 means the positive square root of eq. 3.2 for the loop's
-    /// solved link, which works out to: the dyad's middle joint lies to the **left** of
-    /// the line from the other link's known joint to the solved link's known joint
-    /// (type D112: C left of B→H, E left of G→D, J right of I→K).
+    /// The configuration as one letter per group with a side: `L` (left) or `R`
+    /// (right) of the line from a dyad's first to its second known joint.
+    pub fn branch_code(&self) -> String {
+        self.steps.iter().filter_map(Step::branch_char).collect()
+    }
+
+    /// The configuration in the thesis's notation (Fig. 3.4): one digit per group with
+    /// more than one assembly mode, in solve order. For a dyad, digit 1 means the
+    /// positive square root of eq. 3.2 for the loop's solved link, which works out to:
+    /// the dyad's middle joint lies to the **left** of the line from the other link's
+    /// known joint to the solved link's known joint (type D112: C left of B→H, E left
+    /// of G→D, J right of I→K).
     pub fn configuration_code(&self) -> String {
         self.steps
             .iter()
-            .filter_map(|s| match *s {
-                Step::Dyad { branch, solved, .. } => Some(if digit_for(branch, solved) == 1 { '1' } else { '2' }),
-                _ => None,
-            })
+            .filter(|s| s.modes() > 1)
+            .filter_map(|s| char::from_digit(s.mode() as u32 + 1, 36))
             .collect()
     }
 
-    /// The same linkage with each dyad's branch set from configuration digits (`1`/`2`,
-    /// one per dyad in solve order, as [`Linkage::configuration_code`] prints them).
+    /// The same linkage with each group's assembly mode set from configuration digits
+    /// (one per group with several modes, in solve order, as
+    /// [`Linkage::configuration_code`] prints them).
     pub fn with_configuration(&self, code: &str) -> Result<Linkage, ModelError> {
-        let dyads = self.dyad_steps().count();
+        let mut out = self.clone();
         let digits: Vec<char> = code.chars().collect();
-        if digits.len() != dyads || digits.iter().any(|c| !matches!(c, '1' | '2')) {
+        let groups: Vec<&mut Step> = out.steps.iter_mut().filter(|s| s.modes() > 1).collect();
+        let fits = |(c, s): (&char, &&mut Step)| c.to_digit(36).is_some_and(|d| d >= 1 && (d as usize) <= s.modes());
+        if digits.len() != groups.len() || !digits.iter().zip(&groups).all(fits) {
+            let modes: Vec<String> = groups.iter().map(|s| format!("1–{}", s.modes())).collect();
             return Err(invalid(
                 format!("configuration `{code}`"),
-                format!("needs {dyads} digits, each 1 or 2"),
+                format!("needs {} digits, each in {}", groups.len(), modes.join(", ")),
             ));
         }
-        let mut out = self.clone();
-        let mut k = 0;
-        for s in &mut out.steps {
-            if let Step::Dyad { branch, solved, .. } = s {
-                let want = if digits[k] == '1' { 1 } else { 2 };
-                if digit_for(*branch, *solved) != want {
-                    *branch = branch.flipped();
-                }
-                k += 1;
-            }
+        for (s, c) in groups.into_iter().zip(digits) {
+            s.set_mode(c.to_digit(36).map_or(0, |d| d as usize - 1));
         }
         Ok(out)
     }
@@ -1008,14 +721,6 @@ impl Linkage {
             }
         }
         Ok(())
-    }
-}
-
-/// Configuration digit (1 or 2) of a dyad with `branch` whose solved link is `solved`.
-fn digit_for(branch: Branch, solved: DyadSide) -> u8 {
-    match (solved, branch) {
-        (DyadSide::Second, Branch::Left) | (DyadSide::First, Branch::Right) => 1,
-        _ => 2,
     }
 }
 
@@ -1052,33 +757,6 @@ impl fmt::Display for Branch {
     }
 }
 
-/// A one-to-one correspondence being built between the names of two linkages.
-struct Correspondence {
-    forward: HashMap<usize, usize>,
-    backward: HashMap<usize, usize>,
-}
-
-impl Correspondence {
-    fn new() -> Self {
-        Self {
-            forward: HashMap::new(),
-            backward: HashMap::new(),
-        }
-    }
-
-    fn pair(&mut self, a: usize, b: usize) -> bool {
-        match (self.forward.get(&a), self.backward.get(&b)) {
-            (None, None) => {
-                self.forward.insert(a, b);
-                self.backward.insert(b, a);
-                true
-            }
-            (Some(&x), Some(&y)) => x == b && y == a,
-            _ => false,
-        }
-    }
-}
-
 impl Linkage {
     /// Checks that `other` is the same linkage up to the names of joints, links and
     /// parameters: the same solve steps in the same order, the same branches, units,
@@ -1090,119 +768,9 @@ impl Linkage {
         if self.params.len() != other.params.len() || self.links.len() != other.links.len() {
             return Err("different numbers of parameters or links".into());
         }
-        let (mut j, mut l, mut p) = (Correspondence::new(), Correspondence::new(), Correspondence::new());
-        let param = |p: &mut Correspondence, a: ParamId, b: ParamId| {
-            let (x, y) = (&self.params[a], &other.params[b]);
-            p.pair(a, b) && x.unit == y.unit && x.fixed == y.fixed
-        };
+        let mut m = super::groups::Matching::new(self, other);
         for (i, (sa, sb)) in self.steps.iter().zip(&other.steps).enumerate() {
-            let ok = match (*sa, *sb) {
-                (Step::Ground { joint: ja, at: aa }, Step::Ground { joint: jb, at: ab }) => {
-                    j.pair(ja, jb)
-                        && match (aa, ab) {
-                            (GroundAt::Fixed { x_mm: x1, y_mm: y1 }, GroundAt::Fixed { x_mm: x2, y_mm: y2 }) => {
-                                x1 == x2 && y1 == y2
-                            }
-                            (
-                                GroundAt::Polar {
-                                    from: f1,
-                                    length: l1,
-                                    angle: a1,
-                                },
-                                GroundAt::Polar {
-                                    from: f2,
-                                    length: l2,
-                                    angle: a2,
-                                },
-                            ) => j.pair(f1, f2) && param(&mut p, l1, l2) && param(&mut p, a1, a2),
-                            _ => false,
-                        }
-                }
-                (
-                    Step::Crank {
-                        link: l1,
-                        pivot: p1,
-                        tip: t1,
-                        length: n1,
-                        start_angle: s1,
-                    },
-                    Step::Crank {
-                        link: l2,
-                        pivot: p2,
-                        tip: t2,
-                        length: n2,
-                        start_angle: s2,
-                    },
-                ) => {
-                    l.pair(l1, l2) && j.pair(p1, p2) && j.pair(t1, t2) && param(&mut p, n1, n2) && param(&mut p, s1, s2)
-                }
-                (
-                    Step::Point {
-                        joint: j1,
-                        link: l1,
-                        origin: o1,
-                        reference: r1,
-                        length: n1,
-                        angle: a1,
-                    },
-                    Step::Point {
-                        joint: j2,
-                        link: l2,
-                        origin: o2,
-                        reference: r2,
-                        length: n2,
-                        angle: a2,
-                    },
-                ) => {
-                    j.pair(j1, j2)
-                        && l.pair(l1, l2)
-                        && j.pair(o1, o2)
-                        && j.pair(r1.0, r2.0)
-                        && j.pair(r1.1, r2.1)
-                        && param(&mut p, n1, n2)
-                        && a1.offset_rad == a2.offset_rad
-                        && match (a1.param, a2.param) {
-                            (Some(x), Some(y)) => param(&mut p, x, y),
-                            (None, None) => true,
-                            _ => false,
-                        }
-                }
-                (
-                    Step::Dyad {
-                        first: f1,
-                        joint: j1,
-                        second: s1,
-                        first_link: fl1,
-                        first_length: fa1,
-                        second_link: sl1,
-                        second_length: sb1,
-                        branch: b1,
-                        solved: v1,
-                    },
-                    Step::Dyad {
-                        first: f2,
-                        joint: j2,
-                        second: s2,
-                        first_link: fl2,
-                        first_length: fa2,
-                        second_link: sl2,
-                        second_length: sb2,
-                        branch: b2,
-                        solved: v2,
-                    },
-                ) => {
-                    j.pair(f1, f2)
-                        && j.pair(j1, j2)
-                        && j.pair(s1, s2)
-                        && l.pair(fl1, fl2)
-                        && l.pair(sl1, sl2)
-                        && param(&mut p, fa1, fa2)
-                        && param(&mut p, sb1, sb2)
-                        && b1 == b2
-                        && v1 == v2
-                }
-                _ => false,
-            };
+            let ok = sa.same_structure(sb, &mut m);
             if !ok {
                 return Err(format!(
                     "step {i} differs: {} vs {}",
@@ -1215,9 +783,9 @@ impl Linkage {
             .links
             .iter()
             .enumerate()
-            .map(|(i, x)| (x, &other.links[l.forward.get(&i).copied().unwrap_or(i)]))
+            .map(|(i, x)| (x, &other.links[m.link_of(i).unwrap_or(i)]))
         {
-            let mut mapped: Vec<usize> = la.joints.iter().filter_map(|x| j.forward.get(x).copied()).collect();
+            let mut mapped: Vec<usize> = la.joints.iter().filter_map(|&x| m.joint_of(x)).collect();
             let mut theirs = lb.joints.clone();
             mapped.sort_unstable();
             theirs.sort_unstable();
@@ -1228,9 +796,9 @@ impl Linkage {
         if self.outputs.len() != other.outputs.len() {
             return Err("different numbers of outputs".into());
         }
-        let dir = |d: Direction, j: &Correspondence| match d {
+        let dir = |d: Direction, m: &super::groups::Matching<'_>| match d {
             Direction::GroundX => Some(Direction::GroundX),
-            Direction::Joints(a, b) => Some(Direction::Joints(*j.forward.get(&a)?, *j.forward.get(&b)?)),
+            Direction::Joints(a, b) => Some(Direction::Joints(m.joint_of(a)?, m.joint_of(b)?)),
         };
         for (oa, ob) in self.outputs.iter().zip(&other.outputs) {
             // Output-only parameters (offsets) pair up here.
@@ -1239,10 +807,10 @@ impl Linkage {
                     .offset_params
                     .iter()
                     .zip(&ob.offset_params)
-                    .all(|(&(qa, ca), &(qb, cb))| ca == cb && param(&mut p, qa, qb));
+                    .all(|(&(qa, ca), &(qb, cb))| ca == cb && m.param(qa, qb));
             let same = oa.name == ob.name
-                && dir(oa.direction, &j) == Some(ob.direction)
-                && dir(oa.relative_to, &j) == Some(ob.relative_to)
+                && dir(oa.direction, &m) == Some(ob.direction)
+                && dir(oa.relative_to, &m) == Some(ob.relative_to)
                 && oa.offset_rad == ob.offset_rad
                 && terms_match;
             if !same {
@@ -1254,12 +822,6 @@ impl Linkage {
 
     fn step_label(&self, i: usize) -> String {
         let s = &self.steps[i];
-        let kind = match s {
-            Step::Ground { .. } => "ground",
-            Step::Crank { .. } => "crank",
-            Step::Point { .. } => "point",
-            Step::Dyad { .. } => "dyad",
-        };
-        format!("{kind} placing {}", self.joints[s.placed_joint()])
+        format!("{} placing {}", s.kind(), self.joints[s.placed()[0]])
     }
 }
