@@ -120,6 +120,10 @@ pub struct DesignFile {
     pub steps: Vec<StepEntry>,
     /// Output angles.
     pub outputs: Vec<OutputEntry>,
+    /// Which parts are the user's thigh and shank; absent, they follow from the
+    /// structure (see [`crate::linkage::leg::Leg::find`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg: Option<crate::linkage::leg::LegEntry>,
 }
 
 /// One parameter: exactly one of `length_mm` / `angle_rad`, with matching bounds.
@@ -341,6 +345,19 @@ impl DesignFile {
             field: "topology".into(),
             error,
         })?;
+        let linkage = match &self.leg {
+            None => linkage,
+            Some(e) => {
+                let leg = crate::linkage::leg::Leg::from_entry(e, &linkage).map_err(|error| DesignError::Model {
+                    field: "leg".into(),
+                    error,
+                })?;
+                linkage.with_leg(Some(leg)).map_err(|error| DesignError::Model {
+                    field: "leg".into(),
+                    error,
+                })?
+            }
+        };
         linkage.check_values(&values)?;
         Ok(Design {
             name: self.name.clone(),
@@ -516,6 +533,7 @@ impl Design {
             links,
             steps,
             outputs,
+            leg: lk.leg.map(|l| l.to_entry(lk)),
         }
     }
 }

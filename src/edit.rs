@@ -364,6 +364,8 @@ pub enum SpringJoint {
 }
 
 /// An edit.
+// A whole design per replace is fine: edits are made one at a time, by people.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
     /// Set parameter `index` (value in its unit).

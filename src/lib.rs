@@ -22,6 +22,7 @@
 pub mod app;
 #[cfg(test)]
 mod architecture;
+pub mod atlas;
 pub mod c3d;
 pub mod design;
 pub mod dynamics;

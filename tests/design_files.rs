@@ -330,3 +330,36 @@ proptest! {
         }
     }
 }
+
+/// The thesis design's leg roles, written in its file and read back; a file that names
+/// roles the structure contradicts is refused, naming the field.
+#[test]
+fn leg_roles_are_kept_in_the_file_and_checked_when_read() {
+    let d = Design::thesis();
+    let lk = &d.linkage;
+    let leg = lk.leg.expect("D112 is a leg");
+    let link = |l: usize| lk.links[l].name.as_str();
+    assert_eq!((link(leg.thigh), leg.shank.map(link)), ("CHK", Some("JK")));
+    assert_eq!(
+        (lk.joints[leg.hip].as_str(), leg.knee.map(|k| lk.joints[k].as_str())),
+        ("H", Some("K"))
+    );
+    assert_eq!(leg.thigh_length.map(|p| lk.params[p].name.as_str()), Some("l12"));
+    // Written explicitly, and read back to the same roles.
+    let v: serde_json::Value = serde_json::from_str(&d.to_json()).unwrap();
+    assert_eq!(v["leg"]["thigh"], "CHK");
+    assert_eq!(Design::from_json(&d.to_json()).unwrap().linkage.leg, Some(leg));
+    // A file without the entry gets the same roles from the structure.
+    let mut bare = v.clone();
+    bare.as_object_mut().unwrap().remove("leg");
+    assert_eq!(load_value(&bare).unwrap().linkage.leg, Some(leg));
+    // A thigh that does not carry the hip pivot, and an unknown shank, are refused.
+    let mut wrong = v.clone();
+    wrong["leg"]["thigh"] = "JK".into();
+    let e = err_text(load_value(&wrong));
+    assert!(e.contains("leg") && e.contains("hip"), "{e}");
+    let mut unknown = v;
+    unknown["leg"]["shank"] = "XY".into();
+    let e = err_text(load_value(&unknown));
+    assert!(e.contains("leg") && e.contains("XY"), "{e}");
+}

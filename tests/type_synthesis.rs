@@ -179,3 +179,264 @@ fn constraint_sets_follow_the_topology() {
     assert_eq!(c.free.len(), 17);
     assert_eq!(c.limited_outputs, ["hip", "knee"]);
 }
+
+/// Leg roles are decided from the structure once: on every leg type they agree with
+/// how type synthesis names its parts (the thigh link carries the hip pivot, the
+/// thigh-length parameter is the fixed one type synthesis calls the thigh), and a
+/// linkage that is not a leg has none.
+#[test]
+fn every_leg_type_has_its_thigh_shank_hip_and_knee_decided_once() {
+    for t in leg_family() {
+        for code in t.configurations() {
+            let lk = t.design(&code).unwrap();
+            let leg = lk.leg.unwrap_or_else(|| panic!("{}{code} has no leg roles", t.name));
+            let name = |j: usize| lk.joints[j].as_str();
+            assert!(
+                lk.ground_joints.contains(&leg.hip),
+                "{}{code}: hip {} on the frame",
+                t.name,
+                name(leg.hip)
+            );
+            assert!(lk.links[leg.thigh].joints.contains(&leg.hip));
+            let by_meaning = lk.params.iter().position(|p| p.fixed && p.meaning.starts_with("thigh"));
+            if t.dyads.is_empty() {
+                assert_eq!(leg.knee, None, "{}: a four-bar alone has no knee", t.name);
+                continue;
+            }
+            let (knee, shank) = (leg.knee.unwrap(), leg.shank.unwrap());
+            assert!(lk.links[leg.thigh].joints.contains(&knee) && lk.links[shank].joints.contains(&knee));
+            assert_ne!(leg.thigh, shank);
+            assert_eq!(leg.thigh_length, by_meaning, "{}{code}: the thigh length", t.name);
+            assert!(leg.thigh_length.is_some(), "{}{code}", t.name);
+        }
+    }
+    for t in successive(2) {
+        let lk = t.design(&t.configurations()[0]).unwrap();
+        assert_eq!(lk.leg, None, "{}: not a leg", t.name);
+    }
+}
+
+mod atlas {
+    use exolink::atlas::{GroupClass, assignments, chains, ground_choices};
+    use std::collections::BTreeMap;
+
+    /// Counts from the literature and the atlas issue's independent reproduction: 2 and
+    /// 16 non-degenerate chains of six and eight links (Watt and Stephenson; Tsai,
+    /// "Mechanism design: enumeration of kinematic structures", 2001, table 4.5), 5 and
+    /// 71 ground choices, 14 and 346 hip-and-knee leg assignments.
+    #[test]
+    fn six_and_eight_link_chains_grounds_and_legs_number_as_counted_independently() {
+        assert_eq!(chains(6, false).unwrap().len(), 2);
+        assert_eq!(chains(8, false).unwrap().len(), 16);
+        // Kept with rigid sub-chains (but none overconstrained): the non-degenerate ones
+        // are exactly those where no proper sub-chain is rigid, checked here by brute
+        // force over every vertex subset.
+        let all = chains(8, true).unwrap();
+        let rigid = |g: &exolink::atlas::graph::Graph| {
+            (1u16..(1 << 8) - 1)
+                .any(|s| s.count_ones() >= 2 && 2 * g.edges_within(s) + 3 >= 3 * s.count_ones() as usize)
+        };
+        let free: Vec<_> = all.iter().filter(|g| !rigid(g)).map(|g| g.canonical()).collect();
+        let plain: Vec<_> = chains(8, false).unwrap().iter().map(|g| g.canonical()).collect();
+        assert_eq!(free, plain);
+        assert!(all.len() > plain.len());
+        assert_eq!(ground_choices(6).unwrap().len(), 5);
+        assert_eq!(ground_choices(8).unwrap().len(), 71);
+        assert_eq!(assignments(6).unwrap().len(), 14);
+        assert_eq!(assignments(8).unwrap().len(), 346);
+        for n in [6, 8] {
+            for g in chains(n, false).unwrap() {
+                assert_eq!(g.edges(), (3 * n - 4) / 2, "Grübler: one degree of freedom");
+                assert!(g.connected() && (0..n).all(|v| g.degree(v) >= 2));
+            }
+        }
+        assert!(chains(7, false).is_err() && chains(14, false).is_err());
+    }
+
+    /// How many legs need which Assur groups: six links 11 with dyads only, 2 with a
+    /// triad, 1 with a four-loop group; eight links 182 / 73 / 33 and 58 needing a
+    /// six-link group. Every decomposition covers every link once, and each group has
+    /// zero degrees of freedom relative to what is placed before it.
+    #[test]
+    fn legs_decompose_into_assur_groups_in_the_counted_proportions() {
+        for (n, want) in [
+            (6, vec![(0, 11), (1, 2), (2, 1)]),
+            (8, vec![(0, 182), (1, 73), (2, 33), (3, 58)]),
+        ] {
+            let mut got: BTreeMap<usize, usize> = BTreeMap::new();
+            let chains = chains(n, false).unwrap();
+            for a in assignments(n).unwrap() {
+                let key = match a.largest() {
+                    GroupClass::Dyad => 0,
+                    GroupClass::Triad => 1,
+                    GroupClass::FourLoop => 2,
+                    GroupClass::Larger(_) => 3,
+                };
+                *got.entry(key).or_default() += 1;
+                let g = &chains[a.chain];
+                let mut known: u16 = 1 << a.ground | 1 << a.crank;
+                for grp in &a.groups {
+                    assert_eq!(grp.links & known, 0, "a link in two groups");
+                    let k = grp.links.count_ones() as usize;
+                    let joints = g
+                        .edge_list()
+                        .iter()
+                        .filter(|&&(p, q)| {
+                            let (ip, iq) = (grp.links >> p & 1 == 1, grp.links >> q & 1 == 1);
+                            (ip && (iq || known >> q & 1 == 1)) || (iq && known >> p & 1 == 1)
+                        })
+                        .count();
+                    assert_eq!(3 * k, 2 * joints, "a group with zero degrees of freedom");
+                    known |= grp.links;
+                }
+                assert_eq!(known.count_ones() as usize, n, "every link placed");
+            }
+            assert_eq!(got, want.into_iter().collect::<BTreeMap<_, _>>(), "{n} links");
+        }
+    }
+
+    /// The fifteen leg types type synthesis builds (on the thesis's driving four-bar)
+    /// are fifteen different atlas legs: 3 of the 14 six-link ones and 12 of the 346
+    /// eight-link ones, as the atlas issue counts them.
+    #[test]
+    fn the_existing_leg_types_are_distinct_atlas_legs() {
+        use exolink::atlas::graph::Graph;
+        let mut found = std::collections::BTreeMap::<usize, std::collections::BTreeSet<_>>::new();
+        let mut forms = std::collections::BTreeMap::new();
+        for t in super::leg_family() {
+            let code = t.configurations()[0].clone();
+            let lk = t.design(&code).unwrap();
+            let leg = lk.leg.unwrap();
+            // Bodies: 0 the ground, 1 + i the moving links; an edge per pair of bodies
+            // sharing a joint.
+            let bodies: Vec<Vec<usize>> = std::iter::once(lk.ground_joints.clone())
+                .chain(lk.links.iter().map(|l| l.joints.clone()))
+                .collect();
+            let mut g = Graph::empty(bodies.len());
+            for a in 0..bodies.len() {
+                for b in a + 1..bodies.len() {
+                    if bodies[a].iter().any(|j| bodies[b].contains(j)) {
+                        g.add_edge(a, b);
+                    }
+                }
+            }
+            let mut colours = vec![0u8; bodies.len()];
+            colours[0] = 1;
+            colours[1 + lk.crank().0] = 2;
+            colours[1 + leg.thigh] = 3;
+            colours[1 + leg.shank.unwrap()] = 4;
+            let n = bodies.len();
+            let atlas = forms.entry(n).or_insert_with(|| {
+                let chains = chains(n, false).unwrap();
+                assignments(n)
+                    .unwrap()
+                    .into_iter()
+                    .map(|a| {
+                        let mut c = vec![0u8; n];
+                        for (v, k) in [(a.ground, 1), (a.crank, 2), (a.thigh, 3), (a.shank, 4)] {
+                            c[v] = k;
+                        }
+                        chains[a.chain].canonical_coloured(&c)
+                    })
+                    .collect::<Vec<_>>()
+            });
+            let form = g.canonical_coloured(&colours);
+            let at = atlas.iter().position(|f| *f == form);
+            assert!(at.is_some(), "{} is not an atlas leg", t.name);
+            assert!(
+                found.entry(n).or_default().insert(at),
+                "{} is the same leg as another type",
+                t.name
+            );
+        }
+        let counts: Vec<(usize, usize)> = found.iter().map(|(n, s)| (*n, s.len())).collect();
+        assert_eq!(counts, vec![(6, 3), (8, 12)]);
+    }
+}
+
+mod atlas_ten {
+    /// Ten links, against the atlas issue's independent count: 230 chains, 1,834
+    /// ground choices, 12,595 legs; 4,233 solved by dyads alone, 2,578 needing a triad
+    /// (146 two), 1,000 a four-loop group (22 two, 119 with a triad as well), 2,725 a
+    /// six-link group and 1,772 an eight-link group.
+    #[test]
+    fn ten_link_chains_grounds_legs_and_their_assur_groups_number_as_counted_independently() {
+        let c = exolink::atlas::census(10).unwrap();
+        assert_eq!((c.chains, c.grounds, c.legs), (230, 1834, 12_595));
+        let want = [
+            ("dyads only", 4233),
+            ("1 triad", 2578),
+            ("2 triads", 146),
+            ("1 four-loop", 1000),
+            ("2 four-loops", 22),
+            ("1 triad + 1 four-loop", 119),
+            ("1 6-link group", 2725),
+            ("1 8-link group", 1772),
+        ];
+        let want: std::collections::BTreeMap<String, usize> = want.iter().map(|(k, v)| (k.to_string(), *v)).collect();
+        assert_eq!(c.by_groups, want);
+    }
+}
+
+mod atlas_legs {
+    use exolink::atlas::{GroupClass, assignments, chains, compile::compile};
+    use exolink::type_synthesis::{check_structure, find_assembling_values};
+
+    /// Every six- and eight-link leg that dyads solve becomes a linkage: one degree of
+    /// freedom, every joint placed after what it needs, the thigh and shank the links
+    /// the assignment names, one configuration digit per dyad; legs needing more are
+    /// refused by name. Every one gets dimensions that assemble over the whole cycle
+    /// (a random pose fitted, then swept), and its links stay rigid as it moves.
+    #[test]
+    fn every_dyad_leg_of_six_and_eight_links_compiles_and_assembles() {
+        let mut compiled = [0usize; 2];
+        for (slot, n) in [(0, 6), (1, 8)] {
+            let chains = chains(n, false).unwrap();
+            for (i, a) in assignments(n).unwrap().iter().enumerate() {
+                let g = &chains[a.chain];
+                let dyads_only = a.groups.iter().all(|x| x.class == GroupClass::Dyad);
+                let lk = match compile(g, a) {
+                    Ok(lk) => lk,
+                    Err(e) => {
+                        assert!(!dyads_only, "{n}-link leg {i}: {e}");
+                        assert!(e.to_string().contains("not solve yet"), "{e}");
+                        continue;
+                    }
+                };
+                assert!(dyads_only);
+                compiled[slot] += 1;
+                check_structure(&lk).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
+                assert_eq!(lk.links.len() + 1, n);
+                assert_eq!(lk.configuration_code().len(), a.groups.len());
+                let leg = lk.leg.expect("a leg");
+                let carries = |l: usize, v: usize| {
+                    let mut want: Vec<usize> = exolink::atlas::graph::bits(g.neighbours(v)).collect();
+                    want.sort_unstable();
+                    lk.links[l].joints.len() == want.len()
+                };
+                assert!(carries(leg.thigh, a.thigh) && carries(leg.shank.unwrap(), a.shank));
+                assert!(
+                    leg.thigh_length.is_some(),
+                    "{n}-link leg {i}: the thigh length is fixed"
+                );
+                {
+                    let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0)
+                        .unwrap_or_else(|| panic!("{n}-link leg {i}: no assembling dimensions"));
+                    let p = lk.prepare(&v).unwrap();
+                    assert!(exolink::evaluate::sweep(&p, 720).assembles());
+                    let pos = p.pose_at_phase(0.37).unwrap();
+                    for l in &lk.links {
+                        for (ai, &ja) in l.joints.iter().enumerate() {
+                            for &jb in &l.joints[ai + 1..] {
+                                let p0 = p.pose_at_phase(0.0).unwrap();
+                                let (d0, d1) = ((p0[ja] - p0[jb]).norm(), (pos[ja] - pos[jb]).norm());
+                                assert!((d0 - d1).abs() < 1e-7 * (1.0 + d0), "link {} is rigid", l.name);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(compiled, [11, 182]);
+    }
+}

@@ -12,6 +12,7 @@ pub(crate) use std::path::{Path, PathBuf};
 
 mod analyze;
 mod args;
+mod atlas;
 mod bench;
 mod dynamics;
 mod export;
@@ -28,6 +29,7 @@ mod types;
 
 use analyze::*;
 pub(crate) use args::*;
+use atlas::*;
 use bench::*;
 use dynamics::*;
 use export::*;
@@ -148,6 +150,31 @@ pub(crate) enum Command {
     /// Benchmarks of the synthesis (evaluation rate, time to the thesis's J, best J in
     /// a budget).
     Bench(BenchArgs),
+    /// The leg atlas in numbers: every one-DOF chain of revolute joints with this many
+    /// links, its ground choices, its hip-and-knee legs, and the Assur groups (dyads,
+    /// triads, four-loop groups, larger) each leg is solved by.
+    Atlas {
+        /// Links per chain (6, 8 or 10).
+        #[arg(long, default_value_t = 8, value_parser = atlas_links)]
+        links: usize,
+        /// List every leg: its number, chain, ground, crank, thigh and shank links, and
+        /// the Assur groups it needs.
+        #[arg(long)]
+        list: bool,
+        /// Write leg number N (from `--list`) as a design file with dimensions that
+        /// assemble (dyad legs only so far).
+        #[arg(long, requires = "out", value_parser = count(0, 1_000_000))]
+        leg: Option<usize>,
+        /// The design file `--leg` writes.
+        #[arg(long, requires = "leg")]
+        out: Option<PathBuf>,
+        /// Seed of the random poses `--leg` tries.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 pub(crate) fn parse_bound(s: &str) -> Result<(String, f64, f64), String> {
@@ -233,6 +260,18 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         Some(Command::Synth(a)) => synth(&a),
         Some(Command::Procedure(a)) => procedure(&a),
         Some(Command::Bench(a)) => bench(&a),
+        Some(Command::Atlas {
+            links,
+            list,
+            leg,
+            out,
+            seed,
+            json,
+        }) => match (leg, out) {
+            (Some(n), Some(out)) => atlas_leg(links, n, &out, seed),
+            _ if list => atlas_list(links, json),
+            _ => atlas(links, json),
+        },
         Some(Command::Dynamics(a)) => dynamics(&a),
         Some(Command::Springs(a)) => springs(&a),
         Some(Command::Pd(a)) => pd(&a),

@@ -415,21 +415,16 @@ fn human_segments(
     s: &Subject,
     elements: &mut Vec<MassElement>,
 ) -> Result<(), DynamicsError> {
-    let hip = lk.outputs.iter().find(|o| o.name == "hip");
-    let knee = lk.outputs.iter().find(|o| o.name == "knee");
-    let (Some(h), Some(k)) = (hip, knee) else { return Ok(()) };
-    let (Direction::Joints(hj, kj), Direction::Joints(jj, kk)) = (h.direction, k.relative_to) else {
+    let Some(leg) = lk.leg else { return Ok(()) };
+    let (Some(kj), Some(shank), Some(knee_output)) = (leg.knee, leg.shank, leg.knee_output) else {
+        return Ok(());
+    };
+    let (hj, thigh) = (leg.hip, leg.thigh);
+    // The shank axis is measured from the knee along the knee output's reference.
+    let Direction::Joints(jj, kk) = lk.outputs[knee_output].relative_to else {
         return Err(DynamicsError::MassModel(
-            "hip/knee outputs are not link directions".into(),
+            "the knee output is not measured from a link".into(),
         ));
-    };
-    let on = |a: JointId, b: JointId| {
-        lk.links
-            .iter()
-            .position(|l| l.joints.contains(&a) && l.joints.contains(&b))
-    };
-    let (Some(thigh), Some(shank)) = (on(hj, kj), on(jj, kk)) else {
-        return Err(DynamicsError::MassModel("no thigh or shank link".into()));
     };
     let thigh_len = 1e-3 * (pos[kj] - pos[hj]).norm();
     let (fm, fc, fr) = THIGH;
@@ -448,7 +443,7 @@ fn human_segments(
     });
     // The shank axis is at the knee offset from K→J (knee = 0 when thigh and shank are
     // aligned).
-    let offset = p.output_offsets()[lk.outputs.iter().position(|o| o.name == "knee").unwrap_or(0)];
+    let offset = p.output_offsets()[knee_output];
     let (fm, fc, fr) = SHANK_FOOT;
     let m = s.shank_kg.unwrap_or(fm * s.body_mass_kg);
     let l = s.shank_length_m;

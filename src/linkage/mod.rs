@@ -1,6 +1,8 @@
 //! A linkage: its topology as data ([`model`]), the Assur groups it is solved by, one
-//! file per kind ([`groups`]), and exact kinematics over them ([`kinematics`]).
+//! file per kind ([`groups`]), exact kinematics over them ([`kinematics`]), and which
+//! of its parts are the user's thigh and shank ([`leg`]).
 
 pub mod groups;
 pub mod kinematics;
+pub mod leg;
 pub mod model;

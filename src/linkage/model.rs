@@ -161,6 +161,9 @@ pub struct Linkage {
     pub outputs: Vec<Output>,
     /// Joints on the ground link.
     pub ground_joints: Vec<JointId>,
+    /// Which parts are the user's thigh and shank (`None` for a linkage that is not a
+    /// leg), decided when the linkage is built.
+    pub leg: Option<super::leg::Leg>,
 }
 
 /// A link being declared: name, joints, frame once a step sets it.
@@ -549,6 +552,11 @@ impl LinkageBuilder {
             steps: self.steps,
             outputs: self.outputs,
             ground_joints: self.ground_joints,
+            leg: None,
+        };
+        let linkage = Linkage {
+            leg: super::leg::Leg::find(&linkage),
+            ..linkage
         };
         let dof = linkage.grubler_dof();
         if dof != 1 {
@@ -602,16 +610,6 @@ impl Linkage {
     pub fn grubler_dof(&self) -> i64 {
         let n = self.links.len() as i64 + 1;
         3 * (n - 1) - 2 * self.revolute_pairs() as i64
-    }
-
-    /// The parameter that is the user's thigh length (hip to knee, mm): the fixed
-    /// length whose meaning names the thigh, as type synthesis and the thesis design
-    /// write it ("thigh HK, measured on the user"). The one rule that project files,
-    /// gait files' subject data, synthesis and the command line read.
-    pub fn thigh_param(&self) -> Option<ParamId> {
-        self.params
-            .iter()
-            .position(|p| p.fixed && p.unit == Unit::Millimetre && p.meaning.starts_with("thigh"))
     }
 
     /// Looks up a parameter by name.

@@ -402,14 +402,17 @@ fn ground_symbol(q: Vec2, pal: &Palette, s: &mut Vec<Shape>) {
 }
 
 /// Translucent thigh and shank along the hip and knee outputs, when the design has them
-/// (outputs named `hip` and `knee`, the hip measured along a joint pair hip→knee).
+/// (its leg roles: hip and knee joints, the knee output).
 fn leg_overlay(design: &Design, pose: &[Vec2], pal: &Palette, s: &mut Vec<Shape>) {
     let lk: &Linkage = &design.linkage;
-    let Some(hip) = lk.outputs.iter().find(|o| o.name == "hip") else {
+    let Some(leg) = lk.leg else {
         return;
     };
-    let Direction::Joints(h, k) = hip.direction else {
-        return;
+    // Without a knee the thigh is drawn along the hip output's direction.
+    let (h, k) = match (leg.knee, lk.outputs[leg.hip_output].direction) {
+        (Some(k), _) => (leg.hip, k),
+        (None, Direction::Joints(a, b)) => (a, b),
+        (None, Direction::GroundX) => return,
     };
     let p = design.prepare();
     let mut out = vec![0.0; lk.outputs.len()];
@@ -421,7 +424,7 @@ fn leg_overlay(design: &Design, pose: &[Vec2], pal: &Palette, s: &mut Vec<Shape>
         return;
     }
     s.push(Shape::capsule(hq, kq, 0.13 * len, pal.leg, pal.leg, 0.0));
-    if let Some(ki) = lk.outputs.iter().position(|o| o.name == "knee") {
+    if let Some(ki) = leg.knee_output {
         // Knee flexion turns the shank backwards from the thigh's line.
         let dir = thigh.angle() - out[ki];
         let ankle = Vec2::new(kq.x + len * dir.cos(), kq.y + len * dir.sin());

@@ -54,6 +54,9 @@ impl Group for Crank {
     fn positions_links(&self) -> Vec<LinkId> {
         vec![self.link]
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, ParamId)> {
+        vec![(self.pivot, self.tip, self.length)]
+    }
     fn fixes(&self, link: LinkId, joint: JointId) -> bool {
         link == self.link && (joint == self.pivot || joint == self.tip)
     }

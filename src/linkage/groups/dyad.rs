@@ -150,6 +150,9 @@ impl Group for Dyad {
     fn positions_links(&self) -> Vec<LinkId> {
         vec![self.first_link, self.second_link]
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, ParamId)> {
+        vec![(self.first, self.joint, self.first_length), (self.second, self.joint, self.second_length)]
+    }
     fn fixes(&self, link: LinkId, j: JointId) -> bool {
         (link == self.first_link && (j == self.first || j == self.joint))
             || (link == self.second_link && (j == self.second || j == self.joint))
@@ -303,10 +306,34 @@ impl Group for Dyad {
         if dn < 20.0 {
             return false;
         }
-        // A middle joint off the line on the wanted side: a well-conditioned triangle.
-        let along = s.rng.range(0.25, 0.75);
-        let off = s.rng.range(0.35, 0.9) * dn.max(80.0);
-        let q = p1 + along * d + (self.branch.sign() * off / dn) * d.perp();
+        let fixed = |p: ParamId| s.lk.params[p].fixed.then_some(s.lk.params[p].lower);
+        let turn = |v: Vec2, t: f64| v.rotate_cs(t.cos(), t.sin());
+        let q = match (fixed(self.first_length), fixed(self.second_length)) {
+            // A fixed length (the user's thigh) puts the joint on its circle, on the
+            // wanted side.
+            (Some(a), None) => p1 + a * turn((1.0 / dn) * d, self.branch.sign() * s.rng.range(0.6, 2.5)),
+            (None, Some(b)) => p2 - b * turn((1.0 / dn) * d, -self.branch.sign() * s.rng.range(0.6, 2.5)),
+            (Some(a), Some(b)) => {
+                let c = DyadConst {
+                    a,
+                    b,
+                    a2: a * a,
+                    half_diff: 0.5 * (a * a - b * b),
+                    sign: self.branch.sign(),
+                };
+                let mut pos = s.pose.clone();
+                if self.place(&c, Vec2::ZERO, &mut pos).is_err() {
+                    return false;
+                }
+                pos[self.joint]
+            }
+            // A middle joint off the line on the wanted side: a well-conditioned triangle.
+            (None, None) => {
+                let along = s.rng.range(0.25, 0.75);
+                let off = s.rng.range(0.35, 0.9) * dn.max(80.0);
+                p1 + along * d + (self.branch.sign() * off / dn) * d.perp()
+            }
+        };
         let (a, b) = ((q - p1).norm(), (q - p2).norm());
         let ok = |l: f64| (s.ranges.length.0..=s.ranges.length.1).contains(&l);
         s.pose[self.joint] = q;

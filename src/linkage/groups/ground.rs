@@ -49,6 +49,9 @@ impl Group for Ground {
     fn positions_links(&self) -> Vec<LinkId> {
         Vec::new()
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, crate::linkage::model::ParamId)> {
+        Vec::new()
+    }
     fn fixes(&self, _link: LinkId, _joint: JointId) -> bool {
         // A ground pivot on a moving link is fixed on it by that link's own step.
         false

@@ -48,6 +48,9 @@ impl Group for GroundPolar {
     fn positions_links(&self) -> Vec<LinkId> {
         Vec::new()
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, ParamId)> {
+        vec![(self.from, self.joint, self.length)]
+    }
     fn fixes(&self, _link: LinkId, _joint: JointId) -> bool {
         false
     }

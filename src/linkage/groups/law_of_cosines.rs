@@ -72,6 +72,9 @@ impl Group for CosineDyad {
     fn positions_links(&self) -> Vec<LinkId> {
         vec![self.first_link, self.second_link]
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, ParamId)> {
+        vec![(self.first, self.joint, self.a), (self.second, self.joint, self.b)]
+    }
     fn fixes(&self, link: LinkId, j: JointId) -> bool {
         (link == self.first_link && (j == self.first || j == self.joint))
             || (link == self.second_link && (j == self.second || j == self.joint))

@@ -60,6 +60,8 @@ pub trait Group: Copy + Debug + PartialEq {
     fn positions_links(&self) -> Vec<LinkId>;
     /// True when this step fixes `joint` on `link` (makes it part of the rigid link).
     fn fixes(&self, link: LinkId, joint: JointId) -> bool;
+    /// Joint pairs whose distance a length parameter sets: (a, b, parameter).
+    fn lengths(&self) -> Vec<(JointId, JointId, ParamId)>;
     /// True for groups that can fail to close (they report a singularity margin).
     fn closes(&self) -> bool {
         false
@@ -414,6 +416,10 @@ macro_rules! groups {
             /// True when it fixes `joint` on `link`.
             pub fn fixes(&self, link: LinkId, joint: JointId) -> bool {
                 match self { $($(#[$attr])* Step::$kind(g) => g.fixes(link, joint),)* }
+            }
+            /// Joint pairs whose distance a length parameter sets.
+            pub fn lengths(&self) -> Vec<(JointId, JointId, ParamId)> {
+                match self { $($(#[$attr])* Step::$kind(g) => g.lengths(),)* }
             }
             /// True for groups that can fail to close.
             pub fn closes(&self) -> bool {

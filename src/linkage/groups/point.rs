@@ -76,6 +76,9 @@ impl Group for Point {
     fn positions_links(&self) -> Vec<LinkId> {
         Vec::new()
     }
+    fn lengths(&self) -> Vec<(JointId, JointId, crate::linkage::model::ParamId)> {
+        vec![(self.origin, self.joint, self.length)]
+    }
     fn fixes(&self, link: LinkId, joint: JointId) -> bool {
         link == self.link && joint == self.joint
     }

@@ -1,0 +1,353 @@
+//! The leg atlas: every planar one-degree-of-freedom chain of revolute joints with 6, 8
+//! or 10 links, every way to make it a hip-and-knee leg, and the Assur groups each leg
+//! is solved by.
+//!
+//! A chain is a graph: links are vertices, joints are edges. It has one degree of
+//! freedom by Grübler's count 3(n − 1) − 2j = 1, and it is **non-degenerate** when no
+//! sub-chain of k ≥ 2 links is rigid or overconstrained, i.e. every vertex set S with
+//! |S| ≥ 2 spans at most (3|S| − 4)/2 edges. A **leg assignment** picks the ground G,
+//! the crank C and the thigh T (both pivoted on the ground, C ≠ T) and the shank S
+//! (jointed to the thigh, not to the ground), up to the chain's symmetries.
+//!
+//! Chains are enumerated by adding one link at a time: every connected chain has a
+//! link whose removal leaves it connected, and the sparsity condition is inherited by
+//! every sub-chain, so growing all connected sparse graphs one vertex at a time, with
+//! isomorphic copies merged by their canonical form ([`graph::Graph::canonical`]),
+//! reaches every chain exactly once.
+
+pub mod compile;
+pub mod graph;
+
+use graph::{Canonical, Graph, bits, full};
+use std::collections::HashSet;
+
+/// Why an atlas cannot be made.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum AtlasError {
+    /// The number of links is not one the atlas covers.
+    #[error("an atlas has 4 to 12 links, an even number; got {0}")]
+    Links(usize),
+}
+
+/// The joints of a one-DOF chain with `n` links: (3n − 4)/2.
+pub fn joints_of(n: usize) -> usize {
+    (3 * n).saturating_sub(4) / 2
+}
+
+fn check_links(n: usize) -> Result<(), AtlasError> {
+    if n % 2 == 1 || !(4..=12).contains(&n) {
+        Err(AtlasError::Links(n))
+    } else {
+        Ok(())
+    }
+}
+
+/// Every one-DOF chain with `n` links up to isomorphism: connected, each link carrying
+/// at least two joints, (3n − 4)/2 joints, and — unless `degenerate` — no rigid or
+/// overconstrained sub-chain. Ordered by canonical form.
+pub fn chains(n: usize, degenerate: bool) -> Result<Vec<Graph>, AtlasError> {
+    check_links(n)?;
+    let m = joints_of(n);
+    // A link of a one-DOF chain of n links carries at most n/2 joints.
+    let max_degree = n / 2;
+    let mut level = vec![Graph::from_edges(2, &[(0, 1)])];
+    for k in 2..n {
+        let mut seen: HashSet<Canonical> = HashSet::new();
+        let mut next = Vec::new();
+        for g in &level {
+            for s in 1..full(k) + 1 {
+                let Some(h) = grow(g, s, k, (n, m, max_degree), degenerate) else {
+                    continue;
+                };
+                if seen.insert(h.canonical()) {
+                    next.push(h);
+                }
+            }
+        }
+        level = next;
+    }
+    let mut out: Vec<(Canonical, Graph)> = level
+        .into_iter()
+        .filter(|g| g.edges() == m && (0..n).all(|v| g.degree(v) >= 2))
+        .map(|g| (g.canonical(), g))
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    Ok(out.into_iter().map(|x| x.1).collect())
+}
+
+/// `g` (on `k` vertices) with vertex `k` joined to the vertices in `s`, if the result
+/// can still grow into a chain of `n` links and `m` joints.
+fn grow(g: &Graph, s: u16, k: usize, (n, m, max_degree): (usize, usize, usize), degenerate: bool) -> Option<Graph> {
+    let d = s.count_ones() as usize;
+    let e = g.edges() + d;
+    // Each link still to come brings at most `max_degree` joints.
+    if d > max_degree || e > m || e + max_degree * (n - k - 1) < m {
+        return None;
+    }
+    if bits(s).any(|v| g.degree(v) + 1 > max_degree) {
+        return None;
+    }
+    let mut h = Graph::empty(k + 1);
+    for (a, b) in g.edge_list() {
+        h.add_edge(a, b);
+    }
+    for v in bits(s) {
+        h.add_edge(k, v);
+    }
+    // Degenerate chains may hold rigid sub-chains (zero degrees of freedom) but no
+    // overconstrained ones.
+    if !sparse_with(&h, k, if degenerate { 3 } else { 4 }) {
+        return None;
+    }
+    Some(h)
+}
+
+/// True when every vertex set containing `v` (the others being checked already) with
+/// at least two vertices spans at most (3|S| − `slack`)/2 edges.
+fn sparse_with(g: &Graph, v: usize, slack: usize) -> bool {
+    let others = full(g.n()) & !(1 << v);
+    // Enumerate the subsets of `others` (with v added).
+    let mut t = others;
+    loop {
+        let s = t | 1 << v;
+        let size = s.count_ones() as usize;
+        if size >= 2 && 2 * g.edges_within(s) + slack > 3 * size {
+            return false;
+        }
+        if t == 0 {
+            return true;
+        }
+        t = (t - 1) & others;
+    }
+}
+
+/// One way to make a chain a leg: ground, crank, thigh and shank links.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Assignment {
+    /// Index of the chain in [`chains`]'s list.
+    pub chain: usize,
+    /// The ground (frame) link.
+    pub ground: usize,
+    /// The crank, pivoted on the ground.
+    pub crank: usize,
+    /// The thigh, pivoted on the ground at the hip.
+    pub thigh: usize,
+    /// The shank, jointed to the thigh at the knee and not to the ground.
+    pub shank: usize,
+    /// The Assur groups in solve order, given ground and crank.
+    pub groups: Vec<Group>,
+}
+
+/// The kinds of Assur group by their links and joints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum GroupClass {
+    /// Two links, three joints (class II, the RRR dyad).
+    Dyad,
+    /// Four links: a ternary link and three binary ones, each binary carrying one outer
+    /// joint (class III).
+    Triad,
+    /// Four links in a closed loop with two outer joints (class IV, order 2).
+    FourLoop,
+    /// Six or more links (the number given).
+    Larger(usize),
+}
+
+/// One Assur group of a decomposition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Group {
+    /// Its links (a bitmask of chain vertices).
+    pub links: u16,
+    /// Its class.
+    pub class: GroupClass,
+}
+
+/// The minimal Assur groups of `g` with `known` links placed (ground and crank), in
+/// solve order: repeatedly the smallest set X of unplaced links whose joints among
+/// themselves and to placed links number 3|X|/2 (zero degrees of freedom). `None` when
+/// the chain does not decompose (not one degree of freedom with this driver).
+pub fn assur_groups(g: &Graph, mut known: u16) -> Option<Vec<Group>> {
+    let all = full(g.n());
+    let mut out = Vec::new();
+    while known != all {
+        let unknown = all & !known;
+        let x = smallest_group(g, known, unknown)?;
+        let inner = g.edges_within(x);
+        let size = x.count_ones() as usize;
+        let class = match (size, inner) {
+            (2, _) => GroupClass::Dyad,
+            (4, 3) => GroupClass::Triad,
+            (4, _) => GroupClass::FourLoop,
+            (s, _) => GroupClass::Larger(s),
+        };
+        out.push(Group { links: x, class });
+        known |= x;
+    }
+    Some(out)
+}
+
+/// The smallest nonempty X ⊆ `unknown` with 2·(joints inside X and from X to `known`)
+/// = 3|X|, lowest mask first among equals.
+fn smallest_group(g: &Graph, known: u16, unknown: u16) -> Option<u16> {
+    let mut best: Option<u16> = None;
+    let mut t = unknown;
+    while t != 0 {
+        let size = t.count_ones();
+        if best.is_none_or(|b| size < b.count_ones() || (size == b.count_ones() && t < b)) {
+            let joints = g.edges_within(t)
+                + bits(t)
+                    .map(|v| (g.neighbours(v) & known).count_ones() as usize)
+                    .sum::<usize>();
+            if 2 * joints == 3 * size as usize {
+                best = Some(t);
+            }
+        }
+        t = (t - 1) & unknown;
+    }
+    best
+}
+
+/// Every distinct choice of ground link, up to symmetry, over all non-degenerate
+/// chains of `n` links: (chain index, ground).
+pub fn ground_choices(n: usize) -> Result<Vec<(usize, usize)>, AtlasError> {
+    let chains = chains(n, false)?;
+    let mut out = Vec::new();
+    for (i, g) in chains.iter().enumerate() {
+        let mut seen = HashSet::new();
+        for v in 0..g.n() {
+            let mut colours = vec![0u8; g.n()];
+            colours[v] = 1;
+            if seen.insert(g.canonical_coloured(&colours)) {
+                out.push((i, v));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Every leg assignment of the non-degenerate chains of `n` links, up to symmetry,
+/// with its Assur decomposition.
+pub fn assignments(n: usize) -> Result<Vec<Assignment>, AtlasError> {
+    let chains = chains(n, false)?;
+    let mut out = Vec::new();
+    for (i, g) in chains.iter().enumerate() {
+        let mut seen = HashSet::new();
+        for (ground, crank, thigh, shank) in roles(g) {
+            let mut colours = vec![0u8; g.n()];
+            for (v, c) in [(ground, 1), (crank, 2), (thigh, 3), (shank, 4)] {
+                colours[v] = c;
+            }
+            if !seen.insert(g.canonical_coloured(&colours)) {
+                continue;
+            }
+            let groups = assur_groups(g, 1 << ground | 1 << crank).unwrap_or_default();
+            out.push(Assignment {
+                chain: i,
+                ground,
+                crank,
+                thigh,
+                shank,
+                groups,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Every (ground, crank, thigh, shank) of a chain, symmetric copies included.
+fn roles(g: &Graph) -> Vec<(usize, usize, usize, usize)> {
+    let mut out = Vec::new();
+    for ground in 0..g.n() {
+        let pivoted = g.neighbours(ground);
+        for crank in bits(pivoted) {
+            for thigh in bits(pivoted & !(1 << crank)) {
+                let shanks = g.neighbours(thigh) & !pivoted & !(1 << ground);
+                out.extend(bits(shanks).map(|shank| (ground, crank, thigh, shank)));
+            }
+        }
+    }
+    out
+}
+
+impl Assignment {
+    /// The largest group's class (dyad for a leg solved by dyads alone).
+    pub fn largest(&self) -> GroupClass {
+        self.groups
+            .iter()
+            .map(|g| g.class)
+            .max_by_key(|c| (size_of(*c), *c))
+            .unwrap_or(GroupClass::Dyad)
+    }
+
+    /// How many groups of `class` it needs.
+    pub fn count(&self, class: GroupClass) -> usize {
+        self.groups.iter().filter(|g| g.class == class).count()
+    }
+}
+
+/// Links in a group of `class`.
+pub fn size_of(class: GroupClass) -> usize {
+    match class {
+        GroupClass::Dyad => 2,
+        GroupClass::Triad | GroupClass::FourLoop => 4,
+        GroupClass::Larger(s) => s,
+    }
+}
+
+/// The atlas of one link count in numbers.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Census {
+    /// Links per chain.
+    pub links: usize,
+    /// Non-degenerate chains.
+    pub chains: usize,
+    /// Distinct choices of the ground link.
+    pub grounds: usize,
+    /// Leg assignments.
+    pub legs: usize,
+    /// Legs by the groups beyond dyads they need (`"dyads only"`, `"1 triad"`,
+    /// `"1 triad + 1 four-loop"`, `"1 six-link group"`, ...).
+    pub by_groups: std::collections::BTreeMap<String, usize>,
+}
+
+/// Counts chains, grounds and legs of `n` links, and the legs by the Assur groups they
+/// need.
+pub fn census(n: usize) -> Result<Census, AtlasError> {
+    let legs = assignments(n)?;
+    let mut by_groups = std::collections::BTreeMap::new();
+    for a in &legs {
+        *by_groups.entry(a.needs()).or_insert(0) += 1;
+    }
+    Ok(Census {
+        links: n,
+        chains: chains(n, false)?.len(),
+        grounds: ground_choices(n)?.len(),
+        legs: legs.len(),
+        by_groups,
+    })
+}
+
+impl Assignment {
+    /// The groups beyond dyads it needs, in words (`"dyads only"` when none).
+    pub fn needs(&self) -> String {
+        let mut counts: std::collections::BTreeMap<GroupClass, usize> = std::collections::BTreeMap::new();
+        for g in self.groups.iter().filter(|g| g.class != GroupClass::Dyad) {
+            *counts.entry(g.class).or_insert(0) += 1;
+        }
+        if counts.is_empty() {
+            return "dyads only".into();
+        }
+        let words: Vec<String> = counts
+            .iter()
+            .map(|(c, k)| {
+                let name = match c {
+                    GroupClass::Triad => "triad".to_string(),
+                    GroupClass::FourLoop => "four-loop".to_string(),
+                    GroupClass::Larger(s) => format!("{s}-link group"),
+                    GroupClass::Dyad => "dyad".to_string(),
+                };
+                format!("{k} {name}{}", if *k > 1 { "s" } else { "" })
+            })
+            .collect();
+        words.join(" + ")
+    }
+}
