@@ -498,16 +498,44 @@ fn ser_failure<S: serde::Serializer>(f: &Option<KinematicsError>, s: S) -> Resul
     }
 }
 
+impl DyadSweep {
+    /// True for a dyad (span, lengths and transmission angle are a dyad's figures;
+    /// higher groups report their margin only).
+    pub fn is_dyad(&self) -> bool {
+        self.lengths_mm[0] > 0.0
+    }
+}
+
 impl Sweep {
     /// True when every sample assembled.
     pub fn assembles(&self) -> bool {
-        self.assembled == self.samples
+        self.assembled == self.samples && self.first_failure.is_none()
     }
 
     /// Minimum singularity margin over all dyads (mm).
     pub fn min_margin_mm(&self) -> f64 {
         self.dyads.iter().map(|d| d.min_margin_mm).fold(f64::INFINITY, f64::min)
     }
+}
+
+/// For linkages whose groups follow their assembly mode by continuity (triads): the
+/// pose at phase 0 reached from `last` (the last sample of a sweep) must be the pose
+/// phase 0 starts from; `None` when it is, or when no group can change modes.
+fn not_periodic(p: &Prepared<'_>, last: &[Vec2]) -> Option<KinematicsError> {
+    if !p.linkage().steps.iter().any(|s| s.modes() > 2) {
+        return None;
+    }
+    let start = p.pose_at_phase(0.0).ok()?;
+    let mut again = last.to_vec();
+    p.positions_at(p.crank_angle(0.0), &mut again).ok()?;
+    let (j, jump) = (0..start.len())
+        .map(|j| (j, (again[j] - start[j]).norm()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    let scale = start.iter().map(|q| q.norm()).fold(1.0, f64::max);
+    (jump > 1e-6 * scale).then(|| KinematicsError::NotPeriodic {
+        joint: p.linkage().joints[j].clone(),
+        jump_mm: jump,
+    })
 }
 
 /// Sweeps the crank through one revolution at `n` evenly spaced phases.
@@ -593,6 +621,9 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
             }
         })
         .collect();
+    if assembled == n && first_failure.is_none() {
+        first_failure = not_periodic(p, &pos);
+    }
     Sweep {
         samples: n,
         assembled,

@@ -838,14 +838,18 @@ pub fn report_html(doc: &Document) -> Result<String, ExportError> {
     }
     h.push_str("</table>\n<h2>Constraint margins</h2>\n<table><tr><th>dyad</th><th>min singularity margin mm</th><th>at phase</th><th>transmission angle °</th></tr>\n");
     for d in &e.sweep.dyads {
+        let mu = if d.is_dyad() {
+            let [a, b] = d.transmission_angle_range_rad.map(f64::to_degrees);
+            format!("{a:.1} … {b:.1}")
+        } else {
+            "—".into()
+        };
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{:.2}</td><td>{:.0} %</td><td>{:.1} … {:.1}</td></tr>",
+            "<tr><td>{}</td><td>{:.2}</td><td>{:.0} %</td><td>{mu}</td></tr>",
             xml_escape(&d.dyad),
             d.min_margin_mm,
             100.0 * d.min_margin_phase,
-            d.transmission_angle_range_rad[0].to_degrees(),
-            d.transmission_angle_range_rad[1].to_degrees()
         );
     }
     h.push_str("</table>\n<table><tr><th>four-bar</th><th>ground</th><th>input</th><th>coupler</th><th>output</th><th>class</th></tr>\n");

@@ -48,6 +48,7 @@ pub fn feasibility(design: &Design, gait: &Gait) -> Result<Feasibility, String> 
 pub fn worst_transmission(design: &Design, f: &Feasibility) -> (f64, String) {
     let lk = &design.linkage;
     lk.dyad_steps()
+        .filter(|(_, s)| s.as_dyad().is_some())
         .zip(&f.transmission_rad)
         .map(|((i, _), &t)| (t.to_degrees(), lk.dyad_name(i)))
         .min_by(|a, b| a.0.total_cmp(&b.0))

@@ -158,6 +158,18 @@ pub fn report_text(design: &Design, gait: &Gait, e: &Evaluation, xi: f64) -> Str
         "dyad", "min margin", "span range", "transmission angle"
     );
     for d in &sw.dyads {
+        if !d.is_dyad() {
+            // A higher group: its margin is the distance to a turning point; span and
+            // transmission angle are a dyad's notions.
+            let _ = writeln!(
+                s,
+                "{:<10} {:>8.2} mm @{:>3.0}%",
+                d.dyad,
+                d.min_margin_mm,
+                d.min_margin_phase * 100.0
+            );
+            continue;
+        }
         let _ = writeln!(
             s,
             "{:<10} {:>8.2} mm @{:>3.0}% {:>7.1} … {:<7.1} mm {:>8.1}° … {:.1}°",

@@ -1070,7 +1070,11 @@ fn search_assembling(
         }
         let Ok(p) = linkage.prepare(&values) else { continue };
         let sw = sweep(&p, samples);
-        if sw.assembles() && sw.min_margin_mm() >= margin_mm {
+        // Groups that follow their mode by continuity (triads) must follow the same
+        // mode at twice the resolution too: near a turning point a coarse sweep can
+        // step onto another assembly and still come round.
+        let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
+        if sw.assembles() && sw.min_margin_mm() >= margin_mm && (!multimode || sweep(&p, 4 * samples).assembles()) {
             found.push(values);
             if found.len() >= wanted {
                 break;

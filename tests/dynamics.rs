@@ -879,3 +879,50 @@ fn predictive_dynamics_stops_when_cancelled() {
     // Not cancelled, the same settings finish (and equal the plain call).
     assert_eq!(whole, predictive_dynamics(&p, &mass, &settings).unwrap());
 }
+
+/// Inverse dynamics of a leg solved by a triad (an atlas six-link leg): the motor's
+/// power is the rate of change of kinetic and potential energy at every sample, with
+/// the user's leg attached, so the triad's link rates are right to round-off.
+#[test]
+fn energy_balances_on_a_triad_leg() {
+    use exolink::atlas::{assignments, chains, compile::compile};
+    let chains = chains(6, false).unwrap();
+    let a = assignments(6)
+        .unwrap()
+        .into_iter()
+        .find(|a| a.needs() == "1 triad")
+        .unwrap();
+    let lk = compile(&chains[a.chain], &a).unwrap();
+    let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0).unwrap();
+    let p = lk.prepare(&v).unwrap();
+    let mass = MassModel::estimate(&lk, &p, 0.25, Some(&Subject::default())).unwrap();
+    assert!(
+        mass.elements.iter().any(|e| e.name == "thigh"),
+        "the user's thigh rides on the leg"
+    );
+    let settings = DynamicsSettings {
+        crank: CrankMotion::Constant { speed_fraction: 0.5 },
+        samples: 2880,
+        springs: vec![],
+        friction: Friction::default(),
+    };
+    // The mode followed through one turn comes back to itself: the motion is periodic.
+    let mut pos = p.pose_at_phase(0.0).unwrap();
+    let start = pos.clone();
+    for k in 1..=720 {
+        p.positions_at(p.crank_angle(k as f64 / 720.0), &mut pos).unwrap();
+    }
+    let jump = pos
+        .iter()
+        .zip(&start)
+        .map(|(a, b)| (*a - *b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        jump < 1e-6,
+        "after one turn the triad is {jump} mm from where it started"
+    );
+    let c = inverse_dynamics(&p, &mass, &settings).unwrap();
+    let err = energy_balance(&c);
+    assert!(err < 1e-7, "balance off by {err}");
+    assert!(c.sizing().net_work_j.abs() < 1e-7 * c.sizing().energy_j.max(1.0));
+}

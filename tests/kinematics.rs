@@ -640,3 +640,168 @@ fn a_sampled_minimum_is_refined_between_samples() {
     // Not a minimum at the middle sample: unchanged.
     assert_eq!(parabola_min(0.0, 1.0, 2.0), 1.0);
 }
+
+mod triads {
+    use exolink::Vec2;
+    use exolink::atlas::{assignments, chains, compile::compile};
+    use exolink::linkage::groups::Step;
+    use exolink::linkage::kinematics::Motion;
+    use exolink::type_synthesis::find_assembling_values;
+
+    /// The six-link legs that need a triad, with dimensions that assemble.
+    fn triad_legs() -> Vec<(exolink::Linkage, Vec<f64>)> {
+        let chains = chains(6, false).unwrap();
+        assignments(6)
+            .unwrap()
+            .iter()
+            .filter(|a| a.needs() == "1 triad")
+            .map(|a| {
+                let lk = compile(&chains[a.chain], a).unwrap();
+                let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0).expect("assembling dimensions");
+                (lk, v)
+            })
+            .collect()
+    }
+
+    /// Loop closure and finite differences: through the whole cycle (each position
+    /// continued from the last) every link keeps its joint distances, and the triad's
+    /// joint velocities and accelerations from the 6×6 solve match central differences
+    /// of the positions.
+    #[test]
+    fn a_triad_leg_closes_and_its_rates_match_finite_differences() {
+        let legs = triad_legs();
+        assert_eq!(legs.len(), 2);
+        for (lk, v) in &legs {
+            let p = lk.prepare(v).unwrap();
+            let n = lk.joints.len();
+            let mut pos = vec![Vec2::ZERO; n];
+            p.positions_at(p.crank_angle(0.0), &mut pos).unwrap();
+            let reference = pos.clone();
+            let (omega, h) = (1.3, 1e-5);
+            let mut m = Motion::default();
+            for k in 0..360 {
+                let phi = p.crank_angle(k as f64 / 360.0);
+                p.positions_at(phi, &mut pos).unwrap();
+                for l in &lk.links {
+                    for (i, &a) in l.joints.iter().enumerate() {
+                        for &b in &l.joints[i + 1..] {
+                            let (d0, d1) = ((reference[a] - reference[b]).norm(), (pos[a] - pos[b]).norm());
+                            assert!((d0 - d1).abs() < 1e-8 * (1.0 + d0), "link {} at {k}", l.name);
+                        }
+                    }
+                }
+                let at = |dphi: f64| {
+                    let mut q = pos.clone();
+                    p.positions_at(phi + dphi, &mut q).unwrap();
+                    q
+                };
+                let (plus, minus) = (at(h), at(-h));
+                // Second differences at steps 1e-3 and 2e-3, Richardson-extrapolated.
+                let second = |s: f64| {
+                    let (u, w) = (at(s), at(-s));
+                    (0..n)
+                        .map(|j| (1.0 / (s * s)) * (u[j] - 2.0 * pos[j] + w[j]))
+                        .collect::<Vec<_>>()
+                };
+                let (s1, s2) = (second(1e-3), second(2e-3));
+                p.motion(phi, omega, 0.0, &mut m).unwrap();
+                for j in 0..n {
+                    let fd_v = (omega / (2.0 * h)) * (plus[j] - minus[j]);
+                    let fd_a = (omega * omega / 3.0) * (4.0 * s1[j] - s2[j]);
+                    let scale = 1.0 + m.vel[j].norm();
+                    assert!(
+                        (fd_v - m.vel[j]).norm() < 1e-5 * scale,
+                        "velocity of {} at {k}",
+                        lk.joints[j]
+                    );
+                    assert!(
+                        (fd_a - m.acc[j]).norm() < 1e-3 * (1.0 + m.acc[j].norm()),
+                        "acceleration of {} at {k}: {:?} vs {:?} (placed by {})",
+                        lk.joints[j],
+                        fd_a,
+                        m.acc[j],
+                        lk.steps.iter().find(|s| s.placed().contains(&j)).unwrap().kind()
+                    );
+                }
+            }
+        }
+    }
+
+    /// Every assembly mode: at the first crank position, the distinct assemblies the
+    /// triad's modes give are exactly the solutions a dense brute-force scan written
+    /// here finds (the ternary link placed by the law of cosines from P1 and A2, closure
+    /// by the third arm), and each is a true assembly.
+    #[test]
+    fn every_assembly_mode_of_a_triad_is_found() {
+        for (lk, v) in triad_legs() {
+            let Some(Step::Triad(t)) = lk.steps.iter().find(|s| s.kind() == "triad").copied() else {
+                panic!("a triad leg has a triad");
+            };
+            let p = lk.prepare(&v).unwrap();
+            let pos = p.pose_at_phase(0.0).unwrap();
+            let a = t.known.map(|j| pos[j]);
+            let l = t.arms.map(|q| v[q]);
+            let (d12, d13, gamma) = (v[t.sides[0]], v[t.sides[1]], v[t.angle]);
+            // Brute force: P1 on its circle, P2 by the law of cosines on both sides.
+            let mut brute = 0;
+            let steps = 200_000;
+            for side in [1.0, -1.0] {
+                let residual = |phi: f64| -> Option<f64> {
+                    let p1 = a[0] + l[0] * Vec2::new(phi.cos(), phi.sin());
+                    let d = (a[1] - p1).norm();
+                    let cos = (d12 * d12 + d * d - l[1] * l[1]) / (2.0 * d12 * d);
+                    if cos.abs() > 1.0 {
+                        return None;
+                    }
+                    let ang = (a[1] - p1).angle() + side * cos.acos();
+                    let p3 = p1 + d13 * Vec2::new((ang + gamma).cos(), (ang + gamma).sin());
+                    Some((p3 - a[2]).norm() - l[2])
+                };
+                let mut prev = residual(0.0);
+                for k in 1..=steps {
+                    let cur = residual(std::f64::consts::TAU * k as f64 / steps as f64);
+                    if let (Some(x), Some(y)) = (prev, cur)
+                        && x * y < 0.0
+                    {
+                        brute += 1;
+                    }
+                    prev = cur;
+                }
+            }
+            let mut modes: Vec<Vec<Vec2>> = Vec::new();
+            for mode in 1..=6 {
+                let code: String = lk
+                    .configuration_code()
+                    .chars()
+                    .zip(lk.steps.iter().filter(|s| s.modes() > 1))
+                    .map(|(c, s)| {
+                        if s.kind() == "triad" {
+                            char::from_digit(mode, 10).unwrap()
+                        } else {
+                            c
+                        }
+                    })
+                    .collect();
+                let other = lk.with_configuration(&code).unwrap();
+                let Ok(q) = other.prepare(&v).unwrap().pose_at_phase(0.0) else {
+                    continue;
+                };
+                for i in 0..3 {
+                    let arm = (q[t.joints[i]] - q[t.known[i]]).norm();
+                    assert!((arm - l[i]).abs() < 1e-7 * l[i], "mode {mode}: arm {i} has its length");
+                }
+                if !modes
+                    .iter()
+                    .any(|m| (0..3).all(|i| (m[t.joints[i]] - q[t.joints[i]]).norm() < 1e-6))
+                {
+                    modes.push(q);
+                }
+            }
+            assert!(
+                brute >= 2 && brute % 2 == 0,
+                "assemblies come in even numbers, found {brute}"
+            );
+            assert_eq!(modes.len(), brute, "the modes are every assembly");
+        }
+    }
+}

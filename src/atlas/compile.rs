@@ -20,7 +20,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CompileError {
     /// It needs a group kind exolink does not solve yet.
-    #[error("this leg needs {0}, which exolink does not solve yet (dyads only for now)")]
+    #[error("this leg needs {0}, which exolink does not solve yet (dyads and triads so far)")]
     Unsupported(String),
     /// The linkage model refused a step (a bug: compiled legs are checked by tests).
     #[error("{0}")]
@@ -137,9 +137,13 @@ impl Build<'_> {
 
 /// The linkage of leg `a` of chain `g`, every length and angle free within the type
 /// synthesis bounds but the thigh (fixed at the thesis's subject). Legs needing more
-/// than dyads are refused.
+/// than dyads and triads are refused.
 pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
-    if let Some(grp) = a.groups.iter().find(|x| x.class != GroupClass::Dyad) {
+    if let Some(grp) = a
+        .groups
+        .iter()
+        .find(|x| !matches!(x.class, GroupClass::Dyad | GroupClass::Triad))
+    {
         return Err(CompileError::Unsupported(a.needs_of(grp.class)));
     }
     let mut w = Build {
@@ -162,7 +166,10 @@ pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
     grounds(&mut w)?;
     crank(&mut w)?;
     for grp in &a.groups {
-        dyad(&mut w, grp.links)?;
+        match grp.class {
+            GroupClass::Triad => triad(&mut w, grp.links)?,
+            _ => dyad(&mut w, grp.links)?,
+        }
     }
     outputs(&mut w)?;
     Ok(w.b.build()?)
@@ -246,6 +253,58 @@ fn dyad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
             w.point(&j, v)?;
         }
     }
+    Ok(())
+}
+
+/// The triad of links `links` (four): the ternary link's joints P1–P3 to the binary
+/// arms, each arm's joint Ai to a placed link placed first; assembly mode 0.
+fn triad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
+    let inner = |v: usize| (w.g.neighbours(v) & links).count_ones();
+    let Some(centre) = bits(links).find(|&v| inner(v) == 3) else {
+        return Err(ModelError::Invalid {
+            context: "atlas triad".into(),
+            message: "no ternary link joined to the three others".into(),
+        });
+    };
+    let known: Vec<usize> = w.frame.keys().copied().chain([w.a.ground]).collect();
+    let mut arms = Vec::new();
+    for v in bits(links & !(1 << centre)) {
+        let Some(k) = bits(w.g.neighbours(v)).find(|u| known.contains(u)) else {
+            return Err(ModelError::Invalid {
+                context: "atlas triad".into(),
+                message: "an arm has no joint to a placed link".into(),
+            });
+        };
+        arms.push((v, k, w.names.of(v, k).to_string(), w.names.of(v, centre).to_string()));
+    }
+    for (_, k, a, _) in &arms {
+        if *k != w.a.ground {
+            w.point(a, *k)?;
+        }
+    }
+    let mut arm_len = Vec::new();
+    for (_, _, a, p) in &arms {
+        arm_len.push(w.length_between(a, p)?);
+    }
+    let (p1, p2, p3) = (arms[0].3.clone(), arms[1].3.clone(), arms[2].3.clone());
+    let sides = [w.length_between(&p1, &p2)?, w.length_between(&p1, &p3)?];
+    let angle = w.angle(&format!("angle at {p1} from {p1}{p2} to {p1}{p3}"))?;
+    let entry = crate::linkage::groups::triad::TriadEntry {
+        joints: [p1.clone(), p2.clone(), p3],
+        known: [arms[0].2.clone(), arms[1].2.clone(), arms[2].2.clone()],
+        ternary: w.link_name(centre),
+        binaries: [w.link_name(arms[0].0), w.link_name(arms[1].0), w.link_name(arms[2].0)],
+        arms: [arm_len[0].clone(), arm_len[1].clone(), arm_len[2].clone()],
+        sides,
+        angle,
+        mode: 0,
+    };
+    w.b.triad(&entry)?;
+    for (v, _, a, p) in &arms {
+        w.placed.push(p.clone());
+        w.frame.insert(*v, (a.clone(), p.clone()));
+    }
+    w.frame.insert(centre, (p1, p2));
     Ok(())
 }
 

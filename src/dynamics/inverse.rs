@@ -267,7 +267,9 @@ fn track_cycle(p: &Prepared<'_>, crank: &[CrankState]) -> Result<(Vec<Motion>, O
     };
     let mut acc = vec![0.0; no];
     for (k, &(phi, w, a)) in crank.iter().enumerate() {
-        let mut m = Motion::default();
+        // Each sample starts from the last one's pose: groups with several assembly
+        // modes (triads) follow their mode by continuity through the cycle.
+        let mut m = motions.last().cloned().unwrap_or_default();
         p.motion(phi, w, a, &mut m)
             .map_err(|f| p.describe(f, k as f64 / n as f64))?;
         let mut ang = vec![0.0; no];

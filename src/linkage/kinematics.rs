@@ -110,6 +110,17 @@ pub enum KinematicsError {
         /// Gait phase in [0, 1).
         phase: f64,
     },
+    /// Followed through one crank turn, the linkage comes back in another assembly: it
+    /// would need more than one turn per gait cycle.
+    #[error(
+        "the linkage does not come back to its assembly after one crank turn (joint {joint} ends {jump_mm:.3} mm from where it started): a gait cycle would need more than one turn"
+    )]
+    NotPeriodic {
+        /// The joint that moved furthest.
+        joint: String,
+        /// How far (mm).
+        jump_mm: f64,
+    },
 }
 
 /// Positions, velocities and accelerations of every joint, and angular velocity and
@@ -296,8 +307,19 @@ impl<'a> Prepared<'a> {
     }
 
     /// Joint positions at gait phase `phase`, as a fresh vector, with a named error.
+    /// A linkage with groups that follow their assembly mode by continuity (triads) is
+    /// solved from phase 0 to `phase` in steps of at most 1 % of the cycle, so every
+    /// phase gets the mode continued from phase 0.
     pub fn pose_at_phase(&self, phase: f64) -> Result<Vec<Vec2>, KinematicsError> {
         let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
+        if self.linkage.steps.iter().any(|s| s.modes() > 2) {
+            let steps = (phase.abs() * 100.0).ceil().max(1.0) as usize;
+            for k in 0..steps {
+                let s = phase * k as f64 / steps as f64;
+                self.positions_at(self.crank_angle(s), &mut pos)
+                    .map_err(|f| self.describe(f, s))?;
+            }
+        }
         self.positions_at(self.crank_angle(phase), &mut pos)
             .map_err(|f| self.describe(f, phase))?;
         Ok(pos)

@@ -480,7 +480,12 @@ impl Problem {
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
         self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
         let lk = &self.linkage;
-        let names: Vec<String> = lk.dyad_steps().map(|(i, _)| lk.dyad_name(i)).collect();
+        // Transmission angles are a dyad's: one per dyad, in solve order.
+        let names: Vec<String> = lk
+            .dyad_steps()
+            .filter(|(_, st)| st.as_dyad().is_some())
+            .map(|(i, _)| lk.dyad_name(i))
+            .collect();
         let f = &s.feasibility;
         let (w, h) = self.settings.max_footprint_mm.unwrap_or((f64::INFINITY, f64::INFINITY));
         let mu = self.settings.min_transmission_deg.map_or(0.0, f64::to_radians);

@@ -394,6 +394,8 @@ macro_rules! groups {
         }
 
         /// One solve step in a design file (externally tagged: `{"dyad": {...}}`).
+        // Entries live only while a file is read or written: size is no concern.
+        #[allow(clippy::large_enum_variant)]
         #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
         #[serde(rename_all = "snake_case")]
         pub enum StepEntry {
@@ -526,6 +528,7 @@ groups! {
     crank::Crank,
     point::Point,
     dyad::Dyad,
+    triad::Triad,
     #[cfg(test)] law_of_cosines::CosineDyad,
 }
 
