@@ -246,13 +246,6 @@ fn dyad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
     w.placed.push(mid.clone());
     w.frame.insert(x, (jx, mid.clone()));
     w.frame.insert(y, (jy, mid));
-    // Joints of these links to links placed already (other than the dyad's own).
-    for v in [x, y] {
-        for u in bits(w.g.neighbours(v)).filter(|u| known.contains(u) && *u != kx && *u != ky) {
-            let j = w.names.of(v, u).to_string();
-            w.point(&j, v)?;
-        }
-    }
     Ok(())
 }
 

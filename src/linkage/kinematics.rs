@@ -19,7 +19,8 @@ pub struct Prepared<'a> {
     solvers: Vec<Solver>,
     /// Row of each joint in a [`Batch`]: joints in the order the steps place them.
     rows: Vec<usize>,
-    /// First row of each step.
+    /// First row of each step, and the number of rows after the last (so step i's rows
+    /// are `first_row[i]..first_row[i + 1]`).
     first_row: Vec<usize>,
     output_offsets: Vec<f64>,
     start_angle: f64,
@@ -152,6 +153,7 @@ impl Linkage {
                 next += 1;
             }
         }
+        first_row.push(next);
         let mut p = Prepared {
             linkage: self,
             solvers: Vec::with_capacity(self.steps.len()),
@@ -241,7 +243,7 @@ impl<'a> Prepared<'a> {
         b.y.resize(rows * n, 0.0);
         let (dir_x, dir_y) = (&dir_x[..n], &dir_y[..n]);
         for (i, s) in self.solvers.iter().enumerate() {
-            let (start, placed) = (self.first_row[i] * n, s.step().placed().len() * n);
+            let (start, placed) = (self.first_row[i] * n, (self.first_row[i + 1] - self.first_row[i]) * n);
             let (done_x, rest_x) = b.x.split_at_mut(start);
             let (done_y, rest_y) = b.y.split_at_mut(start);
             let out = (&mut rest_x[..placed], &mut rest_y[..placed]);

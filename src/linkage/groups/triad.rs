@@ -238,14 +238,20 @@ impl Triad {
 
     /// The assembly to take — nearest the previous pose, else the mode's index — and
     /// its singularity margin.
-    fn choose(&self, c: &TriadConst, a: [Vec2; 3], previous: [Vec2; 3], n: usize) -> Result<(Root, f64), GroupFailure> {
-        if self.is_pose(c, previous)
-            && let Some(found) = c.follow(a, previous)
-        {
+    /// On failure, the joints where the group comes nearest to closing come with it.
+    fn choose(
+        &self,
+        c: &TriadConst,
+        a: [Vec2; 3],
+        previous: [Vec2; 3],
+        n: usize,
+    ) -> Result<(Root, f64), (GroupFailure, [Vec2; 3])> {
+        let continued = self.is_pose(c, previous);
+        if continued && let Some(found) = c.follow(a, previous) {
             return Ok(found);
         }
         let (roots, miss) = c.scan(a, n);
-        let pick = if self.is_pose(c, previous) {
+        let pick = if continued {
             let dist = |r: &Root| (0..3).map(|i| (r.pts[i] - previous[i]).norm2()).sum::<f64>();
             (0..roots.len()).min_by(|&x, &y| dist(&roots[x]).total_cmp(&dist(&roots[y])))
         } else {
@@ -253,11 +259,14 @@ impl Triad {
         };
         match pick {
             Some(k) => Ok((roots[k], margin_among(&roots, k, c).min(c.local_margin(a, roots[k].phi, roots[k].sign)))),
-            None => Err(GroupFailure {
-                span_mm: (a[2] - a[0]).norm(),
-                margin_mm: if roots.is_empty() { -miss.0 } else { 0.0 },
-                singular: false,
-            }),
+            None => Err((
+                GroupFailure {
+                    span_mm: (a[2] - a[0]).norm(),
+                    margin_mm: if roots.is_empty() { -miss.0 } else { 0.0 },
+                    singular: false,
+                },
+                miss.1,
+            )),
         }
     }
 
@@ -341,9 +350,12 @@ impl Group for Triad {
     }
     fn constants(&self, cx: &mut Constants<'_>) -> TriadConst {
         let v = cx.values;
-        for (a, b, p) in self.lengths() {
-            cx.known.push((a, b, v[p]));
+        let [p1, p2, p3] = self.joints;
+        for i in 0..3 {
+            cx.known.push((self.known[i], self.joints[i], v[self.arms[i]]));
         }
+        cx.known.push((p1, p2, v[self.sides[0]]));
+        cx.known.push((p1, p3, v[self.sides[1]]));
         let (sin, cos) = v[self.angle].sin_cos();
         TriadConst {
             l: self.arms.map(|p| v[p]),
@@ -355,7 +367,7 @@ impl Group for Triad {
     }
     fn place(&self, c: &TriadConst, _dir: Vec2, pos: &mut [Vec2]) -> Result<(), GroupFailure> {
         let previous = self.joints.map(|j| pos[j]);
-        let (root, _) = self.choose(c, self.known_at(pos), previous, SCAN)?;
+        let (root, _) = self.choose(c, self.known_at(pos), previous, SCAN).map_err(|e| e.0)?;
         self.write(pos, root.pts);
         Ok(())
     }
@@ -365,7 +377,7 @@ impl Group for Triad {
         let mut previous = [Vec2::new(f64::NAN, f64::NAN); 3];
         for k in 0..n {
             let a = known.map(|(x, y)| Vec2::new(x[k], y[k]));
-            let (root, _) = self.choose(c, a, previous, SCAN).map_err(|f| (k, f))?;
+            let (root, _) = self.choose(c, a, previous, SCAN).map_err(|e| (k, e.0))?;
             for (i, p) in root.pts.iter().enumerate() {
                 (io.out_x[i * n + k], io.out_y[i * n + k]) = (p.x, p.y);
             }
@@ -382,7 +394,7 @@ impl Group for Triad {
             let a = known.map(|(x, y)| Vec2::new(x[k], y[k]));
             let (pts, m) = match self.choose(c, a, previous, COARSE) {
                 Ok((r, m)) => (r.pts, m),
-                Err(f) => (c.scan(a, COARSE).1.1, f.margin_mm),
+                Err((f, near)) => (near, f.margin_mm),
             };
             worst = worst.min(m);
             for (i, p) in pts.iter().enumerate() {
