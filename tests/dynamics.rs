@@ -885,12 +885,22 @@ fn predictive_dynamics_stops_when_cancelled() {
 /// the user's leg attached, so the triad's link rates are right to round-off.
 #[test]
 fn energy_balances_on_a_triad_leg() {
+    energy_balances_on_the_six_link_leg_needing("1 triad");
+}
+
+/// The same energy balance on the six-link leg solved by a class IV order-2 group.
+#[test]
+fn energy_balances_on_a_four_loop_leg() {
+    energy_balances_on_the_six_link_leg_needing("1 four-loop");
+}
+
+fn energy_balances_on_the_six_link_leg_needing(needs: &str) {
     use exolink::atlas::{assignments, chains, compile::compile};
     let chains = chains(6, false).unwrap();
     let a = assignments(6)
         .unwrap()
         .into_iter()
-        .find(|a| a.needs() == "1 triad")
+        .find(|a| a.needs() == needs)
         .unwrap();
     let lk = compile(&chains[a.chain], &a).unwrap();
     let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0).unwrap();
@@ -919,7 +929,7 @@ fn energy_balances_on_a_triad_leg() {
         .fold(0.0, f64::max);
     assert!(
         jump < 1e-6,
-        "after one turn the triad is {jump} mm from where it started"
+        "after one turn the group is {jump} mm from where it started"
     );
     let c = inverse_dynamics(&p, &mass, &settings).unwrap();
     let err = energy_balance(&c);

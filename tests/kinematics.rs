@@ -648,13 +648,14 @@ mod triads {
     use exolink::linkage::kinematics::Motion;
     use exolink::type_synthesis::find_assembling_values;
 
-    /// The six-link legs that need a triad, with dimensions that assemble.
-    fn triad_legs() -> Vec<(exolink::Linkage, Vec<f64>)> {
+    /// The six-link legs that need a triad (or, with `four_loop`, also the one that
+    /// needs a four-loop group), with dimensions that assemble.
+    fn cut_legs(four_loop: bool) -> Vec<(exolink::Linkage, Vec<f64>)> {
         let chains = chains(6, false).unwrap();
         assignments(6)
             .unwrap()
             .iter()
-            .filter(|a| a.needs() == "1 triad")
+            .filter(|a| a.needs() == "1 triad" || (four_loop && a.needs() == "1 four-loop"))
             .map(|a| {
                 let lk = compile(&chains[a.chain], a).unwrap();
                 let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0).expect("assembling dimensions");
@@ -665,12 +666,16 @@ mod triads {
 
     /// Loop closure and finite differences: through the whole cycle (each position
     /// continued from the last) every link keeps its joint distances, and the triad's
-    /// joint velocities and accelerations from the 6×6 solve match central differences
-    /// of the positions.
+    /// and the four-loop group's joint velocities and accelerations (from their 6×6 and
+    /// 8×8 solves) match central differences of the positions.
     #[test]
-    fn a_triad_leg_closes_and_its_rates_match_finite_differences() {
-        let legs = triad_legs();
-        assert_eq!(legs.len(), 2);
+    fn triad_and_four_loop_legs_close_and_their_rates_match_finite_differences() {
+        let legs = cut_legs(true);
+        assert_eq!(legs.len(), 3);
+        assert!(
+            legs.iter()
+                .any(|(lk, _)| lk.steps.iter().any(|s| s.kind() == "four-loop"))
+        );
         for (lk, v) in &legs {
             let p = lk.prepare(v).unwrap();
             let n = lk.joints.len();
@@ -705,6 +710,18 @@ mod triads {
                 };
                 let (s1, s2) = (second(1e-3), second(2e-3));
                 p.motion(phi, omega, 0.0, &mut m).unwrap();
+                // Every link's angular velocity against the rate of its frame's angle.
+                for (li, l) in lk.links.iter().enumerate() {
+                    let ang = |q: &[Vec2]| (q[l.frame.1] - q[l.frame.0]).angle();
+                    let d = exolink::geom::wrap_pi(ang(&plus) - ang(&minus));
+                    let fd_w = omega * d / (2.0 * h);
+                    assert!(
+                        (fd_w - m.omega[li]).abs() < 1e-5 * (1.0 + fd_w.abs()),
+                        "ω of link {} at {k}: {fd_w} vs {}",
+                        l.name,
+                        m.omega[li]
+                    );
+                }
                 for j in 0..n {
                     let fd_v = (omega / (2.0 * h)) * (plus[j] - minus[j]);
                     let fd_a = (omega * omega / 3.0) * (4.0 * s1[j] - s2[j]);
@@ -733,7 +750,7 @@ mod triads {
     /// by the third arm), and each is a true assembly.
     #[test]
     fn every_assembly_mode_of_a_triad_is_found() {
-        for (lk, v) in triad_legs() {
+        for (lk, v) in cut_legs(false) {
             let Some(Step::Triad(t)) = lk.steps.iter().find(|s| s.kind() == "triad").copied() else {
                 panic!("a triad leg has a triad");
             };
@@ -803,5 +820,373 @@ mod triads {
             );
             assert_eq!(modes.len(), brute, "the modes are every assembly");
         }
+    }
+}
+
+/// The groups solved by cutting them open at one angle (triad, class IV order-2 group)
+/// against a brute-force solver written here: over 1,000 random dimension sets each, the
+/// solver's assembly modes are exactly the assemblies a dense scan of a different cut
+/// finds, to 1e-9 mm.
+mod cut_groups {
+    use exolink::linkage::groups::four_loop::FourLoopEntry;
+    use exolink::linkage::groups::triad::TriadEntry;
+    use exolink::linkage::model::Unit;
+    use exolink::{Linkage, LinkageBuilder, Vec2};
+    use std::f64::consts::TAU;
+
+    /// Deterministic uniform numbers (SplitMix64).
+    struct Rand(u64);
+    impl Rand {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn point(&mut self, half: f64) -> Vec2 {
+            Vec2::new(half * (2.0 * self.next() - 1.0), half * (2.0 * self.next() - 1.0))
+        }
+    }
+
+    fn dir(a: f64) -> Vec2 {
+        Vec2::new(a.cos(), a.sin())
+    }
+
+    /// The point at `r1` from `c1` and `r2` from `c2` on side `s` of c1→c2, by the law
+    /// of cosines at c1.
+    fn circles(c1: Vec2, r1: f64, c2: Vec2, r2: f64, s: f64) -> Option<Vec2> {
+        let d = (c2 - c1).norm();
+        let cos = (r1 * r1 + d * d - r2 * r2) / (2.0 * r1 * d);
+        (cos.abs() <= 1.0).then(|| c1 + r1 * dir((c2 - c1).angle() + s * cos.acos()))
+    }
+
+    /// Roots of `f` over a full turn: 40,000 samples, sign changes and the ends of the
+    /// domain (where `f` stops being defined) bisected to rounding.
+    fn brute_roots(f: &dyn Fn(f64) -> Option<f64>) -> Vec<f64> {
+        let n = 40_000;
+        let x = |k: usize| TAU * k as f64 / n as f64;
+        let bis = |mut lo: f64, mut hi: f64| {
+            let flo = f(lo).unwrap();
+            for _ in 0..100 {
+                let m = 0.5 * (lo + hi);
+                match f(m) {
+                    Some(v) if (v < 0.0) == (flo < 0.0) => lo = m,
+                    Some(_) => hi = m,
+                    None => return m,
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let end = |mut inside: f64, mut outside: f64| {
+            for _ in 0..100 {
+                let m = 0.5 * (inside + outside);
+                if f(m).is_some() { inside = m } else { outside = m }
+            }
+            inside
+        };
+        // Where |f| has a local minimum between samples without a sign change, the
+        // smallest |f| by ternary search: a pair of roots closer than the sampling.
+        let pair = |lo: f64, hi: f64, s: f64| -> Option<f64> {
+            let (mut l, mut h) = (lo, hi);
+            let v = |t: f64| f(t).map_or(f64::INFINITY, |y| s * y);
+            for _ in 0..200 {
+                let (m1, m2) = (l + (h - l) / 3.0, h - (h - l) / 3.0);
+                if v(m1) < v(m2) { h = m2 } else { l = m1 }
+            }
+            (v(0.5 * (l + h)) < 0.0).then_some(0.5 * (l + h))
+        };
+        let mut out = Vec::new();
+        for k in 0..n {
+            if let (Some(a), Some(b), Some(c)) = (f(x(k)), f(x(k + 1)), f(x(k + 2)))
+                && a * b > 0.0
+                && b * c > 0.0
+                && b.abs() < a.abs()
+                && b.abs() <= c.abs()
+                && let Some(m) = pair(x(k), x(k + 2), b.signum())
+            {
+                out.push(bis(x(k), m));
+                out.push(bis(m, x(k + 2)));
+            }
+            match (f(x(k)), f(x(k + 1))) {
+                (Some(a), Some(b)) if a * b < 0.0 || a == 0.0 => out.push(bis(x(k), x(k + 1))),
+                (Some(a), None) => {
+                    let e = end(x(k), x(k + 1));
+                    if a * f(e).unwrap() < 0.0 {
+                        out.push(bis(x(k), e));
+                    }
+                }
+                (None, Some(b)) => {
+                    let e = end(x(k + 1), x(k));
+                    if b * f(e).unwrap() < 0.0 {
+                        out.push(bis(e, x(k + 1)));
+                    }
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// A linkage holding only the group on ground joints (and an idle crank), with the
+    /// outputs the builder needs.
+    fn base(b: &mut LinkageBuilder, grounds: &[(&str, Vec2)], params: &[(&str, f64, Unit)]) -> Vec<f64> {
+        let mut v = Vec::new();
+        for &(name, value, unit) in params {
+            let bounds = if unit == Unit::Radian {
+                (-10.0, 10.0)
+            } else {
+                (0.0, 1e4)
+            };
+            b.param(name, unit, name, bounds, false).unwrap();
+            v.push(value);
+        }
+        b.param("crank", Unit::Millimetre, "crank", (1.0, 100.0), false)
+            .unwrap();
+        b.param("beta", Unit::Radian, "beta", (-10.0, 10.0), false).unwrap();
+        v.extend([20.0, 0.0]);
+        for &(name, p) in grounds {
+            b.ground_fixed(name, p.x, p.y).unwrap();
+        }
+        b.ground_fixed("O", -500.0, -500.0).unwrap();
+        b.link("OC", &["O", "C"]).unwrap();
+        b.crank("OC", "O", "C", "crank", "beta").unwrap();
+        v
+    }
+
+    /// Every distinct assembly the solver's modes give at the (idle) crank's start.
+    fn solver_assemblies(lk: &Linkage, v: &[f64], joints: &[&str]) -> Vec<Vec<Vec2>> {
+        let ids: Vec<usize> = joints.iter().map(|j| lk.joint_id(j).unwrap()).collect();
+        let mut out: Vec<Vec<Vec2>> = Vec::new();
+        for mode in 1..=6 {
+            let other = lk.with_configuration(&mode.to_string()).unwrap();
+            let p = other.prepare(v).unwrap();
+            let mut pos = vec![Vec2::new(f64::NAN, f64::NAN); lk.joints.len()];
+            if p.positions_at(0.0, &mut pos).is_ok() {
+                out.push(ids.iter().map(|&j| pos[j]).collect());
+            }
+        }
+        out
+    }
+
+    /// Compares the two sets of assemblies: same count, each brute-force one matched by
+    /// a solver one to `tol` mm; returns false (the set skipped) when two brute-force
+    /// assemblies lie within 1e-4 rad of each other, where counting is ill-posed.
+    fn agree(found: &[Vec<Vec2>], brute: &[(f64, Vec<Vec2>, f64)], tol: f64, what: &str, loose: &mut usize) -> bool {
+        let close_pair = brute.iter().enumerate().any(|(i, a)| {
+            brute[i + 1..]
+                .iter()
+                .any(|b| (a.0 - b.0).abs() < 1e-4 && (a.1[0] - b.1[0]).norm() < 1e-2)
+        });
+        if close_pair {
+            return false;
+        }
+        assert_eq!(
+            found.len(),
+            brute.len(),
+            "{what}: assembly modes; found {found:?}, brute force {brute:?}"
+        );
+        for (_, b, slope) in brute {
+            // Near a turning point (|f′| below 1 mm/rad: two assemblies close to
+            // meeting) the constraints barely fix the joints, and rounding moves either
+            // solver's answer by ~1e-12 mm / |f′|; above 1e4 mm/rad the brute force's
+            // own inner circles are nearly tangent and its joints move ~1e4 times its
+            // angle's rounding. Both compared to 1e-7 mm, and counted.
+            let tol = if !(1.0..1e4).contains(&slope.abs()) {
+                *loose += 1;
+                1e-7
+            } else {
+                tol
+            };
+            let best = found
+                .iter()
+                .map(|f| (0..b.len()).map(|i| (f[i] - b[i]).norm()).fold(0.0, f64::max))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best < tol,
+                "{what}: a brute-force assembly is {best:e} mm from every mode (slope {slope} mm/rad): {b:?} vs {found:?}"
+            );
+        }
+        true
+    }
+
+    #[test]
+    fn every_assembly_of_1000_random_triads_matches_a_brute_force_solver() {
+        let mut rng = Rand(7);
+        let (mut compared, mut assemblies, mut loose) = (0, 0, 0);
+        for set in 0..1000 {
+            // A random pose: the lengths follow from it, so at least one assembly exists.
+            let a = [rng.point(150.0), rng.point(150.0), rng.point(150.0)];
+            let p = [rng.point(100.0), rng.point(100.0), rng.point(100.0)];
+            let l: [f64; 3] = std::array::from_fn(|i| (p[i] - a[i]).norm());
+            let (d12, d13) = ((p[1] - p[0]).norm(), (p[2] - p[0]).norm());
+            let gamma = (p[2] - p[0]).angle() - (p[1] - p[0]).angle();
+            let mut b = LinkageBuilder::new();
+            let mm = Unit::Millimetre;
+            let params = [
+                ("l1", l[0], mm),
+                ("l2", l[1], mm),
+                ("l3", l[2], mm),
+                ("d12", d12, mm),
+                ("d13", d13, mm),
+                ("g", gamma, Unit::Radian),
+            ];
+            let v = base(&mut b, &[("A1", a[0]), ("A2", a[1]), ("A3", a[2])], &params);
+            for (n, js) in [("B1", ["A1", "P1"]), ("B2", ["A2", "P2"]), ("B3", ["A3", "P3"])] {
+                b.link(n, &js).unwrap();
+            }
+            b.link("T", &["P1", "P2", "P3"]).unwrap();
+            let s = |x: &str| x.to_string();
+            b.triad(&TriadEntry {
+                joints: [s("P1"), s("P2"), s("P3")],
+                known: [s("A1"), s("A2"), s("A3")],
+                ternary: s("T"),
+                binaries: [s("B1"), s("B2"), s("B3")],
+                arms: [s("l1"), s("l2"), s("l3")],
+                sides: [s("d12"), s("d13")],
+                angle: s("g"),
+                mode: 0,
+            })
+            .unwrap();
+            b.output("o", ("P1", "P2"), None, 0.0, &[]).unwrap();
+            let lk = b.build().unwrap();
+            // Brute force on another cut: the third arm's angle ψ puts P3 on its circle,
+            // P1 follows at d13 from P3 and l1 from A1, P2 from the ternary shape;
+            // closure by the second arm.
+            let mut brute = Vec::new();
+            for side in [1.0, -1.0] {
+                let pose = |psi: f64| -> Option<Vec<Vec2>> {
+                    let p3 = a[2] + l[2] * dir(psi);
+                    let p1 = circles(p3, d13, a[0], l[0], side)?;
+                    let p2 = p1 + d12 * dir((p3 - p1).angle() - gamma);
+                    Some(vec![p1, p2, p3])
+                };
+                let f = |psi: f64| pose(psi).map(|q| (q[1] - a[1]).norm() - l[1]);
+                for psi in brute_roots(&f) {
+                    let slope = (f(psi + 1e-6).unwrap_or(0.0) - f(psi - 1e-6).unwrap_or(0.0)) / 2e-6;
+                    brute.push((psi + 10.0 * side, pose(psi).unwrap(), slope));
+                }
+            }
+            let found = solver_assemblies(&lk, &v, &["P1", "P2", "P3"]);
+            let drawn = |q: &Vec<Vec2>| (0..3).all(|i| (q[i] - p[i]).norm() < 1e-6);
+            assert!(
+                found.iter().any(drawn),
+                "set {set}: the drawn pose; brute force {brute:?}, found {found:?}"
+            );
+            if agree(&found, &brute, 1e-9, &format!("triad set {set}"), &mut loose) {
+                compared += 1;
+                assemblies += brute.len();
+            }
+        }
+        assert!(
+            compared >= 980,
+            "{compared} of 1000 sets compared (the rest are within 1e-4 rad of a turning point)"
+        );
+        assert!(
+            assemblies >= 2 * compared,
+            "assemblies come in pairs at least: {assemblies}"
+        );
+        assert!(
+            loose * 50 < assemblies,
+            "{loose} of {assemblies} assemblies near a turning point"
+        );
+        println!("triads: {compared} sets, {assemblies} assemblies, {loose} near a turning point");
+    }
+
+    #[test]
+    fn every_assembly_of_1000_random_four_loop_groups_matches_a_brute_force_solver() {
+        let mut rng = Rand(11);
+        let (mut compared, mut assemblies, mut six, mut loose) = (0, 0, 0, 0);
+        for set in 0..1000 {
+            let (a, bb) = (rng.point(150.0), rng.point(150.0));
+            let [p, q, r, s] = [rng.point(120.0), rng.point(120.0), rng.point(120.0), rng.point(120.0)];
+            let (ap, aq, br, bs, pr, qs) = (
+                (p - a).norm(),
+                (q - a).norm(),
+                (r - bb).norm(),
+                (s - bb).norm(),
+                (r - p).norm(),
+                (s - q).norm(),
+            );
+            let ax = (q - a).angle() - (p - a).angle();
+            let az = (s - bb).angle() - (r - bb).angle();
+            let mut b = LinkageBuilder::new();
+            let (mm, rad) = (Unit::Millimetre, Unit::Radian);
+            let params = [
+                ("ap", ap, mm),
+                ("aq", aq, mm),
+                ("ax", ax, rad),
+                ("br", br, mm),
+                ("bs", bs, mm),
+                ("az", az, rad),
+                ("pr", pr, mm),
+                ("qs", qs, mm),
+            ];
+            let v = base(&mut b, &[("A", a), ("B", bb)], &params);
+            for (n, js) in [
+                ("X", &["A", "P", "Q"][..]),
+                ("Z", &["B", "R", "S"]),
+                ("Y", &["P", "R"]),
+                ("W", &["Q", "S"]),
+            ] {
+                b.link(n, js).unwrap();
+            }
+            let st = |x: &str| x.to_string();
+            b.four_loop(&FourLoopEntry {
+                joints: [st("P"), st("Q"), st("R"), st("S")],
+                known: [st("A"), st("B")],
+                links: [st("X"), st("Z"), st("Y"), st("W")],
+                x_sides: [st("ap"), st("aq")],
+                x_angle: st("ax"),
+                z_sides: [st("br"), st("bs")],
+                z_angle: st("az"),
+                couplers: [st("pr"), st("qs")],
+                mode: 0,
+            })
+            .unwrap();
+            b.output("o", ("P", "Q"), None, 0.0, &[]).unwrap();
+            let lk = b.build().unwrap();
+            // Brute force on the other ternary link: Z's angle ψ about B gives R and S,
+            // P follows at |PR| from R and |AP| from A, Q from X's shape; closure by W.
+            let mut brute = Vec::new();
+            for side in [1.0, -1.0] {
+                let pose = |psi: f64| -> Option<Vec<Vec2>> {
+                    let r1 = bb + br * dir(psi);
+                    let s1 = bb + bs * dir(psi + az);
+                    let p1 = circles(r1, pr, a, ap, side)?;
+                    let q1 = a + aq * dir((p1 - a).angle() + ax);
+                    Some(vec![p1, q1, r1, s1])
+                };
+                let f = |psi: f64| pose(psi).map(|x| (x[3] - x[1]).norm() - qs);
+                for psi in brute_roots(&f) {
+                    let slope = (f(psi + 1e-6).unwrap_or(0.0) - f(psi - 1e-6).unwrap_or(0.0)) / 2e-6;
+                    brute.push((psi + 10.0 * side, pose(psi).unwrap(), slope));
+                }
+            }
+            let found = solver_assemblies(&lk, &v, &["P", "Q", "R", "S"]);
+            let drawn = [p, q, r, s];
+            assert!(
+                found.iter().any(|x| (0..4).all(|i| (x[i] - drawn[i]).norm() < 1e-6)),
+                "set {set}: the drawn pose"
+            );
+            if agree(&found, &brute, 1e-9, &format!("four-loop set {set}"), &mut loose) {
+                compared += 1;
+                assemblies += brute.len();
+                six += usize::from(brute.len() == 6);
+            }
+        }
+        assert!(compared >= 980, "{compared} of 1000 sets compared");
+        assert!(
+            assemblies >= 2 * compared,
+            "assemblies come in pairs at least: {assemblies}"
+        );
+        assert!(
+            loose * 50 < assemblies,
+            "{loose} of {assemblies} assemblies near a turning point"
+        );
+        assert!(six > 0, "some sets have all six assembly modes");
+        println!(
+            "four-loop groups: {compared} sets, {assemblies} assemblies ({six} sets with six), {loose} near a turning point"
+        );
     }
 }

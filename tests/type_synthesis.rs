@@ -382,23 +382,21 @@ mod atlas_legs {
     use exolink::atlas::{GroupClass, assignments, chains, compile::compile};
     use exolink::type_synthesis::{check_structure, find_assembling_values};
 
-    /// Every six- and eight-link leg that dyads and triads solve becomes a linkage: one
+    /// Every six- and eight-link leg that dyads, triads and four-loop groups solve becomes
+    /// a linkage: one
     /// degree of freedom, every joint placed after what it needs, the thigh and shank
     /// the links the assignment names, one configuration digit per group; legs needing
-    /// more are refused by name. Every dyad leg and every six-link triad leg gets
+    /// more are refused by name. Every dyad leg and every six-link leg gets
     /// dimensions that assemble over the whole cycle (a random pose fitted, then swept),
     /// and its links stay rigid as it moves.
     #[test]
-    fn every_dyad_and_triad_leg_of_six_and_eight_links_compiles_and_assembles() {
+    fn every_leg_of_six_and_eight_links_without_larger_groups_compiles_and_assembles() {
         let mut compiled = [0usize; 2];
         for (slot, n) in [(0, 6), (1, 8)] {
             let chains = chains(n, false).unwrap();
             for (i, a) in assignments(n).unwrap().iter().enumerate() {
                 let g = &chains[a.chain];
-                let dyads_only = a
-                    .groups
-                    .iter()
-                    .all(|x| matches!(x.class, GroupClass::Dyad | GroupClass::Triad));
+                let dyads_only = a.groups.iter().all(|x| !matches!(x.class, GroupClass::Larger(_)));
                 let lk = match compile(g, a) {
                     Ok(lk) => lk,
                     Err(e) => {
@@ -423,10 +421,11 @@ mod atlas_legs {
                     leg.thigh_length.is_some(),
                     "{n}-link leg {i}: the thigh length is fixed"
                 );
-                // Dimensions for every dyad leg and the six-link triad legs (a random
-                // search for eight-link triad legs takes minutes: not a unit test's job).
-                let triad = a.groups.iter().any(|x| x.class == GroupClass::Triad);
-                if !triad || n == 6 {
+                // Dimensions for every dyad leg and the six-link legs (a random search
+                // for eight-link legs with larger groups takes minutes: not a unit
+                // test's job).
+                let larger = a.groups.iter().any(|x| x.class != GroupClass::Dyad);
+                if !larger || n == 6 {
                     let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0)
                         .unwrap_or_else(|| panic!("{n}-link leg {i}: no assembling dimensions"));
                     let p = lk.prepare(&v).unwrap();
@@ -444,7 +443,8 @@ mod atlas_legs {
                 }
             }
         }
-        // Dyads and triads: 11 + 2 six-link legs, 182 + 73 eight-link ones.
-        assert_eq!(compiled, [13, 255]);
+        // Dyads, triads and four-loop groups: 11 + 2 + 1 six-link legs, 182 + 73 + 33
+        // eight-link ones.
+        assert_eq!(compiled, [14, 288]);
     }
 }

@@ -20,7 +20,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CompileError {
     /// It needs a group kind exolink does not solve yet.
-    #[error("this leg needs {0}, which exolink does not solve yet (dyads and triads so far)")]
+    #[error("this leg needs {0}, which exolink does not solve yet (dyads, triads and four-loop groups so far)")]
     Unsupported(String),
     /// The linkage model refused a step (a bug: compiled legs are checked by tests).
     #[error("{0}")]
@@ -136,14 +136,10 @@ impl Build<'_> {
 }
 
 /// The linkage of leg `a` of chain `g`, every length and angle free within the type
-/// synthesis bounds but the thigh (fixed at the thesis's subject). Legs needing more
-/// than dyads and triads are refused.
+/// synthesis bounds but the thigh (fixed at the thesis's subject). Legs needing groups
+/// of six or more links are refused.
 pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
-    if let Some(grp) = a
-        .groups
-        .iter()
-        .find(|x| !matches!(x.class, GroupClass::Dyad | GroupClass::Triad))
-    {
+    if let Some(grp) = a.groups.iter().find(|x| matches!(x.class, GroupClass::Larger(_))) {
         return Err(CompileError::Unsupported(a.needs_of(grp.class)));
     }
     let mut w = Build {
@@ -168,6 +164,7 @@ pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
     for grp in &a.groups {
         match grp.class {
             GroupClass::Triad => triad(&mut w, grp.links)?,
+            GroupClass::FourLoop => four_loop(&mut w, grp.links)?,
             _ => dyad(&mut w, grp.links)?,
         }
     }
@@ -298,6 +295,61 @@ fn triad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
         w.frame.insert(*v, (a.clone(), p.clone()));
     }
     w.frame.insert(centre, (p1, p2));
+    Ok(())
+}
+
+/// The class IV order-2 group of links `links` (a loop of four): X and Z the two links
+/// with a joint to a placed link (opposite in the loop), Y and W the couplers; the outer
+/// joints placed first; assembly mode 0.
+fn four_loop(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
+    let bad = |m: &str| ModelError::Invalid {
+        context: "atlas four-loop group".into(),
+        message: m.into(),
+    };
+    let known: Vec<usize> = w.frame.keys().copied().chain([w.a.ground]).collect();
+    let outer = |v: usize| bits(w.g.neighbours(v)).find(|u| known.contains(u));
+    let ends: Vec<(usize, usize)> = bits(links).filter_map(|v| outer(v).map(|k| (v, k))).collect();
+    let [(x, kx), (z, kz)] = ends[..] else {
+        return Err(bad("a four-loop group has two links with outer joints"));
+    };
+    let adj = |u: usize, v: usize| w.g.neighbours(u) & (1 << v) != 0;
+    let mut couplers = bits(links & !(1 << x) & !(1 << z));
+    let (Some(y), Some(wl)) = (couplers.next(), couplers.next()) else {
+        return Err(bad("a four-loop group has two couplers"));
+    };
+    if adj(x, z) || ![y, wl].iter().all(|&c| adj(c, x) && adj(c, z)) {
+        return Err(bad("the links with outer joints must be opposite in the loop"));
+    }
+    let n = |u: usize, v: usize| w.names.of(u, v).to_string();
+    let (a, b) = (n(x, kx), n(z, kz));
+    let (p, q, r, s) = (n(x, y), n(x, wl), n(z, y), n(z, wl));
+    for (j, k) in [(a.clone(), kx), (b.clone(), kz)] {
+        if k != w.a.ground {
+            w.point(&j, k)?;
+        }
+    }
+    let x_sides = [w.length_between(&a, &p)?, w.length_between(&a, &q)?];
+    let x_angle = w.angle(&format!("angle at {a} from {a}{p} to {a}{q}"))?;
+    let z_sides = [w.length_between(&b, &r)?, w.length_between(&b, &s)?];
+    let z_angle = w.angle(&format!("angle at {b} from {b}{r} to {b}{s}"))?;
+    let couplers = [w.length_between(&p, &r)?, w.length_between(&q, &s)?];
+    let entry = crate::linkage::groups::four_loop::FourLoopEntry {
+        joints: [p.clone(), q.clone(), r.clone(), s.clone()],
+        known: [a.clone(), b.clone()],
+        links: [w.link_name(x), w.link_name(z), w.link_name(y), w.link_name(wl)],
+        x_sides,
+        x_angle,
+        z_sides,
+        z_angle,
+        couplers,
+        mode: 0,
+    };
+    w.b.four_loop(&entry)?;
+    w.placed.extend([p.clone(), q.clone(), r.clone(), s.clone()]);
+    w.frame.insert(x, (a, p.clone()));
+    w.frame.insert(z, (b, r.clone()));
+    w.frame.insert(y, (p, r));
+    w.frame.insert(wl, (q, s));
     Ok(())
 }
 

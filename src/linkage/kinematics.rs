@@ -222,6 +222,16 @@ impl<'a> Prepared<'a> {
     #[inline]
     pub fn positions_dir(&self, crank_dir: Vec2, pos: &mut [Vec2]) -> Result<(), SolveFailure> {
         debug_assert_eq!(pos.len(), self.linkage.joints.len());
+        // Groups that follow their assembly by continuity see the whole previous pose:
+        // its known joints let them follow the step from there.
+        if self.solvers.iter().any(|s| s.step().modes() > 2) {
+            let before = pos.to_vec();
+            for (step, s) in self.solvers.iter().enumerate() {
+                s.place_after(crank_dir, pos, &before)
+                    .map_err(|f| SolveFailure::at(step, f))?;
+            }
+            return Ok(());
+        }
         for (step, s) in self.solvers.iter().enumerate() {
             s.place(crank_dir, pos).map_err(|f| SolveFailure::at(step, f))?;
         }

@@ -9,6 +9,8 @@
 //! ([`Solver`]) and the design-file entry ([`StepEntry`]). A new kind is one new file
 //! and one line in that list.
 
+mod cut;
+
 use super::kinematics::{Motion, PoseError};
 use super::model::{JointId, LinkId, Linkage, LinkageBuilder, ModelError, ParamId, Unit};
 use crate::geom::{Vec2, wrap_pi};
@@ -75,6 +77,19 @@ pub trait Group: Copy + Debug + PartialEq {
     fn constants(&self, cx: &mut Constants<'_>) -> Self::Const;
     /// Positions of the placed joints (mm) with the crank along `crank_dir`.
     fn place(&self, c: &Self::Const, crank_dir: Vec2, pos: &mut [Vec2]) -> Result<(), GroupFailure>;
+    /// Positions continued from `before`, the whole pose at a nearby crank position
+    /// (the placed joints' previous positions are also in `pos`): groups that follow
+    /// their assembly by continuity use its known joints to follow the step; others
+    /// place as [`Group::place`] does.
+    fn place_after(
+        &self,
+        c: &Self::Const,
+        crank_dir: Vec2,
+        pos: &mut [Vec2],
+        _before: &[Vec2],
+    ) -> Result<(), GroupFailure> {
+        self.place(c, crank_dir, pos)
+    }
     /// Positions at every sample of a batch; the failure names the first failing sample.
     fn place_batch(&self, c: &Self::Const, io: &mut BatchIo<'_>) -> Result<(), (usize, GroupFailure)>;
     /// Positions at every sample that never fail (a group that cannot close takes
@@ -490,6 +505,10 @@ macro_rules! groups {
             pub fn place(&self, crank_dir: Vec2, pos: &mut [Vec2]) -> Result<(), GroupFailure> {
                 match self { $($(#[$attr])* Solver::$kind(g, c) => g.place(c, crank_dir, pos),)* }
             }
+            /// See [`Group::place_after`].
+            pub fn place_after(&self, crank_dir: Vec2, pos: &mut [Vec2], before: &[Vec2]) -> Result<(), GroupFailure> {
+                match self { $($(#[$attr])* Solver::$kind(g, c) => g.place_after(c, crank_dir, pos, before),)* }
+            }
             /// See [`Group::place_batch`].
             pub fn place_batch(&self, io: &mut BatchIo<'_>) -> Result<(), (usize, GroupFailure)> {
                 match self { $($(#[$attr])* Solver::$kind(g, c) => g.place_batch(c, io),)* }
@@ -529,6 +548,7 @@ groups! {
     point::Point,
     dyad::Dyad,
     triad::Triad,
+    four_loop::FourLoop,
     #[cfg(test)] law_of_cosines::CosineDyad,
 }
 
