@@ -248,3 +248,136 @@ fn dynamics_springs_and_pendulum_json() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("speed"));
 }
+
+/// `atlas show ID --json`: every link as its joints, each joint on exactly two bodies,
+/// the roles where the leg's definition puts them (crank and thigh on the ground, the
+/// shank on the thigh and not on the ground), and the groups covering every moving link
+/// but the crank exactly once, in an order where each group reaches placed links.
+#[test]
+fn atlas_show_describes_every_link_role_and_group() {
+    for id in ["6-4", "8-0", "8-200", "10-5000"] {
+        let v = common::exolink_json(&["atlas", "show", id, "--json"]);
+        let links: usize = id.split('-').next().unwrap().parse().unwrap();
+        let bodies = v["bodies"].as_array().unwrap();
+        assert_eq!(bodies.len(), links, "{id}");
+        let joints_of = |name: &str| -> Vec<String> {
+            let b = bodies
+                .iter()
+                .find(|b| b["name"] == name)
+                .unwrap_or_else(|| panic!("{id}: body {name}"));
+            b["joints"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|j| j.as_str().unwrap().to_string())
+                .collect()
+        };
+        let mut count = std::collections::HashMap::new();
+        for b in bodies {
+            for j in b["joints"].as_array().unwrap() {
+                *count.entry(j.as_str().unwrap().to_string()).or_insert(0) += 1;
+            }
+        }
+        assert_eq!(count.len(), (3 * links - 4) / 2, "{id}: one DOF by Grübler");
+        assert!(count.values().all(|&c| c == 2), "{id}: every joint joins two bodies");
+        let shares = |a: &str, b: &str| joints_of(a).iter().any(|j| joints_of(b).contains(j));
+        let (g, c, t, s) = (
+            v["ground"].as_str().unwrap(),
+            v["crank"].as_str().unwrap(),
+            v["thigh"].as_str().unwrap(),
+            v["shank"].as_str().unwrap(),
+        );
+        assert!(
+            shares(g, c) && shares(g, t) && shares(t, s) && !shares(g, s) && c != t,
+            "{id}: roles"
+        );
+        assert!(
+            joints_of(t).contains(&"H".into()) && joints_of(t).contains(&"K".into()),
+            "{id}: hip and knee on the thigh"
+        );
+        let mut placed = vec![g.to_string(), c.to_string()];
+        for grp in v["groups"].as_array().unwrap() {
+            let members: Vec<String> = grp["links"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|l| l.as_str().unwrap().to_string())
+                .collect();
+            assert!(
+                members.iter().all(|m| !placed.contains(m)),
+                "{id}: a link in two groups"
+            );
+            assert!(
+                members.iter().any(|m| placed.iter().any(|p| shares(m, p))),
+                "{id}: a group reaches placed links"
+            );
+            placed.extend(members);
+        }
+        assert_eq!(placed.len(), links, "{id}: the groups cover every link");
+    }
+    let out = exolink(&["atlas", "show", "8-346"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("legs 0 to 345"));
+}
+
+/// `atlas design ID` then `analyze --modes --json` on a four-loop leg: every assembly
+/// mode keeps every link's joint distances of the current one (the same machine
+/// assembled otherwise), the modes are distinct, and one is the design's.
+#[test]
+fn atlas_design_and_its_assembly_modes() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("leg.json");
+    let f = file.to_str().unwrap();
+    let out = exolink(&["atlas", "design", "6-4", "--out", f]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let again = exolink(&["atlas", "design", "6-4", "--out", f]);
+    assert!(
+        !again.status.success(),
+        "an existing file is not replaced without --force"
+    );
+    let sheet = common::exolink_json(&["atlas", "show", "6-4", "--json"]);
+    let v = common::exolink_json(&["analyze", f, "--modes", "--json"]);
+    let modes = v["modes"].as_array().unwrap();
+    assert!(modes.len() >= 2 && modes.len().is_multiple_of(2), "{} modes", modes.len());
+    let current: Vec<&serde_json::Value> = modes.iter().filter(|m| m["current"] == true).collect();
+    assert_eq!(current.len(), 1);
+    let at =
+        |m: &serde_json::Value, j: &str| (m["joints"][j][0].as_f64().unwrap(), m["joints"][j][1].as_f64().unwrap());
+    let dist = |m: &serde_json::Value, a: &str, b: &str| {
+        let (p, q) = (at(m, a), at(m, b));
+        (p.0 - q.0).hypot(p.1 - q.1)
+    };
+    for m in modes {
+        for b in sheet["bodies"].as_array().unwrap() {
+            let js: Vec<&str> = b["joints"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|j| j.as_str().unwrap())
+                .collect();
+            for (i, a) in js.iter().enumerate() {
+                for c in &js[i + 1..] {
+                    let (d0, d1) = (dist(current[0], a, c), dist(m, a, c));
+                    assert!(
+                        (d0 - d1).abs() < 1e-7 * (1.0 + d0),
+                        "body {}: |{a}{c}| {d0} vs {d1}",
+                        b["name"]
+                    );
+                }
+            }
+        }
+    }
+    for (i, m) in modes.iter().enumerate() {
+        for n in &modes[i + 1..] {
+            let apart = m["joints"].as_object().unwrap().keys().any(|j| {
+                let (p, q) = (at(m, j), at(n, j));
+                (p.0 - q.0).hypot(p.1 - q.1) > 1e-6
+            });
+            assert!(
+                apart,
+                "modes {} and {} are distinct",
+                m["configuration"], n["configuration"]
+            );
+        }
+    }
+}

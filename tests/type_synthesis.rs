@@ -343,6 +343,14 @@ mod atlas {
             let form = g.canonical_coloured(&colours);
             let at = atlas.iter().position(|f| *f == form);
             assert!(at.is_some(), "{} is not an atlas leg", t.name);
+            // The library finds the same leg, and names the type on its sheet.
+            let id = exolink::atlas::describe::locate(&lk).unwrap();
+            assert_eq!((id.links, Some(id.index)), (n, at), "{}", t.name);
+            assert!(
+                exolink::atlas::describe::type_names(id)
+                    .iter()
+                    .any(|x| x.starts_with(&t.name))
+            );
             assert!(
                 found.entry(n).or_default().insert(at),
                 "{} is the same leg as another type",

@@ -28,12 +28,13 @@ pub enum CompileError {
 }
 
 /// The chain with its joints named.
-struct Names {
+pub(super) struct Names {
     joint: HashMap<(usize, usize), String>,
 }
 
 impl Names {
-    fn of(&self, a: usize, b: usize) -> &str {
+    /// The name of the joint between links `a` and `b` (`?` if they share none).
+    pub(super) fn of(&self, a: usize, b: usize) -> &str {
         self.joint.get(&(a.min(b), a.max(b))).map_or("?", String::as_str)
     }
 }
@@ -55,7 +56,9 @@ fn body_order(a: &Assignment) -> Vec<usize> {
     order
 }
 
-fn name_joints(g: &Graph, a: &Assignment) -> Names {
+/// Joint names: A the crank pivot, H the hip, K the knee, the rest lettered in solve
+/// order.
+pub(super) fn name_joints(g: &Graph, a: &Assignment) -> Names {
     let mut joint = HashMap::new();
     let key = |x: usize, y: usize| (x.min(y), x.max(y));
     joint.insert(key(a.ground, a.crank), "A".to_string());
@@ -87,11 +90,16 @@ struct Build<'a> {
     angles: usize,
 }
 
+/// A link's name: its joints' names, sorted, run together.
+pub(super) fn link_name(g: &Graph, names: &Names, v: usize) -> String {
+    let mut js: Vec<&str> = bits(g.neighbours(v)).map(|w| names.of(v, w)).collect();
+    js.sort_unstable();
+    js.concat()
+}
+
 impl Build<'_> {
     fn link_name(&self, v: usize) -> String {
-        let mut js: Vec<&str> = bits(self.g.neighbours(v)).map(|w| self.names.of(v, w)).collect();
-        js.sort_unstable();
-        js.concat()
+        link_name(self.g, &self.names, v)
     }
 
     fn length(&mut self, meaning: &str, fixed: Option<f64>) -> Result<String, ModelError> {

@@ -16,6 +16,7 @@
 //! reaches every chain exactly once.
 
 pub mod compile;
+pub mod describe;
 pub mod graph;
 
 use graph::{Canonical, Graph, bits, full};
@@ -27,6 +28,14 @@ pub enum AtlasError {
     /// The number of links is not one the atlas covers.
     #[error("an atlas has 4 to 12 links, an even number; got {0}")]
     Links(usize),
+    /// A leg id past the end of its atlas.
+    #[error("there is no atlas leg {id}: that atlas has legs 0 to {}", count.saturating_sub(1))]
+    NoLeg {
+        /// The id asked for.
+        id: String,
+        /// Legs in that atlas.
+        count: usize,
+    },
 }
 
 /// The joints of a one-DOF chain with `n` links: (3n − 4)/2.
@@ -339,12 +348,7 @@ impl Assignment {
         let words: Vec<String> = counts
             .iter()
             .map(|(c, k)| {
-                let name = match c {
-                    GroupClass::Triad => "triad".to_string(),
-                    GroupClass::FourLoop => "four-loop".to_string(),
-                    GroupClass::Larger(s) => format!("{s}-link group"),
-                    GroupClass::Dyad => "dyad".to_string(),
-                };
+                let name = describe::class_name(*c);
                 format!("{k} {name}{}", if *k > 1 { "s" } else { "" })
             })
             .collect();

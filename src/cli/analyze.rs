@@ -29,3 +29,44 @@ pub(crate) fn analyze(
     }
     Ok(())
 }
+
+/// `exolink analyze --modes`: every assembly at the design's crank angle at phase 0.
+pub(crate) fn analyze_modes(design: Option<&Path>, as_json: bool) -> Result<()> {
+    let doc = load_study(design)?;
+    let d = &doc.design;
+    let lk = &d.linkage;
+    let phi = d.prepare().crank_angle(0.0);
+    let all = lk.assemblies(&d.values, phi)?;
+    let current = lk.configuration_code();
+    if as_json {
+        let modes: Vec<Value> = all
+            .iter()
+            .map(|a| {
+                let joints: serde_json::Map<String, Value> = lk
+                    .joints
+                    .iter()
+                    .zip(&a.joints)
+                    .map(|(n, p)| (n.clone(), json!([p.x, p.y])))
+                    .collect();
+                json!({ "configuration": a.configuration, "current": a.configuration == current, "joints": joints })
+            })
+            .collect();
+        let out = json!({ "design": d.name, "crank_angle_rad": phi, "configuration": current, "modes": modes });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} assembly mode(s) at crank angle {:.2}° (phase 0); the design is in {current}",
+        d.name,
+        all.len(),
+        phi.to_degrees()
+    );
+    for a in &all {
+        let mark = if a.configuration == current { " (current)" } else { "" };
+        println!("configuration {}{mark}", a.configuration);
+        for (n, p) in lk.joints.iter().zip(&a.joints) {
+            println!("  {n:<4} {:>10.3} {:>10.3}", p.x, p.y);
+        }
+    }
+    Ok(())
+}

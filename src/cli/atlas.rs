@@ -1,6 +1,7 @@
 //! `exolink atlas`: the leg atlas in numbers.
 
 use super::*;
+use exolink::atlas::describe::LegId;
 
 /// Parses `--links`: 6, 8 or 10.
 pub(crate) fn atlas_links(s: &str) -> std::result::Result<usize, String> {
@@ -40,14 +41,21 @@ pub(crate) fn atlas(links: usize, as_json: bool) -> Result<()> {
 /// `exolink atlas --list`: every leg with the groups it needs.
 pub(crate) fn atlas_list(links: usize, as_json: bool) -> Result<()> {
     let legs = exolink::atlas::assignments(links)?;
+    let types = exolink::atlas::describe::type_map();
+    let type_of = |i: usize| {
+        types
+            .get(&LegId { links, index: i })
+            .map(|t| t.join(", "))
+            .unwrap_or_default()
+    };
     if as_json {
         let rows: Vec<Value> = legs
             .iter()
             .enumerate()
             .map(|(i, a)| {
                 json!({
-                    "leg": i, "chain": a.chain, "ground": a.ground, "crank": a.crank,
-                    "thigh": a.thigh, "shank": a.shank, "needs": a.needs(),
+                    "id": format!("{links}-{i}"), "leg": i, "chain": a.chain, "ground": a.ground, "crank": a.crank,
+                    "thigh": a.thigh, "shank": a.shank, "needs": a.needs(), "type": type_of(i),
                     "groups": a.groups.iter().map(|g| g.links.count_ones()).collect::<Vec<_>>(),
                 })
             })
@@ -59,46 +67,77 @@ pub(crate) fn atlas_list(links: usize, as_json: bool) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{:>6} {:>5}  {:>6} {:>5} {:>5} {:>5}  needs",
-        "leg", "chain", "ground", "crank", "thigh", "shank"
+        "{:>8} {:>5}  {:>6} {:>5} {:>5} {:>5}  {:<24} exolink type",
+        "id", "chain", "ground", "crank", "thigh", "shank", "needs"
     );
     for (i, a) in legs.iter().enumerate() {
         println!(
-            "{i:>6} {:>5}  {:>6} {:>5} {:>5} {:>5}  {}",
+            "{:>8} {:>5}  {:>6} {:>5} {:>5} {:>5}  {:<24} {}",
+            format!("{links}-{i}"),
             a.chain,
             a.ground,
             a.crank,
             a.thigh,
             a.shank,
-            a.needs()
+            a.needs(),
+            type_of(i)
         );
     }
     Ok(())
 }
 
-/// `exolink atlas --leg N --out FILE`: the leg as a design with dimensions that
+/// `exolink atlas show ID`: the leg's links, roles and groups.
+pub(crate) fn atlas_show(id: LegId, as_json: bool) -> Result<()> {
+    let sheet = exolink::atlas::describe::describe(id)?;
+    if as_json {
+        println!("{}", serde_json::to_string_pretty(&sheet)?);
+        return Ok(());
+    }
+    println!(
+        "atlas leg {} (chain {} of the {}-link chains): {}",
+        sheet.id, sheet.chain, sheet.links, sheet.needs
+    );
+    println!(
+        "  ground {}, crank {}, thigh {}, shank {}; hip H, knee K",
+        sheet.ground, sheet.crank, sheet.thigh, sheet.shank
+    );
+    println!("  links (joints):");
+    for b in &sheet.bodies {
+        println!("    {:<10} {}", b.name, b.joints.join(" "));
+    }
+    println!("  Assur groups in solve order after the crank:");
+    for g in &sheet.groups {
+        println!("    {:<14} {}", g.class, g.links.join(", "));
+    }
+    if !sheet.types.is_empty() {
+        println!("  exolink leg type {}", sheet.types.join(", "));
+    }
+    if !sheet.solvable {
+        println!("  not yet solvable: exolink solves dyads, triads and four-loop groups");
+    }
+    Ok(())
+}
+
+/// `exolink atlas design ID --out FILE`: the leg as a design with dimensions that
 /// assemble over the whole cycle.
-pub(crate) fn atlas_leg(links: usize, n: usize, out: &Path, seed: u64) -> Result<()> {
-    let legs = exolink::atlas::assignments(links)?;
-    let Some(a) = legs.get(n) else {
-        anyhow::bail!(
-            "--leg {n}: the {links}-link atlas has legs 0 to {}",
-            legs.len().saturating_sub(1)
-        );
-    };
-    let chains = exolink::atlas::chains(links, false)?;
-    let lk = exolink::atlas::compile::compile(&chains[a.chain], a).with_context(|| format!("{links}-link leg {n}"))?;
+pub(crate) fn atlas_design(id: LegId, out: &Path, seed: u64, force: bool) -> Result<()> {
+    if out.exists() && !force {
+        anyhow::bail!("{} exists: pass --force to replace it", out.display());
+    }
+    let (g, a) = exolink::atlas::describe::leg(id)?;
+    let lk = exolink::atlas::compile::compile(&g, &a).with_context(|| format!("atlas leg {id}"))?;
     let values = exolink::type_synthesis::find_assembling_values(&lk, seed, 20_000, 360, 1.0).with_context(|| {
-        format!("{links}-link leg {n}: no dimensions that assemble found in 20 000 random poses (try another --seed)")
+        format!("atlas leg {id}: no dimensions that assemble found in 20 000 random poses (try another --seed)")
     })?;
-    let name = format!("atlas {links}-link leg {n}");
+    let name = format!("atlas leg {id}");
     let description = format!(
-        "atlas leg {n} of the {links}-link chains (chain {}, {}); dimensions that assemble, not yet synthesised",
+        "atlas leg {id} (chain {} of the {}-link chains, {}); dimensions that assemble, not yet synthesised",
         a.chain,
+        id.links,
         a.needs()
     );
     let code = lk.configuration_code();
-    let design = Design::new(&name, &format!("atlas{links}-{n}"), &description, lk, values)?;
+    let design = Design::new(&name, &format!("atlas{id}"), &description, lk, values)?;
     design.save(out).with_context(|| format!("writing {}", out.display()))?;
     println!("{name} (configuration {code}) written to {}", out.display());
     Ok(())

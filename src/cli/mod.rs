@@ -98,6 +98,10 @@ pub(crate) enum Command {
         /// (5 mm for a design file).
         #[arg(long, value_parser = xi_mm)]
         xi: Option<f64>,
+        /// List every assembly mode at the design's crank angle at 0 % of the cycle,
+        /// each with all joint coordinates (mm), instead of the report.
+        #[arg(long)]
+        modes: bool,
         /// Print one JSON object instead of the readable report.
         #[arg(long)]
         json: bool,
@@ -154,26 +158,48 @@ pub(crate) enum Command {
     /// links, its ground choices, its hip-and-knee legs, and the Assur groups (dyads,
     /// triads, four-loop groups, larger) each leg is solved by.
     Atlas {
+        /// `show ID` or `design ID`; the census (or `--list`) without one.
+        #[command(subcommand)]
+        action: Option<AtlasAction>,
         /// Links per chain (6, 8 or 10).
         #[arg(long, default_value_t = 8, value_parser = atlas_links)]
         links: usize,
-        /// List every leg: its number, chain, ground, crank, thigh and shank links, and
-        /// the Assur groups it needs.
+        /// List every leg: its id, chain, ground, crank, thigh and shank links, and the
+        /// Assur groups it needs.
         #[arg(long)]
         list: bool,
-        /// Write leg number N (from `--list`) as a design file with dimensions that
-        /// assemble (dyad legs only so far).
-        #[arg(long, requires = "out", value_parser = count(0, 1_000_000))]
-        leg: Option<usize>,
-        /// The design file `--leg` writes.
-        #[arg(long, requires = "leg")]
-        out: Option<PathBuf>,
-        /// Seed of the random poses `--leg` tries.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// What `exolink atlas` does with one leg.
+#[derive(Subcommand, Debug)]
+pub(crate) enum AtlasAction {
+    /// One leg: its links as lists of joints, which are ground, crank, thigh and shank,
+    /// and its Assur groups in solve order.
+    Show {
+        /// The leg's id, `LINKS-NUMBER` as `--list` prints it (e.g. 8-123).
+        id: exolink::atlas::describe::LegId,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// A design file of one leg with dimensions that assemble over the whole cycle,
+    /// ready for `synth`, `analyze` and the app.
+    Design {
+        /// The leg's id (e.g. 8-123).
+        id: exolink::atlas::describe::LegId,
+        /// Seed of the random poses tried.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The design file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing file.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -246,10 +272,17 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         }) => render(design.as_deref(), phase, size, &out, repeat),
         Some(Command::Analyze {
             design,
+            modes: true,
+            json,
+            ..
+        }) => analyze_modes(design.as_deref(), json),
+        Some(Command::Analyze {
+            design,
             gait,
             samples,
             xi,
             json,
+            ..
         }) => analyze(design.as_deref(), gait.as_deref(), samples, xi, json),
         Some(Command::Types {
             outputs,
@@ -261,16 +294,15 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         Some(Command::Procedure(a)) => procedure(&a),
         Some(Command::Bench(a)) => bench(&a),
         Some(Command::Atlas {
+            action,
             links,
             list,
-            leg,
-            out,
-            seed,
             json,
-        }) => match (leg, out) {
-            (Some(n), Some(out)) => atlas_leg(links, n, &out, seed),
-            _ if list => atlas_list(links, json),
-            _ => atlas(links, json),
+        }) => match action {
+            Some(AtlasAction::Show { id, json }) => atlas_show(id, json),
+            Some(AtlasAction::Design { id, seed, out, force }) => atlas_design(id, &out, seed, force),
+            None if list => atlas_list(links, json),
+            None => atlas(links, json),
         },
         Some(Command::Dynamics(a)) => dynamics(&a),
         Some(Command::Springs(a)) => springs(&a),

@@ -169,6 +169,46 @@ impl Linkage {
     }
 }
 
+/// One assembly of a linkage at a crank angle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Assembly {
+    /// Its configuration digits (as [`Linkage::configuration_code`] prints them).
+    pub configuration: String,
+    /// Joint positions (mm), in the linkage's joint order.
+    pub joints: Vec<Vec2>,
+}
+
+impl Linkage {
+    /// Every assembly of the linkage at crank angle `phi` (rad): one per combination of
+    /// its groups' assembly modes that closes there, each solved afresh (not followed
+    /// from another crank position), in configuration order.
+    pub fn assemblies(&self, values: &[f64], phi: f64) -> Result<Vec<Assembly>, ParamError> {
+        let modes: Vec<usize> = self.steps.iter().filter(|s| s.modes() > 1).map(|s| s.modes()).collect();
+        let total: usize = modes.iter().product();
+        let mut out = Vec::new();
+        for k in 0..total {
+            let mut rest = k;
+            let mut code = String::new();
+            for m in modes.iter().rev() {
+                code.insert(0, char::from_digit((rest % m) as u32 + 1, 36).unwrap_or('?'));
+                rest /= m;
+            }
+            let Ok(lk) = self.with_configuration(&code) else {
+                continue;
+            };
+            let p = lk.prepare(values)?;
+            let mut pos = vec![Vec2::new(f64::NAN, f64::NAN); self.joints.len()];
+            if p.positions_at(phi, &mut pos).is_ok() {
+                out.push(Assembly {
+                    configuration: code,
+                    joints: pos,
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
 impl<'a> Prepared<'a> {
     /// Applies a new parameter vector to the same linkage, reusing this value's memory:
     /// the synthesis hot path prepares once per thread and updates per candidate.

@@ -1,0 +1,211 @@
+//! An atlas leg in words: its stable id, every link as the list of its joints, which
+//! link is ground, crank, thigh and shank, and its Assur groups in solve order — the
+//! names the compiled linkage uses.
+
+use super::compile::{link_name, name_joints};
+use super::graph::bits;
+use super::{Assignment, AtlasError, GroupClass, assignments, chains};
+use serde::Serialize;
+
+/// An atlas leg's id, `"<links>-<number>"` (e.g. `8-123`): the number is the leg's place
+/// in [`assignments`]' order, which follows the chains' canonical forms and so does not
+/// depend on how the enumeration ran.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct LegId {
+    /// Links per chain.
+    pub links: usize,
+    /// Index in [`assignments`].
+    pub index: usize,
+}
+
+impl std::fmt::Display for LegId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}-{}", self.links, self.index)
+    }
+}
+
+impl std::str::FromStr for LegId {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("`{s}` is not an atlas leg id such as 8-123 (links-number)");
+        let (l, i) = s.trim().split_once('-').ok_or_else(bad)?;
+        let links: usize = l.parse().map_err(|_| bad())?;
+        let index: usize = i.parse().map_err(|_| bad())?;
+        if !matches!(links, 6 | 8 | 10) {
+            return Err(format!("`{s}`: the atlas has 6-, 8- and 10-link legs"));
+        }
+        Ok(LegId { links, index })
+    }
+}
+
+/// One body of a leg: its name and joints.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Body {
+    /// `ground`, else the link's joints' names run together (`BCD`).
+    pub name: String,
+    /// Its joints.
+    pub joints: Vec<String>,
+}
+
+/// One Assur group of a leg.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroupSheet {
+    /// `dyad`, `triad`, `four-loop` or `N-link group`.
+    pub class: String,
+    /// Its links' names.
+    pub links: Vec<String>,
+}
+
+/// An atlas leg described.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LegSheet {
+    /// Its id.
+    pub id: String,
+    /// Links per chain (the ground included).
+    pub links: usize,
+    /// Index of its chain in [`chains`].
+    pub chain: usize,
+    /// Every body, the ground first.
+    pub bodies: Vec<Body>,
+    /// The roles' link names.
+    pub ground: String,
+    /// The driven link.
+    pub crank: String,
+    /// The thigh (pivoted on the ground at the hip H, jointed to the shank at the knee K).
+    pub thigh: String,
+    /// The shank.
+    pub shank: String,
+    /// The groups in solve order after the crank.
+    pub groups: Vec<GroupSheet>,
+    /// The groups beyond dyads it needs, in words.
+    pub needs: String,
+    /// True when exolink solves every group it needs.
+    pub solvable: bool,
+    /// exolink's leg types that are this leg (`KCG (thesis D)`), if any.
+    pub types: Vec<String>,
+}
+
+/// The class's name in a sheet.
+pub fn class_name(c: GroupClass) -> String {
+    match c {
+        GroupClass::Dyad => "dyad".into(),
+        GroupClass::Triad => "triad".into(),
+        GroupClass::FourLoop => "four-loop".into(),
+        GroupClass::Larger(n) => format!("{n}-link group"),
+    }
+}
+
+/// The assignment an id names, with its chain.
+pub fn leg(id: LegId) -> Result<(super::graph::Graph, Assignment), AtlasError> {
+    let legs = assignments(id.links)?;
+    let a = legs.get(id.index).cloned().ok_or(AtlasError::NoLeg {
+        id: id.to_string(),
+        count: legs.len(),
+    })?;
+    let g = chains(id.links, false)?.swap_remove(a.chain);
+    Ok((g, a))
+}
+
+/// The sheet of leg `id`.
+pub fn describe(id: LegId) -> Result<LegSheet, AtlasError> {
+    let (g, a) = leg(id)?;
+    let names = name_joints(&g, &a);
+    let name_of = |v: usize| {
+        if v == a.ground {
+            "ground".to_string()
+        } else {
+            link_name(&g, &names, v)
+        }
+    };
+    let mut order = vec![a.ground, a.crank];
+    order.extend(a.groups.iter().flat_map(|x| bits(x.links)));
+    let bodies = order
+        .iter()
+        .map(|&v| {
+            let mut joints: Vec<String> = bits(g.neighbours(v)).map(|u| names.of(v, u).to_string()).collect();
+            joints.sort();
+            Body {
+                name: name_of(v),
+                joints,
+            }
+        })
+        .collect();
+    Ok(LegSheet {
+        id: id.to_string(),
+        links: id.links,
+        chain: a.chain,
+        bodies,
+        ground: name_of(a.ground),
+        crank: name_of(a.crank),
+        thigh: name_of(a.thigh),
+        shank: name_of(a.shank),
+        groups: a
+            .groups
+            .iter()
+            .map(|x| GroupSheet {
+                class: class_name(x.class),
+                links: bits(x.links).map(name_of).collect(),
+            })
+            .collect(),
+        needs: a.needs(),
+        solvable: a.groups.iter().all(|x| !matches!(x.class, GroupClass::Larger(_))),
+        types: type_names(id),
+    })
+}
+
+/// The atlas leg a linkage with leg roles is: its bodies (the ground and every link)
+/// joined where they share a joint, coloured by role, matched by canonical form. `None`
+/// for a linkage without a shank role or of a size the atlas does not cover.
+pub fn locate(lk: &crate::Linkage) -> Option<LegId> {
+    let leg = lk.leg?;
+    let bodies: Vec<&[usize]> = std::iter::once(lk.ground_joints.as_slice())
+        .chain(lk.links.iter().map(|l| l.joints.as_slice()))
+        .collect();
+    let n = bodies.len();
+    let mut g = super::graph::Graph::empty(n);
+    for a in 0..n {
+        for b in a + 1..n {
+            if bodies[a].iter().any(|j| bodies[b].contains(j)) {
+                g.add_edge(a, b);
+            }
+        }
+    }
+    let mut colours = vec![0u8; n];
+    for (v, k) in [(0, 1), (1 + lk.crank().0, 2), (1 + leg.thigh, 3), (1 + leg.shank?, 4)] {
+        colours[v] = k;
+    }
+    let form = g.canonical_coloured(&colours);
+    let chains = chains(n, false).ok()?;
+    let index = assignments(n).ok()?.iter().position(|a| {
+        let mut c = vec![0u8; n];
+        for (v, k) in [(a.ground, 1), (a.crank, 2), (a.thigh, 3), (a.shank, 4)] {
+            c[v] = k;
+        }
+        chains[a.chain].canonical_coloured(&c) == form
+    })?;
+    Some(LegId { links: n, index })
+}
+
+/// exolink's leg types (type synthesis on the thesis's driving four-bar) by the atlas
+/// leg each is, named with the thesis's letter where it has one (`KCG (thesis D)`).
+pub fn type_map() -> std::collections::BTreeMap<LegId, Vec<String>> {
+    let mut out: std::collections::BTreeMap<LegId, Vec<String>> = std::collections::BTreeMap::new();
+    for t in crate::type_synthesis::leg_family() {
+        let Some(code) = t.configurations().first().cloned() else {
+            continue;
+        };
+        let Some(id) = t.design(&code).ok().as_ref().and_then(locate) else {
+            continue;
+        };
+        out.entry(id).or_default().push(match &t.thesis_name {
+            Some(l) => format!("{} (thesis {l})", t.name),
+            None => t.name.clone(),
+        });
+    }
+    out
+}
+
+/// The names of exolink's leg types that are atlas leg `id` (see [`type_map`]).
+pub fn type_names(id: LegId) -> Vec<String> {
+    type_map().remove(&id).unwrap_or_default()
+}
