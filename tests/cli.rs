@@ -338,7 +338,11 @@ fn atlas_design_and_its_assembly_modes() {
     let sheet = common::exolink_json(&["atlas", "show", "6-4", "--json"]);
     let v = common::exolink_json(&["analyze", f, "--modes", "--json"]);
     let modes = v["modes"].as_array().unwrap();
-    assert!(modes.len() >= 2 && modes.len().is_multiple_of(2), "{} modes", modes.len());
+    assert!(
+        modes.len() >= 2 && modes.len().is_multiple_of(2),
+        "{} modes",
+        modes.len()
+    );
     let current: Vec<&serde_json::Value> = modes.iter().filter(|m| m["current"] == true).collect();
     assert_eq!(current.len(), 1);
     let at =

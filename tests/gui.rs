@@ -571,6 +571,49 @@ fn the_type_picker_shows_the_leg_family_and_switches_type_as_one_step() {
     assert_eq!(app.history().undo_len(), before + 1);
 }
 
+/// The type picker's Atlas tab: the six-link legs filtered to the one needing a
+/// four-loop group, opened as one undo step with dimensions that assemble.
+#[test]
+fn the_type_picker_browses_the_atlas_and_opens_a_four_loop_leg() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("Choose type…").click();
+    h.run_steps(2);
+    h.get_by_label("Atlas").click();
+    h.run_steps(2);
+    h.get_by_label("6").click();
+    let wait =
+        |h: &mut Harness<'static, ExolinkApp>, what: &str, done: &dyn Fn(&Harness<'static, ExolinkApp>) -> bool| {
+            let t = std::time::Instant::now();
+            while !done(h) {
+                assert!(t.elapsed().as_secs() < 300, "{what} did not happen");
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                h.step();
+            }
+        };
+    wait(&mut h, "the atlas list", &|h| h.query_by_label("6-4").is_some());
+    assert!(
+        h.query_by_label("14 of the 14 6-link legs").is_some(),
+        "every six-link leg is solvable"
+    );
+    h.run();
+    h.snapshot_options("app_atlas_picker", &app_snapshot_options());
+    h.get_by_label("with a four-loop group").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("1 of the 14 6-link legs").is_some());
+    let before = h.state().history().undo_len();
+    h.get_by_label("Open atlas leg 6-4").click();
+    wait(&mut h, "the leg's design", &|h| {
+        h.state().doc().design.name == "atlas leg 6-4"
+    });
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.invalid().is_none(), "the leg must assemble: {:?}", app.invalid());
+    assert_eq!(app.history().undo_len(), before + 1);
+    assert!(app.doc().design.linkage.steps.iter().any(|s| s.kind() == "four-loop"));
+}
+
 #[test]
 fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
     let dir = tempfile::tempdir().unwrap();

@@ -2,6 +2,7 @@
 //! plots, background jobs, files. Every edit goes through [`crate::edit::History`].
 
 pub mod analysis;
+mod atlas_view;
 mod autosave;
 pub mod canvas;
 mod codesign;

@@ -89,6 +89,10 @@ pub struct PanelState {
     /// Type picker open.
     pub show_types: bool,
     types: Option<Task<Vec<TypeThumb>>>,
+    /// The type picker shows the atlas rather than the leg family.
+    pub atlas_tab: bool,
+    /// The type picker's Atlas tab.
+    pub atlas: super::atlas_view::AtlasBrowser,
     /// Gesture of the widget being dragged: (widget key, gesture id).
     drag_gesture: Option<(u64, u64)>,
 }
@@ -109,6 +113,8 @@ impl Default for PanelState {
             procedure: None,
             show_types: false,
             types: None,
+            atlas_tab: false,
+            atlas: Default::default(),
             drag_gesture: None,
         }
     }
@@ -304,7 +310,11 @@ impl ExolinkApp {
             }
         });
         let current = d.linkage.configuration_code();
-        let configs = find_type(&d.type_name).map(|t| t.configurations()).unwrap_or_default();
+        let family = find_type(&d.type_name).ok();
+        let configs = family
+            .as_ref()
+            .map(|t| t.configurations())
+            .unwrap_or_else(|| d.linkage.configurations());
         ui.horizontal(|ui| {
             ui.label("Configuration");
             egui::ComboBox::from_id_salt("configuration")
@@ -320,7 +330,9 @@ impl ExolinkApp {
                                 Ok(lk) => {
                                     let mut nd = d.clone();
                                     nd.linkage = lk;
-                                    nd.name = format!("{}{c}", d.type_name);
+                                    if family.is_some() {
+                                        nd.name = format!("{}{c}", d.type_name);
+                                    }
                                     self.edit(Command::ReplaceDesign(nd), None);
                                 }
                                 Err(e) => self.toast_error(format!("Configuration {c}: {e}")),
@@ -329,7 +341,9 @@ impl ExolinkApp {
                     }
                 })
                 .response
-                .on_hover_text("Assembly branch of each dyad: 1 = '+' root, 2 = '−' root (thesis eq. 3.2)");
+                .on_hover_text(
+                    "Assembly mode of each group: for a dyad 1 = '+' root, 2 = '−' root (thesis eq. 3.2); for a triad or four-loop group the assembly's index (1–6) in the solver's scan",
+                );
         });
     }
 
@@ -1056,10 +1070,22 @@ impl ExolinkApp {
         }
         let mut open = true;
         let mut chosen: Option<(LinkageType, String)> = None;
-        egui::Window::new("Linkage types (leg family)")
+        let mut opened = false;
+        egui::Window::new("Linkage types")
             .open(&mut open)
             .default_width(560.0)
             .show(ctx, |ui| {
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut self.panels.atlas_tab, false, "Leg family");
+                    ui.selectable_value(&mut self.panels.atlas_tab, true, "Atlas");
+                });
+                if self.panels.atlas_tab {
+                    ui.label(
+                        "Every hip-and-knee leg of the six- and eight-link one-DOF chains, with the Assur groups it needs.",
+                    );
+                    opened = self.atlas_tab(ui);
+                    return;
+                }
                 ui.label(
                     "Types from the Assur-group synthesis; the five the thesis counts are marked as thesis types.",
                 );
@@ -1122,6 +1148,9 @@ impl ExolinkApp {
                 }
                 Err(e) => self.toast_error(e),
             }
+        }
+        if opened {
+            open = false;
         }
         self.panels.show_types = open;
     }

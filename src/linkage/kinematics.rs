@@ -183,16 +183,8 @@ impl Linkage {
     /// its groups' assembly modes that closes there, each solved afresh (not followed
     /// from another crank position), in configuration order.
     pub fn assemblies(&self, values: &[f64], phi: f64) -> Result<Vec<Assembly>, ParamError> {
-        let modes: Vec<usize> = self.steps.iter().filter(|s| s.modes() > 1).map(|s| s.modes()).collect();
-        let total: usize = modes.iter().product();
         let mut out = Vec::new();
-        for k in 0..total {
-            let mut rest = k;
-            let mut code = String::new();
-            for m in modes.iter().rev() {
-                code.insert(0, char::from_digit((rest % m) as u32 + 1, 36).unwrap_or('?'));
-                rest /= m;
-            }
+        for code in self.configurations() {
             let Ok(lk) = self.with_configuration(&code) else {
                 continue;
             };

@@ -678,6 +678,24 @@ impl Linkage {
             .collect()
     }
 
+    /// Every configuration code: each combination of the groups' assembly modes, in
+    /// order (`11`, `12`, `21`, `22` for two dyads).
+    pub fn configurations(&self) -> Vec<String> {
+        let modes: Vec<usize> = self.steps.iter().filter(|s| s.modes() > 1).map(|s| s.modes()).collect();
+        let total: usize = modes.iter().product();
+        (0..total)
+            .map(|k| {
+                let mut rest = k;
+                let mut code = Vec::with_capacity(modes.len());
+                for m in modes.iter().rev() {
+                    code.push(char::from_digit((rest % m) as u32 + 1, 36).unwrap_or('?'));
+                    rest /= m;
+                }
+                code.iter().rev().collect()
+            })
+            .collect()
+    }
+
     /// The same linkage with each group's assembly mode set from configuration digits
     /// (one per group with several modes, in solve order, as
     /// [`Linkage::configuration_code`] prints them).

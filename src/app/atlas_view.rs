@@ -1,0 +1,254 @@
+//! The type picker's Atlas tab: every six- and eight-link leg of the atlas, filtered by
+//! links, group class and solvability; opening a solvable leg finds dimensions that
+//! assemble off the UI thread and replaces the design as one undo step.
+
+use super::ExolinkApp;
+use super::jobs::Task;
+use crate::atlas::describe::{LegId, leg, type_map};
+use crate::atlas::{GroupClass, assignments};
+use crate::design::Design;
+use crate::edit::Command;
+use crate::type_synthesis::find_assembling_values;
+
+/// One leg in the list.
+#[derive(Clone, Debug)]
+pub struct AtlasRow {
+    /// Its id.
+    pub id: LegId,
+    /// The groups beyond dyads it needs, in words.
+    pub needs: String,
+    /// The largest group class it needs.
+    pub largest: GroupClass,
+    /// exolink's leg type names for it, if any.
+    pub types: String,
+}
+
+/// Which legs the list shows by the groups they need.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClassFilter {
+    /// Every leg.
+    All,
+    /// Dyads alone.
+    Dyads,
+    /// A triad as the largest group.
+    Triad,
+    /// A four-loop group as the largest group.
+    FourLoop,
+    /// Six-link or larger groups (not yet solvable).
+    Larger,
+}
+
+impl ClassFilter {
+    const ALL: [(ClassFilter, &'static str); 5] = [
+        (ClassFilter::All, "all groups"),
+        (ClassFilter::Dyads, "dyads only"),
+        (ClassFilter::Triad, "with a triad"),
+        (ClassFilter::FourLoop, "with a four-loop group"),
+        (ClassFilter::Larger, "with larger groups"),
+    ];
+
+    fn keeps(self, c: GroupClass) -> bool {
+        match self {
+            ClassFilter::All => true,
+            ClassFilter::Dyads => c == GroupClass::Dyad,
+            ClassFilter::Triad => c == GroupClass::Triad,
+            ClassFilter::FourLoop => c == GroupClass::FourLoop,
+            ClassFilter::Larger => matches!(c, GroupClass::Larger(_)),
+        }
+    }
+}
+
+/// The Atlas tab's state.
+pub struct AtlasBrowser {
+    /// Links per chain shown (6 or 8).
+    pub links: usize,
+    /// Group filter.
+    pub class: ClassFilter,
+    /// Only legs exolink solves.
+    pub solvable_only: bool,
+    rows: Option<Task<Vec<AtlasRow>>>,
+    pending: Option<(LegId, Task<Design>)>,
+}
+
+impl Default for AtlasBrowser {
+    fn default() -> Self {
+        AtlasBrowser {
+            links: 8,
+            class: ClassFilter::All,
+            solvable_only: true,
+            rows: None,
+            pending: None,
+        }
+    }
+}
+
+/// Every six- and eight-link leg with its needs and type names (off the UI thread).
+fn rows() -> Result<Vec<AtlasRow>, String> {
+    let types = type_map();
+    let mut out = Vec::new();
+    for links in [6, 8] {
+        for (index, a) in assignments(links).map_err(|e| e.to_string())?.iter().enumerate() {
+            let id = LegId { links, index };
+            out.push(AtlasRow {
+                id,
+                needs: a.needs(),
+                largest: a.largest(),
+                types: types.get(&id).map(|t| t.join(", ")).unwrap_or_default(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// A design of leg `id` with dimensions that assemble, tried a seed at a time so a
+/// cancel is honoured between seeds.
+fn leg_design(
+    id: LegId,
+    cancel: &std::sync::atomic::AtomicBool,
+    status: &std::sync::Mutex<String>,
+) -> Result<Design, String> {
+    let (g, a) = leg(id).map_err(|e| e.to_string())?;
+    let lk = crate::atlas::compile::compile(&g, &a).map_err(|e| format!("atlas leg {id}: {e}"))?;
+    for seed in 1..=8 {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(format!("atlas leg {id}: cancelled"));
+        }
+        if let Ok(mut s) = status.lock() {
+            *s = format!("atlas leg {id}: random poses, seed {seed} of 8");
+        }
+        if let Some(values) = find_assembling_values(&lk, seed, 2_500, 360, 1.0) {
+            let description = format!(
+                "atlas leg {id} ({}); dimensions that assemble, not yet synthesised",
+                a.needs()
+            );
+            return Design::new(
+                &format!("atlas leg {id}"),
+                &format!("atlas{id}"),
+                &description,
+                lk,
+                values,
+            )
+            .map_err(|e| e.to_string());
+        }
+    }
+    Err(format!(
+        "atlas leg {id}: no dimensions that assemble in 20 000 random poses"
+    ))
+}
+
+impl ExolinkApp {
+    /// The Atlas tab of the type picker; returns true when a design was opened (the
+    /// window then closes).
+    pub(super) fn atlas_tab(&mut self, ui: &mut egui::Ui) -> bool {
+        let b = &mut self.panels.atlas;
+        ui.horizontal(|ui| {
+            ui.label("Links");
+            for n in [6, 8] {
+                ui.selectable_value(&mut b.links, n, n.to_string());
+            }
+            ui.checkbox(&mut b.solvable_only, "solvable only");
+        });
+        ui.horizontal_wrapped(|ui| {
+            for (c, name) in ClassFilter::ALL {
+                ui.selectable_value(&mut b.class, c, name);
+            }
+        });
+        let task = b.rows.get_or_insert_with(|| Task::spawn("atlas legs", |_, _| rows()));
+        let all = match task.poll() {
+            None => {
+                ui.spinner();
+                return false;
+            }
+            Some(Err(e)) => {
+                ui.label(e.clone());
+                return false;
+            }
+            Some(Ok(r)) => r.clone(),
+        };
+        let shown: Vec<&AtlasRow> = all
+            .iter()
+            .filter(|r| r.id.links == b.links && b.class.keeps(r.largest))
+            .filter(|r| !b.solvable_only || !matches!(r.largest, GroupClass::Larger(_)))
+            .collect();
+        ui.label(format!(
+            "{} of the {} {}-link legs",
+            shown.len(),
+            all.iter().filter(|r| r.id.links == b.links).count(),
+            b.links
+        ));
+        let busy = b.pending.is_some();
+        let mut open = None;
+        egui::ScrollArea::vertical().max_height(420.0).show(ui, |ui| {
+            egui::Grid::new("atlas legs")
+                .num_columns(4)
+                .striped(true)
+                .show(ui, |ui| {
+                    for r in &shown {
+                        ui.monospace(r.id.to_string());
+                        ui.label(&r.needs);
+                        ui.label(&r.types);
+                        let solvable = !matches!(r.largest, GroupClass::Larger(_));
+                        let button = ui.add_enabled(solvable && !busy, egui::Button::new("Open"));
+                        let label = format!("Open atlas leg {}", r.id);
+                        button.widget_info(|| {
+                            egui::WidgetInfo::labeled(egui::Role::Button, solvable && !busy, label.clone())
+                        });
+                        if button
+                            .on_hover_text(format!("A design of atlas leg {} with dimensions that assemble", r.id))
+                            .clicked()
+                        {
+                            open = Some(r.id);
+                        }
+                        ui.end_row();
+                    }
+                });
+        });
+        if let Some(id) = open {
+            b.pending = Some((id, Task::spawn("atlas leg design", move |c, s| leg_design(id, c, s))));
+        }
+        self.atlas_pending(ui)
+    }
+
+    /// Shows the leg being opened and takes its design when it is ready.
+    fn atlas_pending(&mut self, ui: &mut egui::Ui) -> bool {
+        let Some((id, task)) = &mut self.panels.atlas.pending else {
+            return false;
+        };
+        let id = *id;
+        match task.poll() {
+            None => {
+                let status = task.status();
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(if status.is_empty() {
+                        format!("atlas leg {id}…")
+                    } else {
+                        status
+                    });
+                    if ui.button("Cancel").clicked() {
+                        task.cancel();
+                    }
+                });
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
+                false
+            }
+            Some(result) => {
+                let result = result.clone();
+                self.panels.atlas.pending = None;
+                match result {
+                    Ok(d) => {
+                        let code = d.linkage.configuration_code();
+                        self.edit(Command::ReplaceDesign(d), None);
+                        self.fit_requested = true;
+                        self.toast(format!("atlas leg {id} (configuration {code}): dimensions that assemble; run synthesis to fit the gait"));
+                        true
+                    }
+                    Err(e) => {
+                        self.toast_error(e);
+                        false
+                    }
+                }
+            }
+        }
+    }
+}
