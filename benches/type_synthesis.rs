@@ -37,5 +37,35 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// The leg atlas: chains, ground choices, leg assignments and Assur decompositions of
+/// every 6-, 8- and 10-link chain; compiling every solvable eight-link leg; and the
+/// placement of a four-loop leg at 360 crank positions.
+fn atlas(c: &mut Criterion) {
+    let mut g = c.benchmark_group("atlas");
+    g.sample_size(10);
+    for n in [6, 8, 10] {
+        g.bench_function(format!("census_{n}_links"), |b| {
+            b.iter(|| exolink::atlas::census(black_box(n)).unwrap().legs)
+        });
+    }
+    g.bench_function("compile_288_eight_link_legs", |b| {
+        let chains = exolink::atlas::chains(8, false).unwrap();
+        let legs = exolink::atlas::assignments(8).unwrap();
+        b.iter(|| {
+            legs.iter()
+                .filter_map(|a| exolink::atlas::compile::compile(&chains[a.chain], a).ok())
+                .count()
+        })
+    });
+    g.finish();
+    let (graph, a) = exolink::atlas::describe::leg("6-4".parse().unwrap()).unwrap();
+    let lk = exolink::atlas::compile::compile(&graph, &a).unwrap();
+    let v = exolink::type_synthesis::find_assembling_values(&lk, 3, 20_000, 360, 1.0).unwrap();
+    let p = lk.prepare(&v).unwrap();
+    c.bench_function("four_loop_leg_sweep_360", |b| {
+        b.iter(|| exolink::evaluate::sweep(&p, black_box(360)).assembled)
+    });
+}
+
+criterion_group!(benches, bench, atlas);
 criterion_main!(benches);

@@ -12,6 +12,7 @@
 
 use super::{BatchIo, GroupFailure};
 use crate::geom::Vec2;
+use crate::linkage::kinematics::Motion;
 use crate::linkage::model::JointId;
 use std::f64::consts::TAU;
 
@@ -435,16 +436,66 @@ fn batch_sample<const K: usize, const N: usize>(
     ))
 }
 
-/// The placed joints at known joints `a`, followed from the previous pose (`previous`
-/// placed joints with known joints `a0`) where that is a pose of the group, else by mode.
-pub(super) fn place_after<const K: usize, const N: usize>(
+/// Places the group's `joints` in `pos` from its `known` joints there: followed from
+/// `before` (the whole pose at a nearby crank position) where that is a pose of the
+/// group, else continued from the joints' previous positions in `pos`, else by mode.
+pub(super) fn place<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
-    a: &[Vec2; K],
-    (a0, previous): (&[Vec2; K], &[Vec2; N]),
+    (joints, known): (&[JointId; N], &[JointId; K]),
     mode: usize,
-) -> Result<[Vec2; N], GroupFailure> {
-    let before = (a0.iter().all(|p| p.is_finite()) && is_pose(g, previous)).then_some((a0, previous));
-    batch_sample(g, a, before, mode, SCAN).map(|r| r.0.pts).map_err(|e| e.0)
+    pos: &mut [Vec2],
+    before: Option<&[Vec2]>,
+) -> Result<(), GroupFailure> {
+    let a = known.map(|j| pos[j]);
+    let previous = joints.map(|j| pos[j]);
+    let pts = match before {
+        Some(b) => {
+            let a0 = known.map(|j| b[j]);
+            let from = (a0.iter().all(|p| p.is_finite()) && is_pose(g, &previous)).then_some((&a0, &previous));
+            batch_sample(g, &a, from, mode, SCAN).map_err(|e| e.0)?.0.pts
+        }
+        None => choose(g, &a, &previous, mode, SCAN).map_err(|e| e.0)?.0.pts,
+    };
+    for (j, p) in joints.iter().zip(pts) {
+        pos[*j] = p;
+    }
+    Ok(())
+}
+
+/// A group's joints' positions, velocities and accelerations at one instant: the known
+/// ones (`a`, `va`, `aa`) and the placed ones (`p`, `v`, `acc`), in mm, mm/s, mm/s².
+pub(super) struct JointRates<const K: usize, const N: usize> {
+    pub a: [Vec2; K],
+    pub va: [Vec2; K],
+    pub aa: [Vec2; K],
+    pub p: [Vec2; N],
+    pub v: [Vec2; N],
+    pub acc: [Vec2; N],
+}
+
+/// The placed joints' velocities and accelerations written into `m` (see [`rates`]),
+/// returned with the known joints' for the links' rates; a singular failure when the
+/// constraints do not fix them.
+pub(super) fn joint_rates<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    (joints, known): (&[JointId; N], &[JointId; K]),
+    m: &mut Motion,
+) -> Result<JointRates<K, N>, GroupFailure> {
+    let p = joints.map(|j| m.pos[j]);
+    let (a, va, aa) = (
+        known.map(|j| m.pos[j]),
+        known.map(|j| m.vel[j]),
+        known.map(|j| m.acc[j]),
+    );
+    let (v, acc) = rates(g, &p, (&a, &va, &aa)).ok_or(GroupFailure {
+        span_mm: g.span(&a),
+        margin_mm: 0.0,
+        singular: true,
+    })?;
+    for i in 0..N {
+        (m.vel[joints[i]], m.acc[joints[i]]) = (v[i], acc[i]);
+    }
+    Ok(JointRates { a, va, aa, p, v, acc })
 }
 
 /// Every sample of a batch, each followed from the last; the failure names the sample.

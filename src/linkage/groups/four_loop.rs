@@ -10,7 +10,7 @@
 //! accelerations come from its eight distance constraints (three on each ternary link,
 //! the two couplers).
 
-use super::cut::{self, Cut, Pair, SCAN};
+use super::cut::{self, Cut, JointRates, Pair, SCAN};
 use super::{BatchIo, Constants, CrankState, Group, GroupFailure, Matching, PoseFit, PoseSampler, Step};
 use crate::geom::Vec2;
 use crate::linkage::kinematics::{Motion, PoseError};
@@ -197,20 +197,10 @@ impl Group for FourLoop {
         self.consts(cx.values)
     }
     fn place(&self, c: &FourLoopConst, _dir: Vec2, pos: &mut [Vec2]) -> Result<(), GroupFailure> {
-        let previous = self.joints.map(|j| pos[j]);
-        let (root, _) = cut::choose(c, &self.known_at(pos), &previous, self.mode, SCAN).map_err(|e| e.0)?;
-        for (j, p) in self.joints.iter().zip(root.pts) {
-            pos[*j] = p;
-        }
-        Ok(())
+        cut::place(c, (&self.joints, &self.known), self.mode, pos, None)
     }
     fn place_after(&self, c: &FourLoopConst, _dir: Vec2, pos: &mut [Vec2], before: &[Vec2]) -> Result<(), GroupFailure> {
-        let previous = self.joints.map(|j| pos[j]);
-        let pts = cut::place_after(c, &self.known_at(pos), (&self.known_at(before), &previous), self.mode)?;
-        for (j, p) in self.joints.iter().zip(pts) {
-            pos[*j] = p;
-        }
-        Ok(())
+        cut::place(c, (&self.joints, &self.known), self.mode, pos, Some(before))
     }
     fn place_batch(&self, c: &FourLoopConst, io: &mut BatchIo<'_>) -> Result<(), (usize, GroupFailure)> {
         cut::place_batch(c, self.known, self.mode, io)
@@ -219,18 +209,7 @@ impl Group for FourLoop {
         Some(cut::place_batch_relaxed(c, self.known, self.mode, io))
     }
     fn rates(&self, c: &FourLoopConst, _crank: CrankState, m: &mut Motion) -> Result<(), GroupFailure> {
-        let p = self.joints.map(|j| m.pos[j]);
-        let a = self.known_at(&m.pos);
-        let (va, aa) = (self.known.map(|j| m.vel[j]), self.known.map(|j| m.acc[j]));
-        let singular = GroupFailure {
-            span_mm: c.span(&a),
-            margin_mm: 0.0,
-            singular: true,
-        };
-        let (v, acc) = cut::rates(c, &p, (&a, &va, &aa)).ok_or(singular)?;
-        for i in 0..4 {
-            (m.vel[self.joints[i]], m.acc[self.joints[i]]) = (v[i], acc[i]);
-        }
+        let JointRates { a, va, aa, p, v, acc } = cut::joint_rates(c, (&self.joints, &self.known), m)?;
         // X from A→P, Z from B→R, Y from P→R, W from Q→S.
         let frames = [
             ((a[0], p[0]), (va[0], v[0]), (aa[0], acc[0])),

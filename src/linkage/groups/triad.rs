@@ -168,20 +168,10 @@ impl Group for Triad {
         TriadConst::new(self.arms.map(|p| v[p]), v[self.sides[0]], v[self.sides[1]], v[self.angle])
     }
     fn place(&self, c: &TriadConst, _dir: Vec2, pos: &mut [Vec2]) -> Result<(), GroupFailure> {
-        let previous = self.joints.map(|j| pos[j]);
-        let (root, _) = cut::choose(c, &self.known_at(pos), &previous, self.mode, SCAN).map_err(|e| e.0)?;
-        for (j, p) in self.joints.iter().zip(root.pts) {
-            pos[*j] = p;
-        }
-        Ok(())
+        cut::place(c, (&self.joints, &self.known), self.mode, pos, None)
     }
     fn place_after(&self, c: &TriadConst, _dir: Vec2, pos: &mut [Vec2], before: &[Vec2]) -> Result<(), GroupFailure> {
-        let previous = self.joints.map(|j| pos[j]);
-        let pts = cut::place_after(c, &self.known_at(pos), (&self.known_at(before), &previous), self.mode)?;
-        for (j, p) in self.joints.iter().zip(pts) {
-            pos[*j] = p;
-        }
-        Ok(())
+        cut::place(c, (&self.joints, &self.known), self.mode, pos, Some(before))
     }
     fn place_batch(&self, c: &TriadConst, io: &mut BatchIo<'_>) -> Result<(), (usize, GroupFailure)> {
         cut::place_batch(c, self.known, self.mode, io)
@@ -190,21 +180,13 @@ impl Group for Triad {
         Some(cut::place_batch_relaxed(c, self.known, self.mode, io))
     }
     fn rates(&self, c: &TriadConst, _crank: CrankState, m: &mut Motion) -> Result<(), GroupFailure> {
-        let p = self.joints.map(|j| m.pos[j]);
-        let a = self.known_at(&m.pos);
-        let (va, aa) = (self.known.map(|j| m.vel[j]), self.known.map(|j| m.acc[j]));
-        let singular = GroupFailure {
-            span_mm: c.span(&a),
-            margin_mm: 0.0,
-            singular: true,
-        };
-        let (v, acc) = cut::rates(c, &p, (&a, &va, &aa)).ok_or(singular)?;
+        let r = cut::joint_rates(c, (&self.joints, &self.known), m)?;
         for i in 0..3 {
-            (m.vel[self.joints[i]], m.acc[self.joints[i]]) = (v[i], acc[i]);
             (m.omega[self.binaries[i]], m.alpha[self.binaries[i]]) =
-                cut::link_rates((a[i], p[i]), (va[i], v[i]), (aa[i], acc[i]));
+                cut::link_rates((r.a[i], r.p[i]), (r.va[i], r.v[i]), (r.aa[i], r.acc[i]));
         }
-        (m.omega[self.ternary], m.alpha[self.ternary]) = cut::link_rates((p[0], p[1]), (v[0], v[1]), (acc[0], acc[1]));
+        (m.omega[self.ternary], m.alpha[self.ternary]) =
+            cut::link_rates((r.p[0], r.p[1]), (r.v[0], r.v[1]), (r.acc[0], r.acc[1]));
         Ok(())
     }
     fn reach(&self, _c: &TriadConst, _span_mm: f64) -> String {
