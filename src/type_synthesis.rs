@@ -1069,11 +1069,15 @@ fn search_assembling(
             continue;
         }
         let Ok(p) = linkage.prepare(&values) else { continue };
-        let sw = sweep(&p, samples);
         // Groups that follow their mode by continuity (triads) must follow the same
-        // mode at twice the resolution too: near a turning point a coarse sweep can
-        // step onto another assembly and still come round.
+        // mode at four times the resolution too: near a turning point a coarse sweep can
+        // step onto another assembly and still come round. Their placement is costly,
+        // so a 24-position sweep weeds out most candidates first.
         let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
+        if multimode && !sweep(&p, 24).assembles() {
+            continue;
+        }
+        let sw = sweep(&p, samples);
         if sw.assembles() && sw.min_margin_mm() >= margin_mm && (!multimode || sweep(&p, 4 * samples).assembles()) {
             found.push(values);
             if found.len() >= wanted {

@@ -602,6 +602,14 @@ fn the_type_picker_browses_the_atlas_and_opens_a_four_loop_leg() {
     h.get_by_label("with a four-loop group").click();
     h.run_steps(2);
     assert!(h.query_by_label("1 of the 14 6-link legs").is_some());
+    // Hovering Open draws the leg in its tooltip, computed off the UI thread.
+    h.get_by_label("Open atlas leg 6-4").hover();
+    wait(&mut h, "the leg's thumbnail", &|h| {
+        h.query_by_label("A design of atlas leg 6-4 with dimensions that assemble")
+            .is_some()
+            && h.query_by_label("drawing…").is_none()
+    });
+    assert!(h.query_by_label("(no drawing found)").is_none());
     let before = h.state().history().undo_len();
     h.get_by_label("Open atlas leg 6-4").click();
     wait(&mut h, "the leg's design", &|h| {

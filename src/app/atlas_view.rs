@@ -4,6 +4,7 @@
 
 use super::ExolinkApp;
 use super::jobs::Task;
+use super::panels::{Sketch, draw_thumb};
 use crate::atlas::describe::{LegId, leg, type_map};
 use crate::atlas::{GroupClass, assignments};
 use crate::design::Design;
@@ -68,6 +69,8 @@ pub struct AtlasBrowser {
     pub solvable_only: bool,
     rows: Option<Task<Vec<AtlasRow>>>,
     pending: Option<(LegId, Task<Design>)>,
+    /// Thumbnails drawn on hover, one at a time off the UI thread.
+    sketches: std::collections::HashMap<LegId, Task<Option<Sketch>>>,
 }
 
 impl Default for AtlasBrowser {
@@ -78,6 +81,7 @@ impl Default for AtlasBrowser {
             solvable_only: true,
             rows: None,
             pending: None,
+            sketches: std::collections::HashMap::new(),
         }
     }
 }
@@ -134,6 +138,33 @@ fn leg_design(
     Err(format!(
         "atlas leg {id}: no dimensions that assemble in 20 000 random poses"
     ))
+}
+
+/// The leg drawn with schematic dimensions, if its type compiles and some are found.
+fn leg_sketch(id: LegId) -> Option<Sketch> {
+    let (g, a) = leg(id).ok()?;
+    Sketch::of(&crate::atlas::compile::compile(&g, &a).ok()?)
+}
+
+/// The Open button's tooltip: what it does and the leg's drawing once computed.
+fn leg_tooltip(ui: &mut egui::Ui, id: LegId, sketch: Option<&mut Task<Option<Sketch>>>) {
+    ui.label(format!("A design of atlas leg {id} with dimensions that assemble"));
+    match sketch.map(|t| t.poll()) {
+        Some(Some(Ok(Some(s)))) => {
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(160.0, 120.0), egui::Sense::hover());
+            draw_thumb(ui, rect, s, false);
+        }
+        Some(Some(_)) => {
+            ui.label("(no drawing found)");
+        }
+        _ => {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("drawing…");
+            });
+            ui.ctx().request_repaint_after(std::time::Duration::from_millis(100));
+        }
+    }
 }
 
 impl ExolinkApp {
@@ -193,10 +224,16 @@ impl ExolinkApp {
                         button.widget_info(|| {
                             egui::WidgetInfo::labeled(egui::Role::Button, solvable && !busy, label.clone())
                         });
-                        if button
-                            .on_hover_text(format!("A design of atlas leg {} with dimensions that assemble", r.id))
-                            .clicked()
-                        {
+                        let id = r.id;
+                        if button.hovered() && solvable {
+                            let drawing = b.sketches.values().any(|t| t.running());
+                            if !drawing && !b.sketches.contains_key(&id) {
+                                b.sketches
+                                    .insert(id, Task::spawn("atlas thumbnail", move |_, _| Ok(leg_sketch(id))));
+                            }
+                        }
+                        let sketch = b.sketches.get_mut(&id);
+                        if button.on_hover_ui(|ui| leg_tooltip(ui, id, sketch)).clicked() {
                             open = Some(r.id);
                         }
                         ui.end_row();

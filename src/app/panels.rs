@@ -50,11 +50,32 @@ impl Export {
 /// A type shown in the picker: its name, configurations and a pose for the thumbnail.
 pub struct TypeThumb {
     ty: LinkageType,
+    sketch: Sketch,
+}
+
+/// What a thumbnail draws: a pose and which joints are on each link and the ground.
+#[derive(Clone, Debug)]
+pub struct Sketch {
     /// Joint positions for the drawing (mm).
-    pose: Vec<Vec2>,
+    pub pose: Vec<Vec2>,
     /// Link joint lists.
-    links: Vec<Vec<usize>>,
-    ground: Vec<usize>,
+    pub links: Vec<Vec<usize>>,
+    /// Ground joints.
+    pub ground: Vec<usize>,
+}
+
+impl Sketch {
+    /// A linkage drawn with schematic dimensions (joints spread out) at phase 0; `None`
+    /// when none are found.
+    pub fn of(lk: &crate::Linkage) -> Option<Sketch> {
+        let values = find_schematic_values(lk, 1)?;
+        let pose = lk.prepare(&values).ok()?.pose_at_phase(0.0).ok()?;
+        Some(Sketch {
+            links: lk.links.iter().map(|l| l.joints.clone()).collect(),
+            ground: lk.ground_joints.clone(),
+            pose,
+        })
+    }
 }
 
 /// Synthesis settings as the panel edits them.
@@ -1107,7 +1128,7 @@ impl ExolinkApp {
                             ui.vertical(|ui| {
                                 let (rect, resp) =
                                     ui.allocate_exact_size(egui::vec2(120.0, 90.0), egui::Sense::click());
-                                draw_thumb(ui, rect, t, resp.hovered());
+                                draw_thumb(ui, rect, &t.sketch, resp.hovered());
                                 let name = format!("type {}", t.ty.display_name());
                                 resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, name.clone()));
                                 ui.label(format!(
@@ -1194,20 +1215,14 @@ fn thumbnails() -> Vec<TypeThumb> {
     leg_family()
         .into_iter()
         .filter_map(|ty| {
-            let lk = ty.linkage().ok()?;
-            let values = find_schematic_values(&lk, 1)?;
-            let pose = lk.prepare(&values).ok()?.pose_at_phase(0.0).ok()?;
-            Some(TypeThumb {
-                links: lk.links.iter().map(|l| l.joints.clone()).collect(),
-                ground: lk.ground_joints.clone(),
-                pose,
-                ty,
-            })
+            let sketch = Sketch::of(&ty.linkage().ok()?)?;
+            Some(TypeThumb { ty, sketch })
         })
         .collect()
 }
 
-fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &TypeThumb, hovered: bool) {
+/// Draws a sketch into `rect` (highlighted when hovered).
+pub(super) fn draw_thumb(ui: &egui::Ui, rect: egui::Rect, t: &Sketch, hovered: bool) {
     let painter = ui.painter_at(rect);
     let v = ui.visuals();
     painter.rect_filled(

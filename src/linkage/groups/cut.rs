@@ -373,29 +373,39 @@ fn write_sample<const N: usize>(io: &mut BatchIo<'_>, k: usize, pts: &[Vec2; N])
 /// bound: past this the step is halved, and where halving does not help the assembly
 /// followed ends there (the linkage would lock) rather than jump to another one.
 const MAX_SPEED_RATIO: f64 = 25.0;
-/// Halvings of a step before the followed assembly is declared ended.
+/// Halvings of a step before the followed assembly is declared ended (a 64th of it).
 const MAX_HALVINGS: u32 = 6;
 
 /// The assembly followed from `previous` (a pose with known joints `a0`) to known joints
-/// `a1`, the step halved (known joints interpolated) where Newton's method does not
-/// converge close by.
+/// `a1` along the straight path between them (known joints interpolated): a whole step
+/// first, halved where Newton's method does not converge close by (at most
+/// [`MAX_HALVINGS`] times), doubled again after a success; `None` when the smallest step
+/// fails.
 fn walk<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     (a0, a1): (&[Vec2; K], &[Vec2; K]),
     previous: &[Vec2; N],
-    depth: u32,
 ) -> Option<(Root<N>, f64)> {
-    let moved = (0..K).map(|i| (a1[i] - a0[i]).norm()).fold(0.0, f64::max);
-    let reach = (MAX_SPEED_RATIO * moved + 1e-6 * (1.0 + size(g))).min(0.2 * (g.radius() + size(g)));
-    if let Some(found) = follow(g, a1, previous, reach) {
-        return Some(found);
+    let at = |t: f64| -> [Vec2; K] { std::array::from_fn(|i| a0[i] + t * (a1[i] - a0[i])) };
+    let limit = 0.2 * (g.radius() + size(g));
+    let smallest = 1.0 / f64::from(1u32 << MAX_HALVINGS);
+    let (mut t, mut h) = (0.0f64, 1.0f64);
+    let (mut from, mut pts) = (*a0, *previous);
+    loop {
+        let t1 = (t + h).min(1.0);
+        let to = if t1 >= 1.0 { *a1 } else { at(t1) };
+        let moved = (0..K).map(|i| (to[i] - from[i]).norm()).fold(0.0, f64::max);
+        let reach = (MAX_SPEED_RATIO * moved + 1e-6 * (1.0 + size(g))).min(limit);
+        match follow(g, &to, &pts, reach) {
+            Some(found) if t1 >= 1.0 => return Some(found),
+            Some((root, _)) => {
+                (t, from, pts) = (t1, to, root.pts);
+                h = (2.0 * h).min(1.0);
+            }
+            None if h <= smallest => return None,
+            None => h *= 0.5,
+        }
     }
-    if depth == 0 {
-        return None;
-    }
-    let mid: [Vec2; K] = std::array::from_fn(|i| a0[i] + 0.5 * (a1[i] - a0[i]));
-    let (half, _) = walk(g, (a0, &mid), previous, depth - 1)?;
-    walk(g, (&mid, a1), &half.pts, depth - 1)
 }
 
 /// Sample `k` of a batch: the first by mode, later ones followed from the sample before;
@@ -412,7 +422,7 @@ fn batch_sample<const K: usize, const N: usize>(
         return choose(g, a, &[Vec2::new(f64::NAN, f64::NAN); N], mode, n);
     };
     if is_pose(g, previous)
-        && let Some(found) = walk(g, (a0, a), previous, MAX_HALVINGS)
+        && let Some(found) = walk(g, (a0, a), previous)
     {
         return Ok(found);
     }
