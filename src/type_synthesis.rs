@@ -1072,9 +1072,9 @@ fn search_assembling(
         // Groups that follow their mode by continuity (triads) must follow the same
         // mode at four times the resolution too: near a turning point a coarse sweep can
         // step onto another assembly and still come round. Their placement is costly,
-        // so a 24-position sweep weeds out most candidates first.
+        // so a 72-position sweep weeds out most candidates first.
         let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
-        if multimode && !sweep(&p, 24).assembles() {
+        if multimode && !closes_at_every(&p, 72) {
             continue;
         }
         let sw = sweep(&p, samples);
@@ -1086,6 +1086,23 @@ fn search_assembling(
         }
     }
     found
+}
+
+/// True when the design closes at `n` evenly spaced crank positions, each followed from
+/// the last, and comes back to its first pose after the turn; stops at the first failure.
+fn closes_at_every(p: &crate::linkage::kinematics::Prepared<'_>, n: usize) -> bool {
+    let mut pos = vec![Vec2::ZERO; p.linkage().joints.len()];
+    for k in 0..=n {
+        if p.positions_at(p.crank_angle(k as f64 / n as f64), &mut pos).is_err() {
+            return false;
+        }
+    }
+    let mut first = vec![Vec2::ZERO; pos.len()];
+    p.positions_at(p.crank_angle(0.0), &mut first).is_ok()
+        && pos
+            .iter()
+            .zip(&first)
+            .all(|(a, b)| (*a - *b).norm() <= 1e-6 * (1.0 + a.norm()))
 }
 
 /// What dimensional synthesis must enforce on a design, read off its topology.

@@ -111,6 +111,19 @@ pub enum KinematicsError {
         /// Gait phase in [0, 1).
         phase: f64,
     },
+    /// A group that follows its assembly by continuity (a triad, a four-loop group)
+    /// reaches a turning point: the assembly it follows meets another and ends, so the
+    /// linkage would lock there.
+    #[error(
+        "{group} reaches a turning point at {percent:.1} % of the gait cycle: the assembly it follows ends there (the linkage would lock)",
+        percent = phase * 100.0
+    )]
+    TurningPoint {
+        /// Group name, e.g. `triad DEF`.
+        group: String,
+        /// Gait phase in [0, 1).
+        phase: f64,
+    },
     /// Followed through one crank turn, the linkage comes back in another assembly: it
     /// would need more than one turn per gait cycle.
     #[error(
@@ -443,7 +456,10 @@ impl<'a> Prepared<'a> {
     pub fn describe(&self, f: SolveFailure, phase: f64) -> KinematicsError {
         let dyad = self.linkage.dyad_name(f.step);
         if f.singular {
-            return KinematicsError::Singular { dyad, phase };
+            return match self.linkage.steps.get(f.step) {
+                Some(st) if st.modes() > 2 => KinematicsError::TurningPoint { group: dyad, phase },
+                _ => KinematicsError::Singular { dyad, phase },
+            };
         }
         let reach = match self.solvers.get(f.step) {
             Some(s) => s.reach(f.span_mm),

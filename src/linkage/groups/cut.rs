@@ -373,6 +373,10 @@ fn write_sample<const N: usize>(io: &mut BatchIo<'_>, k: usize, pts: &[Vec2; N])
 /// bound: past this the step is halved, and where halving does not help the assembly
 /// followed ends there (the linkage would lock) rather than jump to another one.
 const MAX_SPEED_RATIO: f64 = 25.0;
+/// Slack (a fraction of the group's size) a joint may move beyond the speed ratio in one
+/// step: where the known joints barely move (a lever pivoted near one of them) the ratio
+/// alone would call a smooth motion a jump.
+const SLACK: f64 = 0.005;
 /// Halvings of a step before the followed assembly is declared ended (a 64th of it).
 const MAX_HALVINGS: u32 = 6;
 
@@ -395,7 +399,7 @@ fn walk<const K: usize, const N: usize>(
         let t1 = (t + h).min(1.0);
         let to = if t1 >= 1.0 { *a1 } else { at(t1) };
         let moved = (0..K).map(|i| (to[i] - from[i]).norm()).fold(0.0, f64::max);
-        let reach = (MAX_SPEED_RATIO * moved + 1e-6 * (1.0 + size(g))).min(limit);
+        let reach = (MAX_SPEED_RATIO * moved + SLACK * (g.radius() + size(g))).min(limit);
         match follow(g, &to, &pts, reach) {
             Some(found) if t1 >= 1.0 => return Some(found),
             Some((root, _)) => {
@@ -427,20 +431,22 @@ fn batch_sample<const K: usize, const N: usize>(
         return Ok(found);
     }
     let (roots, miss) = scan(g, a, n);
-    let (margin, pts) = match nearest(&roots, previous) {
+    // With other assemblies left, the one followed has met one of them and ended: a
+    // turning point (singular); with none, the group cannot close at all.
+    let (margin, pts, singular) = match nearest(&roots, previous) {
         Some(k) => {
             let jump = (0..N)
                 .map(|i| (roots[k].pts[i] - previous[i]).norm())
                 .fold(0.0, f64::max);
-            (-jump, roots[k].pts)
+            (-jump, roots[k].pts, true)
         }
-        None => (-miss.0, miss.1),
+        None => (-miss.0, miss.1, false),
     };
     Err((
         GroupFailure {
             span_mm: g.span(a),
             margin_mm: margin,
-            singular: false,
+            singular,
         },
         pts,
     ))
