@@ -28,6 +28,9 @@ pub struct Prepared<'a> {
     /// distance is a parameter.
     ground: Vec<Vec2>,
     known_len: Vec<(JointId, JointId, f64)>,
+    /// Some group follows its assembly by continuity (more than two modes): placement
+    /// passes it the previous pose.
+    follows: bool,
 }
 
 /// Why the solver stopped at a sample: the failing step and by how much (mm).
@@ -176,6 +179,7 @@ impl Linkage {
             start_angle: 0.0,
             ground: vec![Vec2::ZERO; self.joints.len()],
             known_len: Vec::with_capacity(2 * self.steps.len()),
+            follows: self.steps.iter().any(|s| s.modes() > 2),
         };
         p.update(values)?;
         Ok(p)
@@ -269,7 +273,7 @@ impl<'a> Prepared<'a> {
         debug_assert_eq!(pos.len(), self.linkage.joints.len());
         // Groups that follow their assembly by continuity see the whole previous pose:
         // its known joints let them follow the step from there.
-        if self.solvers.iter().any(|s| s.step().modes() > 2) {
+        if self.follows {
             let before = pos.to_vec();
             for (step, s) in self.solvers.iter().enumerate() {
                 s.place_after(crank_dir, pos, &before)
@@ -369,7 +373,7 @@ impl<'a> Prepared<'a> {
     /// phase gets the mode continued from phase 0.
     pub fn pose_at_phase(&self, phase: f64) -> Result<Vec<Vec2>, KinematicsError> {
         let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
-        if self.linkage.steps.iter().any(|s| s.modes() > 2) {
+        if self.follows {
             let steps = (phase.abs() * 100.0).ceil().max(1.0) as usize;
             for k in 0..steps {
                 let s = phase * k as f64 / steps as f64;
