@@ -38,12 +38,12 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("predictive_dynamics_both_springs_multistart", |b| {
         b.iter(|| {
-            exolink::predictive::predictive_dynamics(
+            exolink::dynamics::predictive::predictive_dynamics(
                 black_box(&p),
                 &mass,
-                &exolink::predictive::PdSettings {
+                &exolink::dynamics::predictive::PdSettings {
                     springs: vec!["hip".into(), "knee".into()],
-                    ..exolink::predictive::PdSettings::default()
+                    ..exolink::dynamics::predictive::PdSettings::default()
                 },
             )
             .unwrap()

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use exolink::gait_import::{ImportOptions, from_opensim, kinematic_heel_strikes};
+use exolink::gait::import::{ImportOptions, from_opensim, kinematic_heel_strikes};
 use std::hint::black_box;
 
 /// A fixed sequence of ±0.2° of measurement noise (rad), the same every run.

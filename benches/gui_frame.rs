@@ -8,7 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use egui_kittest::Harness;
 use exolink::app::{AppOptions, Clock, ExolinkApp};
-use exolink::edit::Command;
+use exolink::study::Command;
 
 fn harness(dir: &std::path::Path) -> Harness<'static, ExolinkApp> {
     let opts = AppOptions {

@@ -6,8 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use exolink::evaluate::{Evaluator, Scratch, sweep};
+use exolink::analysis::evaluate::{Evaluator, Scratch};
 use exolink::linkage::kinematics::Motion;
+use exolink::linkage::sweep::sweep;
 use exolink::{Design, Gait};
 use std::hint::black_box;
 

@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use exolink::type_synthesis::{dedup_isomorphic, leg_family, successive};
+use exolink::structure::{dedup_isomorphic, leg_family, successive};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -45,25 +45,25 @@ fn atlas(c: &mut Criterion) {
     g.sample_size(10);
     for n in [6, 8, 10] {
         g.bench_function(format!("census_{n}_links"), |b| {
-            b.iter(|| exolink::atlas::census(black_box(n)).unwrap().legs)
+            b.iter(|| exolink::structure::atlas::census(black_box(n)).unwrap().legs)
         });
     }
     g.bench_function("compile_288_eight_link_legs", |b| {
-        let chains = exolink::atlas::chains(8, false).unwrap();
-        let legs = exolink::atlas::assignments(8).unwrap();
+        let chains = exolink::structure::atlas::chains(8, false).unwrap();
+        let legs = exolink::structure::atlas::assignments(8).unwrap();
         b.iter(|| {
             legs.iter()
-                .filter_map(|a| exolink::atlas::compile::compile(&chains[a.chain], a).ok())
+                .filter_map(|a| exolink::structure::atlas::compile::compile(&chains[a.chain], a).ok())
                 .count()
         })
     });
     g.finish();
-    let (graph, a) = exolink::atlas::describe::leg("6-4".parse().unwrap()).unwrap();
-    let lk = exolink::atlas::compile::compile(&graph, &a).unwrap();
-    let v = exolink::type_synthesis::find_assembling_values(&lk, 3, 20_000, 360, 1.0).unwrap();
+    let (graph, a) = exolink::structure::atlas::describe::leg("6-4".parse().unwrap()).unwrap();
+    let lk = exolink::structure::atlas::compile::compile(&graph, &a).unwrap();
+    let v = exolink::structure::find_assembling_values(&lk, 3, 20_000, 360, 1.0).unwrap();
     let p = lk.prepare(&v).unwrap();
     c.bench_function("four_loop_leg_sweep_360", |b| {
-        b.iter(|| exolink::evaluate::sweep(&p, black_box(360)).assembled)
+        b.iter(|| exolink::linkage::sweep::sweep(&p, black_box(360)).assembled)
     });
 }
 

@@ -99,7 +99,7 @@ fn every_module_imports_only_what_architecture_md_allows() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let may = allowed(&std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap());
     let mods = modules(&root.join("src"));
-    assert!(mods.len() > 20, "found only {:?}", mods.keys());
+    assert!(mods.len() > 12, "found only {:?}", mods.keys());
     let mut wrong = Vec::new();
     for (m, files) in &mods {
         let Some(ok) = may.get(m) else {

@@ -68,7 +68,7 @@ fn analyze_text_and_another_design() {
 fn bad_design_files_fail_with_a_clear_message() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("cut.json");
-    std::fs::write(&p, &exolink::design::THESIS_DESIGN_JSON[..300]).unwrap();
+    std::fs::write(&p, &exolink::linkage::design::THESIS_DESIGN_JSON[..300]).unwrap();
     let out = exolink(&["analyze", p.to_str().unwrap()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);

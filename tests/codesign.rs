@@ -7,8 +7,8 @@ mod common;
 
 use exolink::Design;
 use exolink::dynamics::{LinkMaterial, MassModel, Subject};
-use exolink::edit::{Document, SubjectSetting, mass_model};
-use exolink::pareto::{CoDesign, ParetoSettings, Point, hypervolume, run};
+use exolink::study::{Document, SubjectSetting, mass_model};
+use exolink::synthesis::pareto::{CoDesign, ParetoSettings, Point, hypervolume, run};
 use exolink::synthesis::{Problem, ProblemSettings};
 use std::process::Command;
 
@@ -78,7 +78,7 @@ fn material_model_at_the_thesis_dimensions_is_near_table_7_2() {
 fn d112_metrics_match_the_thesis_figures() {
     // Worst transmission 27.6° in dyad D–E–G and a 417 × 481 mm footprint (the SPEC's
     // figures, from the thesis design's geometry).
-    let m = exolink::metrics::of_study(&Document::new(Design::thesis())).unwrap();
+    let m = Document::new(Design::thesis()).metrics().unwrap();
     assert!(
         approx::abs_diff_eq!(m.min_transmission_deg, 27.6, epsilon = 0.05),
         "{}",
@@ -111,8 +111,8 @@ fn the_transmission_angle_is_the_angle_at_the_middle_joint() {
         let mu = (u.dot(v) / (u.norm() * v.norm())).acos();
         worst = worst.min(mu.min(std::f64::consts::PI - mu));
     }
-    let f = exolink::metrics::feasibility(&d, &exolink::Gait::thesis()).unwrap();
-    let (deg, name) = exolink::metrics::worst_transmission(&d, &f);
+    let f = exolink::analysis::metrics::feasibility(&d, &exolink::Gait::thesis()).unwrap();
+    let (deg, name) = exolink::analysis::metrics::worst_transmission(&d, &f);
     assert_eq!(name, "D–E–G");
     assert!(
         approx::abs_diff_eq!(deg, worst.to_degrees(), epsilon = 1e-9),
@@ -161,10 +161,10 @@ fn small_codesign() -> CoDesign {
         material: LinkMaterial::default(),
         subject: Subject::default(),
         speed_fraction: 0.25,
-        dynamics_samples: exolink::pareto::SEARCH_DYNAMICS_SAMPLES,
+        dynamics_samples: exolink::synthesis::pareto::SEARCH_DYNAMICS_SAMPLES,
         max_j: 0.5,
         caps: None,
-        springs: exolink::pareto::SpringMode::None,
+        springs: exolink::synthesis::pareto::SpringMode::None,
     }
 }
 
@@ -202,11 +202,11 @@ fn caps_and_springs_keep_the_front_the_same_on_one_and_two_threads() {
     // Caps on energy and torque (the ε schedule relaxes them at first) and the spring
     // stage (springs optimised in parallel): still one front per seed.
     let mut co = small_codesign();
-    co.caps = Some(exolink::pareto::Caps {
+    co.caps = Some(exolink::synthesis::pareto::Caps {
         energy_j: 12.0,
         peak_torque_nm: 4.0,
     });
-    co.springs = exolink::pareto::SpringMode::Both;
+    co.springs = exolink::synthesis::pareto::SpringMode::Both;
     let go = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| run(&co, &small_settings(), &Default::default(), |_, _| {}))
@@ -231,7 +231,7 @@ fn search_dynamics_are_close_to_the_reported_ones() {
     for p in out.front.iter().take(5) {
         let design = co.problem.design(&p.values, "front");
         let mass = MassModel::of_material(&design.linkage, &design.prepare(), &co.material, Some(&co.subject)).unwrap();
-        let m = exolink::metrics::metrics(&design, &exolink::Gait::thesis(), &mass, 0.25).unwrap();
+        let m = exolink::analysis::metrics::metrics(&design, &exolink::Gait::thesis(), &mass, 0.25).unwrap();
         assert!(
             approx::abs_diff_eq!(p.objectives[1] / m.energy_j, 1.0, epsilon = 0.01),
             "energy {} vs {}",
@@ -320,15 +320,19 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
     // assets/designs/codesign_d_5min.exoproj came from a 5-minute `exolink pareto` run
     // from random starts; re-measure it and D112 here, nothing taken from the run.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
-    let doc = exolink::project::load(&path).unwrap();
-    let m = exolink::metrics::of_study(&doc).unwrap();
-    let r = exolink::metrics::thesis_reference(&doc.gait.gait, &doc.subject.subject(), doc.settings.speed_fraction)
-        .unwrap();
+    let doc = exolink::io::project::load(&path).unwrap();
+    let m = doc.metrics().unwrap();
+    let r = exolink::analysis::metrics::thesis_reference(
+        &doc.gait.gait,
+        &doc.subject.subject(),
+        doc.settings.speed_fraction,
+    )
+    .unwrap();
     assert!(m.at_least_as_good_as(&r.best), "{m:?}\nvs\n{:?}", r.best);
     // Against the Table 7.2 figures too (the better of the two is the stricter bar).
     assert!(m.energy_j <= r.table_7_2.energy_j && m.peak_torque_nm <= r.table_7_2.peak_torque_nm);
-    let e = exolink::evaluate::evaluate(
-        &exolink::evaluate::Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap(),
+    let e = exolink::analysis::evaluate::evaluate(
+        &exolink::analysis::evaluate::Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap(),
         &doc.design.prepare(),
         720,
     );
@@ -392,7 +396,7 @@ fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
 fn a_search_that_finds_nothing_within_the_caps_says_what_the_closest_violates() {
     // Half of D112's energy and torque in two generations from random starts: nothing.
     let mut co = small_codesign();
-    co.caps = Some(exolink::pareto::Caps {
+    co.caps = Some(exolink::synthesis::pareto::Caps {
         energy_j: 4.5,
         peak_torque_nm: 1.4,
     });

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use exolink::Design;
-use exolink::design::{DesignError, DesignFile, FOURBAR_HIP_JSON, THESIS_DESIGN_JSON};
+use exolink::linkage::design::{DesignError, DesignFile, FOURBAR_HIP_JSON, THESIS_DESIGN_JSON};
 use proptest::prelude::*;
 
 fn thesis_value() -> serde_json::Value {
@@ -254,7 +254,7 @@ fn oversized_files_are_refused_unread() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("huge.json");
     let f = std::fs::File::create(&path).unwrap();
-    f.set_len(exolink::design::MAX_FILE_BYTES + 1).unwrap();
+    f.set_len(exolink::linkage::design::MAX_FILE_BYTES + 1).unwrap();
     let e = Design::load(&path).unwrap_err();
     assert!(
         matches!(e, DesignError::File(exolink::files::FileError::TooLarge { .. })),

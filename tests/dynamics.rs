@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use exolink::dynamics::*;
-use exolink::type_synthesis::{find_assembling_values, parse_design};
+use exolink::structure::{find_assembling_values, parse_design};
 use exolink::{Design, Vec2};
 
 /// d/dt by central differences over a periodic series sampled every `dt`.
@@ -373,7 +373,7 @@ fn bad_mass_models_are_named() {
 fn the_reduced_model_is_the_newton_euler_solution() {
     // τ = M φ̈ + ½ M′ φ̇² + V′ from kinematics alone must equal the Newton–Euler motor
     // torque: two independent derivations of the same dynamics.
-    use exolink::predictive::reduced_at;
+    use exolink::dynamics::predictive::reduced_at;
     let d = Design::thesis();
     let p = d.prepare();
     let mass = MassModel::thesis_d112(&d.linkage).unwrap();
@@ -402,7 +402,7 @@ fn the_reduced_model_is_the_newton_euler_solution() {
 
 #[test]
 fn predictive_dynamics_reproduces_inverse_dynamics_and_finds_savings() {
-    use exolink::predictive::{BSpline, PdSettings, predictive_dynamics};
+    use exolink::dynamics::predictive::{BSpline, PdSettings, predictive_dynamics};
     // The B-spline basis: partition of unity, derivatives against differences.
     let b = BSpline::clamped_uniform(21, 4, 0.0, 2.0);
     let q: Vec<f64> = (0..21).map(|i| (i as f64 * 0.7).sin()).collect();
@@ -850,7 +850,7 @@ fn one_dynamics_plan_serves_every_design_of_its_topology_and_refuses_another() {
 
 #[test]
 fn predictive_dynamics_stops_when_cancelled() {
-    use exolink::predictive::{PdSettings, predictive_dynamics, predictive_dynamics_until};
+    use exolink::dynamics::predictive::{PdSettings, predictive_dynamics, predictive_dynamics_until};
     use std::sync::atomic::{AtomicBool, Ordering};
     let d = Design::thesis();
     let p = d.prepare();
@@ -895,7 +895,7 @@ fn energy_balances_on_a_four_loop_leg() {
 }
 
 fn energy_balances_on_the_six_link_leg_needing(needs: &str) {
-    use exolink::atlas::{assignments, chains, compile::compile};
+    use exolink::structure::atlas::{assignments, chains, compile::compile};
     let chains = chains(6, false).unwrap();
     let a = assignments(6)
         .unwrap()

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use exolink::Design;
-use exolink::edit::{Command, Document, EditError, History, MAX_UNDO, SpringJoint, SpringSetting, apply};
+use exolink::study::{Command, Document, EditError, History, MAX_UNDO, SpringJoint, SpringSetting, apply};
 
 fn history() -> History {
     History::new(Document::new(Design::thesis()))
@@ -170,7 +170,7 @@ fn history_is_bounded_and_reset_clears_it() {
 
 #[test]
 fn the_subject_sets_the_mass_model() {
-    use exolink::edit::SubjectSetting;
+    use exolink::study::SubjectSetting;
     let mut h = history();
     let thesis = h.doc().mass_model().unwrap().total_kg();
     let light = SubjectSetting {

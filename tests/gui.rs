@@ -11,8 +11,8 @@ use common::lab;
 use egui_kittest::{Harness, SnapshotOptions, kittest::Queryable};
 use exolink::Design;
 use exolink::app::{AppOptions, Clock, ExolinkApp};
-use exolink::edit::{Command, SpringJoint, SpringSetting};
 use exolink::render::{self, Gpu, View};
+use exolink::study::{Command, SpringJoint, SpringSetting};
 use std::path::{Path, PathBuf};
 
 // ---- Tolerances, with their reasons, in one place ----
@@ -497,9 +497,9 @@ fn autosave_is_offered_for_recovery_on_the_next_start() {
     let mut d = Design::thesis();
     d.name = "crashed work".into();
     // The autosave of an instance whose process is gone (no process has pid 4000000000).
-    let mut doc = exolink::edit::Document::new(d);
+    let mut doc = exolink::study::Document::new(d);
     doc.settings.speed_fraction = 0.5;
-    exolink::project::save(&doc, &dir.path().join("autosave-4000000000-0.exoproj")).unwrap();
+    exolink::io::project::save(&doc, &dir.path().join("autosave-4000000000-0.exoproj")).unwrap();
     let mut h = harness(dir.path());
     h.run();
     h.get_by_label("Recover").click();
@@ -519,7 +519,7 @@ fn a_discarded_autosave_is_gone_and_not_offered_again() {
     let orphan = dir.path().join("autosave-4000000000-0.exoproj");
     let mut d = Design::thesis();
     d.name = "crashed work".into();
-    exolink::project::save(&exolink::edit::Document::new(d), &orphan).unwrap();
+    exolink::io::project::save(&exolink::study::Document::new(d), &orphan).unwrap();
     let mut h = harness(dir.path());
     h.run();
     h.get_by_label("Discard").click();
@@ -769,7 +769,7 @@ fn a_gait_imported_through_the_file_menu_changes_the_plots_and_survives_save_and
     h2.run();
     assert_eq!(h2.state().doc(), &doc, "the reopened study differs");
     assert_eq!(
-        exolink::project::load(&saved).unwrap(),
+        exolink::io::project::load(&saved).unwrap(),
         doc,
         "the CLI's loader reads the same study"
     );
@@ -805,7 +805,7 @@ fn a_lab_file_dropped_on_the_window_is_imported_and_a_study_opened() {
     let study = dir.path().join("other.exoproj");
     let mut d = Design::thesis();
     d.name = "dropped study".into();
-    exolink::project::save(&exolink::edit::Document::new(d), &study).unwrap();
+    exolink::io::project::save(&exolink::study::Document::new(d), &study).unwrap();
     drop(&mut h, study);
     h.get_by_label("Discard").click();
     h.run();
@@ -832,7 +832,7 @@ fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
         .unwrap();
     second
         .state_mut()
-        .edit(exolink::edit::Command::SetParam { index: i, value: 88.5 }, None);
+        .edit(exolink::study::Command::SetParam { index: i, value: 88.5 }, None);
     second.run();
     let autosaves = || -> Vec<PathBuf> {
         std::fs::read_dir(dir.path())
@@ -886,7 +886,7 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     h.run();
     let mut st = h.state().doc().settings.clone();
     st.synthesis.budget_s = 3.0;
-    h.state_mut().edit(exolink::edit::Command::SetSettings(st), None);
+    h.state_mut().edit(exolink::study::Command::SetSettings(st), None);
     h.run();
     h.get_by_label("Run").click();
     h.run();
@@ -915,10 +915,10 @@ fn co_design_better_than_this_design_keeps_only_designs_that_are() {
     );
     let mut st = h.state().doc().settings.clone();
     st.synthesis.budget_s = 3.0;
-    h.state_mut().edit(exolink::edit::Command::SetSettings(st), None);
+    h.state_mut().edit(exolink::study::Command::SetSettings(st), None);
     h.run();
     let mine = h.state().doc().clone();
-    let bar = exolink::metrics::of_study(&mine).unwrap();
+    let bar = mine.metrics().unwrap();
     h.get_by_label("Run").click();
     h.run();
     h.get_by_label("Co-design: better than this design on every figure")
@@ -929,7 +929,7 @@ fn co_design_better_than_this_design_keeps_only_designs_that_are() {
     for p in &front {
         let mut doc = mine.clone();
         doc.design.values = p.values.clone();
-        let m = exolink::metrics::of_study(&doc).unwrap();
+        let m = doc.metrics().unwrap();
         assert!(m.at_least_as_good_as(&bar), "{m:?}\nvs\n{bar:?}");
     }
 }

@@ -6,7 +6,7 @@
 mod common;
 
 use exolink::Gait;
-use exolink::gait_import::{GaitFile, ImportError, ImportOptions, SubjectData, from_csv, from_opensim, import_path};
+use exolink::gait::import::{GaitFile, ImportError, ImportOptions, SubjectData, from_csv, from_opensim, import_path};
 use proptest::prelude::*;
 
 const TABLE_4_1: &str = "gait_cycle_percent,hip_1e-2rad,knee_1e-2rad
@@ -69,7 +69,7 @@ fn a_csv_without_a_unit_beyond_radians_is_an_error_until_the_unit_is_given() {
         .to_string();
     assert!(e.contains("hip_flexion_right") && e.contains("--units"), "{e}");
     let opts = ImportOptions {
-        units: Some(exolink::gait_import::AngleUnit::Degrees),
+        units: Some(exolink::gait::import::AngleUnit::Degrees),
         ..ImportOptions::default()
     };
     let (g, report) = from_csv(&text, "deg.csv", &opts).unwrap();
@@ -149,7 +149,7 @@ fn an_opensim_motion_file_gives_the_stride_with_opensim_conventions() {
     assert_eq!(report.columns[1], "hip_flexion_r");
     assert_eq!(report.columns[2], "knee_angle_r");
     assert!(report.knee_negated, "OpenSim's knee is negative in flexion");
-    assert_eq!(report.units, exolink::gait_import::AngleUnit::Degrees);
+    assert_eq!(report.units, exolink::gait::import::AngleUnit::Degrees);
     let thesis = Gait::thesis();
     for i in 0..20 {
         for j in 0..2 {
@@ -238,7 +238,7 @@ fn bad_gait_files_name_line_and_column() {
     let huge = dir.path().join("huge.csv");
     std::fs::File::create(&huge)
         .unwrap()
-        .set_len(exolink::gait_import::MAX_GAIT_BYTES + 1)
+        .set_len(exolink::gait::import::MAX_GAIT_BYTES + 1)
         .unwrap();
     let e = import_path(&huge, &ImportOptions::default()).unwrap_err();
     assert!(e.to_string().contains("at most"), "{e}");
@@ -269,14 +269,14 @@ proptest! {
                 prop_assert!(g.joints.iter().all(|j| j.values_rad.iter().all(|v| v.is_finite())));
             }
             let _ = from_opensim(&text, "m.mot", &ImportOptions::default());
-            let _ = exolink::gait_import::from_c3d(&bytes, "m.c3d", &ImportOptions::default());
+            let _ = exolink::gait::import::from_c3d(&bytes, "m.c3d", &ImportOptions::default());
         }
     }
 }
 
 #[test]
 fn the_assembly_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints() {
-    use exolink::export::{DxfLayout, DxfOptions, dxf, link_layer};
+    use exolink::io::export::{DxfLayout, DxfOptions, dxf, link_layer};
     let d = exolink::Design::thesis();
     let assembly = DxfOptions {
         layout: DxfLayout::Assembly,
@@ -351,7 +351,7 @@ fn the_assembly_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints
 
 #[test]
 fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
-    use exolink::export::{cycle_csv, drawing_svg, gif, report_html};
+    use exolink::io::export::{cycle_csv, drawing_svg, gif, report_html};
     let d = exolink::Design::thesis();
     let svg = drawing_svg(&d, 0.25).unwrap();
     let doc = roxmltree::Document::parse(&svg).unwrap();
@@ -363,7 +363,7 @@ fn svg_drawings_parse_as_xml_and_the_other_exports_are_real() {
         .collect();
     assert!(texts.contains(&"K") && texts.contains(&"370.0"), "{texts:?}");
     // CSV: a header and one row per sample; its no-spring torque is inverse dynamics'.
-    let study = exolink::edit::Document::new(d.clone());
+    let study = exolink::study::Document::new(d.clone());
     let csv = cycle_csv(&study, 120).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 121);
@@ -526,8 +526,8 @@ fn a_c3d_file_written_by_the_test_imports_per_side() {
     write_c3d(&path);
     let thesis = Gait::thesis();
     for (side, shift) in [
-        (exolink::gait_import::Side::Right, 0.0),
-        (exolink::gait_import::Side::Left, 0.5),
+        (exolink::gait::import::Side::Right, 0.0),
+        (exolink::gait::import::Side::Left, 0.5),
     ] {
         let (g, report) = import_path(
             &path,
@@ -587,7 +587,7 @@ proptest! {
             bytes.truncate(n);
         }
         let opts = ImportOptions { stride: Some((0.0, 1.0)), ..ImportOptions::default() };
-        if let Ok((g, _)) = exolink::gait_import::from_c3d(&bytes, "m.c3d", &opts) {
+        if let Ok((g, _)) = exolink::gait::import::from_c3d(&bytes, "m.c3d", &opts) {
             prop_assert!(g.joints.iter().all(|j| j.values_rad.iter().all(|v| v.is_finite())));
         }
     }
@@ -596,7 +596,7 @@ proptest! {
 #[test]
 fn svg_dimension_labels_never_overlap_each_other_or_the_joint_letters() {
     use exolink::Vec2;
-    use exolink::export::{DIMENSION_FONT_PX, drawing_svg, text_box, text_width};
+    use exolink::io::export::{DIMENSION_FONT_PX, drawing_svg, text_box, text_width};
     for phase in [0.0, 0.1, 0.25, 0.4, 0.55, 0.7, 0.85] {
         let svg = drawing_svg(&exolink::Design::thesis(), phase).unwrap();
         let doc = roxmltree::Document::parse(&svg).unwrap();
@@ -640,7 +640,7 @@ fn svg_dimension_labels_never_overlap_each_other_or_the_joint_letters() {
 #[test]
 fn a_link_is_a_plate_only_when_its_joints_enclose_an_area() {
     use exolink::Vec2;
-    use exolink::schematic::plate;
+    use exolink::linkage::geometry::plate;
     let tri = [Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0), Vec2::new(30.0, 40.0)];
     assert_eq!(plate(&tri).map(|h| h.len()), Some(3));
     // In line, or off the line by a hair: bars, not a plate.
@@ -652,7 +652,7 @@ fn a_link_is_a_plate_only_when_its_joints_enclose_an_area() {
     let twin = [Vec2::new(0.0, 0.0), Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0)];
     assert!(plate(&twin).is_none());
     // A GIF of a design with a ternary plate fills it: the plate colour appears.
-    let g = exolink::export::gif(&exolink::Design::thesis(), 2, 240, 200, 0.25).unwrap();
+    let g = exolink::io::export::gif(&exolink::Design::thesis(), 2, 240, 200, 0.25).unwrap();
     let mut dec = ::gif::DecodeOptions::new();
     dec.set_color_output(::gif::ColorOutput::RGBA);
     let mut r = dec.read_info(g.as_slice()).unwrap();

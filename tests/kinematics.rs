@@ -7,7 +7,7 @@
 mod common;
 
 use approx::assert_abs_diff_eq;
-use exolink::evaluate::{Evaluator, Scratch, evaluate};
+use exolink::analysis::evaluate::{Evaluator, Scratch, evaluate};
 use exolink::linkage::groups::Dyad;
 use exolink::linkage::kinematics::{KinematicsError, Motion};
 use exolink::linkage::model::Unit;
@@ -152,7 +152,7 @@ fn a_dyad_that_cannot_close_is_named_with_its_phase() {
         }
         other => panic!("expected I–J–K to fail, got {other:?}"),
     }
-    let sw = exolink::evaluate::sweep(&d.prepare(), 720);
+    let sw = exolink::linkage::sweep::sweep(&d.prepare(), 720);
     assert!(!sw.assembles());
     let msg = sw.first_failure.expect("fails").to_string();
     assert!(msg.contains("I–J–K") && msg.contains("% of the gait cycle"), "{msg}");
@@ -643,10 +643,10 @@ fn a_sampled_minimum_is_refined_between_samples() {
 
 mod triads {
     use exolink::Vec2;
-    use exolink::atlas::{assignments, chains, compile::compile};
     use exolink::linkage::groups::Step;
     use exolink::linkage::kinematics::Motion;
-    use exolink::type_synthesis::find_assembling_values;
+    use exolink::structure::atlas::{assignments, chains, compile::compile};
+    use exolink::structure::find_assembling_values;
 
     /// The six-link legs that need a triad (or, with `four_loop`, also the one that
     /// needs a four-loop group), with dimensions that assemble.

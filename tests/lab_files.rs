@@ -10,7 +10,7 @@
 mod common;
 use common::{derived, lab};
 
-use exolink::gait_import::{ImportOptions, import_path, kinematic_heel_strikes};
+use exolink::gait::import::{ImportOptions, import_path, kinematic_heel_strikes};
 
 /// (time s, hip deg, knee deg) rows of a reference CSV written with ezc3d.
 fn expected(name: &str) -> Vec<[f64; 3]> {
@@ -33,7 +33,7 @@ fn at(rows: &[[f64; 3]], t: f64, c: usize) -> f64 {
 }
 
 /// Imports `file` and checks every grid point against the ezc3d reference stride.
-fn matches_reference(file: &str, reference: &str, tol_deg: f64) -> exolink::gait_import::ImportReport {
+fn matches_reference(file: &str, reference: &str, tol_deg: f64) -> exolink::gait::import::ImportReport {
     let (g, r) = import_path(&lab(file), &ImportOptions::default()).unwrap_or_else(|e| panic!("{file}: {e}"));
     assert!(r.stride_from.contains("Right Foot Strike events"), "{}", r.stride_from);
     assert_reference(&g, &r, reference, tol_deg);
@@ -42,7 +42,7 @@ fn matches_reference(file: &str, reference: &str, tol_deg: f64) -> exolink::gait
 
 /// Every grid point of an import against the ezc3d reference stride `reference`
 /// (times and degrees), to `tol_deg`; the stride is the reference's to 1e-4 s.
-fn assert_reference(g: &exolink::Gait, r: &exolink::gait_import::ImportReport, reference: &str, tol_deg: f64) {
+fn assert_reference(g: &exolink::Gait, r: &exolink::gait::import::ImportReport, reference: &str, tol_deg: f64) {
     let rows = expected(reference);
     let (t0, t1) = (rows[0][0], rows[rows.len() - 1][0]);
     assert!(
@@ -243,7 +243,7 @@ fn a_legacy_header_without_in_degrees_is_read_in_degrees() {
     };
     let (_, r) = import_path(&lab("std_subject01_walk1_ik.mot"), &opts).unwrap();
     assert!(r.units_detected);
-    assert_eq!(r.units, exolink::gait_import::AngleUnit::Degrees);
+    assert_eq!(r.units, exolink::gait::import::AngleUnit::Degrees);
 }
 
 /// A published-style normative table: mean and SD columns per joint, in degrees.
@@ -268,7 +268,7 @@ fn normative_table(offset_pct: f64, step_pct: f64) -> (String, Vec<(f64, f64, f6
 #[test]
 fn a_mean_and_sd_table_takes_the_means_and_keeps_the_sd_as_the_band() {
     let (text, rows) = normative_table(0.0, 5.0);
-    let (g, r) = exolink::gait_import::from_csv(&text, "normative.csv", &ImportOptions::default()).unwrap();
+    let (g, r) = exolink::gait::import::from_csv(&text, "normative.csv", &ImportOptions::default()).unwrap();
     assert_eq!(r.columns[1], "hip_flexion_mean_deg");
     assert_eq!(r.columns[2], "knee_flexion_mean_deg");
     assert_eq!(r.sd_columns.as_ref().unwrap()[1], "knee_flexion_sd_deg");
@@ -299,7 +299,7 @@ fn a_table_sampled_between_the_ends_is_read_periodically_not_stretched() {
         points: Some(41),
         ..ImportOptions::default()
     };
-    let (g, _) = exolink::gait_import::from_csv(&text, "offset.csv", &opts).unwrap();
+    let (g, _) = exolink::gait::import::from_csv(&text, "offset.csv", &opts).unwrap();
     // Every odd grid point (2.5 %, 7.5 %, …) is a table row: exactly its value.
     for (i, (s, h, _)) in rows.iter().enumerate() {
         let k = 2 * i + 1;
@@ -318,7 +318,7 @@ fn a_table_sampled_between_the_ends_is_read_periodically_not_stretched() {
 #[test]
 fn ambiguous_columns_are_an_error_that_lists_them() {
     let text = "gait_cycle_percent,hip_angle_deg,hip_flexion_deg,knee_deg\n0,1,2,3\n50,1,2,3\n75,1,2,3\n100,1,2,3\n";
-    let e = exolink::gait_import::from_csv(text, "two.csv", &ImportOptions::default())
+    let e = exolink::gait::import::from_csv(text, "two.csv", &ImportOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("hip_angle_deg") && e.contains("hip_flexion_deg"), "{e}");
@@ -327,7 +327,7 @@ fn ambiguous_columns_are_an_error_that_lists_them() {
 #[test]
 fn half_a_table_is_not_a_gait_cycle() {
     let text = "gait_cycle_percent,hip_deg,knee_deg\n0,20,5\n10,15,10\n20,10,15\n30,5,10\n40,0,5\n50,-5,10\n";
-    let e = exolink::gait_import::from_csv(text, "half.csv", &ImportOptions::default())
+    let e = exolink::gait::import::from_csv(text, "half.csv", &ImportOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("covers only"), "{e}");
@@ -343,7 +343,7 @@ proptest::proptest! {
         for (i, b) in edits {
             bytes[i] = b;
         }
-        match exolink::gait_import::from_c3d(&bytes, "corrupt.c3d", &ImportOptions::default()) {
+        match exolink::gait::import::from_c3d(&bytes, "corrupt.c3d", &ImportOptions::default()) {
             // Whatever imports is a usable gait: finite angles on the phase grid.
             Ok((g, _)) => {
                 proptest::prop_assert_eq!(g.phases.len(), 21);
@@ -421,11 +421,11 @@ fn a_mips_big_endian_file_reads_as_its_intel_original() {
         "float storage"
     );
     let mips = to_mips(&intel);
-    let c = exolink::c3d::C3d::parse(&mips).unwrap();
-    assert_eq!(c.processor, exolink::c3d::Processor::Mips);
+    let c = exolink::gait::c3d::C3d::parse(&mips).unwrap();
+    assert_eq!(c.processor, exolink::gait::c3d::Processor::Mips);
     let opts = ImportOptions::default();
-    let (a, ra) = exolink::gait_import::from_c3d(&intel, "intel", &opts).unwrap();
-    let (b, rb) = exolink::gait_import::from_c3d(&mips, "mips", &opts).unwrap();
+    let (a, ra) = exolink::gait::import::from_c3d(&intel, "intel", &opts).unwrap();
+    let (b, rb) = exolink::gait::import::from_c3d(&mips, "mips", &opts).unwrap();
     assert_eq!((a.phases, a.joints), (b.phases, b.joints), "the same angles");
     assert_eq!(ra.strides, rb.strides, "the same events");
 }
@@ -435,7 +435,7 @@ fn a_mips_big_endian_file_reads_as_its_intel_original() {
 /// frames whose times lie in `t0..t1` s.
 fn with_hip_gap(t0: f64, t1: f64) -> Vec<u8> {
     let mut b = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
-    let c = exolink::c3d::C3d::parse(&b).unwrap();
+    let c = exolink::gait::c3d::C3d::parse(&b).unwrap();
     let hip = c.find_label("RHipAngles").unwrap();
     let word = |w: usize| u16::from_le_bytes([b[2 * w], b[2 * w + 1]]) as usize;
     let (points, analog, data_start) = (word(1), word(2), word(8));
@@ -454,14 +454,14 @@ fn with_hip_gap(t0: f64, t1: f64) -> Vec<u8> {
 fn a_short_gap_inside_the_stride_is_filled_with_a_warning() {
     // Three frames (25 ms) missing at 5.0 s, inside the first stride (4.525–5.583 s).
     let opts = ImportOptions::default();
-    let (g, r) = exolink::gait_import::from_c3d(&with_hip_gap(5.0, 5.02), "gap", &opts).unwrap();
+    let (g, r) = exolink::gait::import::from_c3d(&with_hip_gap(5.0, 5.02), "gap", &opts).unwrap();
     assert!(
         r.warnings.iter().any(|w| w.contains("filled a gap of 3 frame(s)")),
         "{:?}",
         r.warnings
     );
     let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
-    let (whole, _) = exolink::gait_import::from_c3d(&intact, "whole", &opts).unwrap();
+    let (whole, _) = exolink::gait::import::from_c3d(&intact, "whole", &opts).unwrap();
     let worst = (g.joints[0].values_rad.iter())
         .zip(&whole.joints[0].values_rad)
         .map(|(a, b)| (a - b).abs())
@@ -476,9 +476,9 @@ fn a_long_gap_sets_aside_the_strides_over_it_and_is_an_error_inside_the_only_one
     // over it, so the import is the intact file's, with a warning naming the gap.
     let bytes = with_hip_gap(7.0, 7.25);
     let opts = ImportOptions::default();
-    let (g, r) = exolink::gait_import::from_c3d(&bytes, "gap", &opts).unwrap();
+    let (g, r) = exolink::gait::import::from_c3d(&bytes, "gap", &opts).unwrap();
     let intact = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
-    let (whole, rw) = exolink::gait_import::from_c3d(&intact, "whole", &opts).unwrap();
+    let (whole, rw) = exolink::gait::import::from_c3d(&intact, "whole", &opts).unwrap();
     assert_eq!(g.joints, whole.joints);
     assert_eq!(r.strides, rw.strides);
     assert!(
@@ -493,18 +493,18 @@ fn a_long_gap_sets_aside_the_strides_over_it_and_is_an_error_inside_the_only_one
         stride: Some((4.525, 5.5834)),
         ..ImportOptions::default()
     };
-    let (g, _) = exolink::gait_import::from_c3d(&bytes, "gap", &stride).unwrap();
-    let (whole, _) = exolink::gait_import::from_c3d(&intact, "whole", &stride).unwrap();
+    let (g, _) = exolink::gait::import::from_c3d(&bytes, "gap", &stride).unwrap();
+    let (whole, _) = exolink::gait::import::from_c3d(&intact, "whole", &stride).unwrap();
     assert_eq!(g.joints, whole.joints, "the stride is untouched by the gap");
     // A long gap inside the only stride: an error that says what and how to go on.
     let inside = with_hip_gap(5.0, 5.25);
-    let e = exolink::gait_import::from_c3d(&inside, "gap", &stride)
+    let e = exolink::gait::import::from_c3d(&inside, "gap", &stride)
         .unwrap_err()
         .to_string();
     assert!(e.contains("gap of 30 frames") && e.contains("--stride"), "{e}");
     // Inside the first of the file's two strides: that one is set aside and named, the
     // mean is the second stride's alone.
-    let (g, r) = exolink::gait_import::from_c3d(&inside, "gap", &opts).unwrap();
+    let (g, r) = exolink::gait::import::from_c3d(&inside, "gap", &opts).unwrap();
     assert_eq!(r.strides, vec![rw.strides[1]], "{r:?}");
     assert!(
         r.excluded_strides.len() == 1 && r.excluded_strides[0].contains("gap of 30 frames"),
@@ -515,7 +515,7 @@ fn a_long_gap_sets_aside_the_strides_over_it_and_is_an_error_inside_the_only_one
         stride: Some((rw.strides[1][0], rw.strides[1][1])),
         ..ImportOptions::default()
     };
-    let (alone, _) = exolink::gait_import::from_c3d(&intact, "second", &second).unwrap();
+    let (alone, _) = exolink::gait::import::from_c3d(&intact, "second", &second).unwrap();
     for j in 0..2 {
         assert_eq!(g.joints[j].values_rad, alone.joints[j].values_rad);
     }
@@ -554,7 +554,7 @@ fn five_cycles(stumble: bool) -> String {
 #[test]
 fn an_abnormal_stride_among_several_is_set_aside_and_named() {
     let opts = ImportOptions::default();
-    let (g, r) = exolink::gait_import::from_opensim(&five_cycles(true), "stumble", &opts).unwrap();
+    let (g, r) = exolink::gait::import::from_opensim(&five_cycles(true), "stumble", &opts).unwrap();
     assert_eq!(r.excluded_strides.len(), 1, "{r:?}");
     // The third stride (2–3 s; heel strikes found from the kinematics to a few frames).
     let start: f64 = r.excluded_strides[0].split('–').next().unwrap().parse().unwrap();
@@ -567,7 +567,7 @@ fn an_abnormal_stride_among_several_is_set_aside_and_named() {
     // The mean is that of the normal strides alone: the cycle five normal ones give, to
     // the 0.02 s the stumble moves the heel strike found after it (had the stumble been
     // averaged in, the knee would be off by up to 0.13 rad).
-    let (clean, rc) = exolink::gait_import::from_opensim(&five_cycles(false), "clean", &opts).unwrap();
+    let (clean, rc) = exolink::gait::import::from_opensim(&five_cycles(false), "clean", &opts).unwrap();
     assert!(rc.excluded_strides.is_empty(), "{rc:?}");
     for j in 0..2 {
         for (a, b) in g.joints[j].values_rad.iter().zip(&clean.joints[j].values_rad) {

@@ -6,15 +6,15 @@
 mod common;
 use common::{exolink, lab};
 
-use exolink::edit::{Document, SpringSetting};
-use exolink::evaluate::{Evaluator, evaluate};
+use exolink::analysis::evaluate::{Evaluator, evaluate};
+use exolink::study::{Document, SpringSetting};
 use std::path::Path;
 
 /// A study with everything set away from its default: an imported lab gait, springs,
 /// the user's body mass and height, speed, ξ and synthesis settings.
 fn study() -> Document {
     let mut doc = Document::new(exolink::Design::thesis());
-    doc.gait = exolink::project::load_gait(&lab("subject01_walk1_ik.mot")).unwrap();
+    doc.gait = exolink::io::project::load_gait(&lab("subject01_walk1_ik.mot")).unwrap();
     doc.hip_spring = SpringSetting {
         enabled: true,
         t_on_percent: 12.5,
@@ -44,12 +44,12 @@ fn a_study_reopens_identical() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.exoproj");
     let doc = study();
-    exolink::project::save(&doc, &path).unwrap();
-    let back = exolink::project::load(&path).unwrap();
+    exolink::io::project::save(&doc, &path).unwrap();
+    let back = exolink::io::project::load(&path).unwrap();
     assert_eq!(back, doc);
     // Saving again writes the same bytes.
     let p2 = dir.path().join("again.exoproj");
-    exolink::project::save(&back, &p2).unwrap();
+    exolink::io::project::save(&back, &p2).unwrap();
     assert_eq!(std::fs::read(&path).unwrap(), std::fs::read(&p2).unwrap());
 }
 
@@ -58,7 +58,7 @@ fn the_command_line_reads_the_studys_gait_subject_and_speed() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.exoproj");
     let doc = study();
-    exolink::project::save(&doc, &path).unwrap();
+    exolink::io::project::save(&doc, &path).unwrap();
     let p = path.to_str().unwrap();
     let out = exolink(&["analyze", p, "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -108,7 +108,7 @@ fn body_mass_on_the_command_line_applies_to_the_thesis_design_too() {
 fn bad_fields_are_named_and_nothing_is_half_read() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.exoproj");
-    exolink::project::save(&study(), &path).unwrap();
+    exolink::io::project::save(&study(), &path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     let cases = [
         ("\"body_mass_kg\": 72.5", "\"body_mass_kg\": 5.0", "body mass"),
@@ -125,7 +125,7 @@ fn bad_fields_are_named_and_nothing_is_half_read() {
         assert!(text.contains(from), "{from}");
         let bad = dir.path().join("bad.exoproj");
         std::fs::write(&bad, text.replacen(from, to, 1)).unwrap();
-        let e = exolink::project::load(&bad).unwrap_err().to_string();
+        let e = exolink::io::project::load(&bad).unwrap_err().to_string();
         assert!(e.contains(named) && e.contains("bad.exoproj"), "{to}: {e}");
     }
 }
@@ -133,7 +133,8 @@ fn bad_fields_are_named_and_nothing_is_half_read() {
 #[test]
 fn a_design_file_opens_as_a_study_with_the_thesis_gait() {
     let doc =
-        exolink::project::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/thesis_d112.json")).unwrap();
+        exolink::io::project::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/thesis_d112.json"))
+            .unwrap();
     assert_eq!(doc, Document::new(exolink::Design::thesis()));
 }
 
@@ -142,7 +143,7 @@ fn dynamics_of_a_study_reports_its_springs_as_the_full_inverse_dynamics_gives_th
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.exoproj");
     let doc = study();
-    exolink::project::save(&doc, &path).unwrap();
+    exolink::io::project::save(&doc, &path).unwrap();
     let out = exolink(&["dynamics", path.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -190,7 +191,7 @@ fn synthesis_of_a_study_takes_its_settings_as_defaults() {
     let path = dir.path().join("s.exoproj");
     let mut doc = study();
     doc.settings.synthesis.max_link_mm = 550.0;
-    exolink::project::save(&doc, &path).unwrap();
+    exolink::io::project::save(&doc, &path).unwrap();
     let run = |extra: &[&str]| -> serde_json::Value {
         let mut args = vec!["synth", "--generations", "4", "--polish", "0", "--json", "--quiet"];
         args.extend_from_slice(extra);
@@ -208,7 +209,7 @@ fn synthesis_of_a_study_takes_its_settings_as_defaults() {
     // The same run spelled out on the command line, against the study's gait: the same
     // result.
     let gait = dir.path().join("g.json");
-    let g = exolink::gait_import::GaitFile::new(&doc.gait.gait, Default::default(), doc.gait.report.clone());
+    let g = exolink::gait::import::GaitFile::new(&doc.gait.gait, Default::default(), doc.gait.report.clone());
     std::fs::write(&gait, g.to_json()).unwrap();
     let design = dir.path().join("d.json");
     std::fs::write(&design, doc.design.to_json()).unwrap();
@@ -262,7 +263,7 @@ fn a_normative_table_with_mean_and_sd_columns_loads_as_the_means_with_the_band()
         );
     }
     std::fs::write(&path, text).unwrap();
-    let g = exolink::project::load_gait(&path).unwrap();
+    let g = exolink::io::project::load_gait(&path).unwrap();
     let names: Vec<&str> = g.gait.joints.iter().map(|j| j.name.as_str()).collect();
     assert_eq!(names, ["hip", "knee"]);
     let hip = &g.gait.joints[0];
@@ -276,7 +277,7 @@ fn a_normative_table_with_mean_and_sd_columns_loads_as_the_means_with_the_band()
     assert!(g.report.is_some(), "read by the importer, with its report");
     // The thesis table itself still loads as it is.
     let thesis = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gait_bovi2011.csv");
-    let t = exolink::project::load_gait(&thesis).unwrap();
+    let t = exolink::io::project::load_gait(&thesis).unwrap();
     assert_eq!(
         (&t.gait.phases, &t.gait.joints),
         (&exolink::Gait::thesis().phases, &exolink::Gait::thesis().joints)
@@ -288,7 +289,7 @@ fn a_normative_table_with_mean_and_sd_columns_loads_as_the_means_with_the_band()
 fn a_broken_project_file_is_reported_as_a_project_file() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.exoproj");
-    exolink::project::save(&study(), &path).unwrap();
+    exolink::io::project::save(&study(), &path).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     for (name, body) in [
         ("empty.exoproj", String::new()),
@@ -296,8 +297,11 @@ fn a_broken_project_file_is_reported_as_a_project_file() {
     ] {
         let bad = dir.path().join(name);
         std::fs::write(&bad, body).unwrap();
-        let e = exolink::project::load(&bad).unwrap_err();
-        assert!(matches!(e, exolink::project::ProjectError::Field { .. }), "{name}: {e}");
+        let e = exolink::io::project::load(&bad).unwrap_err();
+        assert!(
+            matches!(e, exolink::io::project::ProjectError::Field { .. }),
+            "{name}: {e}"
+        );
         let msg = e.to_string();
         assert!(msg.contains(name) && msg.contains("line"), "{msg}");
         assert!(!msg.contains("design file"), "{msg}");
@@ -322,12 +326,12 @@ fn the_subject_a_gait_file_carries_comes_with_it_into_the_study() {
         gait.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let (doc, taken) = exolink::project::with_gait_file(&Document::new(exolink::Design::thesis()), &gait).unwrap();
+    let (doc, taken) = exolink::io::project::with_gait_file(&Document::new(exolink::Design::thesis()), &gait).unwrap();
     assert_eq!(taken.len(), 3, "{taken:?}");
     assert!(!doc.subject.thesis_masses);
     assert_eq!(doc.subject.body_mass_kg, 72.0);
     assert_eq!(doc.subject.height_m, Some(1.8));
-    let thigh = exolink::project::thigh_param(&doc.design).unwrap();
+    let thigh = exolink::io::project::thigh_param(&doc.design).unwrap();
     assert_eq!(doc.design.values[thigh], 400.0);
     // The command line designs for that thigh too.
     let out = exolink(&["analyze", "--gait", gait.to_str().unwrap(), "--json"]);
@@ -389,7 +393,7 @@ fn check_meaning(doc: &Document) -> Result<(), String> {
     if e.objective_j.is_some_and(|j| !(j.is_finite() && j >= 0.0)) {
         return Err(format!("J = {:?}", e.objective_j));
     }
-    if let Ok(m) = exolink::metrics::of_study(doc) {
+    if let Ok(m) = doc.metrics() {
         let all = [
             m.energy_j,
             m.peak_torque_nm,
@@ -422,7 +426,7 @@ proptest! {
     ) {
         let doc = Document::new(exolink::Design::thesis());
         let mut v: serde_json::Value =
-            serde_json::from_str(&exolink::project::ProjectFile::of(&doc).to_json()).unwrap();
+            serde_json::from_str(&exolink::io::project::ProjectFile::of(&doc).to_json()).unwrap();
         let (mut numbers, mut members) = (Vec::new(), Vec::new());
         leaves(&v, String::new(), &mut numbers, &mut members);
         if delete {
@@ -434,7 +438,7 @@ proptest! {
             *v.pointer_mut(at).unwrap() = serde_json::json!(value);
         }
         let path = Path::new("fuzzed.exoproj");
-        match exolink::project::from_json(&v.to_string(), path) {
+        match exolink::io::project::from_json(&v.to_string(), path) {
             Ok(doc) => prop_assert!(check_meaning(&doc).is_ok(), "{}", check_meaning(&doc).unwrap_err()),
             Err(e) => prop_assert!(e.to_string().contains("fuzzed.exoproj"), "{e}"),
         }

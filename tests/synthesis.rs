@@ -4,7 +4,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use exolink::evaluate::{Evaluator, evaluate};
+use exolink::analysis::evaluate::{Evaluator, evaluate};
 use exolink::synthesis::{Job, Method, Problem, ProblemSettings, Settings, StopReason, SynthError, run};
 use exolink::{Design, Gait};
 use std::sync::atomic::AtomicBool;
@@ -13,10 +13,7 @@ use std::time::{Duration, Instant};
 /// D112's topology with no thesis values: free parameters at the middle of their
 /// bounds (the search starts from random designs anyway).
 fn d112_blank() -> Design {
-    exolink::type_synthesis::find_type("D")
-        .unwrap()
-        .blank_design("112")
-        .unwrap()
+    exolink::structure::find_type("D").unwrap().blank_design("112").unwrap()
 }
 
 /// Checks a result against the constraints with the independent evaluation code path
@@ -390,7 +387,7 @@ fn another_thigh_and_another_gait_are_used() {
 
 #[test]
 fn the_design_procedure_ranks_candidates_and_can_stop_at_the_first_acceptable() {
-    use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
+    use exolink::synthesis::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
     let gait = Gait::thesis();
     let settings = ProcedureSettings {
         // Generation counts, not milliseconds: the same table on a loaded machine.
@@ -442,10 +439,7 @@ fn the_thigh_length_reaches_every_leg_type() {
     let gait = Gait::thesis();
     for code in ["B12", "D112"] {
         let (t, digits) = code.split_at(code.find(|c: char| c.is_ascii_digit()).unwrap());
-        let design = exolink::type_synthesis::find_type(t)
-            .unwrap()
-            .blank_design(digits)
-            .unwrap();
+        let design = exolink::structure::find_type(t).unwrap().blank_design(digits).unwrap();
         let problem = Problem::new(
             &design,
             &gait,

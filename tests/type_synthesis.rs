@@ -3,11 +3,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use exolink::Design;
-use exolink::type_synthesis::{
+use exolink::structure::{
     Family, check_structure, dedup_isomorphic, find_assembling_values, leg_family, parse_design, successive,
 };
 
-fn counts(types: &[exolink::type_synthesis::LinkageType]) -> (usize, usize) {
+fn counts(types: &[exolink::structure::LinkageType]) -> (usize, usize) {
     (types.len(), types.iter().map(|t| t.designs().len()).sum())
 }
 
@@ -93,14 +93,14 @@ fn every_leg_and_two_output_design_has_dimensions_that_assemble() {
             let v = find_assembling_values(&lk, 7, 4000, 360, 1.0)
                 .unwrap_or_else(|| panic!("{}{code}: no assembling dimensions found", t.name));
             let p = lk.prepare(&v).unwrap();
-            assert!(exolink::evaluate::sweep(&p, 720).assembles(), "{}{code}", t.name);
+            assert!(exolink::linkage::sweep::sweep(&p, 720).assembles(), "{}{code}", t.name);
         }
     }
 }
 
 #[test]
 fn canonical_form_is_invariant_under_relabelling_and_tells_graphs_apart() {
-    use exolink::type_synthesis::{Role, canonical_graph_form};
+    use exolink::structure::{Role, canonical_graph_form};
     for t in successive(3).iter().chain(leg_family().iter()) {
         let roles = t.links();
         let edges = t.edges();
@@ -172,7 +172,7 @@ fn all_120_three_output_designs_assemble_with_found_dimensions() {
 #[test]
 fn constraint_sets_follow_the_topology() {
     let (_, lk) = parse_design("D112").unwrap();
-    let c = exolink::type_synthesis::constraint_set(&lk);
+    let c = exolink::structure::constraint_set(&lk);
     assert_eq!(c.crank_rocker_loops, ["A–B–C–H", "A–D–E–G"]);
     assert_eq!(c.dyads, ["B–C–H", "D–E–G", "I–J–K"]);
     assert_eq!(c.fixed, ["l12"]);
@@ -217,7 +217,7 @@ fn every_leg_type_has_its_thigh_shank_hip_and_knee_decided_once() {
 }
 
 mod atlas {
-    use exolink::atlas::{GroupClass, assignments, chains, ground_choices};
+    use exolink::structure::atlas::{GroupClass, assignments, chains, ground_choices};
     use std::collections::BTreeMap;
 
     /// Counts from the literature and the atlas issue's independent reproduction: 2 and
@@ -232,7 +232,7 @@ mod atlas {
         // are exactly those where no proper sub-chain is rigid, checked here by brute
         // force over every vertex subset.
         let all = chains(8, true).unwrap();
-        let rigid = |g: &exolink::atlas::graph::Graph| {
+        let rigid = |g: &exolink::structure::atlas::graph::Graph| {
             (1u16..(1 << 8) - 1)
                 .any(|s| s.count_ones() >= 2 && 2 * g.edges_within(s) + 3 >= 3 * s.count_ones() as usize)
         };
@@ -300,7 +300,7 @@ mod atlas {
     /// eight-link ones, as the atlas issue counts them.
     #[test]
     fn the_existing_leg_types_are_distinct_atlas_legs() {
-        use exolink::atlas::graph::Graph;
+        use exolink::structure::atlas::graph::Graph;
         let mut found = std::collections::BTreeMap::<usize, std::collections::BTreeSet<_>>::new();
         let mut forms = std::collections::BTreeMap::new();
         for t in super::leg_family() {
@@ -344,10 +344,10 @@ mod atlas {
             let at = atlas.iter().position(|f| *f == form);
             assert!(at.is_some(), "{} is not an atlas leg", t.name);
             // The library finds the same leg, and names the type on its sheet.
-            let id = exolink::atlas::describe::locate(&lk).unwrap();
+            let id = exolink::structure::atlas::describe::locate(&lk).unwrap();
             assert_eq!((id.links, Some(id.index)), (n, at), "{}", t.name);
             assert!(
-                exolink::atlas::describe::type_names(id)
+                exolink::structure::atlas::describe::type_names(id)
                     .iter()
                     .any(|x| x.starts_with(&t.name))
             );
@@ -369,7 +369,7 @@ mod atlas_ten {
     /// six-link group and 1,772 an eight-link group.
     #[test]
     fn ten_link_chains_grounds_legs_and_their_assur_groups_number_as_counted_independently() {
-        let c = exolink::atlas::census(10).unwrap();
+        let c = exolink::structure::atlas::census(10).unwrap();
         assert_eq!((c.chains, c.grounds, c.legs), (230, 1834, 12_595));
         let want = [
             ("dyads only", 4233),
@@ -387,8 +387,8 @@ mod atlas_ten {
 }
 
 mod atlas_legs {
-    use exolink::atlas::{GroupClass, assignments, chains, compile::compile};
-    use exolink::type_synthesis::{check_structure, find_assembling_values};
+    use exolink::structure::atlas::{GroupClass, assignments, chains, compile::compile};
+    use exolink::structure::{check_structure, find_assembling_values};
 
     /// Every six- and eight-link leg that dyads, triads and four-loop groups solve becomes
     /// a linkage: one
@@ -420,7 +420,7 @@ mod atlas_legs {
                 assert_eq!(lk.configuration_code().len(), a.groups.len());
                 let leg = lk.leg.expect("a leg");
                 let carries = |l: usize, v: usize| {
-                    let mut want: Vec<usize> = exolink::atlas::graph::bits(g.neighbours(v)).collect();
+                    let mut want: Vec<usize> = exolink::structure::atlas::graph::bits(g.neighbours(v)).collect();
                     want.sort_unstable();
                     lk.links[l].joints.len() == want.len()
                 };
@@ -437,7 +437,7 @@ mod atlas_legs {
                     let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0)
                         .unwrap_or_else(|| panic!("{n}-link leg {i}: no assembling dimensions"));
                     let p = lk.prepare(&v).unwrap();
-                    assert!(exolink::evaluate::sweep(&p, 720).assembles());
+                    assert!(exolink::linkage::sweep::sweep(&p, 720).assembles());
                     let pos = p.pose_at_phase(0.37).unwrap();
                     for l in &lk.links {
                         for (ai, &ja) in l.joints.iter().enumerate() {

@@ -3,12 +3,12 @@
 //! and transmission angles over the cycle, objective J, and motor torque, power and
 //! energy with and without the document's springs. No egui here.
 
+use crate::analysis::evaluate::{Evaluation, Evaluator, evaluate};
 use crate::dynamics::{DynamicsSettings, SpringStudy};
-use crate::edit::Document;
-use crate::evaluate::{Evaluation, Evaluator, evaluate};
 use crate::geom::{Vec2, unwrap_near};
 use crate::linkage::kinematics::dyad_joints;
 use crate::render::Traces;
+use crate::study::Document;
 
 /// Samples per cycle of the plotted curves.
 pub const PLOT_SAMPLES: usize = 360;
@@ -80,9 +80,9 @@ pub struct Analysis {
     /// The mass model used (for centre-of-mass markers), when there is one.
     pub mass: Option<crate::dynamics::MassModel>,
     /// The engineering figures (energy, torque, footprint, transmission) beside J.
-    pub metrics: Option<crate::metrics::Metrics>,
+    pub metrics: Option<crate::analysis::metrics::Metrics>,
     /// The thesis design's figures for the same study, for type-D designs.
-    pub reference: Option<crate::metrics::Metrics>,
+    pub reference: Option<crate::analysis::metrics::Metrics>,
 }
 
 impl Analysis {
@@ -96,11 +96,11 @@ impl Analysis {
         let p = d.prepare();
         // The whole-revolution sweep first: it names the dyad and phase of a failure.
         let evaluation = match Evaluator::new(gait, lk) {
-            Ok(ev) => evaluate(&ev, &p, crate::evaluate::DEFAULT_SWEEP_SAMPLES),
+            Ok(ev) => evaluate(&ev, &p, crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES),
             Err(e) => return Err(e.to_string()),
         };
         if let Some(e) = &evaluation.sweep.first_failure {
-            return Err(crate::design::DesignError::Assembly {
+            return Err(crate::linkage::design::DesignError::Assembly {
                 design: d.name.clone(),
                 error: e.clone(),
             }
@@ -192,11 +192,11 @@ impl Analysis {
             evaluation,
             drive,
             mass,
-            metrics: crate::metrics::of_study(doc).ok(),
+            metrics: doc.metrics().ok(),
             reference: lk
                 .same_structure(&crate::Design::thesis().linkage)
                 .ok()
-                .and_then(|_| crate::metrics::thesis_reference(gait, &doc.subject.subject(), speed).ok())
+                .and_then(|_| crate::analysis::metrics::thesis_reference(gait, &doc.subject.subject(), speed).ok())
                 .map(|r| r.best),
         })
     }

@@ -4,12 +4,12 @@
 
 use super::ExolinkApp;
 use super::jobs::Task;
-use super::panels::{Sketch, draw_thumb};
-use crate::atlas::describe::{LegId, leg, type_map};
-use crate::atlas::{GroupClass, assignments};
-use crate::design::Design;
-use crate::edit::Command;
-use crate::type_synthesis::find_assembling_values;
+use super::sketch::{Sketch, draw_thumb};
+use crate::linkage::design::Design;
+use crate::structure::atlas::describe::{LegId, leg, type_map};
+use crate::structure::atlas::{GroupClass, assignments};
+use crate::structure::find_assembling_values;
+use crate::study::Command;
 
 /// One leg in the list.
 #[derive(Clone, Debug)]
@@ -112,7 +112,7 @@ fn leg_design(
     status: &std::sync::Mutex<String>,
 ) -> Result<Design, String> {
     let (g, a) = leg(id).map_err(|e| e.to_string())?;
-    let lk = crate::atlas::compile::compile(&g, &a).map_err(|e| format!("atlas leg {id}: {e}"))?;
+    let lk = crate::structure::atlas::compile::compile(&g, &a).map_err(|e| format!("atlas leg {id}: {e}"))?;
     for seed in 1..=8 {
         if cancel.load(std::sync::atomic::Ordering::Relaxed) {
             return Err(format!("atlas leg {id}: cancelled"));
@@ -143,7 +143,7 @@ fn leg_design(
 /// The leg drawn with schematic dimensions, if its type compiles and some are found.
 fn leg_sketch(id: LegId) -> Option<Sketch> {
     let (g, a) = leg(id).ok()?;
-    Sketch::of(&crate::atlas::compile::compile(&g, &a).ok()?)
+    Sketch::of(&crate::structure::atlas::compile::compile(&g, &a).ok()?)
 }
 
 /// The Open button's tooltip: what it does and the leg's drawing once computed.

@@ -5,9 +5,9 @@
 
 use super::ExolinkApp;
 use super::preview::Preview;
-use crate::edit::Command;
-use crate::metrics::Metrics;
-use crate::pareto::{CoDesign, Job, ParetoSettings, Point};
+use crate::analysis::metrics::Metrics;
+use crate::study::Command;
+use crate::synthesis::pareto::{Job, ParetoSettings, Point};
 use egui_plot::{Legend, Plot, PlotPoints, Points};
 
 /// A co-design run and what the plot shows of it.
@@ -66,20 +66,20 @@ impl ExolinkApp {
         let doc = self.good_study();
         let st = &doc.settings;
         let bar = if dominate {
-            match crate::metrics::of_study(&doc) {
+            match doc.metrics() {
                 Ok(m) => Some(m),
                 Err(e) => return self.toast_error(format!("Co-design: this design cannot be measured: {e}")),
             }
         } else {
             None
         };
-        let request = crate::pareto::CoDesignRequest {
+        let request = crate::synthesis::pareto::CoDesignRequest {
             limits: st.problem_settings(),
             max_j: 0.1,
             dominate: bar,
-            springs: crate::pareto::SpringMode::None,
+            springs: crate::synthesis::pareto::SpringMode::None,
         };
-        let co = match CoDesign::of_study(&doc, request) {
+        let co = match doc.codesign(request) {
             Ok(c) => c,
             Err(e) => return self.toast_error(format!("Co-design: {e}")),
         };
@@ -90,11 +90,11 @@ impl ExolinkApp {
             .linkage
             .same_structure(&crate::Design::thesis().linkage)
             .ok()
-            .and_then(|_| crate::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
+            .and_then(|_| crate::analysis::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
             .map(|r| r.best);
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
-            ..ParetoSettings::of_study(st, dominate, vec![doc.design.values.clone()])
+            ..st.pareto_settings(dominate, vec![doc.design.values.clone()])
         };
         self.panels.codesign = Some(CodesignState {
             job: Job::spawn(co, settings),

@@ -2,11 +2,11 @@
 //! generation progress and best-so-far), the design procedure, spring optimisation and
 //! predictive dynamics. At most one job per kind; dropping a job cancels it. No egui.
 
-use crate::design::Design;
+use crate::dynamics::predictive::{PdResult, PdSettings, predictive_dynamics_until};
 use crate::dynamics::{MassModel, SpringCase, SpringKind, SpringStudy, thesis_cases};
 use crate::gait::Gait;
-use crate::predictive::{PdResult, PdSettings, predictive_dynamics_until};
-use crate::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
+use crate::linkage::design::Design;
+use crate::synthesis::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
 use crate::synthesis::{self, Candidate, Problem, ProblemSettings, Progress};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};

@@ -1,8 +1,9 @@
 //! The desktop app (feature `gui`): eframe shell, design panel, wgpu canvas, timeline,
-//! plots, background jobs, files. Every edit goes through [`crate::edit::History`].
+//! plots, background jobs, files. Every edit goes through [`crate::study::History`].
 
 pub mod analysis;
 mod atlas_view;
+
 mod autosave;
 pub mod canvas;
 mod codesign;
@@ -10,13 +11,14 @@ pub mod jobs;
 mod panels;
 mod plots;
 mod preview;
+mod sketch;
 
 pub use panels::Export;
 
-use crate::design::Design;
-use crate::edit::{Command, Document, History};
 use crate::geom::Vec2;
+use crate::linkage::design::Design;
 use crate::render::{Palette, Scene, SceneOptions, View};
+use crate::study::{Command, Document, History};
 use analysis::Analysis;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -444,7 +446,7 @@ impl ExolinkApp {
         if is_gait_file(path) {
             return self.import_gait(path);
         }
-        match crate::project::load(path) {
+        match crate::io::project::load(path) {
             Ok(doc) => {
                 self.history.reset(doc);
                 self.path = Some(path.to_path_buf());
@@ -469,7 +471,7 @@ impl ExolinkApp {
             self.toast_error(msg);
             return false;
         }
-        match crate::project::save(self.history.doc(), path) {
+        match crate::io::project::save(self.history.doc(), path) {
             Ok(()) => {
                 self.history.mark_saved();
                 self.path = Some(path.to_path_buf());
@@ -512,7 +514,7 @@ impl ExolinkApp {
     /// Imports a gait file into the study (one undo step); the import report is kept
     /// with the gait and shown in the design panel.
     pub fn import_gait(&mut self, path: &Path) -> bool {
-        match crate::project::with_gait_file(self.history.doc(), path) {
+        match crate::io::project::with_gait_file(self.history.doc(), path) {
             Ok((doc, taken)) => {
                 let n = doc.gait.report.as_ref().map_or(0, |r| r.warnings.len());
                 // The subject a gait file carries comes with it, in the same undo step.
@@ -606,7 +608,7 @@ impl ExolinkApp {
         if let Some(dir) = p.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        if let Err(e) = crate::project::save(&self.good_study(), &p) {
+        if let Err(e) = crate::io::project::save(&self.good_study(), &p) {
             self.toast_error(format!("Autosave failed: {e}"));
         }
     }
@@ -621,7 +623,7 @@ impl ExolinkApp {
     /// start-up (unsaved; the orphan file is removed once its work is in this instance).
     pub fn recover(&mut self) -> bool {
         let Some(p) = self.recovery.take() else { return false };
-        match crate::project::load(&p) {
+        match crate::io::project::load(&p) {
             Ok(doc) => {
                 self.edit(Command::ReplaceDocument(Box::new(doc)), None);
                 self.fit_requested = true;
@@ -672,17 +674,16 @@ impl ExolinkApp {
         let bytes: Vec<u8> = match what {
             Export::Png => return self.export_png(path),
             Export::Json => d.to_json().into_bytes(),
-            Export::Csv => crate::export::cycle_csv(&self.good_study(), 360)
+            Export::Csv => crate::io::export::cycle_csv(&self.good_study(), 360)
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
-            Export::Svg => crate::export::drawing_svg(d, phase)
+            Export::Svg => crate::io::export::drawing_svg(d, phase)
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
-            Export::Dxf => crate::export::dxf(d, phase, &Default::default()).map_err(|e| e.to_string())?,
-            Export::Gif => {
-                crate::export::gif(d, 60, 640, 480, self.doc().settings.speed_fraction).map_err(|e| e.to_string())?
-            }
-            Export::Html => crate::export::report_html(&self.good_study())
+            Export::Dxf => crate::io::export::dxf(d, phase, &Default::default()).map_err(|e| e.to_string())?,
+            Export::Gif => crate::io::export::gif(d, 60, 640, 480, self.doc().settings.speed_fraction)
+                .map_err(|e| e.to_string())?,
+            Export::Html => crate::io::export::report_html(&self.good_study())
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
         };
@@ -1359,9 +1360,9 @@ fn is_gait_file(path: &Path) -> bool {
         .unwrap_or_default();
     match ext.as_str() {
         "c3d" | "mot" | "sto" | "csv" | "txt" | "gcd" | "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => true,
-        "json" => crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files")
+        "json" => crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files")
             .ok()
-            .and_then(|t| crate::project::format_of(&t))
+            .and_then(|t| crate::io::project::format_of(&t))
             .is_some_and(|f| f == "exolink-gait"),
         _ => false,
     }

@@ -1,7 +1,7 @@
 //! A candidate design solved for the canvas: the synthesis's best so far, or the
 //! co-design point under the pointer.
 
-use crate::design::Design;
+use crate::linkage::design::Design;
 use crate::render::Traces;
 
 /// A candidate as a design with its joint paths, drawn over the current design.

@@ -14,7 +14,7 @@ pub(crate) fn analyze(
     let (design, gait) = (&doc.design, &doc.gait.gait);
     let ev = Evaluator::new(gait, &design.linkage)?;
     let result = evaluate(&ev, &design.prepare(), samples);
-    let metrics = exolink::metrics::of_study(&doc);
+    let metrics = doc.metrics();
     if let Err(e) = &metrics {
         eprintln!("warning: no dynamics or engineering figures for this design: {e}");
     }

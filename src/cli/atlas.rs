@@ -1,7 +1,7 @@
 //! `exolink atlas`: the leg atlas in numbers.
 
 use super::*;
-use exolink::atlas::describe::LegId;
+use exolink::structure::atlas::describe::LegId;
 
 /// Parses `--links`: 6, 8 or 10.
 pub(crate) fn atlas_links(s: &str) -> std::result::Result<usize, String> {
@@ -17,7 +17,7 @@ pub(crate) fn atlas_links(s: &str) -> std::result::Result<usize, String> {
 /// need.
 pub(crate) fn atlas(links: usize, as_json: bool) -> Result<()> {
     let t = std::time::Instant::now();
-    let c = exolink::atlas::census(links)?;
+    let c = exolink::structure::atlas::census(links)?;
     let secs = t.elapsed().as_secs_f64();
     if as_json {
         println!(
@@ -40,8 +40,8 @@ pub(crate) fn atlas(links: usize, as_json: bool) -> Result<()> {
 
 /// `exolink atlas --list`: every leg with the groups it needs.
 pub(crate) fn atlas_list(links: usize, as_json: bool) -> Result<()> {
-    let legs = exolink::atlas::assignments(links)?;
-    let types = exolink::atlas::describe::type_map();
+    let legs = exolink::structure::atlas::assignments(links)?;
+    let types = exolink::structure::atlas::describe::type_map();
     let type_of = |i: usize| {
         types
             .get(&LegId { links, index: i })
@@ -88,7 +88,7 @@ pub(crate) fn atlas_list(links: usize, as_json: bool) -> Result<()> {
 
 /// `exolink atlas show ID`: the leg's links, roles and groups.
 pub(crate) fn atlas_show(id: LegId, as_json: bool) -> Result<()> {
-    let sheet = exolink::atlas::describe::describe(id)?;
+    let sheet = exolink::structure::atlas::describe::describe(id)?;
     if as_json {
         println!("{}", serde_json::to_string_pretty(&sheet)?);
         return Ok(());
@@ -124,9 +124,9 @@ pub(crate) fn atlas_design(id: LegId, out: &Path, seed: u64, force: bool) -> Res
     if out.exists() && !force {
         anyhow::bail!("{} exists: pass --force to replace it", out.display());
     }
-    let (g, a) = exolink::atlas::describe::leg(id)?;
-    let lk = exolink::atlas::compile::compile(&g, &a).with_context(|| format!("atlas leg {id}"))?;
-    let values = exolink::type_synthesis::find_assembling_values(&lk, seed, 20_000, 360, 1.0).with_context(|| {
+    let (g, a) = exolink::structure::atlas::describe::leg(id)?;
+    let lk = exolink::structure::atlas::compile::compile(&g, &a).with_context(|| format!("atlas leg {id}"))?;
+    let values = exolink::structure::find_assembling_values(&lk, seed, 20_000, 360, 1.0).with_context(|| {
         format!("atlas leg {id}: no dimensions that assemble found in 20 000 random poses (try another --seed)")
     })?;
     let name = format!("atlas leg {id}");

@@ -148,7 +148,7 @@ const HV_REFERENCE: [f64; 4] = [0.1, 20.0, 6.0, 900.0];
 
 /// `exolink bench --pareto`: D112's type from random starts, ¼ speed, thesis subject.
 fn bench_pareto(a: &BenchArgs) -> Result<()> {
-    use exolink::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, hypervolume, run};
+    use exolink::synthesis::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, hypervolume, run};
     use exolink::synthesis::{Problem, ProblemSettings};
     let problem = Problem::new(&Design::thesis(), &Gait::thesis(), ProblemSettings::default())?;
     let co = CoDesign {
@@ -160,7 +160,7 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
         max_j: 0.1,
         caps: None,
-        springs: exolink::pareto::SpringMode::None,
+        springs: exolink::synthesis::pareto::SpringMode::None,
     };
     // Evaluations per second of one feasible candidate (kinematics, mass model and
     // inverse dynamics), on one thread.
@@ -212,9 +212,9 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
 /// With D112's figures as constraints (`pareto --dominate thesis`, no tracking starts):
 /// per seed, the time until the front first holds a design at least as good as D112 on
 /// every figure.
-fn time_to_beat_the_thesis(co: &exolink::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
-    use exolink::pareto::{CoDesign, ParetoSettings, dominate, run};
-    let r = exolink::metrics::thesis_reference(&Gait::thesis(), &co.subject, co.speed_fraction)
+fn time_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
+    use exolink::synthesis::pareto::{CoDesign, ParetoSettings, dominate, run};
+    let r = exolink::analysis::metrics::thesis_reference(&Gait::thesis(), &co.subject, co.speed_fraction)
         .map_err(anyhow::Error::msg)?
         .best;
     let mut limits = exolink::synthesis::ProblemSettings::default();

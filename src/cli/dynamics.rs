@@ -38,7 +38,7 @@ pub(crate) struct DynamicsArgs {
 }
 
 /// What a dynamics command works on: the study with the command's overrides, its mass
-/// model ([`exolink::edit::mass_model`], the same choice as the app's), the dynamics
+/// model ([`exolink::study::mass_model`], the same choice as the app's), the dynamics
 /// settings and the study's springs.
 pub(crate) struct Setup {
     pub(crate) design: Design,
@@ -171,7 +171,7 @@ pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
 }
 
 /// The study of a dynamics command with `--speed` and `--body-mass` applied.
-pub(crate) fn study_for_dynamics(a: &DynamicsArgs) -> Result<exolink::edit::Document> {
+pub(crate) fn study_for_dynamics(a: &DynamicsArgs) -> Result<exolink::study::Document> {
     let mut doc = load_study(a.design.as_deref())?;
     if let Some(v) = a.speed {
         doc.settings.speed_fraction = v;

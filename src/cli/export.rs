@@ -28,7 +28,7 @@ pub(crate) struct ExportArgs {
     #[arg(long, value_parser = speed)]
     speed: Option<f64>,
     /// Samples per cycle in the CSV.
-    #[arg(long, default_value_t = 360, value_parser = count(exolink::export::CSV_SAMPLES.0, exolink::export::CSV_SAMPLES.1))]
+    #[arg(long, default_value_t = 360, value_parser = count(exolink::io::export::CSV_SAMPLES.0, exolink::io::export::CSV_SAMPLES.1))]
     samples: usize,
     /// DXF: width of each link outline (mm).
     #[arg(long, default_value_t = 20.0, value_parser = real(1.0, 200.0, "mm"))]
@@ -41,10 +41,10 @@ pub(crate) struct ExportArgs {
     #[arg(long, default_value_t = 6.0, value_parser = real(0.5, 100.0, "mm"))]
     hole: f64,
     /// GIF: frames per cycle.
-    #[arg(long, default_value_t = 48, value_parser = count(exolink::export::GIF_FRAMES.0, exolink::export::GIF_FRAMES.1))]
+    #[arg(long, default_value_t = 48, value_parser = count(exolink::io::export::GIF_FRAMES.0, exolink::io::export::GIF_FRAMES.1))]
     frames: usize,
     /// GIF size WIDTHxHEIGHT in pixels.
-    #[arg(long, default_value = "480x400", value_parser = pixels(exolink::export::GIF_SIDE_PX.0, exolink::export::GIF_SIDE_PX.1))]
+    #[arg(long, default_value = "480x400", value_parser = pixels(exolink::io::export::GIF_SIDE_PX.0, exolink::io::export::GIF_SIDE_PX.1))]
     size: (u32, u32),
     /// Reference gait replacing the study's (a table, an `exolink-gait` file or a lab
     /// file), for the report and the cycle CSV.
@@ -57,7 +57,7 @@ pub(crate) struct ExportArgs {
 
 /// `exolink export`.
 pub(crate) fn export(a: &ExportArgs) -> Result<()> {
-    use exolink::export::{DxfLayout, DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
+    use exolink::io::export::{DxfLayout, DxfOptions, cycle_csv, drawing_svg, dxf, gif, report_html};
     let mut doc = load_study_with_gait(a.design.as_deref(), a.gait.as_deref())?;
     if let Some(v) = a.speed {
         doc.settings.speed_fraction = v;
@@ -88,7 +88,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 width_mm: a.link_width,
                 ..exolink::dynamics::LinkMaterial::default()
             };
-            exolink::parts::bom_csv(&design, &material, a.hole, &a.hole_at)?.into_bytes()
+            exolink::io::parts::bom_csv(&design, &material, a.hole, &a.hole_at)?.into_bytes()
         }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),

@@ -59,7 +59,7 @@ fn parse_stride(s: &str) -> Result<(f64, f64), String> {
 
 /// `exolink gait import`.
 pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
-    use exolink::gait_import::{AngleUnit, GaitFile, ImportOptions, Side, SubjectData, import_path};
+    use exolink::gait::import::{AngleUnit, GaitFile, ImportOptions, Side, SubjectData, import_path};
     let GaitCommand::Import {
         file,
         side,

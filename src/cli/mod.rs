@@ -3,8 +3,9 @@
 
 pub(crate) use anyhow::{Context, Result};
 pub(crate) use clap::{Parser, Subcommand};
-pub(crate) use exolink::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
-pub(crate) use exolink::report::{report_json, report_text};
+pub(crate) use exolink::analysis::evaluate::{Evaluator, evaluate};
+pub(crate) use exolink::analysis::report::{report_json, report_text};
+pub(crate) use exolink::linkage::sweep::DEFAULT_SWEEP_SAMPLES;
 pub(crate) use exolink::synthesis::Settings;
 pub(crate) use exolink::{Design, Gait};
 pub(crate) use serde_json::{Value, json};
@@ -181,7 +182,7 @@ pub(crate) enum AtlasAction {
     /// and its Assur groups in solve order.
     Show {
         /// The leg's id, `LINKS-NUMBER` as `--list` prints it (e.g. 8-123).
-        id: exolink::atlas::describe::LegId,
+        id: exolink::structure::atlas::describe::LegId,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -190,7 +191,7 @@ pub(crate) enum AtlasAction {
     /// ready for `synth`, `analyze` and the app.
     Design {
         /// The leg's id (e.g. 8-123).
-        id: exolink::atlas::describe::LegId,
+        id: exolink::structure::atlas::describe::LegId,
         /// Seed of the random poses tried.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -315,20 +316,20 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
 }
 /// Opens a study: a project file (`exolink-project`) or a design file, else the
 /// thesis design D112 with the thesis gait and default settings.
-pub(crate) fn load_study(path: Option<&Path>) -> Result<exolink::edit::Document> {
+pub(crate) fn load_study(path: Option<&Path>) -> Result<exolink::study::Document> {
     match path {
-        None => Ok(exolink::edit::Document::new(Design::thesis())),
-        Some(p) => exolink::project::load(p).with_context(|| format!("cannot open {}", p.display())),
+        None => Ok(exolink::study::Document::new(Design::thesis())),
+        Some(p) => exolink::io::project::load(p).with_context(|| format!("cannot open {}", p.display())),
     }
 }
 
 /// A study with `--gait` (when given) replacing its gait, and the subject data an
-/// `exolink-gait` file carries ([`exolink::project::with_gait_file`]); import warnings
+/// `exolink-gait` file carries ([`exolink::io::project::with_gait_file`]); import warnings
 /// go to standard error.
-pub(crate) fn load_study_with_gait(path: Option<&Path>, gait: Option<&Path>) -> Result<exolink::edit::Document> {
+pub(crate) fn load_study_with_gait(path: Option<&Path>, gait: Option<&Path>) -> Result<exolink::study::Document> {
     let doc = load_study(path)?;
     let Some(g) = gait else { return Ok(doc) };
-    let (doc, taken) = exolink::project::with_gait_file(&doc, g)
+    let (doc, taken) = exolink::io::project::with_gait_file(&doc, g)
         .map_err(|e| anyhow::anyhow!("cannot use gait {}: {e}", g.display()))?;
     for w in doc.gait.report.iter().flat_map(|r| &r.warnings) {
         eprintln!("warning: {}: {w}", g.display());
@@ -339,9 +340,9 @@ pub(crate) fn load_study_with_gait(path: Option<&Path>, gait: Option<&Path>) -> 
     Ok(doc)
 }
 
-/// Loads a gait file ([`exolink::project::load_gait`]), printing its warnings.
-pub(crate) fn load_gait(p: &Path) -> Result<exolink::edit::GaitSetting> {
-    let g = exolink::project::load_gait(p).with_context(|| format!("cannot use gait {}", p.display()))?;
+/// Loads a gait file ([`exolink::io::project::load_gait`]), printing its warnings.
+pub(crate) fn load_gait(p: &Path) -> Result<exolink::study::GaitSetting> {
+    let g = exolink::io::project::load_gait(p).with_context(|| format!("cannot use gait {}", p.display()))?;
     for w in g.report.iter().flat_map(|r| &r.warnings) {
         eprintln!("warning: {}: {w}", p.display());
     }
@@ -355,12 +356,12 @@ pub(crate) fn design_from_arg(arg: &str) -> Result<Design> {
 
 /// A study from a file (project or design), or a blank design of a named type and
 /// configuration (`D112`) for the thesis gait.
-pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::edit::Document> {
+pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::study::Document> {
     let path = Path::new(arg);
     if path.exists() || arg.ends_with(".json") || arg.ends_with(".exoproj") {
         return load_study(Some(path));
     }
     let split = arg.find(|c: char| c.is_ascii_digit()).unwrap_or(arg.len());
-    let t = exolink::type_synthesis::find_type(&arg[..split])?;
-    Ok(exolink::edit::Document::new(t.blank_design(&arg[split..])?))
+    let t = exolink::structure::find_type(&arg[..split])?;
+    Ok(exolink::study::Document::new(t.blank_design(&arg[split..])?))
 }

@@ -2,7 +2,7 @@
 
 use super::*;
 
-use exolink::pareto::ParetoSettings;
+use exolink::synthesis::pareto::ParetoSettings;
 
 /// Options of `exolink pareto`.
 #[derive(clap::Args, Debug)]
@@ -79,8 +79,8 @@ pub(crate) struct ParetoArgs {
 
 /// `exolink pareto`.
 pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
-    use exolink::pareto::{CoDesign, run};
     use exolink::synthesis::ProblemSettings;
+    use exolink::synthesis::pareto::run;
     let mut study = study_from_arg(&a.design)?;
     if let Some(v) = a.speed {
         study.settings.speed_fraction = v;
@@ -115,19 +115,19 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         None => Vec::new(),
     };
     let springs = if a.springs == "both" {
-        exolink::pareto::SpringMode::Both
+        exolink::synthesis::pareto::SpringMode::Both
     } else {
-        exolink::pareto::SpringMode::None
+        exolink::synthesis::pareto::SpringMode::None
     };
     // A reference's figures tighten the limits given (never loosen them).
-    let request = exolink::pareto::CoDesignRequest {
+    let request = exolink::synthesis::pareto::CoDesignRequest {
         limits,
         max_j: a.max_j,
         dominate: bar,
         springs,
     };
-    let co = CoDesign::of_study(&study, request).map_err(anyhow::Error::msg)?;
-    let of_study = ParetoSettings::of_study(&study.settings, a.dominate.is_some(), starts);
+    let co = study.codesign(request).map_err(anyhow::Error::msg)?;
+    let of_study = study.settings.pareto_settings(a.dominate.is_some(), starts);
     let settings = ParetoSettings {
         seed: a.seed.unwrap_or(of_study.seed),
         population: a.population,
@@ -156,7 +156,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
 }
 
 /// An empty front is an error that says what the closest candidate still violates.
-fn nothing_found(outcome: &exolink::pareto::Outcome) -> Result<()> {
+fn nothing_found(outcome: &exolink::synthesis::pareto::Outcome) -> Result<()> {
     match &outcome.diagnosis {
         Some(d) if outcome.front.is_empty() => anyhow::bail!("{d}"),
         _ => Ok(()),
@@ -166,10 +166,10 @@ fn nothing_found(outcome: &exolink::pareto::Outcome) -> Result<()> {
 /// The figures of `--dominate`'s reference for this study: `thesis` (D112, the better
 /// of Table 7.2 and the material model on every figure) or a design or project file
 /// (its design measured with this study's gait, subject and speed).
-fn reference_metrics(r: &str, study: &exolink::edit::Document) -> Result<exolink::metrics::Metrics> {
+fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
     let what = || format!("--dominate {r}");
     if r == "thesis" {
-        let t = exolink::metrics::thesis_reference(
+        let t = exolink::analysis::metrics::thesis_reference(
             &study.gait.gait,
             &study.subject.subject(),
             study.settings.speed_fraction,
@@ -184,9 +184,7 @@ fn reference_metrics(r: &str, study: &exolink::edit::Document) -> Result<exolink
         .linkage
         .same_structure(&study.design.linkage)
         .map_err(|e| anyhow::anyhow!("{}: not the same type as the search: {e}", what()))?;
-    exolink::metrics::of_study(&doc)
-        .map_err(anyhow::Error::msg)
-        .with_context(what)
+    doc.metrics().map_err(anyhow::Error::msg).with_context(what)
 }
 
 /// The columns of `front.csv` before the design's parameters.
@@ -222,7 +220,7 @@ fn front_file(name: &str) -> bool {
 /// One front design as re-measured from its file.
 struct Row {
     /// Its figures without springs, as `analyze` reports them.
-    m: exolink::metrics::Metrics,
+    m: exolink::analysis::metrics::Metrics,
     /// Energy (J) and peak torque (N·m) with its springs, as `dynamics` reports them
     /// (without springs when it has none).
     energy_j: f64,
@@ -237,9 +235,9 @@ struct Row {
 /// and prints the front.
 fn write_front(
     a: &ParetoArgs,
-    study: &exolink::edit::Document,
-    co: &exolink::pareto::CoDesign,
-    outcome: &exolink::pareto::Outcome,
+    study: &exolink::study::Document,
+    co: &exolink::synthesis::pareto::CoDesign,
+    outcome: &exolink::synthesis::pareto::Outcome,
 ) -> Result<()> {
     if outcome.front.is_empty() {
         eprintln!("no design on the front: {} left as it was", a.out.display());
@@ -258,7 +256,7 @@ fn write_front(
         .same_structure(&Design::thesis().linkage)
         .ok()
         .and_then(|_| {
-            exolink::metrics::thesis_reference(
+            exolink::analysis::metrics::thesis_reference(
                 &study.gait.gait,
                 &study.subject.subject(),
                 study.settings.speed_fraction,
@@ -274,11 +272,11 @@ fn write_front(
         if let Some(c) = &p.springs {
             (doc.hip_spring, doc.knee_spring) = doc.spring_settings_of(c);
         }
-        let m = exolink::metrics::of_study(&doc).map_err(anyhow::Error::msg)?;
-        let sprung = exolink::metrics::with_springs(&doc).map_err(anyhow::Error::msg)?;
+        let m = doc.metrics().map_err(anyhow::Error::msg)?;
+        let sprung = doc.metrics_with_springs().map_err(anyhow::Error::msg)?;
         let name = format!("front_{:03}.exoproj", k + 1);
         let file = a.out.join(&name);
-        exolink::project::save(&doc, &staged.path(&name))?;
+        exolink::io::project::save(&doc, &staged.path(&name))?;
         // Like with like: the bare machine against the bare thesis design.
         let beats = reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
         let (e, t) = sprung.unwrap_or((m.energy_j, m.peak_torque_nm));

@@ -22,7 +22,7 @@ pub(crate) struct PdArgs {
 /// `exolink pd`.
 pub(crate) fn pd(a: &PdArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
-    use exolink::predictive::{PdSettings, predictive_dynamics};
+    use exolink::dynamics::predictive::{PdSettings, predictive_dynamics};
     let Setup {
         design,
         mass,

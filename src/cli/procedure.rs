@@ -59,29 +59,29 @@ pub(crate) struct ProcedureArgs {
     force: bool,
 }
 
-/// Saves one row's design with [`exolink::project::save_result`], judged under the
+/// Saves one row's design with [`exolink::io::project::save_result`], judged under the
 /// procedure's constraints.
 fn save_row(
-    r: &exolink::procedure::Row,
+    r: &exolink::synthesis::procedure::Row,
     gait: &Gait,
     problem: &exolink::synthesis::ProblemSettings,
     out: &Path,
     force: bool,
-) -> Result<exolink::project::Saved> {
+) -> Result<exolink::io::project::Saved> {
     let p = exolink::synthesis::Problem::new(&r.result, gait, problem.clone())?;
     // The row's own verdict where its values are not this problem's (a fixed thigh).
     let fitness = p.fitness_of(&r.result.values).unwrap_or(exolink::synthesis::Fitness {
         violation: if r.feasible { 0.0 } else { 1.0 },
         j: r.objective_j.unwrap_or(f64::INFINITY),
     });
-    exolink::project::save_result(&p, &r.result, fitness, out, force)
+    exolink::io::project::save_result(&p, &r.result, fitness, out, force)
         .with_context(|| format!("cannot write {}", out.display()))
 }
 
 /// `exolink procedure`.
 pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
-    use exolink::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
     use exolink::synthesis::ProblemSettings;
+    use exolink::synthesis::procedure::{Candidates, ProcedureSettings, run_procedure, table_csv};
     let hip_only = match a.outputs.replace(' ', "").as_str() {
         "hip" => true,
         "hip,knee" | "knee,hip" => false,
@@ -100,7 +100,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
     let of_study = defaults.problem_settings();
     let study_thigh = study
         .as_ref()
-        .and_then(|s| exolink::project::thigh_param(&s.design).map(|i| s.design.values[i]));
+        .and_then(|s| exolink::io::project::thigh_param(&s.design).map(|i| s.design.values[i]));
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
         candidate_budget: a.budget,

@@ -96,7 +96,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     let gait_thigh = a
         .gait
         .as_deref()
-        .and_then(exolink::project::gait_file_subject)
+        .and_then(exolink::io::project::gait_file_subject)
         .and_then(|s| s.thigh_length_mm);
     let thigh = a.thigh.or(gait_thigh);
     if a.thigh.is_some() && design.linkage.thigh_param().is_none() {
@@ -165,7 +165,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     let result = problem.design(&outcome.best.values, &name);
     let written = match &a.out {
         Some(out) => Some(
-            exolink::project::save_result(&problem, &result, outcome.best.fitness, out, a.force)
+            exolink::io::project::save_result(&problem, &result, outcome.best.fitness, out, a.force)
                 .with_context(|| format!("cannot write {}", out.display()))?,
         ),
         None => None,

@@ -4,7 +4,7 @@ use super::*;
 
 /// `exolink types`.
 pub(crate) fn types(outputs: Option<usize>, leg: bool, as_json: bool, svg_dir: Option<&Path>) -> Result<()> {
-    use exolink::type_synthesis::{self as ts, Family};
+    use exolink::structure::{self as ts, Family};
     let groups: Vec<(String, Vec<ts::LinkageType>)> = match outputs {
         Some(n) => {
             vec![(format!("successive outputs, {n}"), ts::successive(n))]
@@ -96,12 +96,9 @@ pub(crate) fn types(outputs: Option<usize>, leg: bool, as_json: bool, svg_dir: O
 
 /// Writes `<type>.svg` per type (dimensions found by search, configuration 1) and an
 /// `index.html` that shows them side by side.
-pub(crate) fn write_catalogue(
-    dir: &Path,
-    groups: &[(String, Vec<exolink::type_synthesis::LinkageType>)],
-) -> Result<()> {
-    use exolink::schematic::{Style, svg, xml_escape};
-    use exolink::type_synthesis::find_schematic_values;
+pub(crate) fn write_catalogue(dir: &Path, groups: &[(String, Vec<exolink::structure::LinkageType>)]) -> Result<()> {
+    use exolink::io::schematic::{Style, svg, xml_escape};
+    use exolink::structure::find_schematic_values;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut html = String::from(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>exolink linkage types</title>\n<style>body{font-family:sans-serif;margin:20px} .grid{display:flex;flex-wrap:wrap;gap:12px} figure{margin:0;border:1px solid #ccc;padding:6px;width:320px} figcaption{font-size:12px;color:#333}</style></head><body>\n<h1>exolink linkage types</h1>\n",

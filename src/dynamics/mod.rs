@@ -15,6 +15,7 @@ use serde::Serialize;
 use std::f64::consts::TAU;
 
 mod inverse;
+pub mod predictive;
 pub use inverse::{DynamicsPlan, inverse_dynamics};
 
 /// The index of each named output of `lk`; an error names the first it lacks.
@@ -347,7 +348,7 @@ impl LinkMaterial {
 /// the centroid (m²) of the convex hull of a link's joints (m): a segment for two
 /// joints (area 0, perimeter twice its length), a polygon for more.
 fn outline(pts: &[Vec2]) -> (f64, f64, Vec2, f64) {
-    let hull = crate::schematic::hull(pts.to_vec());
+    let hull = crate::linkage::geometry::hull(pts.to_vec());
     let n = hull.len();
     let mean = (1.0 / pts.len() as f64) * pts.iter().fold(Vec2::ZERO, |a, &b| a + b);
     if n < 3 {

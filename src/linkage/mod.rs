@@ -2,7 +2,10 @@
 //! file per kind ([`groups`]), exact kinematics over them ([`kinematics`]), and which
 //! of its parts are the user's thigh and shank ([`leg`]).
 
+pub mod design;
+pub mod geometry;
 pub mod groups;
 pub mod kinematics;
 pub mod leg;
 pub mod model;
+pub mod sweep;

@@ -8,7 +8,7 @@ pub mod scene;
 
 pub use scene::{Palette, Scene, SceneOptions, Shape, Traces, View};
 
-use crate::design::Design;
+use crate::linkage::design::Design;
 use std::path::Path;
 
 /// The WGSL source of the renderer.

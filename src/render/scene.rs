@@ -2,11 +2,11 @@
 //! millimetres built from a design at one gait phase, and the [`View`] that maps them to
 //! pixels. Neither names wgpu nor egui, so scenes can be built and checked anywhere.
 
-use crate::design::Design;
 use crate::geom::Vec2;
+use crate::linkage::design::Design;
+use crate::linkage::geometry;
 use crate::linkage::kinematics::KinematicsError;
 use crate::linkage::model::{Direction, Linkage};
-use crate::schematic;
 
 /// An RGBA colour, components 0–1 in sRGB ("gamma") space, not premultiplied.
 pub type Rgba = [f32; 4];
@@ -319,11 +319,11 @@ impl Scene {
         for &g in &lk.ground_joints {
             ground_symbol(pose[g], pal, &mut s);
         }
-        let outputs = schematic::output_links(lk);
+        let outputs = geometry::output_links(lk);
         // Plates first, bars over them.
         for l in &lk.links {
             let pts: Vec<Vec2> = l.joints.iter().map(|&j| pose[j]).collect();
-            if let Some(hull) = schematic::plate(&pts) {
+            if let Some(hull) = geometry::plate(&pts) {
                 for k in 1..hull.len().saturating_sub(1) {
                     s.push(Shape::triangle(
                         hull[0],

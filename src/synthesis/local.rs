@@ -388,9 +388,9 @@ pub(crate) fn nelder_mead<'p>(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::design::Design;
-    use crate::evaluate::{Evaluator, evaluate};
+    use crate::analysis::evaluate::{Evaluator, evaluate};
     use crate::gait::Gait;
+    use crate::linkage::design::Design;
     use crate::synthesis::{ProblemSettings, Settings, run};
 
     #[test]

@@ -22,12 +22,12 @@
 //! threads. Expensive whole-revolution checks run only for candidates that could win
 //! their comparison.
 
-use crate::design::Design;
-use crate::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
+use crate::analysis::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
 use crate::gait::Gait;
 use crate::geom::Vec2;
+use crate::linkage::design::Design;
 use crate::linkage::model::{Linkage, ParamId, Unit};
-use crate::type_synthesis::find_assembling_values;
+use crate::structure::find_assembling_values;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -635,6 +635,8 @@ fn loop_slacks(p: &crate::linkage::kinematics::Prepared<'_>, l: &Loop, rigid: &[
 pub use crate::rng::Rng;
 
 mod local;
+pub mod pareto;
+pub mod procedure;
 pub(crate) use local::{constrained_gauss_newton, nelder_mead};
 
 // ---- Runs ----
@@ -1787,8 +1789,8 @@ fn ga_generation(problem: &Problem, pop: &mut Vec<Member>, rng: &mut Rng) -> u64
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use crate::design::Design;
     use crate::gait::Gait;
+    use crate::linkage::design::Design;
 
     #[test]
     fn a_restart_hints_every_fourth_member_and_keeps_the_rest_diverse() {

@@ -22,8 +22,8 @@ fn run(dir: &Path, args: &str) -> (Option<i32>, String, String) {
 
 /// The thesis study as project JSON, for a test to change.
 fn thesis_project() -> Value {
-    let doc = exolink::edit::Document::new(exolink::Design::thesis());
-    serde_json::from_str(&exolink::project::ProjectFile::of(&doc).to_json()).unwrap()
+    let doc = exolink::study::Document::new(exolink::Design::thesis());
+    serde_json::from_str(&exolink::io::project::ProjectFile::of(&doc).to_json()).unwrap()
 }
 
 fn write_json(path: &Path, v: &Value) {
@@ -230,11 +230,11 @@ fn messages_print_extreme_numbers_short() {
     p["subject"]["body_mass_kg"] = serde_json::json!(1e-300);
     write_json(&dir.path().join("m.exoproj"), &p);
     // The library's own check of a link width, past the command line's range.
-    let opts = exolink::export::DxfOptions {
+    let opts = exolink::io::export::DxfOptions {
         link_width_mm: 1e-320,
         ..Default::default()
     };
-    let e = exolink::export::dxf(&exolink::Design::thesis(), 0.0, &opts)
+    let e = exolink::io::export::dxf(&exolink::Design::thesis(), 0.0, &opts)
         .unwrap_err()
         .to_string();
     assert!(!has_long_number(&e) && e.contains("1e-320"), "{e}");

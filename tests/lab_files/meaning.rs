@@ -4,7 +4,7 @@
 
 use super::lab;
 use crate::common::normative;
-use exolink::gait_import::{ImportOptions, from_csv, from_opensim};
+use exolink::gait::import::{ImportOptions, from_csv, from_opensim};
 
 #[test]
 fn one_corrupt_cell_is_refused_not_scored_as_a_perfect_fit() {
@@ -43,7 +43,7 @@ fn a_header_saying_radians_over_degrees_is_refused_naming_both() {
     assert!(e.contains("inDegrees=no") && e.contains("only degrees"), "{e}");
     // Stated as the truth, it imports.
     let deg = ImportOptions {
-        units: Some(exolink::gait_import::AngleUnit::Degrees),
+        units: Some(exolink::gait::import::AngleUnit::Degrees),
         ..ImportOptions::default()
     };
     assert!(from_opensim(&wrong, "wrong.mot", &deg).is_ok());
@@ -69,7 +69,7 @@ fn the_hip_and_knee_are_two_columns_and_neither_is_the_time() {
 }
 
 mod fuzzed {
-    use exolink::gait_import::{ImportOptions, from_csv};
+    use exolink::gait::import::{ImportOptions, from_csv};
     use proptest::prelude::*;
 
     /// The thesis table (Table 4.1 in 1e-2 rad) with `edits` applied: a cell set to a

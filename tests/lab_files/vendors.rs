@@ -7,7 +7,7 @@
 
 use super::{assert_reference, lab};
 use crate::common::normative;
-use exolink::gait_import::{ImportOptions, Side, from_c3d, from_csv, from_opensim, import_path};
+use exolink::gait::import::{ImportOptions, Side, from_c3d, from_csv, from_opensim, import_path};
 
 /// Where frame `i`, point `p`, word `w` (0 x, 1 y, 2 z, 3 residual) of an Intel
 /// float-storage C3D file lies.
@@ -23,7 +23,7 @@ fn zeros_with_a_positive_residual_are_missing_data_not_angles() {
     // 5.7 s on (inside the second stride) stored as exactly (0, 0, 0) with the
     // residual left positive.
     let mut b = std::fs::read(lab("FunctionalWalk.c3d")).unwrap();
-    let c = exolink::c3d::C3d::parse(&b).unwrap();
+    let c = exolink::gait::c3d::C3d::parse(&b).unwrap();
     let (hip, knee) = (
         c.find_label("RHipAngles").unwrap(),
         c.find_label("RKneeAngles").unwrap(),
@@ -275,26 +275,26 @@ fn a_vicon_gcd_normal_data_file_imports_with_its_sd_band() {
         gcd_block("RightHipFlexExt", &free, 1),
         gcd_block("RightKneeFlexExt", &free, 3)
     );
-    let (g, _) = exolink::gait_import::from_gcd(&sided, "sided.gcd", &every).unwrap();
+    let (g, _) = exolink::gait::import::from_gcd(&sided, "sided.gcd", &every).unwrap();
     assert_table(&g, &free);
     let left = ImportOptions {
         side: Side::Left,
         ..every.clone()
     };
-    let (g, _) = exolink::gait_import::from_gcd(&sided, "sided.gcd", &left).unwrap();
+    let (g, _) = exolink::gait::import::from_gcd(&sided, "sided.gcd", &left).unwrap();
     assert_table(&g, &slow);
     // Damage is named: a block without the knee, a row that is not a number.
-    let e = exolink::gait_import::from_gcd(&gcd_block("HipFlexExt", &free, 1), "x.gcd", &every).unwrap_err();
+    let e = exolink::gait::import::from_gcd(&gcd_block("HipFlexExt", &free, 1), "x.gcd", &every).unwrap_err();
     assert!(e.to_string().contains("not a GCD file"), "{e}");
     let no_knee = format!("#!DST-0.1 GCD\n{}", gcd_block("HipFlexExt", &free, 1));
-    let e = exolink::gait_import::from_gcd(&no_knee, "x.gcd", &every).unwrap_err();
+    let e = exolink::gait::import::from_gcd(&no_knee, "x.gcd", &every).unwrap_err();
     assert!(
         e.to_string().contains("no !RightKneeFlexExt or !KneeFlexExt block"),
         "{e}"
     );
     let bad = plain.replacen(" 35.8264", " 35.8x64", 1);
     assert!(bad != plain);
-    let e = exolink::gait_import::from_gcd(&bad, "x.gcd", &every)
+    let e = exolink::gait::import::from_gcd(&bad, "x.gcd", &every)
         .unwrap_err()
         .to_string();
     assert!(e.contains("`35.8x64`") && e.contains("line"), "{e}");

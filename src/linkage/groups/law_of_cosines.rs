@@ -217,7 +217,7 @@ impl Group for CosineDyad {
 #[cfg(test)]
 #[allow(clippy::expect_used)]
 mod tests {
-    use crate::design::{Design, DesignFile};
+    use crate::linkage::design::{Design, DesignFile};
     use crate::geom::Vec2;
     use crate::linkage::groups::StepEntry;
     use crate::linkage::kinematics::Motion;
@@ -264,10 +264,10 @@ mod tests {
         }
         // The batch solvers, the margins and the objective agree too.
         let gait = crate::gait::Gait::thesis();
-        let ev = crate::evaluate::Evaluator::new(&gait, &d.linkage).expect("hip and knee are in the gait");
+        let ev = crate::analysis::evaluate::Evaluator::new(&gait, &d.linkage).expect("hip and knee are in the gait");
         let (ed, ec) = (
-            crate::evaluate::evaluate(&ev, &pd, 360),
-            crate::evaluate::evaluate(&ev, &pc, 360),
+            crate::analysis::evaluate::evaluate(&ev, &pd, 360),
+            crate::analysis::evaluate::evaluate(&ev, &pc, 360),
         );
         let (jd, jc) = (ed.objective_j.expect("D112 has J"), ec.objective_j.expect("so has its twin"));
         assert!((jd - jc).abs() < 1e-12 * jd, "J {jd} vs {jc}");

@@ -2,12 +2,12 @@
 //! hip alone, then every knee candidate from type synthesis (seeded with that
 //! four-bar), and rank them in a results table like thesis Table 4.3.
 
-use crate::design::Design;
-use crate::evaluate::{Evaluator, evaluate};
+use crate::analysis::evaluate::{Evaluator, evaluate};
 use crate::gait::Gait;
+use crate::linkage::design::Design;
 use crate::linkage::model::Unit;
+use crate::structure::{LinkageType, leg_family, leg_fourbar};
 use crate::synthesis::{Outcome, Problem, ProblemSettings, Settings, SynthError, run};
-use crate::type_synthesis::{LinkageType, leg_family, leg_fourbar};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -126,7 +126,7 @@ fn row(
     let ev = Evaluator::new(gait, &design.linkage).ok();
     let e = ev
         .as_ref()
-        .map(|ev| evaluate(ev, &design.prepare(), crate::evaluate::DEFAULT_SWEEP_SAMPLES));
+        .map(|ev| evaluate(ev, &design.prepare(), crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES));
     let errors: Vec<OutputErrors> = e
         .as_ref()
         .map(|e| {

@@ -12,7 +12,7 @@
 use super::graph::{Graph, bits};
 use super::{Assignment, GroupClass};
 use crate::linkage::model::{Branch, Linkage, LinkageBuilder, ModelError, Unit};
-use crate::type_synthesis::{LENGTH_BOUNDS_MM, THIGH_MM};
+use crate::structure::{LENGTH_BOUNDS_MM, THIGH_MM};
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, TAU};
 

@@ -3,9 +3,9 @@
 //! mass model uses ([`crate::dynamics::MassModel::of_material`]): the convex hull of the
 //! link's joints offset by half the bar width, so the BOM's masses are the dynamics'.
 
-use crate::design::Design;
 use crate::dynamics::{LinkMaterial, MassModel};
 use crate::geom::Vec2;
+use crate::linkage::design::Design;
 
 /// One link laid flat: first joint at the origin, second on +x.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,9 +8,9 @@
 //! over the whole cycle; every error names the field, element, dyad or phase. Saving
 //! writes a temporary file beside the target and renames it over the target.
 
-use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, sweep};
 use crate::linkage::kinematics::{KinematicsError, Prepared};
 use crate::linkage::model::{Direction, Linkage, LinkageBuilder, ModelError, ParamError, Unit};
+use crate::linkage::sweep::{DEFAULT_SWEEP_SAMPLES, sweep};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -21,9 +21,9 @@ pub const SCHEMA_VERSION: u32 = 1;
 /// Largest design file accepted (bytes).
 pub const MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
 /// The embedded default: the thesis's type D in configuration D112.
-pub const THESIS_DESIGN_JSON: &str = include_str!("../assets/designs/thesis_d112.json");
+pub const THESIS_DESIGN_JSON: &str = include_str!("../../assets/designs/thesis_d112.json");
 /// A second embedded example: the thesis's driving four-bar for the hip alone.
-pub const FOURBAR_HIP_JSON: &str = include_str!("../assets/designs/fourbar_hip.json");
+pub const FOURBAR_HIP_JSON: &str = include_str!("../../assets/designs/fourbar_hip.json");
 
 /// A linkage design: topology, parameter values and descriptive text.
 #[derive(Clone, Debug, PartialEq)]

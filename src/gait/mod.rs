@@ -5,10 +5,13 @@
 //! `assets/gait_bovi2011.csv`, with the joint limits of thesis eq. 4.22 (hip corrected
 //! to −0.52 < θ < 1.92 rad; the printed eq. 4.22 has a typo there).
 
+pub mod c3d;
+pub mod import;
+
 use std::f64::consts::PI;
 
 /// The embedded thesis gait table (CSV).
-pub const THESIS_GAIT_CSV: &str = include_str!("../assets/gait_bovi2011.csv");
+pub const THESIS_GAIT_CSV: &str = include_str!("../../assets/gait_bovi2011.csv");
 
 /// One joint's reference curve.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,10 +1,10 @@
 //! Reports of a design's evaluation, shared by `exolink analyze` and the tests: the JSON
 //! object (`analyze --json`) and the readable text.
 
-use crate::design::Design;
-use crate::evaluate::Evaluation;
+use crate::analysis::evaluate::Evaluation;
+use crate::analysis::metrics::Metrics;
 use crate::gait::Gait;
-use crate::metrics::Metrics;
+use crate::linkage::design::Design;
 use serde_json::{Map, Value, json};
 
 /// The `analyze --json` object. With the design's [`Metrics`] it also carries
@@ -15,7 +15,7 @@ use serde_json::{Map, Value, json};
 /// computed, those fields are `null` and `metrics_error` says why: a figure is never
 /// left out without a word.
 pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Result<&Metrics, &str>) -> Value {
-    let per_output = |f: fn(&crate::evaluate::OutputFit) -> f64| {
+    let per_output = |f: fn(&crate::analysis::evaluate::OutputFit) -> f64| {
         Value::Object(
             e.outputs
                 .iter()

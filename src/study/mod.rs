@@ -4,10 +4,12 @@
 //! (a slider drag, a joint drag) carries one id; consecutive commands with the same id
 //! merge into one undo step. Undo history lives in memory only, never in files.
 
-use crate::design::Design;
+mod runs;
+
 use crate::dynamics::{Engagement, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
 use crate::gait::Gait;
-use crate::gait_import::ImportReport;
+use crate::gait::import::ImportReport;
+use crate::linkage::design::Design;
 use crate::linkage::model::ParamError;
 
 /// One clutched-spring mechanism as the user sets it (also its form in project files).
@@ -219,31 +221,6 @@ impl Default for StudySettings {
 }
 
 impl StudySettings {
-    /// The synthesis constraints the study sets (ξ, largest link, transmission limit),
-    /// the rest at their defaults: what the app's synthesis runs under and what the
-    /// command line takes as the defaults of its flags.
-    pub fn problem_settings(&self) -> crate::synthesis::ProblemSettings {
-        crate::synthesis::ProblemSettings {
-            xi_mm: self.xi_mm,
-            max_link_mm: (self.synthesis.max_link_mm > 0.0).then_some(self.synthesis.max_link_mm),
-            min_transmission_deg: (self.min_transmission_deg > 0.0).then_some(self.min_transmission_deg),
-            ..crate::synthesis::ProblemSettings::default()
-        }
-    }
-
-    /// The optimiser settings of a synthesis of this study: its method, seed and
-    /// budget, the rest at their defaults. The one place the command line (whose flags
-    /// then override) and the app turn a study into a synthesis run.
-    pub fn synthesis_settings(&self) -> crate::synthesis::Settings {
-        let s = &self.synthesis;
-        crate::synthesis::Settings {
-            method: s.method,
-            budget: Some(std::time::Duration::from_secs_f64(s.budget_s)),
-            seed: s.seed,
-            ..crate::synthesis::Settings::default()
-        }
-    }
-
     /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         let s = &self.synthesis;

@@ -501,7 +501,7 @@ pub fn predictive_dynamics_until(
         bounds.extend([(0.0, 1.0), (0.0, 1.0), (0.0, settings.k_max)]);
     }
     // Starts: the constant-speed motion with spread spring parameters.
-    let mut rng = crate::synthesis::Rng::new(settings.seed);
+    let mut rng = crate::rng::Rng::new(settings.seed);
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut starts_energy = Vec::new();
     // Several springs: each one's own optimum, combined, is a start too.

@@ -1076,7 +1076,7 @@ fn fill_gaps(
 /// such as `RHipAnglesV`, taken with a warning). Otherwise the error lists the angle
 /// channels the file has and the flag that picks one.
 fn c3d_channel(
-    c3d: &crate::c3d::C3d,
+    c3d: &crate::gait::c3d::C3d,
     given: Option<&str>,
     default: &str,
     joint: &str,
@@ -1122,7 +1122,7 @@ fn c3d_channel(
     }
 }
 
-/// Imports joint angles from a C3D file ([`crate::c3d`]): the point channels
+/// Imports joint angles from a C3D file ([`crate::gait::c3d`]): the point channels
 /// `RHipAngles`/`RKneeAngles` (or `L…`, or as named; a subject prefix such as
 /// `Matt:RHipAngles` is accepted), flexion in their x component, in degrees (Plug-in
 /// Gait and CGM convention). Heel strikes are the side's `Foot Strike` events of the
@@ -1135,7 +1135,7 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
         source_name: source.into(),
         message: m,
     };
-    let c3d = crate::c3d::C3d::parse(bytes).map_err(|e| data(format!("not a readable C3D file: {e}")))?;
+    let c3d = crate::gait::c3d::C3d::parse(bytes).map_err(|e| data(format!("not a readable C3D file: {e}")))?;
     let prefix = if opts.side == Side::Right { 'R' } else { 'L' };
     let mut warnings = c3d.warnings.clone();
     let (hi, ki) = (

@@ -15,10 +15,12 @@
 //! configuration digit per loop (thesis Fig. 3.4, e.g. `D112`), see
 //! [`Linkage::configuration_code`].
 
-use crate::evaluate::sweep;
+pub mod atlas;
+
 use crate::geom::Vec2;
 use crate::linkage::groups::{Dyad, PoseRanges, PoseSampler};
 use crate::linkage::model::{Branch, DyadSide, Linkage, LinkageBuilder, ModelError, Step, Unit};
+use crate::linkage::sweep::sweep;
 use serde::Serialize;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -194,14 +196,14 @@ impl LinkageType {
 
     /// A design of this type ready for synthesis: free parameters at the middle of their
     /// bounds (a search starts from random designs anyway), fixed ones at their value.
-    pub fn blank_design(&self, code: &str) -> Result<crate::design::Design, TypeError> {
+    pub fn blank_design(&self, code: &str) -> Result<crate::linkage::design::Design, TypeError> {
         let linkage = self.design(code)?;
         let values = linkage
             .params
             .iter()
             .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
             .collect();
-        crate::design::Design::new(
+        crate::linkage::design::Design::new(
             &format!("{}{code}", self.display_name()),
             self.display_name(),
             &self.description,

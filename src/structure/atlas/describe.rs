@@ -190,7 +190,7 @@ pub fn locate(lk: &crate::Linkage) -> Option<LegId> {
 /// leg each is, named with the thesis's letter where it has one (`KCG (thesis D)`).
 pub fn type_map() -> std::collections::BTreeMap<LegId, Vec<String>> {
     let mut out: std::collections::BTreeMap<LegId, Vec<String>> = std::collections::BTreeMap::new();
-    for t in crate::type_synthesis::leg_family() {
+    for t in crate::structure::leg_family() {
         let Some(code) = t.configurations().first().cloned() else {
             continue;
         };

@@ -4,10 +4,10 @@
 //! and read back identically. The app and the command line both open and save studies
 //! through here; a plain design file opens as a study with default settings.
 
-use crate::design::{Design, DesignError, DesignFile};
-use crate::edit::{Document, GaitSetting, SpringSetting, StudySettings, SubjectSetting, SynthesisSetting};
 use crate::gait::Gait;
-use crate::gait_import::{GaitFileJoint, ImportReport};
+use crate::gait::import::{GaitFileJoint, ImportReport};
+use crate::linkage::design::{Design, DesignError, DesignFile};
+use crate::study::{Document, GaitSetting, SpringSetting, StudySettings, SubjectSetting, SynthesisSetting};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -158,7 +158,7 @@ impl ProjectFile {
             gait: GaitEntry {
                 source: g.source.clone(),
                 phases: g.phases.clone(),
-                joints: crate::gait_import::GaitFile::new(g, Default::default(), None).joints,
+                joints: crate::gait::import::GaitFile::new(g, Default::default(), None).joints,
                 report: doc.gait.report.clone(),
             },
             subject: SubjectEntry {
@@ -204,7 +204,7 @@ impl ProjectFile {
             error,
         })?;
         design
-            .check_assembly(crate::evaluate::DEFAULT_SWEEP_SAMPLES)
+            .check_assembly(crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES)
             .map_err(|error| ProjectError::Design {
                 path: path.to_path_buf(),
                 error,
@@ -222,7 +222,7 @@ impl ProjectFile {
                 ),
             ));
         }
-        let gf = crate::gait_import::GaitFile {
+        let gf = crate::gait::import::GaitFile {
             format: "exolink-gait".into(),
             schema_version: 1,
             source: self.gait.source.clone(),
@@ -353,16 +353,16 @@ fn plain_joint_name(name: &str) -> bool {
 /// (`gait_cycle_percent,<joint>_<unit>,…` with plain joint names) as it is, an `exolink-gait` file, or any lab
 /// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D, GCD, spreadsheets) with its
 /// import report.
-pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportError> {
+pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait::import::ImportError> {
     let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv
-        && let Ok(text) = crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files")
+        && let Ok(text) = crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files")
         && let Ok(gait) = Gait::from_csv(&text, &path.display().to_string())
         && gait.joints.iter().all(|j| plain_joint_name(&j.name))
     {
         return Ok(GaitSetting { gait, report: None });
     }
-    let (gait, report) = crate::gait_import::import_path(path, &crate::gait_import::ImportOptions::default())?;
+    let (gait, report) = crate::gait::import::import_path(path, &crate::gait::import::ImportOptions::default())?;
     Ok(GaitSetting {
         gait,
         report: Some(report),
@@ -371,12 +371,12 @@ pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait_import::ImportE
 
 /// The subject data a gait file carries: an `exolink-gait` file written by
 /// `exolink gait import --thigh/--body-mass/--height` (other formats carry none).
-pub fn gait_file_subject(path: &Path) -> Option<crate::gait_import::SubjectData> {
+pub fn gait_file_subject(path: &Path) -> Option<crate::gait::import::SubjectData> {
     if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         return None;
     }
-    let text = crate::files::read_text_capped(path, crate::gait_import::MAX_GAIT_BYTES, "gait files").ok()?;
-    let f = crate::gait_import::GaitFile::parse(&text, "gait").ok()?;
+    let text = crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files").ok()?;
+    let f = crate::gait::import::GaitFile::parse(&text, "gait").ok()?;
     let s = f.subject;
     (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)
 }
@@ -437,7 +437,7 @@ pub fn save_result(
     fitness: crate::synthesis::Fitness,
     out: &std::path::Path,
     force: bool,
-) -> Result<Saved, crate::design::DesignError> {
+) -> Result<Saved, crate::linkage::design::DesignError> {
     let existing = out
         .exists()
         .then(|| load(out).ok())
@@ -451,7 +451,7 @@ pub fn save_result(
         existing.filter(|e| e.feasible() && e.j < fitness.j).map(|_| "worse")
     };
     let path = match divert {
-        Some(tag) => crate::design::sibling_path(out, tag),
+        Some(tag) => crate::linkage::design::sibling_path(out, tag),
         None => out.to_path_buf(),
     };
     result.save(&path)?;

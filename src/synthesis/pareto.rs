@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 pub const OBJECTIVES: [&str; 4] = ["objective_j", "energy_j", "peak_torque_nm", "extent_mm"];
 
 /// Samples per cycle of the inverse dynamics inside the search. The figures a front
-/// reports are re-measured at 720 samples ([`crate::metrics`]); `tests/pareto.rs`
+/// reports are re-measured at 720 samples ([`crate::analysis::metrics`]); `tests/pareto.rs`
 /// bounds the difference.
 pub const SEARCH_DYNAMICS_SAMPLES: usize = 180;
 
@@ -64,31 +64,37 @@ pub struct CoDesign {
 /// What a co-design asks of its study beyond the study itself.
 #[derive(Clone, Debug)]
 pub struct CoDesignRequest {
-    /// The constraints: the study's ([`crate::edit::StudySettings::problem_settings`])
+    /// The constraints: the study's ([`crate::study::StudySettings::problem_settings`])
     /// with any the user overrides.
     pub limits: crate::synthesis::ProblemSettings,
     /// Largest acceptable J (rad²).
     pub max_j: f64,
     /// A reference to be at least as good as on every figure ([`dominate`]).
-    pub dominate: Option<crate::metrics::Metrics>,
+    pub dominate: Option<crate::analysis::metrics::Metrics>,
     /// Springs in the energy objective.
     pub springs: SpringMode,
 }
 
 impl CoDesign {
-    /// The co-design of `doc`'s design type for its gait, subject and speed: the one
-    /// place the command line and the app turn a study into a co-design. A reference
-    /// to dominate tightens the limits and caps the dynamics figures.
-    pub fn of_study(doc: &crate::edit::Document, req: CoDesignRequest) -> Result<CoDesign, String> {
+    /// The co-design of `design`'s type for `gait`, worn by `subject` at
+    /// `speed_fraction` of normal walking speed. A reference to dominate tightens the
+    /// limits and caps the dynamics figures.
+    pub fn new(
+        design: &crate::Design,
+        gait: &crate::Gait,
+        subject: Subject,
+        speed_fraction: f64,
+        req: CoDesignRequest,
+    ) -> Result<CoDesign, String> {
         let mut limits = req.limits;
         let held = req.dominate.as_ref().map(|m| dominate(&mut limits, req.max_j, m));
-        let problem = Problem::new(&doc.design, &doc.gait.gait, limits).map_err(|e| e.to_string())?;
+        let problem = Problem::new(design, gait, limits).map_err(|e| e.to_string())?;
         Ok(CoDesign {
             dynamics: DynamicsPlan::new(&problem.linkage).map_err(|e| e.to_string())?,
             problem,
             material: LinkMaterial::default(),
-            subject: doc.subject.subject(),
-            speed_fraction: doc.settings.speed_fraction,
+            subject,
+            speed_fraction,
             dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
             max_j: held.map_or(req.max_j, |h| h.0),
             caps: held.map(|h| h.1),
@@ -134,7 +140,7 @@ pub struct Caps {
 pub fn dominate(
     limits: &mut crate::synthesis::ProblemSettings,
     max_j: f64,
-    m: &crate::metrics::Metrics,
+    m: &crate::analysis::metrics::Metrics,
 ) -> (f64, Caps) {
     limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(m.min_transmission_deg));
     let [w, h] = m.footprint_mm;
@@ -279,14 +285,14 @@ impl CoDesign {
     }
 
     /// True without caps; with them, whether `p`'s design keeps within them when its
-    /// dynamics are computed as they are reported ([`crate::metrics::METRIC_SAMPLES`]
+    /// dynamics are computed as they are reported ([`crate::analysis::metrics::METRIC_SAMPLES`]
     /// per cycle, not the search's [`CoDesign::dynamics_samples`]), so that a front
     /// design re-measured by `exolink dynamics` is within them too.
     pub fn within_caps_as_reported(&self, p: &Point) -> bool {
         let Some(c) = &self.caps else { return true };
         let design = self.problem.design(&p.values, "candidate");
         let prepared = design.prepare();
-        let settings = self.dynamics_at(crate::metrics::METRIC_SAMPLES);
+        let settings = self.dynamics_at(crate::analysis::metrics::METRIC_SAMPLES);
         MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject))
             .and_then(|m| self.dynamics.cycle(&prepared, &m, &settings))
             .is_ok_and(|cycle| {
@@ -366,20 +372,6 @@ impl Default for ParetoSettings {
 }
 
 impl ParetoSettings {
-    /// The run settings a study gives a co-design (its seed; the default population
-    /// and archive), starting from `starts`; a run that must dominate a reference gets
-    /// no tracking starts (the energy-hungry tracking designs mislead it). The budget
-    /// is the caller's: the app gives the study's, the command line its `--budget`.
-    pub fn of_study(st: &crate::edit::StudySettings, dominate: bool, starts: Vec<Vec<f64>>) -> ParetoSettings {
-        let d = ParetoSettings::default();
-        ParetoSettings {
-            seed: st.synthesis.seed,
-            starts,
-            tracking_starts: if dominate { 0 } else { d.tracking_starts },
-            ..d
-        }
-    }
-
     /// Checks the ranges; the message names the setting.
     pub fn check(&self) -> Result<(), String> {
         if !(8..=10_000).contains(&self.population) {
@@ -506,7 +498,7 @@ fn rescore(p: &mut Point, lim: &Limits) {
 
 /// Offers `p` to the non-dominated archive: only designs meeting every constraint and
 /// the final J limit, and, under [`Caps`], within them also at the reported
-/// [`crate::metrics::METRIC_SAMPLES`] ([`CoDesign::within_caps_as_reported`]).
+/// [`crate::analysis::metrics::METRIC_SAMPLES`] ([`CoDesign::within_caps_as_reported`]).
 fn offer(co: &CoDesign, archive: &mut Vec<Point>, p: &Point, cap: usize) {
     let mut p = p.clone();
     rescore(&mut p, &co.final_limits());

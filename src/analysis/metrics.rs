@@ -4,10 +4,10 @@
 //! without springs), footprint (the bounding box of every joint over the revolution)
 //! and the worst transmission angle of any dyad.
 
-use crate::design::Design;
+use crate::analysis::evaluate::{Evaluator, Feasibility, Scratch};
 use crate::dynamics::{CrankMotion, DynamicsSettings, MassModel, inverse_dynamics};
-use crate::evaluate::{Evaluator, Feasibility, Scratch};
 use crate::gait::Gait;
+use crate::linkage::design::Design;
 use serde::Serialize;
 
 /// Samples per cycle of the dynamics in [`Metrics`] (as `exolink dynamics`).
@@ -92,12 +92,6 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
     })
 }
 
-/// [`metrics`] of a study: its design, gait, mass model and speed.
-pub fn of_study(doc: &crate::edit::Document) -> Result<Metrics, String> {
-    let mass = doc.mass_model()?;
-    metrics(&doc.design, &doc.gait.gait, &mass, doc.settings.speed_fraction)
-}
-
 impl Metrics {
     /// At least as good as `r` on J, energy, peak torque, both footprint sides and the
     /// worst transmission angle.
@@ -151,24 +145,25 @@ pub fn thesis_reference(
     })
 }
 
-/// Motor energy per cycle (J) and peak |torque| (N·m) of a study's design with the
-/// study's enabled springs, at [`METRIC_SAMPLES`] (as `exolink dynamics` reports them
-/// under `springs`); `None` when no spring is enabled.
-pub fn with_springs(doc: &crate::edit::Document) -> Result<Option<(f64, f64)>, String> {
-    let springs = doc.springs();
+/// Motor energy per cycle (J) and peak |torque| (N·m) of `design` with `springs`,
+/// carried by `mass` at `speed_fraction` of normal walking speed, at [`METRIC_SAMPLES`]
+/// (as `exolink dynamics` reports them under `springs`); `None` without springs.
+pub fn with_springs(
+    design: &Design,
+    mass: &MassModel,
+    speed_fraction: f64,
+    springs: &[crate::dynamics::Spring],
+) -> Result<Option<(f64, f64)>, String> {
     if springs.is_empty() {
         return Ok(None);
     }
-    let mass = doc.mass_model()?;
     let settings = DynamicsSettings {
-        crank: CrankMotion::Constant {
-            speed_fraction: doc.settings.speed_fraction,
-        },
+        crank: CrankMotion::Constant { speed_fraction },
         samples: METRIC_SAMPLES,
         ..DynamicsSettings::default()
     };
     let study =
-        crate::dynamics::SpringStudy::of_linkage(&doc.design.prepare(), &mass, &settings).map_err(|e| e.to_string())?;
-    let peak = study.torque(&springs).iter().fold(0.0_f64, |m, t| m.max(t.abs()));
-    Ok(Some((study.energy(&springs), peak)))
+        crate::dynamics::SpringStudy::of_linkage(&design.prepare(), mass, &settings).map_err(|e| e.to_string())?;
+    let peak = study.torque(springs).iter().fold(0.0_f64, |m, t| m.max(t.abs()));
+    Ok(Some((study.energy(springs), peak)))
 }

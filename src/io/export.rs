@@ -1,14 +1,15 @@
 //! Exports for real workflows: a full cycle as CSV, drawings (SVG with dimensions, DXF
 //! outlines for laser cutting and CAD), an animated GIF of one cycle and an HTML report.
 
-use crate::design::Design;
+use crate::analysis::evaluate::{Evaluator, evaluate};
 use crate::dynamics::{DynamicsSettings, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS, thesis_cases};
-use crate::edit::Document;
-use crate::evaluate::{DEFAULT_SWEEP_SAMPLES, Evaluator, evaluate};
 use crate::gait::Gait;
 use crate::geom::Vec2;
+use crate::io::schematic::{self, Style, xml_escape};
+use crate::linkage::design::Design;
 use crate::linkage::kinematics::Motion;
-use crate::schematic::{self, Style, xml_escape};
+use crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES;
+use crate::study::Document;
 use std::fmt::Write;
 
 /// Why an export failed.
@@ -301,7 +302,7 @@ impl DxfOptions {
     }
 
     fn check(&self, design: &Design) -> Result<(), ExportError> {
-        crate::parts::check_holes(design, self.link_width_mm, self.hole_diameter_mm, &self.hole_at)
+        crate::io::parts::check_holes(design, self.link_width_mm, self.hole_diameter_mm, &self.hole_at)
             .map_err(|e| ExportError::Settings(e.to_string()))
     }
 }
@@ -314,7 +315,7 @@ pub fn link_layer(name: &str) -> String {
 /// Closed outline (x, y, bulge) of a link with joints `pts`: the convex hull offset by
 /// `r`, with round ends (arcs as bulges).
 fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
-    let mut hull = schematic::hull(pts.to_vec());
+    let mut hull = crate::linkage::geometry::hull(pts.to_vec());
     if hull.len() < 2 {
         hull = pts.to_vec();
     }
@@ -343,7 +344,7 @@ fn outline(pts: &[Vec2], r: f64) -> Vec<(f64, f64, f64)> {
 /// Parts (the default): every link flat in its own frame, one layer per link (closed
 /// outline with round ends, ternary links as plates, a hole at each joint), a `LABELS`
 /// layer with each part's name and its material and thickness, and a `SHEET` layer
-/// with the sheets' edges; parts packed without overlap ([`crate::parts::pack`]).
+/// with the sheets' edges; parts packed without overlap ([`crate::io::parts::pack`]).
 /// Assembly: the links at `phase` on top of each other, with a `GROUND` layer (the
 /// ground pivots' holes) and a `CENTERLINES` layer.
 pub fn dxf(design: &Design, phase: f64, opts: &DxfOptions) -> Result<Vec<u8>, ExportError> {
@@ -378,14 +379,14 @@ fn dxf_assembly(d: &mut DxfWriter, design: &Design, phase: f64, opts: &DxfOption
 }
 
 fn dxf_parts(d: &mut DxfWriter, design: &Design, opts: &DxfOptions) -> Result<(), ExportError> {
-    use crate::parts::{flat_parts, pack};
+    use crate::io::parts::{flat_parts, pack};
     let parts = flat_parts(design, opts.link_width_mm).map_err(|e| ExportError::Settings(e.to_string()))?;
     let m = &opts.material;
     let stock = format!("{}, {} mm", m.name, m.thickness_mm);
     let text_h = 4.0;
     // Each part's slot: its outline with a band below for two lines of label, as wide
     // as the longer line (about 0.6 of the height per character).
-    let slots: Vec<crate::parts::Part> = parts
+    let slots: Vec<crate::io::parts::Part> = parts
         .iter()
         .map(|p| {
             let mut slot = p.clone();
@@ -571,7 +572,7 @@ pub fn gif(design: &Design, frames: usize, width: u32, height: u32, speed: f64) 
     let ox = 0.5 * (w - scale * span.x);
     let oy = 0.5 * (h - scale * span.y);
     let to = |q: Vec2| ((ox + scale * (q.x - lo.x)) as f32, (oy + scale * (hi.y - q.y)) as f32);
-    let outputs = schematic::output_links(lk);
+    let outputs = crate::linkage::geometry::output_links(lk);
     let mut buf = Vec::new();
     {
         let mut enc = ::gif::Encoder::new(&mut buf, width as u16, height as u16, &[])
@@ -613,7 +614,7 @@ pub fn gif(design: &Design, frames: usize, width: u32, height: u32, speed: f64) 
             // Plates under the bars, as every drawing does (`schematic::plate`).
             for l in &lk.links {
                 let pts: Vec<Vec2> = l.joints.iter().map(|&j| pose[j]).collect();
-                if let Some(h) = schematic::plate(&pts) {
+                if let Some(h) = crate::linkage::geometry::plate(&pts) {
                     let mut pb = PathBuilder::new();
                     for (k, q) in h.iter().enumerate() {
                         let (x, y) = to(*q);

@@ -1,0 +1,75 @@
+//! The one place a study becomes run settings — the synthesis constraints and
+//! optimiser settings, the co-design problem and its run settings — and the figures of
+//! its design. The command line (whose flags then override) and the app both start
+//! from these.
+
+use super::{Document, StudySettings};
+use crate::analysis::metrics::{self, Metrics};
+use crate::synthesis::pareto::{CoDesign, CoDesignRequest, ParetoSettings};
+use crate::synthesis::{ProblemSettings, Settings};
+
+impl StudySettings {
+    /// The synthesis constraints the study sets (ξ, largest link, transmission limit),
+    /// the rest at their defaults: what the app's synthesis runs under and what the
+    /// command line takes as the defaults of its flags.
+    pub fn problem_settings(&self) -> ProblemSettings {
+        ProblemSettings {
+            xi_mm: self.xi_mm,
+            max_link_mm: (self.synthesis.max_link_mm > 0.0).then_some(self.synthesis.max_link_mm),
+            min_transmission_deg: (self.min_transmission_deg > 0.0).then_some(self.min_transmission_deg),
+            ..ProblemSettings::default()
+        }
+    }
+
+    /// The optimiser settings of a synthesis of this study: its method, seed and
+    /// budget, the rest at their defaults.
+    pub fn synthesis_settings(&self) -> Settings {
+        let s = &self.synthesis;
+        Settings {
+            method: s.method,
+            budget: Some(std::time::Duration::from_secs_f64(s.budget_s)),
+            seed: s.seed,
+            ..Settings::default()
+        }
+    }
+
+    /// The run settings of a co-design of this study (its seed; the default population
+    /// and archive), starting from `starts`; a run that must dominate a reference gets
+    /// no tracking starts (the energy-hungry tracking designs mislead it). The budget
+    /// is the caller's: the app gives the study's, the command line its `--budget`.
+    pub fn pareto_settings(&self, dominate: bool, starts: Vec<Vec<f64>>) -> ParetoSettings {
+        let d = ParetoSettings::default();
+        ParetoSettings {
+            seed: self.synthesis.seed,
+            starts,
+            tracking_starts: if dominate { 0 } else { d.tracking_starts },
+            ..d
+        }
+    }
+}
+
+impl Document {
+    /// The co-design of this study's design type for its gait, subject and speed.
+    pub fn codesign(&self, req: CoDesignRequest) -> Result<CoDesign, String> {
+        CoDesign::new(
+            &self.design,
+            &self.gait.gait,
+            self.subject.subject(),
+            self.settings.speed_fraction,
+            req,
+        )
+    }
+
+    /// The engineering figures of this study's design: its gait, mass model and speed.
+    pub fn metrics(&self) -> Result<Metrics, String> {
+        let mass = self.mass_model()?;
+        metrics::metrics(&self.design, &self.gait.gait, &mass, self.settings.speed_fraction)
+    }
+
+    /// Motor energy per cycle (J) and peak |torque| (N·m) with the study's enabled
+    /// springs ([`metrics::with_springs`]); `None` when no spring is enabled.
+    pub fn metrics_with_springs(&self) -> Result<Option<(f64, f64)>, String> {
+        let mass = self.mass_model()?;
+        metrics::with_springs(&self.design, &mass, self.settings.speed_fraction, &self.springs())
+    }
+}
