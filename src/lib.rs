@@ -31,6 +31,7 @@ pub mod files;
 pub mod gait;
 pub mod geom;
 pub mod io;
+pub mod job;
 pub mod linkage;
 #[cfg(feature = "gui")]
 pub mod render;

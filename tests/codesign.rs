@@ -477,3 +477,41 @@ fn a_front_with_springs_carries_them_in_its_files_and_dynamics_agrees() {
     assert!(!e.status.success());
     assert!(String::from_utf8_lossy(&e.stderr).contains("--dominate"));
 }
+
+/// A clock the test sets by hand (ms).
+struct HandClock(std::sync::atomic::AtomicU64);
+
+impl exolink::job::Clock for HandClock {
+    fn elapsed(&self) -> std::time::Duration {
+        std::time::Duration::from_millis(self.0.load(std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+#[test]
+fn a_co_design_paused_keeps_its_budget_and_runs_on_a_named_thread() {
+    // Paused after generation 3 of a 1 s budget while 5 s pass on the clock: resumed,
+    // it still reaches its generation limit instead of ending on the spent budget.
+    use exolink::synthesis::StopReason;
+    use exolink::synthesis::pareto::Job;
+    let settings = ParetoSettings {
+        budget: Some(std::time::Duration::from_secs(1)),
+        generations: Some(8),
+        tracking_starts: 0,
+        ..small_settings()
+    };
+    let clock = std::sync::Arc::new(HandClock(std::sync::atomic::AtomicU64::new(0)));
+    let job = Job::spawn_with_clock(small_codesign(), settings, Some(3), clock.clone());
+    assert_eq!(job.title(), "co-design");
+    let t = std::time::Instant::now();
+    while !job.is_paused() {
+        assert!(t.elapsed() < std::time::Duration::from_secs(120), "never paused");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert_eq!(job.progress().map(|p| p.generation), Some(3));
+    clock.0.store(5_000, std::sync::atomic::Ordering::Relaxed);
+    job.resume();
+    let out = job.join().unwrap();
+    assert_eq!(out.stopped, StopReason::Generations);
+    assert_eq!(out.generations, 8);
+    assert!(out.elapsed_s < 1.0, "{} s of budget counted", out.elapsed_s);
+}

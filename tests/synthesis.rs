@@ -223,7 +223,8 @@ fn the_budget_holds_during_the_first_population() {
     // 20 000 candidates take about a second here; a clock that moves 1 ms per read and
     // a 3 ms budget stop the first population after a few hundred, with the best of
     // those (a wall-clock-free version of `synth --population 20000 --budget 1ms`).
-    use exolink::synthesis::{StepClock, run_with_clock};
+    use exolink::job::StepClock;
+    use exolink::synthesis::run_with_clock;
     let gait = Gait::thesis();
     let problem = Problem::new(&d112_blank(), &gait, ProblemSettings::default()).unwrap();
     let settings = Settings {
@@ -477,7 +478,7 @@ fn the_thigh_length_reaches_every_leg_type() {
 /// A clock the test sets by hand (ms).
 struct HandClock(std::sync::atomic::AtomicU64);
 
-impl exolink::synthesis::Clock for HandClock {
+impl exolink::job::Clock for HandClock {
     fn elapsed(&self) -> Duration {
         Duration::from_millis(self.0.load(std::sync::atomic::Ordering::Relaxed))
     }

@@ -109,7 +109,7 @@ fn rows() -> Result<Vec<AtlasRow>, String> {
 fn leg_design(
     id: LegId,
     cancel: &std::sync::atomic::AtomicBool,
-    status: &std::sync::Mutex<String>,
+    status: &(dyn Fn(String) + Sync),
 ) -> Result<Design, String> {
     let (g, a) = leg(id).map_err(|e| e.to_string())?;
     let lk = crate::structure::atlas::compile::compile(&g, &a).map_err(|e| format!("atlas leg {id}: {e}"))?;
@@ -117,9 +117,7 @@ fn leg_design(
         if cancel.load(std::sync::atomic::Ordering::Relaxed) {
             return Err(format!("atlas leg {id}: cancelled"));
         }
-        if let Ok(mut s) = status.lock() {
-            *s = format!("atlas leg {id}: random poses, seed {seed} of 8");
-        }
+        status(format!("atlas leg {id}: random poses, seed {seed} of 8"));
         if let Some(values) = find_assembling_values(&lk, seed, 2_500, 360, 1.0) {
             let description = format!(
                 "atlas leg {id} ({}); dimensions that assemble, not yet synthesised",

@@ -5,37 +5,32 @@
 use crate::dynamics::predictive::{PdResult, PdSettings, predictive_dynamics_until};
 use crate::dynamics::{MassModel, SpringCase, SpringKind, SpringStudy, thesis_cases};
 use crate::gait::Gait;
+use crate::job::Job;
 use crate::linkage::design::Design;
 use crate::synthesis::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
 use crate::synthesis::{self, Candidate, Problem, ProblemSettings, Progress};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
 
-/// A closure run on its own thread with a cancel flag and a text status it may update.
+/// A closure run as a [`Job`] with a cancel flag and a text status it may update.
 pub struct Task<T: Send + 'static> {
-    cancel: Arc<AtomicBool>,
-    status: Arc<Mutex<String>>,
-    handle: Option<JoinHandle<Result<T, String>>>,
+    job: Job<String, Result<T, String>>,
     result: Option<Result<T, String>>,
     /// What the task does, for the UI.
     pub title: String,
 }
 
 impl<T: Send + 'static> Task<T> {
-    /// Starts `work` on a new thread.
+    /// Starts `work` on a new thread named after `title`.
     pub fn spawn(
         title: &str,
-        work: impl FnOnce(&AtomicBool, &Mutex<String>) -> Result<T, String> + Send + 'static,
+        work: impl FnOnce(&AtomicBool, &(dyn Fn(String) + Sync)) -> Result<T, String> + Send + 'static,
     ) -> Task<T> {
-        let cancel = Arc::new(AtomicBool::new(false));
-        let status = Arc::new(Mutex::new(String::new()));
-        let (c, s) = (cancel.clone(), status.clone());
-        let handle = std::thread::spawn(move || work(&c, &s));
+        let job = Job::background(title, String::new(), move |c| {
+            work(c.cancel_flag(), &|line| c.update(|s| *s = line))
+        });
         Task {
-            cancel,
-            status,
-            handle: Some(handle),
+            job,
             result: None,
             title: title.into(),
         }
@@ -43,34 +38,27 @@ impl<T: Send + 'static> Task<T> {
 
     /// Asks the work to stop.
     pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
+        self.job.cancel();
     }
 
     /// The work's latest status line.
     pub fn status(&self) -> String {
-        self.status.lock().map(|s| s.clone()).unwrap_or_default()
+        self.job.snapshot(Clone::clone).unwrap_or_default()
     }
 
     /// Collects the result once the thread has ended; `None` while it runs.
     pub fn poll(&mut self) -> Option<&Result<T, String>> {
         if self.result.is_none()
-            && self.handle.as_ref().is_some_and(|h| h.is_finished())
-            && let Some(h) = self.handle.take()
+            && let Some(r) = self.job.try_take()
         {
-            self.result = Some(h.join().unwrap_or_else(|_| Err("the job crashed (a bug)".into())));
+            self.result = Some(r.unwrap_or_else(|e| Err(e.to_string())));
         }
         self.result.as_ref()
     }
 
     /// True while the thread runs.
     pub fn running(&self) -> bool {
-        self.result.is_none() && self.handle.as_ref().is_some_and(|h| !h.is_finished())
-    }
-}
-
-impl<T: Send + 'static> Drop for Task<T> {
-    fn drop(&mut self) {
-        self.cancel();
+        self.result.is_none() && !self.job.is_finished()
     }
 }
 
@@ -123,7 +111,7 @@ impl SynthesisJob {
             && self.job.as_ref().is_some_and(|j| j.is_finished())
             && let Some(j) = self.job.take()
         {
-            self.outcome = j.join();
+            self.outcome = j.join().ok();
             return true;
         }
         false
@@ -209,9 +197,7 @@ pub fn start_springs(
 ) -> Task<Vec<SpringCase>> {
     let design = design.clone();
     Task::spawn("spring optimisation", move |cancel, status| {
-        if let Ok(mut s) = status.lock() {
-            *s = "inverse dynamics".into();
-        }
+        status("inverse dynamics".into());
         let settings = crate::dynamics::DynamicsSettings {
             crank: crate::dynamics::CrankMotion::Constant { speed_fraction: speed },
             ..Default::default()
@@ -220,9 +206,7 @@ pub fn start_springs(
         if cancel.load(Ordering::Relaxed) {
             return Err("cancelled".into());
         }
-        if let Ok(mut s) = status.lock() {
-            *s = "optimising stiffness and timing".into();
-        }
+        status("optimising stiffness and timing".into());
         let kind = if clutched {
             SpringKind::Clutched {
                 smooth_per_s: Some(crate::dynamics::THESIS_RELEASE_SHARPNESS),
@@ -239,16 +223,14 @@ pub fn start_springs(
 pub fn start_pd(design: &Design, mass: MassModel, speed: f64, springs: Vec<String>) -> Task<PdResult> {
     let design = design.clone();
     Task::spawn("predictive dynamics", move |cancel, status| {
-        if let Ok(mut s) = status.lock() {
-            *s = format!(
-                "SQP, springs: {}",
-                if springs.is_empty() {
-                    "none".into()
-                } else {
-                    springs.join(", ")
-                }
-            );
-        }
+        status(format!(
+            "SQP, springs: {}",
+            if springs.is_empty() {
+                "none".into()
+            } else {
+                springs.join(", ")
+            }
+        ));
         let settings = PdSettings {
             speed_fraction: speed,
             springs,
@@ -266,9 +248,10 @@ pub fn start_procedure(gait: &Gait, settings: ProcedureSettings) -> Task<Procedu
         let on_row = |r: &Row| {
             if let Ok(mut n) = rows.lock() {
                 *n += 1;
-                if let Ok(mut s) = status.lock() {
-                    *s = format!("{} designs done; last {} J = {:?}", *n, r.design, r.objective_j);
-                }
+                status(format!(
+                    "{} designs done; last {} J = {:?}",
+                    *n, r.design, r.objective_j
+                ));
             }
         };
         run_procedure(&gait, &settings, cancel, on_row).map_err(|e| e.to_string())

@@ -25,14 +25,15 @@
 use crate::analysis::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
 use crate::gait::Gait;
 use crate::geom::Vec2;
+use crate::job::{Clock, WallClock};
 use crate::linkage::design::Design;
 use crate::linkage::model::{Linkage, ParamId, Unit};
 use crate::structure::find_assembling_values;
 use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Problem settings beyond the design's own bounds.
 #[derive(Clone, Debug, PartialEq)]
@@ -683,54 +684,6 @@ pub const POPULATION: (usize, usize) = (8, 20_000);
 /// The most generations (and generation intervals) a run takes.
 pub const MAX_GENERATIONS: usize = 10_000_000;
 
-/// Elapsed time for budgets: the wall clock, or in tests a deterministic one.
-pub trait Clock: Sync {
-    /// Time since the run started.
-    fn elapsed(&self) -> Duration;
-}
-
-/// The wall clock, from when it was made.
-#[derive(Clone, Copy, Debug)]
-pub struct WallClock(Instant);
-
-impl WallClock {
-    /// A clock starting now.
-    pub fn start() -> Self {
-        Self(Instant::now())
-    }
-}
-
-impl Clock for WallClock {
-    fn elapsed(&self) -> Duration {
-        self.0.elapsed()
-    }
-}
-
-/// A clock that advances by `step` each time it is read: budgets in tests become a
-/// count of clock reads, the same on any machine and load.
-#[derive(Debug)]
-pub struct StepClock {
-    step: Duration,
-    reads: std::sync::atomic::AtomicU64,
-}
-
-impl StepClock {
-    /// A clock at zero that moves `step` per read.
-    pub fn new(step: Duration) -> Self {
-        Self {
-            step,
-            reads: std::sync::atomic::AtomicU64::new(0),
-        }
-    }
-}
-
-impl Clock for StepClock {
-    fn elapsed(&self) -> Duration {
-        let n = self.reads.fetch_add(1, Ordering::Relaxed) + 1;
-        self.step.saturating_mul(u32::try_from(n).unwrap_or(u32::MAX))
-    }
-}
-
 /// A run restarts when its best J gained less than this fraction over
 /// [`Settings::restart_after`] generations. A smaller gain (the old rule was 1e-6) lets the
 /// memetic polish keep a collapsed population creeping along an active constraint
@@ -910,51 +863,21 @@ pub struct Outcome {
     pub diagnosis: Option<String>,
 }
 
-/// Shared state between a running job and whoever watches it.
+/// What a running synthesis publishes: its latest progress, best candidate, and the
+/// best feasible J after each generation.
 #[derive(Debug, Default)]
-struct Shared {
-    progress: Option<Progress>,
-    best: Option<Candidate>,
-    history: Vec<Option<f64>>,
+pub struct Snapshot {
+    /// Latest progress.
+    pub progress: Option<Progress>,
+    /// Best candidate so far.
+    pub best: Option<Candidate>,
+    /// Best feasible J after each generation so far.
+    pub history: Vec<Option<f64>>,
 }
 
-/// Whether a job waits between generations.
-#[derive(Debug, Default)]
-struct PauseState {
-    paused: bool,
-    /// Pause by itself once this generation is done.
-    pause_after: Option<usize>,
-}
-
-/// A job's clock: its own clock less the time the job spent paused.
-struct PausableClock {
-    inner: Arc<dyn Clock + Send>,
-    paused: Mutex<Duration>,
-}
-
-impl PausableClock {
-    fn add_pause(&self, d: Duration) {
-        if let Ok(mut p) = self.paused.lock() {
-            *p += d;
-        }
-    }
-}
-
-impl Clock for PausableClock {
-    fn elapsed(&self) -> Duration {
-        let paused = self.paused.lock().map(|p| *p).unwrap_or_default();
-        self.inner.elapsed().saturating_sub(paused)
-    }
-}
-
-/// Handle to a run on a background thread: progress, best-so-far, pause and cancel.
-#[derive(Debug)]
-pub struct Job {
-    cancel: Arc<AtomicBool>,
-    shared: Arc<Mutex<Shared>>,
-    pause: Arc<(Mutex<PauseState>, Condvar)>,
-    handle: Option<std::thread::JoinHandle<Outcome>>,
-}
+/// A synthesis on a background thread ([`crate::job::Job`]): progress, best so far,
+/// pause (between generations; paused time is not budget) and cancel.
+pub type Job = crate::job::Job<Snapshot, Outcome>;
 
 impl Job {
     /// Starts `settings` on `problem` on a new thread (the population is evaluated on
@@ -978,110 +901,31 @@ impl Job {
         pause_after: Option<usize>,
         clock: Arc<dyn Clock + Send>,
     ) -> Job {
-        let cancel = Arc::new(AtomicBool::new(false));
-        let shared = Arc::new(Mutex::new(Shared::default()));
-        let pause = Arc::new((
-            Mutex::new(PauseState {
-                paused: false,
-                pause_after,
-            }),
-            Condvar::new(),
-        ));
-        let (c, sh, pz) = (cancel.clone(), shared.clone(), pause.clone());
-        let handle = std::thread::spawn(move || {
-            let clock = PausableClock {
-                inner: clock,
-                paused: Mutex::new(Duration::ZERO),
-            };
-            run_with_clock(&problem, &settings, &c, &clock, |p, best| {
-                if let Ok(mut g) = sh.lock() {
+        Job::launch("synthesis", Snapshot::default(), clock, pause_after, move |c| {
+            run_with_clock(&problem, &settings, c.cancel_flag(), c, |p, best| {
+                c.update(|g| {
                     g.history.push(p.best.feasible().then_some(p.best.j));
                     g.progress = Some(p.clone());
                     g.best = Some(best.clone());
-                }
-                let (lock, cv) = &*pz;
-                if let Ok(mut st) = lock.lock() {
-                    if st.pause_after.is_some_and(|g| p.generation >= g) {
-                        st.pause_after = None;
-                        st.paused = true;
-                    }
-                    let since = clock.inner.elapsed();
-                    while st.paused && !c.load(Ordering::Relaxed) {
-                        st = match cv.wait(st) {
-                            Ok(st) => st,
-                            // A poisoned lock means the watcher panicked: run on.
-                            Err(_) => return,
-                        };
-                    }
-                    clock.add_pause(clock.inner.elapsed().saturating_sub(since));
-                }
+                });
+                c.checkpoint(p.generation);
             })
-        });
-        Job {
-            cancel,
-            shared,
-            pause,
-            handle: Some(handle),
-        }
-    }
-
-    /// Asks the run to stop; it returns its best so far at the next generation (a
-    /// paused run stops at once).
-    pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-        self.pause.1.notify_all();
-    }
-
-    /// Holds the run after its current generation.
-    pub fn pause(&self) {
-        if let Ok(mut st) = self.pause.0.lock() {
-            st.paused = true;
-        }
-    }
-
-    /// Lets a paused run go on.
-    pub fn resume(&self) {
-        if let Ok(mut st) = self.pause.0.lock() {
-            st.paused = false;
-        }
-        self.pause.1.notify_all();
-    }
-
-    /// True while the run is paused (or about to pause after its current generation).
-    pub fn is_paused(&self) -> bool {
-        self.pause.0.lock().map(|st| st.paused).unwrap_or(false)
+        })
     }
 
     /// Latest progress.
     pub fn progress(&self) -> Option<Progress> {
-        self.shared.lock().ok().and_then(|g| g.progress.clone())
+        self.snapshot(|s| s.progress.clone()).flatten()
     }
 
     /// Best candidate so far.
     pub fn best(&self) -> Option<Candidate> {
-        self.shared.lock().ok().and_then(|g| g.best.clone())
+        self.snapshot(|s| s.best.clone()).flatten()
     }
 
     /// Best feasible J after each generation so far.
     pub fn history(&self) -> Vec<Option<f64>> {
-        self.shared.lock().map(|g| g.history.clone()).unwrap_or_default()
-    }
-
-    /// True once the run has ended.
-    pub fn is_finished(&self) -> bool {
-        self.handle.as_ref().is_none_or(|h| h.is_finished())
-    }
-
-    /// Waits for the end. `None` only if the worker thread panicked (a bug).
-    pub fn join(mut self) -> Option<Outcome> {
-        self.handle.take().and_then(|h| h.join().ok())
-    }
-}
-
-impl Drop for Job {
-    fn drop(&mut self) {
-        // A dropped job (window closed) stops promptly instead of running on.
-        self.cancel();
+        self.snapshot(|s| s.history.clone()).unwrap_or_default()
     }
 }
 

@@ -18,13 +18,14 @@
 //! ([`MassModel::of_material`]) and an inverse-dynamics cycle at the chosen speed.
 
 use crate::dynamics::{CrankMotion, DynamicsPlan, DynamicsSettings, LinkMaterial, MassModel, Subject};
+use crate::job::{Clock, WallClock};
 use crate::rng::Rng;
 use crate::synthesis::{EvalScratch, Problem, StopReason};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The objectives, in [`Point::objectives`] order, all minimised.
 pub const OBJECTIVES: [&str; 4] = ["objective_j", "energy_j", "peak_torque_nm", "extent_mm"];
@@ -669,11 +670,11 @@ fn limits_at(fin: &Limits, relaxed: &Limits, progress: f64) -> Limits {
 }
 
 /// How far the run is (0–1): by generations when limited, else by time.
-fn search_progress(settings: &ParetoSettings, generation: usize, start: Instant) -> f64 {
+fn search_progress(settings: &ParetoSettings, generation: usize, elapsed: Duration) -> f64 {
     let by_gen = settings.generations.map(|g| generation as f64 / g.max(1) as f64);
     let by_time = settings
         .budget
-        .map(|b| start.elapsed().as_secs_f64() / b.as_secs_f64().max(1e-9));
+        .map(|b| elapsed.as_secs_f64() / b.as_secs_f64().max(1e-9));
     match (by_gen, by_time) {
         (Some(g), _) => g.min(1.0),
         (None, Some(t)) => t.min(1.0),
@@ -794,9 +795,19 @@ pub fn run(
     co: &CoDesign,
     settings: &ParetoSettings,
     cancel: &AtomicBool,
+    on_generation: impl FnMut(&Progress, &[Point]),
+) -> Outcome {
+    run_with_clock(co, settings, cancel, &WallClock::start(), on_generation)
+}
+
+/// [`run`] with the budget measured on `clock`.
+pub fn run_with_clock(
+    co: &CoDesign,
+    settings: &ParetoSettings,
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
     mut on_generation: impl FnMut(&Progress, &[Point]),
 ) -> Outcome {
-    let start = Instant::now();
     let mut rng = Rng::new(settings.seed);
     let np = settings.population.max(8);
     let mut xs = crate::synthesis::initial_population(&co.problem, np, &mut rng);
@@ -810,7 +821,7 @@ pub fn run(
         let progress = Progress {
             generation: 0,
             evaluations,
-            elapsed_s: start.elapsed().as_secs_f64(),
+            elapsed_s: clock.elapsed().as_secs_f64(),
             front: archive.len(),
             feasible: 0,
             best_j: archive.iter().map(|p| p.objectives[0]).reduce(f64::min),
@@ -832,7 +843,7 @@ pub fn run(
         let progress = Progress {
             generation,
             evaluations,
-            elapsed_s: start.elapsed().as_secs_f64(),
+            elapsed_s: clock.elapsed().as_secs_f64(),
             front: archive.len(),
             feasible: pop.iter().filter(|p| p.feasible()).count(),
             best_j: archive.iter().map(|p| p.objectives[0]).reduce(f64::min),
@@ -844,10 +855,10 @@ pub fn run(
         if settings.generations.is_some_and(|g| generation >= g) {
             break StopReason::Generations;
         }
-        if search_budget(co, settings).is_some_and(|b| start.elapsed() >= b) {
+        if search_budget(co, settings).is_some_and(|b| clock.elapsed() >= b) {
             break StopReason::Budget;
         }
-        let limit = limits_at(&fin, &relaxed, search_progress(settings, generation, start));
+        let limit = limits_at(&fin, &relaxed, search_progress(settings, generation, clock.elapsed()));
         for p in &mut pop {
             rescore(p, &limit);
         }
@@ -891,7 +902,7 @@ pub fn run(
         diagnosis: archive.is_empty().then(|| diagnose(co, &pop)),
         front: archive,
         evaluations,
-        elapsed_s: start.elapsed().as_secs_f64(),
+        elapsed_s: clock.elapsed().as_secs_f64(),
         generations: generation,
         stopped,
     }
@@ -925,87 +936,51 @@ pub fn hypervolume(front: &[[f64; 4]], ideal: [f64; 4], reference: [f64; 4], sam
     hit as f64 / samples.max(1) as f64
 }
 
-/// A co-design run on a background thread: progress, the front so far, cancel, pause.
-pub struct Job {
-    shared: Arc<Mutex<(Option<Progress>, Vec<Point>)>>,
-    cancel: Arc<AtomicBool>,
-    pause: Arc<(Mutex<bool>, Condvar)>,
-    handle: Option<std::thread::JoinHandle<Outcome>>,
+/// What a running co-design publishes: its latest progress and the front so far.
+#[derive(Debug, Default)]
+pub struct Snapshot {
+    /// Latest progress.
+    pub progress: Option<Progress>,
+    /// The front so far.
+    pub front: Vec<Point>,
 }
+
+/// A co-design on a background thread ([`crate::job::Job`]): progress, the front so
+/// far, pause (between generations; paused time is not budget) and cancel.
+pub type Job = crate::job::Job<Snapshot, Outcome>;
 
 impl Job {
     /// Starts `co` with `settings`.
     pub fn spawn(co: CoDesign, settings: ParetoSettings) -> Job {
-        let shared = Arc::new(Mutex::new((None, Vec::new())));
-        let cancel = Arc::new(AtomicBool::new(false));
-        let pause = Arc::new((Mutex::new(false), Condvar::new()));
-        let (sh, c, pz) = (shared.clone(), cancel.clone(), pause.clone());
-        let handle = std::thread::spawn(move || {
-            run(&co, &settings, &c, |p, front| {
-                if let Ok(mut g) = sh.lock() {
-                    *g = (Some(p.clone()), front.to_vec());
-                }
-                let (m, cv) = &*pz;
-                if let Ok(mut paused) = m.lock() {
-                    while *paused && !c.load(Ordering::Relaxed) {
-                        paused = match cv.wait(paused) {
-                            Ok(g) => g,
-                            Err(_) => break,
-                        };
-                    }
-                }
+        Job::spawn_with_clock(co, settings, None, Arc::new(WallClock::start()))
+    }
+
+    /// As [`Job::spawn`], the budget measured on `clock` (less the time spent paused),
+    /// pausing by itself once generation `pause_after` is done.
+    pub fn spawn_with_clock(
+        co: CoDesign,
+        settings: ParetoSettings,
+        pause_after: Option<usize>,
+        clock: Arc<dyn Clock + Send>,
+    ) -> Job {
+        Job::launch("co-design", Snapshot::default(), clock, pause_after, move |c| {
+            run_with_clock(&co, &settings, c.cancel_flag(), c, |p, front| {
+                c.update(|g| {
+                    g.progress = Some(p.clone());
+                    g.front = front.to_vec();
+                });
+                c.checkpoint(p.generation);
             })
-        });
-        Job {
-            shared,
-            cancel,
-            pause,
-            handle: Some(handle),
-        }
-    }
-
-    /// Asks the run to stop after the current generation.
-    pub fn cancel(&self) {
-        self.cancel.store(true, Ordering::Relaxed);
-        self.pause.1.notify_all();
-    }
-
-    /// Pauses (after the current generation) or resumes.
-    pub fn set_paused(&self, paused: bool) {
-        if let Ok(mut p) = self.pause.0.lock() {
-            *p = paused;
-        }
-        self.pause.1.notify_all();
-    }
-
-    /// True while paused.
-    pub fn is_paused(&self) -> bool {
-        self.pause.0.lock().map(|p| *p).unwrap_or(false)
+        })
     }
 
     /// Latest progress.
     pub fn progress(&self) -> Option<Progress> {
-        self.shared.lock().ok().and_then(|g| g.0.clone())
+        self.snapshot(|s| s.progress.clone()).flatten()
     }
 
     /// The front so far.
     pub fn front(&self) -> Vec<Point> {
-        self.shared.lock().map(|g| g.1.clone()).unwrap_or_default()
-    }
-
-    /// True once the run has ended.
-    pub fn is_finished(&self) -> bool {
-        self.handle.as_ref().is_none_or(|h| h.is_finished())
-    }
-
-    /// Waits for the end; `None` only if the worker panicked (a bug).
-    pub fn join(mut self) -> Option<Outcome> {
-        self.handle.take().and_then(|h| h.join().ok())
-    }
-}
-
-impl Drop for Job {
-    fn drop(&mut self) {
-        self.cancel();
+        self.snapshot(|s| s.front.clone()).unwrap_or_default()
     }
 }
