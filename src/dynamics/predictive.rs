@@ -360,57 +360,15 @@ pub fn predictive_dynamics_until(
     cancel: &AtomicBool,
 ) -> Result<PdResult, DynamicsError> {
     let cancelled = || cancel.load(Ordering::Relaxed);
-    let lk = p.linkage();
     crate::dynamics::check_speed_fraction(settings.speed_fraction)?;
     if settings.control_points < 6 || settings.samples < 20 {
         return Err(DynamicsError::Settings(
             "at least 6 control points and 20 samples".into(),
         ));
     }
-    let spring_out = crate::dynamics::output_indices(lk, settings.springs.iter().map(String::as_str))?;
-    let period = NORMAL_CYCLE_S / settings.speed_fraction;
-    let spline = BSpline::clamped_uniform(settings.control_points, 4, 0.0, period);
-    let n = spline.n;
-    let beta = p.crank_angle(0.0);
-    let omega = -TAU / period;
-    let reference = |t: f64| beta + omega * t;
-    // The constant-speed motion: control points at the Greville abscissae.
-    let q0: Vec<f64> = spline.greville().iter().map(|&t| reference(t)).collect();
-    let ref_times: Vec<f64> = (0..=20).map(|i| period * i as f64 / 20.0).collect();
-    let rows = |t: f64, d: usize| -> Vec<f64> { spline.basis(t).iter().map(|b| b[d]).collect() };
-    let equalities: Vec<Vec<f64>> = match settings.timing_tolerance {
-        None => ref_times.iter().map(|&t| rows(t, 0)).collect(),
-        Some(_) => {
-            let (a0, a1) = (rows(0.0, 0), rows(period, 0));
-            let (v0, v1) = (rows(0.0, 1), rows(period, 1));
-            let (c0, c1) = (rows(0.0, 2), rows(period, 2));
-            vec![
-                a0,
-                a1,
-                v0.iter().zip(&v1).map(|(x, y)| x - y).collect(),
-                c0.iter().zip(&c1).map(|(x, y)| x - y).collect(),
-            ]
-        }
-    };
-    let null = null_space(&equalities, n);
-    let times: Vec<f64> = (0..settings.samples)
-        .map(|k| period * k as f64 / (settings.samples - 1) as f64)
-        .collect();
-    let basis: Vec<Vec<[f64; 3]>> = times.iter().map(|&t| spline.basis(t)).collect();
-    let pd = Pd {
-        p,
-        mass,
-        spline: spline.clone(),
-        period,
-        times,
-        basis,
-        q0,
-        null,
-        spring_out,
-    };
+    let (pd, timing) = Pd::new(p, mass, settings)?;
     let nz = pd.null.len();
     let ns = pd.spring_out.len();
-    let dim = nz + 3 * ns;
     // Smoothing of |P| (W): small against the power scale.
     let p_scale = pd
         .powers(&pd.q0, &vec![0.0; 3 * ns])?
@@ -419,7 +377,6 @@ pub fn predictive_dynamics_until(
         .fold(0.0, f64::max)
         .max(1e-6);
     let eps = 1e-3 * p_scale;
-
     let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
         if cancelled() {
             if let Some(g) = grad {
@@ -428,8 +385,7 @@ pub fn predictive_dynamics_until(
             return f64::INFINITY;
         }
         let (z, sp) = x.split_at(nz);
-        let q = pd.control_points(z);
-        let f = pd.energy(&q, sp, eps);
+        let f = pd.energy(&pd.control_points(z), sp, eps);
         if let Some(g) = grad {
             // Forward differences (the model is cheap: one kinematic solve per sample).
             for i in 0..x.len() {
@@ -442,7 +398,154 @@ pub fn predictive_dynamics_until(
         }
         f
     };
-    // Inequalities c(x) ≤ 0.
+    let cons = constraints(&pd, &timing, settings);
+    let mut bounds = vec![(-4.0, 4.0); nz];
+    for _ in 0..ns {
+        bounds.extend([(0.0, 1.0), (0.0, 1.0), (0.0, settings.k_max)]);
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut starts_energy = Vec::new();
+    for x0 in starts(&pd, mass, settings, cancel)? {
+        if cancelled() {
+            return Err(DynamicsError::Cancelled);
+        }
+        let stop = slsqp::StopTols {
+            ftol_rel: 1e-10,
+            ..slsqp::StopTols::default()
+        };
+        let res = slsqp::minimize(objective, &x0, &bounds, &cons, (), settings.max_evaluations, Some(stop));
+        let (x, _) = match res {
+            Ok((_, x, f)) => (x, f),
+            Err((_, x, f)) => (x, f),
+        };
+        // Exact energy (no smoothing) of a point that satisfies the constraints.
+        let feasible = cons.iter().all(|c| c(&x, None, &mut ()) <= 1e-6);
+        let (z, sp) = x.split_at(nz);
+        let e = if feasible {
+            pd.energy(&pd.control_points(z), sp, 0.0)
+        } else {
+            f64::INFINITY
+        };
+        starts_energy.push(e);
+        if best.as_ref().is_none_or(|b| e < b.0) {
+            best = Some((e, x));
+        }
+    }
+    if cancelled() {
+        return Err(DynamicsError::Cancelled);
+    }
+    let (energy, x) = best.ok_or_else(|| DynamicsError::Settings("no start".into()))?;
+    if !energy.is_finite() {
+        return Err(DynamicsError::Settings("no start satisfied the constraints".into()));
+    }
+    pd.result(&timing, settings, energy, &x, starts_energy)
+}
+
+/// The reference timing a motion is held to: the constant-speed crank angle at each
+/// reference time.
+struct Timing {
+    beta: f64,
+    omega: f64,
+    ref_times: Vec<f64>,
+}
+
+impl Timing {
+    /// The constant-speed crank angle at `t` (rad).
+    fn reference(&self, t: f64) -> f64 {
+        self.beta + self.omega * t
+    }
+}
+
+impl<'a> Pd<'a> {
+    /// The problem for `p`: the spline, its null space under the timing equalities
+    /// (every reference time, or only periodicity with a timing tolerance), the samples.
+    fn new(p: &'a Prepared<'a>, mass: &'a MassModel, settings: &PdSettings) -> Result<(Self, Timing), DynamicsError> {
+        let lk = p.linkage();
+        let spring_out = crate::dynamics::output_indices(lk, settings.springs.iter().map(String::as_str))?;
+        let period = NORMAL_CYCLE_S / settings.speed_fraction;
+        let spline = BSpline::clamped_uniform(settings.control_points, 4, 0.0, period);
+        let n = spline.n;
+        let beta = p.crank_angle(0.0);
+        let omega = -TAU / period;
+        let reference = |t: f64| beta + omega * t;
+        // The constant-speed motion: control points at the Greville abscissae.
+        let q0: Vec<f64> = spline.greville().iter().map(|&t| reference(t)).collect();
+        let ref_times: Vec<f64> = (0..=20).map(|i| period * i as f64 / 20.0).collect();
+        let rows = |t: f64, d: usize| -> Vec<f64> { spline.basis(t).iter().map(|b| b[d]).collect() };
+        let equalities: Vec<Vec<f64>> = match settings.timing_tolerance {
+            None => ref_times.iter().map(|&t| rows(t, 0)).collect(),
+            Some(_) => {
+                let (a0, a1) = (rows(0.0, 0), rows(period, 0));
+                let (v0, v1) = (rows(0.0, 1), rows(period, 1));
+                let (c0, c1) = (rows(0.0, 2), rows(period, 2));
+                vec![
+                    a0,
+                    a1,
+                    v0.iter().zip(&v1).map(|(x, y)| x - y).collect(),
+                    c0.iter().zip(&c1).map(|(x, y)| x - y).collect(),
+                ]
+            }
+        };
+        let null = null_space(&equalities, n);
+        let times: Vec<f64> = (0..settings.samples)
+            .map(|k| period * k as f64 / (settings.samples - 1) as f64)
+            .collect();
+        let basis: Vec<Vec<[f64; 3]>> = times.iter().map(|&t| spline.basis(t)).collect();
+        let pd = Pd {
+            p,
+            mass,
+            spline: spline.clone(),
+            period,
+            times,
+            basis,
+            q0,
+            null,
+            spring_out,
+        };
+        let timing = Timing { beta, omega, ref_times };
+        Ok((pd, timing))
+    }
+
+    /// The result at the best point `x`: its trajectory and timing error.
+    fn result(
+        &self,
+        timing: &Timing,
+        settings: &PdSettings,
+        energy: f64,
+        x: &[f64],
+        starts_energy: Vec<f64>,
+    ) -> Result<PdResult, DynamicsError> {
+        let (z, sp) = x.split_at(self.null.len());
+        let q = self.control_points(z);
+        let traj = self.powers(&q, sp)?;
+        let max_timing_error = timing
+            .ref_times
+            .iter()
+            .map(|&t| ((self.spline.eval(&q, t)[0] - timing.reference(t)) / TAU).abs())
+            .fold(0.0, f64::max);
+        Ok(PdResult {
+            energy_j: energy,
+            control_points: q,
+            springs: settings
+                .springs
+                .iter()
+                .enumerate()
+                .map(|(s, n)| (n.clone(), sp[3 * s], sp[3 * s + 1], sp[3 * s + 2]))
+                .collect(),
+            starts_energy_j: starts_energy,
+            max_timing_error,
+            trajectory: traj.iter().map(|&(t, phi, w, tau)| [t, phi, w, tau]).collect(),
+        })
+    }
+}
+
+/// The inequalities c(x) ≤ 0: each spring's window (eq. 7.11) and, with a timing
+/// tolerance, the timing window at each reference time and a crank that keeps turning.
+fn constraints<'a>(pd: &'a Pd<'a>, timing: &Timing, settings: &PdSettings) -> Vec<Constraint<'a>> {
+    let (nz, ns, omega) = (pd.null.len(), pd.spring_out.len(), timing.omega);
+    let ref_times = &timing.ref_times;
+    let reference = |t: f64| timing.reference(t);
+    let rows = |t: f64, d: usize| -> Vec<f64> { pd.spline.basis(t).iter().map(|b| b[d]).collect() };
     let mut cons: Vec<Constraint<'_>> = Vec::new();
     for s in 0..ns {
         // t_on ≤ t_off − 1 % (eq. 7.11).
@@ -496,21 +599,27 @@ pub fn predictive_dynamics_until(
             }));
         }
     }
-    let mut bounds = vec![(-4.0, 4.0); nz];
-    for _ in 0..ns {
-        bounds.extend([(0.0, 1.0), (0.0, 1.0), (0.0, settings.k_max)]);
-    }
-    // Starts: the constant-speed motion with spread spring parameters.
+    cons
+}
+
+/// The starts: given spring parameters, each spring's own optimum combined (several
+/// springs), the constant-speed motion with spread spring parameters.
+fn starts(
+    pd: &Pd<'_>,
+    mass: &MassModel,
+    settings: &PdSettings,
+    cancel: &AtomicBool,
+) -> Result<Vec<Vec<f64>>, DynamicsError> {
+    let (nz, ns) = (pd.null.len(), pd.spring_out.len());
+    let dim = nz + 3 * ns;
     let mut rng = crate::rng::Rng::new(settings.seed);
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    let mut starts_energy = Vec::new();
     // Several springs: each one's own optimum, combined, is a start too.
     let mut spring_starts = settings.spring_starts.clone();
     if ns >= 2 && spring_starts.is_empty() {
         let mut combined = Vec::with_capacity(3 * ns);
         for name in &settings.springs {
             let single = predictive_dynamics_until(
-                p,
+                pd.p,
                 mass,
                 &PdSettings {
                     springs: vec![name.clone()],
@@ -542,57 +651,5 @@ pub fn predictive_dynamics_until(
         }
         x0s.push(x0);
     }
-    for x0 in x0s {
-        if cancelled() {
-            return Err(DynamicsError::Cancelled);
-        }
-        let stop = slsqp::StopTols {
-            ftol_rel: 1e-10,
-            ..slsqp::StopTols::default()
-        };
-        let res = slsqp::minimize(objective, &x0, &bounds, &cons, (), settings.max_evaluations, Some(stop));
-        let (x, _) = match res {
-            Ok((_, x, f)) => (x, f),
-            Err((_, x, f)) => (x, f),
-        };
-        // Exact energy (no smoothing) of a point that satisfies the constraints.
-        let feasible = cons.iter().all(|c| c(&x, None, &mut ()) <= 1e-6);
-        let (z, sp) = x.split_at(nz);
-        let e = if feasible {
-            pd.energy(&pd.control_points(z), sp, 0.0)
-        } else {
-            f64::INFINITY
-        };
-        starts_energy.push(e);
-        if best.as_ref().is_none_or(|b| e < b.0) {
-            best = Some((e, x));
-        }
-    }
-    if cancelled() {
-        return Err(DynamicsError::Cancelled);
-    }
-    let (energy, x) = best.ok_or_else(|| DynamicsError::Settings("no start".into()))?;
-    if !energy.is_finite() {
-        return Err(DynamicsError::Settings("no start satisfied the constraints".into()));
-    }
-    let (z, sp) = x.split_at(nz);
-    let q = pd.control_points(z);
-    let traj = pd.powers(&q, sp)?;
-    let max_timing_error = ref_times
-        .iter()
-        .map(|&t| ((spline.eval(&q, t)[0] - reference(t)) / TAU).abs())
-        .fold(0.0, f64::max);
-    Ok(PdResult {
-        energy_j: energy,
-        control_points: q,
-        springs: settings
-            .springs
-            .iter()
-            .enumerate()
-            .map(|(s, n)| (n.clone(), sp[3 * s], sp[3 * s + 1], sp[3 * s + 2]))
-            .collect(),
-        starts_energy_j: starts_energy,
-        max_timing_error,
-        trajectory: traj.iter().map(|&(t, phi, w, tau)| [t, phi, w, tau]).collect(),
-    })
+    Ok(x0s)
 }

@@ -1,0 +1,140 @@
+//! Finding dimensions that assemble: random well-conditioned poses on the linkage's
+//! own branches, read back into parameter values.
+
+use super::*;
+use crate::geom::Vec2;
+use crate::linkage::groups::{PoseRanges, PoseSampler};
+use crate::linkage::model::Linkage;
+use crate::linkage::sweep::sweep;
+
+/// Searches for parameter values (within the bounds) with which `linkage` assembles at
+/// every one of `samples` crank positions with every dyad at least `margin_mm` from a
+/// singularity. Builds random poses with a short crank and well-conditioned dyads on
+/// the linkage's own branches, then reads the parameters off each pose
+/// ([`Linkage::fit_pose`]). Deterministic for a seed; `None` after `tries` poses.
+pub fn find_assembling_values(
+    linkage: &Linkage,
+    seed: u64,
+    tries: usize,
+    samples: usize,
+    margin_mm: f64,
+) -> Option<Vec<f64>> {
+    search_assembling(linkage, seed, tries, samples, margin_mm, &COMPACT, 1)
+        .into_iter()
+        .next()
+}
+
+/// Dimensions for a schematic drawing: among assembling candidates (see
+/// [`find_assembling_values`]), the one whose joints are spread out most evenly (the
+/// largest smallest distance between two joints, relative to the drawing's size).
+pub fn find_schematic_values(linkage: &Linkage, seed: u64) -> Option<Vec<f64>> {
+    let found = search_assembling(linkage, seed, 20_000, 360, 3.0, &DRAWING, 40);
+    let score = |v: &Vec<f64>| -> f64 {
+        let Ok(p) = linkage.prepare(v) else { return 0.0 };
+        let Ok(pos) = p.pose_at_phase(0.0) else { return 0.0 };
+        let mut min_d = f64::INFINITY;
+        let mut extent: f64 = 0.0;
+        for (i, a) in pos.iter().enumerate() {
+            for b in &pos[i + 1..] {
+                let d = (*a - *b).norm();
+                min_d = min_d.min(d);
+                extent = extent.max(d);
+            }
+        }
+        if extent > 0.0 { min_d / extent } else { 0.0 }
+    };
+    found.into_iter().max_by(|a, b| score(a).total_cmp(&score(b)))
+}
+
+/// Random poses with a short crank: they assemble easily.
+pub(super) const COMPACT: PoseRanges = PoseRanges {
+    crank: (15.0, 35.0),
+    ground: (90.0, 260.0),
+    point: (50.0, 160.0),
+    length: LENGTH_BOUNDS_MM,
+};
+/// A longer crank and spread-out joints, for drawings.
+pub(super) const DRAWING: PoseRanges = PoseRanges {
+    crank: (35.0, 70.0),
+    ground: (140.0, 300.0),
+    point: (80.0, 180.0),
+    length: LENGTH_BOUNDS_MM,
+};
+
+pub(super) fn search_assembling(
+    linkage: &Linkage,
+    seed: u64,
+    tries: usize,
+    samples: usize,
+    margin_mm: f64,
+    ranges: &PoseRanges,
+    wanted: usize,
+) -> Vec<Vec<f64>> {
+    let mut found = Vec::new();
+    let mut rng = crate::rng::Rng::new(seed);
+    let base: Vec<f64> = linkage
+        .params
+        .iter()
+        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
+        .collect();
+    'attempt: for _ in 0..tries {
+        let mut sampler = PoseSampler {
+            lk: linkage,
+            rng: &mut rng,
+            ranges,
+            pose: vec![Vec2::ZERO; linkage.joints.len()],
+        };
+        if !linkage.steps.iter().all(|s| s.sample_pose(&mut sampler)) {
+            continue 'attempt;
+        }
+        let pose = sampler.pose;
+        let Ok((fitted, values)) = linkage.fit_pose(&pose, &base) else {
+            continue;
+        };
+        if fitted.branch_code() != linkage.branch_code() {
+            continue;
+        }
+        let in_bounds = linkage
+            .params
+            .iter()
+            .zip(&values)
+            .all(|(p, &v)| v >= p.lower - 1e-9 && v <= p.upper + 1e-9);
+        if !in_bounds {
+            continue;
+        }
+        let Ok(p) = linkage.prepare(&values) else { continue };
+        // Groups that follow their mode by continuity (triads) must follow the same
+        // mode at four times the resolution too: near a turning point a coarse sweep can
+        // step onto another assembly and still come round. Their placement is costly,
+        // so a 72-position sweep weeds out most candidates first.
+        let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
+        if multimode && !closes_at_every(&p, 72) {
+            continue;
+        }
+        let sw = sweep(&p, samples);
+        if sw.assembles() && sw.min_margin_mm() >= margin_mm && (!multimode || sweep(&p, 4 * samples).assembles()) {
+            found.push(values);
+            if found.len() >= wanted {
+                break;
+            }
+        }
+    }
+    found
+}
+
+/// True when the design closes at `n` evenly spaced crank positions, each followed from
+/// the last, and comes back to its first pose after the turn; stops at the first failure.
+pub(super) fn closes_at_every(p: &crate::linkage::kinematics::Prepared<'_>, n: usize) -> bool {
+    let mut pos = vec![Vec2::ZERO; p.linkage().joints.len()];
+    for k in 0..=n {
+        if p.positions_at(p.crank_angle(k as f64 / n as f64), &mut pos).is_err() {
+            return false;
+        }
+    }
+    let mut first = vec![Vec2::ZERO; pos.len()];
+    p.positions_at(p.crank_angle(0.0), &mut first).is_ok()
+        && pos
+            .iter()
+            .zip(&first)
+            .all(|(a, b)| (*a - *b).norm() <= 1e-6 * (1.0 + a.norm()))
+}
