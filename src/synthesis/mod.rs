@@ -402,7 +402,15 @@ pub fn run_with_clock(
                 fitness: best.f,
             },
         );
-        if let Some(reason) = stop_reason(settings, best, generation, cancel, clock) {
+        let target_reached = settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t);
+        if let Some(reason) = stop_reason(
+            cancel,
+            target_reached,
+            generation,
+            settings.generations,
+            settings.budget,
+            clock,
+        ) {
             stopped = reason;
             break;
         }
@@ -477,28 +485,29 @@ pub fn run_with_clock(
     }
 }
 
-/// Why the run stops now, if it does.
-pub(super) fn stop_reason(
-    settings: &Settings,
-    best: &Member,
-    generation: usize,
+/// Why a run stops now, if it does: cancelled, its target reached, its generation
+/// limit or its budget on `clock` spent — the one stop rule of synthesis and co-design.
+pub(crate) fn stop_reason(
     cancel: &AtomicBool,
+    target_reached: bool,
+    generation: usize,
+    generations: Option<usize>,
+    budget: Option<Duration>,
     clock: &dyn Clock,
 ) -> Option<StopReason> {
     if cancel.load(Ordering::Relaxed) {
         Some(StopReason::Cancelled)
-    } else if settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t) {
+    } else if target_reached {
         Some(StopReason::Target)
-    } else if settings.generations.is_some_and(|g| generation >= g) {
+    } else if generations.is_some_and(|g| generation >= g) {
         Some(StopReason::Generations)
-    } else if settings.budget.is_some_and(|b| clock.elapsed() >= b) {
+    } else if budget.is_some_and(|b| clock.elapsed() >= b) {
         Some(StopReason::Budget)
     } else {
         None
     }
 }
 
-/// Memetic step: constrained Gauss–Newton on the population's best feasible member,
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]

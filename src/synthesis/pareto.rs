@@ -24,7 +24,7 @@ use crate::synthesis::{EvalScratch, Problem, StopReason};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// The objectives, in [`Point::objectives`] order, all minimised.
@@ -849,14 +849,9 @@ pub fn run_with_clock(
             best_j: archive.iter().map(|p| p.objectives[0]).reduce(f64::min),
         };
         on_generation(&progress, &archive);
-        if cancel.load(Ordering::Relaxed) {
-            break StopReason::Cancelled;
-        }
-        if settings.generations.is_some_and(|g| generation >= g) {
-            break StopReason::Generations;
-        }
-        if search_budget(co, settings).is_some_and(|b| clock.elapsed() >= b) {
-            break StopReason::Budget;
+        let budget = search_budget(co, settings);
+        if let Some(r) = crate::synthesis::stop_reason(cancel, false, generation, settings.generations, budget, clock) {
+            break r;
         }
         let limit = limits_at(&fin, &relaxed, search_progress(settings, generation, clock.elapsed()));
         for p in &mut pop {

@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
+/// Memetic step: constrained Gauss–Newton on the population's best feasible member,
 /// put back when it gains; returns the evaluations made.
 pub(super) fn polish_best(problem: &Problem, pop: &mut [Member], cancel: &AtomicBool) -> u64 {
     let bi = best_index(pop);
