@@ -4,6 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
+#[path = "import_export/real_clients.rs"]
+mod real_clients;
 
 use exolink::Gait;
 use exolink::gait::import::{GaitFile, ImportError, ImportOptions, SubjectData, from_csv, from_opensim, import_path};

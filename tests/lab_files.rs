@@ -135,6 +135,8 @@ fn a_markers_only_c3d_is_a_clear_error() {
 
 #[path = "lab_files/meaning.rs"]
 mod meaning;
+#[path = "lab_files/reference_gait.rs"]
+mod reference_gait;
 #[path = "lab_files/vendors.rs"]
 mod vendors;
 

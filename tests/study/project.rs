@@ -1,9 +1,7 @@
 //! The project file: one study saved and reopened identically, by the library and by
 //! the command line, with bad fields named.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod common;
+use super::common;
 use common::{exolink, lab};
 
 use exolink::analysis::evaluate::{Evaluator, evaluate};

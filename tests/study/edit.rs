@@ -1,6 +1,5 @@
 //! The one edit path: commands, undo/redo, gestures merged into one step, refused
 //! edits leaving the document untouched.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use exolink::Design;
 use exolink::study::{Command, Document, EditError, History, MAX_UNDO, SpringJoint, SpringSetting, apply};

@@ -1,9 +1,7 @@
 //! The reference gait: the embedded thesis table, interpolation, ranges of motion,
 //! limits and errors on malformed tables.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod common;
+use super::common;
 
 use approx::assert_abs_diff_eq;
 use exolink::Gait;

@@ -3,9 +3,7 @@
 //! names the interpreter in `EXOLINK_PYTHON`). The
 //! expected geometry comes from the hand solution of D112 in `tests/common`.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
-mod common;
+use super::common;
 
 use serde_json::Value;
 use std::path::Path;
