@@ -8,7 +8,6 @@ use super::sketch::{Sketch, draw_thumb};
 use crate::linkage::design::Design;
 use crate::structure::atlas::describe::{LegId, leg, type_map};
 use crate::structure::atlas::{GroupClass, assignments};
-use crate::structure::find_assembling_values;
 use crate::study::Command;
 
 /// One leg in the list.
@@ -102,40 +101,6 @@ fn rows() -> Result<Vec<AtlasRow>, String> {
         }
     }
     Ok(out)
-}
-
-/// A design of leg `id` with dimensions that assemble, tried a seed at a time so a
-/// cancel is honoured between seeds.
-fn leg_design(
-    id: LegId,
-    cancel: &std::sync::atomic::AtomicBool,
-    status: &(dyn Fn(String) + Sync),
-) -> Result<Design, String> {
-    let (g, a) = leg(id).map_err(|e| e.to_string())?;
-    let lk = crate::structure::atlas::compile::compile(&g, &a).map_err(|e| format!("atlas leg {id}: {e}"))?;
-    for seed in 1..=8 {
-        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-            return Err(format!("atlas leg {id}: cancelled"));
-        }
-        status(format!("atlas leg {id}: random poses, seed {seed} of 8"));
-        if let Some(values) = find_assembling_values(&lk, seed, 2_500, 360, 1.0) {
-            let description = format!(
-                "atlas leg {id} ({}); dimensions that assemble, not yet synthesised",
-                a.needs()
-            );
-            return Design::new(
-                &format!("atlas leg {id}"),
-                &format!("atlas{id}"),
-                &description,
-                lk,
-                values,
-            )
-            .map_err(|e| e.to_string());
-        }
-    }
-    Err(format!(
-        "atlas leg {id}: no dimensions that assemble in 20 000 random poses"
-    ))
 }
 
 /// The leg drawn with schematic dimensions, if its type compiles and some are found.
@@ -239,7 +204,13 @@ impl ExolinkApp {
                 });
         });
         if let Some(id) = open {
-            b.pending = Some((id, Task::spawn("atlas leg design", move |c, s| leg_design(id, c, s))));
+            b.pending = Some((
+                id,
+                Task::spawn("atlas leg design", move |c, s| {
+                    s(format!("atlas leg {id}: random poses, 8 seeds"));
+                    crate::structure::atlas::describe::design(id, 1..=8, 2_500, c).map_err(|e| e.to_string())
+                }),
+            ));
         }
         self.atlas_pending(ui)
     }

@@ -124,20 +124,9 @@ pub(crate) fn atlas_design(id: LegId, out: &Path, seed: u64, force: bool) -> Res
     if out.exists() && !force {
         anyhow::bail!("{} exists: pass --force to replace it", out.display());
     }
-    let (g, a) = exolink::structure::atlas::describe::leg(id)?;
-    let lk = exolink::structure::atlas::compile::compile(&g, &a).with_context(|| format!("atlas leg {id}"))?;
-    let values = exolink::structure::find_assembling_values(&lk, seed, 20_000, 360, 1.0).with_context(|| {
-        format!("atlas leg {id}: no dimensions that assemble found in 20 000 random poses (try another --seed)")
-    })?;
-    let name = format!("atlas leg {id}");
-    let description = format!(
-        "atlas leg {id} (chain {} of the {}-link chains, {}); dimensions that assemble, not yet synthesised",
-        a.chain,
-        id.links,
-        a.needs()
-    );
-    let code = lk.configuration_code();
-    let design = Design::new(&name, &format!("atlas{id}"), &description, lk, values)?;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let design = exolink::structure::atlas::describe::design(id, seed..=seed, 20_000, &never)?;
+    let (name, code) = (design.name.clone(), design.linkage.configuration_code());
     design.save(out).with_context(|| format!("writing {}", out.display()))?;
     println!("{name} (configuration {code}) written to {}", out.display());
     Ok(())

@@ -274,9 +274,19 @@ impl<'a> Prepared<'a> {
         // Groups that follow their assembly by continuity see the whole previous pose:
         // its known joints let them follow the step from there.
         if self.follows {
-            let before = pos.to_vec();
+            // The previous pose copied on the stack (no allocation per sample) for
+            // linkages up to 32 joints, which covers every atlas leg up to ten links.
+            let mut stack = [Vec2::default(); 32];
+            let heap;
+            let before: &[Vec2] = if pos.len() <= stack.len() {
+                stack[..pos.len()].copy_from_slice(pos);
+                &stack[..pos.len()]
+            } else {
+                heap = pos.to_vec();
+                &heap
+            };
             for (step, s) in self.solvers.iter().enumerate() {
-                s.place_after(crank_dir, pos, &before)
+                s.place_after(crank_dir, pos, before)
                     .map_err(|f| SolveFailure::at(step, f))?;
             }
             return Ok(());

@@ -83,14 +83,36 @@ fn not_periodic(p: &Prepared<'_>, last: &[Vec2]) -> Option<KinematicsError> {
     let start = p.pose_at_phase(0.0).ok()?;
     let mut again = last.to_vec();
     p.positions_at(p.crank_angle(0.0), &mut again).ok()?;
+    let (j, jump) = jump_beyond_tolerance(&start, &again)?;
+    Some(KinematicsError::NotPeriodic {
+        joint: p.linkage().joints[j].clone(),
+        jump_mm: jump,
+    })
+}
+
+/// The joint that moved most between two poses of one phase and how far (mm), when it
+/// moved more than 1e-6 of the pose's size.
+fn jump_beyond_tolerance(start: &[Vec2], again: &[Vec2]) -> Option<(usize, f64)> {
     let (j, jump) = (0..start.len())
         .map(|j| (j, (again[j] - start[j]).norm()))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     let scale = start.iter().map(|q| q.norm()).fold(1.0, f64::max);
-    (jump > 1e-6 * scale).then(|| KinematicsError::NotPeriodic {
-        joint: p.linkage().joints[j].clone(),
-        jump_mm: jump,
-    })
+    (jump > 1e-6 * scale).then_some((j, jump))
+}
+
+/// True when `p` closes at `n` evenly spaced crank positions, each followed from the
+/// last, and comes back after the turn to the pose it started from — what [`sweep`]
+/// checks, stopping at the first failure (a quick screen for searches).
+pub fn closes_at_every(p: &Prepared<'_>, n: usize) -> bool {
+    let n = n.max(1);
+    let mut pos = vec![Vec2::ZERO; p.linkage().joints.len()];
+    for k in 0..=n {
+        if p.positions_at(p.crank_angle(k as f64 / n as f64), &mut pos).is_err() {
+            return false;
+        }
+    }
+    p.pose_at_phase(0.0)
+        .is_ok_and(|start| jump_beyond_tolerance(&start, &pos).is_none())
 }
 
 /// Sweeps the crank through one revolution at `n` evenly spaced phases.

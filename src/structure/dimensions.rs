@@ -108,7 +108,7 @@ pub(super) fn search_assembling(
         // step onto another assembly and still come round. Their placement is costly,
         // so a 72-position sweep weeds out most candidates first.
         let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
-        if multimode && !closes_at_every(&p, 72) {
+        if multimode && !crate::linkage::sweep::closes_at_every(&p, 72) {
             continue;
         }
         let sw = sweep(&p, samples);
@@ -120,21 +120,4 @@ pub(super) fn search_assembling(
         }
     }
     found
-}
-
-/// True when the design closes at `n` evenly spaced crank positions, each followed from
-/// the last, and comes back to its first pose after the turn; stops at the first failure.
-pub(super) fn closes_at_every(p: &crate::linkage::kinematics::Prepared<'_>, n: usize) -> bool {
-    let mut pos = vec![Vec2::ZERO; p.linkage().joints.len()];
-    for k in 0..=n {
-        if p.positions_at(p.crank_angle(k as f64 / n as f64), &mut pos).is_err() {
-            return false;
-        }
-    }
-    let mut first = vec![Vec2::ZERO; pos.len()];
-    p.positions_at(p.crank_angle(0.0), &mut first).is_ok()
-        && pos
-            .iter()
-            .zip(&first)
-            .all(|(a, b)| (*a - *b).norm() <= 1e-6 * (1.0 + a.norm()))
 }

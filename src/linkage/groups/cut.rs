@@ -16,6 +16,39 @@ use crate::linkage::kinematics::Motion;
 use crate::linkage::model::JointId;
 use std::f64::consts::TAU;
 
+/// Assembly modes a cut group can have (numbered 0 to 5 in scan order): a triad and a
+/// four-loop group close in at most six ways.
+pub(super) const MODES: usize = 6;
+
+/// The [`super::Group`] mode methods of a cut group, which keeps its mode in a `mode`
+/// field.
+macro_rules! cut_modes {
+    () => {
+        fn modes(&self) -> usize {
+            super::cut::MODES
+        }
+        fn mode(&self) -> usize {
+            self.mode
+        }
+        fn set_mode(&mut self, mode: usize) {
+            self.mode = mode.min(super::cut::MODES - 1);
+        }
+    };
+}
+pub(super) use cut_modes;
+
+/// Refuses a design-file mode past [`MODES`], naming the group (`what`: "a triad").
+pub(super) fn check_mode(ctx: &str, what: &str, mode: usize) -> Result<(), crate::linkage::model::ModelError> {
+    if mode < MODES {
+        Ok(())
+    } else {
+        Err(crate::linkage::model::invalid(
+            ctx,
+            format!("{what} has at most {MODES} assembly modes (0 to {})", MODES - 1),
+        ))
+    }
+}
+
 /// Scan points per branch when every assembly is bracketed.
 pub(super) const SCAN: usize = 720;
 /// Scan points per branch in the relaxed solve synthesis runs on every candidate:

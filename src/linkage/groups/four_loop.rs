@@ -303,24 +303,14 @@ impl Group for FourLoop {
             && m.param(self.z_angle, o.z_angle)
             && self.mode == o.mode
     }
-    fn modes(&self) -> usize {
-        6
-    }
-    fn mode(&self) -> usize {
-        self.mode
-    }
-    fn set_mode(&mut self, mode: usize) {
-        self.mode = mode.min(5);
-    }
+    super::cut::cut_modes!();
 }
 
 impl LinkageBuilder {
     /// Adds a class IV order-2 group (names as in its design-file entry).
     pub fn four_loop(&mut self, e: &FourLoopEntry) -> Result<(), ModelError> {
         let ctx = format!("four-loop {}", e.joints.concat());
-        if e.mode > 5 {
-            return Err(invalid(ctx, "a four-loop group has at most six assembly modes (0 to 5)"));
-        }
+        super::cut::check_mode(&ctx, "a four-loop group", e.mode)?;
         let known = [self.placed_joint(&ctx, &e.known[0])?, self.placed_joint(&ctx, &e.known[1])?];
         let mut links = [0; 4];
         for (l, n) in links.iter_mut().zip(&e.links) {

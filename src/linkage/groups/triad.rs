@@ -262,24 +262,14 @@ impl Group for Triad {
             && m.param(self.angle, o.angle)
             && self.mode == o.mode
     }
-    fn modes(&self) -> usize {
-        6
-    }
-    fn mode(&self) -> usize {
-        self.mode
-    }
-    fn set_mode(&mut self, mode: usize) {
-        self.mode = mode.min(5);
-    }
+    super::cut::cut_modes!();
 }
 
 impl LinkageBuilder {
     /// Adds a class III triad (names as in its design-file entry).
     pub fn triad(&mut self, e: &TriadEntry) -> Result<(), ModelError> {
         let ctx = format!("triad {}{}{}", e.joints[0], e.joints[1], e.joints[2]);
-        if e.mode > 5 {
-            return Err(invalid(ctx, "a triad has at most six assembly modes (0 to 5)"));
-        }
+        super::cut::check_mode(&ctx, "a triad", e.mode)?;
         let mut known = [0; 3];
         for (k, n) in known.iter_mut().zip(&e.known) {
             *k = self.placed_joint(&ctx, n)?;

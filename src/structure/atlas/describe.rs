@@ -157,6 +157,24 @@ pub fn describe(id: LegId) -> Result<LegSheet, AtlasError> {
 /// joined where they share a joint, coloured by role, matched by canonical form. `None`
 /// for a linkage without a shank role or of a size the atlas does not cover.
 pub fn locate(lk: &crate::Linkage) -> Option<LegId> {
+    locate_in(lk, &mut Atlases::default())
+}
+
+/// Chains and leg assignments by link count, each enumerated once for many lookups.
+#[derive(Default)]
+struct Atlases(std::collections::HashMap<usize, (Vec<super::graph::Graph>, Vec<Assignment>)>);
+
+impl Atlases {
+    fn of(&mut self, n: usize) -> Option<&(Vec<super::graph::Graph>, Vec<Assignment>)> {
+        if let std::collections::hash_map::Entry::Vacant(e) = self.0.entry(n) {
+            e.insert((chains(n, false).ok()?, assignments(n).ok()?));
+        }
+        self.0.get(&n)
+    }
+}
+
+/// [`locate`] with the atlases enumerated so far.
+fn locate_in(lk: &crate::Linkage, atlases: &mut Atlases) -> Option<LegId> {
     let leg = lk.leg?;
     let bodies: Vec<&[usize]> = std::iter::once(lk.ground_joints.as_slice())
         .chain(lk.links.iter().map(|l| l.joints.as_slice()))
@@ -175,8 +193,8 @@ pub fn locate(lk: &crate::Linkage) -> Option<LegId> {
         colours[v] = k;
     }
     let form = g.canonical_coloured(&colours);
-    let chains = chains(n, false).ok()?;
-    let index = assignments(n).ok()?.iter().position(|a| {
+    let (chains, legs) = atlases.of(n)?;
+    let index = legs.iter().position(|a| {
         let mut c = vec![0u8; n];
         for (v, k) in [(a.ground, 1), (a.crank, 2), (a.thigh, 3), (a.shank, 4)] {
             c[v] = k;
@@ -190,11 +208,12 @@ pub fn locate(lk: &crate::Linkage) -> Option<LegId> {
 /// leg each is, named with the thesis's letter where it has one (`KCG (thesis D)`).
 pub fn type_map() -> std::collections::BTreeMap<LegId, Vec<String>> {
     let mut out: std::collections::BTreeMap<LegId, Vec<String>> = std::collections::BTreeMap::new();
+    let mut atlases = Atlases::default();
     for t in crate::structure::leg_family() {
         let Some(code) = t.configurations().first().cloned() else {
             continue;
         };
-        let Some(id) = t.design(&code).ok().as_ref().and_then(locate) else {
+        let Some(id) = t.design(&code).ok().and_then(|d| locate_in(&d, &mut atlases)) else {
             continue;
         };
         out.entry(id).or_default().push(match &t.thesis_name {
@@ -208,4 +227,46 @@ pub fn type_map() -> std::collections::BTreeMap<LegId, Vec<String>> {
 /// The names of exolink's leg types that are atlas leg `id` (see [`type_map`]).
 pub fn type_names(id: LegId) -> Vec<String> {
     type_map().remove(&id).unwrap_or_default()
+}
+
+/// A design of leg `id` with dimensions that assemble (not yet synthesised): random
+/// poses, `poses_per_seed` for each seed of `seeds` in turn, `cancel` honoured between
+/// seeds. Named `atlas leg ID`, type `atlasID`.
+pub fn design(
+    id: LegId,
+    seeds: std::ops::RangeInclusive<u64>,
+    poses_per_seed: usize,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<crate::Design, AtlasError> {
+    let (g, a) = leg(id)?;
+    let lk = super::compile::compile(&g, &a).map_err(|e| AtlasError::Compile {
+        id: id.to_string(),
+        message: e.to_string(),
+    })?;
+    let mut poses = 0;
+    for seed in seeds {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(AtlasError::Cancelled(id.to_string()));
+        }
+        poses += poses_per_seed;
+        if let Some(values) = crate::structure::find_assembling_values(&lk, seed, poses_per_seed, 360, 1.0) {
+            let description = format!(
+                "atlas leg {id} (chain {} of the {}-link chains, {}); dimensions that assemble, not yet synthesised",
+                a.chain,
+                id.links,
+                a.needs()
+            );
+            let name = format!("atlas leg {id}");
+            return crate::Design::new(&name, &format!("atlas{id}"), &description, lk, values).map_err(|e| {
+                AtlasError::Compile {
+                    id: id.to_string(),
+                    message: e.to_string(),
+                }
+            });
+        }
+    }
+    Err(AtlasError::NoDimensions {
+        id: id.to_string(),
+        poses,
+    })
 }

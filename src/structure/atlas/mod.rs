@@ -36,6 +36,25 @@ pub enum AtlasError {
         /// Legs in that atlas.
         count: usize,
     },
+    /// A leg that does not compile to a linkage (its groups are not all solvable).
+    #[error("atlas leg {id}: {message}")]
+    Compile {
+        /// The leg.
+        id: String,
+        /// Why.
+        message: String,
+    },
+    /// No dimensions that assemble were found.
+    #[error("atlas leg {id}: no dimensions that assemble in {poses} random poses (try another seed)")]
+    NoDimensions {
+        /// The leg.
+        id: String,
+        /// Random poses tried.
+        poses: usize,
+    },
+    /// The search was cancelled.
+    #[error("atlas leg {0}: cancelled")]
+    Cancelled(String),
 }
 
 /// The joints of a one-DOF chain with `n` links: (3n − 4)/2.
