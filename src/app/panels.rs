@@ -1024,7 +1024,7 @@ impl ExolinkApp {
             candidates: Candidates::Thesis,
             hip_budget: Duration::from_secs(3),
             candidate_budget: Duration::from_secs(5),
-            ..ProcedureSettings::default()
+            ..self.doc().procedure_settings()
         };
         let gait = self.doc().gait.gait.clone();
         self.panels.procedure = Some(start_procedure(&gait, settings));

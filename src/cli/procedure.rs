@@ -96,11 +96,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         (None, Some(s)) => s.gait.gait.clone(),
         (None, None) => Gait::thesis(),
     };
-    let defaults = study.as_ref().map(|s| s.settings.clone()).unwrap_or_default();
-    let of_study = defaults.problem_settings();
-    let study_thigh = study
-        .as_ref()
-        .and_then(|s| exolink::io::project::thigh_param(&s.design).map(|i| s.design.values[i]));
+    let base = study.as_ref().map(|s| s.procedure_settings()).unwrap_or_default();
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
         candidate_budget: a.budget,
@@ -109,12 +105,12 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         stop_at_first_acceptable: a.first,
         max_error_rad: vec![("hip".into(), a.max_hip_error), ("knee".into(), a.max_knee_error)],
         problem: ProblemSettings {
-            xi_mm: a.xi.unwrap_or(of_study.xi_mm),
-            max_link_mm: a.max_link.or(of_study.max_link_mm),
-            thigh_mm: a.thigh.or(study_thigh),
-            ..of_study
+            xi_mm: a.xi.unwrap_or(base.problem.xi_mm),
+            max_link_mm: a.max_link.or(base.problem.max_link_mm),
+            thigh_mm: a.thigh.or(base.problem.thigh_mm),
+            ..base.problem.clone()
         },
-        seed: a.seed.unwrap_or(defaults.synthesis.seed),
+        seed: a.seed.unwrap_or(base.seed),
         hip_only,
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);

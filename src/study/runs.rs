@@ -6,6 +6,7 @@
 use super::{Document, StudySettings};
 use crate::analysis::metrics::{self, Metrics};
 use crate::synthesis::pareto::{CoDesign, CoDesignRequest, ParetoSettings};
+use crate::synthesis::procedure::ProcedureSettings;
 use crate::synthesis::{ProblemSettings, Settings};
 
 impl StudySettings {
@@ -58,6 +59,21 @@ impl Document {
             self.settings.speed_fraction,
             req,
         )
+    }
+
+    /// The settings of the thesis's design procedure for this study: its constraints,
+    /// its design's thigh length and its seed, the budgets and candidates at their
+    /// defaults.
+    pub fn procedure_settings(&self) -> ProcedureSettings {
+        let thigh = self.design.linkage.thigh_param().map(|i| self.design.values[i]);
+        ProcedureSettings {
+            problem: ProblemSettings {
+                thigh_mm: thigh,
+                ..self.settings.problem_settings()
+            },
+            seed: self.settings.synthesis.seed,
+            ..ProcedureSettings::default()
+        }
     }
 
     /// The engineering figures of this study's design: its gait, mass model and speed.

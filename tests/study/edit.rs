@@ -206,3 +206,28 @@ fn the_subject_sets_the_mass_model() {
     assert!(e.to_string().contains("body mass"), "{e}");
     assert_eq!(h.undo_len(), 2);
 }
+
+#[test]
+fn every_run_starts_from_the_study_s_settings() {
+    // One place turns a study into run settings: synthesis, co-design and the
+    // procedure all carry the study's constraints and seed.
+    let mut doc = Document::new(Design::thesis());
+    doc.settings.xi_mm = 7.0;
+    doc.settings.synthesis.max_link_mm = 450.0;
+    doc.settings.min_transmission_deg = 30.0;
+    doc.settings.synthesis.seed = 9;
+    let p = doc.settings.problem_settings();
+    assert_eq!(
+        (p.xi_mm, p.max_link_mm, p.min_transmission_deg),
+        (7.0, Some(450.0), Some(30.0))
+    );
+    assert_eq!(doc.settings.synthesis_settings().seed, 9);
+    assert_eq!(doc.settings.pareto_settings(false, Vec::new()).seed, 9);
+    let pr = doc.procedure_settings();
+    assert_eq!(
+        (pr.problem.xi_mm, pr.problem.max_link_mm, pr.seed),
+        (7.0, Some(450.0), 9)
+    );
+    // The thigh the procedure keeps is the study design's (D112's l12, the thigh: 370 mm).
+    assert_eq!(pr.problem.thigh_mm, Some(370.0));
+}
