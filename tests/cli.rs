@@ -104,6 +104,50 @@ fn no_arguments_prints_help_or_runs_the_app() {
 }
 
 #[test]
+fn a_file_given_as_the_command_opens_in_the_app_and_typos_are_refused() {
+    // `exolink FILE` (a desktop's "Open with") loads the file, then opens the app:
+    // with no display it gets as far as the window.
+    let open = |file: &str| {
+        Command::new(env!("CARGO_BIN_EXE_exolink"))
+            .arg(file)
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .env_remove("WAYLAND_SOCKET")
+            .output()
+            .expect("runs")
+    };
+    let err = |o: &std::process::Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let out = open("assets/designs/thesis_d112.json");
+    assert_eq!(out.status.code(), Some(1), "{}", err(&out));
+    if cfg!(feature = "gui") {
+        assert!(err(&out).contains("cannot open the window"), "{}", err(&out));
+    } else {
+        assert!(err(&out).contains("without the `gui` feature"), "{}", err(&out));
+    }
+    // A file that is not a design is refused in the terminal, naming it.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("notes.exoproj");
+    std::fs::write(&bad, "not json").unwrap();
+    let out = open(bad.to_str().unwrap());
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err(&out).contains("notes.exoproj") && !err(&out).contains("cannot open the window"),
+        "{}",
+        err(&out)
+    );
+    // A missing file, and a mistyped command with the commands listed.
+    let out = open("missing/study.exoproj");
+    assert!(err(&out).contains("no such file"), "{}", err(&out));
+    let out = open("analyse");
+    assert!(!out.status.success());
+    assert!(
+        err(&out).contains("`analyse` is neither a command nor a file") && err(&out).contains("analyze"),
+        "{}",
+        err(&out)
+    );
+}
+
+#[test]
 fn types_json_has_the_thesis_counts() {
     let out = exolink(&["types", "--outputs", "3", "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -384,4 +428,32 @@ fn atlas_design_and_its_assembly_modes() {
             );
         }
     }
+}
+
+#[test]
+fn the_desktop_entry_opens_project_files_with_exolink() {
+    // The launcher runs `exolink FILE` for the MIME type that the shipped type
+    // definition gives `*.exoproj`.
+    let desktop = std::fs::read_to_string("assets/linux/exolink.desktop").unwrap();
+    let mime = std::fs::read_to_string("assets/linux/exolink-mime.xml").unwrap();
+    let key = |k: &str| {
+        desktop
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{k}=")))
+            .unwrap_or_else(|| panic!("no {k} in the desktop entry"))
+            .to_string()
+    };
+    assert_eq!(key("Type"), "Application");
+    assert_eq!(key("Exec"), "exolink %f");
+    let types: Vec<String> = key("MimeType")
+        .split(';')
+        .filter(|t| !t.is_empty())
+        .map(String::from)
+        .collect();
+    assert_eq!(types, ["application/x-exolink-project"]);
+    assert!(
+        mime.contains(r#"<mime-type type="application/x-exolink-project">"#),
+        "{mime}"
+    );
+    assert!(mime.contains(r#"<glob pattern="*.exoproj"/>"#), "{mime}");
 }

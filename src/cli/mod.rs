@@ -9,6 +9,7 @@ pub(crate) use exolink::linkage::sweep::DEFAULT_SWEEP_SAMPLES;
 pub(crate) use exolink::synthesis::Settings;
 pub(crate) use exolink::{Design, Gait};
 pub(crate) use serde_json::{Value, json};
+pub(crate) use std::ffi::OsString;
 pub(crate) use std::path::{Path, PathBuf};
 
 mod analyze;
@@ -48,7 +49,13 @@ use types::*;
 /// Design tool for one-degree-of-freedom planar linkages that drive several joints from
 /// one motor, above all hip–knee leg exoskeletons for gait rehabilitation.
 #[derive(Parser, Debug)]
-#[command(name = "exolink", version, about, long_about = None)]
+#[command(
+    name = "exolink",
+    version,
+    about,
+    long_about = None,
+    after_help = "`exolink FILE` opens a project (.exoproj) or design file in the desktop app."
+)]
 pub(crate) struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -56,6 +63,10 @@ pub(crate) struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub(crate) enum Command {
+    /// A file given instead of a command (`exolink FILE`, as a desktop "Open with"
+    /// runs it): opened in the desktop app.
+    #[command(external_subcommand)]
+    File(Vec<OsString>),
     /// Open the desktop app (what `exolink` with no arguments does).
     Gui {
         /// Project file (`.exoproj`) or design file to open; the thesis design D112
@@ -264,6 +275,7 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Gui { design }) => gui(design),
+        Some(Command::File(args)) => gui(Some(file_to_open(&args)?)),
         Some(Command::Render {
             design,
             phase,
@@ -364,4 +376,27 @@ pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::study::Document> {
     let split = arg.find(|c: char| c.is_ascii_digit()).unwrap_or(arg.len());
     let t = exolink::structure::find_type(&arg[..split])?;
     Ok(exolink::study::Document::new(t.blank_design(&arg[split..])?))
+}
+
+/// The file of `exolink FILE`: one argument that names an existing file. Anything else
+/// is a mistyped command, refused as clap would refuse it, with the commands listed.
+fn file_to_open(args: &[OsString]) -> Result<PathBuf> {
+    use clap::CommandFactory;
+    let first = args.first().map(PathBuf::from).unwrap_or_default();
+    if args.len() == 1 && first.is_file() {
+        return Ok(first);
+    }
+    if args.len() == 1 && (first.extension().is_some() || first.components().count() > 1) {
+        anyhow::bail!("cannot open {}: no such file", first.display());
+    }
+    let commands: Vec<String> = Cli::command()
+        .get_subcommands()
+        .filter(|c| !c.is_hide_set())
+        .map(|c| c.get_name().to_string())
+        .collect();
+    anyhow::bail!(
+        "`{}` is neither a command nor a file to open (commands: {}; `exolink FILE` opens a project or design file in the app)",
+        first.display(),
+        commands.join(", ")
+    )
 }
