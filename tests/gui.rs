@@ -902,6 +902,20 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     h.run();
     assert_eq!(h.state().doc().design.values, front[0].values);
     assert_eq!(h.state().history().undo_len(), steps + 1);
+    // The applied design is named for what it is, not still "Thesis … D112".
+    let d = &h.state().doc().design;
+    let j = format!("J {:.4}", front[0].objectives[0]);
+    assert!(
+        d.name.starts_with("D112 co-design #1") && d.name.contains(&j),
+        "{}",
+        d.name
+    );
+    assert!(
+        !d.name.contains("Thesis") && d.description.starts_with("Co-designed by exolink from"),
+        "{d:?}"
+    );
+    // The panel shows the new name.
+    assert!(h.query_all_by_label_contains("D112 co-design #1").count() >= 1);
 }
 
 #[test]

@@ -119,8 +119,9 @@ impl ExolinkApp {
         let Some(p) = self.panels.codesign.as_ref().and_then(|c| c.front.get(k)) else {
             return false;
         };
-        let values = p.values.clone();
-        self.edit(Command::SetValues(values), None);
+        let d = &self.doc().design;
+        let design = codesign_design(d, p, k);
+        self.edit(Command::ReplaceDesign(design), None);
         true
     }
 
@@ -209,4 +210,20 @@ fn nearest(shown: &[(usize, [f64; 2], f64)], p: egui_plot::PlotPoint, b: &egui_p
         .filter(|(_, d)| *d < 0.03)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
+}
+
+/// Front design `k` of a co-design of `from` as a design named for what it is: the
+/// type's code, its place on the front and its figures.
+fn codesign_design(from: &crate::Design, p: &Point, k: usize) -> crate::Design {
+    let [j, energy, torque, _] = p.objectives;
+    let code = from.code();
+    crate::Design {
+        name: format!("{code} co-design #{} (J {j:.4}, {energy:.2} J, {torque:.2} N·m)", k + 1),
+        description: format!(
+            "Co-designed by exolink from {}: J {j:.4} rad², motor energy {energy:.2} J per cycle, peak torque {torque:.2} N·m, footprint {:.0} × {:.0} mm, worst transmission {:.1}°.",
+            from.name, p.footprint_mm[0], p.footprint_mm[1], p.min_transmission_deg
+        ),
+        values: p.values.clone(),
+        ..from.clone()
+    }
 }

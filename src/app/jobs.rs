@@ -97,7 +97,7 @@ impl SynthesisJob {
             outcome: None,
             generations,
             budget_s,
-            name: format!("{} (synthesised)", design.linkage.configuration_code()),
+            name: format!("{} synthesised", design.code()),
             last_progress: None,
         })
     }

@@ -370,6 +370,18 @@ impl DesignFile {
 }
 
 impl Design {
+    /// The design's code: its type and one configuration digit per loop, as the thesis
+    /// writes them (Fig. 3.4: `D112`); `atlas8-14 mode 21` where the type name ends in
+    /// a digit.
+    pub fn code(&self) -> String {
+        let modes = self.linkage.configuration_code();
+        if self.type_name.ends_with(|c: char| c.is_ascii_digit()) {
+            format!("{} mode {modes}", self.type_name)
+        } else {
+            format!("{}{modes}", self.type_name)
+        }
+    }
+
     /// The embedded thesis design (type D, configuration D112).
     pub fn thesis() -> Design {
         embedded(THESIS_DESIGN_JSON)
