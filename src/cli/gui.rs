@@ -37,6 +37,10 @@ pub(crate) fn gui(design: Option<PathBuf>) -> Result<()> {
 }
 
 #[cfg(not(feature = "gui"))]
-pub(crate) fn gui(_design: Option<PathBuf>) -> Result<()> {
+pub(crate) fn gui(design: Option<PathBuf>) -> Result<()> {
+    if let Some(p) = &design {
+        // A file that cannot be opened is named first, as the app would name it.
+        load_study(Some(p))?;
+    }
     anyhow::bail!("this exolink was built without the `gui` feature; run a subcommand (see --help)")
 }
