@@ -597,7 +597,13 @@ fn the_type_picker_browses_the_atlas_and_opens_a_four_loop_leg() {
         h.query_by_label("14 of the 14 6-link legs").is_some(),
         "every six-link leg is solvable"
     );
-    h.run();
+    // The picker's other background work (the leg-family thumbnails) repaints until it
+    // ends, which on a loaded machine takes longer than one `run`.
+    let t = std::time::Instant::now();
+    while h.try_run().is_err() {
+        assert!(t.elapsed().as_secs() < 300, "the app never settled");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
     h.snapshot_options("app_atlas_picker", &app_snapshot_options());
     h.get_by_label("with a four-loop group").click();
     h.run_steps(2);
