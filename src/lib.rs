@@ -12,6 +12,7 @@
 //! - [`analysis`]: objective J, errors, limits, engineering figures, the `analyze` report;
 //! - [`synthesis`]: dimensional synthesis, co-design and the thesis's procedure;
 //! - [`study`]: the study document and the one command path for edits, with undo and redo;
+//! - [`screen`]: the atlas screen — every solvable leg synthesised, ranked, the best co-designed;
 //! - [`io`]: project files, exports, parts and schematics.
 //!
 //! With the default feature `gui`: `render` (exolink's own wgpu linkage renderer,
@@ -36,6 +37,7 @@ pub mod linkage;
 #[cfg(feature = "gui")]
 pub mod render;
 pub mod rng;
+pub mod screen;
 pub mod structure;
 pub mod study;
 pub mod synthesis;

@@ -1,6 +1,11 @@
-//! Type synthesis: counts, the thesis's type D, structural checks, isomorphism.
+//! Type synthesis: counts, the thesis's type D, structural checks, isomorphism; the atlas
+//! screen on the command line (`type_synthesis/screen.rs`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+#[path = "type_synthesis/screen.rs"]
+mod screen;
 
 use exolink::Design;
 use exolink::structure::{

@@ -25,6 +25,7 @@ mod pd;
 mod pendulum;
 mod procedure;
 mod render;
+mod screen;
 mod springs;
 mod synth;
 mod types;
@@ -42,6 +43,7 @@ use pd::*;
 use pendulum::*;
 use procedure::*;
 use render::*;
+use screen::*;
 use springs::*;
 use synth::*;
 use types::*;
@@ -170,7 +172,8 @@ pub(crate) enum Command {
     /// links, its ground choices, its hip-and-knee legs, and the Assur groups (dyads,
     /// triads, four-loop groups, larger) each leg is solved by.
     Atlas {
-        /// `show ID` or `design ID`; the census (or `--list`) without one.
+        /// `show ID`, `design ID`, `screen` or `merge`; the census (or `--list`)
+        /// without one.
         #[command(subcommand)]
         action: Option<AtlasAction>,
         /// Links per chain (6, 8 or 10).
@@ -212,6 +215,24 @@ pub(crate) enum AtlasAction {
         /// Replace an existing file.
         #[arg(long)]
         force: bool,
+    },
+    /// Screens every solvable leg (6 and 8 links by default) on the study's gait: each
+    /// assembly mode a short synthesis, successive halving giving the rest of a leg's
+    /// generations to its best mode, a ranking, the best legs co-designed. Resumable,
+    /// and shardable for a cluster (`--shard K/N`, then `exolink atlas merge`).
+    Screen(Box<ScreenArgs>),
+    /// Merges the folders of a screen's shards into one and finishes the screen there
+    /// (ranking, survivors' co-design, report): the same result as one run.
+    Merge {
+        /// The shards' folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged screen's folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
@@ -314,6 +335,8 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         }) => match action {
             Some(AtlasAction::Show { id, json }) => atlas_show(id, json),
             Some(AtlasAction::Design { id, seed, out, force }) => atlas_design(id, &out, seed, force),
+            Some(AtlasAction::Screen(a)) => atlas_screen(&a),
+            Some(AtlasAction::Merge { dirs, out, quiet }) => atlas_merge(&dirs, &out, quiet),
             None if list => atlas_list(links, json),
             None => atlas(links, json),
         },

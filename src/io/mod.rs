@@ -1,8 +1,11 @@
 //! Files a study is kept in and made from: project files ([`project`]), exports
 //! (SVG, DXF, cycle CSV, GIF, the HTML report; [`export`]), flat parts and the bill of
-//! materials ([`parts`]) and schematic drawings ([`schematic`]).
+//! materials ([`parts`]), schematic drawings ([`schematic`]), and an atlas screen's folder ([`screen`]) and
+//! outputs ([`screen_report`]).
 
 pub mod export;
 pub mod parts;
 pub mod project;
 pub mod schematic;
+pub mod screen;
+pub mod screen_report;

@@ -44,6 +44,7 @@ mod local;
 pub mod pareto;
 pub mod procedure;
 pub(crate) use local::{constrained_gauss_newton, nelder_mead};
+pub(crate) use restarts::diagnose;
 
 // ---- Runs ----
 

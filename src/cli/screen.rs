@@ -1,0 +1,252 @@
+//! `exolink atlas screen` and `exolink atlas merge`: the atlas screened on a study's
+//! gait, in one run or in shards merged afterwards.
+
+use super::*;
+use exolink::io::screen::{Event, ScreenDir, Summary};
+use exolink::screen::{ScreenSettings, Shard};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Options of `exolink atlas screen`.
+#[derive(clap::Args, Debug)]
+pub(crate) struct ScreenArgs {
+    /// The screen's folder: created, or resumed where a run stopped (a killed run
+    /// loses only the legs it was running). Resuming needs no other option; any
+    /// given must match the folder's.
+    #[arg(long)]
+    out: PathBuf,
+    /// Links per chain: 6, 8 or both (`6,8`); default both.
+    #[arg(long, value_delimiter = ',', value_parser = atlas_links)]
+    links: Vec<usize>,
+    /// Only these legs (ids as `exolink atlas --list` prints them, comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    legs: Vec<String>,
+    /// The study (a project file) whose gait, subject, speed and limits the screen
+    /// uses, and whose design the survivors' co-design must match or beat; default:
+    /// the thesis design on the thesis gait.
+    #[arg(long)]
+    study: Option<PathBuf>,
+    /// Base seed (each leg, mode and round derives its own).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Random poses tried per assembly mode for dimensions that assemble.
+    #[arg(long)]
+    poses: Option<usize>,
+    /// Population of each synthesis.
+    #[arg(long)]
+    population: Option<usize>,
+    /// Generations of each mode's first synthesis (each halving round doubles them).
+    #[arg(long)]
+    generations: Option<usize>,
+    /// Polish evaluations at the end of a leg's last round.
+    #[arg(long)]
+    polish: Option<usize>,
+    /// Legs co-designed after the ranking (the best feasible ones).
+    #[arg(long)]
+    survivors: Option<usize>,
+    /// Population of each survivor's co-design.
+    #[arg(long)]
+    codesign_population: Option<usize>,
+    /// Generations of each survivor's co-design.
+    #[arg(long)]
+    codesign_generations: Option<usize>,
+    /// Largest J of a co-designed machine (rad²).
+    #[arg(long, value_parser = positive(1000.0, "rad²"))]
+    max_j: Option<f64>,
+    /// Run only part K of N of the legs (e.g. 3/16); merge the shards' folders with
+    /// `exolink atlas merge`.
+    #[arg(long)]
+    shard: Option<Shard>,
+    /// Stop after this much time (e.g. 20m), keeping every finished leg; run again to
+    /// resume.
+    #[arg(long, value_parser = parse_duration)]
+    budget: Option<std::time::Duration>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl ScreenArgs {
+    /// The settings these options ask for, or `None` when none is given (resume as is).
+    fn requested(&self) -> Option<ScreenSettings> {
+        let d = ScreenSettings::default();
+        let any = !self.links.is_empty()
+            || !self.legs.is_empty()
+            || self.study.is_some()
+            || self.seed.is_some()
+            || self.poses.is_some()
+            || self.population.is_some()
+            || self.generations.is_some()
+            || self.polish.is_some()
+            || self.survivors.is_some()
+            || self.codesign_population.is_some()
+            || self.codesign_generations.is_some()
+            || self.max_j.is_some();
+        any.then(|| ScreenSettings {
+            links: if self.links.is_empty() {
+                d.links.clone()
+            } else {
+                self.links.clone()
+            },
+            only: self.legs.iter().map(|s| s.trim().to_string()).collect(),
+            seed: self.seed.unwrap_or(d.seed),
+            poses: self.poses.unwrap_or(d.poses),
+            population: self.population.unwrap_or(d.population),
+            generations: self.generations.unwrap_or(d.generations),
+            polish: self.polish.unwrap_or(d.polish),
+            survivors: self.survivors.unwrap_or(d.survivors),
+            codesign_population: self.codesign_population.unwrap_or(d.codesign_population),
+            codesign_generations: self.codesign_generations.unwrap_or(d.codesign_generations),
+            max_j: self.max_j.unwrap_or(d.max_j),
+        })
+    }
+}
+
+/// `exolink atlas screen`.
+pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
+    let has_manifest = a.out.join(exolink::io::screen::MANIFEST).exists();
+    let requested = match a.requested() {
+        Some(s) => Some((load_study(a.study.as_deref())?, s)),
+        None if has_manifest => None,
+        None => Some((load_study(None)?, ScreenSettings::default())),
+    };
+    let dir = ScreenDir::open(&a.out, requested, a.shard)?;
+    run_screen(&dir, a.budget, a.quiet)
+}
+
+/// `exolink atlas merge DIR… --out DIR`.
+pub(crate) fn atlas_merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
+    let dir = exolink::io::screen::merge(dirs, out)?;
+    run_screen(&dir, None, quiet)
+}
+
+fn run_screen(dir: &ScreenDir, budget: Option<std::time::Duration>, quiet: bool) -> Result<()> {
+    let cancel = AtomicBool::new(false);
+    let start = std::time::Instant::now();
+    let bar = std::sync::Mutex::new(indicatif::ProgressBar::hidden());
+    let on_event = |e: Event<'_>| {
+        let Ok(bar) = bar.lock() else { return };
+        match e {
+            Event::Planned { legs, done } => {
+                if !quiet {
+                    bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                }
+                bar.set_length(legs as u64);
+                bar.set_position(done as u64);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} legs {msg}")
+                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+            }
+            Event::Leg(r) => {
+                bar.inc(1);
+                let j = r
+                    .best
+                    .as_ref()
+                    .and_then(|b| b.objective_j)
+                    .map_or("–".into(), |j| format!("{j:.5}"));
+                bar.set_message(format!("last {} J {j}", r.id));
+            }
+            Event::Redo(p, why) => bar.println(format!("{}: {why}; redone (kept aside)", p.display())),
+            Event::Survivors(n) => bar.set_message(format!("co-designing {n} survivors")),
+            Event::Survivor(s) => bar.println(format!(
+                "co-designed {}: {} front designs{}",
+                s.id,
+                s.front.len(),
+                if s.dominates_reference {
+                    ", at least as good as the study's design"
+                } else {
+                    ""
+                }
+            )),
+        }
+    };
+    // A watcher raises the cancel flag when the budget is spent: the units running
+    // stop at their next generation and nothing finished is lost.
+    let summary = std::thread::scope(|sc| {
+        let (cancel, start) = (&cancel, &start);
+        let watch = budget.map(|b| {
+            sc.spawn(move || {
+                while !cancel.load(Ordering::Relaxed) && start.elapsed() < b {
+                    std::thread::sleep(std::time::Duration::from_millis(200));
+                }
+                cancel.store(true, Ordering::Relaxed);
+            })
+        });
+        let r = dir.run(cancel, &on_event);
+        cancel.store(true, Ordering::Relaxed);
+        if let Some(w) = watch {
+            let _ = w.join();
+        }
+        r
+    })?;
+    if let Ok(b) = bar.lock() {
+        b.finish_and_clear();
+    }
+    print_summary(dir, &summary, start.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn print_summary(dir: &ScreenDir, s: &Summary, secs: f64) {
+    let out = dir.dir.display();
+    let Some(ranking) = &s.ranking else {
+        let what = dir.shard.map_or("screen".to_string(), |k| format!("shard {k}"));
+        println!(
+            "{what}: {} legs, {} computed in this run ({secs:.0} s); {}",
+            s.legs,
+            s.computed,
+            if dir.shard.is_some() {
+                "merge the shards' folders with `exolink atlas merge DIR… --out DIR`"
+            } else {
+                "stopped before the end: run the same command again to resume"
+            }
+        );
+        return;
+    };
+    println!(
+        "atlas screen of {} legs ({} computed in this run, {secs:.0} s) in {out}",
+        s.legs, s.computed
+    );
+    println!(
+        "{:>4} {:>7} {:<22} {:>5} {:>9} {:>8} {:>8} {:>6}",
+        "rank", "leg", "needs", "mode", "J", "energy", "torque", "μ min"
+    );
+    for (i, l) in ranking.iter().take(10).enumerate() {
+        let b = l.best.as_ref();
+        let f = b.and_then(|b| b.figures.as_ref());
+        let num = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |v| format!("{v:.d$}"));
+        println!(
+            "{:>4} {:>7} {:<22} {:>5} {:>9} {:>8} {:>8} {:>6}{}",
+            i + 1,
+            l.id,
+            l.needs,
+            b.map_or("", |b| b.mode.as_str()),
+            num(b.and_then(|b| b.objective_j), 5),
+            num(f.map(|f| f.energy_j), 2),
+            num(f.map(|f| f.peak_torque_nm), 2),
+            num(f.map(|f| f.min_transmission_deg), 1),
+            if b.is_some_and(|b| b.feasible) {
+                ""
+            } else {
+                "  (infeasible)"
+            }
+        );
+    }
+    for c in &s.survivors {
+        match (c.front.len(), c.dominates_reference) {
+            (0, _) => println!(
+                "survivor {}: no feasible co-design ({})",
+                c.id,
+                c.diagnosis.as_deref().unwrap_or("no candidate met the limits")
+            ),
+            (n, true) => println!(
+                "survivor {}: {n} designs, each at least as good as the study's design on every figure",
+                c.id
+            ),
+            (n, false) => println!(
+                "survivor {}: {n} designs on the plain front (none at least as good as the study's design)",
+                c.id
+            ),
+        }
+    }
+    println!("ranking.csv, ranking.json, report.html and survivors/ written in {out}");
+}

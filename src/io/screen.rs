@@ -1,0 +1,488 @@
+//! An atlas screen's folder: the manifest (`screen.json`: the study and the settings),
+//! one result file per leg (`legs/ID.json`) and per co-designed survivor
+//! (`codesign/ID.json`), each written whole by a rename as soon as it is done — so a
+//! screen killed at any moment resumes from its folder, redoing only the units that
+//! were running — and, once every leg is in, the ranking (`ranking.csv`,
+//! `ranking.json`), a project file per survivor (`survivors/`) and `report.html`.
+//! Shards write the same leg files; merging folders is copying them.
+
+use super::project::ProjectFile;
+use crate::files::{FileError, read_text_capped, write_atomic};
+use crate::screen::{
+    LegResult, ScreenError, ScreenSettings, Shard, SurvivorResult, codesign_survivor, rank, screen_leg, survivors,
+};
+use crate::structure::atlas::describe::LegId;
+use crate::study::Document;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The manifest's file name.
+pub const MANIFEST: &str = "screen.json";
+const FORMAT: &str = "exolink-screen";
+const VERSION: u32 = 1;
+/// Largest result file read back (bytes).
+const MAX_FILE: u64 = 64 << 20;
+
+/// Why a screen folder could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScreenDirError {
+    /// Reading or writing a file.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A file of the folder is not what the screen wrote.
+    #[error("{path}: {message}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The folder holds another screen.
+    #[error("{path} holds a screen with other {what}: {message}")]
+    Mismatch {
+        /// The manifest.
+        path: PathBuf,
+        /// `settings`, `study` or `shard`.
+        what: &'static str,
+        /// The difference.
+        message: String,
+    },
+    /// Merging found legs no folder has.
+    #[error("{missing} of {total} legs are in none of the folders (first: {first}); finish those shards first")]
+    Incomplete {
+        /// Legs missing.
+        missing: usize,
+        /// Legs in the plan.
+        total: usize,
+        /// The first few missing ids.
+        first: String,
+    },
+    /// A screen step failed.
+    #[error(transparent)]
+    Screen(#[from] ScreenError),
+    /// The study in a manifest cannot be rebuilt.
+    #[error("{0}")]
+    Study(String),
+}
+
+/// The manifest: what the folder's results were computed for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Manifest {
+    format: String,
+    version: u32,
+    settings: ScreenSettings,
+    shard: Option<Shard>,
+    study: ProjectFile,
+}
+
+/// An open screen folder.
+pub struct ScreenDir {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The study screened.
+    pub doc: Document,
+    /// The settings.
+    pub settings: ScreenSettings,
+    /// This folder's part of the work; `None` for the whole screen.
+    pub shard: Option<Shard>,
+}
+
+/// Something a running screen reports.
+pub enum Event<'a> {
+    /// The work: legs of this run, of which `done` are already in the folder.
+    Planned {
+        /// Legs this run covers.
+        legs: usize,
+        /// Of them, already done.
+        done: usize,
+    },
+    /// A leg finished (and is saved).
+    Leg(&'a LegResult),
+    /// A leg file was unreadable and is redone (kept aside as `NAME.unreadable`).
+    Redo(&'a Path, String),
+    /// Co-design of the survivors starts.
+    Survivors(usize),
+    /// A survivor was co-designed (and is saved).
+    Survivor(&'a SurvivorResult),
+}
+
+/// What a run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    /// Legs of this run.
+    pub legs: usize,
+    /// Legs computed now (the rest were in the folder).
+    pub computed: usize,
+    /// The ranking, when the whole screen is done (not for a shard).
+    pub ranking: Option<Vec<LegResult>>,
+    /// The survivors' co-designs, in ranking order.
+    pub survivors: Vec<SurvivorResult>,
+}
+
+fn manifest_path(dir: &Path) -> PathBuf {
+    dir.join(MANIFEST)
+}
+
+fn read_manifest(dir: &Path) -> Result<Option<Manifest>, ScreenDirError> {
+    let path = manifest_path(dir);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = read_text_capped(&path, MAX_FILE, "screen manifest")?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| ScreenDirError::Corrupt {
+        path: path.clone(),
+        message: format!("not an exolink screen manifest: {e}"),
+    })?;
+    if m.format != FORMAT || m.version != VERSION {
+        return Err(ScreenDirError::Corrupt {
+            path,
+            message: format!(
+                "format `{}` version {}, expected `{FORMAT}` version {VERSION}",
+                m.format, m.version
+            ),
+        });
+    }
+    Ok(Some(m))
+}
+
+fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), ScreenDirError> {
+    // Invariant: the screen's records are plain data of strings and finite numbers.
+    let text = serde_json::to_string_pretty(value).map_err(|e| ScreenDirError::Corrupt {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })? + "\n";
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| FileError::Io {
+            path: d.to_path_buf(),
+            error: e,
+        })?;
+    }
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// The difference between two settings, field by field, for the refusal message.
+fn settings_difference(a: &ScreenSettings, b: &ScreenSettings) -> String {
+    let (a, b) = (
+        serde_json::to_value(a).unwrap_or_default(),
+        serde_json::to_value(b).unwrap_or_default(),
+    );
+    let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
+        return "unreadable".into();
+    };
+    let diffs: Vec<String> = a
+        .iter()
+        .filter(|(k, v)| b.get(*k) != Some(v))
+        .map(|(k, v)| {
+            format!(
+                "{k} {v} there, {} here",
+                b.get(k).map_or("nothing".into(), |w| w.to_string())
+            )
+        })
+        .collect();
+    diffs.join("; ")
+}
+
+impl ScreenDir {
+    /// Opens `dir` for a screen. A folder with a manifest resumes it: `requested`
+    /// (the study and settings the user asked for, when they asked for any) must
+    /// match it, and so must `shard`. A folder without one starts the screen
+    /// `requested` describes.
+    pub fn open(
+        dir: &Path,
+        requested: Option<(Document, ScreenSettings)>,
+        shard: Option<Shard>,
+    ) -> Result<ScreenDir, ScreenDirError> {
+        let path = manifest_path(dir);
+        match read_manifest(dir)? {
+            Some(m) => {
+                if let Some((doc, settings)) = &requested {
+                    if settings != &m.settings {
+                        return Err(ScreenDirError::Mismatch {
+                            path,
+                            what: "settings",
+                            message: settings_difference(&m.settings, settings),
+                        });
+                    }
+                    if ProjectFile::of(doc) != m.study {
+                        return Err(ScreenDirError::Mismatch {
+                            path,
+                            what: "study",
+                            message:
+                                "the study (design, gait, subject or settings) differs; give the same --study or none"
+                                    .into(),
+                        });
+                    }
+                }
+                if shard != m.shard {
+                    let s = |x: Option<Shard>| x.map_or("the whole screen".into(), |s| format!("shard {s}"));
+                    return Err(ScreenDirError::Mismatch {
+                        path,
+                        what: "shard",
+                        message: format!("{} there, {} here", s(m.shard), s(shard)),
+                    });
+                }
+                let doc = m
+                    .study
+                    .to_document(&path)
+                    .map_err(|e| ScreenDirError::Study(e.to_string()))?;
+                Ok(ScreenDir {
+                    dir: dir.to_path_buf(),
+                    doc,
+                    settings: m.settings,
+                    shard,
+                })
+            }
+            None => {
+                let (doc, settings) = requested.ok_or_else(|| ScreenDirError::Corrupt {
+                    path: path.clone(),
+                    message: "no screen here to resume".into(),
+                })?;
+                settings.legs()?;
+                let m = Manifest {
+                    format: FORMAT.into(),
+                    version: VERSION,
+                    settings: settings.clone(),
+                    shard,
+                    study: ProjectFile::of(&doc),
+                };
+                write_json(&path, &m)?;
+                Ok(ScreenDir {
+                    dir: dir.to_path_buf(),
+                    doc,
+                    settings,
+                    shard,
+                })
+            }
+        }
+    }
+
+    fn leg_path(&self, id: LegId) -> PathBuf {
+        self.dir.join("legs").join(format!("{id}.json"))
+    }
+
+    fn survivor_path(&self, id: &str) -> PathBuf {
+        self.dir.join("codesign").join(format!("{id}.json"))
+    }
+
+    /// The legs this folder covers.
+    pub fn plan(&self) -> Result<Vec<LegId>, ScreenDirError> {
+        let all = self.settings.legs()?;
+        Ok(self.shard.map_or(all.clone(), |s| s.pick(&all)))
+    }
+}
+
+/// Reads a result file: `Ok(None)` when absent, `Err` with the reason when unreadable.
+fn read_result<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Option<T>, String> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = read_text_capped(path, MAX_FILE, "screen result").map_err(|e| e.to_string())?;
+    serde_json::from_str(&text).map(Some).map_err(|e| e.to_string())
+}
+
+/// Sets an unreadable result file aside so it is redone (never silently overwritten).
+fn set_aside(path: &Path) {
+    let _ = std::fs::rename(path, path.with_extension("json.unreadable"));
+}
+
+impl ScreenDir {
+    /// Runs what is left of the screen: every leg of the plan not yet in the folder (as
+    /// many at once as rayon has threads), then — for the whole screen, not a shard —
+    /// the ranking, the survivors' co-design and the outputs. Cancelled, it stops after
+    /// the units running and keeps every finished one.
+    pub fn run(&self, cancel: &AtomicBool, on_event: &(dyn Fn(Event<'_>) + Sync)) -> Result<Summary, ScreenDirError> {
+        let plan = self.plan()?;
+        let mut done = Vec::new();
+        let mut pending = Vec::new();
+        for &id in &plan {
+            let path = self.leg_path(id);
+            match read_result::<LegResult>(&path) {
+                Ok(Some(r)) if r.id == id.to_string() => done.push(r),
+                Ok(None) => pending.push(id),
+                Ok(Some(_)) | Err(_) => {
+                    on_event(Event::Redo(&path, "unreadable or another leg's".into()));
+                    set_aside(&path);
+                    pending.push(id);
+                }
+            }
+        }
+        on_event(Event::Planned {
+            legs: plan.len(),
+            done: done.len(),
+        });
+        let computed: Vec<Result<Option<LegResult>, ScreenDirError>> = pending
+            .par_iter()
+            .map(|&id| {
+                if cancel.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                match screen_leg(id, &self.doc, &self.settings, cancel) {
+                    Ok(r) => {
+                        write_json(&self.leg_path(id), &r)?;
+                        on_event(Event::Leg(&r));
+                        Ok(Some(r))
+                    }
+                    Err(ScreenError::Cancelled) => Ok(None),
+                    Err(e) => Err(e.into()),
+                }
+            })
+            .collect();
+        let n_computed = pending.len();
+        for r in computed {
+            if let Some(r) = r? {
+                done.push(r);
+            }
+        }
+        let mut summary = Summary {
+            legs: plan.len(),
+            computed: n_computed,
+            ranking: None,
+            survivors: Vec::new(),
+        };
+        if cancel.load(Ordering::Relaxed) || self.shard.is_some() || done.len() < plan.len() {
+            return Ok(summary);
+        }
+        rank(&mut done);
+        let co = self.codesign(&done, cancel, on_event)?;
+        if cancel.load(Ordering::Relaxed) {
+            return Ok(summary);
+        }
+        self.write_outputs(&done, &co)?;
+        summary.ranking = Some(done);
+        summary.survivors = co;
+        Ok(summary)
+    }
+
+    /// Co-designs the ranking's survivors not yet in the folder.
+    fn codesign(
+        &self,
+        ranked: &[LegResult],
+        cancel: &AtomicBool,
+        on_event: &(dyn Fn(Event<'_>) + Sync),
+    ) -> Result<Vec<SurvivorResult>, ScreenDirError> {
+        let chosen = survivors(ranked, self.settings.survivors);
+        on_event(Event::Survivors(chosen.len()));
+        if chosen.is_empty() {
+            return Ok(Vec::new());
+        }
+        let reference = self
+            .doc
+            .metrics()
+            .map_err(|e| ScreenDirError::Study(format!("the study's design: {e}")))?;
+        let mut out = Vec::new();
+        for leg in chosen {
+            let path = self.survivor_path(&leg.id);
+            match read_result::<SurvivorResult>(&path) {
+                Ok(Some(r)) if r.id == leg.id => {
+                    out.push(r);
+                    continue;
+                }
+                Ok(None) => {}
+                Ok(Some(_)) | Err(_) => {
+                    on_event(Event::Redo(&path, "unreadable or another leg's".into()));
+                    set_aside(&path);
+                }
+            }
+            match codesign_survivor(leg, &self.doc, &reference, &self.settings, cancel) {
+                Ok(r) => {
+                    write_json(&path, &r)?;
+                    on_event(Event::Survivor(&r));
+                    out.push(r);
+                }
+                Err(ScreenError::Cancelled) => return Ok(out),
+                Err(e) => return Err(e.into()),
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Merges screen folders (shards of one screen, or partial copies) into `out`: every
+/// manifest must hold the same study and settings; a leg found in several folders
+/// must have the same result in each (seconds aside). The merged folder is a whole
+/// screen: [`ScreenDir::run`] on it ranks, co-designs and writes the outputs.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ScreenDir, ScreenDirError> {
+    let mut first: Option<Manifest> = None;
+    for d in dirs {
+        let m = read_manifest(d)?.ok_or_else(|| ScreenDirError::Corrupt {
+            path: manifest_path(d),
+            message: "no screen manifest: not an atlas screen folder".into(),
+        })?;
+        if let Some(f) = &first {
+            if f.settings != m.settings {
+                return Err(ScreenDirError::Mismatch {
+                    path: manifest_path(d),
+                    what: "settings",
+                    message: settings_difference(&m.settings, &f.settings),
+                });
+            }
+            if f.study != m.study {
+                return Err(ScreenDirError::Mismatch {
+                    path: manifest_path(d),
+                    what: "study",
+                    message: format!("its study is not that of {}", dirs[0].display()),
+                });
+            }
+        } else {
+            first = Some(m);
+        }
+    }
+    let m = first.ok_or_else(|| ScreenDirError::Study("give at least one screen folder to merge".into()))?;
+    let path = manifest_path(out);
+    let doc = m
+        .study
+        .to_document(&path)
+        .map_err(|e| ScreenDirError::Study(e.to_string()))?;
+    let merged = ScreenDir::open(out, Some((doc, m.settings.clone())), None)?;
+    let plan = merged.plan()?;
+    let mut missing = Vec::new();
+    for &id in &plan {
+        let target = merged.leg_path(id);
+        let mut have: Option<LegResult> = read_result(&target).ok().flatten();
+        for d in dirs {
+            let src = d.join("legs").join(format!("{id}.json"));
+            let Ok(Some(r)) = read_result::<LegResult>(&src) else {
+                continue;
+            };
+            match &have {
+                Some(h) if !same_result(h, &r) => {
+                    return Err(ScreenDirError::Corrupt {
+                        path: src,
+                        message: format!("leg {id} differs from the same leg in another folder"),
+                    });
+                }
+                Some(_) => {}
+                None => {
+                    write_json(&target, &r)?;
+                    have = Some(r);
+                }
+            }
+        }
+        if have.is_none() {
+            missing.push(id.to_string());
+        }
+    }
+    if !missing.is_empty() {
+        return Err(ScreenDirError::Incomplete {
+            missing: missing.len(),
+            total: plan.len(),
+            first: missing.iter().take(5).cloned().collect::<Vec<_>>().join(", "),
+        });
+    }
+    Ok(merged)
+}
+
+/// Two results of one leg agree (the seconds they took aside).
+fn same_result(a: &LegResult, b: &LegResult) -> bool {
+    LegResult {
+        seconds: 0.0,
+        ..a.clone()
+    } == LegResult {
+        seconds: 0.0,
+        ..b.clone()
+    }
+}
