@@ -628,6 +628,86 @@ fn the_type_picker_browses_the_atlas_and_opens_a_four_loop_leg() {
     assert!(app.doc().design.linkage.steps.iter().any(|s| s.kind() == "four-loop"));
 }
 
+/// Steps the app until `done` holds (at most five minutes).
+fn wait_until(h: &mut Harness<'static, ExolinkApp>, what: &str, done: &dyn Fn(&Harness<'static, ExolinkApp>) -> bool) {
+    let t = std::time::Instant::now();
+    while !done(h) {
+        assert!(t.elapsed().as_secs() < 300, "{what} did not happen");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+    }
+}
+
+/// The type picker's Screen tab: a screen folder chosen, the screen run from the app in
+/// the background, its ranking shown and filtered, and the survivor opened with its
+/// co-designed dimensions as one undo step.
+#[test]
+fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
+    use exolink::io::screen::{ScreenDir, load_results};
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("screen");
+    // A small screen set up in the folder (two six-link legs, few generations), not run.
+    let settings = exolink::screen::ScreenSettings {
+        links: vec![6],
+        only: vec!["6-1".into(), "6-6".into()],
+        generations: 3,
+        population: 8,
+        poses: 300,
+        polish: 40,
+        survivors: 1,
+        codesign_generations: 3,
+        codesign_population: 8,
+        max_j: 2.0,
+        ..Default::default()
+    };
+    ScreenDir::open(
+        &folder,
+        Some((exolink::study::Document::new(Design::thesis()), settings)),
+        None,
+    )
+    .unwrap();
+    let mut h = scripted(dir.path(), vec![folder.clone()]);
+    h.run();
+    h.get_by_label("Choose type…").click();
+    h.run_steps(2);
+    h.get_by_label("Screen").click();
+    h.run_steps(2);
+    h.get_by_label("Choose folder…").click();
+    h.run_steps(2);
+    // Not finished yet: the tab says so, and Run screen resumes it in the background.
+    wait_until(&mut h, "the unfinished screen's message", &|h| {
+        h.query_by_label_contains("has not finished").is_some()
+    });
+    h.get_by_label("Run screen").click();
+    wait_until(&mut h, "the screen's ranking", &|h| {
+        h.query_by_label("2 of the 2 legs screened").is_some()
+    });
+    h.get_by_label("with a triad").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("0 of the 2 legs screened").is_some());
+    h.get_by_label("all groups").click();
+    h.run_steps(2);
+    let results = load_results(&folder).unwrap();
+    let survivor = &results.survivors[0];
+    let pick = survivor.picked().expect("the survivor's front has a design");
+    let before = h.state().history().undo_len();
+    h.get_by_label(&format!("Open screened leg {}", survivor.id)).click();
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.doc().design.values, pick.values);
+    assert!(
+        app.doc().design.name.contains("co-designed"),
+        "{}",
+        app.doc().design.name
+    );
+    assert!(
+        app.invalid().is_none(),
+        "the survivor must assemble: {:?}",
+        app.invalid()
+    );
+    assert_eq!(app.history().undo_len(), before + 1);
+}
+
 #[test]
 fn a_running_synthesis_previews_its_best_on_the_canvas_and_cancels() {
     let dir = tempfile::tempdir().unwrap();

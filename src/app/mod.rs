@@ -11,6 +11,7 @@ pub mod jobs;
 mod panels;
 mod plots;
 mod preview;
+mod screen_view;
 mod sketch;
 
 pub use panels::Export;
@@ -120,6 +121,14 @@ impl Dialogs {
                     d.pick_file()
                 }
             }
+            Dialogs::Scripted(q) => q.lock().ok()?.pop_front(),
+        }
+    }
+
+    /// A folder to use.
+    fn pick_folder(&self) -> Option<PathBuf> {
+        match self {
+            Dialogs::Native => rfd::FileDialog::new().pick_folder(),
             Dialogs::Scripted(q) => q.lock().ok()?.pop_front(),
         }
     }

@@ -85,12 +85,25 @@ pub struct PanelState {
     /// Type picker open.
     pub show_types: bool,
     types: Option<Task<Vec<TypeThumb>>>,
-    /// The type picker shows the atlas rather than the leg family.
-    pub atlas_tab: bool,
+    /// The type picker's tab.
+    pub picker_tab: PickerTab,
     /// The type picker's Atlas tab.
     pub atlas: super::atlas_view::AtlasBrowser,
+    /// The type picker's Screen tab.
+    pub screen: super::screen_view::ScreenBrowser,
     /// Gesture of the widget being dragged: (widget key, gesture id).
     drag_gesture: Option<(u64, u64)>,
+}
+
+/// The type picker's tabs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PickerTab {
+    /// The leg family's types.
+    Family,
+    /// The atlas legs.
+    Atlas,
+    /// An atlas screen's results.
+    Screen,
 }
 
 impl Default for PanelState {
@@ -109,8 +122,9 @@ impl Default for PanelState {
             procedure: None,
             show_types: false,
             types: None,
-            atlas_tab: false,
+            picker_tab: PickerTab::Family,
             atlas: Default::default(),
+            screen: Default::default(),
             drag_gesture: None,
         }
     }
@@ -1072,10 +1086,15 @@ impl ExolinkApp {
             .default_width(560.0)
             .show(ctx, |ui| {
                 ui.horizontal(|ui| {
-                    ui.selectable_value(&mut self.panels.atlas_tab, false, "Leg family");
-                    ui.selectable_value(&mut self.panels.atlas_tab, true, "Atlas");
+                    ui.selectable_value(&mut self.panels.picker_tab, PickerTab::Family, "Leg family");
+                    ui.selectable_value(&mut self.panels.picker_tab, PickerTab::Atlas, "Atlas");
+                    ui.selectable_value(&mut self.panels.picker_tab, PickerTab::Screen, "Screen");
                 });
-                if self.panels.atlas_tab {
+                if self.panels.picker_tab == PickerTab::Screen {
+                    opened = self.screen_tab(ui);
+                    return;
+                }
+                if self.panels.picker_tab == PickerTab::Atlas {
                     ui.label(
                         "Every hip-and-knee leg of the six- and eight-link one-DOF chains, with the Assur groups it needs.",
                     );

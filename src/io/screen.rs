@@ -486,3 +486,34 @@ fn same_result(a: &LegResult, b: &LegResult) -> bool {
         ..b.clone()
     }
 }
+
+/// A finished screen's results as `ranking.json` holds them.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Results {
+    /// Every leg, best first.
+    pub ranking: Vec<LegResult>,
+    /// The co-designed survivors, in ranking order.
+    pub survivors: Vec<SurvivorResult>,
+}
+
+/// Reads the results of the finished screen in `dir`.
+pub fn load_results(dir: &Path) -> Result<Results, ScreenDirError> {
+    let path = dir.join("ranking.json");
+    if !path.exists() {
+        let what = if manifest_path(dir).exists() {
+            "the screen in this folder has not finished: run it (again) to finish it"
+        } else {
+            "not an atlas screen folder (no ranking.json)"
+        };
+        return Err(ScreenDirError::Corrupt {
+            path,
+            message: what.into(),
+        });
+    }
+    let text = read_text_capped(&path, MAX_FILE, "screen ranking")?;
+    serde_json::from_str(&text).map_err(|e| ScreenDirError::Corrupt {
+        path,
+        message: format!("not an exolink screen ranking: {e}"),
+    })
+}

@@ -1,5 +1,5 @@
 //! An atlas screen's outputs: the ranking as CSV and JSON, one project file per
-//! survivor, and the HTML report with a thumbnail of every ranked leg and the front of
+//! survivor, one design file per ranked leg, and the HTML report with a thumbnail of every ranked leg and the front of
 //! every survivor. Every output is a function of the leg and survivor files only (no
 //! times), so a merged screen writes exactly what one run writes.
 
@@ -116,7 +116,26 @@ impl ScreenDir {
             let path = folder.join(format!("{:02}-{}.exoproj", k + 1, leg.id));
             super::project::save(&doc, &path).map_err(|e| ScreenDirError::Study(e.to_string()))?;
         }
+        self.write_designs(ranked)?;
         write_atomic(&self.dir.join("report.html"), report_html(self, ranked, co).as_bytes())?;
+        Ok(())
+    }
+
+    /// Every ranked leg's synthesised design as a design file `designs/ID.json`, for
+    /// `analyze`, `dynamics`, `synth --design` and the app.
+    fn write_designs(&self, ranked: &[LegResult]) -> Result<(), ScreenDirError> {
+        let folder = self.dir.join("designs");
+        std::fs::create_dir_all(&folder).map_err(|e| crate::files::FileError::Io {
+            path: folder.clone(),
+            error: e,
+        })?;
+        for (k, leg) in ranked.iter().enumerate() {
+            let Some(best) = &leg.best else { continue };
+            let id = leg.id.parse().map_err(|e: String| ScreenDirError::Study(e))?;
+            let mut design = leg_design(id, &best.mode, best.values.clone())?;
+            design.name = format!("atlas leg {} mode {} (screen rank {})", leg.id, best.mode, k + 1);
+            write_atomic(&folder.join(format!("{}.json", leg.id)), design.to_json().as_bytes())?;
+        }
         Ok(())
     }
 }

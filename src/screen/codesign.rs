@@ -64,7 +64,8 @@ pub struct SurvivorResult {
     pub evaluations: u64,
     /// With an empty front: what the candidate closest to feasible still violates.
     pub diagnosis: Option<String>,
-    /// Seconds it took (not part of the ranking).
+    /// Seconds it took (not part of the ranking, which leaves it out).
+    #[serde(default)]
     pub seconds: f64,
 }
 

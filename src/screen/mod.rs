@@ -315,7 +315,9 @@ pub struct LegResult {
     pub best: Option<LegBest>,
     /// Evaluations of all its syntheses.
     pub evaluations: u64,
-    /// Seconds it took (varies with the machine; not part of the ranking).
+    /// Seconds it took (varies with the machine; not part of the ranking, which
+    /// leaves it out).
+    #[serde(default)]
     pub seconds: f64,
 }
 

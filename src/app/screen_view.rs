@@ -1,0 +1,273 @@
+//! The type picker's Screen tab: an atlas screen's ranking, read from its folder and
+//! filtered by links and groups, any leg opened in the editor as one undo step (a
+//! survivor with its co-designed dimensions); and a screen of the current study
+//! started, or a stopped one resumed, in the background with progress and cancel.
+
+use super::ExolinkApp;
+use super::jobs::Task;
+use crate::io::screen::{Event, Results, ScreenDir, load_results};
+use crate::screen::{LegResult, ScreenSettings, leg_design};
+use crate::study::Command;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Which legs the ranking shows by the groups they need.
+const GROUPS: [(&str, &str); 4] = [
+    ("", "all groups"),
+    ("dyads only", "dyads only"),
+    ("triad", "with a triad"),
+    ("four-loop", "with a four-loop group"),
+];
+
+/// The Screen tab's state.
+#[derive(Default)]
+pub struct ScreenBrowser {
+    /// The screen folder shown.
+    pub folder: Option<PathBuf>,
+    /// Links shown (0: all).
+    pub links: usize,
+    /// Index into the group filters.
+    pub groups: usize,
+    results: Option<Task<Results>>,
+    running: Option<Task<()>>,
+}
+
+impl ScreenBrowser {
+    fn keeps(&self, l: &LegResult) -> bool {
+        let want = GROUPS[self.groups.min(GROUPS.len() - 1)].0;
+        (self.links == 0 || l.links == self.links) && (want.is_empty() || l.needs.contains(want))
+    }
+
+    fn load(&mut self) {
+        if let Some(dir) = self.folder.clone() {
+            self.results = Some(Task::spawn("screen results", move |_, _| {
+                load_results(&dir).map_err(|e| e.to_string())
+            }));
+        }
+    }
+}
+
+/// Runs (or resumes) the screen in `dir` for `doc`, reporting legs done.
+fn run_screen(dir: PathBuf, doc: crate::study::Document) -> Task<()> {
+    Task::spawn("atlas screen", move |cancel, status| {
+        let requested = (!dir.join(crate::io::screen::MANIFEST).exists()).then(|| (doc, ScreenSettings::default()));
+        let screen = ScreenDir::open(&dir, requested, None).map_err(|e| e.to_string())?;
+        let (done, total) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let on_event = |e: Event<'_>| match e {
+            Event::Planned { legs, done: d } => {
+                total.store(legs, Ordering::Relaxed);
+                done.store(d, Ordering::Relaxed);
+                status(format!("{d} of {legs} legs"));
+            }
+            Event::Leg(l) => {
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                status(format!("{d} of {} legs (last {})", total.load(Ordering::Relaxed), l.id));
+            }
+            Event::Survivors(n) => status(format!("co-designing {n} survivors")),
+            Event::Survivor(s) => status(format!("co-designed {}", s.id)),
+            Event::Redo(..) => {}
+        };
+        screen.run(cancel, &on_event).map_err(|e| e.to_string())?;
+        Ok(())
+    })
+}
+
+impl ExolinkApp {
+    /// Shows the screen in `dir` in the Screen tab (what Choose folder… does).
+    pub fn open_screen(&mut self, dir: PathBuf) {
+        let b = &mut self.panels.screen;
+        b.folder = Some(dir);
+        b.load();
+    }
+
+    /// The Screen tab; returns true when a leg was opened (the picker then closes).
+    pub(super) fn screen_tab(&mut self, ui: &mut egui::Ui) -> bool {
+        ui.label("An atlas screen: every leg synthesised on the study's gait, ranked, the best co-designed (exolink atlas screen).");
+        ui.horizontal(|ui| {
+            if ui.button("Choose folder…").clicked()
+                && let Some(dir) = self.dialogs.pick_folder()
+            {
+                self.open_screen(dir);
+            }
+            let folder = self.panels.screen.folder.clone();
+            ui.label(folder.as_ref().map_or("no folder".into(), |f| f.display().to_string()));
+            let idle = self.panels.screen.running.as_ref().is_none_or(|t| !t.running());
+            if let Some(dir) = folder
+                && ui
+                    .add_enabled(idle, egui::Button::new("Run screen"))
+                    .on_hover_text("Screens the atlas for this study into the folder, or resumes the screen it holds")
+                    .clicked()
+            {
+                self.panels.screen.running = Some(run_screen(dir, self.doc().clone()));
+            }
+        });
+        self.screen_progress(ui);
+        let b = &mut self.panels.screen;
+        let Some(task) = &mut b.results else {
+            return false;
+        };
+        let results = match task.poll() {
+            None => {
+                ui.spinner();
+                return false;
+            }
+            Some(Err(e)) => {
+                ui.label(e.clone());
+                return false;
+            }
+            Some(Ok(r)) => r.clone(),
+        };
+        ui.horizontal(|ui| {
+            ui.label("Links");
+            for (n, name) in [(0, "all"), (6, "6"), (8, "8")] {
+                ui.selectable_value(&mut b.links, n, name);
+            }
+        });
+        ui.horizontal_wrapped(|ui| {
+            for (i, (_, name)) in GROUPS.iter().enumerate() {
+                ui.selectable_value(&mut b.groups, i, *name);
+            }
+        });
+        let shown: Vec<(usize, &LegResult)> = results.ranking.iter().enumerate().filter(|(_, l)| b.keeps(l)).collect();
+        ui.label(format!(
+            "{} of the {} legs screened",
+            shown.len(),
+            results.ranking.len()
+        ));
+        let open = screen_grid(ui, &shown, &results);
+        open.is_some_and(|(rank, leg)| self.open_screened(rank, &leg, &results))
+    }
+
+    /// The running screen's progress and Cancel; reloads the results when it ends.
+    fn screen_progress(&mut self, ui: &mut egui::Ui) {
+        let b = &mut self.panels.screen;
+        let Some(task) = &mut b.running else { return };
+        match task.poll() {
+            None => {
+                let status = task.status();
+                ui.horizontal(|ui| {
+                    ui.spinner();
+                    ui.label(if status.is_empty() {
+                        "starting the screen…".into()
+                    } else {
+                        status
+                    });
+                    if ui.button("Cancel screen").clicked() {
+                        task.cancel();
+                    }
+                });
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(200));
+            }
+            Some(r) => {
+                let r = r.clone();
+                b.running = None;
+                match r {
+                    Ok(()) => b.load(),
+                    Err(e) => self.toast_error(format!("The screen stopped: {e}")),
+                }
+            }
+        }
+    }
+
+    /// Opens ranked leg `leg` (rank `rank`, 1-based) as one undo step: a survivor with
+    /// its co-designed dimensions, any other leg with its synthesised ones.
+    fn open_screened(&mut self, rank: usize, leg: &LegResult, results: &Results) -> bool {
+        let Some(best) = &leg.best else { return false };
+        let picked = results
+            .survivors
+            .iter()
+            .find(|s| s.id == leg.id)
+            .and_then(|s| s.picked());
+        let values = picked.map_or_else(|| best.values.clone(), |p| p.values.clone());
+        let design = leg
+            .id
+            .parse()
+            .map_err(|e: String| e)
+            .and_then(|id| leg_design(id, &best.mode, values).map_err(|e| e.to_string()));
+        match design {
+            Ok(mut d) => {
+                d.name = format!(
+                    "atlas leg {} mode {} (screen rank {rank}{})",
+                    leg.id,
+                    best.mode,
+                    if picked.is_some() { ", co-designed" } else { "" }
+                );
+                let name = d.name.clone();
+                self.edit(Command::ReplaceDesign(d), None);
+                self.fit_requested = true;
+                self.toast(format!("{name} opened"));
+                true
+            }
+            Err(e) => {
+                self.toast_error(format!("Could not open leg {}: {e}", leg.id));
+                false
+            }
+        }
+    }
+}
+
+/// The ranking's table; returns the rank and leg whose Open was clicked.
+fn screen_grid(ui: &mut egui::Ui, shown: &[(usize, &LegResult)], results: &Results) -> Option<(usize, LegResult)> {
+    let mut open = None;
+    let num = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |v| format!("{v:.d$}"));
+    egui::ScrollArea::vertical().max_height(420.0).show(ui, |ui| {
+        egui::Grid::new("screen ranking")
+            .num_columns(10)
+            .striped(true)
+            .show(ui, |ui| {
+                for h in [
+                    "rank",
+                    "leg",
+                    "groups",
+                    "mode",
+                    "J (rad²)",
+                    "energy (J)",
+                    "torque (N·m)",
+                    "μ min (°)",
+                    "co-design",
+                    "",
+                ] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for (i, l) in shown {
+                    let b = l.best.as_ref();
+                    let f = b.and_then(|b| b.figures.as_ref());
+                    ui.label((i + 1).to_string());
+                    ui.monospace(&l.id);
+                    ui.label(&l.needs);
+                    ui.label(b.map_or("", |b| b.mode.as_str()));
+                    ui.label(
+                        num(b.and_then(|b| b.objective_j), 5)
+                            + if b.is_some_and(|b| b.feasible) {
+                                ""
+                            } else {
+                                " (infeasible)"
+                            },
+                    );
+                    ui.label(num(f.map(|f| f.energy_j), 2));
+                    ui.label(num(f.map(|f| f.peak_torque_nm), 2));
+                    ui.label(num(f.map(|f| f.min_transmission_deg), 1));
+                    ui.label(
+                        results
+                            .survivors
+                            .iter()
+                            .find(|s| s.id == l.id)
+                            .map_or(String::new(), |s| match (s.front.len(), s.dominates_reference) {
+                                (0, _) => "none found".into(),
+                                (n, true) => format!("{n}, as good as the study's design"),
+                                (n, false) => format!("{n} (plain front)"),
+                            }),
+                    );
+                    let button = ui.add_enabled(b.is_some(), egui::Button::new("Open"));
+                    let label = format!("Open screened leg {}", l.id);
+                    button.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, b.is_some(), label.clone()));
+                    if button.clicked() {
+                        open = Some((i + 1, (*l).clone()));
+                    }
+                    ui.end_row();
+                }
+            });
+    });
+    open
+}
