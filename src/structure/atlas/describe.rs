@@ -97,13 +97,34 @@ pub fn class_name(c: GroupClass) -> String {
 
 /// The assignment an id names, with its chain.
 pub fn leg(id: LegId) -> Result<(super::graph::Graph, Assignment), AtlasError> {
-    let legs = assignments(id.links)?;
+    let atlas = enumerated(id.links)?;
+    let (chains, legs) = (&atlas.0, &atlas.1);
     let a = legs.get(id.index).cloned().ok_or(AtlasError::NoLeg {
         id: id.to_string(),
         count: legs.len(),
     })?;
-    let g = chains(id.links, false)?.swap_remove(a.chain);
+    let g = chains.get(a.chain).copied().ok_or(AtlasError::NoLeg {
+        id: id.to_string(),
+        count: legs.len(),
+    })?;
     Ok((g, a))
+}
+
+/// The chains and legs of `links` links, enumerated once per process (10 links take
+/// seconds, and a screen asks for a leg once per assembly mode).
+fn enumerated(links: usize) -> Result<std::sync::Arc<(Vec<super::graph::Graph>, Vec<Assignment>)>, AtlasError> {
+    type Cache =
+        std::sync::Mutex<std::collections::HashMap<usize, std::sync::Arc<(Vec<super::graph::Graph>, Vec<Assignment>)>>>;
+    static CACHE: std::sync::OnceLock<Cache> = std::sync::OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(hit) = cache.lock().ok().and_then(|m| m.get(&links).cloned()) {
+        return Ok(hit);
+    }
+    let made = std::sync::Arc::new((chains(links, false)?, assignments(links)?));
+    if let Ok(mut m) = cache.lock() {
+        m.insert(links, made.clone());
+    }
+    Ok(made)
 }
 
 /// The sheet of leg `id`.
