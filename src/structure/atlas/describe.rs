@@ -110,6 +110,9 @@ pub fn leg(id: LegId) -> Result<(super::graph::Graph, Assignment), AtlasError> {
     Ok((g, a))
 }
 
+/// Every chain of a link count and every leg made of them.
+type Enumerated = (Vec<super::graph::Graph>, Vec<Assignment>);
+
 /// The chains and legs of `links` links, enumerated once per process (10 links take
 /// seconds, and a screen asks for a leg once per assembly mode).
 fn enumerated(links: usize) -> Result<std::sync::Arc<(Vec<super::graph::Graph>, Vec<Assignment>)>, AtlasError> {
