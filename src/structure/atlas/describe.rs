@@ -115,9 +115,8 @@ type Enumerated = (Vec<super::graph::Graph>, Vec<Assignment>);
 
 /// The chains and legs of `links` links, enumerated once per process (10 links take
 /// seconds, and a screen asks for a leg once per assembly mode).
-fn enumerated(links: usize) -> Result<std::sync::Arc<(Vec<super::graph::Graph>, Vec<Assignment>)>, AtlasError> {
-    type Cache =
-        std::sync::Mutex<std::collections::HashMap<usize, std::sync::Arc<(Vec<super::graph::Graph>, Vec<Assignment>)>>>;
+fn enumerated(links: usize) -> Result<std::sync::Arc<Enumerated>, AtlasError> {
+    type Cache = std::sync::Mutex<std::collections::HashMap<usize, std::sync::Arc<Enumerated>>>;
     static CACHE: std::sync::OnceLock<Cache> = std::sync::OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
     if let Some(hit) = cache.lock().ok().and_then(|m| m.get(&links).cloned()) {
