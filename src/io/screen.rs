@@ -242,6 +242,7 @@ impl ScreenDir {
                     message: "no screen here to resume".into(),
                 })?;
                 settings.legs()?;
+                refuse_foreign(dir)?;
                 let m = Manifest {
                     format: FORMAT.into(),
                     version: VERSION,
@@ -273,6 +274,24 @@ impl ScreenDir {
         let all = self.settings.legs()?;
         Ok(self.shard.map_or(all.clone(), |s| s.pick(&all)))
     }
+}
+
+/// Refuses to start a screen in a folder that already holds anything: its outputs
+/// (`report.html`, `ranking.csv`, …) would replace files that are not the screen's.
+fn refuse_foreign(dir: &Path) -> Result<(), ScreenDirError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    if let Some(e) = entries.flatten().next() {
+        return Err(ScreenDirError::Corrupt {
+            path: dir.to_path_buf(),
+            message: format!(
+                "holds `{}` and no screen: give a new or empty folder for a screen",
+                e.file_name().to_string_lossy()
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Reads a result file: `Ok(None)` when absent, `Err` with the reason when unreadable.

@@ -227,6 +227,16 @@ fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled
     was["seconds"] = redone["seconds"].clone();
     assert_eq!(redone, was);
     assert!(leg.with_extension("json.unreadable").exists());
+    // A folder that holds files of yours does not take a screen (its outputs would
+    // replace them); the file is untouched.
+    let yours = t.path().join("yours");
+    std::fs::create_dir(&yours).unwrap();
+    std::fs::write(yours.join("report.html"), "mine").unwrap();
+    let o = run(&[], &yours);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("holds `report.html` and no screen"));
+    assert_eq!(std::fs::read_to_string(yours.join("report.html")).unwrap(), "mine");
+    assert_eq!(std::fs::read_dir(&yours).unwrap().count(), 1);
     // A folder that is not a screen's cannot be resumed or merged.
     let empty = t.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
