@@ -744,6 +744,73 @@ mod triads {
         }
     }
 
+    /// A relaxed sweep (what synthesis measures feasibility by) and the exact sweep
+    /// agree on the verdict: over random variations of the six-link cut legs'
+    /// dimensions, at 720 crank positions, an exact sweep that fails leaves a negative
+    /// margin in the relaxed one, and a relaxed sweep with none assembles exactly. The
+    /// relaxed solve's shortcuts (a coarser scan, a quick look while a group cannot
+    /// close) may change how far from feasible it says a design is, never whether it is.
+    #[test]
+    fn a_relaxed_sweep_of_a_cut_leg_agrees_with_the_exact_sweep_on_feasibility() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut feasible, mut infeasible, mut other_mode) = (0, 0, 0);
+        for (leg, (lk, v)) in cut_legs(true).into_iter().enumerate() {
+            for _ in 0..150 {
+                let w: Vec<f64> = v.iter().map(|x| x * (1.0 + 0.3 * (rnd() - 0.5))).collect();
+                let Ok(p) = lk.prepare(&w) else { continue };
+                let (dx, dy): (Vec<f64>, Vec<f64>) = (0..720)
+                    .map(|k| {
+                        let u = Vec2::from_angle(p.crank_angle(k as f64 / 720.0));
+                        (u.x, u.y)
+                    })
+                    .unzip();
+                let mut b = exolink::linkage::kinematics::Batch::new();
+                let exact = p.positions_batch(&dx, &dy, &mut b);
+                let joints = |b: &exolink::linkage::kinematics::Batch| -> Vec<Vec2> {
+                    (0..lk.joints.len()).map(|j| p.batch_joint(b, j, 0)).collect()
+                };
+                let start = p.positions_batch(&dx[..1], &dy[..1], &mut b).ok().map(|_| joints(&b));
+                let mut margins = Vec::new();
+                p.positions_batch_relaxed(&dx, &dy, &mut b, &mut margins);
+                let relaxed_start = joints(&b);
+                let same_start =
+                    start.is_none_or(|s| s.iter().zip(&relaxed_start).all(|(a, b)| (*a - *b).norm() < 1e-6));
+                if !same_start {
+                    // The coarser scan numbered the first position's assemblies
+                    // differently (a close pair it did not see): another mode.
+                    other_mode += 1;
+                    continue;
+                }
+                let relaxed_ok = margins.iter().all(|&m| m >= 0.0);
+                assert!(
+                    exact.is_ok() || !relaxed_ok,
+                    "leg {leg}: the exact sweep fails ({:?}) but every relaxed margin is non-negative: {margins:?}",
+                    exact.err()
+                );
+                if relaxed_ok {
+                    feasible += 1;
+                } else {
+                    infeasible += 1;
+                }
+            }
+        }
+        assert!(
+            feasible >= 20 && infeasible >= 20,
+            "{feasible} feasible, {infeasible} infeasible"
+        );
+        assert!(
+            other_mode * 20 < feasible + infeasible,
+            "{other_mode} started in another mode"
+        );
+        println!("{feasible} feasible, {infeasible} infeasible, {other_mode} in another mode");
+    }
+
     /// Every assembly mode: at the first crank position, the distinct assemblies the
     /// triad's modes give are exactly the solutions a dense brute-force scan written
     /// here finds (the ternary link placed by the law of cosines from P1 and A2, closure

@@ -60,23 +60,70 @@ pub(super) const COARSE: usize = 120;
 /// joints in order, from N its known joints) and their distance (mm).
 pub(super) type Pair = (usize, usize, f64);
 
+/// The inner dyad of a cut group: the cut angle turns its first joint on a circle
+/// (`center`, `radius`, mm) and the dyad joins it to the known joint `known` by two
+/// links (`l_from` from the turned joint, `l_known` from `known`, mm).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Inner {
+    pub center: Vec2,
+    pub radius: f64,
+    pub known: Vec2,
+    pub l_from: f64,
+    pub l_known: f64,
+}
+
 /// A group cut open at one angle; `K` known joints, `N` placed joints.
 pub(super) trait Cut<const K: usize, const N: usize> {
-    /// The placed joints at cut angle `phi` (rad) on inner branch `sign` (±1) and the
-    /// residual (mm), zero where the group closes; `None` where the inner dyad does not.
-    fn at(&self, a: &[Vec2; K], phi: f64, sign: f64) -> Option<([Vec2; N], f64)>;
+    /// The placed joints where the cut direction is the unit vector `u` (the cut angle's
+    /// cosine and sine), on inner branch `sign` (±1), and the residual (mm), zero where
+    /// the group closes; `None` where the inner dyad ([`Cut::inner`]) does not close.
+    fn at_dir(&self, a: &[Vec2; K], u: Vec2, sign: f64) -> Option<([Vec2; N], f64)>;
+    /// [`Cut::at_dir`] at cut angle `phi` (rad).
+    fn at(&self, a: &[Vec2; K], phi: f64, sign: f64) -> Option<([Vec2; N], f64)> {
+        self.at_dir(a, Vec2::from_angle(phi), sign)
+    }
     /// Where the scan starts (rad): the order of modes is counted from here.
     fn start(&self, a: &[Vec2; K]) -> f64;
     /// The cut angle (rad) and inner branch of a pose.
     fn cut_of(&self, a: &[Vec2; K], pts: &[Vec2; N]) -> (f64, f64);
     /// Radius (mm) of the circle the cut angle moves the first joint on.
     fn radius(&self) -> f64;
-    /// The inner dyad's singularity margin (mm) at cut angle `phi`.
-    fn inner_margin(&self, a: &[Vec2; K], phi: f64) -> f64;
+    /// The inner dyad [`Cut::at_dir`] solves.
+    fn inner(&self, a: &[Vec2; K]) -> Inner;
     /// Distance constraint `r` of the 2N that define the group.
     fn pair(&self, r: usize) -> Pair;
     /// A distance (mm) across the group, reported when it cannot close.
     fn span(&self, a: &[Vec2; K]) -> f64;
+}
+
+impl Inner {
+    /// The singularity margin (mm) at cut direction `u`: how far the turned joint's
+    /// distance to the known one is from where the two circles touch.
+    fn margin(&self, u: Vec2) -> f64 {
+        inner_dyad_margin(self.center + self.radius * u, self.known, self.l_from, self.l_known)
+    }
+
+    /// The cut angles (rad, in no order) where the inner dyad's two circles touch — the
+    /// ends of its branches: where the turned joint's distance d to the known joint is
+    /// l_from + l_known or |l_from − l_known|, d² = D² + r² + 2rD·cos(φ − θ) with D, θ
+    /// the known-to-centre vector's length and angle.
+    fn ends(&self) -> Vec<f64> {
+        let w = self.center - self.known;
+        let (dd, r) = (w.norm(), self.radius);
+        let mut out = Vec::new();
+        if dd <= 0.0 || r <= 0.0 {
+            return out;
+        }
+        let theta = w.angle();
+        for t in [self.l_from + self.l_known, (self.l_from - self.l_known).abs()] {
+            let c = (t * t - dd * dd - r * r) / (2.0 * r * dd);
+            if c.abs() <= 1.0 {
+                let g = c.acos();
+                out.extend([theta + g, theta - g]);
+            }
+        }
+        out
+    }
 }
 
 /// One assembly: the cut angle, the inner branch and the placed joints.
@@ -96,51 +143,140 @@ fn residual<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], p
     g.at(a, phi, sign).map(|x| x.1)
 }
 
-/// A root of `f` between `lo` and `hi` (f(lo) = `flo`, signs differ) by bisection.
-fn bisect(f: &impl Fn(f64) -> Option<f64>, mut lo: f64, mut hi: f64, mut flo: f64) -> f64 {
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        match f(mid) {
-            Some(0.0) => return mid,
-            Some(fm) if (fm < 0.0) == (flo < 0.0) => {
-                lo = mid;
-                flo = fm;
-            }
-            Some(_) => hi = mid,
-            None => return mid,
+/// A root of `f` between `lo` and `hi`, where its values `flo` and `fhi` differ in sign
+/// (or one is zero), by the Illinois variant of false position: bracketing like
+/// bisection, converging superlinearly; an undefined value ends the search there.
+fn bisect(f: &impl Fn(f64) -> Option<f64>, (mut lo, mut flo): (f64, f64), (mut hi, mut fhi): (f64, f64)) -> f64 {
+    if flo == 0.0 {
+        return lo;
+    }
+    if fhi == 0.0 {
+        return hi;
+    }
+    // Which end moved last: the other end's value is halved when the same end moves
+    // twice in a row, so neither end can stall.
+    let mut moved = 0i8;
+    let mut x = 0.5 * (lo + hi);
+    for _ in 0..100 {
+        let mut next = (lo * fhi - hi * flo) / (fhi - flo);
+        if !(next > lo.min(hi) && next < lo.max(hi)) {
+            next = 0.5 * (lo + hi);
         }
-        if (hi - lo).abs() < 1e-13 {
+        let step = (next - x).abs();
+        x = next;
+        let Some(fx) = f(x) else { return x };
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx < 0.0) == (fhi < 0.0) {
+            (hi, fhi) = (x, fx);
+            if moved == -1 {
+                flo *= 0.5;
+            }
+            moved = -1;
+        } else {
+            (lo, flo) = (x, fx);
+            if moved == 1 {
+                fhi *= 0.5;
+            }
+            moved = 1;
+        }
+        if (hi - lo).abs() < 1e-13 || step < 1e-15 {
             break;
         }
     }
-    0.5 * (lo + hi)
+    x
 }
 
-/// The point of `[lo, hi]` where `s·f` is smallest, by golden-section search (f
-/// undefined counts as +∞).
-fn dip(f: &impl Fn(f64) -> Option<f64>, s: f64, mut lo: f64, mut hi: f64) -> (f64, f64) {
-    const G: f64 = 0.618_033_988_749_894_8;
+/// The point of `[lo, hi]` where `s·f` is smallest (f undefined counts as +∞), by
+/// Brent's method — golden section steps with parabolic ones where the parabola through
+/// the best three points is trusted — from `first` (a point inside and its s·f). It
+/// returns as soon as s·f < 0 is seen: callers only need a point where f changed sign.
+fn dip(f: &impl Fn(f64) -> Option<f64>, s: f64, (mut lo, mut hi): (f64, f64), first: Option<(f64, f64)>) -> (f64, f64) {
+    const C: f64 = 0.381_966_011_250_105_1;
+    // About the square root of the rounding: a minimum's place is no better defined.
+    const TOL: f64 = 1e-9;
     let v = |x: f64| f(x).map_or(f64::INFINITY, |y| s * y);
-    let (mut x1, mut x2) = (hi - G * (hi - lo), lo + G * (hi - lo));
-    let (mut f1, mut f2) = (v(x1), v(x2));
-    for _ in 0..48 {
-        if f1 <= f2 {
-            hi = x2;
-            (x2, f2) = (x1, f1);
-            x1 = hi - G * (hi - lo);
-            f1 = v(x1);
+    let (mut x, mut fx) = first.unwrap_or_else(|| {
+        let x = lo + C * (hi - lo);
+        (x, v(x))
+    });
+    let ((mut w, mut fw), (mut u2, mut fu2)) = ((x, fx), (x, fx));
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if fx < 0.0 || (x - mid).abs() <= 2.0 * TOL - 0.5 * (hi - lo) {
+            break;
+        }
+        let golden = |x: f64| if x >= mid { lo - x } else { hi - x };
+        let previous = e;
+        e = d;
+        // The parabola's vertex relative to x: p/q.
+        let r = (x - w) * (fx - fu2);
+        let q = (x - u2) * (fx - fw);
+        let (mut p, mut q) = ((x - u2) * q - (x - w) * r, 2.0 * (q - r));
+        if q > 0.0 {
+            p = -p;
+        }
+        q = q.abs();
+        if previous.abs() > TOL && p.abs() < (0.5 * q * previous).abs() && p > q * (lo - x) && p < q * (hi - x) {
+            d = p / q;
+            if x + d - lo < 2.0 * TOL || hi - (x + d) < 2.0 * TOL {
+                d = TOL.copysign(mid - x);
+            }
         } else {
-            lo = x1;
-            (x1, f1) = (x2, f2);
-            x2 = lo + G * (hi - lo);
-            f2 = v(x2);
+            e = golden(x);
+            d = C * e;
+        }
+        let u = x + if d.abs() >= TOL { d } else { TOL.copysign(d) };
+        let fu = v(u);
+        if fu <= fx {
+            if u < x {
+                hi = x;
+            } else {
+                lo = x;
+            }
+            ((u2, fu2), (w, fw), (x, fx)) = ((w, fw), (x, fx), (u, fu));
+        } else {
+            if u < x {
+                lo = u;
+            } else {
+                hi = u;
+            }
+            if fu <= fw || w == x {
+                ((u2, fu2), (w, fw)) = ((w, fw), (u, fu));
+            } else if fu <= fu2 || u2 == x || u2 == w {
+                (u2, fu2) = (u, fu);
+            }
         }
     }
-    if f1 <= f2 { (x1, f1) } else { (x2, f2) }
+    (x, fx)
 }
 
-/// Where a branch ends between `inside` (defined) and `outside` (not), by bisection.
-fn edge(f: &impl Fn(f64) -> Option<f64>, mut inside: f64, mut outside: f64) -> (f64, f64) {
+/// Where a branch ends between `inside` (defined) and `outside` (not): the end of the
+/// inner dyad's branch among `ends` (see [`Inner::ends`]) nearest `inside`, moved
+/// inside by rounding if need be; by bisection if none of them is found there.
+fn edge(f: &impl Fn(f64) -> Option<f64>, ends: &[f64], inside: f64, outside: f64) -> (f64, f64) {
+    let (lo, hi) = (inside.min(outside), inside.max(outside));
+    let mut best: Option<f64> = None;
+    for &e in ends {
+        let x = lo + (e - lo).rem_euclid(TAU);
+        if x <= hi && best.is_none_or(|b| (x - inside).abs() < (b - inside).abs()) {
+            best = Some(x);
+        }
+    }
+    if let Some(x) = best {
+        for t in [0.0, 1e-12, 1e-9, 1e-6] {
+            let y = x + t * (inside - x);
+            if let Some(v) = f(y) {
+                return (y, v);
+            }
+        }
+    }
+    edge_by_bisection(f, inside, outside)
+}
+
+fn edge_by_bisection(f: &impl Fn(f64) -> Option<f64>, mut inside: f64, mut outside: f64) -> (f64, f64) {
     let mut last = f(inside).unwrap_or(0.0);
     for _ in 0..60 {
         let mid = 0.5 * (inside + outside);
@@ -162,25 +298,34 @@ fn edge(f: &impl Fn(f64) -> Option<f64>, mut inside: f64, mut outside: f64) -> (
 /// differ, two where |f| dips through zero between them, else none.
 fn between(f: &impl Fn(f64) -> Option<f64>, (x0, f0): (f64, f64), (x1, f1): (f64, f64)) -> Vec<f64> {
     if f0 == 0.0 || f0 * f1 < 0.0 {
-        return vec![bisect(f, x0, x1, f0)];
+        return vec![bisect(f, (x0, f0), (x1, f1))];
     }
     let sg = f0.signum();
-    let (xm, vm) = dip(f, sg, x0.min(x1), x0.max(x1));
+    let ((lo, flo), (hi, fhi)) = if x0 <= x1 {
+        ((x0, f0), (x1, f1))
+    } else {
+        ((x1, f1), (x0, f0))
+    };
+    let (xm, vm) = dip(f, sg, (lo, hi), None);
     if vm < 0.0 {
-        let (lo, hi) = (x0.min(x1), x0.max(x1));
-        let flo = f(lo).unwrap_or(f0);
-        vec![bisect(f, lo, xm, flo), bisect(f, xm, hi, vm * sg)]
+        vec![bisect(f, (lo, flo), (xm, vm * sg)), bisect(f, (xm, vm * sg), (hi, fhi))]
     } else {
         Vec::new()
     }
 }
 
-/// The roots of `f` on one branch from `n` samples starting at `start`, in increasing
-/// angle, and the sample with the smallest |f|.
-fn branch_roots(f: &impl Fn(f64) -> Option<f64>, start: f64, n: usize) -> (Vec<f64>, (f64, f64)) {
+/// The roots of `f` on one branch from its values `s` at `s.len()` cut angles evenly
+/// spaced from `start`, in increasing angle, and the sample with the smallest |f|;
+/// `ends` are the inner dyad's branch ends.
+fn branch_roots(
+    f: &impl Fn(f64) -> Option<f64>,
+    start: f64,
+    s: &[Option<f64>],
+    ends: &[f64],
+) -> (Vec<f64>, (f64, f64)) {
+    let n = s.len();
     let step = TAU / n as f64;
     let x = |k: usize| start + step * k as f64;
-    let s: Vec<Option<f64>> = (0..n).map(|k| f(x(k))).collect();
     let at = |k: usize| s[k % n];
     let mut out = Vec::new();
     let mut best = (f64::INFINITY, start);
@@ -192,7 +337,7 @@ fn branch_roots(f: &impl Fn(f64) -> Option<f64>, start: f64, n: usize) -> (Vec<f
                     best = (f0.abs(), x0);
                 }
                 if f0 == 0.0 || f0 * f1 < 0.0 {
-                    out.push(bisect(f, x0, x1, f0));
+                    out.push(bisect(f, (x0, f0), (x1, f1)));
                 } else if let Some(f2) = at(k + 2)
                     && f1 * f2 > 0.0
                     && f1.abs() < f0.abs()
@@ -201,25 +346,43 @@ fn branch_roots(f: &impl Fn(f64) -> Option<f64>, start: f64, n: usize) -> (Vec<f
                     // |f| dips at sample k+1 without a sign change: two close roots
                     // may hide between the samples either side.
                     let sg = f1.signum();
-                    let (xm, vm) = dip(f, sg, x0, x(k + 2));
+                    let (xm, vm) = dip(f, sg, (x0, x(k + 2)), Some((x1, sg * f1)));
                     if vm < 0.0 {
-                        out.push(bisect(f, x0, xm, f0));
-                        out.push(bisect(f, xm, x(k + 2), vm * sg));
+                        out.push(bisect(f, (x0, f0), (xm, vm * sg)));
+                        out.push(bisect(f, (xm, vm * sg), (x(k + 2), f2)));
                     }
                 }
             }
             (Some(f0), None) => {
-                let (xe, fe) = edge(f, x0, x1);
+                let (xe, fe) = edge(f, ends, x0, x1);
                 out.extend(between(f, (x0, f0), (xe, fe)));
             }
             (None, Some(f1)) => {
-                let (xe, fe) = edge(f, x1, x0);
+                let (xe, fe) = edge(f, ends, x1, x0);
                 out.extend(between(f, (xe, fe), (x1, f1)));
             }
             (None, None) => {}
         }
     }
     (out, best)
+}
+
+/// The unit vectors of `n` cut angles evenly spaced from `start` (rad): each the one
+/// before turned by a step, exact again every 16 steps so rounding cannot build up.
+fn grid_dirs(start: f64, n: usize) -> Vec<Vec2> {
+    let step = TAU / n as f64;
+    let (s, c) = step.sin_cos();
+    let mut u = Vec2::from_angle(start);
+    (0..n)
+        .map(|k| {
+            if k % 16 == 0 {
+                u = Vec2::from_angle(start + step * k as f64);
+            }
+            let here = u;
+            u = u.rotate_cs(c, s);
+            here
+        })
+        .collect()
 }
 
 /// Every assembly found at `n` cut angles per branch (branch +1 first, each in increasing
@@ -231,11 +394,14 @@ pub(super) fn scan<const K: usize, const N: usize>(
     n: usize,
 ) -> (Vec<Root<N>>, (f64, [Vec2; N])) {
     let start = g.start(a);
+    let ends = g.inner(a).ends();
+    let dirs = grid_dirs(start, n);
     let mut out = Vec::new();
     let mut miss = (f64::INFINITY, [a[0]; N]);
     for sign in [1.0, -1.0] {
         let f = |phi: f64| residual(g, a, phi, sign);
-        let (roots, best) = branch_roots(&f, start, n);
+        let samples: Vec<Option<f64>> = dirs.iter().map(|&u| g.at_dir(a, u, sign).map(|x| x.1)).collect();
+        let (roots, best) = branch_roots(&f, start, &samples, &ends);
         if best.0 < miss.0
             && let Some((p, _)) = g.at(a, best.1, sign)
         {
@@ -274,31 +440,34 @@ fn follow<const K: usize, const N: usize>(
 ) -> Option<(Root<N>, f64)> {
     let (phi0, sign) = g.cut_of(a, previous);
     let f = |phi: f64| residual(g, a, phi, sign);
-    let h = 1e-6;
-    let mut phi = phi0;
-    // Newton's steps until the angle stops moving (quadratic convergence takes it to
-    // rounding), then accepted if the residual vanished.
+    let done = 1e-13 * (1.0 + size(g));
+    // A forward-difference Newton step, then secant steps (superlinear, one residual
+    // each) until the residual is at rounding or the angle stops moving: the other
+    // constraints hold by construction, so the joints need no polish.
+    let (mut x0, mut f0) = (phi0, f(phi0)?);
+    let (mut phi, mut f1) = (phi0 + 1e-6, f(phi0 + 1e-6)?);
     for _ in 0..30 {
-        let (fp, fm, f0) = (f(phi + h)?, f(phi - h)?, f(phi)?);
-        let slope = (fp - fm) / (2.0 * h);
-        if slope == 0.0 {
+        if f1.abs() <= done {
+            break;
+        }
+        let slope = (f1 - f0) / (phi - x0);
+        if slope == 0.0 || !slope.is_finite() {
             return None;
         }
-        let step = (f0 / slope).clamp(-0.05, 0.05);
+        let step = (f1 / slope).clamp(-0.05, 0.05);
+        (x0, f0) = (phi, f1);
         phi -= step;
         if (phi - phi0).abs() > 0.5 {
             return None;
         }
-        if step.abs() <= 1e-14 {
+        f1 = f(phi)?;
+        if step.abs() <= 1e-15 {
             break;
         }
     }
     let (pts, r) = g.at(a, phi, sign)?;
     let near = (0..N).all(|i| (pts[i] - previous[i]).norm() <= reach);
-    (r.abs() <= 1e-9 * (1.0 + size(g)) && near).then(|| {
-        let pts = polish(g, a, pts);
-        (Root { phi, sign, pts }, local_margin(g, a, phi, sign))
-    })
+    (r.abs() <= 1e-9 * (1.0 + size(g)) && near).then(|| (Root { phi, sign, pts }, local_margin(g, a, phi, sign)))
 }
 
 /// A local singularity margin (mm) at an assembly: the inner dyad's margin, and the
@@ -318,7 +487,7 @@ fn local_margin<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K
         }
         _ => 0.0,
     };
-    turn.min(g.inner_margin(a, phi)).min(4.0 * g.radius())
+    turn.min(g.inner(a).margin(Vec2::from_angle(phi))).min(4.0 * g.radius())
 }
 
 /// Half the distance (mm) from root `k`'s first joint to the nearest other root's: where
@@ -339,13 +508,14 @@ pub(super) fn nearest<const N: usize>(roots: &[Root<N>], pts: &[Vec2; N]) -> Opt
     (0..roots.len()).min_by(|&x, &y| d(&roots[x]).total_cmp(&d(&roots[y])))
 }
 
-/// Singularity margin (mm) of the assembly nearest `pts`.
+/// Singularity margin (mm) of the assembly nearest `pts`, among the assemblies a scan at
+/// [`COARSE`] cut angles finds (dips searched): the same the relaxed solve measures.
 pub(super) fn margin<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     a: &[Vec2; K],
     pts: &[Vec2; N],
 ) -> Option<f64> {
-    let roots = scan(g, a, SCAN).0;
+    let roots = scan(g, a, COARSE).0;
     let k = nearest(&roots, pts)?;
     Some(margin_among(&roots, k, g.radius()).min(local_margin(g, a, roots[k].phi, roots[k].sign)))
 }
@@ -443,6 +613,52 @@ fn walk<const K: usize, const N: usize>(
             None => h *= 0.5,
         }
     }
+}
+
+/// Cut angles per branch of the quick look [`skim`] takes at a sample of a relaxed batch
+/// while the group cannot close.
+const SKIM: usize = 24;
+/// In a run of samples of a relaxed batch where the group cannot close, every this many
+/// samples get the full scan however the quick look turns out, so an assembly that
+/// reappears where the look cannot see it is found within this many samples.
+const RESCAN: usize = 8;
+
+/// A quick look at whether the group can close: the residual at [`SKIM`] cut angles per
+/// branch. `None` when it may close — the residual changes sign on a stretch where the
+/// inner dyad closes (both branches together where it has ends, as they meet there), or
+/// a minimum of |f| refined by a parabola reaches zero; else how far it misses (mm,
+/// estimated) and the joints there.
+fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Option<(f64, [Vec2; N])> {
+    let dirs = grid_dirs(g.start(a), SKIM);
+    let glued = !g.inner(a).ends().is_empty();
+    let branch = |sign: f64| -> Vec<Option<([Vec2; N], f64)>> { dirs.iter().map(|&u| g.at_dir(a, u, sign)).collect() };
+    let s = [branch(1.0), branch(-1.0)];
+    let f = |b: usize, k: usize| s[b][k % SKIM].as_ref().map(|x| x.1);
+    let mut best = (f64::INFINITY, [a[0]; N]);
+    for b in 0..2 {
+        for k in 0..SKIM {
+            let Some(f0) = f(b, k) else { continue };
+            // A sign change to the next sample, or (glued) to the other branch anywhere
+            // on this stretch: the other branch's sample here stands for the stretch.
+            let other = if glued { f(1 - b, k) } else { None };
+            if f0 == 0.0 || f(b, k + 1).is_some_and(|f1| f0 * f1 < 0.0) || other.is_some_and(|f1| f0 * f1 < 0.0) {
+                return None;
+            }
+            let refined = match (f(b, k + SKIM - 1), f(b, k + 1)) {
+                (Some(fa), Some(fc)) => crate::linkage::kinematics::parabola_min(fa.abs(), f0.abs(), fc.abs()),
+                _ => f0.abs(),
+            };
+            if refined <= 0.0 {
+                return None;
+            }
+            if refined < best.0
+                && let Some((pts, _)) = s[b][k]
+            {
+                best = (refined, pts);
+            }
+        }
+    }
+    best.0.is_finite().then_some(best)
 }
 
 /// Sample `k` of a batch: the first by mode, later ones followed from the sample before;
@@ -569,7 +785,9 @@ pub(super) fn place_batch<const K: usize, const N: usize>(
 /// where the assembly followed ends, takes the joints of its nearest miss or nearest
 /// other assembly); returns the smallest margin (mm), negative at such a sample or when
 /// the group, followed past the last sample, does not come back to the first sample's
-/// assembly (a cycle would need two turns).
+/// assembly (a cycle would need two turns). Where the group could not close at the
+/// sample before, a quick look ([`skim`]) stands for the scan unless it sees that the
+/// group may close, and every [`RESCAN`]th sample of such a run is scanned anyway.
 pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     known: [JointId; K],
@@ -580,12 +798,19 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     let n = io.n;
     let mut before: Option<([Vec2; K], [Vec2; N])> = None;
     let mut worst = f64::INFINITY;
+    // Samples in a row, up to this one, where the group could not close at all.
+    let mut apart = 0usize;
     for k in 0..n {
         let a = known_at(&rows, k);
-        let (pts, m) = match batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, COARSE) {
-            Ok((r, m)) => (r.pts, m),
-            Err((f, near)) => (near, f.margin_mm),
+        let looked = (!apart.is_multiple_of(RESCAN)).then(|| skim(g, &a)).flatten();
+        let (pts, m, closes) = match looked {
+            Some((miss, pts)) => (pts, -miss, false),
+            None => match batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, COARSE) {
+                Ok((r, m)) => (r.pts, m, true),
+                Err((f, near)) => (near, f.margin_mm, f.singular),
+            },
         };
+        apart = if closes { 0 } else { apart + 1 };
         worst = worst.min(m);
         write_sample(io, k, &pts);
         before = Some((a, pts));
@@ -728,4 +953,64 @@ pub(super) fn inner_dyad(from: Vec2, known: Vec2, l_from: f64, l_known: f64, sig
 pub(super) fn inner_dyad_margin(from: Vec2, known: Vec2, l_from: f64, l_known: f64) -> f64 {
     let d = (known - from).norm();
     (d - (l_from - l_known).abs()).min(l_from + l_known - d)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift) for the random inner dyads.
+    fn rand(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Against a brute-force walk of a fine grid: every place where the inner dyad
+    /// starts or stops closing is within a grid step of one of the computed ends, and at
+    /// every end the two circles touch.
+    #[test]
+    fn the_inner_dyads_branch_ends_are_where_it_starts_and_stops_closing() {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut transitions = 0;
+        for _ in 0..500 {
+            let mut r = || rand(&mut s);
+            let inner = Inner {
+                center: Vec2::new(200.0 * r() - 100.0, 200.0 * r() - 100.0),
+                radius: 10.0 + 90.0 * r(),
+                known: Vec2::new(200.0 * r() - 100.0, 200.0 * r() - 100.0),
+                l_from: 10.0 + 120.0 * r(),
+                l_known: 10.0 + 120.0 * r(),
+            };
+            let ends = inner.ends();
+            let closes = |phi: f64| {
+                let p = inner.center + inner.radius * Vec2::from_angle(phi);
+                inner_dyad(p, inner.known, inner.l_from, inner.l_known, 1.0).is_some()
+            };
+            for &e in &ends {
+                let d = (inner.center + inner.radius * Vec2::from_angle(e) - inner.known).norm();
+                let touch = [inner.l_from + inner.l_known, (inner.l_from - inner.l_known).abs()];
+                assert!(
+                    touch.iter().any(|t| (d - t).abs() < 1e-9 * (1.0 + t)),
+                    "{inner:?}: end {e}"
+                );
+            }
+            let n = 20_000;
+            let step = TAU / n as f64;
+            for k in 0..n {
+                let (x0, x1) = (step * k as f64, step * (k + 1) as f64);
+                if closes(x0) != closes(x1) {
+                    transitions += 1;
+                    let near = ends.iter().any(|&e| {
+                        let x = x0 + (e - x0).rem_euclid(TAU);
+                        x <= x1 + 1e-12 || (x - TAU - x0).abs() < 1e-12
+                    });
+                    assert!(near, "{inner:?}: closing changes in [{x0}, {x1}], ends {ends:?}");
+                }
+            }
+        }
+        assert!(transitions > 200, "only {transitions} transitions seen");
+    }
 }

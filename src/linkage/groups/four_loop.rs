@@ -95,9 +95,8 @@ impl FourLoopConst {
 }
 
 impl Cut<2, 4> for FourLoopConst {
-    fn at(&self, a: &[Vec2; 2], phi: f64, sign: f64) -> Option<([Vec2; 4], f64)> {
+    fn at_dir(&self, a: &[Vec2; 2], u: Vec2, sign: f64) -> Option<([Vec2; 4], f64)> {
         let [ap, aq, br, bs, pr, qs] = self.l;
-        let u = Vec2::from_angle(phi);
         let p = a[0] + ap * u;
         let q = a[0] + (aq * u).rotate_cs(self.x_rot.0, self.x_rot.1);
         let r = cut::inner_dyad(p, a[1], pr, br, sign)?;
@@ -114,8 +113,14 @@ impl Cut<2, 4> for FourLoopConst {
     fn radius(&self) -> f64 {
         self.l[0]
     }
-    fn inner_margin(&self, a: &[Vec2; 2], phi: f64) -> f64 {
-        cut::inner_dyad_margin(a[0] + self.l[0] * Vec2::from_angle(phi), a[1], self.l[4], self.l[2])
+    fn inner(&self, a: &[Vec2; 2]) -> cut::Inner {
+        cut::Inner {
+            center: a[0],
+            radius: self.l[0],
+            known: a[1],
+            l_from: self.l[4],
+            l_known: self.l[2],
+        }
     }
     /// Joints P, Q, R, S are 0–3, A and B 4 and 5: X's three sides, Z's, the couplers.
     fn pair(&self, r: usize) -> Pair {

@@ -85,8 +85,8 @@ impl TriadConst {
 /// Cut at the first arm's angle φ: P1 on its circle, a dyad (P1, A2) gives P2 on one of
 /// its branches, the rigid ternary link gives P3, and the residual is |P3 − A3| − L3.
 impl Cut<3, 3> for TriadConst {
-    fn at(&self, a: &[Vec2; 3], phi: f64, sign: f64) -> Option<([Vec2; 3], f64)> {
-        let p1 = a[0] + self.l[0] * Vec2::from_angle(phi);
+    fn at_dir(&self, a: &[Vec2; 3], u: Vec2, sign: f64) -> Option<([Vec2; 3], f64)> {
+        let p1 = a[0] + self.l[0] * u;
         let p2 = cut::inner_dyad(p1, a[1], self.d12, self.l[1], sign)?;
         let p3 = p1 + ((self.d13 / self.d12) * (p2 - p1)).rotate_cs(self.cos, self.sin);
         Some(([p1, p2, p3], (p3 - a[2]).norm() - self.l[2]))
@@ -101,8 +101,14 @@ impl Cut<3, 3> for TriadConst {
     fn radius(&self) -> f64 {
         self.l[0]
     }
-    fn inner_margin(&self, a: &[Vec2; 3], phi: f64) -> f64 {
-        cut::inner_dyad_margin(a[0] + self.l[0] * Vec2::from_angle(phi), a[1], self.d12, self.l[1])
+    fn inner(&self, a: &[Vec2; 3]) -> cut::Inner {
+        cut::Inner {
+            center: a[0],
+            radius: self.l[0],
+            known: a[1],
+            l_from: self.d12,
+            l_known: self.l[1],
+        }
     }
     /// The arms Pi–Ai (joints 0–2 placed, 3–5 known), then the three sides.
     fn pair(&self, r: usize) -> Pair {
