@@ -4,11 +4,12 @@
 //! A kind describes its cut ([`Cut`]): at cut angle φ and on one branch of an inner
 //! dyad its joints follow in closed form, and the group closes where one scalar residual
 //! f(φ) vanishes. This file finds every assembly by scanning f over a full turn on both
-//! branches — sign changes bracketed and bisected, a dip of |f| between samples searched
+//! branches — sign changes bracketed and refined, a dip of |f| between samples searched
 //! for a pair of close roots, the end of a branch (where the inner dyad stops closing and
-//! the branches meet) searched for a root beside it — follows one assembly by Newton
-//! continuation from the previous pose, measures the distance to a turning point, and
-//! gets velocities and accelerations from the group's distance constraints.
+//! the branches meet, found in closed form) searched for a root beside it — follows one
+//! assembly by secant continuation from the previous pose, measures the distance to a
+//! turning point, and gets velocities and accelerations from the group's distance
+//! constraints.
 
 use super::{BatchIo, GroupFailure};
 use crate::geom::Vec2;
@@ -146,7 +147,11 @@ fn residual<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], p
 /// A root of `f` between `lo` and `hi`, where its values `flo` and `fhi` differ in sign
 /// (or one is zero), by the Illinois variant of false position: bracketing like
 /// bisection, converging superlinearly; an undefined value ends the search there.
-fn bisect(f: &impl Fn(f64) -> Option<f64>, (mut lo, mut flo): (f64, f64), (mut hi, mut fhi): (f64, f64)) -> f64 {
+fn bracketed_root(
+    f: &impl Fn(f64) -> Option<f64>,
+    (mut lo, mut flo): (f64, f64),
+    (mut hi, mut fhi): (f64, f64),
+) -> f64 {
     if flo == 0.0 {
         return lo;
     }
@@ -156,7 +161,8 @@ fn bisect(f: &impl Fn(f64) -> Option<f64>, (mut lo, mut flo): (f64, f64), (mut h
     // Which end moved last: the other end's value is halved when the same end moves
     // twice in a row, so neither end can stall.
     let mut moved = 0i8;
-    let mut x = 0.5 * (lo + hi);
+    // No step is measured before the first point (NaN compares false).
+    let mut x = f64::NAN;
     for _ in 0..100 {
         let mut next = (lo * fhi - hi * flo) / (fhi - flo);
         if !(next > lo.min(hi) && next < lo.max(hi)) {
@@ -298,7 +304,7 @@ fn edge_by_bisection(f: &impl Fn(f64) -> Option<f64>, mut inside: f64, mut outsi
 /// differ, two where |f| dips through zero between them, else none.
 fn between(f: &impl Fn(f64) -> Option<f64>, (x0, f0): (f64, f64), (x1, f1): (f64, f64)) -> Vec<f64> {
     if f0 == 0.0 || f0 * f1 < 0.0 {
-        return vec![bisect(f, (x0, f0), (x1, f1))];
+        return vec![bracketed_root(f, (x0, f0), (x1, f1))];
     }
     let sg = f0.signum();
     let ((lo, flo), (hi, fhi)) = if x0 <= x1 {
@@ -308,7 +314,10 @@ fn between(f: &impl Fn(f64) -> Option<f64>, (x0, f0): (f64, f64), (x1, f1): (f64
     };
     let (xm, vm) = dip(f, sg, (lo, hi), None);
     if vm < 0.0 {
-        vec![bisect(f, (lo, flo), (xm, vm * sg)), bisect(f, (xm, vm * sg), (hi, fhi))]
+        vec![
+            bracketed_root(f, (lo, flo), (xm, vm * sg)),
+            bracketed_root(f, (xm, vm * sg), (hi, fhi)),
+        ]
     } else {
         Vec::new()
     }
@@ -337,7 +346,7 @@ fn branch_roots(
                     best = (f0.abs(), x0);
                 }
                 if f0 == 0.0 || f0 * f1 < 0.0 {
-                    out.push(bisect(f, (x0, f0), (x1, f1)));
+                    out.push(bracketed_root(f, (x0, f0), (x1, f1)));
                 } else if let Some(f2) = at(k + 2)
                     && f1 * f2 > 0.0
                     && f1.abs() < f0.abs()
@@ -348,8 +357,8 @@ fn branch_roots(
                     let sg = f1.signum();
                     let (xm, vm) = dip(f, sg, (x0, x(k + 2)), Some((x1, sg * f1)));
                     if vm < 0.0 {
-                        out.push(bisect(f, (x0, f0), (xm, vm * sg)));
-                        out.push(bisect(f, (xm, vm * sg), (x(k + 2), f2)));
+                        out.push(bracketed_root(f, (x0, f0), (xm, vm * sg)));
+                        out.push(bracketed_root(f, (xm, vm * sg), (x(k + 2), f2)));
                     }
                 }
             }
@@ -428,8 +437,8 @@ pub(super) fn is_pose<const K: usize, const N: usize>(g: &impl Cut<K, N>, pts: &
             .all(|(i, j, l)| ((pts[i] - pts[j]).norm() - l).abs() <= 1e-6 * (1.0 + l))
 }
 
-/// The assembly continued from `previous` (a pose at a nearby crank position): Newton's
-/// method on the residual from the previous cut angle on the previous branch, accepted
+/// The assembly continued from `previous` (a pose at a nearby crank position): secant
+/// steps on the residual from the previous cut angle on the previous branch, accepted
 /// when it converges within a small turn and no joint moves farther than `reach` (mm);
 /// `None` sends the caller to a shorter step or the full scan.
 fn follow<const K: usize, const N: usize>(
@@ -443,9 +452,15 @@ fn follow<const K: usize, const N: usize>(
     let done = 1e-13 * (1.0 + size(g));
     // A forward-difference Newton step, then secant steps (superlinear, one residual
     // each) until the residual is at rounding or the angle stops moving: the other
-    // constraints hold by construction, so the joints need no polish.
+    // constraints hold by construction, so the joints need no polish. (Near the inner
+    // dyad's turning point rounding may keep the residual above that, within the
+    // acceptance tolerance below.)
     let (mut x0, mut f0) = (phi0, f(phi0)?);
-    let (mut phi, mut f1) = (phi0 + 1e-6, f(phi0 + 1e-6)?);
+    // The first probe on the side where the branch goes on (a pose beside its end).
+    let (mut phi, mut f1) = match f(phi0 + 1e-6) {
+        Some(v) => (phi0 + 1e-6, v),
+        None => (phi0 - 1e-6, f(phi0 - 1e-6)?),
+    };
     for _ in 0..30 {
         if f1.abs() <= done {
             break;
@@ -509,13 +524,21 @@ pub(super) fn nearest<const N: usize>(roots: &[Root<N>], pts: &[Vec2; N]) -> Opt
 }
 
 /// Singularity margin (mm) of the assembly nearest `pts`, among the assemblies a scan at
-/// [`COARSE`] cut angles finds (dips searched): the same the relaxed solve measures.
+/// [`COARSE`] cut angles finds (dips searched) — at [`SCAN`] where that scan does not
+/// find the pose's own assembly.
 pub(super) fn margin<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     a: &[Vec2; K],
     pts: &[Vec2; N],
 ) -> Option<f64> {
-    let roots = scan(g, a, COARSE).0;
+    let close =
+        |roots: &[Root<N>], k: usize| (0..N).all(|i| (roots[k].pts[i] - pts[i]).norm() <= 1e-6 * (1.0 + size(g)));
+    let mut roots = scan(g, a, COARSE).0;
+    if nearest(&roots, pts).is_none_or(|k| !close(&roots, k)) {
+        // The pose's own assembly not among them (a close pair the coarse scan missed):
+        // the fine scan.
+        roots = scan(g, a, SCAN).0;
+    }
     let k = nearest(&roots, pts)?;
     Some(margin_among(&roots, k, g.radius()).min(local_margin(g, a, roots[k].phi, roots[k].sign)))
 }
@@ -585,7 +608,7 @@ const MAX_HALVINGS: u32 = 6;
 
 /// The assembly followed from `previous` (a pose with known joints `a0`) to known joints
 /// `a1` along the straight path between them (known joints interpolated): a whole step
-/// first, halved where Newton's method does not converge close by (at most
+/// first, halved where the secant steps do not converge close by (at most
 /// [`MAX_HALVINGS`] times), doubled again after a success; `None` when the smallest step
 /// fails.
 fn walk<const K: usize, const N: usize>(
@@ -624,18 +647,27 @@ const SKIM: usize = 24;
 const RESCAN: usize = 8;
 
 /// A quick look at whether the group can close: the residual at [`SKIM`] cut angles per
-/// branch. `None` when it may close — the residual changes sign on a stretch where the
-/// inner dyad closes (both branches together where it has ends, as they meet there), or
-/// a minimum of |f| refined by a parabola reaches zero; else how far it misses (mm,
-/// estimated) and the joints there.
+/// branch and at the ends of the inner dyad's branches. `None` when it may close — the
+/// residual changes sign on a stretch where the inner dyad closes (both branches
+/// together where it has ends, as they meet there) or between a sample and the branch
+/// end beside it, a minimum of |f| refined by a parabola reaches zero, a stretch where
+/// the inner dyad closes is too short to hold a sample, or no sample is defined; else
+/// how far it misses (mm, estimated) and the joints there.
 fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Option<(f64, [Vec2; N])> {
-    let dirs = grid_dirs(g.start(a), SKIM);
-    let glued = !g.inner(a).ends().is_empty();
+    let (start, step) = (g.start(a), TAU / SKIM as f64);
+    let inner = g.inner(a);
+    let ends = inner.ends();
+    if short_stretch(&inner, &ends, step) {
+        return None;
+    }
+    let dirs = grid_dirs(start, SKIM);
+    let glued = !ends.is_empty();
     let branch = |sign: f64| -> Vec<Option<([Vec2; N], f64)>> { dirs.iter().map(|&u| g.at_dir(a, u, sign)).collect() };
     let s = [branch(1.0), branch(-1.0)];
     let f = |b: usize, k: usize| s[b][k % SKIM].as_ref().map(|x| x.1);
+    let x = |k: usize| start + step * k as f64;
     let mut best = (f64::INFINITY, [a[0]; N]);
-    for b in 0..2 {
+    for (b, sign) in [(0, 1.0), (1, -1.0)] {
         for k in 0..SKIM {
             let Some(f0) = f(b, k) else { continue };
             // A sign change to the next sample, or (glued) to the other branch anywhere
@@ -644,21 +676,51 @@ fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Op
             if f0 == 0.0 || f(b, k + 1).is_some_and(|f1| f0 * f1 < 0.0) || other.is_some_and(|f1| f0 * f1 < 0.0) {
                 return None;
             }
-            let refined = match (f(b, k + SKIM - 1), f(b, k + 1)) {
-                (Some(fa), Some(fc)) => crate::linkage::kinematics::parabola_min(fa.abs(), f0.abs(), fc.abs()),
-                _ => f0.abs(),
-            };
-            if refined <= 0.0 {
-                return None;
+            let mut candidates = Vec::new();
+            match (f(b, k + SKIM - 1), f(b, k + 1)) {
+                (Some(fa), Some(fc)) => candidates.push((
+                    crate::linkage::kinematics::parabola_min(fa.abs(), f0.abs(), fc.abs()),
+                    s[b][k].map(|q| q.0),
+                )),
+                (before, after) => {
+                    candidates.push((f0.abs(), s[b][k].map(|q| q.0)));
+                    // Beside a branch end: the residual there, where both branches meet.
+                    let r = |phi: f64| residual(g, a, phi, sign);
+                    for (gone, outside) in [(before.is_none(), x(k) - step), (after.is_none(), x(k + 1))] {
+                        if gone {
+                            let (xe, fe) = edge(&r, &ends, x(k), outside);
+                            if fe == 0.0 || fe * f0 < 0.0 {
+                                return None;
+                            }
+                            candidates.push((fe.abs(), g.at(a, xe, sign).map(|q| q.0)));
+                        }
+                    }
+                }
             }
-            if refined < best.0
-                && let Some((pts, _)) = s[b][k]
-            {
-                best = (refined, pts);
+            for (miss, pts) in candidates {
+                if miss <= 0.0 {
+                    return None;
+                }
+                if miss < best.0
+                    && let Some(pts) = pts
+                {
+                    best = (miss, pts);
+                }
             }
         }
     }
     best.0.is_finite().then_some(best)
+}
+
+/// True when the inner dyad closes on a stretch of cut angles shorter than `step` (rad)
+/// between two of its branch ends: a grid of that step may have no sample there.
+fn short_stretch(inner: &Inner, ends: &[f64], step: f64) -> bool {
+    let mut e: Vec<f64> = ends.iter().map(|x| x.rem_euclid(TAU)).collect();
+    e.sort_by(f64::total_cmp);
+    (0..e.len()).any(|i| {
+        let (lo, hi) = (e[i], if i + 1 < e.len() { e[i + 1] } else { e[0] + TAU });
+        hi - lo < step && inner.margin(Vec2::from_angle(0.5 * (lo + hi))) >= 0.0
+    })
 }
 
 /// Sample `k` of a batch: the first by mode, later ones followed from the sample before;
@@ -787,7 +849,9 @@ pub(super) fn place_batch<const K: usize, const N: usize>(
 /// the group, followed past the last sample, does not come back to the first sample's
 /// assembly (a cycle would need two turns). Where the group could not close at the
 /// sample before, a quick look ([`skim`]) stands for the scan unless it sees that the
-/// group may close, and every [`RESCAN`]th sample of such a run is scanned anyway.
+/// group may close, and every [`RESCAN`]th sample of such a run is scanned anyway; the
+/// miss it measures is a parabola's estimate from its coarser samples, so in such a run
+/// the margin can step between looked and scanned samples.
 pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     known: [JointId; K],
@@ -807,7 +871,8 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
             Some((miss, pts)) => (pts, -miss, false),
             None => match batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, COARSE) {
                 Ok((r, m)) => (r.pts, m, true),
-                Err((f, near)) => (near, f.margin_mm, f.singular),
+                // Other assemblies (singular), or no mode of that number: it closes.
+                Err((f, near)) => (near, f.margin_mm, f.singular || f.margin_mm >= 0.0),
             },
         };
         apart = if closes { 0 } else { apart + 1 };
@@ -883,7 +948,7 @@ fn jacobian<const K: usize, const N: usize>(g: &impl Cut<K, N>, p: &[Vec2; N], a
 
 /// An assembly refined by Newton's method on all 2N distance constraints, so its
 /// accuracy is the mechanism's own rather than the cut's (a cut near its inner dyad's
-/// turning point amplifies the rounding in the cut angle). Two steps from a bisected
+/// turning point amplifies the rounding in the cut angle). Two steps from a bracketed
 /// root reach rounding; the unrefined joints are kept if a step is singular.
 fn polish<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], mut p: [Vec2; N]) -> [Vec2; N] {
     let scale = size(g).powi(2);
