@@ -79,6 +79,11 @@ pub(super) trait Cut<const K: usize, const N: usize> {
     /// cosine and sine), on inner branch `sign` (±1), and the residual (mm), zero where
     /// the group closes; `None` where the inner dyad ([`Cut::inner`]) does not close.
     fn at_dir(&self, a: &[Vec2; K], u: Vec2, sign: f64) -> Option<([Vec2; N], f64)>;
+    /// [`Cut::at_dir`] on both inner branches (+1, then −1) at once; a kind whose inner
+    /// dyad can share its work between the branches overrides this.
+    fn at_dir_both(&self, a: &[Vec2; K], u: Vec2) -> [Option<([Vec2; N], f64)>; 2] {
+        [self.at_dir(a, u, 1.0), self.at_dir(a, u, -1.0)]
+    }
     /// [`Cut::at_dir`] at cut angle `phi` (rad).
     fn at(&self, a: &[Vec2; K], phi: f64, sign: f64) -> Option<([Vec2; N], f64)> {
         self.at_dir(a, Vec2::from_angle(phi), sign)
@@ -104,14 +109,24 @@ impl Inner {
         inner_dyad_margin(self.center + self.radius * u, self.known, self.l_from, self.l_known)
     }
 
+    /// How far (mm) the inner dyad is from closing at any cut angle: the gap between
+    /// the distances the turned joint can have to the known one, from |D − r| to D + r,
+    /// and those at which the two links meet, from |l_from − l_known| to l_from +
+    /// l_known; zero where it closes somewhere.
+    fn shortfall(&self) -> f64 {
+        let (dd, r) = ((self.center - self.known).norm(), self.radius);
+        let (near, far) = ((self.l_from - self.l_known).abs(), self.l_from + self.l_known);
+        (near - (dd + r)).max((dd - r).abs() - far).max(0.0)
+    }
+
     /// The cut angles (rad, in no order) where the inner dyad's two circles touch — the
     /// ends of its branches: where the turned joint's distance d to the known joint is
     /// l_from + l_known or |l_from − l_known|, d² = D² + r² + 2rD·cos(φ − θ) with D, θ
     /// the known-to-centre vector's length and angle.
-    fn ends(&self) -> Vec<f64> {
+    fn ends(&self) -> Ends {
         let w = self.center - self.known;
         let (dd, r) = (w.norm(), self.radius);
-        let mut out = Vec::new();
+        let mut out = Ends { at: [0.0; 4], len: 0 };
         if dd <= 0.0 || r <= 0.0 {
             return out;
         }
@@ -120,12 +135,32 @@ impl Inner {
             let c = (t * t - dd * dd - r * r) / (2.0 * r * dd);
             if c.abs() <= 1.0 {
                 let g = c.acos();
-                out.extend([theta + g, theta - g]);
+                out.at[out.len] = theta + g;
+                out.at[out.len + 1] = theta - g;
+                out.len += 2;
             }
         }
         out
     }
 }
+
+/// The ends of an inner dyad's branches (rad, in no order): at most four, two where
+/// each of its circles' touchings can happen.
+#[derive(Clone, Copy, Debug)]
+struct Ends {
+    at: [f64; 4],
+    len: usize,
+}
+
+impl std::ops::Deref for Ends {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.at[..self.len]
+    }
+}
+
+/// A cut's placed joints and its residual (mm), as [`Cut::at_dir`] gives them.
+type Placed<const N: usize> = ([Vec2; N], f64);
 
 /// One assembly: the cut angle, the inner branch and the placed joints.
 #[derive(Clone, Copy, Debug)]
@@ -196,12 +231,17 @@ fn bracketed_root(
 
 /// The point of `[lo, hi]` where `s·f` is smallest (f undefined counts as +∞), by
 /// Brent's method — golden section steps with parabolic ones where the parabola through
-/// the best three points is trusted — from `first` (a point inside and its s·f). It
-/// returns as soon as s·f < 0 is seen: callers only need a point where f changed sign.
-fn dip(f: &impl Fn(f64) -> Option<f64>, s: f64, (mut lo, mut hi): (f64, f64), first: Option<(f64, f64)>) -> (f64, f64) {
+/// the best three points is trusted — from `first` (a point inside and its s·f), to
+/// within `tol`. It returns as soon as s·f < 0 is seen: callers only need a point where f
+/// changed sign.
+fn dip(
+    f: &impl Fn(f64) -> Option<f64>,
+    s: f64,
+    (mut lo, mut hi): (f64, f64),
+    first: Option<(f64, f64)>,
+    tol: f64,
+) -> (f64, f64) {
     const C: f64 = 0.381_966_011_250_105_1;
-    // About the square root of the rounding: a minimum's place is no better defined.
-    const TOL: f64 = 1e-9;
     let v = |x: f64| f(x).map_or(f64::INFINITY, |y| s * y);
     let (mut x, mut fx) = first.unwrap_or_else(|| {
         let x = lo + C * (hi - lo);
@@ -211,7 +251,7 @@ fn dip(f: &impl Fn(f64) -> Option<f64>, s: f64, (mut lo, mut hi): (f64, f64), fi
     let (mut d, mut e) = (0.0f64, 0.0f64);
     for _ in 0..64 {
         let mid = 0.5 * (lo + hi);
-        if fx < 0.0 || (x - mid).abs() <= 2.0 * TOL - 0.5 * (hi - lo) {
+        if fx < 0.0 || (x - mid).abs() <= 2.0 * tol - 0.5 * (hi - lo) {
             break;
         }
         let golden = |x: f64| if x >= mid { lo - x } else { hi - x };
@@ -225,16 +265,16 @@ fn dip(f: &impl Fn(f64) -> Option<f64>, s: f64, (mut lo, mut hi): (f64, f64), fi
             p = -p;
         }
         q = q.abs();
-        if previous.abs() > TOL && p.abs() < (0.5 * q * previous).abs() && p > q * (lo - x) && p < q * (hi - x) {
+        if previous.abs() > tol && p.abs() < (0.5 * q * previous).abs() && p > q * (lo - x) && p < q * (hi - x) {
             d = p / q;
-            if x + d - lo < 2.0 * TOL || hi - (x + d) < 2.0 * TOL {
-                d = TOL.copysign(mid - x);
+            if x + d - lo < 2.0 * tol || hi - (x + d) < 2.0 * tol {
+                d = tol.copysign(mid - x);
             }
         } else {
             e = golden(x);
             d = C * e;
         }
-        let u = x + if d.abs() >= TOL { d } else { TOL.copysign(d) };
+        let u = x + if d.abs() >= tol { d } else { tol.copysign(d) };
         let fu = v(u);
         if fu <= fx {
             if u < x {
@@ -300,32 +340,37 @@ fn edge_by_bisection(f: &impl Fn(f64) -> Option<f64>, mut inside: f64, mut outsi
     (inside, last)
 }
 
-/// The roots of `f` between two points beside a branch's end: one where the signs
-/// differ, two where |f| dips through zero between them, else none.
-fn between(f: &impl Fn(f64) -> Option<f64>, (x0, f0): (f64, f64), (x1, f1): (f64, f64)) -> Vec<f64> {
-    if f0 == 0.0 || f0 * f1 < 0.0 {
-        return vec![bracketed_root(f, (x0, f0), (x1, f1))];
-    }
-    let sg = f0.signum();
-    let ((lo, flo), (hi, fhi)) = if x0 <= x1 {
-        ((x0, f0), (x1, f1))
+/// The roots of `f` between a point `x` (value `fx`) and the branch end `xe` (value
+/// `fe`) beside it: one where the signs differ, two where |f| dips through zero between
+/// them, else none. Beside an end the inner dyad's joint moves as the square root of
+/// the distance to it, so the search runs in s with φ = xe + (x − xe)·s², s in [0, 1],
+/// where f is smooth. The roots come in increasing angle.
+fn between(f: &impl Fn(f64) -> Option<f64>, (x, fx): (f64, f64), (xe, fe): (f64, f64)) -> Vec<f64> {
+    let phi = |s: f64| xe + (x - xe) * s * s;
+    let g = |s: f64| f(phi(s));
+    let mut out = if fx == 0.0 || fx * fe < 0.0 {
+        vec![phi(bracketed_root(&g, (0.0, fe), (1.0, fx)))]
     } else {
-        ((x1, f1), (x0, f0))
+        let sg = fx.signum();
+        // A pair of roots closer than 1e-6 in s (about 1e-7 rad) is a turning point
+        // to rounding.
+        let (sm, vm) = dip(&g, sg, (0.0, 1.0), None, 1e-6);
+        if vm < 0.0 {
+            vec![
+                phi(bracketed_root(&g, (0.0, fe), (sm, vm * sg))),
+                phi(bracketed_root(&g, (sm, vm * sg), (1.0, fx))),
+            ]
+        } else {
+            Vec::new()
+        }
     };
-    let (xm, vm) = dip(f, sg, (lo, hi), None);
-    if vm < 0.0 {
-        vec![
-            bracketed_root(f, (lo, flo), (xm, vm * sg)),
-            bracketed_root(f, (xm, vm * sg), (hi, fhi)),
-        ]
-    } else {
-        Vec::new()
-    }
+    out.sort_by(f64::total_cmp);
+    out
 }
 
 /// The roots of `f` on one branch from its values `s` at `s.len()` cut angles evenly
-/// spaced from `start`, in increasing angle, and the sample with the smallest |f|;
-/// `ends` are the inner dyad's branch ends.
+/// spaced from `start`, in increasing angle, and the smallest |f| seen (at a sample or a
+/// branch end) with its cut angle; `ends` are the inner dyad's branch ends.
 fn branch_roots(
     f: &impl Fn(f64) -> Option<f64>,
     start: f64,
@@ -337,14 +382,18 @@ fn branch_roots(
     let x = |k: usize| start + step * k as f64;
     let at = |k: usize| s[k % n];
     let mut out = Vec::new();
+    let slivers = sliver_steps(start, n, ends);
     let mut best = (f64::INFINITY, start);
+    let mut seen = |v: f64, x: f64| {
+        if v.abs() < best.0 {
+            best = (v.abs(), x);
+        }
+    };
     for k in 0..n {
         let (x0, x1) = (x(k), x(k + 1));
         match (at(k), at(k + 1)) {
             (Some(f0), Some(f1)) => {
-                if f0.abs() < best.0 {
-                    best = (f0.abs(), x0);
-                }
+                seen(f0, x0);
                 if f0 == 0.0 || f0 * f1 < 0.0 {
                     out.push(bracketed_root(f, (x0, f0), (x1, f1)));
                 } else if let Some(f2) = at(k + 2)
@@ -355,7 +404,9 @@ fn branch_roots(
                     // |f| dips at sample k+1 without a sign change: two close roots
                     // may hide between the samples either side.
                     let sg = f1.signum();
-                    let (xm, vm) = dip(f, sg, (x0, x(k + 2)), Some((x1, sg * f1)));
+                    // A tolerance of about the square root of the rounding: a minimum's place is
+                    // no better defined.
+                    let (xm, vm) = dip(f, sg, (x0, x(k + 2)), Some((x1, sg * f1)), 1e-9);
                     if vm < 0.0 {
                         out.push(bracketed_root(f, (x0, f0), (xm, vm * sg)));
                         out.push(bracketed_root(f, (xm, vm * sg), (x(k + 2), f2)));
@@ -363,12 +414,22 @@ fn branch_roots(
                 }
             }
             (Some(f0), None) => {
+                seen(f0, x0);
                 let (xe, fe) = edge(f, ends, x0, x1);
+                seen(fe, xe);
                 out.extend(between(f, (x0, f0), (xe, fe)));
             }
             (None, Some(f1)) => {
                 let (xe, fe) = edge(f, ends, x1, x0);
-                out.extend(between(f, (xe, fe), (x1, f1)));
+                seen(fe, xe);
+                out.extend(between(f, (x1, f1), (xe, fe)));
+            }
+            (None, None) if slivers.contains(&Some(k)) => {
+                if let Some((lo, hi)) = sliver(f, ends, x0, step) {
+                    seen(lo.1, lo.0);
+                    seen(hi.1, hi.0);
+                    out.extend(sliver_roots(f, lo, hi));
+                }
             }
             (None, None) => {}
         }
@@ -376,41 +437,107 @@ fn branch_roots(
     (out, best)
 }
 
-/// The unit vectors of `n` cut angles evenly spaced from `start` (rad): each the one
-/// before turned by a step, exact again every 16 steps so rounding cannot build up.
-fn grid_dirs(start: f64, n: usize) -> Vec<Vec2> {
-    let step = TAU / n as f64;
-    let (s, c) = step.sin_cos();
-    let mut u = Vec2::from_angle(start);
-    (0..n)
-        .map(|k| {
-            if k % 16 == 0 {
-                u = Vec2::from_angle(start + step * k as f64);
-            }
-            let here = u;
-            u = u.rotate_cs(c, s);
-            here
-        })
-        .collect()
+/// The stretch between two branch ends that lies wholly between grid points `x0` and
+/// `x0 + step` (where the inner dyad does not close) and where the inner dyad closes,
+/// with the residual just inside each end: a grid misses it otherwise.
+fn sliver(f: &impl Fn(f64) -> Option<f64>, ends: &[f64], x0: f64, step: f64) -> Option<((f64, f64), (f64, f64))> {
+    let mut inside = [0.0; 4];
+    let mut m = 0;
+    for &e in ends {
+        let y = x0 + (e - x0).rem_euclid(TAU);
+        if y < x0 + step {
+            inside[m] = y;
+            m += 1;
+        }
+    }
+    if m < 2 {
+        return None;
+    }
+    inside[..m].sort_by(f64::total_cmp);
+    let (lo, hi) = (inside[0], inside[1]);
+    let mid = 0.5 * (lo + hi);
+    f(mid)?;
+    Some((edge(f, ends, mid, lo), edge(f, ends, mid, hi)))
 }
 
-/// Every assembly found at `n` cut angles per branch (branch +1 first, each in increasing
-/// angle from [`Cut::start`]) and the smallest miss |f| (mm) seen with its joints: how
-/// far the group is from closing when it cannot.
+/// Whether two of the branch ends `ends` fall in the same step of a grid of `n` steps
+/// from `start` (rad): only there can a sliver hide.
+fn sliver_steps(start: f64, n: usize, ends: &[f64]) -> [Option<usize>; 2] {
+    let step = TAU / n as f64;
+    let mut k = [0usize; 4];
+    for (ki, e) in k.iter_mut().zip(ends) {
+        *ki = (((e - start).rem_euclid(TAU) / step) as usize).min(n - 1);
+    }
+    let m = ends.len().min(4);
+    let mut out = [None; 2];
+    let mut found = 0;
+    for i in 0..m {
+        if (i + 1..m).any(|j| k[j] == k[i]) && !out.contains(&Some(k[i])) && found < 2 {
+            out[found] = Some(k[i]);
+            found += 1;
+        }
+    }
+    out
+}
+
+/// The roots of `f` on a sliver (see [`sliver`]) with its values just inside its ends
+/// `lo` and `hi`, through its middle.
+fn sliver_roots(f: &impl Fn(f64) -> Option<f64>, lo: (f64, f64), hi: (f64, f64)) -> Vec<f64> {
+    let mid = 0.5 * (lo.0 + hi.0);
+    let Some(fm) = f(mid) else { return Vec::new() };
+    let mut out = between(f, (mid, fm), lo);
+    out.extend(between(f, (mid, fm), hi));
+    out
+}
+
+/// The unit vectors of the angles 2πk/n, k = 0‥n − 1: computed once for the grids the
+/// scans use.
+fn circle(n: usize) -> std::borrow::Cow<'static, [Vec2]> {
+    use std::sync::OnceLock;
+    static TABLES: [OnceLock<Vec<Vec2>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+    let make = |n: usize| {
+        (0..n)
+            .map(|k| Vec2::from_angle(TAU * k as f64 / n as f64))
+            .collect::<Vec<_>>()
+    };
+    match [SKIM, COARSE, SCAN].iter().position(|&m| m == n) {
+        Some(i) => std::borrow::Cow::Borrowed(TABLES[i].get_or_init(|| make(n)).as_slice()),
+        None => std::borrow::Cow::Owned(make(n)),
+    }
+}
+
+/// The unit vector at angle `start` + 2πk/n (rad) from the table of [`circle`]: one
+/// complex product, as exact as the table.
+#[inline]
+fn grid_dir(first: Vec2, table: &[Vec2], k: usize) -> Vec2 {
+    table[k].rotate_cs(first.x, first.y)
+}
+
+/// Every assembly found at `n` (at most [`SCAN`]) cut angles per branch (branch +1
+/// first, each in increasing angle from [`Cut::start`]) and the smallest miss |f| (mm)
+/// seen with its joints: how far the group is from closing when it cannot.
 pub(super) fn scan<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     a: &[Vec2; K],
     n: usize,
 ) -> (Vec<Root<N>>, (f64, [Vec2; N])) {
+    debug_assert!(n <= SCAN);
+    let n = n.min(SCAN);
     let start = g.start(a);
     let ends = g.inner(a).ends();
-    let dirs = grid_dirs(start, n);
+    let (first, table) = (Vec2::from_angle(start), circle(n));
+    let mut samples = [[None; SCAN]; 2];
+    for k in 0..n {
+        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
+        (samples[0][k], samples[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
+    }
     let mut out = Vec::new();
-    let mut miss = (f64::INFINITY, [a[0]; N]);
-    for sign in [1.0, -1.0] {
+    // Where the inner dyad closes nowhere, how far it is from closing stands for the
+    // miss (the joints are then the first known joint's).
+    let mut miss = (no_miss(g, a), [a[0]; N]);
+    for (b, sign) in [(0, 1.0), (1, -1.0)] {
         let f = |phi: f64| residual(g, a, phi, sign);
-        let samples: Vec<Option<f64>> = dirs.iter().map(|&u| g.at_dir(a, u, sign).map(|x| x.1)).collect();
-        let (roots, best) = branch_roots(&f, start, &samples, &ends);
+        let (roots, best) = branch_roots(&f, start, &samples[b][..n], &ends);
         if best.0 < miss.0
             && let Some((p, _)) = g.at(a, best.1, sign)
         {
@@ -425,6 +552,13 @@ pub(super) fn scan<const K: usize, const N: usize>(
         }));
     }
     (out, miss)
+}
+
+/// The miss (mm) to report where no cut angle is defined: the inner dyad's
+/// [`Inner::shortfall`] when it closes nowhere, else ∞ (a miss is then always seen).
+fn no_miss<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> f64 {
+    let gap = g.inner(a).shortfall();
+    if gap > 0.0 { gap } else { f64::INFINITY }
 }
 
 /// True when `pts` keep every distance among the placed joints: a pose of this group,
@@ -446,52 +580,93 @@ fn follow<const K: usize, const N: usize>(
     a: &[Vec2; K],
     previous: &[Vec2; N],
     reach: f64,
-) -> Option<(Root<N>, f64)> {
+) -> Option<Followed<N>> {
     let (phi0, sign) = g.cut_of(a, previous);
-    let f = |phi: f64| residual(g, a, phi, sign);
+    let u0 = Vec2::from_angle(phi0);
+    // The steps are taken in t = tan(Δφ/2), where the cut direction turned by Δφ is
+    // rational in t: no trigonometry per residual.
+    let f = |t: f64| g.at_dir(a, turned(u0, t), sign);
     let done = 1e-13 * (1.0 + size(g));
     // A forward-difference Newton step, then secant steps (superlinear, one residual
     // each) until the residual is at rounding or the angle stops moving: the other
     // constraints hold by construction, so the joints need no polish. (Near the inner
     // dyad's turning point rounding may keep the residual above that, within the
     // acceptance tolerance below.)
-    let (mut x0, mut f0) = (phi0, f(phi0)?);
-    // The first probe on the side where the branch goes on (a pose beside its end).
-    let (mut phi, mut f1) = match f(phi0 + 1e-6) {
-        Some(v) => (phi0 + 1e-6, v),
-        None => (phi0 - 1e-6, f(phi0 - 1e-6)?),
+    let (mut x0, mut f0) = (0.0, f(0.0)?.1);
+    // The first probe (a turn of 1e-6 rad) on the side where the branch goes on (a
+    // pose beside its end).
+    let (mut t, mut last) = match f(5e-7) {
+        Some(v) => (5e-7, v),
+        None => (-5e-7, f(-5e-7)?),
     };
     for _ in 0..30 {
+        let f1 = last.1;
         if f1.abs() <= done {
             break;
         }
-        let slope = (f1 - f0) / (phi - x0);
+        let slope = (f1 - f0) / (t - x0);
         if slope == 0.0 || !slope.is_finite() {
             return None;
         }
-        let step = (f1 / slope).clamp(-0.05, 0.05);
-        (x0, f0) = (phi, f1);
-        phi -= step;
-        if (phi - phi0).abs() > 0.5 {
+        // At most about 0.05 rad a step, 0.5 rad in all.
+        let step = (f1 / slope).clamp(-0.025, 0.025);
+        (x0, f0) = (t, f1);
+        t -= step;
+        if t.abs() > 0.2553 {
             return None;
         }
-        f1 = f(phi)?;
-        if step.abs() <= 1e-15 {
+        last = f(t)?;
+        if step.abs() <= 5e-16 {
             break;
         }
     }
-    let (pts, r) = g.at(a, phi, sign)?;
+    let (pts, r) = last;
     let near = (0..N).all(|i| (pts[i] - previous[i]).norm() <= reach);
-    (r.abs() <= 1e-9 * (1.0 + size(g)) && near).then(|| (Root { phi, sign, pts }, local_margin(g, a, phi, sign)))
+    let phi = phi0 + 2.0 * t.atan();
+    (r.abs() <= 1e-9 * (1.0 + size(g)) && near).then_some(Followed {
+        root: Root { phi, sign, pts },
+        u: turned(u0, t),
+        residual: r,
+    })
+}
+
+/// An assembly [`follow`] found: its cut direction and its residual (mm) with it.
+struct Followed<const N: usize> {
+    root: Root<N>,
+    u: Vec2,
+    residual: f64,
+}
+
+impl<const N: usize> Followed<N> {
+    /// The assembly and its [`local_margin`].
+    fn with_margin<const K: usize>(self, g: &impl Cut<K, N>, a: &[Vec2; K]) -> (Root<N>, f64) {
+        let m = local_margin(g, a, self.u, self.root.sign, Some(self.residual));
+        (self.root, m)
+    }
+}
+
+/// The unit vector `u` turned by 2·atan(t) counter-clockwise: ((1 − t²)·u + 2t·u⊥) / (1 + t²).
+#[inline]
+fn turned(u: Vec2, t: f64) -> Vec2 {
+    let q = 1.0 / (1.0 + t * t);
+    ((1.0 - t * t) * q) * u + (2.0 * t * q) * u.perp()
 }
 
 /// A local singularity margin (mm) at an assembly: the inner dyad's margin, and the
 /// distance along the cut circle to where the residual turns (two assemblies meeting),
 /// estimated from its slope and curvature, |f′/f″|·r.
-fn local_margin<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], phi: f64, sign: f64) -> f64 {
+/// `f0` is the residual at `u` where the caller has it.
+fn local_margin<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    a: &[Vec2; K],
+    u: Vec2,
+    sign: f64,
+    f0: Option<f64>,
+) -> f64 {
+    // Turns of ±h, h = 2·atan(5e-5) ≈ 1e-4 rad.
     let h = 1e-4;
-    let f = |x: f64| residual(g, a, x, sign);
-    let turn = match (f(phi - h), f(phi), f(phi + h)) {
+    let f = |t: f64| g.at_dir(a, turned(u, t), sign).map(|x| x.1);
+    let turn = match (f(-5e-5), f0.or_else(|| f(0.0)), f(5e-5)) {
         (Some(fm), Some(f0), Some(fp)) => {
             let (d1, d2) = ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h));
             if d2.abs() > 0.0 {
@@ -502,7 +677,7 @@ fn local_margin<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K
         }
         _ => 0.0,
     };
-    turn.min(g.inner(a).margin(Vec2::from_angle(phi))).min(4.0 * g.radius())
+    turn.min(g.inner(a).margin(u)).min(4.0 * g.radius())
 }
 
 /// Half the distance (mm) from root `k`'s first joint to the nearest other root's: where
@@ -540,7 +715,13 @@ pub(super) fn margin<const K: usize, const N: usize>(
         roots = scan(g, a, SCAN).0;
     }
     let k = nearest(&roots, pts)?;
-    Some(margin_among(&roots, k, g.radius()).min(local_margin(g, a, roots[k].phi, roots[k].sign)))
+    Some(margin_among(&roots, k, g.radius()).min(local_margin(
+        g,
+        a,
+        Vec2::from_angle(roots[k].phi),
+        roots[k].sign,
+        None,
+    )))
 }
 
 /// The assembly to take — continued from the previous pose, else nearest it, else mode
@@ -555,7 +736,7 @@ pub(super) fn choose<const K: usize, const N: usize>(
 ) -> Result<(Root<N>, f64), (GroupFailure, [Vec2; N])> {
     let continued = is_pose(g, previous);
     if continued && let Some(found) = follow(g, a, previous, 0.2 * (g.radius() + size(g))) {
-        return Ok(found);
+        return Ok(found.with_margin(g, a));
     }
     let (roots, miss) = scan(g, a, n);
     let pick = if continued {
@@ -568,7 +749,7 @@ pub(super) fn choose<const K: usize, const N: usize>(
             let r = roots[k];
             Ok((
                 r,
-                margin_among(&roots, k, g.radius()).min(local_margin(g, a, r.phi, r.sign)),
+                margin_among(&roots, k, g.radius()).min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None)),
             ))
         }
         None => Err((
@@ -627,9 +808,9 @@ fn walk<const K: usize, const N: usize>(
         let moved = (0..K).map(|i| (to[i] - from[i]).norm()).fold(0.0, f64::max);
         let reach = (MAX_SPEED_RATIO * moved + SLACK * (g.radius() + size(g))).min(limit);
         match follow(g, &to, &pts, reach) {
-            Some(found) if t1 >= 1.0 => return Some(found),
-            Some((root, _)) => {
-                (t, from, pts) = (t1, to, root.pts);
+            Some(found) if t1 >= 1.0 => return Some(found.with_margin(g, &to)),
+            Some(found) => {
+                (t, from, pts) = (t1, to, found.root.pts);
                 h = (2.0 * h).min(1.0);
             }
             None if h <= smallest => return None,
@@ -644,7 +825,7 @@ const SKIM: usize = 24;
 /// In a run of samples of a relaxed batch where the group cannot close, every this many
 /// samples get the full scan however the quick look turns out, so an assembly that
 /// reappears where the look cannot see it is found within this many samples.
-const RESCAN: usize = 8;
+const RESCAN: usize = 16;
 
 /// A quick look at whether the group can close: the residual at [`SKIM`] cut angles per
 /// branch and at the ends of the inner dyad's branches. `None` when it may close — the
@@ -660,13 +841,27 @@ fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Op
     if short_stretch(&inner, &ends, step) {
         return None;
     }
-    let dirs = grid_dirs(start, SKIM);
+    let (first, table) = (Vec2::from_angle(start), circle(SKIM));
+    let mut s: [[Option<Placed<N>>; SKIM]; 2] = [[None; SKIM]; 2];
+    for k in 0..SKIM {
+        [s[0][k], s[1][k]] = g.at_dir_both(a, grid_dir(first, &table, k));
+    }
     let glued = !ends.is_empty();
-    let branch = |sign: f64| -> Vec<Option<([Vec2; N], f64)>> { dirs.iter().map(|&u| g.at_dir(a, u, sign)).collect() };
-    let s = [branch(1.0), branch(-1.0)];
+    if !glued && s.iter().flatten().all(Option::is_none) {
+        // The inner dyad closes nowhere: the group cannot close.
+        let gap = inner.shortfall();
+        return (gap > 0.0).then_some((gap, [a[0]; N]));
+    }
     let f = |b: usize, k: usize| s[b][k % SKIM].as_ref().map(|x| x.1);
     let x = |k: usize| start + step * k as f64;
     let mut best = (f64::INFINITY, [a[0]; N]);
+    let mut take = |miss: f64, pts: Option<[Vec2; N]>| {
+        if let Some(pts) = pts
+            && miss < best.0
+        {
+            best = (miss, pts);
+        }
+    };
     for (b, sign) in [(0, 1.0), (1, -1.0)] {
         for k in 0..SKIM {
             let Some(f0) = f(b, k) else { continue };
@@ -676,14 +871,17 @@ fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Op
             if f0 == 0.0 || f(b, k + 1).is_some_and(|f1| f0 * f1 < 0.0) || other.is_some_and(|f1| f0 * f1 < 0.0) {
                 return None;
             }
-            let mut candidates = Vec::new();
+            let here = s[b][k].map(|q| q.0);
             match (f(b, k + SKIM - 1), f(b, k + 1)) {
-                (Some(fa), Some(fc)) => candidates.push((
-                    crate::linkage::kinematics::parabola_min(fa.abs(), f0.abs(), fc.abs()),
-                    s[b][k].map(|q| q.0),
-                )),
+                (Some(fa), Some(fc)) => {
+                    let miss = crate::linkage::kinematics::parabola_min(fa.abs(), f0.abs(), fc.abs());
+                    if miss <= 0.0 {
+                        return None;
+                    }
+                    take(miss, here);
+                }
                 (before, after) => {
-                    candidates.push((f0.abs(), s[b][k].map(|q| q.0)));
+                    take(f0.abs(), here);
                     // Beside a branch end: the residual there, where both branches meet.
                     let r = |phi: f64| residual(g, a, phi, sign);
                     for (gone, outside) in [(before.is_none(), x(k) - step), (after.is_none(), x(k + 1))] {
@@ -692,19 +890,9 @@ fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Op
                             if fe == 0.0 || fe * f0 < 0.0 {
                                 return None;
                             }
-                            candidates.push((fe.abs(), g.at(a, xe, sign).map(|q| q.0)));
+                            take(fe.abs(), g.at(a, xe, sign).map(|q| q.0));
                         }
                     }
-                }
-            }
-            for (miss, pts) in candidates {
-                if miss <= 0.0 {
-                    return None;
-                }
-                if miss < best.0
-                    && let Some(pts) = pts
-                {
-                    best = (miss, pts);
                 }
             }
         }
@@ -715,10 +903,14 @@ fn skim<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> Op
 /// True when the inner dyad closes on a stretch of cut angles shorter than `step` (rad)
 /// between two of its branch ends: a grid of that step may have no sample there.
 fn short_stretch(inner: &Inner, ends: &[f64], step: f64) -> bool {
-    let mut e: Vec<f64> = ends.iter().map(|x| x.rem_euclid(TAU)).collect();
-    e.sort_by(f64::total_cmp);
-    (0..e.len()).any(|i| {
-        let (lo, hi) = (e[i], if i + 1 < e.len() { e[i + 1] } else { e[0] + TAU });
+    let mut e = [0.0; 4];
+    let n = ends.len().min(4);
+    for (x, end) in e.iter_mut().zip(ends) {
+        *x = end.rem_euclid(TAU);
+    }
+    e[..n].sort_by(f64::total_cmp);
+    (0..n).any(|i| {
+        let (lo, hi) = (e[i], if i + 1 < n { e[i + 1] } else { e[0] + TAU });
         hi - lo < step && inner.margin(Vec2::from_angle(0.5 * (lo + hi))) >= 0.0
     })
 }
@@ -1013,6 +1205,18 @@ pub(super) fn inner_dyad(from: Vec2, known: Vec2, l_from: f64, l_known: f64, sig
     (h2 >= 0.0 && dd > 0.0).then(|| from + lambda * d + (sign * h2.sqrt()) * d.perp())
 }
 
+/// [`inner_dyad`] on both branches (+1, then −1): one square root for the two.
+pub(super) fn inner_dyad_both(from: Vec2, known: Vec2, l_from: f64, l_known: f64) -> Option<[Vec2; 2]> {
+    let d = known - from;
+    let dd = d.norm2();
+    let lambda = 0.5 + 0.5 * (l_from * l_from - l_known * l_known) / dd;
+    let h2 = l_from * l_from / dd - lambda * lambda;
+    (h2 >= 0.0 && dd > 0.0).then(|| {
+        let (base, off) = (from + lambda * d, h2.sqrt() * d.perp());
+        [base + off, base - off]
+    })
+}
+
 /// The inner dyad's margin (mm): how far the distance |from − known| is from the two
 /// circles' touching.
 pub(super) fn inner_dyad_margin(from: Vec2, known: Vec2, l_from: f64, l_known: f64) -> f64 {
@@ -1024,13 +1228,18 @@ pub(super) fn inner_dyad_margin(from: Vec2, known: Vec2, l_from: f64, l_known: f
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::linkage::groups::four_loop::FourLoopConst;
+    use crate::linkage::groups::triad::TriadConst;
+    use crate::rng::Rng;
 
-    /// A small deterministic generator (xorshift) for the random inner dyads.
-    fn rand(state: &mut u64) -> f64 {
-        *state ^= *state << 13;
-        *state ^= *state >> 7;
-        *state ^= *state << 17;
-        (*state >> 11) as f64 / (1u64 << 53) as f64
+    fn random_inner(r: &mut Rng) -> Inner {
+        Inner {
+            center: Vec2::new(r.range(-100.0, 100.0), r.range(-100.0, 100.0)),
+            radius: r.range(10.0, 100.0),
+            known: Vec2::new(r.range(-100.0, 100.0), r.range(-100.0, 100.0)),
+            l_from: r.range(10.0, 130.0),
+            l_known: r.range(10.0, 130.0),
+        }
     }
 
     /// Against a brute-force walk of a fine grid: every place where the inner dyad
@@ -1038,23 +1247,16 @@ mod tests {
     /// every end the two circles touch.
     #[test]
     fn the_inner_dyads_branch_ends_are_where_it_starts_and_stops_closing() {
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut r = Rng::new(7);
         let mut transitions = 0;
         for _ in 0..500 {
-            let mut r = || rand(&mut s);
-            let inner = Inner {
-                center: Vec2::new(200.0 * r() - 100.0, 200.0 * r() - 100.0),
-                radius: 10.0 + 90.0 * r(),
-                known: Vec2::new(200.0 * r() - 100.0, 200.0 * r() - 100.0),
-                l_from: 10.0 + 120.0 * r(),
-                l_known: 10.0 + 120.0 * r(),
-            };
+            let inner = random_inner(&mut r);
             let ends = inner.ends();
             let closes = |phi: f64| {
                 let p = inner.center + inner.radius * Vec2::from_angle(phi);
                 inner_dyad(p, inner.known, inner.l_from, inner.l_known, 1.0).is_some()
             };
-            for &e in &ends {
+            for &e in ends.iter() {
                 let d = (inner.center + inner.radius * Vec2::from_angle(e) - inner.known).norm();
                 let touch = [inner.l_from + inner.l_known, (inner.l_from - inner.l_known).abs()];
                 assert!(
@@ -1072,10 +1274,121 @@ mod tests {
                         let x = x0 + (e - x0).rem_euclid(TAU);
                         x <= x1 + 1e-12 || (x - TAU - x0).abs() < 1e-12
                     });
-                    assert!(near, "{inner:?}: closing changes in [{x0}, {x1}], ends {ends:?}");
+                    assert!(near, "{inner:?}: closing changes in [{x0}, {x1}], ends {:?}", &*ends);
                 }
             }
         }
         assert!(transitions > 200, "only {transitions} transitions seen");
+    }
+
+    /// Against a fine grid: the shortfall is the smallest distance by which the turned
+    /// joint misses the range where the two links meet, and zero exactly where the inner
+    /// dyad closes somewhere.
+    #[test]
+    fn the_inner_dyads_shortfall_is_how_far_it_is_from_closing() {
+        let mut r = Rng::new(11);
+        let (mut apart, mut closing) = (0, 0);
+        for _ in 0..2000 {
+            let mut inner = random_inner(&mut r);
+            // Short and long links both, so that many never close.
+            inner.l_known *= r.range(0.05, 1.5);
+            let (near, far) = ((inner.l_from - inner.l_known).abs(), inner.l_from + inner.l_known);
+            let n = 20_000;
+            let brute = (0..n)
+                .map(|k| {
+                    let u = Vec2::from_angle(TAU * k as f64 / n as f64);
+                    let d = (inner.center + inner.radius * u - inner.known).norm();
+                    (near - d).max(d - far).max(0.0)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let got = inner.shortfall();
+            // The grid's own error: the turned joint moves r·2π/n between samples.
+            let tol = inner.radius * TAU / n as f64 + 1e-9;
+            assert!(
+                got <= brute + 1e-9 && got >= brute - tol,
+                "{inner:?}: {got} against {brute}"
+            );
+            if got > 0.0 {
+                apart += 1;
+            } else {
+                closing += 1;
+            }
+        }
+        assert!(apart > 200 && closing > 200, "{apart} apart, {closing} closing");
+    }
+
+    /// Both branches at once give exactly what each branch alone gives, for random
+    /// triads and four-loop groups at random cut directions.
+    #[test]
+    fn both_branches_at_once_are_each_branch_alone() {
+        let mut r = Rng::new(3);
+        let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        let (mut defined, mut undefined) = (0, 0);
+        for _ in 0..300 {
+            let t = TriadConst::new(
+                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
+                r.range(20.0, 200.0),
+                r.range(20.0, 200.0),
+                r.range(-3.0, 3.0),
+            );
+            let ta = [v(&mut r), v(&mut r), v(&mut r)];
+            let f = FourLoopConst::new(
+                std::array::from_fn(|_| r.range(20.0, 200.0)),
+                r.range(-3.0, 3.0),
+                r.range(-3.0, 3.0),
+            );
+            let fa = [v(&mut r), v(&mut r)];
+            for _ in 0..20 {
+                let u = Vec2::from_angle(r.range(0.0, TAU));
+                let both = t.at_dir_both(&ta, u);
+                assert_eq!(both, [t.at_dir(&ta, u, 1.0), t.at_dir(&ta, u, -1.0)]);
+                let both4 = f.at_dir_both(&fa, u);
+                assert_eq!(both4, [f.at_dir(&fa, u, 1.0), f.at_dir(&fa, u, -1.0)]);
+                for x in both {
+                    if x.is_some() {
+                        defined += 1;
+                    } else {
+                        undefined += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            defined > 1000 && undefined > 1000,
+            "{defined} defined, {undefined} undefined"
+        );
+    }
+
+    /// A triad whose inner dyad closes only on an arc narrower than the coarse scan's
+    /// step, lying between two of its cut angles, with an assembly built on that arc:
+    /// the coarse scan still finds it (between the arc's two ends).
+    #[test]
+    fn a_scan_finds_an_assembly_on_an_arc_between_its_cut_angles() {
+        let step = TAU / COARSE as f64;
+        // The turned joint's distance to A2 on a circle of radius 50 round A1, A2 150 mm
+        // away: at cut angle φ it is d(φ)² = 150² + 50² − 2·150·50·cos φ.
+        let phi = 22.5 * step;
+        let d = (150.0f64 * 150.0 + 2500.0 - 15000.0 * phi.cos()).sqrt();
+        // A2's arm 0.3 mm long: the dyad closes where d is within 0.3 mm of |P1 P2|,
+        // about 0.7° round φ.
+        let (a1, a2) = (Vec2::new(0.0, 0.0), Vec2::new(150.0, 0.0));
+        let p1 = a1 + 50.0 * Vec2::from_angle(phi);
+        let p2 = inner_dyad(p1, a2, d, 0.3, 1.0).unwrap();
+        let (d13, angle) = (60.0, 0.7);
+        let (s, c) = f64::sin_cos(angle);
+        let p3 = p1 + ((d13 / d) * (p2 - p1)).rotate_cs(c, s);
+        let a3 = p3 + 80.0 * Vec2::from_angle(1.0);
+        let t = TriadConst::new([50.0, 0.3, 80.0], d, d13, angle);
+        let a = [a1, a2, a3];
+        // No cut angle of the coarse grid is on the arc.
+        let first = Vec2::from_angle(t.start(&a));
+        let table = circle(COARSE);
+        assert!((0..COARSE).all(|k| t.at_dir_both(&a, grid_dir(first, &table, k)) == [None, None]));
+        let (roots, _) = scan(&t, &a, COARSE);
+        let pose = [p1, p2, p3];
+        assert!(
+            roots.iter().any(|r| (0..3).all(|i| (r.pts[i] - pose[i]).norm() < 1e-6)),
+            "{roots:?}"
+        );
     }
 }

@@ -80,7 +80,7 @@ pub struct FourLoopConst {
 }
 
 impl FourLoopConst {
-    fn new(l: [f64; 6], x_angle: f64, z_angle: f64) -> Self {
+    pub(super) fn new(l: [f64; 6], x_angle: f64, z_angle: f64) -> Self {
         let side = |a: f64, b: f64, g: f64| (a * a + b * b - 2.0 * a * b * g.cos()).max(0.0).sqrt();
         let (xs, xc) = x_angle.sin_cos();
         let (zs, zc) = z_angle.sin_cos();
@@ -102,6 +102,18 @@ impl Cut<2, 4> for FourLoopConst {
         let r = cut::inner_dyad(p, a[1], pr, br, sign)?;
         let s = a[1] + ((bs / br) * (r - a[1])).rotate_cs(self.z_rot.0, self.z_rot.1);
         Some(([p, q, r, s], (s - q).norm() - qs))
+    }
+    fn at_dir_both(&self, a: &[Vec2; 2], u: Vec2) -> [Option<([Vec2; 4], f64)>; 2] {
+        let [ap, aq, br, bs, pr, qs] = self.l;
+        let p = a[0] + ap * u;
+        let q = a[0] + (aq * u).rotate_cs(self.x_rot.0, self.x_rot.1);
+        let Some(both) = cut::inner_dyad_both(p, a[1], pr, br) else {
+            return [None, None];
+        };
+        both.map(|r| {
+            let s = a[1] + ((bs / br) * (r - a[1])).rotate_cs(self.z_rot.0, self.z_rot.1);
+            Some(([p, q, r, s], (s - q).norm() - qs))
+        })
     }
     fn start(&self, a: &[Vec2; 2]) -> f64 {
         (a[1] - a[0]).angle()

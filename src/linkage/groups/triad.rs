@@ -75,7 +75,7 @@ pub struct TriadConst {
 }
 
 impl TriadConst {
-    fn new(l: [f64; 3], d12: f64, d13: f64, angle: f64) -> Self {
+    pub(super) fn new(l: [f64; 3], d12: f64, d13: f64, angle: f64) -> Self {
         let (sin, cos) = angle.sin_cos();
         let d23 = (d12 * d12 + d13 * d13 - 2.0 * d12 * d13 * cos).max(0.0).sqrt();
         Self { l, d12, d13, cos, sin, d23 }
@@ -90,6 +90,16 @@ impl Cut<3, 3> for TriadConst {
         let p2 = cut::inner_dyad(p1, a[1], self.d12, self.l[1], sign)?;
         let p3 = p1 + ((self.d13 / self.d12) * (p2 - p1)).rotate_cs(self.cos, self.sin);
         Some(([p1, p2, p3], (p3 - a[2]).norm() - self.l[2]))
+    }
+    fn at_dir_both(&self, a: &[Vec2; 3], u: Vec2) -> [Option<([Vec2; 3], f64)>; 2] {
+        let p1 = a[0] + self.l[0] * u;
+        let Some(both) = cut::inner_dyad_both(p1, a[1], self.d12, self.l[1]) else {
+            return [None, None];
+        };
+        both.map(|p2| {
+            let p3 = p1 + ((self.d13 / self.d12) * (p2 - p1)).rotate_cs(self.cos, self.sin);
+            Some(([p1, p2, p3], (p3 - a[2]).norm() - self.l[2]))
+        })
     }
     fn start(&self, a: &[Vec2; 3]) -> f64 {
         (a[1] - a[0]).angle()
