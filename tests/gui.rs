@@ -639,8 +639,8 @@ fn wait_until(h: &mut Harness<'static, ExolinkApp>, what: &str, done: &dyn Fn(&H
 }
 
 /// The type picker's Screen tab: a screen folder chosen, the screen run from the app in
-/// the background, its ranking shown and filtered, and the survivor opened with its
-/// co-designed dimensions as one undo step.
+/// the background, its ranking shown with a drawing of each machine and filtered, and
+/// the survivor opened with its co-designed dimensions as one undo step.
 #[test]
 fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
     use exolink::io::screen::{ScreenDir, load_results};
@@ -682,12 +682,24 @@ fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
     wait_until(&mut h, "the screen's ranking", &|h| {
         h.query_by_label("2 of the 2 legs screened").is_some()
     });
+    // Each ranked machine that is feasible is drawn in its row (computed in the
+    // background).
+    let results = load_results(&folder).unwrap();
+    let drawings: Vec<String> = results
+        .ranking
+        .iter()
+        .filter(|l| l.best.as_ref().is_some_and(|b| b.feasible))
+        .map(|l| format!("Drawing of screened leg {}", l.id))
+        .collect();
+    assert!(!drawings.is_empty(), "no feasible leg in the ranking");
+    wait_until(&mut h, "the ranked machines' drawings", &|h| {
+        drawings.iter().all(|d| h.query_by_label(d).is_some())
+    });
     h.get_by_label("with a triad").click();
     h.run_steps(2);
     assert!(h.query_by_label("0 of the 2 legs screened").is_some());
     h.get_by_label("all groups").click();
     h.run_steps(2);
-    let results = load_results(&folder).unwrap();
     let survivor = &results.survivors[0];
     let pick = survivor.picked().expect("the survivor's front has a design");
     let before = h.state().history().undo_len();

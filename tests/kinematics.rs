@@ -752,13 +752,8 @@ mod triads {
     /// close) may change how far from feasible it says a design is, never whether it is.
     #[test]
     fn a_relaxed_sweep_of_a_cut_leg_agrees_with_the_exact_sweep_on_feasibility() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = exolink::rng::Rng::new(0x2545_f491_4f6c_dd1d);
+        let mut rnd = || rng.uniform();
         let (mut feasible, mut infeasible, mut other_mode) = (0, 0, 0);
         for (leg, (lk, v)) in cut_legs(true).into_iter().enumerate() {
             for _ in 0..150 {

@@ -5,9 +5,12 @@
 
 use super::ExolinkApp;
 use super::jobs::Task;
+use super::sketch::{Sketch, draw_thumb};
 use crate::io::screen::{Event, Results, ScreenDir, load_results};
+use crate::linkage::design::Design;
 use crate::screen::{LegResult, ScreenSettings, leg_design};
 use crate::study::Command;
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -29,6 +32,8 @@ pub struct ScreenBrowser {
     /// Index into the group filters.
     pub groups: usize,
     results: Option<Task<Results>>,
+    /// Drawings of the ranked machines by leg id, computed once the results are read.
+    sketches: Option<Task<HashMap<String, Sketch>>>,
     running: Option<Task<()>>,
 }
 
@@ -39,12 +44,47 @@ impl ScreenBrowser {
     }
 
     fn load(&mut self) {
+        self.sketches = None;
         if let Some(dir) = self.folder.clone() {
             self.results = Some(Task::spawn("screen results", move |_, _| {
                 load_results(&dir).map_err(|e| e.to_string())
             }));
         }
     }
+}
+
+/// The machine a ranked leg stands for: a survivor with its co-designed dimensions (and
+/// true), any other leg with its synthesised ones.
+fn screened_design(leg: &LegResult, results: &Results) -> Result<(Design, bool), String> {
+    let best = leg.best.as_ref().ok_or("the leg has no design")?;
+    let picked = results
+        .survivors
+        .iter()
+        .find(|s| s.id == leg.id)
+        .and_then(|s| s.picked());
+    let values = picked.map_or_else(|| best.values.clone(), |p| p.values.clone());
+    let id = leg.id.parse().map_err(|e: String| e)?;
+    let design = leg_design(id, &best.mode, values).map_err(|e| e.to_string())?;
+    Ok((design, picked.is_some()))
+}
+
+/// Drawings of every ranked machine (see [`screened_design`]) at phase 0, off the UI
+/// thread.
+fn draw_ranking(results: Results) -> Task<HashMap<String, Sketch>> {
+    Task::spawn("screen thumbnails", move |cancel, _| {
+        let mut out = HashMap::new();
+        for leg in &results.ranking {
+            if cancel.load(Ordering::Relaxed) {
+                break;
+            }
+            if let Ok((d, _)) = screened_design(leg, &results)
+                && let Some(s) = Sketch::posed(&d.linkage, &d.values)
+            {
+                out.insert(leg.id.clone(), s);
+            }
+        }
+        Ok(out)
+    })
 }
 
 /// Runs (or resumes) the screen in `dir` for `doc`, reporting legs done.
@@ -117,6 +157,9 @@ impl ExolinkApp {
             }
             Some(Ok(r)) => r.clone(),
         };
+        if b.sketches.is_none() {
+            b.sketches = Some(draw_ranking(results.clone()));
+        }
         ui.horizontal(|ui| {
             ui.label("Links");
             for (n, name) in [(0, "all"), (6, "6"), (8, "8")] {
@@ -134,7 +177,8 @@ impl ExolinkApp {
             shown.len(),
             results.ranking.len()
         ));
-        let open = screen_grid(ui, &shown, &results);
+        let sketches = b.sketches.as_mut().and_then(|t| t.poll()).and_then(|r| r.as_ref().ok());
+        let open = screen_grid(ui, &shown, &results, sketches);
         open.is_some_and(|(rank, leg)| self.open_screened(rank, &leg, &results))
     }
 
@@ -172,25 +216,13 @@ impl ExolinkApp {
     /// Opens ranked leg `leg` (rank `rank`, 1-based) as one undo step: a survivor with
     /// its co-designed dimensions, any other leg with its synthesised ones.
     fn open_screened(&mut self, rank: usize, leg: &LegResult, results: &Results) -> bool {
-        let Some(best) = &leg.best else { return false };
-        let picked = results
-            .survivors
-            .iter()
-            .find(|s| s.id == leg.id)
-            .and_then(|s| s.picked());
-        let values = picked.map_or_else(|| best.values.clone(), |p| p.values.clone());
-        let design = leg
-            .id
-            .parse()
-            .map_err(|e: String| e)
-            .and_then(|id| leg_design(id, &best.mode, values).map_err(|e| e.to_string()));
-        match design {
-            Ok(mut d) => {
+        match screened_design(leg, results) {
+            Ok((mut d, codesigned)) => {
+                let mode = leg.best.as_ref().map_or("", |b| b.mode.as_str());
                 d.name = format!(
-                    "atlas leg {} mode {} (screen rank {rank}{})",
+                    "atlas leg {} mode {mode} (screen rank {rank}{})",
                     leg.id,
-                    best.mode,
-                    if picked.is_some() { ", co-designed" } else { "" }
+                    if codesigned { ", co-designed" } else { "" }
                 );
                 let name = d.name.clone();
                 self.edit(Command::ReplaceDesign(d), None);
@@ -207,16 +239,22 @@ impl ExolinkApp {
 }
 
 /// The ranking's table; returns the rank and leg whose Open was clicked.
-fn screen_grid(ui: &mut egui::Ui, shown: &[(usize, &LegResult)], results: &Results) -> Option<(usize, LegResult)> {
+fn screen_grid(
+    ui: &mut egui::Ui,
+    shown: &[(usize, &LegResult)],
+    results: &Results,
+    sketches: Option<&HashMap<String, Sketch>>,
+) -> Option<(usize, LegResult)> {
     let mut open = None;
     let num = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |v| format!("{v:.d$}"));
     egui::ScrollArea::vertical().max_height(420.0).show(ui, |ui| {
         egui::Grid::new("screen ranking")
-            .num_columns(10)
+            .num_columns(11)
             .striped(true)
             .show(ui, |ui| {
                 for h in [
                     "rank",
+                    "machine",
                     "leg",
                     "groups",
                     "mode",
@@ -234,6 +272,7 @@ fn screen_grid(ui: &mut egui::Ui, shown: &[(usize, &LegResult)], results: &Resul
                     let b = l.best.as_ref();
                     let f = b.and_then(|b| b.figures.as_ref());
                     ui.label((i + 1).to_string());
+                    thumbnail(ui, &l.id, sketches.and_then(|m| m.get(&l.id)));
                     ui.monospace(&l.id);
                     ui.label(&l.needs);
                     ui.label(b.map_or("", |b| b.mode.as_str()));
@@ -270,4 +309,14 @@ fn screen_grid(ui: &mut egui::Ui, shown: &[(usize, &LegResult)], results: &Resul
             });
     });
     open
+}
+
+/// A ranked machine's drawing in its row (blank until drawn or where it cannot be).
+fn thumbnail(ui: &mut egui::Ui, id: &str, sketch: Option<&Sketch>) {
+    let (rect, resp) = ui.allocate_exact_size(egui::vec2(72.0, 48.0), egui::Sense::hover());
+    if let Some(s) = sketch {
+        draw_thumb(ui, rect, s, false);
+        let label = format!("Drawing of screened leg {id}");
+        resp.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Image, true, label.clone()));
+    }
 }

@@ -27,6 +27,17 @@ impl Sketch {
             pose,
         })
     }
+
+    /// A linkage drawn with its own dimensions `values` at phase 0; `None` when it does
+    /// not assemble there.
+    pub fn posed(lk: &crate::Linkage, values: &[f64]) -> Option<Sketch> {
+        let pose = lk.prepare(values).ok()?.pose_at_phase(0.0).ok()?;
+        Some(Sketch {
+            links: lk.links.iter().map(|l| l.joints.clone()).collect(),
+            ground: lk.ground_joints.clone(),
+            pose,
+        })
+    }
 }
 
 /// Draws a sketch into `rect` (highlighted when hovered).
