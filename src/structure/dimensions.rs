@@ -112,7 +112,10 @@ pub(super) fn search_assembling(
             continue;
         }
         let sw = sweep(&p, samples);
-        if sw.assembles() && sw.min_margin_mm() >= margin_mm && (!multimode || sweep(&p, 4 * samples).assembles()) {
+        if sw.assembles()
+            && sw.min_margin_mm() >= margin_mm
+            && (!multimode || crate::linkage::sweep::closes_at_every(&p, 4 * samples))
+        {
             found.push(values);
             if found.len() >= wanted {
                 break;

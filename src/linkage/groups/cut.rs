@@ -7,9 +7,9 @@
 //! branches — sign changes bracketed and refined, a dip of |f| between samples searched
 //! for a pair of close roots, the end of a branch (where the inner dyad stops closing and
 //! the branches meet, found in closed form) searched for a root beside it — follows one
-//! assembly by secant continuation from the previous pose, measures the distance to a
-//! turning point, and gets velocities and accelerations from the group's distance
-//! constraints.
+//! assembly by continuation from the previous pose (secant and inverse quadratic steps),
+//! measures the distance to a turning point, and gets velocities and accelerations from
+//! the group's distance constraints.
 
 use super::{BatchIo, GroupFailure};
 use crate::geom::Vec2;
@@ -50,7 +50,8 @@ pub(super) fn check_mode(ctx: &str, what: &str, mode: usize) -> Result<(), crate
     }
 }
 
-/// Scan points per branch when every assembly is bracketed.
+/// Scan points per branch when every assembly is bracketed (the residual is computed at
+/// all of them only where the [`COARSE`] grid leaves doubt: see [`fine_samples`]).
 pub(super) const SCAN: usize = 720;
 /// Scan points per branch in the relaxed solve synthesis runs on every candidate:
 /// coarser, as a pair of roots closer than its step only hides a mode the search then
@@ -232,8 +233,8 @@ fn bracketed_root(
 /// The point of `[lo, hi]` where `s·f` is smallest (f undefined counts as +∞), by
 /// Brent's method — golden section steps with parabolic ones where the parabola through
 /// the best three points is trusted — from `first` (a point inside and its s·f), to
-/// within `tol`. It returns as soon as s·f < 0 is seen: callers only need a point where f
-/// changed sign.
+/// within `tol`. It returns as soon as s·f < 0 is seen (callers only need a point where
+/// f changed sign), or once a parabolic step shows the minimum positive to within 1 %.
 fn dip(
     f: &impl Fn(f64) -> Option<f64>,
     s: f64,
@@ -265,8 +266,12 @@ fn dip(
             p = -p;
         }
         q = q.abs();
+        // How far below s·f(x) the parabola puts its minimum, where the step is the
+        // parabola's.
+        let mut gain = f64::NAN;
         if previous.abs() > tol && p.abs() < (0.5 * q * previous).abs() && p > q * (lo - x) && p < q * (hi - x) {
             d = p / q;
+            gain = curvature(x, (w, fw), (u2, fu2), fx) * d * d;
             if x + d - lo < 2.0 * tol || hi - (x + d) < 2.0 * tol {
                 d = tol.copysign(mid - x);
             }
@@ -276,6 +281,11 @@ fn dip(
         }
         let u = x + if d.abs() >= tol { d } else { tol.copysign(d) };
         let fu = v(u);
+        if fu > 0.0 && fu <= fx && gain <= 1e-2 * fu && fx - fu <= 1e-2 * fu {
+            // A parabolic step that both promised and gained under 1 % of the value: the
+            // minimum is known to about that and is positive, so f keeps its sign here.
+            return (u, fu);
+        }
         if fu <= fx {
             if u < x {
                 hi = x;
@@ -297,6 +307,12 @@ fn dip(
         }
     }
     (x, fx)
+}
+
+/// The second divided difference of the values `fx` at `x` and `fw`, `fv` at `w`, `v`:
+/// half the curvature of the parabola through the three points (NaN where two coincide).
+fn curvature(x: f64, (w, fw): (f64, f64), (v, fv): (f64, f64), fx: f64) -> f64 {
+    ((fw - fx) / (w - x) - (fv - fx) / (v - x)) / (w - v)
 }
 
 /// Where a branch ends between `inside` (defined) and `outside` (not): the end of the
@@ -523,14 +539,30 @@ pub(super) fn scan<const K: usize, const N: usize>(
 ) -> (Vec<Root<N>>, (f64, [Vec2; N])) {
     debug_assert!(n <= SCAN);
     let n = n.min(SCAN);
-    let start = g.start(a);
-    let ends = g.inner(a).ends();
-    let (first, table) = (Vec2::from_angle(start), circle(n));
-    let mut samples = [[None; SCAN]; 2];
-    for k in 0..n {
-        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
-        (samples[0][k], samples[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
+    let inner = g.inner(a);
+    let gap = inner.shortfall();
+    if gap > 1e-9 * (1.0 + size(g)) {
+        // The inner dyad closes at no cut angle: no sample would be defined.
+        return (Vec::new(), (gap, [a[0]; N]));
     }
+    let start = g.start(a);
+    let samples = if n == SCAN {
+        fine_samples(g, a, start)
+    } else {
+        samples_at(g, a, start, n)
+    };
+    roots_from(g, a, start, &samples, n)
+}
+
+/// [`scan`]'s roots and miss from the residual `samples` at `n` cut angles from `start`.
+fn roots_from<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    a: &[Vec2; K],
+    start: f64,
+    samples: &Samples,
+    n: usize,
+) -> (Vec<Root<N>>, (f64, [Vec2; N])) {
+    let ends = g.inner(a).ends();
     let mut out = Vec::new();
     // Where the inner dyad closes nowhere, how far it is from closing stands for the
     // miss (the joints are then the first known joint's).
@@ -552,6 +584,71 @@ pub(super) fn scan<const K: usize, const N: usize>(
         }));
     }
     (out, miss)
+}
+
+type Samples = [[Option<f64>; SCAN]; 2];
+
+/// The residual of both branches at `n` (at most [`SCAN`]) cut angles evenly spaced from
+/// `start` (rad).
+fn samples_at<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], start: f64, n: usize) -> Samples {
+    let (first, table) = (Vec2::from_angle(start), circle(n));
+    let mut s = [[None; SCAN]; 2];
+    for k in 0..n.min(SCAN) {
+        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
+        (s[0][k], s[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
+    }
+    s
+}
+
+/// Cut angles of the [`SCAN`] grid per step of the [`COARSE`] one.
+const FINE: usize = SCAN / COARSE;
+
+/// The residual at the [`SCAN`] cut angles from `start`, computed where the [`COARSE`]
+/// grid leaves any doubt and interpolated elsewhere: a coarse step is filled in where
+/// either branch is undefined at it or beside it, changes sign on it, has a coarse local
+/// minimum of |f| at one of its ends, or comes within four coarse steps' change of zero
+/// there. Elsewhere f keeps its sign and has no minimum of |f| inside (to the coarse
+/// grid's sight), so the full scan would find no root there either; the straight line
+/// between the ends keeps both true for the roots' search.
+fn fine_samples<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], start: f64) -> Samples {
+    let (first, table) = (Vec2::from_angle(start), circle(SCAN));
+    let mut s = [[None; SCAN]; 2];
+    let at = |s: &mut Samples, k: usize| {
+        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
+        (s[0][k], s[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
+    };
+    for i in 0..COARSE {
+        at(&mut s, i * FINE);
+    }
+    for i in 0..COARSE {
+        let c: [[Option<f64>; 4]; 2] =
+            std::array::from_fn(|b| std::array::from_fn(|d| s[b][((i + COARSE + d - 1) % COARSE) * FINE]));
+        if doubtful(c[0]) || doubtful(c[1]) {
+            for k in i * FINE + 1..(i + 1) * FINE {
+                at(&mut s, k);
+            }
+        } else {
+            for (b, v) in c.iter().enumerate() {
+                if let [_, Some(f0), Some(f1), _] = *v {
+                    for j in 1..FINE {
+                        s[b][i * FINE + j] = Some(f0 + (f1 - f0) * j as f64 / FINE as f64);
+                    }
+                }
+            }
+        }
+    }
+    s
+}
+
+/// True when the coarse step between the middle two of four consecutive coarse samples
+/// must be filled in (see [`fine_samples`]).
+fn doubtful(v: [Option<f64>; 4]) -> bool {
+    let [Some(h), Some(f0), Some(f1), Some(k)] = v else {
+        return true;
+    };
+    let change = (f1 - f0).abs().max((f0 - h).abs()).max((k - f1).abs());
+    let (a0, a1) = (f0.abs(), f1.abs());
+    f0 * f1 <= 0.0 || a0.min(a1) <= 4.0 * change || (a0 <= h.abs() && a0 <= a1) || (a1 <= a0 && a1 <= k.abs())
 }
 
 /// The miss (mm) to report where no cut angle is defined: the inner dyad's
@@ -587,11 +684,11 @@ fn follow<const K: usize, const N: usize>(
     // rational in t: no trigonometry per residual.
     let f = |t: f64| g.at_dir(a, turned(u0, t), sign);
     let done = 1e-13 * (1.0 + size(g));
-    // A forward-difference Newton step, then secant steps (superlinear, one residual
-    // each) until the residual is at rounding or the angle stops moving: the other
-    // constraints hold by construction, so the joints need no polish. (Near the inner
-    // dyad's turning point rounding may keep the residual above that, within the
-    // acceptance tolerance below.)
+    // A forward-difference Newton step, then inverse quadratic steps through the last
+    // three points (secant steps where those stray), one residual each, until the
+    // residual is at rounding or the angle stops moving: the other constraints hold by
+    // construction, so the joints need no polish. (Near the inner dyad's turning point
+    // rounding may keep the residual above that, within the acceptance tolerance below.)
     let (mut x0, mut f0) = (0.0, f(0.0)?.1);
     // The first probe (a turn of 1e-6 rad) on the side where the branch goes on (a
     // pose beside its end).
@@ -599,6 +696,8 @@ fn follow<const K: usize, const N: usize>(
         Some(v) => (5e-7, v),
         None => (-5e-7, f(-5e-7)?),
     };
+    let (start, probe) = ((0.0, f0), (t, last.1));
+    let (mut first_step, mut older) = (None, None);
     for _ in 0..30 {
         let f1 = last.1;
         if f1.abs() <= done {
@@ -608,14 +707,21 @@ fn follow<const K: usize, const N: usize>(
         if slope == 0.0 || !slope.is_finite() {
             return None;
         }
-        // At most about 0.05 rad a step, 0.5 rad in all.
-        let step = (f1 / slope).clamp(-0.025, 0.025);
+        let secant = f1 / slope;
+        let step = older
+            .map(|p| t - inverse_quadratic(p, (x0, f0), (t, f1)))
+            .filter(|s| (s - secant).abs() <= 0.5 * secant.abs())
+            .unwrap_or(secant)
+            // At most about 0.05 rad a step, 0.5 rad in all.
+            .clamp(-0.025, 0.025);
+        older = Some((x0, f0));
         (x0, f0) = (t, f1);
         t -= step;
         if t.abs() > 0.2553 {
             return None;
         }
         last = f(t)?;
+        first_step.get_or_insert((t, last.1));
         if step.abs() <= 5e-16 {
             break;
         }
@@ -627,7 +733,48 @@ fn follow<const K: usize, const N: usize>(
         root: Root { phi, sign, pts },
         u: turned(u0, t),
         residual: r,
+        curve: curve_at([start, probe, first_step.unwrap_or((t, r)), (t, r)])
+            .filter(|&d| far_from_turning(d, 2.0 * t.atan())),
     })
+}
+
+/// Where the parabola x(f) through three points `(x, f)` meets f = 0 (inverse quadratic
+/// interpolation), as the newest point `c` plus Lagrange-weighted offsets from it.
+fn inverse_quadratic((xa, fa): (f64, f64), (xb, fb): (f64, f64), (xc, fc): (f64, f64)) -> f64 {
+    xc + (xa - xc) * fb * fc / ((fa - fb) * (fa - fc)) + (xb - xc) * fa * fc / ((fb - fa) * (fb - fc))
+}
+
+/// The slope and curvature (mm per rad, per rad²) of the residual at the root a
+/// [`follow`] converged to, in the cut angle φ, from the cubic through four points it
+/// evaluated anyway, `[start, probe, first step, root]` as (t, f) with t = tan(Δφ/2):
+/// the residual where it started (t = 0), its probe beside that, its first step's and
+/// the root's. The two pairs give the slope at either end of the step and the cubic the
+/// curvature between them. `None` where the root is too close to the start (under 1e-4
+/// in t) or to the first step (under 1e-8) for rounding to stay below that of
+/// [`local_margin`]'s differences.
+fn curve_at(pts: [(f64, f64); 4]) -> Option<(f64, f64)> {
+    let (x, t) = (pts.map(|p| p.0), pts[3].0);
+    if t.abs() < 1e-4 || (t - x[2]).abs() < 1e-8 {
+        return None;
+    }
+    // Newton's divided differences, then the form's first two derivatives at t by the
+    // nested recurrence.
+    let mut c = pts.map(|p| p.1);
+    for k in 1..4 {
+        for i in (k..4).rev() {
+            c[i] = (c[i] - c[i - 1]) / (x[i] - x[i - k]);
+        }
+    }
+    let (mut p, mut dp, mut ddp) = (c[3], 0.0, 0.0);
+    for k in (0..3).rev() {
+        ddp = ddp * (t - x[k]) + 2.0 * dp;
+        dp = dp * (t - x[k]) + p;
+        p = p * (t - x[k]) + c[k];
+    }
+    // φ = 2·atan(t): dt/dφ = (1 + t²)/2, d²t/dφ² = t·(1 + t²)/2.
+    let j = 0.5 * (1.0 + t * t);
+    let (d1, d2) = (dp * j, ddp * j * j + dp * t * j);
+    (d1.is_finite() && d2.is_finite()).then_some((d1, d2))
 }
 
 /// An assembly [`follow`] found: its cut direction and its residual (mm) with it.
@@ -635,14 +782,29 @@ struct Followed<const N: usize> {
     root: Root<N>,
     u: Vec2,
     residual: f64,
+    /// The residual's slope and curvature in φ there, where the follow's own points
+    /// give them (see [`curve_at`]) and the turning point is far (see
+    /// [`far_from_turning`]).
+    curve: Option<(f64, f64)>,
 }
 
 impl<const N: usize> Followed<N> {
-    /// The assembly and its [`local_margin`].
+    /// The assembly and its [`local_margin`] (from the follow's own points where they
+    /// give the residual's curvature).
     fn with_margin<const K: usize>(self, g: &impl Cut<K, N>, a: &[Vec2; K]) -> (Root<N>, f64) {
-        let m = local_margin(g, a, self.u, self.root.sign, Some(self.residual));
+        let m = match self.curve {
+            Some(d) => margin_from(g, a, self.u, d),
+            None => local_margin(g, a, self.u, self.root.sign, Some(self.residual)),
+        };
         (self.root, m)
     }
+}
+
+/// True when slope and curvature `(d1, d2)` put the residual's turning point at least
+/// ten steps of `turn` (rad) away: nearer, the curvature a [`follow`]'s cubic spreads
+/// over its step can be tens of percent off the one at the root.
+fn far_from_turning((d1, d2): (f64, f64), turn: f64) -> bool {
+    d1.abs() >= 10.0 * turn.abs() * d2.abs()
 }
 
 /// The unit vector `u` turned by 2·atan(t) counter-clockwise: ((1 − t²)·u + 2t·u⊥) / (1 + t²).
@@ -666,16 +828,24 @@ fn local_margin<const K: usize, const N: usize>(
     // Turns of ±h, h = 2·atan(5e-5) ≈ 1e-4 rad.
     let h = 1e-4;
     let f = |t: f64| g.at_dir(a, turned(u, t), sign).map(|x| x.1);
-    let turn = match (f(-5e-5), f0.or_else(|| f(0.0)), f(5e-5)) {
-        (Some(fm), Some(f0), Some(fp)) => {
-            let (d1, d2) = ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h));
-            if d2.abs() > 0.0 {
-                (d1 / d2).abs() * g.radius()
-            } else {
-                f64::INFINITY
-            }
-        }
-        _ => 0.0,
+    match (f(-5e-5), f0.or_else(|| f(0.0)), f(5e-5)) {
+        (Some(fm), Some(f0), Some(fp)) => margin_from(g, a, u, ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h))),
+        _ => 0.0f64.min(g.inner(a).margin(u)),
+    }
+}
+
+/// [`local_margin`] from the residual's slope and curvature `(d1, d2)` (mm per rad, per
+/// rad²) at cut direction `u`.
+fn margin_from<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    a: &[Vec2; K],
+    u: Vec2,
+    (d1, d2): (f64, f64),
+) -> f64 {
+    let turn = if d2.abs() > 0.0 {
+        (d1 / d2).abs() * g.radius()
+    } else {
+        f64::INFINITY
     };
     turn.min(g.inner(a).margin(u)).min(4.0 * g.radius())
 }
@@ -1041,9 +1211,11 @@ pub(super) fn place_batch<const K: usize, const N: usize>(
 /// the group, followed past the last sample, does not come back to the first sample's
 /// assembly (a cycle would need two turns). Where the group could not close at the
 /// sample before, a quick look ([`skim`]) stands for the scan unless it sees that the
-/// group may close, and every [`RESCAN`]th sample of such a run is scanned anyway; the
-/// miss it measures is a parabola's estimate from its coarser samples, so in such a run
-/// the margin can step between looked and scanned samples.
+/// group may close, every other sample of such a run takes the miss and joints of the
+/// one before (the worst miss of a run is then off by at most one sample's change), and
+/// every [`RESCAN`]th sample of it is scanned anyway; the miss the look measures is a
+/// parabola's estimate from its coarser samples, so in such a run the margin can step
+/// between looked and scanned samples.
 pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     known: [JointId; K],
@@ -1054,11 +1226,21 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     let n = io.n;
     let mut before: Option<([Vec2; K], [Vec2; N])> = None;
     let mut worst = f64::INFINITY;
-    // Samples in a row, up to this one, where the group could not close at all.
-    let mut apart = 0usize;
+    // Samples in a row, up to this one, where the group could not close at all, and the
+    // margin at the sample before.
+    let (mut apart, mut m_before) = (0usize, 0.0);
     for k in 0..n {
         let a = known_at(&rows, k);
-        let looked = (!apart.is_multiple_of(RESCAN)).then(|| skim(g, &a)).flatten();
+        let looked = if apart.is_multiple_of(RESCAN) {
+            None
+        } else if apart.is_multiple_of(2)
+            && let Some((_, pts)) = before
+        {
+            // Every other sample of the run takes the miss and joints of the one before.
+            Some((-m_before, pts))
+        } else {
+            skim(g, &a)
+        };
         let (pts, m, closes) = match looked {
             Some((miss, pts)) => (pts, -miss, false),
             None => match batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, COARSE) {
@@ -1068,6 +1250,7 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
             },
         };
         apart = if closes { 0 } else { apart + 1 };
+        m_before = m;
         worst = worst.min(m);
         write_sample(io, k, &pts);
         before = Some((a, pts));
@@ -1389,6 +1572,114 @@ mod tests {
         assert!(
             roots.iter().any(|r| (0..3).all(|i| (r.pts[i] - pose[i]).norm() < 1e-6)),
             "{roots:?}"
+        );
+    }
+
+    /// The margin a follow takes from its own points (the cubic through its start, its
+    /// probe, its first step and the root) is the one central differences at the root
+    /// give, to 0.2 %, for random triads and four-loop groups whose known joints moved by
+    /// up to 1 mm.
+    #[test]
+    fn a_follows_margin_from_its_own_points_is_the_differences_margin() {
+        fn pair<const K: usize, const N: usize>(
+            g: &impl Cut<K, N>,
+            a: &[Vec2; K],
+            moved: &[Vec2; K],
+        ) -> Vec<(f64, f64)> {
+            let roots = scan(g, a, COARSE).0;
+            roots
+                .iter()
+                .filter_map(|root| {
+                    let found = follow(g, moved, &root.pts, f64::INFINITY)?;
+                    let d = found.curve?;
+                    let diff = local_margin(g, moved, found.u, found.root.sign, Some(found.residual));
+                    let own = margin_from(g, moved, found.u, d);
+                    (diff < 3.9 * g.radius()).then_some((own, diff))
+                })
+                .collect()
+        }
+        let mut r = Rng::new(5);
+        let v = |r: &mut Rng, s: f64| Vec2::new(r.range(-s, s), r.range(-s, s));
+        let (mut compared, mut worst, mut small) = (0, 0.0f64, 0);
+        for _ in 0..400 {
+            let t = TriadConst::new(
+                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
+                r.range(20.0, 200.0),
+                r.range(20.0, 200.0),
+                r.range(-3.0, 3.0),
+            );
+            let ta = [v(&mut r, 150.0), v(&mut r, 150.0), v(&mut r, 150.0)];
+            let tm = ta.map(|p| p + v(&mut r, 0.7));
+            let f = FourLoopConst::new(
+                std::array::from_fn(|_| r.range(20.0, 200.0)),
+                r.range(-3.0, 3.0),
+                r.range(-3.0, 3.0),
+            );
+            let fa = [v(&mut r, 150.0), v(&mut r, 150.0)];
+            let fm = fa.map(|p| p + v(&mut r, 0.7));
+            let mut found = pair(&t, &ta, &tm);
+            found.extend(pair(&f, &fa, &fm));
+            for (from_points, by_differences) in found {
+                let rel = (from_points - by_differences).abs() / by_differences.abs().max(1e-9);
+                assert!(rel < 2e-3, "{from_points} against {by_differences}");
+                worst = worst.max(rel);
+                compared += 1;
+                small += usize::from(by_differences < 10.0);
+            }
+        }
+        eprintln!("{compared} compared ({small} under 10 mm), worst relative difference {worst:.2e}");
+        assert!(
+            compared > 300 && small > 30,
+            "only {compared} margins compared, {small} under 10 mm"
+        );
+    }
+
+    /// The fine scan, which fills in the coarse grid only where it leaves doubt, finds
+    /// the assemblies (and the miss) that sampling all of its cut angles finds, for random
+    /// triads and four-loop groups.
+    #[test]
+    fn the_fine_scan_finds_what_sampling_every_angle_finds() {
+        fn same<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> usize {
+            let (roots, miss) = scan(g, a, SCAN);
+            let start = g.start(a);
+            let (all, all_miss) = roots_from(g, a, start, &samples_at(g, a, start, SCAN), SCAN);
+            assert_eq!(roots.len(), all.len(), "{roots:?} against {all:?}");
+            for (r, q) in roots.iter().zip(&all) {
+                assert!(
+                    r.sign == q.sign && (0..N).all(|i| (r.pts[i] - q.pts[i]).norm() < 1e-9),
+                    "{r:?} against {q:?}"
+                );
+            }
+            assert!(
+                (miss.0 - all_miss.0).abs() <= 1e-9 * (1.0 + miss.0),
+                "miss {} against {}",
+                miss.0,
+                all_miss.0
+            );
+            roots.len()
+        }
+        let mut r = Rng::new(11);
+        let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        let (mut roots, mut closing) = (0, 0);
+        for _ in 0..1500 {
+            let t = TriadConst::new(
+                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
+                r.range(20.0, 200.0),
+                r.range(20.0, 200.0),
+                r.range(-3.0, 3.0),
+            );
+            let f = FourLoopConst::new(
+                std::array::from_fn(|_| r.range(20.0, 200.0)),
+                r.range(-3.0, 3.0),
+                r.range(-3.0, 3.0),
+            );
+            let n = same(&t, &[v(&mut r), v(&mut r), v(&mut r)]) + same(&f, &[v(&mut r), v(&mut r)]);
+            roots += n;
+            closing += usize::from(n > 0);
+        }
+        assert!(
+            roots > 1500 && closing > 500,
+            "{roots} assemblies in {closing} closing groups"
         );
     }
 }
