@@ -850,14 +850,17 @@ fn margin_from<const K: usize, const N: usize>(
     turn.min(g.inner(a).margin(u)).min(4.0 * g.radius())
 }
 
-/// Half the distance (mm) from root `k`'s first joint to the nearest other root's: where
-/// two assemblies meet the group is at a turning point (capped at two cut radii when it
-/// has no other assembly).
+/// Half the distance (mm) from root `k` to the nearest other root, the farthest any of
+/// their joints lie apart: where two assemblies meet, every joint of theirs coincides and
+/// the group is at a turning point; two that share only some joints (the cut joint, with
+/// the inner dyad mirrored) are apart (capped at two cut radii when it has no other
+/// assembly).
 fn margin_among<const N: usize>(roots: &[Root<N>], k: usize, radius: f64) -> f64 {
-    let me = roots[k].pts[0];
+    let me = &roots[k].pts;
+    let apart = |r: &Root<N>| (0..N).map(|j| (r.pts[j] - me[j]).norm()).fold(0.0, f64::max);
     let gap = (0..roots.len())
         .filter(|&i| i != k)
-        .map(|i| (roots[i].pts[0] - me).norm())
+        .map(|i| apart(&roots[i]))
         .fold(4.0 * radius, f64::min);
     0.5 * gap
 }
@@ -1681,5 +1684,37 @@ mod tests {
             roots > 1500 && closing > 500,
             "{roots} assemblies in {closing} closing groups"
         );
+    }
+
+    /// A triad with two assemblies at the same cut angle, its inner dyad mirrored: they
+    /// share the cut joint but no other, so neither is near a turning point and the
+    /// singularity margin is not the cut joints' (zero) distance.
+    #[test]
+    fn assemblies_sharing_only_the_cut_joint_are_not_a_turning_point() {
+        let (a1, a2) = (Vec2::new(0.0, 0.0), Vec2::new(150.0, 0.0));
+        let (r1, l2, d12, d13, angle) = (60.0, 70.0, 120.0, 90.0, 0.5);
+        let p1 = a1 + r1 * Vec2::from_angle(1.0);
+        let (s, c) = f64::sin_cos(angle);
+        let pose = |sign: f64| {
+            let p2 = inner_dyad(p1, a2, d12, l2, sign).unwrap();
+            [p1, p2, p1 + ((d13 / d12) * (p2 - p1)).rotate_cs(c, s)]
+        };
+        let (plus, minus) = (pose(1.0), pose(-1.0));
+        // A3 on the perpendicular bisector of the two P3s closes both.
+        let w = minus[2] - plus[2];
+        let a3 = plus[2] + 0.5 * w + (100.0 / w.norm()) * w.perp();
+        let t = TriadConst::new([r1, l2, (a3 - plus[2]).norm()], d12, d13, angle);
+        let a = [a1, a2, a3];
+        let roots = scan(&t, &a, SCAN).0;
+        let has = |q: &[Vec2; 3]| roots.iter().any(|r| (0..3).all(|i| (r.pts[i] - q[i]).norm() < 1e-6));
+        assert!(has(&plus) && has(&minus), "{roots:?}");
+        let apart = (plus[1] - minus[1]).norm().max((plus[2] - minus[2]).norm());
+        for q in [plus, minus] {
+            let m = margin(&t, &a, &q).unwrap();
+            assert!(
+                m > 1.0 && m <= 0.5 * apart + 1e-9,
+                "margin {m} mm, assemblies {apart} mm apart"
+            );
+        }
     }
 }
