@@ -1418,6 +1418,25 @@ mod tests {
     use crate::linkage::groups::triad::TriadConst;
     use crate::rng::Rng;
 
+    /// A triad with random lengths (20–200 mm) and angle at its ternary link.
+    fn random_triad(r: &mut Rng) -> TriadConst {
+        TriadConst::new(
+            [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
+            r.range(20.0, 200.0),
+            r.range(20.0, 200.0),
+            r.range(-3.0, 3.0),
+        )
+    }
+
+    /// A four-loop group with random lengths (20–200 mm) and angles at its ternary links.
+    fn random_four_loop(r: &mut Rng) -> FourLoopConst {
+        FourLoopConst::new(
+            std::array::from_fn(|_| r.range(20.0, 200.0)),
+            r.range(-3.0, 3.0),
+            r.range(-3.0, 3.0),
+        )
+    }
+
     fn random_inner(r: &mut Rng) -> Inner {
         Inner {
             center: Vec2::new(r.range(-100.0, 100.0), r.range(-100.0, 100.0)),
@@ -1511,18 +1530,9 @@ mod tests {
         let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
         let (mut defined, mut undefined) = (0, 0);
         for _ in 0..300 {
-            let t = TriadConst::new(
-                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
-                r.range(20.0, 200.0),
-                r.range(20.0, 200.0),
-                r.range(-3.0, 3.0),
-            );
+            let t = random_triad(&mut r);
             let ta = [v(&mut r), v(&mut r), v(&mut r)];
-            let f = FourLoopConst::new(
-                std::array::from_fn(|_| r.range(20.0, 200.0)),
-                r.range(-3.0, 3.0),
-                r.range(-3.0, 3.0),
-            );
+            let f = random_four_loop(&mut r);
             let fa = [v(&mut r), v(&mut r)];
             for _ in 0..20 {
                 let u = Vec2::from_angle(r.range(0.0, TAU));
@@ -1605,19 +1615,10 @@ mod tests {
         let v = |r: &mut Rng, s: f64| Vec2::new(r.range(-s, s), r.range(-s, s));
         let (mut compared, mut worst, mut small) = (0, 0.0f64, 0);
         for _ in 0..400 {
-            let t = TriadConst::new(
-                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
-                r.range(20.0, 200.0),
-                r.range(20.0, 200.0),
-                r.range(-3.0, 3.0),
-            );
+            let t = random_triad(&mut r);
             let ta = [v(&mut r, 150.0), v(&mut r, 150.0), v(&mut r, 150.0)];
             let tm = ta.map(|p| p + v(&mut r, 0.7));
-            let f = FourLoopConst::new(
-                std::array::from_fn(|_| r.range(20.0, 200.0)),
-                r.range(-3.0, 3.0),
-                r.range(-3.0, 3.0),
-            );
+            let f = random_four_loop(&mut r);
             let fa = [v(&mut r, 150.0), v(&mut r, 150.0)];
             let fm = fa.map(|p| p + v(&mut r, 0.7));
             let mut found = pair(&t, &ta, &tm);
@@ -1665,17 +1666,8 @@ mod tests {
         let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
         let (mut roots, mut closing) = (0, 0);
         for _ in 0..1500 {
-            let t = TriadConst::new(
-                [r.range(20.0, 200.0), r.range(20.0, 200.0), r.range(20.0, 200.0)],
-                r.range(20.0, 200.0),
-                r.range(20.0, 200.0),
-                r.range(-3.0, 3.0),
-            );
-            let f = FourLoopConst::new(
-                std::array::from_fn(|_| r.range(20.0, 200.0)),
-                r.range(-3.0, 3.0),
-                r.range(-3.0, 3.0),
-            );
+            let t = random_triad(&mut r);
+            let f = random_four_loop(&mut r);
             let n = same(&t, &[v(&mut r), v(&mut r), v(&mut r)]) + same(&f, &[v(&mut r), v(&mut r)]);
             roots += n;
             closing += usize::from(n > 0);
