@@ -19,13 +19,7 @@ impl Sketch {
     /// A linkage drawn with schematic dimensions (joints spread out) at phase 0; `None`
     /// when none are found.
     pub fn of(lk: &crate::Linkage) -> Option<Sketch> {
-        let values = find_schematic_values(lk, 1)?;
-        let pose = lk.prepare(&values).ok()?.pose_at_phase(0.0).ok()?;
-        Some(Sketch {
-            links: lk.links.iter().map(|l| l.joints.clone()).collect(),
-            ground: lk.ground_joints.clone(),
-            pose,
-        })
+        Self::posed(lk, &find_schematic_values(lk, 1)?)
     }
 
     /// A linkage drawn with its own dimensions `values` at phase 0; `None` when it does

@@ -594,10 +594,15 @@ fn samples_at<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K],
     let (first, table) = (Vec2::from_angle(start), circle(n));
     let mut s = [[None; SCAN]; 2];
     for k in 0..n.min(SCAN) {
-        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
-        (s[0][k], s[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
+        sample_into(g, a, grid_dir(first, &table, k), &mut s, k);
     }
     s
+}
+
+/// Both branches' residuals at cut direction `u` written into sample `k` of `s`.
+fn sample_into<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], u: Vec2, s: &mut Samples, k: usize) {
+    let [p, m] = g.at_dir_both(a, u);
+    (s[0][k], s[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
 }
 
 /// Cut angles of the [`SCAN`] grid per step of the [`COARSE`] one.
@@ -613,10 +618,7 @@ const FINE: usize = SCAN / COARSE;
 fn fine_samples<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], start: f64) -> Samples {
     let (first, table) = (Vec2::from_angle(start), circle(SCAN));
     let mut s = [[None; SCAN]; 2];
-    let at = |s: &mut Samples, k: usize| {
-        let [p, m] = g.at_dir_both(a, grid_dir(first, &table, k));
-        (s[0][k], s[1][k]) = (p.map(|x| x.1), m.map(|x| x.1));
-    };
+    let at = |s: &mut Samples, k: usize| sample_into(g, a, grid_dir(first, &table, k), s, k);
     for i in 0..COARSE {
         at(&mut s, i * FINE);
     }
