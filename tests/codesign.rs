@@ -6,7 +6,7 @@
 mod common;
 
 use exolink::Design;
-use exolink::dynamics::{LinkMaterial, MassModel, Subject};
+use exolink::dynamics::{Hardware, LinkMaterial, MassModel, Subject};
 use exolink::study::{Document, SubjectSetting, mass_model};
 use exolink::synthesis::pareto::{CoDesign, ParetoSettings, Point, hypervolume, run};
 use exolink::synthesis::{Problem, ProblemSettings};
@@ -20,12 +20,15 @@ fn element<'a>(m: &'a MassModel, name: &str) -> &'a exolink::dynamics::MassEleme
 fn table_7_2_is_used_exactly_at_the_thesis_dimensions_only() {
     let d = Design::thesis();
     let table = MassModel::thesis_d112(&d.linkage).unwrap();
-    assert_eq!(mass_model(&d, &SubjectSetting::default()).unwrap(), table);
+    assert_eq!(
+        mass_model(&d, &SubjectSetting::default(), &Hardware::default()).unwrap(),
+        table
+    );
     // Any other dimensions: links from their geometry.
     let mut longer = d.clone();
     let i = longer.linkage.param_id("l10").unwrap();
     longer.set_value(i, 420.0).unwrap();
-    let m = mass_model(&longer, &SubjectSetting::default()).unwrap();
+    let m = mass_model(&longer, &SubjectSetting::default(), &Hardware::default()).unwrap();
     assert_ne!(m, table);
     assert!(
         m.elements.iter().any(|e| e.name == "thigh"),
@@ -37,11 +40,11 @@ fn table_7_2_is_used_exactly_at_the_thesis_dimensions_only() {
 fn a_longer_link_is_heavier_and_its_centre_of_mass_moves() {
     let d = Design::thesis();
     let material = LinkMaterial::default();
-    let base = MassModel::of_material(&d.linkage, &d.prepare(), &material, None).unwrap();
+    let base = MassModel::of_material(&d.linkage, &d.prepare(), &material, &Hardware::none(), None).unwrap();
     let mut longer = d.clone();
     let i = longer.linkage.param_id("l10").unwrap();
     longer.set_value(i, 420.0).unwrap();
-    let m = MassModel::of_material(&longer.linkage, &longer.prepare(), &material, None).unwrap();
+    let m = MassModel::of_material(&longer.linkage, &longer.prepare(), &material, &Hardware::none(), None).unwrap();
     let (a, b) = (element(&base, "link IJ"), element(&m, "link IJ"));
     // A stadium of width w and length L: ρ t (L w + π w²/4); 23.65 mm more bar.
     let per_mm = material.density_kg_m3 * 1e-9 * material.thickness_mm * material.width_mm;
@@ -64,7 +67,14 @@ fn material_model_at_the_thesis_dimensions_is_near_table_7_2() {
     // A measurement (Table 7.2) against a model: the binary links within 25 %.
     let d = Design::thesis();
     let table = MassModel::thesis_d112(&d.linkage).unwrap();
-    let m = MassModel::of_material(&d.linkage, &d.prepare(), &LinkMaterial::default(), None).unwrap();
+    let m = MassModel::of_material(
+        &d.linkage,
+        &d.prepare(),
+        &LinkMaterial::default(),
+        &Hardware::none(),
+        None,
+    )
+    .unwrap();
     for name in ["link BC", "link EG", "link IJ"] {
         let (t, x) = (element(&table, name).mass_kg, element(&m, name).mass_kg);
         assert!(
@@ -159,6 +169,7 @@ fn small_codesign() -> CoDesign {
         dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage).unwrap(),
         problem,
         material: LinkMaterial::default(),
+        hardware: Hardware::default(),
         subject: Subject::default(),
         speed_fraction: 0.25,
         dynamics_samples: exolink::synthesis::pareto::SEARCH_DYNAMICS_SAMPLES,
@@ -230,7 +241,14 @@ fn search_dynamics_are_close_to_the_reported_ones() {
     let out = run(&co, &small_settings(), &Default::default(), |_, _| {});
     for p in out.front.iter().take(5) {
         let design = co.problem.design(&p.values, "front");
-        let mass = MassModel::of_material(&design.linkage, &design.prepare(), &co.material, Some(&co.subject)).unwrap();
+        let mass = MassModel::of_material(
+            &design.linkage,
+            &design.prepare(),
+            &co.material,
+            &co.hardware,
+            Some(&co.subject),
+        )
+        .unwrap();
         let m = exolink::analysis::metrics::metrics(&design, &exolink::Gait::thesis(), &mass, 0.25).unwrap();
         assert!(
             approx::abs_diff_eq!(p.objectives[1] / m.energy_j, 1.0, epsilon = 0.01),
@@ -325,6 +343,7 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
     let r = exolink::analysis::metrics::thesis_reference(
         &doc.gait.gait,
         &doc.subject.subject(),
+        &doc.settings.hardware,
         doc.settings.speed_fraction,
     )
     .unwrap();
@@ -390,6 +409,57 @@ fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
         }
         assert_eq!(p["beats_thesis_design"], true);
     }
+}
+
+#[test]
+fn a_plain_front_of_d112s_type_keeps_designs_at_least_as_good_as_d112_within_the_buildable_limits() {
+    // No flags but a start (the shipped co-design) and a few generations: the front of a
+    // new study's plain co-design holds, re-measured by `analyze` and `dynamics`, at
+    // least one design as good as D112 on every figure, and every design on it keeps
+    // the default limits (transmission ≥ 30°, hole centres ≥ 14 mm apart).
+    let dir = tempfile::tempdir().unwrap();
+    let exe = env!("CARGO_BIN_EXE_exolink");
+    let start = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
+    let out = Command::new(exe)
+        .args([
+            "pareto",
+            "--from",
+            start.to_str().unwrap(),
+            "--generations",
+            "6",
+            "--population",
+            "16",
+        ])
+        .args(["--tracking-starts", "0", "--json", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let front = v["front"].as_array().unwrap();
+    let r = &v["thesis_design"]["best"];
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let mut beating = 0;
+    for p in front {
+        let file = p["file"].as_str().unwrap();
+        let (a, d) = (
+            json_of(&["analyze", file, "--json"]),
+            json_of(&["dynamics", file, "--json"]),
+        );
+        assert!(f(&a["min_transmission_deg"]) >= 30.0 - 1e-9, "{file}");
+        let as_good = f(&a["objective_j"]) <= f(&r["objective_j"])
+            && f(&d["energy_j"]) <= f(&r["energy_j"])
+            && f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"])
+            && f(&a["min_transmission_deg"]) >= f(&r["min_transmission_deg"])
+            && (0..2).all(|k| f(&a["footprint_mm"][k]) <= f(&r["footprint_mm"][k]));
+        assert_eq!(p["beats_thesis_design"], as_good, "{file}");
+        beating += usize::from(as_good);
+        let doc = exolink::io::project::load(std::path::Path::new(file)).unwrap();
+        let pose = doc.design.prepare().pose_at_phase(0.0).unwrap();
+        let (d, ..) = exolink::linkage::geometry::closest_holes(&doc.design.linkage, &pose).unwrap();
+        assert!(d >= 14.0 - 1e-9, "{file}: holes {d} mm apart");
+    }
+    assert!(beating >= 1, "no design on the plain front is as good as D112");
 }
 
 #[test]
@@ -514,4 +584,83 @@ fn a_co_design_paused_keeps_its_budget_and_runs_on_a_named_thread() {
     assert_eq!(out.stopped, StopReason::Generations);
     assert_eq!(out.generations, 8);
     assert!(out.elapsed_s < 1.0, "{} s of budget counted", out.elapsed_s);
+}
+
+/// The mechanical energy (J) of `mass` at crank angle `phi` turning at `omega` (rad/s):
+/// ½ Σ (m |ċ|² + I θ̇²) + g Σ m c_y, with every centre of mass placed from its arm and
+/// its velocity and the links' rates by central differences of the poses.
+fn mechanical_energy(p: &exolink::linkage::kinematics::Prepared<'_>, mass: &MassModel, phi: f64, omega: f64) -> f64 {
+    let pose = |phi: f64| {
+        let mut pos = vec![exolink::Vec2::ZERO; p.linkage().joints.len()];
+        p.positions_at(phi, &mut pos).unwrap();
+        pos
+    };
+    let com = |pos: &[exolink::Vec2], e: &exolink::dynamics::MassElement| {
+        let (a, b) = (1e-3 * pos[e.com.from], 1e-3 * pos[e.com.toward]);
+        let u = (1.0 / (b - a).norm()) * (b - a);
+        a + e.com.r_m * u.rotate_cs(e.com.gamma_rad.cos(), e.com.gamma_rad.sin())
+    };
+    let angle = |pos: &[exolink::Vec2], link: usize| {
+        let (o, t) = p.linkage().links[link].frame;
+        (pos[t] - pos[o]).angle()
+    };
+    let h = 1e-5;
+    let (here, ahead, behind) = (pose(phi), pose(phi + h), pose(phi - h));
+    mass.elements
+        .iter()
+        .map(|e| {
+            let v = (omega / (2.0 * h)) * (com(&ahead, e) - com(&behind, e));
+            let dth = exolink::geom::wrap_pi(angle(&ahead, e.link) - angle(&behind, e.link));
+            let w = omega * dth / (2.0 * h);
+            0.5 * e.mass_kg * v.norm2() + 0.5 * e.inertia_kgm2 * w * w + e.mass_kg * 9.81 * com(&here, e).y
+        })
+        .sum()
+}
+
+#[test]
+fn a_co_design_candidates_energy_and_torque_are_the_power_balance() {
+    // A design on the front of a short run (the material model with its hardware and
+    // the subject); at a constant crank speed τ·ω = dE/dt, so τ = dE/dφ.
+    let co = small_codesign();
+    let out = run(&co, &small_settings(), &Default::default(), |_, _| {});
+    let point = out.front.first().unwrap();
+    assert!(point.objectives[1].is_finite(), "{point:?}");
+    let d = co.problem.design(&point.values, "front");
+    let p = d.prepare();
+    let mass = MassModel::of_material(&d.linkage, &p, &co.material, &co.hardware, Some(&co.subject)).unwrap();
+    assert!(mass.elements.iter().any(|e| e.name.starts_with("hardware on")));
+    assert!(mass.elements.iter().any(|e| e.name == "thigh cuff"));
+    let settings = exolink::dynamics::DynamicsSettings {
+        crank: exolink::dynamics::CrankMotion::Constant { speed_fraction: 0.25 },
+        samples: co.dynamics_samples,
+        ..Default::default()
+    };
+    let cycle = exolink::dynamics::inverse_dynamics(&p, &mass, &settings).unwrap();
+    let dt = cycle.period_s / cycle.samples.len() as f64;
+    let (mut energy, mut peak, mut worst) = (0.0, 0.0_f64, 0.0_f64);
+    for sm in &cycle.samples {
+        let w = sm.crank_speed;
+        let hh = 1e-3;
+        let tau = (mechanical_energy(&p, &mass, sm.crank_rad + hh, w)
+            - mechanical_energy(&p, &mass, sm.crank_rad - hh, w))
+            / (2.0 * hh);
+        worst = worst.max((tau - sm.torque_nm).abs());
+        energy += (tau * w).abs() * dt;
+        peak = peak.max(tau.abs());
+    }
+    let z = cycle.sizing();
+    assert!(
+        worst < 1e-4 * z.peak_torque_nm,
+        "torque off by {worst} N·m (peak {})",
+        z.peak_torque_nm
+    );
+    for (what, search, balance) in [
+        ("energy", point.objectives[1], energy),
+        ("peak torque", point.objectives[2], peak),
+    ] {
+        assert!(
+            (search / balance - 1.0).abs() < 1e-5,
+            "{what}: co-design {search}, power balance {balance}"
+        );
+    }
 }

@@ -832,8 +832,14 @@ fn one_dynamics_plan_serves_every_design_of_its_topology_and_refuses_another() {
     let mut longer = d.clone();
     longer.values[1] *= 1.01;
     let p = longer.prepare();
-    let mass =
-        MassModel::of_material(&longer.linkage, &p, &LinkMaterial::default(), Some(&Subject::default())).unwrap();
+    let mass = MassModel::of_material(
+        &longer.linkage,
+        &p,
+        &LinkMaterial::default(),
+        &Hardware::default(),
+        Some(&Subject::default()),
+    )
+    .unwrap();
     assert_eq!(
         plan.cycle(&p, &mass, &settings).unwrap(),
         inverse_dynamics(&p, &mass, &settings).unwrap()
@@ -935,4 +941,97 @@ fn energy_balances_on_the_six_link_leg_needing(needs: &str) {
     let err = energy_balance(&c);
     assert!(err < 1e-7, "balance off by {err}");
     assert!(c.sizing().net_work_j.abs() < 1e-7 * c.sizing().energy_j.max(1.0));
+}
+
+/// Area, centroid and polar second moment about the centroid of the region within `r`
+/// of the convex polygon `ccw` (counter-clockwise; two points for a segment) less discs
+/// of diameter `bore` at `holes`, by the midpoint rule on a grid of step `h` (mm).
+fn brute_force_section(ccw: &[Vec2], holes: &[Vec2], r: f64, bore: f64, h: f64) -> (f64, Vec2, f64) {
+    let seg_dist = |p: Vec2, a: Vec2, b: Vec2| {
+        let e = b - a;
+        let t = ((p - a).dot(e) / e.norm2()).clamp(0.0, 1.0);
+        (p - (a + t * e)).norm()
+    };
+    let n = ccw.len();
+    let inside_polygon = |p: Vec2| n >= 3 && (0..n).all(|i| (ccw[(i + 1) % n] - ccw[i]).cross(p - ccw[i]) >= 0.0);
+    let in_region = |p: Vec2| {
+        let near = inside_polygon(p) || (0..n).any(|i| seg_dist(p, ccw[i], ccw[(i + 1) % n]) <= r);
+        near && holes.iter().all(|&c| (p - c).norm() > 0.5 * bore)
+    };
+    let lo = ccw.iter().fold(Vec2::new(f64::MAX, f64::MAX), |a, p| {
+        Vec2::new(a.x.min(p.x), a.y.min(p.y))
+    });
+    let hi = ccw.iter().fold(Vec2::new(f64::MIN, f64::MIN), |a, p| {
+        Vec2::new(a.x.max(p.x), a.y.max(p.y))
+    });
+    let (nx, ny) = (
+        ((hi.x - lo.x + 2.0 * r) / h).ceil() as usize,
+        ((hi.y - lo.y + 2.0 * r) / h).ceil() as usize,
+    );
+    let (mut a, mut s, mut j) = (0.0, Vec2::ZERO, 0.0);
+    for ix in 0..nx {
+        for iy in 0..ny {
+            let p = Vec2::new(lo.x - r + (ix as f64 + 0.5) * h, lo.y - r + (iy as f64 + 0.5) * h);
+            if in_region(p) {
+                a += h * h;
+                s += (h * h) * p;
+                j += h * h * p.norm2();
+            }
+        }
+    }
+    let c = (1.0 / a) * s;
+    (a, c, j - a * c.norm2())
+}
+
+#[test]
+fn link_outlines_have_the_area_moments_of_a_brute_force_integral() {
+    use exolink::dynamics::section::Section;
+    // (what, joints in mm, counter-clockwise hull of them): a binary bar, a ternary
+    // link with its joints in line (the middle one off-centre), a thin plate, a wide
+    // plate and a four-joint plate; 20 mm wide, 8 mm bores.
+    let v = Vec2::new;
+    let shapes: Vec<(&str, Vec<Vec2>, Vec<Vec2>)> = vec![
+        (
+            "binary",
+            vec![v(0.0, 0.0), v(80.0, 30.0)],
+            vec![v(0.0, 0.0), v(80.0, 30.0)],
+        ),
+        (
+            "collinear ternary",
+            vec![v(0.0, 0.0), v(20.0, 10.0), v(100.0, 50.0)],
+            vec![v(0.0, 0.0), v(100.0, 50.0)],
+        ),
+        (
+            "thin plate",
+            vec![v(0.0, 0.0), v(100.0, 0.0), v(30.0, 3.0)],
+            vec![v(0.0, 0.0), v(100.0, 0.0), v(30.0, 3.0)],
+        ),
+        (
+            "wide plate",
+            vec![v(0.0, 0.0), v(60.0, 10.0), v(20.0, 70.0)],
+            vec![v(0.0, 0.0), v(60.0, 10.0), v(20.0, 70.0)],
+        ),
+        (
+            "four-joint plate",
+            vec![v(0.0, 0.0), v(50.0, -10.0), v(70.0, 40.0), v(10.0, 30.0)],
+            vec![v(0.0, 0.0), v(50.0, -10.0), v(70.0, 40.0), v(10.0, 30.0)],
+        ),
+    ];
+    let (r, bore, h) = (10.0, 8.0, 0.05);
+    for (what, joints, ccw) in shapes {
+        let s = Section::of_link(&joints, r, bore);
+        let (area, c, polar) = brute_force_section(&ccw, &joints, r, bore, h);
+        let (sc, sj) = (s.centroid().unwrap(), s.polar_at_centroid().unwrap());
+        assert!((s.area / area - 1.0).abs() < 1e-3, "{what}: area {} vs {area}", s.area);
+        assert!((sc - c).norm() < 0.02, "{what}: centroid {sc:?} vs {c:?}");
+        assert!((sj / polar - 1.0).abs() < 2e-3, "{what}: polar {sj} vs {polar}");
+        // The joints' mean is not the centroid of a grown outline unless symmetric.
+        let mean = (1.0 / joints.len() as f64) * joints.iter().fold(Vec2::ZERO, |a, &b| a + b);
+        if what == "collinear ternary" {
+            assert!(
+                (mean - c).norm() > 10.0,
+                "{what}: the bar's centre, not the joints' mean"
+            );
+        }
+    }
 }

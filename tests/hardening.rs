@@ -183,8 +183,9 @@ fn every_numeric_option_of_every_command_fails_cleanly_or_works() {
         );
         for opt in options {
             for value in HOSTILE {
-                // The benchmark runs for minutes with any valid value: only its refusals.
-                if cmd[0] == "bench" && matches!(value, "0" | "0.5") {
+                // The benchmark runs for minutes with any valid value: only its refusals
+                // (1e-320 is a valid transmission limit or reference J).
+                if cmd[0] == "bench" && matches!(value, "0" | "0.5" | "1e-320") {
                     continue;
                 }
                 cases.push((cmd.clone(), opt.clone(), value));

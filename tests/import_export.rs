@@ -311,9 +311,9 @@ fn the_assembly_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints
             for &j in &l.joints {
                 let q = pose[j];
                 assert!(
-                    circles
-                        .iter()
-                        .any(|c| (c.0 - q.x).abs() < 1e-6 && (c.1 - q.y).abs() < 1e-6 && (c.2 - 3.0).abs() < 1e-12),
+                    circles.iter().any(|c| (c.0 - q.x).abs() < 1e-6
+                        && (c.1 - q.y).abs() < 1e-6
+                        && (c.2 - 0.5 * assembly.hole_diameter_mm).abs() < 1e-12),
                     "hole for {} on {}",
                     d.linkage.joints[j],
                     l.name

@@ -116,6 +116,9 @@ pub struct Feasibility {
     /// revolution (rad), μ the angle between its two links at its middle joint; 0 at a
     /// singular (folded or stretched) position.
     pub transmission_rad: Vec<f64>,
+    /// The smallest distance between two hole centres on one part (a moving link or
+    /// the ground frame's pivots, mm; [`crate::linkage::geometry::closest_holes`]).
+    pub closest_holes_mm: f64,
 }
 
 /// |tan(e/2)| up to which [`atan_small`] is used: |e| ≤ 0.298 rad (17°).
@@ -398,6 +401,16 @@ impl Evaluator {
         }
         out.extent_mm = (x1 - x0).max(y1 - y0);
         out.footprint_mm = [x1 - x0, y1 - y0];
+        let first: Vec<Vec2> = (0..lk.joints.len())
+            .map(|j| {
+                let (xs, ys) = p.batch_rows(batch, j);
+                Vec2::new(
+                    xs.first().copied().unwrap_or(f64::NAN),
+                    ys.first().copied().unwrap_or(f64::NAN),
+                )
+            })
+            .collect();
+        out.closest_holes_mm = crate::linkage::geometry::closest_holes(lk, &first).map_or(f64::INFINITY, |c| c.0);
         out.transmission_rad.clear();
         for (_, step) in lk.dyad_steps() {
             let Some(&crate::linkage::groups::Dyad {

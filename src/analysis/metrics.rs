@@ -22,7 +22,7 @@ pub struct Metrics {
     pub energy_j: f64,
     /// Peak |motor torque| (N·m), no springs.
     pub peak_torque_nm: f64,
-    /// Moving mass (kg), links and the human segments they carry.
+    /// Moving mass (kg): links, their hardware and the human segments they carry.
     pub mass_kg: f64,
     /// Footprint: width and height of the bounding box of every joint (mm).
     pub footprint_mm: [f64; 2],
@@ -32,6 +32,10 @@ pub struct Metrics {
     pub min_transmission_deg: f64,
     /// The dyad where it occurs, e.g. `D–E–G`.
     pub worst_dyad: String,
+    /// The smallest distance between two hole centres on one part (mm).
+    pub closest_holes_mm: f64,
+    /// Those two holes, e.g. `A–B`.
+    pub closest_holes: String,
 }
 
 /// Footprint and per-dyad transmission over the revolution (no dynamics).
@@ -80,6 +84,12 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
         .map_err(|e| e.to_string())?
         .sizing();
     let (min_transmission_deg, worst_dyad) = worst_transmission(design, &f);
+    let pose = p.pose_at_phase(0.0).map_err(|e| e.to_string())?;
+    let lk = &design.linkage;
+    let (closest_holes_mm, closest_holes) = crate::linkage::geometry::closest_holes(lk, &pose)
+        .map_or((f64::INFINITY, String::new()), |(d, a, b)| {
+            (d, format!("{}–{}", lk.joints[a], lk.joints[b]))
+        });
     Ok(Metrics {
         objective_j: j,
         energy_j: z.energy_j,
@@ -89,6 +99,8 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
         extent_mm: f.extent_mm,
         min_transmission_deg,
         worst_dyad,
+        closest_holes_mm,
+        closest_holes,
     })
 }
 
@@ -118,10 +130,12 @@ pub struct ThesisReference {
     pub material: Metrics,
 }
 
-/// D112's figures for `gait` at `speed`, its material model carrying `subject`.
+/// D112's figures for `gait` at `speed`, its material model carrying `hardware` and
+/// `subject`.
 pub fn thesis_reference(
     gait: &Gait,
     subject: &crate::dynamics::Subject,
+    hardware: &crate::dynamics::Hardware,
     speed: f64,
 ) -> Result<ThesisReference, String> {
     let d = Design::thesis();
@@ -130,6 +144,7 @@ pub fn thesis_reference(
         &d.linkage,
         &d.prepare(),
         &crate::dynamics::LinkMaterial::default(),
+        hardware,
         Some(subject),
     )
     .map_err(|e| e.to_string())?;

@@ -196,7 +196,15 @@ impl Analysis {
             reference: lk
                 .same_structure(&crate::Design::thesis().linkage)
                 .ok()
-                .and_then(|_| crate::analysis::metrics::thesis_reference(gait, &doc.subject.subject(), speed).ok())
+                .and_then(|_| {
+                    crate::analysis::metrics::thesis_reference(
+                        gait,
+                        &doc.subject.subject(),
+                        &doc.settings.hardware,
+                        speed,
+                    )
+                    .ok()
+                })
                 .map(|r| r.best),
         })
     }

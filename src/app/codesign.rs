@@ -90,7 +90,10 @@ impl ExolinkApp {
             .linkage
             .same_structure(&crate::Design::thesis().linkage)
             .ok()
-            .and_then(|_| crate::analysis::metrics::thesis_reference(&doc.gait.gait, &subject, st.speed_fraction).ok())
+            .and_then(|_| {
+                crate::analysis::metrics::thesis_reference(&doc.gait.gait, &subject, &st.hardware, st.speed_fraction)
+                    .ok()
+            })
             .map(|r| r.best);
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),

@@ -394,6 +394,7 @@ impl ExolinkApp {
         });
         if let Some(m) = &a.metrics {
             engineering_rows(ui, m, a.reference.as_ref());
+            limit_rows(ui, m, self.doc());
         }
     }
 
@@ -532,6 +533,60 @@ impl ExolinkApp {
         }
         end_drag(self, &r2);
         end_drag(self, &r3);
+        self.hardware_section(ui);
+    }
+
+    /// The buildable-limits switch and the hardware the mass model and the bill of
+    /// materials count, each edit one undo step (a drag: one step).
+    fn hardware_section(&mut self, ui: &mut egui::Ui) {
+        let st = self.doc().settings.clone();
+        let mut n = st.clone();
+        let mut buildable = st.hole_limit || st.min_transmission_deg > 0.0;
+        let r0 = ui.checkbox(&mut buildable, "Buildable limits").on_hover_text(format!(
+            "Every dyad's transmission angle ≥ {}° and hole centres ≥ {} mm apart (the bore plus two webs); off: the thesis's problem",
+            crate::study::BUILDABLE_TRANSMISSION_DEG,
+            crate::text::num(st.hardware.min_hole_distance_mm())
+        ));
+        if r0.changed() {
+            n.set_limits(if buildable {
+                crate::study::Limits::Buildable
+            } else {
+                crate::study::Limits::Thesis
+            });
+        }
+        let mut drags = Vec::new();
+        egui::CollapsingHeader::new("Hardware")
+            .id_salt("hardware")
+            .show(ui, |ui| {
+                let h = &mut n.hardware;
+                let fields: [(&str, &mut f64, f64, f64, &str); 6] = [
+                    ("Pin", &mut h.pin_kg, 0.0, 5.0, " kg each"),
+                    ("Bushing", &mut h.bushing_kg, 0.0, 5.0, " kg each"),
+                    ("Thigh cuff", &mut h.thigh_cuff_kg, 0.0, 20.0, " kg"),
+                    ("Shank cuff", &mut h.shank_cuff_kg, 0.0, 20.0, " kg"),
+                    ("Bore", &mut h.bore_mm, 0.0, 19.0, " mm"),
+                    ("Least web", &mut h.min_web_mm, 0.0, 20.0, " mm"),
+                ];
+                for (k, (label, v, lo, hi, unit)) in fields.into_iter().enumerate() {
+                    ui.horizontal(|ui| {
+                        let l = ui.label(label);
+                        let r = ui
+                            .add(egui::DragValue::new(v).range(lo..=hi).speed(0.001).suffix(unit))
+                            .labelled_by(l.id);
+                        drags.push((12_000 + k as u64, r));
+                    });
+                }
+            });
+        if n != st {
+            let g = drags
+                .iter()
+                .find(|(_, r)| r.changed())
+                .and_then(|(key, r)| gesture_for(self, *key, r));
+            self.edit(Command::SetSettings(n), g);
+        }
+        for (_, r) in &drags {
+            end_drag(self, r);
+        }
     }
 
     fn spring_section(&mut self, ui: &mut egui::Ui) {
@@ -1213,6 +1268,41 @@ fn thumbnails() -> Vec<TypeThumb> {
             Some(TypeThumb { ty, sketch })
         })
         .collect()
+}
+
+/// The study's transmission and hole-distance limits against the design, one line
+/// each whether met or not (so that nothing below moves when one stops being met).
+fn limit_rows(ui: &mut egui::Ui, m: &crate::analysis::metrics::Metrics, doc: &crate::study::Document) {
+    let warn = ui.visuals().warn_fg_color;
+    let limits = doc.settings.problem_settings();
+    let short = doc.short_of_limits(m);
+    let line = |ui: &mut egui::Ui, set: Option<f64>, key: &str, met: String| {
+        match (set, short.iter().find(|s| s.starts_with(key))) {
+            (None, _) => ui.label(format!("No {key} limit (the thesis's problem)")),
+            (Some(_), Some(s)) => ui.colored_label(warn, format!("Limit: {s}")),
+            (Some(_), None) => ui.label(met),
+        };
+    };
+    line(
+        ui,
+        limits.min_transmission_deg,
+        "transmission",
+        format!(
+            "Transmission limit {}°: met",
+            crate::text::num(limits.min_transmission_deg.unwrap_or(0.0))
+        ),
+    );
+    line(
+        ui,
+        limits.min_hole_distance_mm,
+        "holes",
+        format!(
+            "Hole centres ≥ {} mm apart: met (closest {:.1} mm, {})",
+            crate::text::num(limits.min_hole_distance_mm.unwrap_or(0.0)),
+            m.closest_holes_mm,
+            m.closest_holes
+        ),
+    );
 }
 
 /// Energy, torque, transmission and footprint lines of the summary, each marked where

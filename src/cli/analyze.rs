@@ -26,8 +26,39 @@ pub(crate) fn analyze(
         );
     } else {
         print!("{}", report_text(design, gait, &result, xi));
+        if let Ok(m) = &metrics {
+            print_limits(&doc, m);
+        }
     }
     Ok(())
+}
+
+/// The study's engineering limits and what the design leaves short of them.
+fn print_limits(doc: &exolink::study::Document, m: &exolink::analysis::metrics::Metrics) {
+    let l = doc.settings.problem_settings();
+    let set: Vec<String> = [
+        l.min_transmission_deg
+            .map(|mu| format!("transmission ≥ {}°", exolink::text::num(mu))),
+        l.min_hole_distance_mm
+            .map(|d| format!("hole centres ≥ {} mm apart", exolink::text::num(d))),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if set.is_empty() {
+        println!("\nLimits: the thesis's problem (no transmission or hole limit)");
+        return;
+    }
+    let short = doc.short_of_limits(m);
+    println!(
+        "\nLimits: {} — {}",
+        set.join(", "),
+        if short.is_empty() {
+            "met".to_string()
+        } else {
+            short.join("; ")
+        }
+    );
 }
 
 /// `exolink analyze --modes`: every assembly at the design's crank angle at phase 0.

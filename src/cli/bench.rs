@@ -14,12 +14,16 @@ pub(crate) struct BenchArgs {
     /// Also run the best-J measurement with links ≤ 400 mm.
     #[arg(long)]
     compact: bool,
-    /// Co-design instead: inverse-dynamics evaluations per second, and the front's
-    /// hypervolume at 10, 30 and 60 s (or a sixth, a half and all of --budget) for
-    /// each seed, then the time until a front first holds a design at least as good as
-    /// D112 on every figure (`pareto --dominate thesis`).
+    /// Co-design instead (under a new study's buildable limits): inverse-dynamics
+    /// evaluations per second, and the front's hypervolume at a sixth, a half and all
+    /// of --budget for each seed, then the evaluations and seconds until a front first
+    /// holds a design at least as good as D112 on every figure, plain and with
+    /// `pareto --dominate thesis`.
     #[arg(long)]
     pareto: bool,
+    /// With --pareto: only the evaluations to a design at least as good as D112.
+    #[arg(long)]
+    beat_only: bool,
     /// Robustness of the synthesis instead: for each seed, J at 1, 3, 10 and 30 s (or
     /// the fractions 1/30, 1/10, 1/3 and all of --budget) and the time to the thesis's
     /// J (0.0542) and to 0.0104 (scipy's differential evolution after 2 million
@@ -29,7 +33,7 @@ pub(crate) struct BenchArgs {
     /// With --robust: the optimiser (de or ga).
     #[arg(long, value_enum, default_value_t = exolink::synthesis::Method::DifferentialEvolution)]
     method: exolink::synthesis::Method,
-    /// With --robust: the first seed (seeds run from it on).
+    /// With --robust or --pareto: the first seed (seeds run from it on).
     #[arg(long, default_value_t = 1, value_parser = count(0, 1_000_000))]
     first_seed: usize,
     /// With --robust: a transmission-angle limit (deg) every dyad keeps, min(μ, 180° − μ).
@@ -148,13 +152,18 @@ const HV_REFERENCE: [f64; 4] = [0.1, 20.0, 6.0, 900.0];
 
 /// `exolink bench --pareto`: D112's type from random starts, ¼ speed, thesis subject.
 fn bench_pareto(a: &BenchArgs) -> Result<()> {
+    use exolink::synthesis::Problem;
     use exolink::synthesis::pareto::{CoDesign, ParetoSettings, SEARCH_DYNAMICS_SAMPLES, hypervolume, run};
-    use exolink::synthesis::{Problem, ProblemSettings};
-    let problem = Problem::new(&Design::thesis(), &Gait::thesis(), ProblemSettings::default())?;
+    // The default (buildable) limits of a new study.
+    let limits = exolink::study::Document::new(Design::thesis())
+        .settings
+        .problem_settings();
+    let problem = Problem::new(&Design::thesis(), &Gait::thesis(), limits)?;
     let co = CoDesign {
         dynamics: exolink::dynamics::DynamicsPlan::new(&problem.linkage)?,
         problem,
         material: exolink::dynamics::LinkMaterial::default(),
+        hardware: exolink::dynamics::Hardware::default(),
         subject: exolink::dynamics::Subject::default(),
         speed_fraction: exolink::dynamics::DEFAULT_SPEED_FRACTION,
         dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
@@ -176,9 +185,12 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
         rayon::current_num_threads(),
         n as f64 / t.elapsed().as_secs_f64()
     );
+    if a.beat_only {
+        return evaluations_to_beat_the_thesis(&co, a);
+    }
     let marks = [a.budget / 6, a.budget / 2, a.budget];
     println!("hypervolume (fraction of the box {HV_IDEAL:?} … {HV_REFERENCE:?}) at {marks:?}:");
-    for seed in 1..=a.seeds as u64 {
+    for seed in a.first_seed as u64..(a.first_seed + a.seeds) as u64 {
         let mut at: Vec<f64> = Vec::new();
         let settings = ParetoSettings {
             seed,
@@ -206,18 +218,20 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
                 .map_or("-".into(), |p| format!("{:.5}", p.objectives[0]))
         );
     }
-    time_to_beat_the_thesis(&co, a)
+    evaluations_to_beat_the_thesis(&co, a)
 }
 
-/// With D112's figures as constraints (`pareto --dominate thesis`, no tracking starts):
-/// per seed, the time until the front first holds a design at least as good as D112 on
-/// every figure.
-fn time_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
-    use exolink::synthesis::pareto::{CoDesign, ParetoSettings, dominate, run};
-    let r = exolink::analysis::metrics::thesis_reference(&Gait::thesis(), &co.subject, co.speed_fraction)
+/// Per seed (from --first-seed), the evaluations and seconds until a front first holds
+/// a design at least as good as D112 on every figure (J, energy, peak torque, both
+/// footprint sides, transmission angle; the search's own figures), for the plain front
+/// (the default tracking starts) and for `pareto --dominate thesis` (D112's figures as
+/// constraints, no tracking starts), each under the default buildable limits.
+fn evaluations_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
+    use exolink::synthesis::pareto::{CoDesign, ParetoSettings, dominate};
+    let r = exolink::analysis::metrics::thesis_reference(&Gait::thesis(), &co.subject, &co.hardware, co.speed_fraction)
         .map_err(anyhow::Error::msg)?
         .best;
-    let mut limits = exolink::synthesis::ProblemSettings::default();
+    let mut limits = co.problem.settings().clone();
     let (max_j, caps) = dominate(&mut limits, co.max_j, &r);
     let beat = CoDesign {
         problem: exolink::synthesis::Problem::new(&Design::thesis(), &Gait::thesis(), limits)?,
@@ -225,37 +239,67 @@ fn time_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: &BenchA
         caps: Some(caps),
         ..co.clone()
     };
-    println!("time to a design at least as good as D112 on every figure (--dominate thesis):");
-    let mut times = Vec::new();
-    for seed in 1..=a.seeds as u64 {
-        let settings = ParetoSettings {
-            seed,
-            budget: Some(a.budget),
-            tracking_starts: 0,
-            ..ParetoSettings::default()
-        };
-        let mut first: Option<f64> = None;
-        let out = run(&beat, &settings, &Default::default(), |p, front| {
-            if first.is_none() && !front.is_empty() {
-                first = Some(p.elapsed_s);
-            }
-        });
+    for (what, co, tracking) in [
+        ("plain front", co, ParetoSettings::default().tracking_starts),
+        ("--dominate thesis", &beat, 0),
+    ] {
         println!(
-            "seed {seed}: {} | front {} at {:.0} s",
-            first.map_or("not within the budget".into(), |t| format!("{t:.1} s")),
-            out.front.len(),
-            out.elapsed_s
+            "{what}: evaluations (and seconds) to a design at least as good as D112, budget {:?}:",
+            a.budget
         );
-        times.push(first.unwrap_or(f64::INFINITY));
+        let mut found = Vec::new();
+        for seed in a.first_seed as u64..(a.first_seed + a.seeds) as u64 {
+            let settings = ParetoSettings {
+                seed,
+                budget: Some(a.budget),
+                tracking_starts: tracking,
+                ..ParetoSettings::default()
+            };
+            let first = first_beating(co, &settings, &r, tracking > 0);
+            match first {
+                Some((e, t)) => println!("seed {seed}: {e} evaluations ({t:.1} s)"),
+                None => println!("seed {seed}: none within the budget"),
+            }
+            found.extend(first.map(|f| f.0));
+        }
+        found.sort_unstable();
+        println!(
+            "{what}: {} of {} seeds; median {} evaluations, most {}",
+            found.len(),
+            a.seeds,
+            found.get(found.len() / 2).map_or("-".into(), |e| e.to_string()),
+            found.last().map_or("-".into(), |e| e.to_string())
+        );
     }
-    times.sort_by(f64::total_cmp);
-    println!(
-        "median {:.1} s, slowest {:.1} s over {} seeds",
-        times[times.len() / 2],
-        times[times.len() - 1],
-        times.len()
-    );
     Ok(())
+}
+
+/// The evaluations and seconds at the end of the first generation whose front holds a
+/// design at least as good as `r` on every figure (the run stops there); `None` within
+/// the budget.
+fn first_beating(
+    co: &exolink::synthesis::pareto::CoDesign,
+    settings: &exolink::synthesis::pareto::ParetoSettings,
+    r: &exolink::analysis::metrics::Metrics,
+    plain: bool,
+) -> Option<(u64, f64)> {
+    use exolink::synthesis::pareto::{at_least_as_good, run, run_with_reference};
+    let mut first: Option<(u64, f64)> = None;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let on_generation = |p: &exolink::synthesis::pareto::Progress, front: &[exolink::synthesis::pareto::Point]| {
+        if first.is_none() && front.iter().any(|q| at_least_as_good(q, r)) {
+            first = Some((p.evaluations, p.elapsed_s));
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    };
+    if plain {
+        // As `exolink pareto` runs a plain front of D112's type.
+        let clock = exolink::job::WallClock::start();
+        run_with_reference(co, r, settings, &stop, &clock, on_generation).ok()?;
+    } else {
+        run(co, settings, &stop, on_generation);
+    }
+    first
 }
 
 /// How long a running synthesis takes to stop after a cancel (the app's Cancel button):

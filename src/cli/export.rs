@@ -37,9 +37,10 @@ pub(crate) struct ExportArgs {
     /// `A=10`); repeatable.
     #[arg(long = "hole-at", value_name = "JOINT=MM", value_parser = parse_hole_at)]
     hole_at: Vec<(String, f64)>,
-    /// DXF: hole diameter at the joints (mm).
-    #[arg(long, default_value_t = 6.0, value_parser = real(0.5, 100.0, "mm"))]
-    hole: f64,
+    /// DXF: hole diameter at the joints (mm); default: the study's hardware bore (the
+    /// bushings' outer diameter, 8 mm).
+    #[arg(long, value_parser = real(0.5, 100.0, "mm"))]
+    hole: Option<f64>,
     /// GIF: frames per cycle.
     #[arg(long, default_value_t = 48, value_parser = count(exolink::io::export::GIF_FRAMES.0, exolink::io::export::GIF_FRAMES.1))]
     frames: usize,
@@ -72,7 +73,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
             a.phase,
             &DxfOptions {
                 link_width_mm: a.link_width,
-                hole_diameter_mm: a.hole,
+                hole_diameter_mm: a.hole.unwrap_or(doc.settings.hardware.bore_mm),
                 hole_at: a.hole_at.clone(),
                 layout: if a.layout == "assembly" {
                     DxfLayout::Assembly
@@ -88,7 +89,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 width_mm: a.link_width,
                 ..exolink::dynamics::LinkMaterial::default()
             };
-            exolink::io::parts::bom_csv(&design, &material, a.hole, &a.hole_at)?.into_bytes()
+            exolink::io::parts::bom_csv(&design, &material, &doc.settings.hardware, &a.hole_at)?.into_bytes()
         }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),

@@ -389,6 +389,19 @@ pub(crate) fn design_from_arg(arg: &str) -> Result<Design> {
     Ok(study_from_arg(arg)?.design)
 }
 
+/// The study with `--problem`'s limits, when given, replacing its own.
+pub(crate) fn with_problem(
+    mut study: exolink::study::Document,
+    problem: Option<&str>,
+) -> Result<exolink::study::Document> {
+    if let Some(code) = problem {
+        let limits = exolink::study::Limits::from_code(code)
+            .ok_or_else(|| anyhow::anyhow!("--problem must be `buildable` or `thesis`, got `{code}`"))?;
+        study.settings.set_limits(limits);
+    }
+    Ok(study)
+}
+
 /// A study from a file (project or design), or a blank design of a named type and
 /// configuration (`D112`) for the thesis gait.
 pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::study::Document> {

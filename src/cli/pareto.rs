@@ -19,12 +19,17 @@ pub(crate) struct ParetoArgs {
     /// number of threads; default: the study's (1).
     #[arg(long)]
     seed: Option<u64>,
-    /// Time budget, e.g. 60s, 10m.
-    #[arg(long, default_value = "60s", value_parser = parse_duration)]
-    budget: std::time::Duration,
+    /// Time budget, e.g. 60s, 10m; default: 60 s, none when --generations or
+    /// --evaluations is given.
+    #[arg(long, value_parser = parse_duration)]
+    budget: Option<std::time::Duration>,
     /// Stop after this many generations (also).
     #[arg(long, value_parser = count(0, exolink::synthesis::MAX_GENERATIONS))]
     generations: Option<usize>,
+    /// Stop after the generation that reaches this many evaluations (also): a run
+    /// limited by --generations or --evaluations alone is the same on a loaded machine.
+    #[arg(long, value_parser = count(1, 1_000_000_000_000))]
+    evaluations: Option<usize>,
     /// Population size.
     #[arg(long, default_value_t = ParetoSettings::default().population, value_parser = count(8, 10_000))]
     population: usize,
@@ -34,6 +39,12 @@ pub(crate) struct ParetoArgs {
     /// Singularity margin ξ (mm); default: the study's (5).
     #[arg(long, value_parser = xi_mm)]
     xi: Option<f64>,
+    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// hole centres on one part at least the hardware's bore plus two webs apart) or
+    /// `thesis` (the thesis's problem, without those two); default: the study's (a new
+    /// study, a design code or a design file: buildable).
+    #[arg(long, value_parser = ["buildable", "thesis"])]
+    problem: Option<String>,
     /// Smallest transmission angle min(μ, 180° − μ) of every dyad (deg); default: the
     /// study's limit, if any.
     #[arg(long, value_parser = transmission_deg)]
@@ -81,7 +92,7 @@ pub(crate) struct ParetoArgs {
 pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     use exolink::synthesis::ProblemSettings;
     use exolink::synthesis::pareto::run;
-    let mut study = study_from_arg(&a.design)?;
+    let mut study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
     if let Some(v) = a.speed {
         study.settings.speed_fraction = v;
     }
@@ -93,16 +104,14 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         Some(r) => Some(reference_metrics(r, &study)?),
         None => None,
     };
-    let mu = a
-        .min_transmission
-        .or((study.settings.min_transmission_deg > 0.0).then_some(study.settings.min_transmission_deg));
+    let of_study = study.settings.problem_settings();
     let limits = ProblemSettings {
         xi_mm: xi,
-        max_link_mm: a.max_link.or(study.settings.problem_settings().max_link_mm),
+        max_link_mm: a.max_link.or(of_study.max_link_mm),
         max_extent_mm: a.max_extent,
         max_footprint_mm: a.max_footprint,
-        min_transmission_deg: mu,
-        ..ProblemSettings::default()
+        min_transmission_deg: a.min_transmission.or(of_study.min_transmission_deg),
+        ..of_study
     };
     let starts = match &a.from {
         Some(p) => {
@@ -131,16 +140,24 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     let settings = ParetoSettings {
         seed: a.seed.unwrap_or(of_study.seed),
         population: a.population,
-        budget: Some(a.budget),
+        budget: a.budget.or_else(|| {
+            (a.generations.is_none() && a.evaluations.is_none()).then_some(std::time::Duration::from_secs(60))
+        }),
         generations: a.generations,
+        evaluations: a.evaluations.map(|e| e as u64),
         tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
         ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let quiet = a.json;
-    let outcome = run(&co, &settings, &cancel, |p, _| {
-        if !quiet && p.generation % 20 == 0 {
+    // A plain front of D112's type also holds designs at least as good as D112 where
+    // the search finds them.
+    let reference = (a.dominate.is_none() && co.springs == exolink::synthesis::pareto::SpringMode::None)
+        .then(|| thesis_figures(&study))
+        .flatten();
+    let progress = |p: &exolink::synthesis::pareto::Progress, _: &[exolink::synthesis::pareto::Point]| {
+        if !quiet && p.generation.is_multiple_of(20) {
             eprintln!(
                 "gen {:>4} | {:>7} evaluations | {:>5.1} s | front {:>3} | feasible {:>3} | best J {}",
                 p.generation,
@@ -151,7 +168,19 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
                 p.best_j.map_or("-".into(), |j| format!("{j:.5}"))
             );
         }
-    });
+    };
+    let outcome = match &reference {
+        Some(r) => exolink::synthesis::pareto::run_with_reference(
+            &co,
+            r,
+            &settings,
+            &cancel,
+            &exolink::job::WallClock::start(),
+            progress,
+        )
+        .map_err(anyhow::Error::msg)?,
+        None => run(&co, &settings, &cancel, progress),
+    };
     write_front(a, &study, &co, &outcome)
 }
 
@@ -172,6 +201,7 @@ fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolin
         let t = exolink::analysis::metrics::thesis_reference(
             &study.gait.gait,
             &study.subject.subject(),
+            &study.settings.hardware,
             study.settings.speed_fraction,
         )
         .map_err(anyhow::Error::msg)
@@ -231,6 +261,24 @@ struct Row {
     beats: bool,
 }
 
+/// D112's figures for this study (the better of Table 7.2 and the material model),
+/// when the study's design is of D112's type.
+fn thesis_reference_of(study: &exolink::study::Document) -> Option<exolink::analysis::metrics::ThesisReference> {
+    study.design.linkage.same_structure(&Design::thesis().linkage).ok()?;
+    exolink::analysis::metrics::thesis_reference(
+        &study.gait.gait,
+        &study.subject.subject(),
+        &study.settings.hardware,
+        study.settings.speed_fraction,
+    )
+    .ok()
+}
+
+/// The better of D112's figures for this study, when its design is of D112's type.
+fn thesis_figures(study: &exolink::study::Document) -> Option<exolink::analysis::metrics::Metrics> {
+    thesis_reference_of(study).map(|r| r.best)
+}
+
 /// Re-measures every front design as `analyze` and `dynamics` would, writes the files
 /// and prints the front.
 fn write_front(
@@ -250,19 +298,7 @@ fn write_front(
     let mut header: Vec<String> = FRONT_COLUMNS.iter().map(|c| c.to_string()).collect();
     header.extend(co.problem.linkage.params.iter().map(|p| p.name.clone()));
     let mut csv = exolink::text::CsvTable::new(header);
-    let reference = study
-        .design
-        .linkage
-        .same_structure(&Design::thesis().linkage)
-        .ok()
-        .and_then(|_| {
-            exolink::analysis::metrics::thesis_reference(
-                &study.gait.gait,
-                &study.subject.subject(),
-                study.settings.speed_fraction,
-            )
-            .ok()
-        });
+    let reference = thesis_reference_of(study);
     let mut rows = Vec::new();
     for (k, p) in outcome.front.iter().enumerate() {
         let mut doc = study.clone();

@@ -30,6 +30,12 @@ pub(crate) struct ProcedureArgs {
     /// limit, largest link and seed are the defaults of the options below.
     #[arg(long)]
     study: Option<PathBuf>,
+    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// hole centres on one part at least the hardware's bore plus two webs apart) or
+    /// `thesis` (the thesis's problem, without those two); default: the study's (a new
+    /// study, a design code or a design file: buildable).
+    #[arg(long, value_parser = ["buildable", "thesis"])]
+    problem: Option<String>,
     /// Singularity margin ξ (mm); default: the study's (5).
     #[arg(long, value_parser = xi_mm)]
     xi: Option<f64>,
@@ -87,16 +93,12 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         "hip,knee" | "knee,hip" => false,
         other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
     };
-    let study = match a.study.as_deref() {
-        Some(p) => Some(load_study(Some(p))?),
-        None => None,
+    let study = with_problem(load_study(a.study.as_deref())?, a.problem.as_deref())?;
+    let gait = match a.gait.as_deref() {
+        Some(p) => load_gait(p)?.gait,
+        None => study.gait.gait.clone(),
     };
-    let gait = match (a.gait.as_deref(), &study) {
-        (Some(p), _) => load_gait(p)?.gait,
-        (None, Some(s)) => s.gait.gait.clone(),
-        (None, None) => Gait::thesis(),
-    };
-    let base = study.as_ref().map(|s| s.procedure_settings()).unwrap_or_default();
+    let base = study.procedure_settings();
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
         candidate_budget: a.budget,

@@ -43,6 +43,12 @@ pub(crate) struct SynthArgs {
     /// Footprint limit WxH (mm): the bounding box of every joint over the cycle.
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
+    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// hole centres on one part at least the hardware's bore plus two webs apart) or
+    /// `thesis` (the thesis's problem, without those two); default: the study's (a new
+    /// study, a design code or a design file: buildable).
+    #[arg(long, value_parser = ["buildable", "thesis"])]
+    problem: Option<String>,
     /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg); default:
     /// the study's limit, if any.
     #[arg(long, value_parser = transmission_deg)]
@@ -86,7 +92,7 @@ pub(crate) struct SynthArgs {
 /// `exolink synth`.
 pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     use exolink::synthesis::{Problem, ProblemSettings, run};
-    let study = study_from_arg(&a.design)?;
+    let study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
     let design = study.design.clone();
     let gait = match a.gait.as_deref() {
         Some(p) => load_gait(p)?.gait,
@@ -110,6 +116,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         max_extent_mm: a.max_extent,
         max_footprint_mm: a.max_footprint,
         min_transmission_deg: a.min_transmission.or(of_study.min_transmission_deg),
+        min_hole_distance_mm: of_study.min_hole_distance_mm,
         bounds: a.bounds.clone(),
         fixed: Vec::new(),
         thigh_mm: thigh,
@@ -181,6 +188,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
                     "xi_mm": xi,
                     "max_link_mm": problem_settings.max_link_mm,
                     "min_transmission_deg": problem_settings.min_transmission_deg,
+                    "min_hole_distance_mm": problem_settings.min_hole_distance_mm,
                 },
                 "feasible": outcome.feasible,
                 "objective_j": outcome.best.fitness.j,

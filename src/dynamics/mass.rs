@@ -2,6 +2,7 @@
 //! the link material and outline), and the user's thigh and shank (Winter's segment
 //! fractions).
 
+use super::section::Section;
 use super::*;
 use crate::geom::Vec2;
 use crate::linkage::kinematics::Prepared;
@@ -173,40 +174,45 @@ impl MassModel {
             elements.push(link_element(li, l, &pos, c, m, inertia));
         }
         if let Some(s) = subject {
-            human_segments(lk, p, &pos, s, &mut elements)?;
+            human_segments(lk, p, &pos, s, &Hardware::none(), &mut elements)?;
         }
         Ok(MassModel { elements })
     }
 
     /// Links made of `material`: each link is the outline a workshop cuts — the convex
-    /// hull of its joints offset by half the bar width (a stadium for a binary link, a
-    /// rounded plate for a ternary one), of the material's thickness and density — so
-    /// that masses, centres of mass and inertias follow the dimensions. Plus the
-    /// subject's thigh and shank (de Leva 1996, or the thesis subject's measured
-    /// masses) on the links that carry the `hip` and `knee` outputs.
+    /// hull of its joints grown by half the bar width (a stadium for a binary link or
+    /// joints in line, a rounded plate otherwise) less the `hardware`'s bore at each
+    /// joint, of the material's thickness and density — so that masses, centres of mass
+    /// and inertias follow the dimensions; the hardware's pins and bushings on the links
+    /// that carry them. With a `subject`, also their thigh and shank (de Leva 1996, or
+    /// the thesis subject's measured masses) and the hardware's cuffs at the segments'
+    /// centres of mass, on the links that carry the `hip` and `knee` outputs.
     pub fn of_material(
         lk: &Linkage,
         p: &Prepared<'_>,
         material: &LinkMaterial,
+        hardware: &Hardware,
         subject: Option<&Subject>,
     ) -> Result<MassModel, DynamicsError> {
         material.check()?;
+        hardware.check(material.width_mm)?;
         let pos = p.pose_at_phase(0.0)?;
         let r = 0.5e-3 * material.width_mm;
-        let t = 1e-3 * material.thickness_mm;
+        let per_m2 = material.density_kg_m3 * 1e-3 * material.thickness_mm;
         let mut elements = Vec::new();
         for (li, l) in lk.links.iter().enumerate() {
-            let pts: Vec<Vec2> = l.joints.iter().map(|&j| 1e-3 * pos[j]).collect();
-            let (area, perimeter, c, spread) = outline(&pts);
-            // A convex outline offset by r: area A + P·r + π r² (Steiner's formula).
-            let m = material.density_kg_m3 * t * (area + perimeter * r + std::f64::consts::PI * r * r);
-            // Inertia about the centroid: the joints' spread (bar m·L²/12, plate about
-            // m·mean|q − c|²/4) plus the width's share (a disc-like r²/2 term).
-            let inertia = m * (spread + 0.5 * r * r);
-            elements.push(link_element(li, l, &pos, c, m, inertia));
+            // About the link's first joint: the moments stay well conditioned.
+            let o = 1e-3 * pos[l.joints[0]];
+            let pts: Vec<Vec2> = l.joints.iter().map(|&j| 1e-3 * pos[j] - o).collect();
+            let s = Section::of_link(&pts, r, 1e-3 * hardware.bore_mm);
+            let (Some(c), Some(own)) = (s.centroid(), s.polar_at_centroid()) else {
+                return Err(DynamicsError::MassModel(format!("link {} has no area", l.name)));
+            };
+            elements.push(link_element(li, l, &pos, c + o, per_m2 * s.area, per_m2 * own));
         }
+        hardware_elements(lk, &pos, hardware, &mut elements);
         if let Some(s) = subject {
-            human_segments(lk, p, &pos, s, &mut elements)?;
+            human_segments(lk, p, &pos, s, hardware, &mut elements)?;
         }
         Ok(MassModel { elements })
     }
@@ -263,39 +269,6 @@ impl LinkMaterial {
     }
 }
 
-/// Area (m²), perimeter (m), centroid and mean squared distance of the points from
-/// the centroid (m²) of the convex hull of a link's joints (m): a segment for two
-/// joints (area 0, perimeter twice its length), a polygon for more.
-pub(super) fn outline(pts: &[Vec2]) -> (f64, f64, Vec2, f64) {
-    let hull = crate::linkage::geometry::hull(pts.to_vec());
-    let n = hull.len();
-    let mean = (1.0 / pts.len() as f64) * pts.iter().fold(Vec2::ZERO, |a, &b| a + b);
-    if n < 3 {
-        let len = if n == 2 { (hull[1] - hull[0]).norm() } else { 0.0 };
-        // A uniform bar: mean squared distance L²/12.
-        return (0.0, 2.0 * len, mean, len * len / 12.0);
-    }
-    let (mut a2, mut cx, mut cy, mut per) = (0.0, 0.0, 0.0, 0.0);
-    for i in 0..n {
-        let (p, q) = (hull[i], hull[(i + 1) % n]);
-        let cr = p.cross(q);
-        a2 += cr;
-        cx += (p.x + q.x) * cr;
-        cy += (p.y + q.y) * cr;
-        per += (q - p).norm();
-    }
-    let area = 0.5 * a2.abs();
-    if !(area > 1e-12) {
-        let len = 0.5 * per;
-        return (0.0, per, mean, len * len / 12.0);
-    }
-    let c = Vec2::new(cx / (3.0 * a2), cy / (3.0 * a2));
-    // A uniform triangle: its area's mean squared distance from the centroid is
-    // (a² + b² + c²)/36, a quarter of its vertices' (a² + b² + c²)/9; used for plates.
-    let spread = pts.iter().map(|q| (*q - c).norm2()).sum::<f64>() / pts.len() as f64;
-    (area, per, c, 0.25 * spread)
-}
-
 /// The mass element of link `li` with its COM at `c` (m).
 pub(super) fn link_element(
     li: usize,
@@ -327,12 +300,14 @@ pub(super) fn link_element(
 }
 
 /// The subject's thigh and shank-and-foot on the links that carry the `hip` and
-/// `knee` outputs (nothing when the linkage lacks either output).
+/// `knee` outputs, each with the hardware's cuff (a point mass at the segment's centre
+/// of mass); nothing when the linkage lacks either output.
 pub(super) fn human_segments(
     lk: &Linkage,
     p: &Prepared<'_>,
     pos: &[Vec2],
     s: &Subject,
+    hardware: &Hardware,
     elements: &mut Vec<MassElement>,
 ) -> Result<(), DynamicsError> {
     let Some(leg) = lk.leg else { return Ok(()) };
@@ -349,17 +324,19 @@ pub(super) fn human_segments(
     let thigh_len = 1e-3 * (pos[kj] - pos[hj]).norm();
     let (fm, fc, fr) = THIGH;
     let m = s.thigh_kg.unwrap_or(fm * s.body_mass_kg);
+    let com = ComSpec {
+        from: hj,
+        toward: kj,
+        r_m: fc * thigh_len,
+        gamma_rad: 0.0,
+    };
+    elements.push(cuff("thigh cuff", thigh, hardware.thigh_cuff_kg, &com));
     elements.push(MassElement {
         name: "thigh".into(),
         link: thigh,
         mass_kg: m,
         inertia_kgm2: m * (fr * thigh_len).powi(2),
-        com: ComSpec {
-            from: hj,
-            toward: kj,
-            r_m: fc * thigh_len,
-            gamma_rad: 0.0,
-        },
+        com,
     });
     // The shank axis is at the knee offset from K→J (knee = 0 when thigh and shank are
     // aligned).
@@ -367,17 +344,64 @@ pub(super) fn human_segments(
     let (fm, fc, fr) = SHANK_FOOT;
     let m = s.shank_kg.unwrap_or(fm * s.body_mass_kg);
     let l = s.shank_length_m;
+    let com = ComSpec {
+        from: kk,
+        toward: jj,
+        r_m: fc * l,
+        gamma_rad: -offset,
+    };
+    elements.push(cuff("shank cuff", shank, hardware.shank_cuff_kg, &com));
     elements.push(MassElement {
         name: "shank and foot".into(),
         link: shank,
         mass_kg: m,
         inertia_kgm2: m * (fr * l).powi(2),
-        com: ComSpec {
-            from: kk,
-            toward: jj,
-            r_m: fc * l,
-            gamma_rad: -offset,
-        },
+        com,
     });
+    elements.retain(|e| !(e.name.ends_with(" cuff") && e.mass_kg == 0.0));
     Ok(())
+}
+
+/// A cuff of `kg` at `com` on `link`, as a point mass.
+fn cuff(name: &str, link: LinkId, kg: f64, com: &ComSpec) -> MassElement {
+    MassElement {
+        name: name.into(),
+        link,
+        mass_kg: kg,
+        inertia_kgm2: 0.0,
+        com: com.clone(),
+    }
+}
+
+/// One element per moving link for the hardware it carries: a bushing in each of its
+/// holes, and the pin of each of its joints that is pinned (shared with another link
+/// or the ground) and has no earlier link to carry it. Pins and bushings are small
+/// cylinders on the joint axes: m·d²/8 about their own axes (a ring: m·(d₁² + d₂²)/8).
+fn hardware_elements(lk: &Linkage, pos: &[Vec2], hw: &Hardware, elements: &mut Vec<MassElement>) {
+    let pinned =
+        |j: JointId| lk.links.iter().filter(|l| l.joints.contains(&j)).count() >= 2 || lk.ground_joints.contains(&j);
+    let (dp, db) = (1e-3 * hw.pin_diameter_mm, 1e-3 * hw.bore_mm);
+    let bushing_own = hw.bushing_kg * (dp * dp + db * db) / 8.0;
+    let pin_own = hw.pin_kg * dp * dp / 8.0;
+    for (li, l) in lk.links.iter().enumerate() {
+        // (position m, mass kg, own inertia kg·m²) of each piece on this link.
+        let mut pieces: Vec<(Vec2, f64, f64)> = Vec::new();
+        for &j in &l.joints {
+            let at = 1e-3 * pos[j];
+            pieces.push((at, hw.bushing_kg, bushing_own));
+            let first_owner = lk.links.iter().position(|k| k.joints.contains(&j)) == Some(li);
+            if pinned(j) && first_owner {
+                pieces.push((at, hw.pin_kg, pin_own));
+            }
+        }
+        let m: f64 = pieces.iter().map(|p| p.1).sum();
+        if !(m > 0.0) {
+            continue;
+        }
+        let c = (1.0 / m) * pieces.iter().fold(Vec2::ZERO, |a, p| a + p.1 * p.0);
+        let inertia = pieces.iter().map(|p| p.2 + p.1 * (p.0 - c).norm2()).sum();
+        let mut e = link_element(li, l, pos, c, m, inertia);
+        e.name = format!("hardware on {}", l.name);
+        elements.push(e);
+    }
 }

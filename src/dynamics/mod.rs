@@ -14,12 +14,15 @@ use crate::linkage::model::Linkage;
 use serde::Serialize;
 use std::f64::consts::TAU;
 
+mod hardware;
 mod inverse;
 mod mass;
 mod pendulum;
 pub mod predictive;
+pub mod section;
 mod spring_study;
 mod springs;
+pub use hardware::Hardware;
 pub use inverse::{DynamicsPlan, inverse_dynamics};
 pub use mass::*;
 pub use pendulum::*;

@@ -264,7 +264,7 @@ pub enum DxfLayout {
 pub struct DxfOptions {
     /// Width of each link's outline (mm).
     pub link_width_mm: f64,
-    /// Hole diameter at each joint (mm): the pin's.
+    /// Hole diameter at each joint (mm): the bore the bushing is pressed into.
     pub hole_diameter_mm: f64,
     /// Other diameters at named joints (mm), e.g. a bearing seat at the crank pivot.
     pub hole_at: Vec<(String, f64)>,
@@ -282,7 +282,7 @@ impl Default for DxfOptions {
     fn default() -> Self {
         Self {
             link_width_mm: 20.0,
-            hole_diameter_mm: 6.0,
+            hole_diameter_mm: crate::dynamics::Hardware::default().bore_mm,
             hole_at: Vec::new(),
             layout: DxfLayout::Parts,
             sheet_mm: (600.0, 400.0),

@@ -173,20 +173,22 @@ pub fn check_holes(design: &Design, width_mm: f64, pin_mm: f64, hole_at: &[(Stri
 }
 
 /// The bill of materials as CSV: one row per link (hole-centre distances, outline
-/// size, material, thickness, mass from [`MassModel::of_material`]), then the pins (one
-/// per joint shared by two links or a link and the ground) and bearings (one per hole
-/// in a moving link).
-/// `hole_at` names joints whose holes have another diameter than `pin_mm` (bearing
-/// seats); the bushings and seats are counted per diameter.
+/// size, material, thickness, mass from [`MassModel::of_material`] with its bores),
+/// then the `hardware`'s pins (one per joint shared by two links or a link and the
+/// ground) and bushings (one per hole in a moving link), each row's mass the whole
+/// row's. `hole_at` names joints whose holes have another diameter than the bore
+/// (bearing seats, counted per diameter, their mass not known here).
 pub fn bom_csv(
     design: &Design,
     material: &LinkMaterial,
-    pin_mm: f64,
+    hardware: &crate::dynamics::Hardware,
     hole_at: &[(String, f64)],
 ) -> Result<String, PartsError> {
-    check_holes(design, material.width_mm, pin_mm, hole_at)?;
+    check_holes(design, material.width_mm, hardware.bore_mm, hole_at)?;
+    let pin_mm = hardware.pin_diameter_mm;
+    let bore_mm = hardware.bore_mm;
     let parts = flat_parts(design, material.width_mm)?;
-    let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, None)?;
+    let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, hardware, None)?;
     let mut t = crate::text::CsvTable::new([
         "item",
         "name",
@@ -229,7 +231,7 @@ pub fn bom_csv(
             links >= 2 || (links == 1 && lk.ground_joints.contains(&j))
         })
         .count();
-    let other = |item: &str, name: String, n: usize, material: &str| {
+    let other = |item: &str, name: String, n: usize, material: &str, kg: Option<f64>| {
         [
             item.to_string(),
             name,
@@ -239,14 +241,20 @@ pub fn bom_csv(
             String::new(),
             material.into(),
             String::new(),
-            String::new(),
+            kg.map_or(String::new(), |kg| format!("{:.4}", kg * n as f64)),
         ]
     };
-    t.row(other("pin", format!("Ø{pin_mm} mm shoulder pin"), pins, "steel"));
-    // Holes by diameter: bushings at the pin size, bearings at any other.
+    t.row(other(
+        "pin",
+        format!("Ø{pin_mm} mm shoulder pin"),
+        pins,
+        "steel",
+        Some(hardware.pin_kg),
+    ));
+    // Holes by diameter: bushings in the bore, bearings at any other.
     let mut by_size: Vec<(f64, usize)> = Vec::new();
     for (joint, _) in parts.iter().flat_map(|p| &p.holes) {
-        let d = hole_at.iter().find(|h| &h.0 == joint).map_or(pin_mm, |h| h.1);
+        let d = hole_at.iter().find(|h| &h.0 == joint).map_or(bore_mm, |h| h.1);
         match by_size.iter_mut().find(|b| b.0 == d) {
             Some(b) => b.1 += 1,
             None => by_size.push((d, 1)),
@@ -254,8 +262,12 @@ pub fn bom_csv(
     }
     by_size.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (d, n) in by_size {
-        let what = if d == pin_mm { "flanged bushing" } else { "bearing seat" };
-        t.row(other("bearing", format!("Ø{d} mm {what}"), n, ""));
+        let (name, kg) = if d == bore_mm {
+            (format!("Ø{pin_mm}/{d} mm flanged bushing"), Some(hardware.bushing_kg))
+        } else {
+            (format!("Ø{d} mm bearing seat"), None)
+        };
+        t.row(other("bearing", name, n, "", kg));
     }
     Ok(t.finish())
 }

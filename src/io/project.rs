@@ -102,6 +102,10 @@ pub struct AnalysisEntry {
     pub xi_mm: f64,
     /// Transmission-angle limit (deg), 0 = none.
     pub min_transmission_deg: f64,
+    /// Whether hole centres must be the hardware's distance apart (files written before
+    /// it was saved: no).
+    #[serde(default)]
+    pub hole_limit: bool,
 }
 
 /// The synthesis section.
@@ -139,6 +143,10 @@ pub struct ProjectFile {
     pub analysis: AnalysisEntry,
     /// Last synthesis settings.
     pub synthesis: SynthesisEntry,
+    /// The pins, bushings and cuffs the device carries (the defaults in files written
+    /// before it was saved).
+    #[serde(default)]
+    pub hardware: crate::dynamics::Hardware,
 }
 
 /// Index of the design's measured thigh length ([`crate::linkage::model::Linkage::thigh_param`]).
@@ -175,6 +183,7 @@ impl ProjectFile {
                 speed_fraction: st.speed_fraction,
                 xi_mm: st.xi_mm,
                 min_transmission_deg: st.min_transmission_deg,
+                hole_limit: st.hole_limit,
             },
             synthesis: SynthesisEntry {
                 method: st.synthesis.method.code().into(),
@@ -182,6 +191,7 @@ impl ProjectFile {
                 budget_s: st.synthesis.budget_s,
                 max_link_mm: st.synthesis.max_link_mm,
             },
+            hardware: st.hardware.clone(),
         }
     }
 
@@ -251,12 +261,14 @@ impl ProjectFile {
             speed_fraction: self.analysis.speed_fraction,
             xi_mm: self.analysis.xi_mm,
             min_transmission_deg: self.analysis.min_transmission_deg,
+            hole_limit: self.analysis.hole_limit,
             synthesis: SynthesisSetting {
                 budget_s: self.synthesis.budget_s,
                 seed: self.synthesis.seed,
                 max_link_mm: self.synthesis.max_link_mm,
                 method,
             },
+            hardware: self.hardware.clone(),
         };
         settings.check().map_err(|m| field("analysis/synthesis", m))?;
         Ok(Document {

@@ -63,3 +63,28 @@ pub fn plate(pts: &[Vec2]) -> Option<Vec<Vec2>> {
     let perimeter: f64 = (0..n).map(|i| (h[(i + 1) % n] - h[i]).norm()).sum();
     (area2.abs() >= 2e-6 * perimeter * perimeter).then_some(h)
 }
+
+/// The two hole centres closest together on one part — a moving link, or the ground
+/// frame's pivots — at pose `pos` (mm): their distance (mm) and joints. Links are
+/// rigid, so any pose gives the same answer. `None` when no part has two joints.
+pub fn closest_holes(linkage: &Linkage, pos: &[Vec2]) -> Option<(f64, usize, usize)> {
+    let parts = linkage
+        .links
+        .iter()
+        .map(|l| l.joints.as_slice())
+        .chain(std::iter::once(linkage.ground_joints.as_slice()));
+    let mut best: Option<(f64, usize, usize)> = None;
+    for joints in parts {
+        for (k, &a) in joints.iter().enumerate() {
+            for &b in &joints[k + 1..] {
+                let d = (pos[b] - pos[a]).norm();
+                // NaN (a pose that did not close) counts as coincident holes.
+                let d = if d.is_nan() { 0.0 } else { d };
+                if best.is_none_or(|x| d < x.0) {
+                    best = Some((d, a, b));
+                }
+            }
+        }
+    }
+    best
+}

@@ -236,7 +236,7 @@ fn best_of(id: LegId, c: Contender, doc: &Document) -> LegBest {
     let figures = leg_design(id, &c.mode, c.values.clone())
         .map_err(|e| e.to_string())
         .and_then(|d| {
-            let mass = crate::study::mass_model(&d, &doc.subject)?;
+            let mass = crate::study::mass_model(&d, &doc.subject, &doc.settings.hardware)?;
             crate::analysis::metrics::metrics(&d, &doc.gait.gait, &mass, doc.settings.speed_fraction)
         });
     let diagnosis = (!c.feasible).then(|| crate::synthesis::diagnose(&c.problem, &c.values));
@@ -320,7 +320,7 @@ mod tests {
         let ev = Evaluator::new(&doc.gait.gait, &d.linkage).unwrap();
         let j = ev.objective(&p, &mut Scratch::new(&d.linkage)).unwrap();
         assert!((j - best.objective_j.unwrap()).abs() <= 1e-12 * j.max(1.0));
-        let mass = crate::study::mass_model(&d, &doc.subject).unwrap();
+        let mass = crate::study::mass_model(&d, &doc.subject, &doc.settings.hardware).unwrap();
         let m = crate::analysis::metrics::metrics(&d, &doc.gait.gait, &mass, doc.settings.speed_fraction).unwrap();
         assert_eq!(best.figures.as_ref(), Some(&Figures::of(&m)));
         // The same leg, settings and seed give the same result.

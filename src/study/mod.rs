@@ -6,7 +6,9 @@
 
 mod runs;
 
-use crate::dynamics::{Engagement, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS};
+use crate::dynamics::{
+    Engagement, Hardware, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS,
+};
 use crate::gait::Gait;
 use crate::gait::import::ImportReport;
 use crate::linkage::design::Design;
@@ -146,7 +148,7 @@ impl SubjectSetting {
 /// user's body mass — gets links that follow their dimensions
 /// ([`MassModel::of_material`], aluminium flat bar by default) carrying the subject's
 /// thigh and shank.
-pub fn mass_model(design: &Design, subject: &SubjectSetting) -> Result<MassModel, String> {
+pub fn mass_model(design: &Design, subject: &SubjectSetting, hardware: &Hardware) -> Result<MassModel, String> {
     let thesis = Design::thesis();
     if subject.thesis_masses
         && design.values == thesis.values
@@ -156,8 +158,14 @@ pub fn mass_model(design: &Design, subject: &SubjectSetting) -> Result<MassModel
         return Ok(m);
     }
     let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
-    MassModel::of_material(&design.linkage, &p, &LinkMaterial::default(), Some(&subject.subject()))
-        .map_err(|e| e.to_string())
+    MassModel::of_material(
+        &design.linkage,
+        &p,
+        &LinkMaterial::default(),
+        hardware,
+        Some(&subject.subject()),
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// The gait a study designs for, with its import report.
@@ -198,10 +206,18 @@ pub struct StudySettings {
     pub speed_fraction: f64,
     /// Singularity margin ξ (mm) for the analysis and synthesis.
     pub xi_mm: f64,
-    /// Smallest acceptable transmission angle (deg) reported against; 0 = none.
+    /// Smallest transmission angle (deg) every dyad must keep; 0 = none. New studies
+    /// ask [`BUILDABLE_TRANSMISSION_DEG`]; the thesis's problem none.
     pub min_transmission_deg: f64,
+    /// Whether two hole centres on one part must be at least the hardware's
+    /// [`Hardware::min_hole_distance_mm`] apart (new studies: yes; the thesis's
+    /// problem: no).
+    pub hole_limit: bool,
     /// The last synthesis settings.
     pub synthesis: SynthesisSetting,
+    /// The pins, bushings and cuffs the built device carries: in the mass model, the
+    /// bill of materials and the smallest hole-centre distance.
+    pub hardware: Hardware,
 }
 
 impl Default for StudySettings {
@@ -209,18 +225,53 @@ impl Default for StudySettings {
         StudySettings {
             speed_fraction: crate::dynamics::DEFAULT_SPEED_FRACTION,
             xi_mm: 5.0,
-            min_transmission_deg: 0.0,
+            min_transmission_deg: BUILDABLE_TRANSMISSION_DEG,
+            hole_limit: true,
             synthesis: SynthesisSetting {
                 budget_s: crate::synthesis::DEFAULT_BUDGET_S,
                 seed: 1,
                 max_link_mm: 0.0,
                 method: crate::synthesis::Method::default(),
             },
+            hardware: Hardware::default(),
+        }
+    }
+}
+
+/// The smallest transmission angle (deg) a new study asks of every dyad: 30°, the
+/// usual lower limit for a linkage that runs smoothly (Norton, *Design of Machinery*,
+/// 5th ed., §3.3; practice asks 30–40°).
+pub const BUILDABLE_TRANSMISSION_DEG: f64 = 30.0;
+
+/// The engineering limits a study designs under.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limits {
+    /// What a device must meet to be made: transmission angles of at least
+    /// [`BUILDABLE_TRANSMISSION_DEG`] and hole centres the hardware's distance apart.
+    Buildable,
+    /// The thesis's problem (Grashof loops, closure, ξ, joint limits and bounds only).
+    Thesis,
+}
+
+impl Limits {
+    /// `buildable` or `thesis`.
+    pub fn from_code(code: &str) -> Option<Limits> {
+        match code {
+            "buildable" => Some(Limits::Buildable),
+            "thesis" => Some(Limits::Thesis),
+            _ => None,
         }
     }
 }
 
 impl StudySettings {
+    /// Sets the transmission and hole limits of `limits` (ξ and the rest kept).
+    pub fn set_limits(&mut self, limits: Limits) {
+        let buildable = limits == Limits::Buildable;
+        self.min_transmission_deg = if buildable { BUILDABLE_TRANSMISSION_DEG } else { 0.0 };
+        self.hole_limit = buildable;
+    }
+
     /// Checks the ranges; the message names the field.
     pub fn check(&self) -> Result<(), String> {
         let s = &self.synthesis;
@@ -240,6 +291,9 @@ impl StudySettings {
                 return Err(format!("{name} must be {lo}–{hi}, got {}", crate::text::num(v)));
             }
         }
+        self.hardware
+            .check(LinkMaterial::default().width_mm)
+            .map_err(|e| e.to_string())?;
         if s.max_link_mm > 0.0 && s.max_link_mm < 1.0 {
             return Err(format!(
                 "largest link (mm) must be 0 (none) or at least 1 mm, got {}",
@@ -285,7 +339,7 @@ impl Document {
 
     /// The mass model of the design carrying this subject's leg ([`mass_model`]).
     pub fn mass_model(&self) -> Result<MassModel, String> {
-        mass_model(&self.design, &self.subject)
+        mass_model(&self.design, &self.subject, &self.settings.hardware)
     }
 
     /// The hip and knee spring settings an optimised spring case stands for: its

@@ -10,7 +10,8 @@ use crate::synthesis::procedure::ProcedureSettings;
 use crate::synthesis::{ProblemSettings, Settings};
 
 impl StudySettings {
-    /// The synthesis constraints the study sets (ξ, largest link, transmission limit),
+    /// The synthesis constraints the study sets (ξ, largest link, transmission and hole
+    /// limits),
     /// the rest at their defaults: what the app's synthesis runs under and what the
     /// command line takes as the defaults of its flags.
     pub fn problem_settings(&self) -> ProblemSettings {
@@ -18,6 +19,7 @@ impl StudySettings {
             xi_mm: self.xi_mm,
             max_link_mm: (self.synthesis.max_link_mm > 0.0).then_some(self.synthesis.max_link_mm),
             min_transmission_deg: (self.min_transmission_deg > 0.0).then_some(self.min_transmission_deg),
+            min_hole_distance_mm: self.hole_limit.then(|| self.hardware.min_hole_distance_mm()),
             ..ProblemSettings::default()
         }
     }
@@ -50,15 +52,46 @@ impl StudySettings {
 }
 
 impl Document {
+    /// What design figures `m` leave short of this study's engineering limits (the
+    /// transmission and hole-distance limits it sets), one line each, e.g. `transmission 27.6° in
+    /// D–E–G is under the 30° limit`; empty when every limit is met.
+    pub fn short_of_limits(&self, m: &Metrics) -> Vec<String> {
+        let limits = self.settings.problem_settings();
+        let mut out = Vec::new();
+        if let Some(mu) = limits.min_transmission_deg
+            && m.min_transmission_deg < mu
+        {
+            out.push(format!(
+                "transmission {:.1}° in {} is under the {}° limit",
+                m.min_transmission_deg,
+                m.worst_dyad,
+                crate::text::num(mu)
+            ));
+        }
+        if let Some(d) = limits.min_hole_distance_mm
+            && m.closest_holes_mm < d
+        {
+            out.push(format!(
+                "holes {} are {:.1} mm apart, under the {} mm the hardware needs",
+                m.closest_holes,
+                m.closest_holes_mm,
+                crate::text::num(d)
+            ));
+        }
+        out
+    }
+
     /// The co-design of this study's design type for its gait, subject and speed.
     pub fn codesign(&self, req: CoDesignRequest) -> Result<CoDesign, String> {
-        CoDesign::new(
+        let mut co = CoDesign::new(
             &self.design,
             &self.gait.gait,
             self.subject.subject(),
             self.settings.speed_fraction,
             req,
-        )
+        )?;
+        co.hardware = self.settings.hardware.clone();
+        Ok(co)
     }
 
     /// The settings of the thesis's design procedure for this study: its constraints,

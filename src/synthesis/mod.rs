@@ -240,6 +240,8 @@ pub enum StopReason {
     Generations,
     /// The time budget.
     Budget,
+    /// The evaluation budget.
+    Evaluations,
     /// The target J was reached.
     Target,
     /// Cancelled.

@@ -17,7 +17,7 @@
 //! Each feasible candidate gets its own mass model from its dimensions
 //! ([`MassModel::of_material`]) and an inverse-dynamics cycle at the chosen speed.
 
-use crate::dynamics::{CrankMotion, DynamicsPlan, DynamicsSettings, LinkMaterial, MassModel, Subject};
+use crate::dynamics::{CrankMotion, DynamicsPlan, DynamicsSettings, Hardware, LinkMaterial, MassModel, Subject};
 use crate::job::{Clock, WallClock};
 use crate::rng::Rng;
 use crate::synthesis::{EvalScratch, Problem, StopReason};
@@ -43,6 +43,8 @@ pub struct CoDesign {
     pub problem: Problem,
     /// Bar stock of the links.
     pub material: LinkMaterial,
+    /// Pins, bushings and cuffs on the links.
+    pub hardware: Hardware,
     /// The user's thigh and shank.
     pub subject: Subject,
     /// Crank speed (fraction of normal walking).
@@ -94,6 +96,7 @@ impl CoDesign {
             dynamics: DynamicsPlan::new(&problem.linkage).map_err(|e| e.to_string())?,
             problem,
             material: LinkMaterial::default(),
+            hardware: Hardware::default(),
             subject,
             speed_fraction,
             dynamics_samples: SEARCH_DYNAMICS_SAMPLES,
@@ -260,9 +263,15 @@ impl CoDesign {
             return point;
         };
         let settings = self.dynamics_at(self.dynamics_samples);
-        let sizing = MassModel::of_material(&self.problem.linkage, p, &self.material, Some(&self.subject))
-            .and_then(|m| self.dynamics.cycle(p, &m, &settings))
-            .map(|c| c.sizing());
+        let sizing = MassModel::of_material(
+            &self.problem.linkage,
+            p,
+            &self.material,
+            &self.hardware,
+            Some(&self.subject),
+        )
+        .and_then(|m| self.dynamics.cycle(p, &m, &settings))
+        .map(|c| c.sizing());
         match sizing {
             Ok(z) if z.energy_j.is_finite() && z.peak_torque_nm.is_finite() => {
                 point.objectives = [f.j, z.energy_j, z.peak_torque_nm, extent];
@@ -294,12 +303,18 @@ impl CoDesign {
         let design = self.problem.design(&p.values, "candidate");
         let prepared = design.prepare();
         let settings = self.dynamics_at(crate::analysis::metrics::METRIC_SAMPLES);
-        MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject))
-            .and_then(|m| self.dynamics.cycle(&prepared, &m, &settings))
-            .is_ok_and(|cycle| {
-                let z = cycle.sizing();
-                c.violation(z.energy_j, z.peak_torque_nm) == 0.0
-            })
+        MassModel::of_material(
+            &self.problem.linkage,
+            &prepared,
+            &self.material,
+            &self.hardware,
+            Some(&self.subject),
+        )
+        .and_then(|m| self.dynamics.cycle(&prepared, &m, &settings))
+        .is_ok_and(|cycle| {
+            let z = cycle.sizing();
+            c.violation(z.energy_j, z.peak_torque_nm) == 0.0
+        })
     }
 
     /// The optimal springs of design `values` (thesis case "both" on the outputs the
@@ -310,8 +325,14 @@ impl CoDesign {
         let design = self.problem.design(values, "candidate");
         let prepared = design.prepare();
         let settings = self.dynamics_at(self.dynamics_samples);
-        let mass =
-            MassModel::of_material(&self.problem.linkage, &prepared, &self.material, Some(&self.subject)).ok()?;
+        let mass = MassModel::of_material(
+            &self.problem.linkage,
+            &prepared,
+            &self.material,
+            &self.hardware,
+            Some(&self.subject),
+        )
+        .ok()?;
         let study = SpringStudy::of_linkage(&prepared, &mass, &settings).ok()?;
         let outputs: Vec<&str> = ["hip", "knee"]
             .into_iter()
@@ -343,6 +364,10 @@ pub struct ParetoSettings {
     pub budget: Option<Duration>,
     /// Generation limit.
     pub generations: Option<usize>,
+    /// Evaluation limit: the run stops after the generation that reaches it. With a
+    /// generation or evaluation limit and no time budget a run is the same on any
+    /// machine, however loaded.
+    pub evaluations: Option<u64>,
     /// Most designs kept on the front (the most crowded are dropped).
     pub archive: usize,
     /// Full parameter vectors to start from besides random ones ("improve mine").
@@ -364,6 +389,7 @@ impl Default for ParetoSettings {
             population: 64,
             budget: Some(Duration::from_secs(60)),
             generations: None,
+            evaluations: None,
             archive: 100,
             starts: Vec::new(),
             tracking_starts: 4,
@@ -381,8 +407,8 @@ impl ParetoSettings {
         if !(1..=100_000).contains(&self.archive) {
             return Err(format!("archive must be 1 to 100000, got {}", self.archive));
         }
-        if self.budget.is_none() && self.generations.is_none() {
-            return Err("give a time budget or a generation limit".into());
+        if self.budget.is_none() && self.generations.is_none() && self.evaluations.is_none() {
+            return Err("give a time budget, a generation limit or an evaluation limit".into());
         }
         Ok(())
     }
@@ -669,16 +695,18 @@ fn limits_at(fin: &Limits, relaxed: &Limits, progress: f64) -> Limits {
     }
 }
 
-/// How far the run is (0–1): by generations when limited, else by time.
-fn search_progress(settings: &ParetoSettings, generation: usize, elapsed: Duration) -> f64 {
+/// How far the run is (0–1): by generations or evaluations when limited (the further
+/// of the two), else by time.
+fn search_progress(settings: &ParetoSettings, generation: usize, evaluations: u64, elapsed: Duration) -> f64 {
     let by_gen = settings.generations.map(|g| generation as f64 / g.max(1) as f64);
+    let by_evals = settings.evaluations.map(|e| evaluations as f64 / e.max(1) as f64);
     let by_time = settings
         .budget
         .map(|b| elapsed.as_secs_f64() / b.as_secs_f64().max(1e-9));
-    match (by_gen, by_time) {
-        (Some(g), _) => g.min(1.0),
-        (None, Some(t)) => t.min(1.0),
-        (None, None) => 1.0,
+    match (by_gen, by_evals, by_time) {
+        (None, None, Some(t)) => t.min(1.0),
+        (None, None, None) => 1.0,
+        (g, e, _) => g.unwrap_or(0.0).max(e.unwrap_or(0.0)).min(1.0),
     }
 }
 
@@ -768,10 +796,20 @@ fn tracking_starts(
 ) -> (Vec<Vec<f64>>, u64) {
     let mut found = Vec::new();
     let mut evaluations = 0;
+    let starts = settings.tracking_starts.max(1) as u64;
+    let population = crate::synthesis::Settings::default().population.max(1) as u64;
+    // Under an evaluation limit, together about half of it (a generation evaluates
+    // about a population).
+    let generations = settings.evaluations.map_or(settings.tracking_generations, |e| {
+        let g = (e / (2 * starts * population)).max(1);
+        settings
+            .tracking_generations
+            .min(usize::try_from(g).unwrap_or(usize::MAX))
+    });
     for _ in 0..settings.tracking_starts {
         let s = crate::synthesis::Settings {
             seed: rng.next_u64(),
-            generations: Some(settings.tracking_generations),
+            generations: Some(generations),
             budget: settings
                 .budget
                 .map(|b| b / (2 * settings.tracking_starts.max(1) as u32)),
@@ -853,7 +891,14 @@ pub fn run_with_clock(
         if let Some(r) = crate::synthesis::stop_reason(cancel, false, generation, settings.generations, budget, clock) {
             break r;
         }
-        let limit = limits_at(&fin, &relaxed, search_progress(settings, generation, clock.elapsed()));
+        if settings.evaluations.is_some_and(|e| evaluations >= e) {
+            break StopReason::Evaluations;
+        }
+        let limit = limits_at(
+            &fin,
+            &relaxed,
+            search_progress(settings, generation, evaluations, clock.elapsed()),
+        );
         for p in &mut pop {
             rescore(p, &limit);
         }
@@ -901,6 +946,106 @@ pub fn run_with_clock(
         generations: generation,
         stopped,
     }
+}
+
+/// Share of a [`run_with_reference`]'s budget (time, generations, evaluations) its
+/// first stage, under the reference's figures, may take.
+pub const REFERENCE_SHARE: f64 = 1.0 / 3.0;
+
+/// Whether `p` is at least as good as `r` on every figure: J, energy, peak torque, both
+/// footprint sides and the worst transmission angle (the search's own figures).
+pub fn at_least_as_good(p: &Point, r: &crate::analysis::metrics::Metrics) -> bool {
+    let [j, e, t, _] = p.objectives;
+    j <= r.objective_j
+        && e <= r.energy_j
+        && t <= r.peak_torque_nm
+        && p.footprint_mm[0] <= r.footprint_mm[0]
+        && p.footprint_mm[1] <= r.footprint_mm[1]
+        && p.min_transmission_deg >= r.min_transmission_deg
+}
+
+/// A plain co-design (no caps) whose front also holds designs at least as good as
+/// `reference` on every figure, where the search finds them: a first stage searches
+/// with the reference's figures as constraints ([`dominate`], no tracking starts) for
+/// at most [`REFERENCE_SHARE`] of the budget, ending at its first generation with such
+/// a design on its front; the plain search then starts from that front besides its own
+/// starts, and the final front keeps every first-stage design that no design of the
+/// plain front at least as good as the reference dominates. Plain searches from random
+/// starts reach that corner of the front for few seeds: it is small, and the search
+/// spreads over the whole front.
+pub fn run_with_reference(
+    co: &CoDesign,
+    reference: &crate::analysis::metrics::Metrics,
+    settings: &ParetoSettings,
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
+    mut on_generation: impl FnMut(&Progress, &[Point]),
+) -> Result<Outcome, String> {
+    let mut limits = co.problem.settings().clone();
+    let (max_j, caps) = dominate(&mut limits, co.max_j, reference);
+    let beat = CoDesign {
+        problem: co.problem.with_settings(limits).map_err(|e| e.to_string())?,
+        max_j,
+        caps: Some(caps),
+        ..co.clone()
+    };
+    let share = |x: f64| (x * REFERENCE_SHARE).ceil();
+    let first_settings = ParetoSettings {
+        budget: settings.budget.map(|b| b.mul_f64(REFERENCE_SHARE)),
+        generations: settings.generations.map(|g| share(g as f64) as usize),
+        evaluations: settings.evaluations.map(|e| share(e as f64) as u64),
+        tracking_starts: 0,
+        ..settings.clone()
+    };
+    use std::sync::atomic::Ordering::Relaxed;
+    // Stops at a cancel (seen once a generation) or at the first such design.
+    let stop = AtomicBool::new(false);
+    let first = run_with_clock(&beat, &first_settings, &stop, clock, |p, front| {
+        on_generation(p, front);
+        if cancel.load(Relaxed) || front.iter().any(|q| at_least_as_good(q, reference)) {
+            stop.store(true, Relaxed);
+        }
+    });
+    if cancel.load(Relaxed) {
+        return Ok(Outcome {
+            stopped: StopReason::Cancelled,
+            ..first
+        });
+    }
+    let used = |total: Option<usize>, part: usize| total.map(|t| t.saturating_sub(part).max(1));
+    let mut rest = ParetoSettings {
+        generations: used(settings.generations, first.generations),
+        evaluations: settings.evaluations.map(|e| e.saturating_sub(first.evaluations).max(1)),
+        ..settings.clone()
+    };
+    rest.starts.extend(
+        first
+            .front
+            .iter()
+            .take(settings.population / 2)
+            .map(|p| p.values.clone()),
+    );
+    let mut out = run_with_clock(co, &rest, cancel, clock, |p, front| {
+        let whole = Progress {
+            generation: p.generation + first.generations,
+            evaluations: p.evaluations + first.evaluations,
+            ..p.clone()
+        };
+        on_generation(&whole, front);
+    });
+    out.evaluations += first.evaluations;
+    out.generations += first.generations;
+    for p in first.front {
+        let covered = out
+            .front
+            .iter()
+            .any(|q| at_least_as_good(q, reference) && q.dominates(&p));
+        if !covered && !out.front.iter().any(|q| q.objectives == p.objectives) {
+            out.front.push(p);
+        }
+    }
+    out.front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+    Ok(out)
 }
 
 /// The fraction (0–1) of the box between `ideal` and `reference` that the front

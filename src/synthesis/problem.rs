@@ -24,6 +24,9 @@ pub struct ProblemSettings {
     /// Smallest transmission quality min(μ, 180° − μ) (deg) every dyad must keep over
     /// the revolution (practice asks 30–40°).
     pub min_transmission_deg: Option<f64>,
+    /// Smallest distance between two hole centres on one part (mm), e.g. the
+    /// hardware's bore plus two webs ([`crate::dynamics::Hardware::min_hole_distance_mm`]).
+    pub min_hole_distance_mm: Option<f64>,
     /// Bounds overrides: (parameter, lower, upper) in its unit.
     pub bounds: Vec<(String, f64, f64)>,
     /// Fixed inputs overrides: (parameter, value).
@@ -41,6 +44,7 @@ impl Default for ProblemSettings {
             max_extent_mm: None,
             max_footprint_mm: None,
             min_transmission_deg: None,
+            min_hole_distance_mm: None,
             bounds: Vec::new(),
             fixed: Vec::new(),
             thigh_mm: None,
@@ -180,6 +184,9 @@ pub struct Violations {
     pub footprint_mm: [f64; 2],
     /// Per dyad (name, rad below the transmission limit where positive).
     pub transmission_rad: Vec<(String, f64)>,
+    /// How far the closest two hole centres on one part fall short of the hole limit
+    /// (mm).
+    pub hole_distance_mm: f64,
 }
 
 /// Outputs must stay this far (rad, 0.006°) inside their limits: a synthesised design
@@ -301,6 +308,11 @@ impl Problem {
         })
     }
 
+    /// The same design and gait under other `settings`.
+    pub fn with_settings(&self, settings: ProblemSettings) -> Result<Problem, SynthError> {
+        Problem::new(&self.design(&self.base, &self.name), self.evaluator.gait(), settings)
+    }
+
     /// Number of free parameters.
     pub fn dimension(&self) -> usize {
         self.free.len()
@@ -417,6 +429,9 @@ impl Problem {
             let mu = mu.to_radians();
             out.extend(f.transmission_rad.iter().map(|t| RAD_TO_MM * (t - mu)));
         }
+        if let Some(d) = set.min_hole_distance_mm {
+            out.push(f.closest_holes_mm - d);
+        }
     }
 
     /// Fitness of a whole design's values under this problem, or `None` when they are
@@ -450,6 +465,7 @@ impl Problem {
                 extent_mm: 0.0,
                 footprint_mm: [0.0; 2],
                 transmission_rad: Vec::new(),
+                hole_distance_mm: 0.0,
             };
         };
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
@@ -491,6 +507,10 @@ impl Problem {
                 .settings
                 .max_extent_mm
                 .map_or(0.0, |e| (s.feasibility.extent_mm - e).max(0.0)),
+            hole_distance_mm: self
+                .settings
+                .min_hole_distance_mm
+                .map_or(0.0, |d| (d - s.feasibility.closest_holes_mm).max(0.0)),
         }
     }
 
@@ -545,6 +565,11 @@ pub(super) fn settings_check(s: &ProblemSettings) -> Result<(), SynthError> {
         && !(mu.is_finite() && (0.0..90.0).contains(&mu))
     {
         return bad(format!("transmission limit must be 0–90°, got {mu}"));
+    }
+    if let Some(d) = s.min_hole_distance_mm
+        && !(d.is_finite() && (0.0..=200.0).contains(&d))
+    {
+        return bad(format!("hole-centre distance limit must be 0–200 mm, got {d}"));
     }
     Ok(())
 }

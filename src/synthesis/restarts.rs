@@ -286,6 +286,16 @@ pub(crate) fn diagnose(problem: &Problem, values: &[f64]) -> String {
             ));
         }
     }
+    if v.hole_distance_mm > 0.0 {
+        let limit = problem.settings.min_hole_distance_mm.unwrap_or(0.0);
+        items.push((
+            v.hole_distance_mm,
+            format!(
+                "two hole centres on one part are {:.1} mm apart (limit {limit} mm)",
+                limit - v.hole_distance_mm
+            ),
+        ));
+    }
     items.sort_by(|a, b| b.0.total_cmp(&a.0));
     if items.is_empty() {
         "no feasible design found".into()

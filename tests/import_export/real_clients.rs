@@ -101,7 +101,10 @@ fn the_parts_dxf_opens_clean_in_ezdxf_with_every_link_flat_apart_and_labelled() 
         let l = &layers[&format!("LINK_{name}")];
         let circles = l["circles"].as_array().unwrap();
         assert_eq!(circles.len(), name.len(), "{name}: one hole per joint");
-        assert!(circles.iter().all(|c| (c[2].as_f64().unwrap() - 3.0).abs() < 1e-9));
+        assert!(
+            circles.iter().all(|c| (c[2].as_f64().unwrap() - 4.0).abs() < 1e-9),
+            "{name}: Ø8 mm bores"
+        );
         // Laid flat, the holes keep the link's true centre distances.
         for (a, b) in centre_distances(circles).iter().zip(&want) {
             assert!(approx::abs_diff_eq!(a, b, epsilon = 1e-6), "{name}: {a} vs hand {b}");
@@ -196,12 +199,13 @@ fn the_bill_of_materials_lists_every_link_with_masses_from_its_geometry() {
     let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
     let links: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == "link").collect();
     assert_eq!(links.len(), 7, "{text}");
-    // Binary links: a 20 × 5 mm aluminium bar with round ends, m = ρ t (2 r L + π r²).
-    let (rho, t, r) = (2700.0, 0.005, 0.010);
+    // Binary links: a 20 × 5 mm aluminium bar with round ends and two Ø8 mm bores,
+    // m = ρ t (2 r L + π r² − 2 π (d/2)²).
+    let (rho, t, r, d) = (2700.0, 0.005, 0.010, 0.008);
     for (name, want) in hand_links().into_iter().filter(|l| l.0.len() == 2) {
         let row = links.iter().find(|x| x[1] == name).unwrap();
         let mass: f64 = row[8].parse().unwrap();
-        let expect = rho * t * (2.0 * r * want[0] * 1e-3 + std::f64::consts::PI * r * r);
+        let expect = rho * t * (2.0 * r * want[0] * 1e-3 + std::f64::consts::PI * (r * r - 0.5 * d * d));
         assert!(
             approx::abs_diff_eq!(mass, expect, epsilon = 1e-4),
             "{name}: {mass} kg vs {expect}"
@@ -213,11 +217,16 @@ fn the_bill_of_materials_lists_every_link_with_masses_from_its_geometry() {
     assert_eq!(qty("pin"), 10);
     let holes: usize = hand_links().iter().map(|l| l.0.len()).sum();
     assert_eq!(qty("bearing"), holes);
+    // Their masses: 12 g a pin, 2 g a bushing (the default hardware).
+    let kg = |item: &str| rows.iter().find(|r| r[0] == item).unwrap()[8].parse::<f64>().unwrap();
+    approx::assert_abs_diff_eq!(kg("pin"), 10.0 * 0.012, epsilon = 1e-9);
+    approx::assert_abs_diff_eq!(kg("bearing"), holes as f64 * 0.002, epsilon = 1e-9);
 }
 
 #[test]
 fn bearing_seats_get_their_own_diameter_in_the_dxf_and_the_bom() {
-    // Bearings at the three ground pivots (A crank, G, H hip), Ø10 mm; Ø6 pins elsewhere.
+    // Bearings at the three ground pivots (A crank, G, H hip), Ø10 mm; Ø8 bores for
+    // the bushings elsewhere.
     let dir = tempfile::tempdir().unwrap();
     let seats = ["--hole-at", "A=10", "--hole-at", "G=10", "--hole-at", "H=10"];
     let mut args = vec!["export", "--format", "dxf", "--out", "p.dxf"];
@@ -236,17 +245,17 @@ fn bearing_seats_get_their_own_diameter_in_the_dxf_and_the_bom() {
         v.sort_by(f64::total_cmp);
         v
     };
-    assert_eq!(radii("LINK_ABD"), [3.0, 3.0, 5.0]);
-    assert_eq!(radii("LINK_CHK"), [3.0, 3.0, 5.0]);
-    assert_eq!(radii("LINK_EG"), [3.0, 5.0]);
-    assert_eq!(radii("LINK_IJ"), [3.0, 3.0]);
+    assert_eq!(radii("LINK_ABD"), [4.0, 4.0, 5.0]);
+    assert_eq!(radii("LINK_CHK"), [4.0, 4.0, 5.0]);
+    assert_eq!(radii("LINK_EG"), [4.0, 5.0]);
+    assert_eq!(radii("LINK_IJ"), [4.0, 4.0]);
     let mut args = vec!["export", "--format", "bom", "--out", "bom.csv"];
     args.extend(seats);
     let out = exolink(dir.path(), &args);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = std::fs::read_to_string(dir.path().join("bom.csv")).unwrap();
     assert!(text.contains("Ø10 mm bearing seat,3,"), "{text}");
-    assert!(text.contains("Ø6 mm flanged bushing,14,"), "{text}");
+    assert!(text.contains("Ø6/8 mm flanged bushing,14,"), "{text}");
     // A joint the design does not have is named.
     let out = exolink(
         dir.path(),
