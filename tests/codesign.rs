@@ -361,99 +361,76 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
     );
 }
 
-#[test]
-fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
-    // Started from the shipped co-design (which beats D112, see above) for a few
-    // generations: every design the front holds, re-measured by `analyze` and
-    // `dynamics` at their own sample counts, is at least as good as D112 on every figure.
-    let dir = tempfile::tempdir().unwrap();
-    let exe = env!("CARGO_BIN_EXE_exolink");
+/// `exolink pareto` started from the shipped co-design for six generations of 16
+/// (no tracking starts), with `extra` options, into `dir`: its JSON.
+fn pareto_from_the_shipped_co_design(extra: &[&str], dir: &std::path::Path) -> serde_json::Value {
     let start = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
-    let out = Command::new(exe)
+    let out = Command::new(env!("CARGO_BIN_EXE_exolink"))
         .args([
             "pareto",
-            "--dominate",
-            "thesis",
             "--from",
             start.to_str().unwrap(),
             "--generations",
             "6",
             "--population",
             "16",
-            "--tracking-starts",
-            "0",
-            "--json",
-            "--out",
         ])
-        .arg(dir.path())
+        .args(["--tracking-starts", "0", "--json"])
+        .args(extra)
+        .arg("--out")
+        .arg(dir)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let r = &v["thesis_design"]["best"];
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Whether the design in `file`, re-measured by `analyze` and `dynamics` at their own
+/// sample counts, is at least as good as `r` (a front's `thesis_design.best`) on every
+/// figure; also its worst transmission angle (deg).
+fn as_good_as(file: &str, r: &serde_json::Value) -> (bool, f64) {
+    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let (a, d) = (
+        json_of(&["analyze", file, "--json"]),
+        json_of(&["dynamics", file, "--json"]),
+    );
+    let good = f(&a["objective_j"]) <= f(&r["objective_j"])
+        && f(&d["energy_j"]) <= f(&r["energy_j"])
+        && f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"])
+        && f(&a["min_transmission_deg"]) >= f(&r["min_transmission_deg"])
+        && (0..2).all(|k| f(&a["footprint_mm"][k]) <= f(&r["footprint_mm"][k]));
+    (good, f(&a["min_transmission_deg"]))
+}
+
+#[test]
+fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
+    // Started from the shipped co-design (which beats D112, see above): every design the
+    // front holds is at least as good as D112 on every figure.
+    let dir = tempfile::tempdir().unwrap();
+    let v = pareto_from_the_shipped_co_design(&["--dominate", "thesis"], dir.path());
     let front = v["front"].as_array().unwrap();
     assert!(!front.is_empty());
-    let f = |x: &serde_json::Value| x.as_f64().unwrap();
     for p in front {
         let file = p["file"].as_str().unwrap();
-        let (a, d) = (
-            json_of(&["analyze", file, "--json"]),
-            json_of(&["dynamics", file, "--json"]),
-        );
-        assert!(f(&a["objective_j"]) <= f(&r["objective_j"]), "{file}");
-        assert!(f(&d["energy_j"]) <= f(&r["energy_j"]), "{file}: {} J", d["energy_j"]);
-        assert!(f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"]), "{file}");
-        assert!(f(&a["min_transmission_deg"]) >= f(&r["min_transmission_deg"]), "{file}");
-        for k in 0..2 {
-            assert!(f(&a["footprint_mm"][k]) <= f(&r["footprint_mm"][k]), "{file}");
-        }
+        assert!(as_good_as(file, &v["thesis_design"]["best"]).0, "{file}");
         assert_eq!(p["beats_thesis_design"], true);
     }
 }
 
 #[test]
 fn a_plain_front_of_d112s_type_keeps_designs_at_least_as_good_as_d112_within_the_buildable_limits() {
-    // No flags but a start (the shipped co-design) and a few generations: the front of a
-    // new study's plain co-design holds, re-measured by `analyze` and `dynamics`, at
-    // least one design as good as D112 on every figure, and every design on it keeps
-    // the default limits (transmission ≥ 30°, hole centres ≥ 14 mm apart).
+    // No flags but the start: the front of a new study's plain co-design holds at least
+    // one design as good as D112 on every figure, and every design on it keeps the
+    // default limits (transmission ≥ 30°, hole centres ≥ 14 mm apart).
     let dir = tempfile::tempdir().unwrap();
-    let exe = env!("CARGO_BIN_EXE_exolink");
-    let start = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/designs/codesign_d_5min.exoproj");
-    let out = Command::new(exe)
-        .args([
-            "pareto",
-            "--from",
-            start.to_str().unwrap(),
-            "--generations",
-            "6",
-            "--population",
-            "16",
-        ])
-        .args(["--tracking-starts", "0", "--json", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let front = v["front"].as_array().unwrap();
-    let r = &v["thesis_design"]["best"];
-    let f = |x: &serde_json::Value| x.as_f64().unwrap();
+    let v = pareto_from_the_shipped_co_design(&[], dir.path());
     let mut beating = 0;
-    for p in front {
+    for p in v["front"].as_array().unwrap() {
         let file = p["file"].as_str().unwrap();
-        let (a, d) = (
-            json_of(&["analyze", file, "--json"]),
-            json_of(&["dynamics", file, "--json"]),
-        );
-        assert!(f(&a["min_transmission_deg"]) >= 30.0 - 1e-9, "{file}");
-        let as_good = f(&a["objective_j"]) <= f(&r["objective_j"])
-            && f(&d["energy_j"]) <= f(&r["energy_j"])
-            && f(&d["peak_torque_nm"]) <= f(&r["peak_torque_nm"])
-            && f(&a["min_transmission_deg"]) >= f(&r["min_transmission_deg"])
-            && (0..2).all(|k| f(&a["footprint_mm"][k]) <= f(&r["footprint_mm"][k]));
-        assert_eq!(p["beats_thesis_design"], as_good, "{file}");
-        beating += usize::from(as_good);
+        let (good, mu) = as_good_as(file, &v["thesis_design"]["best"]);
+        assert!(mu >= 30.0 - 1e-9, "{file}: {mu}°");
+        assert_eq!(p["beats_thesis_design"], good, "{file}");
+        beating += usize::from(good);
         let doc = exolink::io::project::load(std::path::Path::new(file)).unwrap();
         let pose = doc.design.prepare().pose_at_phase(0.0).unwrap();
         let (d, ..) = exolink::linkage::geometry::closest_holes(&doc.design.linkage, &pose).unwrap();
