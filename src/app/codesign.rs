@@ -97,6 +97,8 @@ impl ExolinkApp {
             .map(|r| r.best);
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
+            // A plain front also holds designs at least as good as D112 where found.
+            reference: if dominate { None } else { reference.clone() },
             ..st.pareto_settings(dominate, vec![doc.design.values.clone()])
         };
         self.panels.codesign = Some(CodesignState {

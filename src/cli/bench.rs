@@ -283,7 +283,7 @@ fn first_beating(
     r: &exolink::analysis::metrics::Metrics,
     plain: bool,
 ) -> Option<(u64, f64)> {
-    use exolink::synthesis::pareto::{at_least_as_good, run, run_with_reference};
+    use exolink::synthesis::pareto::{ParetoSettings, at_least_as_good, run};
     let mut first: Option<(u64, f64)> = None;
     let stop = std::sync::atomic::AtomicBool::new(false);
     let on_generation = |p: &exolink::synthesis::pareto::Progress, front: &[exolink::synthesis::pareto::Point]| {
@@ -292,13 +292,12 @@ fn first_beating(
             stop.store(true, std::sync::atomic::Ordering::Relaxed);
         }
     };
-    if plain {
-        // As `exolink pareto` runs a plain front of D112's type.
-        let clock = exolink::job::WallClock::start();
-        run_with_reference(co, r, settings, &stop, &clock, on_generation).ok()?;
-    } else {
-        run(co, settings, &stop, on_generation);
-    }
+    // A plain front as `exolink pareto` runs one of D112's type.
+    let settings = ParetoSettings {
+        reference: plain.then(|| r.clone()),
+        ..settings.clone()
+    };
+    run(co, &settings, &stop, on_generation);
     first
 }
 

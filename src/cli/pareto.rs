@@ -146,16 +146,18 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         generations: a.generations,
         evaluations: a.evaluations.map(|e| e as u64),
         tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
+        // A plain front of D112's type also holds designs at least as good as D112
+        // where the search finds them.
+        reference: if a.dominate.is_none() {
+            thesis_figures(&study)
+        } else {
+            None
+        },
         ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let quiet = a.json;
-    // A plain front of D112's type also holds designs at least as good as D112 where
-    // the search finds them.
-    let reference = (a.dominate.is_none() && co.springs == exolink::synthesis::pareto::SpringMode::None)
-        .then(|| thesis_figures(&study))
-        .flatten();
     let progress = |p: &exolink::synthesis::pareto::Progress, _: &[exolink::synthesis::pareto::Point]| {
         if !quiet && p.generation.is_multiple_of(20) {
             eprintln!(
@@ -169,18 +171,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
             );
         }
     };
-    let outcome = match &reference {
-        Some(r) => exolink::synthesis::pareto::run_with_reference(
-            &co,
-            r,
-            &settings,
-            &cancel,
-            &exolink::job::WallClock::start(),
-            progress,
-        )
-        .map_err(anyhow::Error::msg)?,
-        None => run(&co, &settings, &cancel, progress),
-    };
+    let outcome = run(&co, &settings, &cancel, progress);
     write_front(a, &study, &co, &outcome)
 }
 

@@ -380,6 +380,9 @@ pub struct ParetoSettings {
     pub tracking_starts: usize,
     /// Generations of each tracking start.
     pub tracking_generations: usize,
+    /// A reference design's figures (e.g. D112's) that a plain search (no caps, no
+    /// springs) also looks for designs at least as good as: see [`run_with_clock`].
+    pub reference: Option<crate::analysis::metrics::Metrics>,
 }
 
 impl Default for ParetoSettings {
@@ -394,6 +397,7 @@ impl Default for ParetoSettings {
             starts: Vec::new(),
             tracking_starts: 4,
             tracking_generations: 5000,
+            reference: None,
         }
     }
 }
@@ -838,8 +842,36 @@ pub fn run(
     run_with_clock(co, settings, cancel, &WallClock::start(), on_generation)
 }
 
-/// [`run`] with the budget measured on `clock`.
+/// [`run`] with the budget measured on `clock`. With a [`ParetoSettings::reference`]
+/// and no caps or springs, in two stages ([`run_with_reference`]).
 pub fn run_with_clock(
+    co: &CoDesign,
+    settings: &ParetoSettings,
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
+    on_generation: impl FnMut(&Progress, &[Point]),
+) -> Outcome {
+    let plain = co.caps.is_none() && co.springs == SpringMode::None;
+    if let Some(r) = settings.reference.as_ref().filter(|_| plain) {
+        let mut limits = co.problem.settings().clone();
+        let (max_j, caps) = dominate(&mut limits, co.max_j, r);
+        // Tighter limits of a problem that was built are accepted; if not, the plain
+        // search alone.
+        if let Ok(problem) = co.problem.with_settings(limits) {
+            let beat = CoDesign {
+                problem,
+                max_j,
+                caps: Some(caps),
+                ..co.clone()
+            };
+            return run_with_reference(co, &beat, r, settings, cancel, clock, on_generation);
+        }
+    }
+    search(co, settings, cancel, clock, on_generation)
+}
+
+/// One co-design search (GDE3 with tracking starts and polish).
+fn search(
     co: &CoDesign,
     settings: &ParetoSettings,
     cancel: &AtomicBool,
@@ -965,7 +997,8 @@ pub fn at_least_as_good(p: &Point, r: &crate::analysis::metrics::Metrics) -> boo
 }
 
 /// A plain co-design (no caps) whose front also holds designs at least as good as
-/// `reference` on every figure, where the search finds them: a first stage searches
+/// `reference` on every figure, where the search finds them ([`run_with_clock`] with
+/// [`ParetoSettings::reference`]): a first stage searches
 /// with the reference's figures as constraints ([`dominate`], no tracking starts) for
 /// at most [`REFERENCE_SHARE`] of the budget, ending at its first generation with such
 /// a design on its front; the plain search then starts from that front besides its own
@@ -973,22 +1006,15 @@ pub fn at_least_as_good(p: &Point, r: &crate::analysis::metrics::Metrics) -> boo
 /// plain front at least as good as the reference dominates. Plain searches from random
 /// starts reach that corner of the front for few seeds: it is small, and the search
 /// spreads over the whole front.
-pub fn run_with_reference(
+fn run_with_reference(
     co: &CoDesign,
+    beat: &CoDesign,
     reference: &crate::analysis::metrics::Metrics,
     settings: &ParetoSettings,
     cancel: &AtomicBool,
     clock: &dyn Clock,
     mut on_generation: impl FnMut(&Progress, &[Point]),
-) -> Result<Outcome, String> {
-    let mut limits = co.problem.settings().clone();
-    let (max_j, caps) = dominate(&mut limits, co.max_j, reference);
-    let beat = CoDesign {
-        problem: co.problem.with_settings(limits).map_err(|e| e.to_string())?,
-        max_j,
-        caps: Some(caps),
-        ..co.clone()
-    };
+) -> Outcome {
     let share = |x: f64| (x * REFERENCE_SHARE).ceil();
     let first_settings = ParetoSettings {
         budget: settings.budget.map(|b| b.mul_f64(REFERENCE_SHARE)),
@@ -1000,17 +1026,17 @@ pub fn run_with_reference(
     use std::sync::atomic::Ordering::Relaxed;
     // Stops at a cancel (seen once a generation) or at the first such design.
     let stop = AtomicBool::new(false);
-    let first = run_with_clock(&beat, &first_settings, &stop, clock, |p, front| {
+    let first = search(beat, &first_settings, &stop, clock, |p, front| {
         on_generation(p, front);
         if cancel.load(Relaxed) || front.iter().any(|q| at_least_as_good(q, reference)) {
             stop.store(true, Relaxed);
         }
     });
     if cancel.load(Relaxed) {
-        return Ok(Outcome {
+        return Outcome {
             stopped: StopReason::Cancelled,
             ..first
-        });
+        };
     }
     let used = |total: Option<usize>, part: usize| total.map(|t| t.saturating_sub(part).max(1));
     let mut rest = ParetoSettings {
@@ -1025,7 +1051,7 @@ pub fn run_with_reference(
             .take(settings.population / 2)
             .map(|p| p.values.clone()),
     );
-    let mut out = run_with_clock(co, &rest, cancel, clock, |p, front| {
+    let mut out = search(co, &rest, cancel, clock, |p, front| {
         let whole = Progress {
             generation: p.generation + first.generations,
             evaluations: p.evaluations + first.evaluations,
@@ -1045,7 +1071,7 @@ pub fn run_with_reference(
         }
     }
     out.front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
-    Ok(out)
+    out
 }
 
 /// The fraction (0–1) of the box between `ideal` and `reference` that the front
