@@ -150,12 +150,14 @@ pub fn codesign_survivor(
 /// The study's co-design problem for another design (the leg's) of its gait, subject
 /// and speed.
 fn doc_codesign(doc: &Document, design: &crate::Design, req: CoDesignRequest) -> Result<pareto::CoDesign, ScreenError> {
-    pareto::CoDesign::new(
+    let mut co = pareto::CoDesign::new(
         design,
         &doc.gait.gait,
         doc.subject.subject(),
         doc.settings.speed_fraction,
         req,
     )
-    .map_err(ScreenError::Study)
+    .map_err(ScreenError::Study)?;
+    co.hardware = doc.settings.hardware.clone();
+    Ok(co)
 }
