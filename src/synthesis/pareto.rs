@@ -843,7 +843,8 @@ pub fn run(
 }
 
 /// [`run`] with the budget measured on `clock`. With a [`ParetoSettings::reference`]
-/// and no caps or springs, in two stages ([`run_with_reference`]).
+/// and no caps or springs, in two stages: a first one under the reference's figures,
+/// then the plain search from its front (see [`REFERENCE_SHARE`]).
 pub fn run_with_clock(
     co: &CoDesign,
     settings: &ParetoSettings,
@@ -980,8 +981,10 @@ fn search(
     }
 }
 
-/// Share of a [`run_with_reference`]'s budget (time, generations, evaluations) its
-/// first stage, under the reference's figures, may take.
+/// Share of the budget (time, generations, evaluations) that the first stage of a
+/// plain co-design with a [`ParetoSettings::reference`], the search under the
+/// reference's figures, may take; it ends at its first generation holding a design at
+/// least as good as the reference, and the plain search then starts from its front.
 pub const REFERENCE_SHARE: f64 = 1.0 / 3.0;
 
 /// Whether `p` is at least as good as `r` on every figure: J, energy, peak torque, both
