@@ -433,7 +433,7 @@ fn a_plain_front_of_d112s_type_keeps_designs_at_least_as_good_as_d112_within_the
         beating += usize::from(good);
         let doc = exolink::io::project::load(std::path::Path::new(file)).unwrap();
         let pose = doc.design.prepare().pose_at_phase(0.0).unwrap();
-        let (d, ..) = exolink::linkage::geometry::closest_holes(&doc.design.linkage, &pose).unwrap();
+        let (d, ..) = exolink::linkage::geometry::closest_holes(&doc.design.linkage, |j| pose[j]).unwrap();
         assert!(d >= 14.0 - 1e-9, "{file}: holes {d} mm apart");
     }
     assert!(beating >= 1, "no design on the plain front is as good as D112");

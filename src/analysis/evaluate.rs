@@ -401,16 +401,15 @@ impl Evaluator {
         }
         out.extent_mm = (x1 - x0).max(y1 - y0);
         out.footprint_mm = [x1 - x0, y1 - y0];
-        let first: Vec<Vec2> = (0..lk.joints.len())
-            .map(|j| {
-                let (xs, ys) = p.batch_rows(batch, j);
-                Vec2::new(
-                    xs.first().copied().unwrap_or(f64::NAN),
-                    ys.first().copied().unwrap_or(f64::NAN),
-                )
-            })
-            .collect();
-        out.closest_holes_mm = crate::linkage::geometry::closest_holes(lk, &first).map_or(f64::INFINITY, |c| c.0);
+        // At the first sample, read in place (no copy per evaluation).
+        let first = |j: usize| {
+            let (xs, ys) = p.batch_rows(batch, j);
+            Vec2::new(
+                xs.first().copied().unwrap_or(f64::NAN),
+                ys.first().copied().unwrap_or(f64::NAN),
+            )
+        };
+        out.closest_holes_mm = crate::linkage::geometry::closest_holes(lk, first).map_or(f64::INFINITY, |c| c.0);
         out.transmission_rad.clear();
         for (_, step) in lk.dyad_steps() {
             let Some(&crate::linkage::groups::Dyad {

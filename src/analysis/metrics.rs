@@ -86,7 +86,7 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
     let (min_transmission_deg, worst_dyad) = worst_transmission(design, &f);
     let pose = p.pose_at_phase(0.0).map_err(|e| e.to_string())?;
     let lk = &design.linkage;
-    let (closest_holes_mm, closest_holes) = crate::linkage::geometry::closest_holes(lk, &pose)
+    let (closest_holes_mm, closest_holes) = crate::linkage::geometry::closest_holes(lk, |j| pose[j])
         .map_or((f64::INFINITY, String::new()), |(d, a, b)| {
             (d, format!("{}–{}", lk.joints[a], lk.joints[b]))
         });

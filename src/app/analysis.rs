@@ -193,19 +193,7 @@ impl Analysis {
             drive,
             mass,
             metrics: doc.metrics().ok(),
-            reference: lk
-                .same_structure(&crate::Design::thesis().linkage)
-                .ok()
-                .and_then(|_| {
-                    crate::analysis::metrics::thesis_reference(
-                        gait,
-                        &doc.subject.subject(),
-                        &doc.settings.hardware,
-                        speed,
-                    )
-                    .ok()
-                })
-                .map(|r| r.best),
+            reference: doc.thesis_reference().map(|r| r.best),
         })
     }
 }

@@ -84,17 +84,7 @@ impl ExolinkApp {
             Err(e) => return self.toast_error(format!("Co-design: {e}")),
         };
         let problem = co.problem.clone();
-        let subject = doc.subject.subject();
-        let reference = doc
-            .design
-            .linkage
-            .same_structure(&crate::Design::thesis().linkage)
-            .ok()
-            .and_then(|_| {
-                crate::analysis::metrics::thesis_reference(&doc.gait.gait, &subject, &st.hardware, st.speed_fraction)
-                    .ok()
-            })
-            .map(|r| r.best);
+        let reference = doc.thesis_reference().map(|r| r.best);
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
             // A plain front also holds designs at least as good as D112 where found.

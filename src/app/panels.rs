@@ -1275,9 +1275,9 @@ fn thumbnails() -> Vec<TypeThumb> {
 fn limit_rows(ui: &mut egui::Ui, m: &crate::analysis::metrics::Metrics, doc: &crate::study::Document) {
     let warn = ui.visuals().warn_fg_color;
     let limits = doc.settings.problem_settings();
-    let short = doc.short_of_limits(m);
-    let line = |ui: &mut egui::Ui, set: Option<f64>, key: &str, met: String| {
-        match (set, short.iter().find(|s| s.starts_with(key))) {
+    let [mu_short, hole_short] = doc.short_of_limits(m);
+    let line = |ui: &mut egui::Ui, set: Option<f64>, key: &str, short: Option<String>, met: String| {
+        match (set, short) {
             (None, _) => ui.label(format!("No {key} limit (the thesis's problem)")),
             (Some(_), Some(s)) => ui.colored_label(warn, format!("Limit: {s}")),
             (Some(_), None) => ui.label(met),
@@ -1287,6 +1287,7 @@ fn limit_rows(ui: &mut egui::Ui, m: &crate::analysis::metrics::Metrics, doc: &cr
         ui,
         limits.min_transmission_deg,
         "transmission",
+        mu_short,
         format!(
             "Transmission limit {}°: met",
             crate::text::num(limits.min_transmission_deg.unwrap_or(0.0))
@@ -1295,7 +1296,8 @@ fn limit_rows(ui: &mut egui::Ui, m: &crate::analysis::metrics::Metrics, doc: &cr
     line(
         ui,
         limits.min_hole_distance_mm,
-        "holes",
+        "hole",
+        hole_short,
         format!(
             "Hole centres ≥ {} mm apart: met (closest {:.1} mm, {})",
             crate::text::num(limits.min_hole_distance_mm.unwrap_or(0.0)),

@@ -49,7 +49,7 @@ fn print_limits(doc: &exolink::study::Document, m: &exolink::analysis::metrics::
         println!("\nLimits: the thesis's problem (no transmission or hole limit)");
         return;
     }
-    let short = doc.short_of_limits(m);
+    let short: Vec<String> = doc.short_of_limits(m).into_iter().flatten().collect();
     println!(
         "\nLimits: {} — {}",
         set.join(", "),

@@ -227,18 +227,11 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
 /// (the default tracking starts) and for `pareto --dominate thesis` (D112's figures as
 /// constraints, no tracking starts), each under the default buildable limits.
 fn evaluations_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: &BenchArgs) -> Result<()> {
-    use exolink::synthesis::pareto::{CoDesign, ParetoSettings, dominate};
+    use exolink::synthesis::pareto::ParetoSettings;
     let r = exolink::analysis::metrics::thesis_reference(&Gait::thesis(), &co.subject, &co.hardware, co.speed_fraction)
         .map_err(anyhow::Error::msg)?
         .best;
-    let mut limits = co.problem.settings().clone();
-    let (max_j, caps) = dominate(&mut limits, co.max_j, &r);
-    let beat = CoDesign {
-        problem: exolink::synthesis::Problem::new(&Design::thesis(), &Gait::thesis(), limits)?,
-        max_j,
-        caps: Some(caps),
-        ..co.clone()
-    };
+    let beat = co.dominating(&r).map_err(anyhow::Error::msg)?;
     for (what, co, tracking) in [
         ("plain front", co, ParetoSettings::default().tracking_starts),
         ("--dominate thesis", &beat, 0),

@@ -149,7 +149,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         // A plain front of D112's type also holds designs at least as good as D112
         // where the search finds them.
         reference: if a.dominate.is_none() {
-            thesis_figures(&study)
+            study.thesis_reference().map(|r| r.best)
         } else {
             None
         },
@@ -252,24 +252,6 @@ struct Row {
     beats: bool,
 }
 
-/// D112's figures for this study (the better of Table 7.2 and the material model),
-/// when the study's design is of D112's type.
-fn thesis_reference_of(study: &exolink::study::Document) -> Option<exolink::analysis::metrics::ThesisReference> {
-    study.design.linkage.same_structure(&Design::thesis().linkage).ok()?;
-    exolink::analysis::metrics::thesis_reference(
-        &study.gait.gait,
-        &study.subject.subject(),
-        &study.settings.hardware,
-        study.settings.speed_fraction,
-    )
-    .ok()
-}
-
-/// The better of D112's figures for this study, when its design is of D112's type.
-fn thesis_figures(study: &exolink::study::Document) -> Option<exolink::analysis::metrics::Metrics> {
-    thesis_reference_of(study).map(|r| r.best)
-}
-
 /// Re-measures every front design as `analyze` and `dynamics` would, writes the files
 /// and prints the front.
 fn write_front(
@@ -289,7 +271,7 @@ fn write_front(
     let mut header: Vec<String> = FRONT_COLUMNS.iter().map(|c| c.to_string()).collect();
     header.extend(co.problem.linkage.params.iter().map(|p| p.name.clone()));
     let mut csv = exolink::text::CsvTable::new(header);
-    let reference = thesis_reference_of(study);
+    let reference = study.thesis_reference();
     let mut rows = Vec::new();
     for (k, p) in outcome.front.iter().enumerate() {
         let mut doc = study.clone();

@@ -330,7 +330,7 @@ pub(super) fn human_segments(
         r_m: fc * thigh_len,
         gamma_rad: 0.0,
     };
-    elements.push(cuff("thigh cuff", thigh, hardware.thigh_cuff_kg, &com));
+    elements.extend(cuff("thigh cuff", thigh, hardware.thigh_cuff_kg, &com));
     elements.push(MassElement {
         name: "thigh".into(),
         link: thigh,
@@ -350,7 +350,7 @@ pub(super) fn human_segments(
         r_m: fc * l,
         gamma_rad: -offset,
     };
-    elements.push(cuff("shank cuff", shank, hardware.shank_cuff_kg, &com));
+    elements.extend(cuff("shank cuff", shank, hardware.shank_cuff_kg, &com));
     elements.push(MassElement {
         name: "shank and foot".into(),
         link: shank,
@@ -358,19 +358,18 @@ pub(super) fn human_segments(
         inertia_kgm2: m * (fr * l).powi(2),
         com,
     });
-    elements.retain(|e| !(e.name.ends_with(" cuff") && e.mass_kg == 0.0));
     Ok(())
 }
 
-/// A cuff of `kg` at `com` on `link`, as a point mass.
-fn cuff(name: &str, link: LinkId, kg: f64, com: &ComSpec) -> MassElement {
-    MassElement {
+/// A cuff of `kg` at `com` on `link`, as a point mass; none without mass.
+fn cuff(name: &str, link: LinkId, kg: f64, com: &ComSpec) -> Option<MassElement> {
+    (kg > 0.0).then(|| MassElement {
         name: name.into(),
         link,
         mass_kg: kg,
         inertia_kgm2: 0.0,
         com: com.clone(),
-    }
+    })
 }
 
 /// One element per moving link for the hardware it carries: a bushing in each of its

@@ -65,9 +65,10 @@ pub fn plate(pts: &[Vec2]) -> Option<Vec<Vec2>> {
 }
 
 /// The two hole centres closest together on one part — a moving link, or the ground
-/// frame's pivots — at pose `pos` (mm): their distance (mm) and joints. Links are
-/// rigid, so any pose gives the same answer. `None` when no part has two joints.
-pub fn closest_holes(linkage: &Linkage, pos: &[Vec2]) -> Option<(f64, usize, usize)> {
+/// frame's pivots — with joint `j` at `pos(j)` (mm): their distance (mm) and joints.
+/// Links are rigid, so any pose gives the same answer. `None` when no part has two
+/// joints.
+pub fn closest_holes(linkage: &Linkage, pos: impl Fn(usize) -> Vec2) -> Option<(f64, usize, usize)> {
     let parts = linkage
         .links
         .iter()
@@ -77,7 +78,7 @@ pub fn closest_holes(linkage: &Linkage, pos: &[Vec2]) -> Option<(f64, usize, usi
     for joints in parts {
         for (k, &a) in joints.iter().enumerate() {
             for &b in &joints[k + 1..] {
-                let d = (pos[b] - pos[a]).norm();
+                let d = (pos(b) - pos(a)).norm();
                 // NaN (a pose that did not close) counts as coincident holes.
                 let d = if d.is_nan() { 0.0 } else { d };
                 if best.is_none_or(|x| d < x.0) {

@@ -104,7 +104,7 @@ pub fn codesign_survivor(
             dominate,
             springs: SpringMode::None,
         };
-        let co = doc_codesign(doc, &design, req)?;
+        let co = doc.codesign_of(&design, req).map_err(ScreenError::Study)?;
         let settings = ParetoSettings {
             seed,
             population: s.codesign_population,
@@ -145,19 +145,4 @@ pub fn codesign_survivor(
         diagnosis: last_diagnosis,
         seconds: start.elapsed().as_secs_f64(),
     })
-}
-
-/// The study's co-design problem for another design (the leg's) of its gait, subject
-/// and speed.
-fn doc_codesign(doc: &Document, design: &crate::Design, req: CoDesignRequest) -> Result<pareto::CoDesign, ScreenError> {
-    let mut co = pareto::CoDesign::new(
-        design,
-        &doc.gait.gait,
-        doc.subject.subject(),
-        doc.settings.speed_fraction,
-        req,
-    )
-    .map_err(ScreenError::Study)?;
-    co.hardware = doc.settings.hardware.clone();
-    Ok(co)
 }

@@ -52,16 +52,16 @@ impl StudySettings {
 }
 
 impl Document {
-    /// What design figures `m` leave short of this study's engineering limits (the
-    /// transmission and hole-distance limits it sets), one line each, e.g. `transmission 27.6° in
-    /// D–E–G is under the 30° limit`; empty when every limit is met.
-    pub fn short_of_limits(&self, m: &Metrics) -> Vec<String> {
+    /// What design figures `m` leave short of this study's engineering limits: the
+    /// transmission limit's line (e.g. `transmission 27.6° in D–E–G is under the 30°
+    /// limit`) and the hole limit's, each `None` where met or not set.
+    pub fn short_of_limits(&self, m: &Metrics) -> [Option<String>; 2] {
         let limits = self.settings.problem_settings();
-        let mut out = Vec::new();
+        let mut out = [None, None];
         if let Some(mu) = limits.min_transmission_deg
             && m.min_transmission_deg < mu
         {
-            out.push(format!(
+            out[0] = Some(format!(
                 "transmission {:.1}° in {} is under the {}° limit",
                 m.min_transmission_deg,
                 m.worst_dyad,
@@ -71,7 +71,7 @@ impl Document {
         if let Some(d) = limits.min_hole_distance_mm
             && m.closest_holes_mm < d
         {
-            out.push(format!(
+            out[1] = Some(format!(
                 "holes {} are {:.1} mm apart, under the {} mm the hardware needs",
                 m.closest_holes,
                 m.closest_holes_mm,
@@ -81,10 +81,32 @@ impl Document {
         out
     }
 
+    /// D112's figures for this study's gait, subject, hardware and speed (the better of
+    /// Table 7.2 and the material model, and each), when its design is of D112's type.
+    pub fn thesis_reference(&self) -> Option<metrics::ThesisReference> {
+        self.design
+            .linkage
+            .same_structure(&crate::Design::thesis().linkage)
+            .ok()?;
+        metrics::thesis_reference(
+            &self.gait.gait,
+            &self.subject.subject(),
+            &self.settings.hardware,
+            self.settings.speed_fraction,
+        )
+        .ok()
+    }
+
     /// The co-design of this study's design type for its gait, subject and speed.
     pub fn codesign(&self, req: CoDesignRequest) -> Result<CoDesign, String> {
+        self.codesign_of(&self.design, req)
+    }
+
+    /// The co-design of `design`'s type (another than the study's, e.g. a screened
+    /// leg) for this study's gait, subject, hardware and speed.
+    pub fn codesign_of(&self, design: &crate::Design, req: CoDesignRequest) -> Result<CoDesign, String> {
         let mut co = CoDesign::new(
-            &self.design,
+            design,
             &self.gait.gait,
             self.subject.subject(),
             self.settings.speed_fraction,

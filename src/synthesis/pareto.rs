@@ -107,6 +107,21 @@ impl CoDesign {
     }
 }
 
+impl CoDesign {
+    /// The same co-design held to reference figures `r` ("at least as good as it",
+    /// [`dominate`]): its limits tightened, its J limit and caps set.
+    pub fn dominating(&self, r: &crate::analysis::metrics::Metrics) -> Result<CoDesign, String> {
+        let mut limits = self.problem.settings().clone();
+        let (max_j, caps) = dominate(&mut limits, self.max_j, r);
+        Ok(CoDesign {
+            problem: self.problem.with_settings(limits).map_err(|e| e.to_string())?,
+            max_j,
+            caps: Some(caps),
+            ..self.clone()
+        })
+    }
+}
+
 /// Springs in the co-design's energy objective.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub enum SpringMode {
@@ -854,17 +869,9 @@ pub fn run_with_clock(
 ) -> Outcome {
     let plain = co.caps.is_none() && co.springs == SpringMode::None;
     if let Some(r) = settings.reference.as_ref().filter(|_| plain) {
-        let mut limits = co.problem.settings().clone();
-        let (max_j, caps) = dominate(&mut limits, co.max_j, r);
         // Tighter limits of a problem that was built are accepted; if not, the plain
         // search alone.
-        if let Ok(problem) = co.problem.with_settings(limits) {
-            let beat = CoDesign {
-                problem,
-                max_j,
-                caps: Some(caps),
-                ..co.clone()
-            };
+        if let Ok(beat) = co.dominating(r) {
             return run_with_reference(co, &beat, r, settings, cancel, clock, on_generation);
         }
     }
