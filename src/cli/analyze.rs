@@ -2,6 +2,117 @@
 
 use super::*;
 
+/// `exolink analyze` with its gait arguments: one gait as before, several (or a set
+/// file, a long table, adjustable parameters, `--fit-phase`) over the set.
+pub(crate) fn analyze_any(
+    design: Option<&Path>,
+    gaits: &[PathBuf],
+    set_args: &SetArgs,
+    fit_phase: bool,
+    samples: usize,
+    xi: Option<f64>,
+    as_json: bool,
+) -> Result<()> {
+    let set = gait_set(gaits)?;
+    match set {
+        Some(set) if set.cases.len() > 1 || fit_phase || !set_args.adjustable.is_empty() => {
+            analyze_set(design, &set, set_args, xi, as_json)
+        }
+        None if fit_phase || !set_args.adjustable.is_empty() => {
+            let doc = load_study(design)?;
+            let set = exolink::gait::set::GaitSet::single("study", doc.gait.gait.clone());
+            analyze_set(design, &set, set_args, xi, as_json)
+        }
+        _ => analyze(design, gaits.first().map(PathBuf::as_path), samples, xi, as_json),
+    }
+}
+
+/// `exolink analyze` over a gait set.
+fn analyze_set(
+    design: Option<&Path>,
+    set: &exolink::gait::set::GaitSet,
+    set_args: &SetArgs,
+    xi: Option<f64>,
+    as_json: bool,
+) -> Result<()> {
+    let mut doc = load_study(design)?;
+    if let Some(xi) = xi {
+        doc.settings.xi_mm = xi;
+    }
+    let r = doc.measure_set(set, &set_args.adjustable).map_err(anyhow::Error::msg)?;
+    if as_json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "design": doc.design.name,
+                "speed_fraction": doc.settings.speed_fraction,
+                "adjustable": set_args.adjustable,
+                "set": r,
+            }))?
+        );
+        return Ok(());
+    }
+    println!("Design {} over {} gaits", doc.design.name, r.gaits.len());
+    println!("(each gait's phase offset and adjustable settings fitted, shared dimensions held)\n");
+    let names: Vec<String> = r
+        .gaits
+        .first()
+        .map(|g| g.settings.iter().map(|s| s.0.clone()).collect())
+        .unwrap_or_default();
+    let width = r.gaits.iter().map(|g| g.name.chars().count()).max().unwrap_or(4).max(4);
+    let unit = |n: &str| {
+        let lk = &doc.design.linkage;
+        let angle = lk
+            .param_id(n)
+            .is_some_and(|i| lk.params[i].unit == exolink::linkage::model::Unit::Radian);
+        if angle { "deg" } else { "mm" }
+    };
+    let mut head = format!(
+        "{:<width$} {:>10} {:>9} {:>8} {:>9} {:>10}",
+        "gait", "J", "feasible", "cycle s", "energy J", "peak N·m"
+    );
+    for n in &names {
+        head.push_str(&format!(" {:>12}", format!("{n} ({})", unit(n))));
+    }
+    println!("{head}");
+    for g in &r.gaits {
+        let mut line = format!(
+            "{:<width$} {:>10.6} {:>9} {:>8.3} {:>9} {:>10}",
+            g.name,
+            g.objective_j,
+            if g.feasible { "yes" } else { "no" },
+            g.cycle_s,
+            g.energy_j.map_or("-".into(), |e| format!("{e:.3}")),
+            g.peak_torque_nm.map_or("-".into(), |t| format!("{t:.3}")),
+        );
+        for (n, v) in &g.settings {
+            let v = if unit(n) == "deg" { v.to_degrees() } else { *v };
+            line.push_str(&format!(" {v:>12.3}"));
+        }
+        println!("{line}");
+    }
+    let opt = |v: Option<f64>| v.map_or("-".into(), |v| format!("{v:.3}"));
+    println!(
+        "\nJ: worst {:.6}, weighted mean {:.6}, median {:.6}",
+        r.worst_j, r.mean_j, r.median_j
+    );
+    println!(
+        "Energy per cycle (J): worst {}, mean {}; peak torque (N·m): worst {}, mean {}",
+        opt(r.worst_energy_j),
+        opt(r.mean_energy_j),
+        opt(r.worst_peak_torque_nm),
+        opt(r.mean_peak_torque_nm)
+    );
+    for g in r.gaits.iter().filter(|g| g.dynamics_error.is_some()) {
+        eprintln!(
+            "warning: gait `{}`: no dynamics: {}",
+            g.name,
+            g.dynamics_error.as_deref().unwrap_or("")
+        );
+    }
+    Ok(())
+}
+
 pub(crate) fn analyze(
     design: Option<&Path>,
     gait: Option<&Path>,

@@ -103,8 +103,17 @@ pub(crate) enum Command {
         /// (`gait_cycle_percent,hip_deg,knee_deg`; units rad, deg or 1e-2rad), an
         /// `exolink-gait` file (its subject data too) or a lab file (C3D, .mot/.sto,
         /// CSV); the study's, else the thesis gait (Bovi et al. 2011), when omitted.
+        /// Repeat it (or give a long table or an `exolink-gait-set` file) to measure the
+        /// design over a gait set: each gait at its own phase offset and adjustable
+        /// settings (fitted with the shared dimensions held), speed and body mass.
         #[arg(long)]
-        gait: Option<PathBuf>,
+        gait: Vec<PathBuf>,
+        #[command(flatten)]
+        set: SetArgs,
+        /// Measure one gait as a set of one: its phase offset (the crank's start)
+        /// fitted rather than the design's.
+        #[arg(long)]
+        fit_phase: bool,
         /// Crank positions in the whole-revolution sweep.
         #[arg(long, default_value_t = DEFAULT_SWEEP_SAMPLES, value_parser = count(8, 100_000))]
         samples: usize,
@@ -313,11 +322,13 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
         Some(Command::Analyze {
             design,
             gait,
+            set,
+            fit_phase,
             samples,
             xi,
             json,
             ..
-        }) => analyze(design.as_deref(), gait.as_deref(), samples, xi, json),
+        }) => analyze::analyze_any(design.as_deref(), &gait, &set, fit_phase, samples, xi, json),
         Some(Command::Types {
             outputs,
             leg,
@@ -382,6 +393,49 @@ pub(crate) fn load_gait(p: &Path) -> Result<exolink::study::GaitSetting> {
         eprintln!("warning: {}: {w}", p.display());
     }
     Ok(g)
+}
+
+/// The gait set of repeated `--gait` arguments ([`exolink::io::project::load_gait_cases`]:
+/// gait files, long tables, set files), checked; `None` when none is given.
+pub(crate) fn gait_set(paths: &[PathBuf]) -> Result<Option<exolink::gait::set::GaitSet>> {
+    if paths.is_empty() {
+        return Ok(None);
+    }
+    if let [one] = paths {
+        let cases =
+            exolink::io::project::load_gait_cases(one).with_context(|| format!("cannot use gait {}", one.display()))?;
+        if let [case] = cases.as_slice() {
+            // One gait file: the study's loader reports the import's warnings (a set
+            // file or a long table of one gait is not its to read).
+            let gait = load_gait(one).map_or_else(|_| case.gait.clone(), |g| g.gait);
+            return Ok(Some(exolink::gait::set::GaitSet {
+                cases: vec![exolink::gait::set::GaitCase { gait, ..case.clone() }],
+            }));
+        }
+    }
+    let mut cases = Vec::new();
+    for p in paths {
+        cases.extend(
+            exolink::io::project::load_gait_cases(p).with_context(|| format!("cannot use gait {}", p.display()))?,
+        );
+    }
+    let set = exolink::gait::set::GaitSet { cases };
+    set.check()?;
+    Ok(Some(set))
+}
+
+/// Options of a gait set's synthesis or analysis.
+#[derive(clap::Args, Debug, Clone)]
+pub(crate) struct SetArgs {
+    /// A parameter the built machine adjusts per gait (a slot, or a row of holes every
+    /// STEP): NAME=LO..HI or NAME=LO..HI/STEP in its unit (mm, rad), e.g. `l5=80..120/5`
+    /// (repeatable). With several gaits, the crank's start (each gait's phase offset) is
+    /// always set per gait.
+    #[arg(long = "adjustable", value_name = "NAME=LO..HI[/STEP]", value_parser = exolink::synthesis::Adjustable::parse)]
+    pub(crate) adjustable: Vec<exolink::synthesis::Adjustable>,
+    /// How the gaits' J make the objective: `worst` (min–max) or `mean` (weighted).
+    #[arg(long, value_enum, default_value = "worst")]
+    pub(crate) set_objective: exolink::synthesis::SetObjective,
 }
 
 /// A design from a code (`D112`, via type synthesis) or a file.

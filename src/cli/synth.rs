@@ -61,8 +61,15 @@ pub(crate) struct SynthArgs {
     bounds: Vec<(String, f64, f64)>,
     /// Reference gait replacing the study's: a table, an `exolink-gait` file or a lab
     /// file (C3D, .mot/.sto, CSV); default: the study's, else thesis Table 4.1.
+    /// Repeat it, give a long table (a `subject` or `speed` column) or an
+    /// `exolink-gait-set` file for one machine serving several gaits.
     #[arg(long)]
-    gait: Option<PathBuf>,
+    gait: Vec<PathBuf>,
+    #[command(flatten)]
+    set: SetArgs,
+    /// For a gait set: write each gait's settings (the per-gait parameters, J) as CSV.
+    #[arg(long)]
+    settings_out: Option<PathBuf>,
     /// Polish evaluations at the end, for each of constrained Gauss–Newton and
     /// Nelder–Mead (0 = none).
     #[arg(long, default_value_t = Settings::default().polish_evaluations, value_parser = count(0, 1_000_000))]
@@ -94,16 +101,15 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     use exolink::synthesis::{Problem, ProblemSettings, run};
     let study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
     let design = study.design.clone();
-    let gait = match a.gait.as_deref() {
-        Some(p) => load_gait(p)?.gait,
-        None => study.gait.gait.clone(),
-    };
+    let set = gait_set(&a.gait)?;
+    let gait = set
+        .as_ref()
+        .map_or_else(|| study.gait.gait.clone(), |s| s.cases[0].gait.clone());
     // A gait file may carry the user's thigh length.
-    let gait_thigh = a
-        .gait
-        .as_deref()
-        .and_then(exolink::io::project::gait_file_subject)
-        .and_then(|s| s.thigh_length_mm);
+    let gait_thigh = match a.gait.as_slice() {
+        [one] => exolink::io::project::gait_file_subject(one).and_then(|s| s.thigh_length_mm),
+        _ => None,
+    };
     let thigh = a.thigh.or(gait_thigh);
     if a.thigh.is_some() && design.linkage.thigh_param().is_none() {
         anyhow::bail!("--thigh: this design has no fixed thigh length");
@@ -120,8 +126,16 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         bounds: a.bounds.clone(),
         fixed: Vec::new(),
         thigh_mm: thigh,
+        adjustable: a.set.adjustable.clone(),
+        set_objective: a.set.set_objective,
     };
-    let problem = Problem::new(&design, &gait, problem_settings.clone())?;
+    let set = set.unwrap_or_else(|| exolink::gait::set::GaitSet::single("study", gait.clone()));
+    let problem = Problem::for_set(&design, &set, problem_settings.clone())?;
+    let is_set = problem.gait_count() > 1 || !problem.per_gait_params().is_empty();
+    anyhow::ensure!(
+        is_set || a.settings_out.is_none(),
+        "--settings-out: one gait without adjustable parameters has no per-gait settings"
+    );
     let of_study = study.settings.synthesis_settings();
     let budget = a
         .budget
@@ -170,6 +184,16 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     bar.finish_and_clear();
     let name = format!("{} (synthesised, seed {})", design.name, settings.seed);
     let result = problem.design(&outcome.best.values, &name);
+    if is_set && let Some(out) = a.out.as_ref().filter(|o| o.exists() && !a.force) {
+        anyhow::bail!(
+            "{} exists: a gait set's result cannot be scored against it from a design alone; give another name or --force",
+            out.display()
+        );
+    }
+    if let Some(p) = &a.settings_out {
+        exolink::files::write_atomic(p, settings_csv(&problem, &outcome.gaits).as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
     let written = match &a.out {
         Some(out) => Some(
             exolink::io::project::save_result(&problem, &result, outcome.best.fitness, out, a.force)
@@ -200,6 +224,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
                 "diagnosis": outcome.diagnosis,
                 "written_to": written.as_ref().map(|w| w.path.display().to_string()),
                 "history": outcome.history,
+                "gaits": gaits_json(&problem, &outcome.gaits),
                 "design": serde_json::from_str::<Value>(&result.to_json())?,
             }))?
         );
@@ -215,6 +240,9 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         );
         if let Some(d) = &outcome.diagnosis {
             println!("{d}");
+        }
+        if is_set {
+            print!("\n{}", gaits_text(&problem, &outcome.gaits, a.set.set_objective));
         }
         let ev = Evaluator::new(&gait, &result.linkage)?;
         print!(
@@ -239,4 +267,86 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         anyhow::bail!("{}", w.message);
     }
     Ok(())
+}
+
+/// A set's per-gait settings with their units: the per-gait parameters' names and, per
+/// gait, (value in display units, unit) — degrees for angles.
+fn shown(problem: &exolink::synthesis::Problem, v: f64, name: &str) -> (f64, &'static str) {
+    let angle = problem
+        .linkage
+        .param_id(name)
+        .is_some_and(|i| problem.linkage.params[i].unit == exolink::linkage::model::Unit::Radian);
+    if angle { (v.to_degrees(), "deg") } else { (v, "mm") }
+}
+
+/// Each gait's settings and J as CSV: `gait,J,<param>_<unit>…`.
+pub(crate) fn settings_csv(problem: &exolink::synthesis::Problem, gaits: &[exolink::synthesis::CaseOutcome]) -> String {
+    let names = problem.per_gait_params();
+    let mut header = vec!["gait".to_string(), "j_rad2".into(), "feasible".into()];
+    header.extend(names.iter().map(|n| format!("{n}_{}", shown(problem, 0.0, n).1)));
+    let mut t = exolink::text::CsvTable::new(header);
+    for g in gaits {
+        let mut row = vec![g.name.clone(), format!("{:.6}", g.j), (g.violation == 0.0).to_string()];
+        row.extend(
+            g.settings
+                .iter()
+                .map(|(n, v)| format!("{:.4}", shown(problem, *v, n).0)),
+        );
+        t.row(row);
+    }
+    t.finish()
+}
+
+/// Each gait's settings and J for `--json`.
+pub(crate) fn gaits_json(problem: &exolink::synthesis::Problem, gaits: &[exolink::synthesis::CaseOutcome]) -> Value {
+    gaits
+        .iter()
+        .map(|g| {
+            let settings: serde_json::Map<String, Value> = g
+                .settings
+                .iter()
+                .map(|(n, v)| (n.clone(), json!(v)))
+                .collect();
+            json!({"name": g.name, "objective_j": g.j, "violation": g.violation, "feasible": g.violation == 0.0,
+                   "settings": settings, "design_values": g.values, "settings_units": problem.per_gait_params().iter().map(|n| shown(problem, 0.0, n).1).collect::<Vec<_>>()})
+        })
+        .collect()
+}
+
+/// The per-gait table of a set's result, with the worst and mean J.
+pub(crate) fn gaits_text(
+    problem: &exolink::synthesis::Problem,
+    gaits: &[exolink::synthesis::CaseOutcome],
+    objective: exolink::synthesis::SetObjective,
+) -> String {
+    use std::fmt::Write;
+    let names = problem.per_gait_params();
+    let mut s = format!("{:<16} {:>10}  {}", "gait", "J", "feasible");
+    for n in &names {
+        let _ = write!(s, " {:>12}", format!("{n} ({})", shown(problem, 0.0, n).1));
+    }
+    s.push('\n');
+    for g in gaits {
+        let _ = write!(
+            s,
+            "{:<16} {:>10.6}  {:<8}",
+            g.name,
+            g.j,
+            if g.violation == 0.0 { "yes" } else { "no" }
+        );
+        for (n, v) in &g.settings {
+            let _ = write!(s, " {:>12.3}", shown(problem, *v, n).0);
+        }
+        s.push('\n');
+    }
+    let js: Vec<f64> = gaits.iter().map(|g| g.j).collect();
+    let worst = js.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let _ = writeln!(
+        s,
+        "worst J {:.6}, weighted mean J {:.6} (objective: {:?})",
+        worst,
+        exolink::synthesis::SetObjective::Mean.combine(&js, &problem.gait_weights()),
+        objective
+    );
+    s
 }

@@ -7,6 +7,7 @@
 
 pub mod c3d;
 pub mod import;
+pub mod set;
 
 use std::f64::consts::PI;
 

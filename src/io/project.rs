@@ -381,6 +381,55 @@ pub fn load_gait(path: &Path) -> Result<GaitSetting, crate::gait::import::Import
     })
 }
 
+/// The gaits of one `--gait` argument: every gait of an `exolink-gait-set` file (its
+/// files relative to it), one per subject of a long table (a `subject` or `speed`
+/// column), or the one gait of any other gait file ([`load_gait`]), named by the
+/// file's stem.
+pub fn load_gait_cases(path: &Path) -> Result<Vec<crate::gait::set::GaitCase>, crate::gait::set::SetError> {
+    use crate::gait::import::{ImportOptions, MAX_GAIT_BYTES};
+    use crate::gait::set::{GaitCase, SetFile, is_long_table, split_long_table};
+    let source = path.display().to_string();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
+    if ext == "json" || ext == "csv" || ext == "txt" {
+        let text = crate::files::read_text_capped(path, MAX_GAIT_BYTES, "gait files").map_err(|e| {
+            crate::gait::import::ImportError::Io {
+                path: source.clone(),
+                message: e.reason(),
+            }
+        })?;
+        if ext == "json" && text.contains("\"exolink-gait-set\"") {
+            let f = SetFile::parse(&text, &source)?;
+            let dir = path.parent().unwrap_or(Path::new("."));
+            let mut cases = Vec::new();
+            for e in &f.gaits {
+                let inner = dir.join(&e.file);
+                // A set's entries are gaits, never sets (no loops of sets).
+                let read = if inner.extension().is_some_and(|x| x.eq_ignore_ascii_case("json")) {
+                    let g = load_gait(&inner)?;
+                    vec![GaitCase::new(&stem(&inner), g.gait)]
+                } else {
+                    load_gait_cases(&inner)?
+                };
+                cases.extend(e.apply(read, &source)?);
+            }
+            return Ok(cases);
+        }
+        if ext != "json" && is_long_table(&text) {
+            return split_long_table(&text, &source, &ImportOptions::default());
+        }
+    }
+    let g = load_gait(path)?;
+    Ok(vec![GaitCase::new(&stem(path), g.gait)])
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
 /// The subject data a gait file carries: an `exolink-gait` file written by
 /// `exolink gait import --thigh/--body-mass/--height` (other formats carry none).
 pub fn gait_file_subject(path: &Path) -> Option<crate::gait::import::SubjectData> {

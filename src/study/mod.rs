@@ -4,7 +4,9 @@
 //! (a slider drag, a joint drag) carries one id; consecutive commands with the same id
 //! merge into one undo step. Undo history lives in memory only, never in files.
 
+mod gaits;
 mod runs;
+pub use gaits::{GaitFigures, SetReport};
 
 use crate::dynamics::{
     Engagement, Hardware, LinkMaterial, MassModel, Spring, SpringGeometry, Subject, THESIS_RELEASE_SHARPNESS,

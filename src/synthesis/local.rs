@@ -46,6 +46,9 @@ fn residuals_and_slacks<'p>(
     r: &mut Vec<f64>,
     g: &mut Vec<f64>,
 ) -> Option<()> {
+    if problem.cases.is_some() {
+        return problem.set_residuals_and_slacks(x, s, r, g);
+    }
     for (&i, &xi) in problem.free.iter().zip(x) {
         s.values[i] = xi;
     }
@@ -263,6 +266,7 @@ pub(crate) fn constrained_gauss_newton(
     cancel: &AtomicBool,
 ) -> (Vec<f64>, Fitness, u64) {
     let mut s = problem.scratch();
+    s.case_lambda = problem.polish_weights(x0, &mut s);
     let mut evals = 1u64;
     let mut best = (x0.to_vec(), f0);
     let (mut r, mut g) = (Vec::new(), Vec::new());

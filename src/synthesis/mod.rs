@@ -28,11 +28,13 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
+mod cases;
 mod ga;
 mod jade;
 mod problem;
 mod restarts;
 
+pub use cases::{Adjustable, CaseOutcome, SetObjective, fit_gait};
 use ga::ga_generation;
 use jade::Jade;
 pub use problem::*;
@@ -269,6 +271,8 @@ pub struct Outcome {
     pub restarts: usize,
     /// For an infeasible result: what is still violated, for people.
     pub diagnosis: Option<String>,
+    /// For a gait set: each gait's settings, J and violation (empty for one gait).
+    pub gaits: Vec<CaseOutcome>,
 }
 
 /// What a running synthesis publishes: its latest progress, best candidate, and the
@@ -471,8 +475,17 @@ pub fn run_with_clock(
         history.push(Some(best.f.j));
     }
     let values = problem.values(&best.x);
-    let diagnosis = (!best.f.feasible()).then(|| diagnose(problem, &values));
+    let diagnosis = (!best.f.feasible()).then(|| {
+        problem
+            .diagnose_set(&best.x)
+            .unwrap_or_else(|| diagnose(problem, &values))
+    });
     Outcome {
+        gaits: if problem.gait_count() > 1 || !problem.per_gait_params().is_empty() {
+            problem.case_outcomes(&best.x)
+        } else {
+            Vec::new()
+        },
         best: Candidate {
             values,
             fitness: best.f,

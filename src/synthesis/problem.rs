@@ -2,6 +2,7 @@
 //! bounds, the objective J and the constraints (closure, limits, transmission, lengths)
 //! as one fitness, and what is still violated, by name.
 
+use super::cases::{Adjustable, SetObjective};
 use crate::analysis::evaluate::{Evaluator, Feasibility, Scratch, UnmatchedOutput};
 use crate::gait::Gait;
 use crate::geom::Vec2;
@@ -34,6 +35,11 @@ pub struct ProblemSettings {
     /// The user's thigh length (mm): sets the design's fixed thigh parameter, whatever
     /// it is called in this type; ignored by designs without one.
     pub thigh_mm: Option<f64>,
+    /// Parameters the built machine can change between gaits of a set (a slot or a
+    /// row of holes): each takes its own value per gait, within its range.
+    pub adjustable: Vec<Adjustable>,
+    /// How a gait set's J values make the objective.
+    pub set_objective: SetObjective,
 }
 
 impl Default for ProblemSettings {
@@ -48,6 +54,8 @@ impl Default for ProblemSettings {
             bounds: Vec::new(),
             fixed: Vec::new(),
             thigh_mm: None,
+            adjustable: Vec::new(),
+            set_objective: SetObjective::default(),
         }
     }
 }
@@ -139,6 +147,9 @@ pub struct Problem {
     pub(super) evaluator: Evaluator,
     pub(super) loops: Vec<Loop>,
     pub(super) settings: ProblemSettings,
+    /// The gaits of a set beyond one, with the parameters set per gait (`None`: one
+    /// gait, [`Problem::evaluator`]'s).
+    pub(super) cases: Option<super::cases::Cases>,
     /// Design name and type for results.
     pub(super) name: String,
     pub(super) type_name: String,
@@ -155,6 +166,10 @@ pub struct EvalScratch<'a> {
     pub(super) rigid: Vec<Vec2>,
     /// The whole-revolution constraints' slacks of the last full evaluation.
     pub(super) slacks: Vec<f64>,
+    /// A gait set's J per gait of the last evaluation.
+    pub(super) case_j: Vec<f64>,
+    /// A gait set's weight per gait in a local polish's residuals.
+    pub(super) case_lambda: Vec<f64>,
 }
 
 impl EvalScratch<'_> {
@@ -267,6 +282,13 @@ impl Problem {
             p.lower = *lo;
             p.upper = *hi;
         }
+        for a in &settings.adjustable {
+            let i = find(&linkage, &a.name)?;
+            a.check(&linkage.params[i])?;
+            let p = &mut linkage.params[i];
+            p.lower = a.lower;
+            p.upper = a.upper;
+        }
         let free: Vec<ParamId> = (0..linkage.params.len())
             .filter(|&i| !linkage.params[i].fixed)
             .collect();
@@ -302,6 +324,7 @@ impl Problem {
             evaluator,
             loops,
             settings,
+            cases: None,
             name: design.name.clone(),
             type_name: design.type_name.clone(),
             linkage,
@@ -313,9 +336,10 @@ impl Problem {
         Problem::new(&self.design(&self.base, &self.name), self.evaluator.gait(), settings)
     }
 
-    /// Number of free parameters.
+    /// Number of genes: the free parameters, then for each gait of a set after the
+    /// first its own values of the per-gait parameters.
     pub fn dimension(&self) -> usize {
-        self.free.len()
+        self.lower.len()
     }
 
     /// Bounds of the design vector.
@@ -342,41 +366,48 @@ impl Problem {
             feasibility: Feasibility::default(),
             rigid: vec![Vec2::ZERO; self.linkage.joints.len()],
             slacks: Vec::new(),
+            case_j: Vec::new(),
+            case_lambda: Vec::new(),
         }
     }
 
-    /// The full parameter vector for design vector `x`.
+    /// The full parameter vector for design vector `x` (of a set's first gait).
     pub fn values(&self, x: &[f64]) -> Vec<f64> {
-        let mut v = self.base.clone();
-        for (&i, &xi) in self.free.iter().zip(x) {
-            v[i] = xi;
+        match &self.cases {
+            Some(c) => self.case_values(c, x, 0),
+            None => {
+                let mut v = self.base.clone();
+                for (&i, &xi) in self.free.iter().zip(x) {
+                    v[i] = xi;
+                }
+                v
+            }
         }
-        v
     }
 
-    /// The design vector of a full parameter vector.
+    /// The design vector of a full parameter vector (every gait of a set given its
+    /// per-gait values).
     pub fn genes(&self, values: &[f64]) -> Vec<f64> {
-        self.free.iter().map(|&i| values[i]).collect()
+        let mut x: Vec<f64> = self.free.iter().map(|&i| values[i]).collect();
+        if let Some(c) = &self.cases {
+            for _ in 1..c.list.len() {
+                x.extend(c.per_gait.iter().map(|g| values[g.id]));
+            }
+        }
+        x
     }
 
     /// Fitness of design vector `x`. With a `threshold`, the whole-revolution check is
     /// skipped when the cheap part already shows `x` cannot beat it; the returned
     /// fitness is then a lower bound and the flag is false.
     pub fn evaluate<'s>(&'s self, x: &[f64], threshold: Option<&Fitness>, s: &mut EvalScratch<'s>) -> (Fitness, bool) {
+        if let Some(cases) = &self.cases {
+            return self.evaluate_set(cases, x, threshold, s);
+        }
         for (&i, &xi) in self.free.iter().zip(x) {
             s.values[i] = xi;
         }
-        // Reuse the prepared linkage's memory from the last candidate.
-        let ok = match &mut s.prepared {
-            Some(p) if std::ptr::eq(p.linkage(), &self.linkage) => p.update(&s.values).is_ok(),
-            slot => match self.linkage.prepare(&s.values) {
-                Ok(p) => {
-                    *slot = Some(p);
-                    true
-                }
-                Err(_) => false,
-            },
-        };
+        let ok = self.prepare_values(s);
         let Some(p) = s.prepared.as_ref().filter(|_| ok) else {
             return (Fitness::WORST, true);
         };
@@ -404,6 +435,21 @@ impl Problem {
             v = f64::MIN_POSITIVE;
         }
         (Fitness { violation: v, j }, true)
+    }
+
+    /// Prepares the linkage at `s.values`, reusing the last candidate's memory; false
+    /// where it cannot be prepared.
+    pub(super) fn prepare_values<'s>(&'s self, s: &mut EvalScratch<'s>) -> bool {
+        match &mut s.prepared {
+            Some(p) if std::ptr::eq(p.linkage(), &self.linkage) => p.update(&s.values).is_ok(),
+            slot => match self.linkage.prepare(&s.values) {
+                Ok(p) => {
+                    *slot = Some(p);
+                    true
+                }
+                Err(_) => false,
+            },
+        }
     }
 
     /// The whole-revolution constraints as signed slacks (≥ 0 when met; mm, radians
@@ -455,6 +501,11 @@ impl Problem {
 
     /// The violation of each constraint for a full parameter vector.
     pub fn violations(&self, values: &[f64]) -> Violations {
+        self.violations_against(&self.evaluator, values)
+    }
+
+    /// As [`Problem::violations`], against `evaluator`'s gait.
+    pub(super) fn violations_against(&self, evaluator: &Evaluator, values: &[f64]) -> Violations {
         let mut s = self.scratch();
         s.values.copy_from_slice(values);
         let Ok(p) = self.linkage.prepare(values) else {
@@ -469,7 +520,7 @@ impl Problem {
             };
         };
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
-        self.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+        evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
         let lk = &self.linkage;
         // Transmission angles are a dyad's: one per dyad, in solve order.
         let names: Vec<String> = lk

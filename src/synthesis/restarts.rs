@@ -235,7 +235,11 @@ pub(crate) fn initial_population(problem: &Problem, np: usize, rng: &mut Rng) ->
 
 /// Names the worst violated constraint of an infeasible candidate.
 pub(crate) fn diagnose(problem: &Problem, values: &[f64]) -> String {
-    let v = problem.violations(values);
+    describe(problem, &problem.violations(values))
+}
+
+/// What `v` says is violated, worst first, for people.
+pub(super) fn describe(problem: &Problem, v: &super::Violations) -> String {
     let mut items: Vec<(f64, String)> = Vec::new();
     for (n, x) in &v.grashof_mm {
         if *x > 0.0 {

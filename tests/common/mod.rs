@@ -130,8 +130,13 @@ pub fn wrap(a: f64) -> f64 {
 
 /// Joint positions of D112 at gait phase `s` (mm): A B C D E G H I J K.
 pub fn joints(s: f64) -> [(&'static str, P); 10] {
+    joints_at(d112::BETA, s)
+}
+
+/// Joint positions of D112 with crank start `beta` (rad) at gait phase `s` (mm).
+pub fn joints_at(beta: f64, s: f64) -> [(&'static str, P); 10] {
     let (l, a) = (d112::L, d112::ALPHA);
-    let phi1 = d112::BETA - TAU * s; // the crank turns clockwise
+    let phi1 = beta - TAU * s; // the crank turns clockwise
     let o = (0.0, 0.0);
     let b = polar(l[0], phi1);
     let d = polar(l[4], phi1 + a[2]);
@@ -159,7 +164,12 @@ pub fn joints(s: f64) -> [(&'static str, P); 10] {
 /// Hip and knee angle of D112 at phase `s` (rad): hip = thigh H→K from straight down,
 /// knee = thigh direction minus shank direction minus α5, both flexion positive.
 pub fn angles(s: f64) -> (f64, f64) {
-    let p = joints(s);
+    angles_at(d112::BETA, s)
+}
+
+/// Hip and knee angle of D112 with crank start `beta` at phase `s` (rad).
+pub fn angles_at(beta: f64, s: f64) -> (f64, f64) {
+    let p = joints_at(beta, s);
     let at = |n: &str| p.iter().find(|q| q.0 == n).expect("joint").1;
     let (h, j, k) = (at("H"), at("J"), at("K"));
     let hip = wrap(angle(h, k) + FRAC_PI_2);

@@ -162,7 +162,7 @@ struct Table {
     lines: Vec<usize>,
 }
 
-fn split_cells(line: &str) -> Vec<&str> {
+pub(crate) fn split_cells(line: &str) -> Vec<&str> {
     if line.contains(',') {
         line.split(',').map(str::trim).collect()
     } else if line.contains('\t') {

@@ -1,0 +1,143 @@
+//! A study's design measured over a gait set: each gait's own settings (its phase
+//! offset and the adjustable parameters, fitted with the shared dimensions held), J,
+//! and the dynamics at that gait's own speed with its subject's mass.
+
+use super::{Document, SubjectSetting, mass_model};
+use crate::analysis::metrics;
+use crate::dynamics::NORMAL_CYCLE_S;
+use crate::gait::set::GaitSet;
+use crate::synthesis::{Adjustable, fit_gait};
+use serde::Serialize;
+
+/// One gait's figures.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GaitFigures {
+    /// The gait.
+    pub name: String,
+    /// J (rad²) at this gait's settings.
+    pub objective_j: f64,
+    /// Whether every constraint of the study holds at these settings.
+    pub feasible: bool,
+    /// The per-gait parameters' values (name, value in its unit: mm or rad).
+    pub settings: Vec<(String, f64)>,
+    /// The machine's full parameter vector for this gait.
+    pub values: Vec<f64>,
+    /// The device's speed for this gait (fraction of normal walking): the study's speed
+    /// scaled by the normal cycle over this gait's cycle.
+    pub speed_fraction: f64,
+    /// This gait's cycle at full speed (s).
+    pub cycle_s: f64,
+    /// Motor energy per cycle (J) and peak |torque| (N·m), no springs; `None` with
+    /// the reason where the dynamics cannot be computed.
+    pub energy_j: Option<f64>,
+    /// Peak |motor torque| (N·m).
+    pub peak_torque_nm: Option<f64>,
+    /// Why there are no dynamics, if there are none.
+    pub dynamics_error: Option<String>,
+}
+
+/// A design over a gait set: every gait's figures, and the worst and weighted mean.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SetReport {
+    /// Per gait, in the set's order.
+    pub gaits: Vec<GaitFigures>,
+    /// The worst J.
+    pub worst_j: f64,
+    /// The weighted mean J.
+    pub mean_j: f64,
+    /// The median J.
+    pub median_j: f64,
+    /// The most energy per cycle of any gait (J).
+    pub worst_energy_j: Option<f64>,
+    /// The weighted mean energy per cycle (J).
+    pub mean_energy_j: Option<f64>,
+    /// The highest peak torque of any gait (N·m).
+    pub worst_peak_torque_nm: Option<f64>,
+    /// The weighted mean peak torque (N·m).
+    pub mean_peak_torque_nm: Option<f64>,
+}
+
+impl Document {
+    /// This study's design over `set`, each gait at its own settings of the crank's
+    /// start and `adjustable` (fitted, shared dimensions held), its own speed and its
+    /// subject's body mass (the study's subject where the gait has none).
+    pub fn measure_set(&self, set: &GaitSet, adjustable: &[Adjustable]) -> Result<SetReport, String> {
+        set.check().map_err(|e| e.to_string())?;
+        let settings = crate::synthesis::ProblemSettings {
+            adjustable: adjustable.to_vec(),
+            ..self.settings.problem_settings()
+        };
+        let mut gaits = Vec::with_capacity(set.cases.len());
+        for case in &set.cases {
+            let mut design = self.design.clone();
+            if let (Some(t), Some(i)) = (case.subject.thigh_mm, design.linkage.thigh_param()) {
+                design.values[i] = t;
+            }
+            let fit = fit_gait(&design, case, &settings).map_err(|e| format!("gait `{}`: {e}", case.name))?;
+            design.values.clone_from(&fit.values);
+            let cycle_s = case.cycle_s.unwrap_or(NORMAL_CYCLE_S);
+            let speed = self.settings.speed_fraction * NORMAL_CYCLE_S / cycle_s;
+            let subject = match case.subject.body_mass_kg {
+                Some(m) => SubjectSetting {
+                    thesis_masses: false,
+                    body_mass_kg: m,
+                    height_m: None,
+                },
+                None => self.subject.clone(),
+            };
+            let dynamics = mass_model(&design, &subject, &self.settings.hardware)
+                .and_then(|mass| metrics::metrics(&design, &case.gait, &mass, speed));
+            gaits.push(GaitFigures {
+                name: case.name.clone(),
+                objective_j: fit.j,
+                feasible: fit.violation == 0.0,
+                settings: fit.settings,
+                values: fit.values,
+                speed_fraction: speed,
+                cycle_s,
+                energy_j: dynamics.as_ref().ok().map(|m| m.energy_j),
+                peak_torque_nm: dynamics.as_ref().ok().map(|m| m.peak_torque_nm),
+                dynamics_error: dynamics.err(),
+            });
+        }
+        Ok(SetReport::of(gaits, &set.normalised_weights()))
+    }
+}
+
+impl SetReport {
+    /// The summary of per-gait figures with normalised `weights`.
+    fn of(gaits: Vec<GaitFigures>, weights: &[f64]) -> SetReport {
+        let worst = |v: Vec<Option<f64>>| -> Option<f64> {
+            v.into_iter()
+                .collect::<Option<Vec<f64>>>()
+                .map(|v| v.into_iter().fold(f64::NEG_INFINITY, f64::max))
+        };
+        let mean = |v: Vec<Option<f64>>| -> Option<f64> {
+            v.into_iter()
+                .zip(weights)
+                .map(|(x, w)| x.map(|x| x * w))
+                .sum::<Option<f64>>()
+        };
+        let js: Vec<f64> = gaits.iter().map(|g| g.objective_j).collect();
+        let mut sorted = js.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let median_j = if n % 2 == 1 {
+            sorted[n / 2]
+        } else {
+            0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+        };
+        let energy = || gaits.iter().map(|g| g.energy_j).collect::<Vec<_>>();
+        let torque = || gaits.iter().map(|g| g.peak_torque_nm).collect::<Vec<_>>();
+        SetReport {
+            worst_j: js.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            mean_j: js.iter().zip(weights).map(|(j, w)| j * w).sum(),
+            median_j,
+            worst_energy_j: worst(energy()),
+            mean_energy_j: mean(energy()),
+            worst_peak_torque_nm: worst(torque()),
+            mean_peak_torque_nm: mean(torque()),
+            gaits,
+        }
+    }
+}

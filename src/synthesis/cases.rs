@@ -1,0 +1,549 @@
+//! Synthesis for a gait set: one machine for several gaits (speeds, patients). The
+//! shared parameters are one set of genes; each per-gait parameter — the crank's start,
+//! so each gait's phase offset is free, and every adjustable one (a slot or a row of
+//! holes) — has one gene per gait. The objective is the worst J over the set or the
+//! weighted mean, and every gait's constraints must hold at its own settings.
+
+use super::{EvalScratch, Fitness, Problem, ProblemSettings, SynthError, loop_violation};
+use crate::analysis::evaluate::Evaluator;
+use crate::gait::set::GaitSet;
+use crate::linkage::design::Design;
+use crate::linkage::model::{ParamId, ParamSpec, Unit};
+use serde::{Deserialize, Serialize};
+
+/// A parameter the built machine can change between gaits: a slot (any value in its
+/// range) or a row of holes (`lower`, `lower + step`, … up to `upper`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Adjustable {
+    /// The parameter.
+    pub name: String,
+    /// Smallest setting (the parameter's unit: mm or rad).
+    pub lower: f64,
+    /// Largest setting.
+    pub upper: f64,
+    /// Hole pitch (same unit), or `None` for a slot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f64>,
+}
+
+/// How a gait set's J values make one objective.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SetObjective {
+    /// The worst J over the set (min–max: every gait served).
+    #[default]
+    Worst,
+    /// The weighted mean J.
+    Mean,
+}
+
+impl SetObjective {
+    /// The objective of per-gait `js` with normalised `weights`.
+    pub fn combine(self, js: &[f64], weights: &[f64]) -> f64 {
+        match self {
+            SetObjective::Worst => js.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            SetObjective::Mean => js.iter().zip(weights).map(|(j, w)| j * w).sum(),
+        }
+    }
+}
+
+impl Adjustable {
+    /// Parses `NAME=LO..HI` (a slot) or `NAME=LO..HI/STEP` (a row of holes), in the
+    /// parameter's unit (mm, or rad for angles).
+    pub fn parse(spec: &str) -> Result<Adjustable, String> {
+        let bad = || format!("`{spec}`: expected NAME=LO..HI or NAME=LO..HI/STEP (e.g. l5=80..120/5)");
+        let (name, range) = spec.split_once('=').ok_or_else(bad)?;
+        let (range, step) = match range.split_once('/') {
+            Some((r, st)) => (r, Some(st.trim().parse::<f64>().map_err(|_| bad())?)),
+            None => (range, None),
+        };
+        let (lo, hi) = range.split_once("..").ok_or_else(bad)?;
+        let num = |t: &str| t.trim().parse::<f64>().map_err(|_| bad());
+        Ok(Adjustable {
+            name: name.trim().to_string(),
+            lower: num(lo)?,
+            upper: num(hi)?,
+            step,
+        })
+    }
+
+    /// A range inside what the parameter can be, on a free parameter.
+    pub(super) fn check(&self, p: &ParamSpec) -> Result<(), SynthError> {
+        let bad = |message: String| {
+            Err(SynthError::BadBounds {
+                name: self.name.clone(),
+                message,
+            })
+        };
+        if p.fixed {
+            return bad("is fixed (a measured input) and cannot be adjustable".into());
+        }
+        if !(self.lower.is_finite() && self.upper.is_finite() && self.lower < self.upper) {
+            return bad(format!(
+                "adjustable range {} .. {} is not usable",
+                self.lower, self.upper
+            ));
+        }
+        if p.unit == Unit::Millimetre && self.lower <= 0.0 {
+            return bad(format!(
+                "a length's adjustable range must be positive, got {}",
+                self.lower
+            ));
+        }
+        if let Some(st) = self.step
+            && !(st.is_finite() && st > 0.0 && (self.upper - self.lower) / st <= 10_000.0)
+        {
+            return bad(format!(
+                "hole pitch must be > 0 and give at most 10 000 holes, got {st}"
+            ));
+        }
+        Ok(())
+    }
+
+    /// The setting nearest `v`: itself in a slot, the nearest hole in a row.
+    pub fn settle(&self, v: f64) -> f64 {
+        match self.step {
+            None => v.clamp(self.lower, self.upper),
+            Some(st) => {
+                let n = ((self.upper - self.lower) / st + 1e-9).floor();
+                let k = ((v - self.lower) / st).round().clamp(0.0, n);
+                self.lower + k * st
+            }
+        }
+    }
+}
+
+/// A parameter set per gait: its id, its gene among the free ones (the first gait's),
+/// and its holes where it is a row of them.
+#[derive(Clone, Debug)]
+pub(super) struct PerGait {
+    pub(super) id: ParamId,
+    pub(super) gene: usize,
+    pub(super) adjustable: Option<Adjustable>,
+}
+
+/// One gait of the set, prepared.
+#[derive(Clone, Debug)]
+pub(super) struct Case {
+    pub(super) name: String,
+    /// Normalised weight.
+    pub(super) weight: f64,
+    pub(super) evaluator: Evaluator,
+    /// Parameters this gait sets whatever the genes (the patient's thigh); every gait
+    /// lists the same ids.
+    pub(super) fixed: Vec<(ParamId, f64)>,
+}
+
+/// The gaits of a set and what varies between them.
+#[derive(Clone, Debug)]
+pub(super) struct Cases {
+    pub(super) list: Vec<Case>,
+    pub(super) per_gait: Vec<PerGait>,
+    pub(super) objective: SetObjective,
+}
+
+impl Cases {
+    fn weights(&self) -> Vec<f64> {
+        self.list.iter().map(|c| c.weight).collect()
+    }
+}
+
+/// One gait's part of a set's result.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaseOutcome {
+    /// The gait.
+    pub name: String,
+    /// The machine's full parameter vector for this gait.
+    pub values: Vec<f64>,
+    /// J against this gait (rad²); infinite where it cannot close.
+    pub j: f64,
+    /// This gait's constraint violation (0: feasible at its settings).
+    pub violation: f64,
+    /// This gait's settings of the per-gait parameters: (name, value in its unit).
+    pub settings: Vec<(String, f64)>,
+}
+
+impl Problem {
+    /// Synthesis of one machine for every gait of `set`: `settings.adjustable` and the
+    /// crank's start are set per gait, a gait's subject thigh sets the thigh for it, and
+    /// `settings.set_objective` combines the gaits' J. A set of one gait without
+    /// adjustables or subject is [`Problem::new`]'s problem.
+    pub fn for_set(design: &Design, set: &GaitSet, settings: ProblemSettings) -> Result<Problem, SynthError> {
+        set.check().map_err(|e| SynthError::Settings(e.to_string()))?;
+        let objective = settings.set_objective;
+        let adjustable = settings.adjustable.clone();
+        let mut problem = Problem::new(design, &set.cases[0].gait, settings)?;
+        let thigh = problem.linkage.thigh_param();
+        let sized = thigh.is_some() && set.cases.iter().any(|c| c.subject.thigh_mm.is_some());
+        if set.cases.len() == 1 && adjustable.is_empty() && !sized {
+            return Ok(problem);
+        }
+        let (_, _, _, _, start) = problem.linkage.crank();
+        let mut per_gait = Vec::new();
+        if let Some(gene) = problem.free.iter().position(|&f| f == start) {
+            per_gait.push(PerGait {
+                id: start,
+                gene,
+                adjustable: None,
+            });
+        }
+        for a in adjustable {
+            let id = problem
+                .linkage
+                .param_id(&a.name)
+                .ok_or_else(|| SynthError::UnknownParameter(a.name.clone()))?;
+            if id == start {
+                continue;
+            }
+            let gene = problem
+                .free
+                .iter()
+                .position(|&f| f == id)
+                .ok_or_else(|| SynthError::BadBounds {
+                    name: a.name.clone(),
+                    message: "is not free".into(),
+                })?;
+            per_gait.push(PerGait {
+                id,
+                gene,
+                adjustable: Some(a),
+            });
+        }
+        let weights = set.normalised_weights();
+        let mut list = Vec::with_capacity(set.cases.len());
+        for (c, w) in set.cases.iter().zip(weights) {
+            let fixed = match (thigh, sized) {
+                (Some(t), true) => vec![(t, c.subject.thigh_mm.unwrap_or(problem.base[t]))],
+                _ => Vec::new(),
+            };
+            list.push(Case {
+                name: c.name.clone(),
+                weight: w,
+                evaluator: Evaluator::new(&c.gait, &problem.linkage)?,
+                fixed,
+            });
+        }
+        for _ in 1..list.len() {
+            for g in &per_gait {
+                let (lo, hi, per) = (problem.lower[g.gene], problem.upper[g.gene], problem.periodic[g.gene]);
+                problem.lower.push(lo);
+                problem.upper.push(hi);
+                problem.periodic.push(per);
+            }
+        }
+        problem.cases = Some(Cases {
+            list,
+            per_gait,
+            objective,
+        });
+        Ok(problem)
+    }
+
+    /// Gaits this problem serves (1 without a set).
+    pub fn gait_count(&self) -> usize {
+        self.cases.as_ref().map_or(1, |c| c.list.len())
+    }
+
+    /// The gaits' normalised weights (one 1 without a set).
+    pub fn gait_weights(&self) -> Vec<f64> {
+        self.cases.as_ref().map_or_else(|| vec![1.0], Cases::weights)
+    }
+
+    /// The parameters set per gait, by name (empty without a set).
+    pub fn per_gait_params(&self) -> Vec<String> {
+        self.cases.as_ref().map_or_else(Vec::new, |c| {
+            c.per_gait
+                .iter()
+                .map(|g| self.linkage.params[g.id].name.clone())
+                .collect()
+        })
+    }
+
+    /// Writes gait `k`'s parameter values for design vector `x` into `values` (every
+    /// parameter this gait's settings touch).
+    fn load_case(&self, c: &Cases, x: &[f64], k: usize, values: &mut [f64]) {
+        for (&i, &xi) in self.free.iter().zip(x) {
+            values[i] = xi;
+        }
+        let nf = self.free.len();
+        let np = c.per_gait.len();
+        for (m, g) in c.per_gait.iter().enumerate() {
+            let v = if k == 0 { x[g.gene] } else { x[nf + (k - 1) * np + m] };
+            values[g.id] = g.adjustable.as_ref().map_or(v, |a| a.settle(v));
+        }
+        for &(id, v) in &c.list[k].fixed {
+            values[id] = v;
+        }
+    }
+
+    /// Gait `k`'s full parameter vector for design vector `x`.
+    pub(super) fn case_values(&self, c: &Cases, x: &[f64], k: usize) -> Vec<f64> {
+        let mut v = self.base.clone();
+        self.load_case(c, x, k, &mut v);
+        v
+    }
+
+    /// A set's fitness: every gait's constraints at its settings (violations summed), J
+    /// combined by the set's objective. With a `threshold`, as [`Problem::evaluate`].
+    pub(super) fn evaluate_set<'s>(
+        &'s self,
+        c: &Cases,
+        x: &[f64],
+        threshold: Option<&Fitness>,
+        s: &mut EvalScratch<'s>,
+    ) -> (Fitness, bool) {
+        s.case_j.clear();
+        let mut grashof = 0.0;
+        let worst_bound = threshold.filter(|t| t.feasible() && c.objective == SetObjective::Worst);
+        for (k, case) in c.list.iter().enumerate() {
+            self.load_case(c, x, k, &mut s.values);
+            if !self.prepare_values(s) {
+                return (Fitness::WORST, true);
+            }
+            let Some(p) = s.prepared.as_ref() else {
+                return (Fitness::WORST, true);
+            };
+            p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+            let g: f64 = self.loops.iter().map(|l| loop_violation(p, l, &s.rigid)).sum();
+            grashof += g;
+            let j = case.evaluator.objective(p, &mut s.scratch).unwrap_or(f64::INFINITY);
+            s.case_j.push(j);
+            // The worst J can only grow with the gaits still to come.
+            if let Some(t) = worst_bound
+                && (g > 0.0 || j >= t.j)
+            {
+                return (Fitness { violation: grashof, j }, false);
+            }
+        }
+        let j = c.objective.combine(&s.case_j, &c.weights());
+        let cheap = Fitness { violation: grashof, j };
+        if let Some(t) = threshold {
+            let hopeless = if t.feasible() {
+                grashof > 0.0 || j >= t.j
+            } else {
+                grashof >= t.violation
+            };
+            if hopeless {
+                return (cheap, false);
+            }
+        }
+        s.slacks.clear();
+        let mut v = grashof;
+        for (k, case) in c.list.iter().enumerate() {
+            self.load_case(c, x, k, &mut s.values);
+            if !self.prepare_values(s) {
+                return (Fitness::WORST, true);
+            }
+            let Some(p) = s.prepared.as_ref() else {
+                return (Fitness::WORST, true);
+            };
+            case.evaluator.feasibility(p, &mut s.scratch, &mut s.feasibility);
+            let from = s.slacks.len();
+            self.sweep_slacks(&s.feasibility, &mut s.slacks);
+            v += s.slacks[from..].iter().map(|&g| (-g).max(0.0)).sum::<f64>();
+        }
+        if !j.is_finite() && v == 0.0 {
+            v = f64::MIN_POSITIVE;
+        }
+        (Fitness { violation: v, j }, true)
+    }
+
+    /// Each gait's part of design vector `x`: its full values, J, violation and
+    /// settings. One entry, the whole problem's, without a set.
+    pub fn case_outcomes(&self, x: &[f64]) -> Vec<CaseOutcome> {
+        let Some(c) = &self.cases else {
+            let (f, _) = self.evaluate(x, None, &mut self.scratch());
+            return vec![CaseOutcome {
+                name: self.evaluator.gait().source.clone(),
+                values: self.values(x),
+                j: f.j,
+                violation: f.violation,
+                settings: Vec::new(),
+            }];
+        };
+        (0..c.list.len())
+            .map(|k| {
+                let values = self.case_values(c, x, k);
+                let one = Cases {
+                    list: vec![c.list[k].clone()],
+                    per_gait: Vec::new(),
+                    objective: c.objective,
+                };
+                let mut s = self.scratch();
+                s.values.clone_from(&values);
+                let genes: Vec<f64> = self.free.iter().map(|&i| values[i]).collect();
+                let (f, _) = self.evaluate_set(&one, &genes, None, &mut s);
+                // This gait's own J, not its weighted share of a mean.
+                let j = s.case_j.first().copied().unwrap_or(f64::INFINITY);
+                CaseOutcome {
+                    name: c.list[k].name.clone(),
+                    settings: c
+                        .per_gait
+                        .iter()
+                        .map(|g| (self.linkage.params[g.id].name.clone(), values[g.id]))
+                        .collect(),
+                    values,
+                    j,
+                    violation: f.violation,
+                }
+            })
+            .collect()
+    }
+
+    /// What is still violated for the set's gait that violates most, by name.
+    pub(super) fn diagnose_set(&self, x: &[f64]) -> Option<String> {
+        let c = self.cases.as_ref()?;
+        let outcomes = self.case_outcomes(x);
+        let (k, worst) = outcomes
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.violation.total_cmp(&b.1.violation))?;
+        let v = self.violations_against(&c.list[k].evaluator, &worst.values);
+        Some(format!(
+            "gait `{}`: {}",
+            worst.name,
+            super::restarts::describe(self, &v)
+        ))
+    }
+
+    /// The gaits' weights in a local polish's residuals at `x`: the set's weights for
+    /// the mean; for the worst case, weights that grow steeply with each gait's J
+    /// (J/J_max to the 8th), so the polish works on the gaits that set the worst J.
+    pub(super) fn polish_weights(&self, x: &[f64], s: &mut EvalScratch<'_>) -> Vec<f64> {
+        let Some(c) = &self.cases else {
+            return Vec::new();
+        };
+        let weights = c.weights();
+        if c.objective == SetObjective::Mean {
+            return weights;
+        }
+        let js: Vec<f64> = (0..c.list.len())
+            .map(|k| {
+                self.load_case(c, x, k, &mut s.values);
+                self.linkage
+                    .prepare(&s.values)
+                    .ok()
+                    .and_then(|p| c.list[k].evaluator.objective(&p, &mut s.scratch).ok())
+                    .unwrap_or(f64::INFINITY)
+            })
+            .collect();
+        let top = js.iter().copied().fold(0.0, f64::max);
+        if !(top.is_finite() && top > 0.0) {
+            return weights;
+        }
+        let raw: Vec<f64> = js.iter().map(|j| (j / top).powi(8)).collect();
+        let total: f64 = raw.iter().sum();
+        raw.iter().map(|r| r / total).collect()
+    }
+
+    /// A set's residuals (each gait's weighted by √λ) and every gait's slacks at `x`,
+    /// for the local polish; `None` where a gait does not close.
+    pub(super) fn set_residuals_and_slacks<'p>(
+        &'p self,
+        x: &[f64],
+        s: &mut EvalScratch<'p>,
+        r: &mut Vec<f64>,
+        g: &mut Vec<f64>,
+    ) -> Option<()> {
+        let c = self.cases.as_ref()?;
+        r.clear();
+        g.clear();
+        let mut one = Vec::new();
+        for (k, case) in c.list.iter().enumerate() {
+            self.load_case(c, x, k, &mut s.values);
+            let p = self.linkage.prepare(&s.values).ok()?;
+            case.evaluator.residuals(&p, &mut s.scratch, &mut one).ok()?;
+            let w = s.case_lambda.get(k).copied().unwrap_or(case.weight).sqrt();
+            r.extend(one.iter().map(|v| v * w));
+            p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+            case.evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
+            for l in &self.loops {
+                g.extend(super::loop_slacks(&p, l, &s.rigid));
+            }
+            self.sweep_slacks(&s.feasibility, g);
+        }
+        Some(())
+    }
+}
+
+/// The settings that serve `case` best with every shared parameter of `design` held:
+/// the crank's start (the gait's phase offset) and each of `settings.adjustable`
+/// within its range, found by a small seeded search (population 16, 150 generations,
+/// the design's own values a hint) and polished. The fit minimises J under closure, ξ
+/// and the gait's joint limits; the returned violation is under all of `settings`.
+pub fn fit_gait(
+    design: &Design,
+    case: &crate::gait::set::GaitCase,
+    settings: &ProblemSettings,
+) -> Result<CaseOutcome, SynthError> {
+    let lk = &design.linkage;
+    let (_, _, _, _, start) = lk.crank();
+    let start_name = lk.params[start].name.clone();
+    let per: Vec<&str> = std::iter::once(start_name.as_str())
+        .chain(settings.adjustable.iter().map(|a| a.name.as_str()))
+        .collect();
+    let fixed: Vec<(String, f64)> = lk
+        .params
+        .iter()
+        .zip(&design.values)
+        .filter(|(p, _)| !p.fixed && !per.contains(&p.name.as_str()))
+        .map(|(p, &v)| (p.name.clone(), v))
+        .collect();
+    let one = GaitSet {
+        cases: vec![crate::gait::set::GaitCase {
+            name: case.name.clone(),
+            ..case.clone()
+        }],
+    };
+    let fit_settings = ProblemSettings {
+        fixed,
+        bounds: settings
+            .bounds
+            .iter()
+            .filter(|b| per.contains(&b.0.as_str()))
+            .cloned()
+            .collect(),
+        min_transmission_deg: None,
+        min_hole_distance_mm: None,
+        max_extent_mm: None,
+        max_footprint_mm: None,
+        ..settings.clone()
+    };
+    let fit = Problem::for_set(design, &one, fit_settings.clone())?;
+    let run = super::Settings {
+        population: 16,
+        generations: Some(150),
+        budget: None,
+        polish_evaluations: 400,
+        local_search_every: 0,
+        restart_after: 40,
+        hints: per
+            .iter()
+            .filter_map(|n| lk.param_id(n).map(|i| (n.to_string(), design.values[i])))
+            .collect(),
+        ..super::Settings::default()
+    };
+    let out = super::run(&fit, &run, &std::sync::atomic::AtomicBool::new(false), |_, _| {});
+    let mut best = fit
+        .case_outcomes(&fit.genes(&out.best.values))
+        .into_iter()
+        .next()
+        .ok_or(SynthError::NothingFree)?;
+    if best.settings.is_empty() {
+        best.settings = per
+            .iter()
+            .filter_map(|n| lk.param_id(n).map(|i| (n.to_string(), best.values[i])))
+            .collect();
+    }
+    best.name = case.name.clone();
+    let full = Problem::for_set(
+        design,
+        &one,
+        ProblemSettings {
+            fixed: fit_settings.fixed,
+            ..settings.clone()
+        },
+    )?;
+    best.violation = full.fitness_of(&best.values).map_or(f64::INFINITY, |f| f.violation);
+    Ok(best)
+}

@@ -1,0 +1,246 @@
+//! Gait sets: one machine for several gaits. The set objective and each gait's own
+//! phase offset against J computed by hand (D112 solved in closed form in the test),
+//! the fitted phase against a brute-force scan, adjustable parameters on their holes,
+//! long tables split by subject, and the command line over the normative data.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{angles_at, normative, wrap};
+use exolink::gait::set::{GaitCase, GaitSet};
+use exolink::io::project::load_gait_cases;
+use exolink::synthesis::{Adjustable, Problem, ProblemSettings, SetObjective, fit_gait};
+use exolink::{Design, Gait};
+
+fn schwartz(speed: &str) -> GaitCase {
+    let mut c = load_gait_cases(&normative(&format!("schwartz2008_{speed}_sagittal_hip_knee.csv"))).unwrap();
+    assert_eq!(c.len(), 1);
+    let mut c = c.remove(0);
+    c.name = speed.into();
+    c
+}
+
+/// J of D112 with crank start `beta` against `gait`, by hand: eq. 3.5 with weights from
+/// the reference's ranges of motion and D112 solved in closed form at each phase.
+fn hand_j(gait: &Gait, beta: f64) -> f64 {
+    let range = |v: &[f64]| v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min);
+    let (hip, knee) = (&gait.joints[0], &gait.joints[1]);
+    assert_eq!((hip.name.as_str(), knee.name.as_str()), ("hip", "knee"));
+    let (rh, rk) = (range(&hip.values_rad), range(&knee.values_rad));
+    let (wh, wk) = (rh / (rh + rk), rk / (rh + rk));
+    gait.phases
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            let (h, k) = angles_at(beta, s);
+            wh * wrap(hip.values_rad[i] - h).powi(2) + wk * wrap(knee.values_rad[i] - k).powi(2)
+        })
+        .sum()
+}
+
+#[test]
+fn a_sets_objective_is_the_worst_or_mean_of_each_gaits_j_at_its_own_phase_offset() {
+    let set = GaitSet {
+        cases: vec![schwartz("Slow"), schwartz("Free"), schwartz("Fast")],
+    };
+    let d112 = Design::thesis();
+    let betas = [3.70, 3.90, 3.40];
+    for objective in [SetObjective::Worst, SetObjective::Mean] {
+        let settings = ProblemSettings {
+            set_objective: objective,
+            ..ProblemSettings::default()
+        };
+        let problem = Problem::for_set(&d112, &set, settings).unwrap();
+        let start = d112.linkage.crank().4;
+        assert_eq!(problem.per_gait_params(), vec![d112.linkage.params[start].name.clone()]);
+        let nf = problem.free.len();
+        assert_eq!(
+            problem.dimension(),
+            nf + 2,
+            "one more phase gene per gait after the first"
+        );
+        let mut x = problem.genes(&d112.values);
+        let k0 = problem.free.iter().position(|&f| f == start).unwrap();
+        x[k0] = betas[0];
+        x[nf] = betas[1];
+        x[nf + 1] = betas[2];
+        let (f, full) = problem.evaluate(&x, None, &mut problem.scratch());
+        assert!(full);
+        let js: Vec<f64> = set.cases.iter().zip(betas).map(|(c, b)| hand_j(&c.gait, b)).collect();
+        let expected = match objective {
+            SetObjective::Worst => js.iter().copied().fold(0.0, f64::max),
+            SetObjective::Mean => js.iter().sum::<f64>() / 3.0,
+        };
+        assert!(
+            (f.j - expected).abs() <= 1e-9 * expected,
+            "{objective:?}: {} against {expected}",
+            f.j
+        );
+        // The per-gait report: each gait's J at its own crank start.
+        let out = problem.case_outcomes(&x);
+        for ((o, j), b) in out.iter().zip(&js).zip(betas) {
+            assert!((o.j - j).abs() <= 1e-9 * j, "{}: {} against {j}", o.name, o.j);
+            assert_eq!(o.settings.len(), 1);
+            assert!((o.settings[0].1 - b).abs() < 1e-12);
+        }
+        // The phases matter: the gaits' J differ by more than a rounding.
+        assert!(js.iter().copied().fold(0.0, f64::max) > 1.5 * js.iter().copied().fold(f64::MAX, f64::min));
+    }
+}
+
+#[test]
+fn a_gaits_fitted_phase_offset_is_the_brute_force_minimum() {
+    // The thesis gait with its phase shifted by 0.13 of a cycle (interpolated), so the
+    // best crank start is no longer D112's own.
+    let thesis = Gait::thesis();
+    let mut rows = String::from("gait_cycle_percent,hip_rad,knee_rad\n");
+    for k in 0..=40 {
+        let s = k as f64 / 40.0;
+        let t = (s + 0.13).fract();
+        rows.push_str(&format!(
+            "{},{},{}\n",
+            100.0 * s,
+            thesis.interpolate(0, t),
+            thesis.interpolate(1, t)
+        ));
+    }
+    let gait = Gait::from_csv(&rows, "shifted").unwrap();
+    let case = GaitCase::new("shifted", gait.clone());
+    let fit = fit_gait(&Design::thesis(), &case, &ProblemSettings::default()).unwrap();
+    // Brute force: every 0.001 rad of crank start, then a golden-section refinement.
+    let n = 6284;
+    let (mut best, mut jb) = (0.0, f64::INFINITY);
+    for i in 0..n {
+        let b = i as f64 * std::f64::consts::TAU / n as f64;
+        let j = hand_j(&gait, b);
+        if j < jb {
+            (best, jb) = (b, j);
+        }
+    }
+    let (mut lo, mut hi) = (best - 0.002, best + 0.002);
+    for _ in 0..60 {
+        let (m1, m2) = (lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo));
+        if hand_j(&gait, m1) < hand_j(&gait, m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    let (b_star, j_star) = (0.5 * (lo + hi), hand_j(&gait, 0.5 * (lo + hi)));
+    let fitted = fit.settings[0].1;
+    assert!(wrap(fitted - b_star).abs() < 1e-3, "fitted {fitted} against {b_star}");
+    assert!(fit.j <= j_star * (1.0 + 1e-6), "fitted J {} against {j_star}", fit.j);
+    // And the shift is what moved it: about 2π·0.13 before D112's own 3.70 rad (the
+    // crank turns clockwise).
+    assert!(
+        wrap(b_star - (3.70 - std::f64::consts::TAU * 0.13)).abs() < 0.15,
+        "{b_star}"
+    );
+}
+
+#[test]
+fn adjustable_settings_sit_on_their_holes_within_their_range() {
+    let a = Adjustable::parse("l12=300..420/10").unwrap();
+    assert_eq!((a.lower, a.upper, a.step), (300.0, 420.0, Some(10.0)));
+    assert_eq!(a.settle(333.0), 330.0);
+    assert_eq!(a.settle(336.0), 340.0);
+    assert_eq!(a.settle(1000.0), 420.0);
+    assert_eq!(a.settle(-5.0), 300.0);
+    let slot = Adjustable::parse("l12=300..420").unwrap();
+    assert_eq!(slot.settle(333.3), 333.3);
+    for bad in ["l12", "l12=300", "l12=a..b", "l12=300..420/x", "=1..2/"] {
+        assert!(Adjustable::parse(bad).is_err(), "{bad}");
+    }
+    let set = GaitSet {
+        cases: vec![schwartz("Slow"), schwartz("Fast")],
+    };
+    let d112 = Design::thesis();
+    let l = &d112.linkage;
+    // The thigh l12 is a measured input: it cannot be adjustable.
+    let settings = |adj: Vec<Adjustable>| ProblemSettings {
+        adjustable: adj,
+        ..ProblemSettings::default()
+    };
+    let err = Problem::for_set(&d112, &set, settings(vec![Adjustable::parse("l12=300..420").unwrap()])).unwrap_err();
+    assert!(err.to_string().contains("fixed"), "{err}");
+    // The shank link I–J (l10) on a row of holes every 5 mm.
+    let name = &l.params[l.param_id("l10").unwrap()].name;
+    let adj = Adjustable::parse(&format!("{name}=380..420/5")).unwrap();
+    let problem = Problem::for_set(&d112, &set, settings(vec![adj.clone()])).unwrap();
+    assert_eq!(problem.per_gait_params().len(), 2);
+    let out = exolink::synthesis::run(
+        &problem,
+        &exolink::synthesis::Settings {
+            population: 24,
+            generations: Some(40),
+            budget: None,
+            polish_evaluations: 200,
+            hints: d112
+                .linkage
+                .params
+                .iter()
+                .zip(&d112.values)
+                .filter(|(p, _)| !p.fixed)
+                .map(|(p, &v)| (p.name.clone(), v))
+                .collect(),
+            ..Default::default()
+        },
+        &std::sync::atomic::AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert_eq!(out.gaits.len(), 2);
+    let i = l.param_id(name).unwrap();
+    for g in &out.gaits {
+        let v = g.values[i];
+        assert!((380.0..=420.0).contains(&v), "{v}");
+        assert!(
+            ((v - 380.0) / 5.0 - ((v - 380.0) / 5.0).round()).abs() < 1e-9,
+            "{v} not on a hole"
+        );
+        // The gait's J by its own single-gait problem at its values.
+        let single = Problem::new(
+            &d112,
+            &set.cases.iter().find(|c| c.name == g.name).unwrap().gait,
+            ProblemSettings::default(),
+        )
+        .unwrap();
+        let f = single.fitness_of(&g.values).unwrap();
+        assert!((f.j - g.j).abs() <= 1e-9 * g.j, "{}: {} against {}", g.name, f.j, g.j);
+        assert_eq!(f.violation == 0.0, g.violation == 0.0);
+    }
+    let worst = out.gaits.iter().map(|g| g.j).fold(0.0, f64::max);
+    assert!((out.best.fitness.j - worst).abs() <= 1e-12 * worst);
+}
+
+#[test]
+fn a_long_table_is_one_gait_per_subject() {
+    let cases = load_gait_cases(&normative("fda_gait_39boys_long.csv")).unwrap();
+    assert_eq!(cases.len(), 39);
+    assert_eq!(cases[0].name, "boy1");
+    assert_eq!(cases[38].name, "boy39");
+    // The mean over the boys at each tabulated phase is the published mean table's
+    // (the importer reads both as one cycle at the same phases).
+    let mean = load_gait_cases(&normative("fda_gait_39boys_mean.csv"))
+        .unwrap()
+        .remove(0)
+        .gait;
+    for (i, &s) in mean.phases.iter().enumerate() {
+        for j in 0..2 {
+            let m: f64 = cases.iter().map(|c| c.gait.interpolate(j, s)).sum::<f64>() / 39.0;
+            assert!(
+                (m - mean.joints[j].values_rad[i]).abs() < 1e-4,
+                "phase {s} joint {j}: {m} against {}",
+                mean.joints[j].values_rad[i]
+            );
+        }
+    }
+    let set = GaitSet { cases };
+    set.check().unwrap();
+    let mut twice = set.clone();
+    twice.cases[1].name = "boy1".into();
+    assert!(twice.check().unwrap_err().to_string().contains("named twice"));
+    let mut heavy = set.clone();
+    heavy.cases[0].weight = -1.0;
+    assert!(heavy.check().unwrap_err().to_string().contains("weight"));
+}
