@@ -244,3 +244,237 @@ fn a_long_table_is_one_gait_per_subject() {
     heavy.cases[0].weight = -1.0;
     assert!(heavy.check().unwrap_err().to_string().contains("weight"));
 }
+
+#[test]
+fn a_gaits_subject_sets_the_thigh_and_its_speed_and_body_mass_the_dynamics() {
+    use exolink::study::{Document, SubjectSetting};
+    let mut short = schwartz("Free");
+    short.name = "short".into();
+    short.subject.thigh_mm = Some(340.0);
+    short.subject.body_mass_kg = Some(50.0);
+    short.cycle_s = Some(1.2);
+    let mut tall = schwartz("Free");
+    tall.name = "tall".into();
+    tall.subject.thigh_mm = Some(390.0);
+    tall.subject.body_mass_kg = Some(90.0);
+    let set = GaitSet {
+        cases: vec![short, tall],
+    };
+    let d112 = Design::thesis();
+    let problem = Problem::for_set(&d112, &set, ProblemSettings::default()).unwrap();
+    let out = problem.case_outcomes(&problem.genes(&d112.values));
+    let t = d112.linkage.thigh_param().unwrap();
+    assert_eq!((out[0].values[t], out[1].values[t]), (340.0, 390.0));
+    for (o, thigh) in out.iter().zip([340.0, 390.0]) {
+        // The same as one gait's problem for a user with that thigh.
+        let single = Problem::new(
+            &d112,
+            &set.cases[0].gait,
+            ProblemSettings {
+                thigh_mm: Some(thigh),
+                ..ProblemSettings::default()
+            },
+        )
+        .unwrap();
+        let f = single.fitness_of(&o.values).unwrap();
+        assert!((f.j - o.j).abs() <= 1e-9 * o.j, "{}: {} against {}", o.name, f.j, o.j);
+    }
+    assert!(
+        (out[0].j - out[1].j).abs() > 1e-3 * out[0].j,
+        "the thigh moves the knee"
+    );
+    // Dynamics at each gait's own speed (the study's ¼ scaled by 1.074 s over its
+    // cycle) with its own body mass.
+    let doc = Document::new(d112.clone());
+    let r = doc.measure_set(&set, &[]).unwrap();
+    let speeds = [0.25 * 1.074 / 1.2, 0.25];
+    for ((g, speed), (mass, o)) in r.gaits.iter().zip(speeds).zip([50.0, 90.0].iter().zip(&out)) {
+        assert!(
+            (g.speed_fraction - speed).abs() < 1e-12,
+            "{}: {}",
+            g.name,
+            g.speed_fraction
+        );
+        let mut design = d112.clone();
+        design.values.clone_from(&g.values);
+        assert_eq!(design.values[t], o.values[t]);
+        let subject = SubjectSetting {
+            thesis_masses: false,
+            body_mass_kg: *mass,
+            height_m: None,
+        };
+        let m = exolink::study::mass_model(&design, &subject, &doc.settings.hardware).unwrap();
+        let direct = exolink::analysis::metrics::metrics(&design, &set.cases[0].gait, &m, speed).unwrap();
+        assert!((g.energy_j.unwrap() - direct.energy_j).abs() < 1e-9 * direct.energy_j);
+        assert!((g.peak_torque_nm.unwrap() - direct.peak_torque_nm).abs() < 1e-9 * direct.peak_torque_nm);
+    }
+    // The heavier user at the faster cycle costs the motor more.
+    assert!(r.gaits[1].energy_j.unwrap() > r.gaits[0].energy_j.unwrap());
+    assert_eq!(r.worst_energy_j, r.gaits[1].energy_j);
+}
+
+fn path(speed: &str) -> String {
+    normative(&format!("schwartz2008_{speed}_sagittal_hip_knee.csv"))
+        .display()
+        .to_string()
+}
+
+#[test]
+fn the_command_line_synthesises_and_measures_a_gait_set_and_refuses_bad_sets() {
+    use common::{exolink, exolink_json};
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("settings.csv");
+    let (slow, fast) = (path("Slow"), path("Fast"));
+    let csv_arg = csv.display().to_string();
+    let r = exolink_json(&[
+        "synth",
+        "--gait",
+        &slow,
+        "--gait",
+        &fast,
+        "--generations",
+        "4",
+        "--population",
+        "16",
+        "--polish",
+        "0",
+        "--json",
+        "--settings-out",
+        &csv_arg,
+    ]);
+    let gaits = r["gaits"].as_array().unwrap();
+    assert_eq!(gaits.len(), 2);
+    let worst = gaits
+        .iter()
+        .map(|g| g["objective_j"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!((r["objective_j"].as_f64().unwrap() - worst).abs() <= 1e-12 * worst);
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines[0], "gait,j_rad2,feasible,beta_deg");
+    assert_eq!(lines.len(), 3, "{table}");
+    assert!(lines[1].starts_with("schwartz2008_Slow_sagittal_hip_knee,"));
+    // analyze over a set file: per-gait figures at each gait's own speed.
+    let set = dir.path().join("set.json");
+    std::fs::write(
+        &set,
+        format!(
+            r#"{{"format": "exolink-gait-set", "schema_version": 1, "gaits": [
+                {{"file": "{slow}", "name": "slow", "cycle_s": 1.3}},
+                {{"file": "{fast}", "name": "fast", "cycle_s": 0.95, "weight": 3}}]}}"#
+        ),
+    )
+    .unwrap();
+    let set_arg = set.display().to_string();
+    let r = exolink_json(&["analyze", "--gait", &set_arg, "--json"]);
+    let g = r["set"]["gaits"].as_array().unwrap();
+    assert_eq!(g[0]["name"], "slow");
+    assert!((g[0]["speed_fraction"].as_f64().unwrap() - 0.25 * 1.074 / 1.3).abs() < 1e-12);
+    let (j0, j1) = (
+        g[0]["objective_j"].as_f64().unwrap(),
+        g[1]["objective_j"].as_f64().unwrap(),
+    );
+    assert!((r["set"]["mean_j"].as_f64().unwrap() - (0.25 * j0 + 0.75 * j1)).abs() < 1e-12);
+    assert_eq!(r["set"]["worst_j"].as_f64().unwrap(), j0.max(j1));
+    // dynamics over the same set names each gait's energy.
+    let d = exolink_json(&["dynamics", "--gait", &set_arg, "--json"]);
+    assert_eq!(d["set"]["gaits"][1]["energy_j"], g[1]["energy_j"]);
+    // Bad sets are refused, saying what and where; nothing is written.
+    let bad = dir.path().join("bad.json");
+    for (text, says) in [
+        (
+            r#"{"format": "exolink-gait-set", "schema_version": 2, "gaits": []}"#.to_string(),
+            "version 2",
+        ),
+        (
+            r#"{"format": "exolink-gait-set", "schema_version": 1, "gaits": []}"#.to_string(),
+            "no gaits",
+        ),
+        (
+            r#"{"format": "exolink-gait-set", "schema_version": 1, "gaits": [{"file": "missing.csv"}]}"#.to_string(),
+            "missing.csv",
+        ),
+        (
+            format!(
+                r#"{{"format": "exolink-gait-set", "schema_version": 1, "gaits": [{{"file": "{slow}", "weight": -2}}]}}"#
+            ),
+            "weight",
+        ),
+        (
+            format!(
+                r#"{{"format": "exolink-gait-set", "schema_version": 1, "gaits": [{{"file": "{slow}", "cycle_s": 0}}]}}"#
+            ),
+            "cycle time",
+        ),
+        (
+            format!(
+                r#"{{"format": "exolink-gait-set", "schema_version": 1, "gaits": [{{"file": "{slow}", "thigh": 400}}]}}"#
+            ),
+            "thigh",
+        ),
+    ] {
+        std::fs::write(&bad, &text).unwrap();
+        let out = exolink(&["analyze", "--gait", bad.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(says), "{text}: {err}");
+    }
+    let out = exolink(&["springs", "--gait", &slow]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("gait set"));
+    // A set's result does not replace a file it cannot score.
+    let existing = dir.path().join("kept.json");
+    std::fs::write(&existing, "keep me").unwrap();
+    let out = exolink(&[
+        "synth",
+        "--gait",
+        &slow,
+        "--gait",
+        &fast,
+        "--generations",
+        "1",
+        "--population",
+        "16",
+        "--out",
+        existing.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(&existing).unwrap(), "keep me");
+}
+
+#[test]
+fn a_studys_gait_set_survives_its_project_file_and_a_bad_one_is_refused_by_field() {
+    use exolink::study::{Command, Document, GaitSetSetting, apply};
+    let doc = Document::new(Design::thesis());
+    let setting = GaitSetSetting {
+        others: vec![schwartz("Slow"), schwartz("Fast")],
+        adjustable: vec![Adjustable::parse("l10=380..420/5").unwrap()],
+        objective: SetObjective::Mean,
+    };
+    let doc = apply(&doc, &Command::SetGaitSet(Box::new(setting))).unwrap();
+    // An adjustable the design does not have is refused, and nothing changes.
+    let bad = GaitSetSetting {
+        adjustable: vec![Adjustable::parse("l99=1..2").unwrap()],
+        ..doc.gait_set.clone()
+    };
+    assert!(
+        apply(&doc, &Command::SetGaitSet(Box::new(bad)))
+            .unwrap_err()
+            .to_string()
+            .contains("l99")
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("set.exoproj");
+    exolink::io::project::save(&doc, &p).unwrap();
+    let back = exolink::io::project::load(&p).unwrap();
+    assert_eq!(back, doc);
+    // The study's synthesis problem is the set's: three gaits, the phase and l10 per gait.
+    let problem = back.synthesis_problem().unwrap();
+    assert_eq!(problem.gait_count(), 3);
+    assert_eq!(problem.per_gait_params(), ["beta", "l10"]);
+    // A bad weight in the file is refused naming the section.
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replacen("\"weight\": 1.0", "\"weight\": -1.0", 1);
+    std::fs::write(&p, text).unwrap();
+    let err = exolink::io::project::load(&p).unwrap_err().to_string();
+    assert!(err.contains("gait_set") && err.contains("weight"), "{err}");
+}

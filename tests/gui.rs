@@ -1226,3 +1226,69 @@ fn the_energy_tab_labels_its_bars_and_says_when_every_case_is_the_same() {
         "{cases:?}"
     );
 }
+
+/// The Gait set section: gaits added from a set file as one undo step, the design
+/// measured over them in the background (the library's figures, each gait's phase
+/// fitted), every gait plotted with its fit, and the set saved with the study.
+#[test]
+fn a_gait_set_is_added_measured_plotted_and_saved_with_the_study() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("speeds.json");
+    let speed = |s: &str| {
+        common::normative(&format!("schwartz2008_{s}_sagittal_hip_knee.csv"))
+            .display()
+            .to_string()
+    };
+    std::fs::write(
+        &set,
+        format!(
+            r#"{{"format": "exolink-gait-set", "schema_version": 1, "gaits": [
+                {{"file": "{}", "name": "slow", "cycle_s": 1.3}},
+                {{"file": "{}", "name": "fast", "cycle_s": 0.95}}]}}"#,
+            speed("Slow"),
+            speed("Fast")
+        ),
+    )
+    .unwrap();
+    let saved = dir.path().join("set.exoproj");
+    let mut opts = options(dir.path());
+    opts.dialogs = exolink::app::Dialogs::Scripted(std::sync::Arc::new(std::sync::Mutex::new(
+        vec![set, saved.clone()].into(),
+    )));
+    // Tall enough that the side panel's Gait set section is in view without scrolling.
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 1600.0))
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts));
+    h.run();
+    h.get_by_label("Gait set").click();
+    h.run();
+    h.get_by_label("Add gaits…").click();
+    h.run();
+    let doc = h.state().doc().clone();
+    let names: Vec<&str> = doc.gait_set.others.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["slow", "fast"]);
+    assert_eq!(h.state().history().undo_len(), 1, "adding the gaits is one undo step");
+    h.get_by_label_contains("serves 3 gait(s)");
+    h.get_by_label("Measure over the set").click();
+    wait_until(&mut h, "the measurement", &|h| {
+        h.query_by_label_contains("J worst").is_some()
+    });
+    h.run();
+    let r = doc.measure_set(&doc.gait_set_cases(), &[]).unwrap();
+    for g in &r.gaits {
+        h.get_by_label(&format!("{:.5}", g.objective_j));
+    }
+    h.get_by_label_contains(&format!("J worst {:.5}", r.worst_j));
+    h.get_by_label("Every gait").click();
+    h.run();
+    h.snapshot_options("app_gait_set", &app_snapshot_options());
+    // Save As, reopen: the set comes back with the study.
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::S);
+    h.run();
+    assert_eq!(
+        exolink::io::project::load(&saved).unwrap(),
+        doc,
+        "the saved study differs"
+    );
+}

@@ -79,15 +79,15 @@ pub struct SynthesisJob {
 }
 
 impl SynthesisJob {
-    /// Starts synthesis of `design`'s type against `gait`.
+    /// Starts synthesis of `design`'s type against every gait of `set`.
     pub fn start(
         design: &Design,
-        gait: &Gait,
+        set: &crate::gait::set::GaitSet,
         problem_settings: ProblemSettings,
         settings: synthesis::Settings,
         pause_after: Option<usize>,
     ) -> Result<SynthesisJob, String> {
-        let problem = Problem::new(design, gait, problem_settings).map_err(|e| e.to_string())?;
+        let problem = Problem::for_set(design, set, problem_settings).map_err(|e| e.to_string())?;
         let generations = settings.generations;
         let budget_s = settings.budget.map(|b| b.as_secs_f64());
         let job = synthesis::Job::spawn_pausing_after(problem.clone(), settings, pause_after);

@@ -7,6 +7,7 @@ mod atlas_view;
 mod autosave;
 pub mod canvas;
 mod codesign;
+mod gait_set_view;
 pub mod jobs;
 mod panels;
 mod plots;
@@ -136,6 +137,12 @@ impl Dialogs {
 
 /// File kinds the app opens as studies, and those it imports as gaits.
 const STUDY_FILTERS: &[(&str, &[&str])] = &[("exolink project or design", &["exoproj", "json"])];
+/// What "Add gaits…" opens: gait files, long tables and set files.
+const GAIT_SET_FILTERS: &[(&str, &[&str])] = &[(
+    "Gaits and gait sets",
+    &["csv", "txt", "json", "mot", "sto", "c3d", "gcd", "xlsx", "xls", "ods"],
+)];
+
 const GAIT_FILTERS: &[(&str, &[&str])] = &[(
     "gait (C3D, OpenSim, CSV, GCD, spreadsheet, exolink-gait)",
     &["c3d", "mot", "sto", "csv", "gcd", "xlsx", "xlsm", "xls", "ods", "json"],

@@ -93,6 +93,8 @@ pub struct PanelState {
     pub screen: super::screen_view::ScreenBrowser,
     /// Gesture of the widget being dragged: (widget key, gesture id).
     drag_gesture: Option<(u64, u64)>,
+    /// The gait-set section.
+    pub gait_set: super::gait_set_view::GaitSetView,
 }
 
 /// The type picker's tabs.
@@ -126,6 +128,7 @@ impl Default for PanelState {
             atlas: Default::default(),
             screen: Default::default(),
             drag_gesture: None,
+            gait_set: Default::default(),
         }
     }
 }
@@ -258,6 +261,9 @@ impl ExolinkApp {
         egui::CollapsingHeader::new("Gait")
             .default_open(true)
             .show(ui, |ui| self.gait_section(ui));
+        egui::CollapsingHeader::new("Gait set")
+            .default_open(false)
+            .show(ui, |ui| self.gait_set_section(ui));
         egui::CollapsingHeader::new("Subject and speed")
             .default_open(true)
             .show(ui, |ui| self.subject_section(ui));
@@ -904,8 +910,13 @@ impl ExolinkApp {
             self.toast_error("A synthesis is already running");
             return;
         }
-        let gait = self.doc().gait.gait.clone();
-        match SynthesisJob::start(&self.good, &gait, problem, settings, pause_after) {
+        let doc = self.good_document();
+        let problem = ProblemSettings {
+            adjustable: doc.gait_set.adjustable.clone(),
+            set_objective: doc.gait_set.objective,
+            ..problem
+        };
+        match SynthesisJob::start(&self.good, &doc.gait_set_cases(), problem, settings, pause_after) {
             Ok(j) => {
                 self.panels.synth = Some(j);
                 self.panels.synth_started = self.clock.now();

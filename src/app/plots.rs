@@ -22,15 +22,18 @@ pub enum PlotTab {
     Synthesis,
     /// The co-design's Pareto front.
     Codesign,
+    /// Every gait of the study's set with its fit.
+    GaitSet,
 }
 
-const TABS: [(PlotTab, &str); 6] = [
+const TABS: [(PlotTab, &str); 7] = [
     (PlotTab::Angles, "Joint angles"),
     (PlotTab::Margins, "Dyad margins"),
     (PlotTab::Motor, "Motor torque & power"),
     (PlotTab::Energy, "Energy"),
     (PlotTab::Synthesis, "Synthesis"),
     (PlotTab::Codesign, "Co-design"),
+    (PlotTab::GaitSet, "Every gait"),
 ];
 
 fn series(xs: &[f64], ys: &[f64], scale: f64) -> PlotPoints<'static> {
@@ -57,6 +60,7 @@ impl ExolinkApp {
             PlotTab::Energy => self.energy_plot(ui, &a, h),
             PlotTab::Codesign => self.codesign_plot(ui, f64::from(h)),
             PlotTab::Synthesis => self.synthesis_plot(ui, h),
+            PlotTab::GaitSet => self.gait_set_plot(ui, h),
         }
     }
 

@@ -15,13 +15,21 @@ pub(crate) fn analyze_any(
 ) -> Result<()> {
     let set = gait_set(gaits)?;
     match set {
-        Some(set) if set.cases.len() > 1 || fit_phase || !set_args.adjustable.is_empty() => {
+        Some(set)
+            if set.cases.len() > 1
+                || fit_phase
+                || !set_args.adjustable.is_empty()
+                || gaits.iter().any(|g| exolink::io::project::is_gait_set_file(g)) =>
+        {
             analyze_set(design, &set, set_args, xi, as_json)
         }
-        None if fit_phase || !set_args.adjustable.is_empty() => {
+        None if fit_phase || !set_args.adjustable.is_empty() || !load_study(design)?.gait_set.is_single() => {
             let doc = load_study(design)?;
-            let set = exolink::gait::set::GaitSet::single("study", doc.gait.gait.clone());
-            analyze_set(design, &set, set_args, xi, as_json)
+            let mut set_args = set_args.clone();
+            if set_args.adjustable.is_empty() {
+                set_args.adjustable.clone_from(&doc.gait_set.adjustable);
+            }
+            analyze_set(design, &doc.gait_set_cases(), &set_args, xi, as_json)
         }
         _ => analyze(design, gaits.first().map(PathBuf::as_path), samples, xi, as_json),
     }
@@ -39,6 +47,17 @@ fn analyze_set(
     if let Some(xi) = xi {
         doc.settings.xi_mm = xi;
     }
+    print_set(&doc, set, set_args, as_json)
+}
+
+/// `doc`'s design measured over `set` ([`exolink::study::Document::measure_set`]),
+/// printed as a per-gait table with the worst and mean, or as JSON.
+pub(crate) fn print_set(
+    doc: &exolink::study::Document,
+    set: &exolink::gait::set::GaitSet,
+    set_args: &SetArgs,
+    as_json: bool,
+) -> Result<()> {
     let r = doc.measure_set(set, &set_args.adjustable).map_err(anyhow::Error::msg)?;
     if as_json {
         println!(
@@ -53,7 +72,10 @@ fn analyze_set(
         return Ok(());
     }
     println!("Design {} over {} gaits", doc.design.name, r.gaits.len());
-    println!("(each gait's phase offset and adjustable settings fitted, shared dimensions held)\n");
+    println!("(each gait's phase offset and adjustable settings fitted, shared dimensions held;");
+    println!(
+        " feasible: yes, no, or a violation under 0.01 mm-equivalent, from sampling at that gait's crank start)\n"
+    );
     let names: Vec<String> = r
         .gaits
         .first()
@@ -80,7 +102,13 @@ fn analyze_set(
             "{:<width$} {:>10.6} {:>9} {:>8.3} {:>9} {:>10}",
             g.name,
             g.objective_j,
-            if g.feasible { "yes" } else { "no" },
+            if g.feasible {
+                "yes".to_string()
+            } else if g.violation < 0.01 {
+                format!("{:.0e}", g.violation)
+            } else {
+                "no".to_string()
+            },
             g.cycle_s,
             g.energy_j.map_or("-".into(), |e| format!("{e:.3}")),
             g.peak_torque_nm.map_or("-".into(), |t| format!("{t:.3}")),

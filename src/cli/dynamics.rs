@@ -32,6 +32,14 @@ pub(crate) struct DynamicsArgs {
     /// Drivetrain efficiency (0–1] for the runtime estimate.
     #[arg(long, default_value_t = 0.7, value_parser = positive(1.0, ""))]
     efficiency: f64,
+    /// Gaits the device serves (repeatable; a long table or an `exolink-gait-set` file
+    /// too): energy and peak torque per gait at its own speed (the gait's cycle time
+    /// scales --speed) and body mass, each gait at its own phase offset and adjustable
+    /// settings, with the worst and mean.
+    #[arg(long)]
+    pub(crate) gait: Vec<PathBuf>,
+    #[command(flatten)]
+    pub(crate) set: SetArgs,
     /// Print one JSON object.
     #[arg(long)]
     pub(crate) json: bool,
@@ -53,6 +61,10 @@ pub(crate) struct Setup {
 /// The [`Setup`] of a dynamics command.
 pub(crate) fn dynamics_setup(a: &DynamicsArgs) -> Result<Setup> {
     use exolink::dynamics::{CrankMotion, DynamicsSettings, Friction};
+    anyhow::ensure!(
+        a.gait.is_empty() && a.set.adjustable.is_empty(),
+        "--gait and --adjustable are for `exolink dynamics` over a gait set; springs and predictive dynamics work on one study's design"
+    );
     let doc = study_for_dynamics(a)?;
     let mass = doc.mass_model().map_err(anyhow::Error::msg)?;
     let springs = doc.springs();
@@ -79,6 +91,13 @@ pub(crate) fn dynamics_setup(a: &DynamicsArgs) -> Result<Setup> {
 /// `exolink dynamics`.
 pub(crate) fn dynamics(a: &DynamicsArgs) -> Result<()> {
     use exolink::dynamics::inverse_dynamics;
+    if let Some(set) = gait_set(&a.gait)? {
+        anyhow::ensure!(
+            a.viscous == 0.0 && a.coulomb == 0.0 && a.battery_wh.is_none(),
+            "--gait: a gait set's dynamics are frictionless and without a battery estimate; leave out --viscous, --coulomb and --battery-wh"
+        );
+        return analyze::print_set(&study_for_dynamics(a)?, &set, &a.set, a.json);
+    }
     let Setup {
         design,
         mass,

@@ -407,10 +407,16 @@ pub(crate) fn gait_set(paths: &[PathBuf]) -> Result<Option<exolink::gait::set::G
         if let [case] = cases.as_slice() {
             // One gait file: the study's loader reports the import's warnings (a set
             // file or a long table of one gait is not its to read).
-            let gait = load_gait(one).map_or_else(|_| case.gait.clone(), |g| g.gait);
-            return Ok(Some(exolink::gait::set::GaitSet {
+            let gait = if exolink::io::project::is_gait_set_file(one) {
+                case.gait.clone()
+            } else {
+                load_gait(one).map_or_else(|_| case.gait.clone(), |g| g.gait)
+            };
+            let set = exolink::gait::set::GaitSet {
                 cases: vec![exolink::gait::set::GaitCase { gait, ..case.clone() }],
-            }));
+            };
+            set.check()?;
+            return Ok(Some(set));
         }
     }
     let mut cases = Vec::new();
@@ -433,9 +439,10 @@ pub(crate) struct SetArgs {
     /// always set per gait.
     #[arg(long = "adjustable", value_name = "NAME=LO..HI[/STEP]", value_parser = exolink::synthesis::Adjustable::parse)]
     pub(crate) adjustable: Vec<exolink::synthesis::Adjustable>,
-    /// How the gaits' J make the objective: `worst` (min–max) or `mean` (weighted).
-    #[arg(long, value_enum, default_value = "worst")]
-    pub(crate) set_objective: exolink::synthesis::SetObjective,
+    /// How the gaits' J make the objective: `worst` (min–max) or `mean` (weighted);
+    /// default: the study's (worst).
+    #[arg(long, value_enum)]
+    pub(crate) set_objective: Option<exolink::synthesis::SetObjective>,
 }
 
 /// A design from a code (`D112`, via type synthesis) or a file.

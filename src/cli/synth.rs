@@ -126,10 +126,14 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         bounds: a.bounds.clone(),
         fixed: Vec::new(),
         thigh_mm: thigh,
-        adjustable: a.set.adjustable.clone(),
-        set_objective: a.set.set_objective,
+        adjustable: if a.set.adjustable.is_empty() {
+            study.gait_set.adjustable.clone()
+        } else {
+            a.set.adjustable.clone()
+        },
+        set_objective: a.set.set_objective.unwrap_or(study.gait_set.objective),
     };
-    let set = set.unwrap_or_else(|| exolink::gait::set::GaitSet::single("study", gait.clone()));
+    let set = set.unwrap_or_else(|| study.gait_set_cases());
     let problem = Problem::for_set(&design, &set, problem_settings.clone())?;
     let is_set = problem.gait_count() > 1 || !problem.per_gait_params().is_empty();
     anyhow::ensure!(
@@ -242,7 +246,10 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
             println!("{d}");
         }
         if is_set {
-            print!("\n{}", gaits_text(&problem, &outcome.gaits, a.set.set_objective));
+            print!(
+                "\n{}",
+                gaits_text(&problem, &outcome.gaits, problem_settings.set_objective)
+            );
         }
         let ev = Evaluator::new(&gait, &result.linkage)?;
         print!(

@@ -147,6 +147,65 @@ pub struct ProjectFile {
     /// before it was saved).
     #[serde(default)]
     pub hardware: crate::dynamics::Hardware,
+    /// The other gaits the machine serves, its adjustable parameters and the set
+    /// objective (absent: one gait).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gait_set: Option<GaitSetEntry>,
+}
+
+/// One further gait of a study's set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SetGaitEntry {
+    /// Its name.
+    pub name: String,
+    /// Weight in the mean objective.
+    pub weight: f64,
+    /// Cycle time at full speed (s), where known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycle_s: Option<f64>,
+    /// The subject's size, where known.
+    #[serde(default)]
+    pub subject: crate::gait::set::CaseSubject,
+    /// The curves.
+    pub gait: GaitEntry,
+}
+
+/// The gait-set section.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitSetEntry {
+    /// The other gaits, after the study's own.
+    #[serde(default)]
+    pub others: Vec<SetGaitEntry>,
+    /// Parameters set per gait.
+    #[serde(default)]
+    pub adjustable: Vec<crate::synthesis::Adjustable>,
+    /// `worst` or `mean`.
+    #[serde(default)]
+    pub objective: crate::synthesis::SetObjective,
+}
+
+fn gait_entry(g: &Gait, report: Option<ImportReport>) -> GaitEntry {
+    GaitEntry {
+        source: g.source.clone(),
+        phases: g.phases.clone(),
+        joints: crate::gait::import::GaitFile::new(g, Default::default(), None).joints,
+        report,
+    }
+}
+
+fn entry_gait(e: &GaitEntry) -> Result<Gait, crate::gait::import::ImportError> {
+    crate::gait::import::GaitFile {
+        format: "exolink-gait".into(),
+        schema_version: 1,
+        source: e.source.clone(),
+        phases: e.phases.clone(),
+        joints: e.joints.clone(),
+        subject: Default::default(),
+        report: None,
+    }
+    .to_gait("gait")
 }
 
 /// Index of the design's measured thigh length ([`crate::linkage::model::Linkage::thigh_param`]).
@@ -163,12 +222,7 @@ impl ProjectFile {
             format: PROJECT_FORMAT.into(),
             schema_version: PROJECT_SCHEMA_VERSION,
             design: doc.design.to_file(),
-            gait: GaitEntry {
-                source: g.source.clone(),
-                phases: g.phases.clone(),
-                joints: crate::gait::import::GaitFile::new(g, Default::default(), None).joints,
-                report: doc.gait.report.clone(),
-            },
+            gait: gait_entry(g, doc.gait.report.clone()),
             subject: SubjectEntry {
                 thigh_length_mm: thigh_param(&doc.design).map(|i| doc.design.values[i]),
                 thesis_masses: doc.subject.thesis_masses,
@@ -192,6 +246,22 @@ impl ProjectFile {
                 max_link_mm: st.synthesis.max_link_mm,
             },
             hardware: st.hardware.clone(),
+            gait_set: (!doc.gait_set.is_single()).then(|| GaitSetEntry {
+                others: doc
+                    .gait_set
+                    .others
+                    .iter()
+                    .map(|c| SetGaitEntry {
+                        name: c.name.clone(),
+                        weight: c.weight,
+                        cycle_s: c.cycle_s,
+                        subject: c.subject.clone(),
+                        gait: gait_entry(&c.gait, None),
+                    })
+                    .collect(),
+                adjustable: doc.gait_set.adjustable.clone(),
+                objective: doc.gait_set.objective,
+            }),
         }
     }
 
@@ -232,16 +302,7 @@ impl ProjectFile {
                 ),
             ));
         }
-        let gf = crate::gait::import::GaitFile {
-            format: "exolink-gait".into(),
-            schema_version: 1,
-            source: self.gait.source.clone(),
-            phases: self.gait.phases.clone(),
-            joints: self.gait.joints.clone(),
-            subject: Default::default(),
-            report: None,
-        };
-        let gait: Gait = gf.to_gait("gait").map_err(|e| field("gait", e.to_string()))?;
+        let gait: Gait = entry_gait(&self.gait).map_err(|e| field("gait", e.to_string()))?;
         let subject = SubjectSetting {
             thesis_masses: self.subject.thesis_masses,
             body_mass_kg: self.subject.body_mass_kg,
@@ -271,7 +332,7 @@ impl ProjectFile {
             hardware: self.hardware.clone(),
         };
         settings.check().map_err(|m| field("analysis/synthesis", m))?;
-        Ok(Document {
+        let doc = Document {
             design,
             gait: GaitSetting {
                 gait,
@@ -281,7 +342,29 @@ impl ProjectFile {
             knee_spring: knee,
             subject,
             settings,
-        })
+            gait_set: Default::default(),
+        };
+        let Some(set) = &self.gait_set else {
+            return Ok(doc);
+        };
+        let mut others = Vec::with_capacity(set.others.len());
+        for (i, o) in set.others.iter().enumerate() {
+            let gait = entry_gait(&o.gait).map_err(|e| field(&format!("gait_set.others[{i}].gait"), e.to_string()))?;
+            others.push(crate::gait::set::GaitCase {
+                name: o.name.clone(),
+                gait,
+                weight: o.weight,
+                cycle_s: o.cycle_s,
+                subject: o.subject.clone(),
+            });
+        }
+        let setting = crate::study::GaitSetSetting {
+            others,
+            adjustable: set.adjustable.clone(),
+            objective: set.objective,
+        };
+        crate::study::apply(&doc, &crate::study::Command::SetGaitSet(Box::new(setting)))
+            .map_err(|e| field("gait_set", e.to_string()))
     }
 }
 
@@ -401,6 +484,7 @@ pub fn load_gait_cases(path: &Path) -> Result<Vec<crate::gait::set::GaitCase>, c
             }
         })?;
         if ext == "json" && text.contains("\"exolink-gait-set\"") {
+            // (is_gait_set_file's test, on the text already read)
             let f = SetFile::parse(&text, &source)?;
             let dir = path.parent().unwrap_or(Path::new("."));
             let mut cases = Vec::new();
@@ -423,6 +507,13 @@ pub fn load_gait_cases(path: &Path) -> Result<Vec<crate::gait::set::GaitCase>, c
     }
     let g = load_gait(path)?;
     Ok(vec![GaitCase::new(&stem(path), g.gait)])
+}
+
+/// Whether `path` is an `exolink-gait-set` file (a `.json` that says so).
+pub fn is_gait_set_file(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        && crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files")
+            .is_ok_and(|t| t.contains("\"exolink-gait-set\""))
 }
 
 fn stem(path: &Path) -> String {

@@ -18,6 +18,10 @@ pub struct GaitFigures {
     pub objective_j: f64,
     /// Whether every constraint of the study holds at these settings.
     pub feasible: bool,
+    /// The study's constraint violation at these settings (mm-equivalent; 0 when
+    /// feasible). A design synthesised on its constraints can show a trace here: its
+    /// whole-revolution check samples from this gait's own crank start.
+    pub violation: f64,
     /// The per-gait parameters' values (name, value in its unit: mm or rad).
     pub settings: Vec<(String, f64)>,
     /// The machine's full parameter vector for this gait.
@@ -91,6 +95,7 @@ impl Document {
                 name: case.name.clone(),
                 objective_j: fit.j,
                 feasible: fit.violation == 0.0,
+                violation: fit.violation,
                 settings: fit.settings,
                 values: fit.values,
                 speed_fraction: speed,

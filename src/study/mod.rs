@@ -323,9 +323,50 @@ pub struct Document {
     pub subject: SubjectSetting,
     /// Analysis and synthesis settings.
     pub settings: StudySettings,
+    /// Further gaits the machine must serve besides [`Document::gait`], and what it may
+    /// adjust between them (empty: one gait).
+    pub gait_set: GaitSetSetting,
+}
+
+/// The gaits a study serves beyond its own, the adjustable parameters and the set
+/// objective.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GaitSetSetting {
+    /// The other gaits (speeds, patients), after the study's own.
+    pub others: Vec<crate::gait::set::GaitCase>,
+    /// Parameters set per gait (a slot or a row of holes).
+    pub adjustable: Vec<crate::synthesis::Adjustable>,
+    /// Worst-case or weighted-mean J.
+    pub objective: crate::synthesis::SetObjective,
+}
+
+impl GaitSetSetting {
+    /// True when the study serves one gait and adjusts nothing.
+    pub fn is_single(&self) -> bool {
+        self.others.is_empty() && self.adjustable.is_empty()
+    }
 }
 
 impl Document {
+    /// The study's gait set: its own gait (named `study`, weight 1) first, then the
+    /// others.
+    pub fn gait_set_cases(&self) -> crate::gait::set::GaitSet {
+        let mut cases = vec![crate::gait::set::GaitCase::new("study", self.gait.gait.clone())];
+        cases.extend(self.gait_set.others.iter().cloned());
+        crate::gait::set::GaitSet { cases }
+    }
+
+    /// The synthesis problem of this study: its design over its gait set under its
+    /// limits, adjustable parameters and set objective.
+    pub fn synthesis_problem(&self) -> Result<crate::synthesis::Problem, crate::synthesis::SynthError> {
+        let settings = crate::synthesis::ProblemSettings {
+            adjustable: self.gait_set.adjustable.clone(),
+            set_objective: self.gait_set.objective,
+            ..self.settings.problem_settings()
+        };
+        crate::synthesis::Problem::for_set(&self.design, &self.gait_set_cases(), settings)
+    }
+
     /// A document holding `design` for the thesis gait, with both springs off and the
     /// default settings.
     pub fn new(design: Design) -> Document {
@@ -336,6 +377,7 @@ impl Document {
             knee_spring: SpringSetting::off(),
             subject: SubjectSetting::default(),
             settings: StudySettings::default(),
+            gait_set: GaitSetSetting::default(),
         }
     }
 
@@ -425,6 +467,8 @@ pub enum Command {
     SetSettings(StudySettings),
     /// Replace the whole study (a recovered autosave).
     ReplaceDocument(Box<Document>),
+    /// Set the other gaits, the adjustable parameters and the set objective.
+    SetGaitSet(Box<GaitSetSetting>),
 }
 
 impl Command {
@@ -448,6 +492,7 @@ impl Command {
             Command::SetGait(_) => "import gait".into(),
             Command::SetSettings(_) => "edit settings".into(),
             Command::ReplaceDocument(_) => "recover study".into(),
+            Command::SetGaitSet(_) => "edit gait set".into(),
         }
     }
 }
@@ -501,6 +546,21 @@ pub fn apply(doc: &Document, cmd: &Command) -> Result<Document, EditError> {
         Command::SetSettings(st) => {
             st.check().map_err(EditError::Settings)?;
             d.settings = st.clone();
+        }
+        Command::SetGaitSet(g) => {
+            let set = crate::gait::set::GaitSet {
+                cases: std::iter::once(crate::gait::set::GaitCase::new("study", d.gait.gait.clone()))
+                    .chain(g.others.iter().cloned())
+                    .collect(),
+            };
+            set.check().map_err(|e| EditError::Settings(e.to_string()))?;
+            d.gait_set = (**g).clone();
+            let problem = crate::synthesis::ProblemSettings {
+                adjustable: g.adjustable.clone(),
+                ..d.settings.problem_settings()
+            };
+            crate::synthesis::Problem::new(&d.design, &d.gait.gait, problem)
+                .map_err(|e| EditError::Settings(e.to_string()))?;
         }
     }
     Ok(d)
