@@ -470,6 +470,34 @@ fn a_studys_gait_set_survives_its_project_file_and_a_bad_one_is_refused_by_field
     let problem = back.synthesis_problem().unwrap();
     assert_eq!(problem.gait_count(), 3);
     assert_eq!(problem.per_gait_params(), ["beta", "l10"]);
+    // The bill of materials lists the adjustable and each gait's settings.
+    let bom = dir.path().join("bom.csv");
+    let out = common::exolink(&[
+        "export",
+        p.to_str().unwrap(),
+        "--format",
+        "bom",
+        "--out",
+        bom.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bom = std::fs::read_to_string(&bom).unwrap();
+    let adjustable: Vec<&str> = bom.lines().filter(|l| l.starts_with("adjustable,")).collect();
+    assert_eq!(adjustable.len(), 1, "{bom}");
+    assert!(
+        adjustable[0].contains("\"l10 380 … 420 mm, row of holes every 5 mm\",9,"),
+        "{}",
+        adjustable[0]
+    );
+    let settings: Vec<&str> = bom.lines().filter(|l| l.starts_with("setting,")).collect();
+    assert_eq!(settings.len(), 6, "{bom}");
+    for l in settings.iter().filter(|l| l.contains(": l10 (mm)")) {
+        let v: f64 = l.split(',').nth(3).unwrap().parse().unwrap();
+        assert!(
+            (380.0..=420.0).contains(&v) && ((v - 380.0) / 5.0).fract().abs() < 1e-9,
+            "{l}"
+        );
+    }
     // A bad weight in the file is refused naming the section.
     let text = std::fs::read_to_string(&p)
         .unwrap()
@@ -477,4 +505,78 @@ fn a_studys_gait_set_survives_its_project_file_and_a_bad_one_is_refused_by_field
     std::fs::write(&p, text).unwrap();
     let err = exolink::io::project::load(&p).unwrap_err().to_string();
     assert!(err.contains("gait_set") && err.contains("weight"), "{err}");
+}
+
+#[test]
+fn a_set_synthesis_started_from_an_earlier_result_is_no_worse_than_it() {
+    use common::exolink;
+    let dir = tempfile::tempdir().unwrap();
+    let (slow, fast) = (path("Slow"), path("Fast"));
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "synth",
+            "--gait",
+            &slow,
+            "--gait",
+            &fast,
+            "--population",
+            "16",
+            "--polish",
+            "0",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let out = exolink(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        out.stdout
+    };
+    let first = run(&["--generations", "30", "--seed", "3"]);
+    let prev = dir.path().join("prev.json");
+    std::fs::write(&prev, &first).unwrap();
+    let a: serde_json::Value = serde_json::from_slice(&first).unwrap();
+    let b: serde_json::Value = serde_json::from_slice(&run(&[
+        "--generations",
+        "1",
+        "--seed",
+        "9",
+        "--start",
+        prev.to_str().unwrap(),
+    ]))
+    .unwrap();
+    let (ja, jb) = (a["objective_j"].as_f64().unwrap(), b["objective_j"].as_f64().unwrap());
+    assert!(jb <= ja * (1.0 + 1e-12), "{jb} after starting from {ja}");
+    // Another type's result is refused by name.
+    let other = dir.path().join("other.json");
+    let out = exolink(&[
+        "synth",
+        "--design",
+        "A11",
+        "--generations",
+        "1",
+        "--population",
+        "16",
+        "--polish",
+        "0",
+        "--out",
+        other.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert!(other.exists(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = exolink(&[
+        "synth",
+        "--gait",
+        &slow,
+        "--gait",
+        &fast,
+        "--generations",
+        "1",
+        "--start",
+        other.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("not a result of this design's type"),
+        "{err}"
+    );
 }

@@ -89,7 +89,16 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 width_mm: a.link_width,
                 ..exolink::dynamics::LinkMaterial::default()
             };
-            exolink::io::parts::bom_csv(&design, &material, &doc.settings.hardware, &a.hole_at)?.into_bytes()
+            let bom = exolink::io::parts::bom_csv(&design, &material, &doc.settings.hardware, &a.hole_at)?;
+            if doc.gait_set.is_single() {
+                bom.into_bytes()
+            } else {
+                // A machine for a gait set lists its adjustables and each gait's settings.
+                let report = doc
+                    .measure_set(&doc.gait_set_cases(), &doc.gait_set.adjustable)
+                    .map_err(anyhow::Error::msg)?;
+                exolink::io::parts::bom_settings_rows(&bom, &design, &doc.gait_set.adjustable, &report).into_bytes()
+            }
         }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,
         _ => report_html(&doc)?.into_bytes(),

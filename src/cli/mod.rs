@@ -445,6 +445,17 @@ pub(crate) struct SetArgs {
     pub(crate) set_objective: Option<exolink::synthesis::SetObjective>,
 }
 
+/// Says so when a study's gait set goes unused: co-design and the thesis procedure
+/// work on the study's own gait.
+pub(crate) fn warn_single_gait(study: &exolink::study::Document) {
+    if !study.gait_set.is_single() {
+        eprintln!(
+            "warning: this study serves {} gaits; this command works on its own gait only (synth and analyze take the set)",
+            study.gait_set.others.len() + 1
+        );
+    }
+}
+
 /// A design from a code (`D112`, via type synthesis) or a file.
 pub(crate) fn design_from_arg(arg: &str) -> Result<Design> {
     Ok(study_from_arg(arg)?.design)

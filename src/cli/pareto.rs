@@ -93,6 +93,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     use exolink::synthesis::ProblemSettings;
     use exolink::synthesis::pareto::run;
     let mut study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
+    warn_single_gait(&study);
     if let Some(v) = a.speed {
         study.settings.speed_fraction = v;
     }

@@ -94,6 +94,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
     };
     let study = with_problem(load_study(a.study.as_deref())?, a.problem.as_deref())?;
+    warn_single_gait(&study);
     let gait = match a.gait.as_deref() {
         Some(p) => load_gait(p)?.gait,
         None => study.gait.gait.clone(),

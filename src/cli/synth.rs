@@ -67,6 +67,11 @@ pub(crate) struct SynthArgs {
     gait: Vec<PathBuf>,
     #[command(flatten)]
     set: SetArgs,
+    /// Start from an earlier result: a `synth --json` output (for a gait set, each
+    /// gait's settings by name) or a design file of this type; it joins the first
+    /// population.
+    #[arg(long)]
+    start: Option<PathBuf>,
     /// For a gait set: write each gait's settings (the per-gait parameters, J) as CSV.
     #[arg(long)]
     settings_out: Option<PathBuf>,
@@ -158,6 +163,14 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
+    let mut settings = settings;
+    if let Some(p) = &a.start {
+        let gaits = start_values(p)?;
+        let x = problem
+            .genes_of_gaits(&gaits)
+            .with_context(|| format!("--start {}: not a result of this design's type", p.display()))?;
+        settings.starts.push(x);
+    }
     let bar = if a.quiet || a.json {
         indicatif::ProgressBar::hidden()
     } else {
@@ -356,4 +369,33 @@ pub(crate) fn gaits_text(
         objective
     );
     s
+}
+
+/// Each gait's full parameter vector in an earlier result: a `synth --json` output's
+/// `gaits` (by name), else its `design`, else a design file.
+fn start_values(p: &Path) -> Result<Vec<(String, Vec<f64>)>> {
+    let text = exolink::files::read_text_capped(p, exolink::io::project::MAX_PROJECT_BYTES, "results")
+        .map_err(|e| anyhow::anyhow!("--start {}: {}", p.display(), e.reason()))?;
+    let v: Value = serde_json::from_str(&text).with_context(|| format!("--start {}", p.display()))?;
+    let gaits: Vec<(String, Vec<f64>)> = v["gaits"]
+        .as_array()
+        .map(|gs| {
+            gs.iter()
+                .filter_map(|g| {
+                    let values: Option<Vec<f64>> = g["design_values"].as_array()?.iter().map(Value::as_f64).collect();
+                    Some((g["name"].as_str()?.to_string(), values?))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    if !gaits.is_empty() {
+        return Ok(gaits);
+    }
+    let design = if v.get("design").is_some_and(Value::is_object) {
+        exolink::linkage::design::Design::from_json(&v["design"].to_string())
+            .with_context(|| format!("--start {}: design", p.display()))?
+    } else {
+        design_from_arg(&p.display().to_string())?
+    };
+    Ok(vec![(String::new(), design.values)])
 }

@@ -271,3 +271,79 @@ pub fn bom_csv(
     }
     Ok(t.finish())
 }
+
+/// Rows appended to a bill of materials ([`bom_csv`], same columns) for a machine that
+/// adjusts between gaits: each adjustable parameter (`adjustable`: its range and hole
+/// pitch, with the number of holes), then each gait's setting of every per-gait
+/// parameter (`setting`: the gait, the parameter and its value in mm, or degrees for an
+/// angle such as the crank's start).
+pub fn bom_settings_rows(
+    bom: &str,
+    design: &Design,
+    adjustable: &[crate::synthesis::Adjustable],
+    report: &crate::study::SetReport,
+) -> String {
+    let mut t = crate::text::CsvTable::new([
+        "item",
+        "name",
+        "quantity",
+        "hole_centres_mm",
+        "outline_width_mm",
+        "outline_height_mm",
+        "material",
+        "thickness_mm",
+        "mass_kg",
+    ]);
+    let row = |item: &str, name: String, n: String, value: String| {
+        [
+            item.to_string(),
+            name,
+            n,
+            value,
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+        ]
+    };
+    for a in adjustable {
+        let (kind, n) = match a.step {
+            Some(s) => (
+                format!("row of holes every {} mm", crate::text::num(s)),
+                ((a.upper - a.lower) / s + 1e-9).floor() as usize + 1,
+            ),
+            None => ("slot".to_string(), 1),
+        };
+        t.row(row(
+            "adjustable",
+            format!(
+                "{} {} … {} mm, {kind}",
+                a.name,
+                crate::text::num(a.lower),
+                crate::text::num(a.upper)
+            ),
+            n.to_string(),
+            String::new(),
+        ));
+    }
+    let lk = &design.linkage;
+    for g in &report.gaits {
+        for (name, v) in &g.settings {
+            let angle = lk
+                .param_id(name)
+                .is_some_and(|i| lk.params[i].unit == crate::linkage::model::Unit::Radian);
+            let (v, unit) = if angle { (v.to_degrees(), "deg") } else { (*v, "mm") };
+            t.row(row(
+                "setting",
+                format!("{}: {name} ({unit})", g.name),
+                String::new(),
+                format!("{v:.2}"),
+            ));
+        }
+    }
+    // The new rows without their header, after the bill's own rows.
+    let rows = t.finish();
+    let body = rows.split_once('\n').map_or("", |(_, b)| b);
+    format!("{bom}{body}")
+}

@@ -239,6 +239,31 @@ impl Problem {
         Ok(problem)
     }
 
+    /// The design vector holding each gait's values of a set's earlier result (by gait
+    /// name: each gait's full parameter vector): the shared genes from the first gait's,
+    /// each gait's per-gait genes from its own (a gait missing there takes the first's).
+    pub fn genes_of_gaits(&self, gaits: &[(String, Vec<f64>)]) -> Option<Vec<f64>> {
+        let n = self.linkage.params.len();
+        let first = gaits.first().filter(|g| g.1.len() == n)?;
+        let mut x: Vec<f64> = self.free.iter().map(|&i| first.1[i]).collect();
+        let Some(c) = &self.cases else {
+            return Some(x);
+        };
+        let of = |k: usize| {
+            gaits
+                .iter()
+                .find(|g| g.0 == c.list[k].name && g.1.len() == n)
+                .map_or(&first.1, |g| &g.1)
+        };
+        for g in &c.per_gait {
+            x[g.gene] = of(0)[g.id];
+        }
+        for k in 1..c.list.len() {
+            x.extend(c.per_gait.iter().map(|g| of(k)[g.id]));
+        }
+        Some(x)
+    }
+
     /// Gaits this problem serves (1 without a set).
     pub fn gait_count(&self) -> usize {
         self.cases.as_ref().map_or(1, |c| c.list.len())

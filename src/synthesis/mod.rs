@@ -164,6 +164,10 @@ pub struct Settings {
     /// Known good values for some parameters (e.g. a driving four-bar already
     /// synthesised for the hip): a quarter of the initial population takes them.
     pub hints: Vec<(String, f64)>,
+    /// Whole design vectors (e.g. a gait set's earlier result,
+    /// [`Problem::genes_of_gaits`]) that replace the first members of the first
+    /// population.
+    pub starts: Vec<Vec<f64>>,
 }
 
 impl Settings {
@@ -202,6 +206,7 @@ impl Default for Settings {
             local_search_every: 100,
             restart_after: 100,
             hints: Vec::new(),
+            starts: Vec::new(),
         }
     }
 }
@@ -375,7 +380,14 @@ pub fn run_with_clock(
     let mut history = Vec::new();
 
     let hints = hint_genes(problem, &settings.hints);
-    let xs = draw(problem, np, &hints, &mut rng);
+    let mut xs = draw(problem, np, &hints, &mut rng);
+    for (x, start) in xs
+        .iter_mut()
+        .zip(settings.starts.iter().filter(|s| s.len() == problem.dimension()))
+    {
+        x.clone_from(start);
+        problem.repair(x, start);
+    }
     let mut pop: Vec<Member> = Vec::with_capacity(xs.len());
     for chunk in xs.chunks(CHUNK) {
         let fit = evaluate_all(problem, chunk, None);
