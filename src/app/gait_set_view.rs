@@ -244,12 +244,7 @@ impl ExolinkApp {
                 for g in &o.gaits {
                     ui.label(&g.name);
                     ui.label(format!("{:.5}", g.j));
-                    let s: Vec<String> = g
-                        .settings
-                        .iter()
-                        .map(|(n, v)| format!("{n} {}", crate::text::num(*v)))
-                        .collect();
-                    ui.label(s.join(", "));
+                    ui.label(settings_text(&g.settings));
                     ui.end_row();
                 }
             });
@@ -345,12 +340,7 @@ fn set_table(ui: &mut egui::Ui, r: &SetReport) {
             ui.label(if g.feasible { "yes" } else { "no" });
             ui.label(opt(g.energy_j));
             ui.label(opt(g.peak_torque_nm));
-            let s: Vec<String> = g
-                .settings
-                .iter()
-                .map(|(n, v)| format!("{n} {}", crate::text::num(*v)))
-                .collect();
-            ui.label(s.join(", "));
+            ui.label(settings_text(&g.settings));
             ui.end_row();
         }
     });
@@ -365,4 +355,13 @@ fn set_table(ui: &mut egui::Ui, r: &SetReport) {
         opt(r.worst_peak_torque_nm),
         opt(r.mean_peak_torque_nm)
     ));
+}
+
+/// A gait's settings as `beta 3.71, l10 405` (each in its unit: mm, rad).
+fn settings_text(settings: &[(String, f64)]) -> String {
+    let s: Vec<String> = settings
+        .iter()
+        .map(|(n, v)| format!("{n} {}", crate::text::num(*v)))
+        .collect();
+    s.join(", ")
 }

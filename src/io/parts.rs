@@ -172,6 +172,19 @@ pub fn check_holes(design: &Design, width_mm: f64, pin_mm: f64, hole_at: &[(Stri
     Ok(())
 }
 
+/// The bill of materials' columns.
+const BOM_COLUMNS: [&str; 9] = [
+    "item",
+    "name",
+    "quantity",
+    "hole_centres_mm",
+    "outline_width_mm",
+    "outline_height_mm",
+    "material",
+    "thickness_mm",
+    "mass_kg",
+];
+
 /// The bill of materials as CSV: one row per link (hole-centre distances, outline
 /// size, material, thickness, mass from [`MassModel::of_material`] with its bores),
 /// then the `hardware`'s pins (one per joint shared by two links or a link and the
@@ -189,17 +202,7 @@ pub fn bom_csv(
     let bore_mm = hardware.bore_mm;
     let parts = flat_parts(design, material.width_mm)?;
     let mass = MassModel::of_material(&design.linkage, &design.prepare(), material, hardware, None)?;
-    let mut t = crate::text::CsvTable::new([
-        "item",
-        "name",
-        "quantity",
-        "hole_centres_mm",
-        "outline_width_mm",
-        "outline_height_mm",
-        "material",
-        "thickness_mm",
-        "mass_kg",
-    ]);
+    let mut t = crate::text::CsvTable::new(BOM_COLUMNS);
     for p in &parts {
         let m = mass
             .elements
@@ -283,17 +286,7 @@ pub fn bom_settings_rows(
     adjustable: &[crate::synthesis::Adjustable],
     report: &crate::study::SetReport,
 ) -> String {
-    let mut t = crate::text::CsvTable::new([
-        "item",
-        "name",
-        "quantity",
-        "hole_centres_mm",
-        "outline_width_mm",
-        "outline_height_mm",
-        "material",
-        "thickness_mm",
-        "mass_kg",
-    ]);
+    let mut t = crate::text::CsvTable::new(BOM_COLUMNS);
     let row = |item: &str, name: String, n: String, value: String| {
         [
             item.to_string(),

@@ -301,6 +301,13 @@ impl Problem {
         }
     }
 
+    /// Prepares the linkage at gait `k`'s values for design vector `x` (in
+    /// `s.prepared`); false where it cannot be.
+    fn prepare_case<'s>(&'s self, c: &Cases, x: &[f64], k: usize, s: &mut EvalScratch<'s>) -> bool {
+        self.load_case(c, x, k, &mut s.values);
+        self.prepare_values(s)
+    }
+
     /// Gait `k`'s full parameter vector for design vector `x`.
     pub(super) fn case_values(&self, c: &Cases, x: &[f64], k: usize) -> Vec<f64> {
         let mut v = self.base.clone();
@@ -321,11 +328,8 @@ impl Problem {
         let mut grashof = 0.0;
         let worst_bound = threshold.filter(|t| t.feasible() && c.objective == SetObjective::Worst);
         for (k, case) in c.list.iter().enumerate() {
-            self.load_case(c, x, k, &mut s.values);
-            if !self.prepare_values(s) {
-                return (Fitness::WORST, true);
-            }
-            let Some(p) = s.prepared.as_ref() else {
+            let ok = self.prepare_case(c, x, k, s);
+            let Some(p) = s.prepared.as_ref().filter(|_| ok) else {
                 return (Fitness::WORST, true);
             };
             p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
@@ -342,24 +346,14 @@ impl Problem {
         }
         let j = c.objective.combine(&s.case_j, &c.weights());
         let cheap = Fitness { violation: grashof, j };
-        if let Some(t) = threshold {
-            let hopeless = if t.feasible() {
-                grashof > 0.0 || j >= t.j
-            } else {
-                grashof >= t.violation
-            };
-            if hopeless {
-                return (cheap, false);
-            }
+        if cheap.cannot_beat(threshold) {
+            return (cheap, false);
         }
         s.slacks.clear();
         let mut v = grashof;
         for (k, case) in c.list.iter().enumerate() {
-            self.load_case(c, x, k, &mut s.values);
-            if !self.prepare_values(s) {
-                return (Fitness::WORST, true);
-            }
-            let Some(p) = s.prepared.as_ref() else {
+            let ok = self.prepare_case(c, x, k, s);
+            let Some(p) = s.prepared.as_ref().filter(|_| ok) else {
                 return (Fitness::WORST, true);
             };
             case.evaluator.feasibility(p, &mut s.scratch, &mut s.feasibility);

@@ -130,6 +130,18 @@ impl Fitness {
     pub(super) fn not_worse_than(&self, o: &Fitness) -> bool {
         !o.better_than(self)
     }
+
+    /// Whether a candidate whose cheap part (Grashof violation, J) is `self` cannot
+    /// beat `threshold`: the whole-revolution constraints only add violation.
+    pub(super) fn cannot_beat(&self, threshold: Option<&Fitness>) -> bool {
+        threshold.is_some_and(|t| {
+            if t.feasible() {
+                self.violation > 0.0 || self.j >= t.j
+            } else {
+                self.violation >= t.violation
+            }
+        })
+    }
 }
 
 /// The optimisation problem for one design and gait.
@@ -415,15 +427,8 @@ impl Problem {
         let grashof: f64 = self.loops.iter().map(|l| loop_violation(p, l, &s.rigid)).sum();
         let j = self.evaluator.objective(p, &mut s.scratch).unwrap_or(f64::INFINITY);
         let cheap = Fitness { violation: grashof, j };
-        if let Some(t) = threshold {
-            let hopeless = if t.feasible() {
-                grashof > 0.0 || j >= t.j
-            } else {
-                grashof >= t.violation
-            };
-            if hopeless {
-                return (cheap, false);
-            }
+        if cheap.cannot_beat(threshold) {
+            return (cheap, false);
         }
         self.evaluator.feasibility(p, &mut s.scratch, &mut s.feasibility);
         s.slacks.clear();
