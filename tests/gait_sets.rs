@@ -580,3 +580,59 @@ fn a_set_synthesis_started_from_an_earlier_result_is_no_worse_than_it() {
         "{err}"
     );
 }
+
+#[test]
+fn each_adjustable_added_to_the_curve_starts_where_fewer_ended_and_does_no_worse() {
+    let set = GaitSet {
+        cases: vec![schwartz("VerySlow"), schwartz("Free"), schwartz("VeryFast")],
+    };
+    let d112 = Design::thesis();
+    // Slots around D112's own values, so each start is a machine the next run can be.
+    let problem = ProblemSettings {
+        adjustable: vec![
+            Adjustable::parse("l10=370..420").unwrap(),
+            Adjustable::parse("l11=80..100").unwrap(),
+        ],
+        ..ProblemSettings::default()
+    };
+    let run = exolink::synthesis::Settings {
+        population: 16,
+        generations: Some(15),
+        budget: None,
+        polish_evaluations: 100,
+        ..Default::default()
+    };
+    let mut seen = 0;
+    let points = exolink::synthesis::adjustables_curve(
+        &d112,
+        &set,
+        &problem,
+        &run,
+        &std::sync::atomic::AtomicBool::new(false),
+        |_| seen += 1,
+    )
+    .unwrap();
+    assert_eq!((points.len(), seen), (3, 3));
+    assert_eq!(points[2].adjustable, ["l10", "l11"]);
+    // The first run starts from D112 itself: no worse than D112 with each gait's phase
+    // set by the search (D112's worst J at its own crank start, by hand, bounds it).
+    let d112_worst = set.cases.iter().map(|c| hand_j(&c.gait, 3.70)).fold(0.0, f64::max);
+    assert!(
+        points[0].worst_j <= d112_worst,
+        "{} against D112's {d112_worst}",
+        points[0].worst_j
+    );
+    for w in points.windows(2) {
+        assert!(
+            w[1].worst_j <= w[0].worst_j * (1.0 + 1e-12),
+            "{} after {}",
+            w[1].worst_j,
+            w[0].worst_j
+        );
+    }
+    for p in &points {
+        let worst = p.gaits.iter().map(|g| g.j).fold(0.0, f64::max);
+        assert_eq!(p.worst_j, worst);
+        assert_eq!(p.gaits.len(), 3);
+    }
+}

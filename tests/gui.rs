@@ -1291,4 +1291,28 @@ fn a_gait_set_is_added_measured_plotted_and_saved_with_the_study() {
         doc,
         "the saved study differs"
     );
+    // An adjustable link added from the panel (the first length, about ±10 % in 1 mm
+    // holes through its value),
+    // then the curve of worst-case J against adjustables, 1 s of synthesis per point.
+    let mut st = doc.settings.clone();
+    st.synthesis.budget_s = 1.0;
+    h.state_mut().edit(Command::SetSettings(st), None);
+    h.run();
+    h.get_by_label("Add adjustable").click();
+    h.run();
+    let adj = h.state().doc().gait_set.adjustable.clone();
+    assert_eq!(adj.len(), 1);
+    assert_eq!((adj[0].name.as_str(), adj[0].step), ("l1", Some(1.0)));
+    let v = h.state().doc().design.values[0];
+    assert_eq!(adj[0].settle(v), v, "the design's own l1 is one of the holes");
+    h.get_by_label_contains("Adjustable l1:");
+    h.get_by_label("Adjustables curve").click();
+    wait_until(&mut h, "the curve", &|h| {
+        h.query_all_by_label("median J").next().is_some()
+    });
+    h.run();
+    let points = h.state_mut().gait_set_curve().expect("the curve");
+    assert_eq!(points.len(), 2, "none, then l1 adjustable");
+    assert!(points.iter().all(|p| p.worst_j.is_finite() && p.gaits.len() == 3));
+    assert!(h.query_all_by_label(&format!("{:.5}", points[1].worst_j)).count() >= 1);
 }

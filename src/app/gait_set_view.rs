@@ -9,7 +9,7 @@ use super::jobs::Task;
 use crate::analysis::evaluate::Evaluator;
 use crate::linkage::model::Unit;
 use crate::study::{Command, Document, GaitSetSetting, SetReport};
-use crate::synthesis::{Adjustable, SetObjective};
+use crate::synthesis::{Adjustable, CurvePoint, SetObjective};
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
 /// One gait's curves at its measured settings (rad), at its reference phases.
@@ -44,6 +44,8 @@ pub struct GaitSetView {
     /// The adjustable parameter being added: parameter index, lower, upper, step (0 =
     /// a slot).
     adding: Option<(usize, f64, f64, f64)>,
+    /// The curve "adjustables against worst-case J", running or done.
+    pub curve: Option<Task<Vec<CurvePoint>>>,
 }
 
 /// Measures `doc` over its gait set and follows each gait's curves.
@@ -77,6 +79,14 @@ pub fn measure(doc: &Document) -> Result<Measured, String> {
 }
 
 impl ExolinkApp {
+    /// The finished curve of worst-case J against adjustables, if one has finished.
+    pub fn gait_set_curve(&mut self) -> Option<Vec<CurvePoint>> {
+        match self.panels.gait_set.curve.as_mut()?.poll() {
+            Some(Ok(p)) => Some(p.clone()),
+            _ => None,
+        }
+    }
+
     /// The "Gait set" section of the design panel.
     pub(super) fn gait_set_section(&mut self, ui: &mut egui::Ui) {
         let doc = self.doc().clone();
@@ -141,6 +151,45 @@ impl ExolinkApp {
             self.edit(Command::SetGaitSet(Box::new(s)), None);
         }
         self.measure_rows(ui, &doc);
+        self.curve_rows(ui, &doc);
+    }
+
+    /// "Adjustables curve": one synthesis per number of adjustables (the study's
+    /// synthesis budget each), in the background, and its table and plot.
+    fn curve_rows(&mut self, ui: &mut egui::Ui, doc: &Document) {
+        let view = &mut self.panels.gait_set;
+        let running = view.curve.as_ref().is_some_and(|t| t.running());
+        let enabled = !running && !doc.gait_set.adjustable.is_empty();
+        let button = ui
+            .add_enabled(enabled, egui::Button::new("Adjustables curve"))
+            .on_hover_text("Synthesise the machine with none, the first, the first two, … adjustables (each the study's synthesis budget), each from the one before: worst-case J against adjustables");
+        if button.clicked() {
+            let (d, settings) = (doc.clone(), doc.settings.synthesis_settings());
+            view.curve = Some(Task::spawn("adjustables curve", move |cancel, status| {
+                d.adjustables_curve(&settings, cancel, |p| {
+                    status(format!(
+                        "{} adjustable(s): worst J {:.5}",
+                        p.adjustable.len(),
+                        p.worst_j
+                    ));
+                })
+                .map_err(|e| e.to_string())
+            }));
+        }
+        let Some(task) = view.curve.as_mut() else {
+            return;
+        };
+        let status = task.status();
+        match task.poll() {
+            None => {
+                ui.label(format!("curve running… {status}"));
+                ui.ctx().request_repaint_after(std::time::Duration::from_millis(200));
+            }
+            Some(Err(e)) => {
+                ui.colored_label(ui.visuals().error_fg_color, e.clone());
+            }
+            Some(Ok(points)) => curve_view(ui, points),
+        }
     }
 
     /// The adjustable parameters: one line each, and a line to add one.
@@ -184,19 +233,18 @@ impl ExolinkApp {
         let Some(&first) = free.first() else {
             return;
         };
-        let (mut k, mut lo, mut hi, mut step) = self.panels.gait_set.adding.unwrap_or_else(|| {
-            let v = doc.design.values[first];
-            (first, 0.9 * v, 1.1 * v, 5.0)
-        });
+        let (mut k, mut lo, mut hi, mut step) = self
+            .panels
+            .gait_set
+            .adding
+            .unwrap_or_else(|| around(first, doc.design.values[first]));
         ui.horizontal(|ui| {
             egui::ComboBox::new("adjustable param", "adjust")
                 .selected_text(lk.params.get(k).map_or("", |p| p.name.as_str()).to_string())
                 .show_ui(ui, |ui| {
                     for &f in &free {
                         if ui.selectable_label(k == f, &lk.params[f].name).clicked() && k != f {
-                            k = f;
-                            let v = doc.design.values[f];
-                            (lo, hi) = (0.9 * v, 1.1 * v);
+                            (k, lo, hi, step) = around(f, doc.design.values[f]);
                         }
                     }
                 });
@@ -364,4 +412,41 @@ fn settings_text(settings: &[(String, f64)]) -> String {
         .map(|(n, v)| format!("{n} {}", crate::text::num(*v)))
         .collect();
     s.join(", ")
+}
+
+/// The curve as a table and a plot of worst and median J against adjustables.
+fn curve_view(ui: &mut egui::Ui, points: &[CurvePoint]) {
+    egui::Grid::new("adjustables curve").striped(true).show(ui, |ui| {
+        for h in ["adjustables", "worst J", "median J", "added"] {
+            ui.strong(h);
+        }
+        ui.end_row();
+        for p in points {
+            ui.label(p.adjustable.len().to_string());
+            ui.label(format!("{:.5}", p.worst_j));
+            ui.label(format!("{:.5}", p.median_j));
+            ui.label(p.adjustable.last().map_or("–", String::as_str));
+            ui.end_row();
+        }
+    });
+    let line =
+        |f: fn(&CurvePoint) -> f64| PlotPoints::new(points.iter().map(|p| [p.adjustable.len() as f64, f(p)]).collect());
+    Plot::new("adjustables curve plot")
+        .height(140.0)
+        .legend(Legend::default())
+        .x_axis_label("adjustable links")
+        .y_axis_label("J (rad²)")
+        .show(ui, |pui| {
+            pui.line(Line::new("worst J", line(|p| p.worst_j)).width(2.0));
+            pui.line(Line::new("median J", line(|p| p.median_j)));
+        });
+}
+
+/// A first guess at an adjustable length `v` (mm), parameter `k`: holes every 1 mm
+/// under 50 mm, else every 5 mm, about ±10 % of it, one hole on `v` itself (so the
+/// design as it is stays one of the settings).
+fn around(k: usize, v: f64) -> (usize, f64, f64, f64) {
+    let step = if v < 50.0 { 1.0 } else { 5.0 };
+    let n = (0.1 * v / step).round().max(1.0);
+    (k, v - n * step, v + n * step, step)
 }

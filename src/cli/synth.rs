@@ -72,6 +72,12 @@ pub(crate) struct SynthArgs {
     /// population.
     #[arg(long)]
     start: Option<PathBuf>,
+    /// For a gait set with adjustable parameters: the curve "adjustables against
+    /// worst-case J" — one synthesis (each of the budget and generations given) with
+    /// none, the first, the first two, … of the --adjustable parameters, each starting
+    /// from the one before; prints the curve (no --out).
+    #[arg(long, conflicts_with_all = ["out", "settings_out"])]
+    curve: bool,
     /// For a gait set: write each gait's settings (the per-gait parameters, J) as CSV.
     #[arg(long)]
     settings_out: Option<PathBuf>,
@@ -170,6 +176,9 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
             .genes_of_gaits(&gaits)
             .with_context(|| format!("--start {}: not a result of this design's type", p.display()))?;
         settings.starts.push(x);
+    }
+    if a.curve {
+        return print_curve(&design, &set, &problem_settings, &settings, a.json);
     }
     let bar = if a.quiet || a.json {
         indicatif::ProgressBar::hidden()
@@ -398,4 +407,57 @@ fn start_values(p: &Path) -> Result<Vec<(String, Vec<f64>)>> {
         design_from_arg(&p.display().to_string())?
     };
     Ok(vec![(String::new(), design.values)])
+}
+
+/// `synth --curve`: worst-case J against the number of adjustable parameters.
+fn print_curve(
+    design: &Design,
+    set: &exolink::gait::set::GaitSet,
+    problem: &exolink::synthesis::ProblemSettings,
+    settings: &Settings,
+    as_json: bool,
+) -> Result<()> {
+    anyhow::ensure!(
+        !problem.adjustable.is_empty(),
+        "--curve: give the adjustable parameters (--adjustable), in the order to add them"
+    );
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let points = exolink::synthesis::adjustables_curve(design, set, problem, settings, &cancel, |p| {
+        if !as_json {
+            eprintln!(
+                "{} adjustable: worst J {:.5}, median {:.5}{}",
+                p.adjustable.len(),
+                p.worst_j,
+                p.median_j,
+                if p.feasible { "" } else { " (infeasible)" }
+            );
+        }
+    })?;
+    if as_json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({ "gaits": set.cases.len(), "curve": points }))?
+        );
+        return Ok(());
+    }
+    println!(
+        "{:>11}  {:>10}  {:>10}  {:>8}  {:>11}  adjustable",
+        "adjustables", "worst J", "median J", "feasible", "evaluations"
+    );
+    for p in &points {
+        println!(
+            "{:>11}  {:>10.5}  {:>10.5}  {:>8}  {:>11}  {}",
+            p.adjustable.len(),
+            p.worst_j,
+            p.median_j,
+            if p.feasible { "yes" } else { "no" },
+            p.evaluations,
+            if p.adjustable.is_empty() {
+                "-".to_string()
+            } else {
+                p.adjustable.join(", ")
+            }
+        );
+    }
+    Ok(())
 }

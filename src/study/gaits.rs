@@ -146,3 +146,29 @@ impl SetReport {
         }
     }
 }
+
+impl Document {
+    /// [`crate::synthesis::adjustables_curve`] of this study: its design over its gait
+    /// set under its limits, with none, the first, the first two, … of its adjustable
+    /// parameters.
+    pub fn adjustables_curve(
+        &self,
+        settings: &crate::synthesis::Settings,
+        cancel: &std::sync::atomic::AtomicBool,
+        on_point: impl FnMut(&crate::synthesis::CurvePoint),
+    ) -> Result<Vec<crate::synthesis::CurvePoint>, crate::synthesis::SynthError> {
+        let problem = crate::synthesis::ProblemSettings {
+            adjustable: self.gait_set.adjustable.clone(),
+            set_objective: self.gait_set.objective,
+            ..self.settings.problem_settings()
+        };
+        crate::synthesis::adjustables_curve(
+            &self.design,
+            &self.gait_set_cases(),
+            &problem,
+            settings,
+            cancel,
+            on_point,
+        )
+    }
+}

@@ -566,3 +566,75 @@ pub fn fit_gait(
     best.violation = full.fitness_of(&best.values).map_or(f64::INFINITY, |f| f.violation);
     Ok(best)
 }
+
+/// One point of the curve "adjustable parameters against worst-case J".
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CurvePoint {
+    /// The parameters adjustable at this point (the first k of the settings').
+    pub adjustable: Vec<String>,
+    /// The synthesised machine's worst J over the set (rad²).
+    pub worst_j: f64,
+    /// Its median J (the upper of the two middle ones for an even count).
+    pub median_j: f64,
+    /// Whether every gait's constraints hold.
+    pub feasible: bool,
+    /// Evaluations the synthesis made.
+    pub evaluations: u64,
+    /// Each gait's settings and J.
+    pub gaits: Vec<CaseOutcome>,
+}
+
+/// One machine synthesised over `set` with none, the first, the first two, … of
+/// `problem.adjustable`, each run of `run` starting from the previous one's machine
+/// and settings (so adding an adjustable starts where fewer ended; the first from
+/// `design`'s values): worst-case J against the number of adjustables. `on_point`
+/// sees each point as it is found; a cancel ends the curve after the current point.
+pub fn adjustables_curve(
+    design: &Design,
+    set: &GaitSet,
+    problem: &ProblemSettings,
+    run: &super::Settings,
+    cancel: &std::sync::atomic::AtomicBool,
+    mut on_point: impl FnMut(&CurvePoint),
+) -> Result<Vec<CurvePoint>, SynthError> {
+    let all = &problem.adjustable;
+    let mut points: Vec<CurvePoint> = Vec::with_capacity(all.len() + 1);
+    for k in 0..=all.len() {
+        let p = Problem::for_set(
+            design,
+            set,
+            ProblemSettings {
+                adjustable: all[..k].to_vec(),
+                ..problem.clone()
+            },
+        )?;
+        let start = points.last().map_or_else(
+            || vec![(String::new(), design.values.clone())],
+            |q| q.gaits.iter().map(|g| (g.name.clone(), g.values.clone())).collect(),
+        );
+        let mut settings = run.clone();
+        settings.starts.extend(p.genes_of_gaits(&start));
+        let out = super::run(&p, &settings, cancel, |_, _| {});
+        let gaits = if out.gaits.is_empty() {
+            p.case_outcomes(&p.genes(&out.best.values))
+        } else {
+            out.gaits
+        };
+        let mut js: Vec<f64> = gaits.iter().map(|g| g.j).collect();
+        js.sort_by(f64::total_cmp);
+        let point = CurvePoint {
+            adjustable: all[..k].iter().map(|a| a.name.clone()).collect(),
+            worst_j: js.last().copied().unwrap_or(out.best.fitness.j),
+            median_j: js.get(js.len() / 2).copied().unwrap_or(out.best.fitness.j),
+            feasible: out.feasible,
+            evaluations: out.evaluations,
+            gaits,
+        };
+        on_point(&point);
+        points.push(point);
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            break;
+        }
+    }
+    Ok(points)
+}

@@ -34,7 +34,7 @@ mod jade;
 mod problem;
 mod restarts;
 
-pub use cases::{Adjustable, CaseOutcome, SetObjective, fit_gait};
+pub use cases::{Adjustable, CaseOutcome, CurvePoint, SetObjective, adjustables_curve, fit_gait};
 use ga::ga_generation;
 use jade::Jade;
 pub use problem::*;
