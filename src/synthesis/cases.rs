@@ -587,7 +587,10 @@ pub struct CurvePoint {
 /// One machine synthesised over `set` with none, the first, the first two, … of
 /// `problem.adjustable`, each run of `run` starting from the previous one's machine
 /// and settings (so adding an adjustable starts where fewer ended; the first from
-/// `design`'s values): worst-case J against the number of adjustables. `on_point`
+/// `design`'s values), every adjustable's range bounding its link while it is still
+/// fixed: worst-case J against the number of adjustables. With slots each point is no
+/// worse than the one before; a row of holes moves the handed-on value to the nearest
+/// hole (up to half a pitch). `on_point`
 /// sees each point as it is found; a cancel ends the curve after the current point.
 pub fn adjustables_curve(
     design: &Design,
@@ -600,11 +603,16 @@ pub fn adjustables_curve(
     let all = &problem.adjustable;
     let mut points: Vec<CurvePoint> = Vec::with_capacity(all.len() + 1);
     for k in 0..=all.len() {
+        // A link not yet adjustable is still built within its slot's range, so the
+        // machine one point hands on is one the next can be.
+        let mut bounds = problem.bounds.clone();
+        bounds.extend(all[k..].iter().map(|a| (a.name.clone(), a.lower, a.upper)));
         let p = Problem::for_set(
             design,
             set,
             ProblemSettings {
                 adjustable: all[..k].to_vec(),
+                bounds,
                 ..problem.clone()
             },
         )?;
