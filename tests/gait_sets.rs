@@ -636,3 +636,54 @@ fn each_adjustable_added_to_the_curve_starts_where_fewer_ended_and_does_no_worse
         assert_eq!(p.gaits.len(), 3);
     }
 }
+
+#[test]
+fn a_per_gait_refit_finds_each_gaits_own_best_phase_with_the_machine_held() {
+    let set = GaitSet {
+        cases: vec![schwartz("Slow"), schwartz("Free"), schwartz("Fast")],
+    };
+    let d112 = Design::thesis();
+    let problem = Problem::for_set(&d112, &set, ProblemSettings::default()).unwrap();
+    let x = problem.genes(&d112.values);
+    let (f, _) = problem.evaluate(&x, None, &mut problem.scratch());
+    let (y, fy, evals) = problem.refit_gaits(&x, f, 300, &std::sync::atomic::AtomicBool::new(false));
+    assert!(evals > 3 && fy.j < f.j, "{} from {}", fy.j, f.j);
+    let start = d112.linkage.crank().4;
+    let k0 = problem.free.iter().position(|&g| g == start).unwrap();
+    let nf = problem.free.len();
+    // The shared dimensions are held.
+    for k in (0..nf).filter(|&k| k != k0) {
+        assert_eq!(y[k], x[k]);
+    }
+    // Each gait's crank start is the brute-force best near D112's own (a 0.0005 rad
+    // scan over ±0.6 rad, then golden sections), by hand.
+    let mut worst: f64 = 0.0;
+    for (case, gene) in set.cases.iter().zip([k0, nf, nf + 1]) {
+        let (mut b, mut jb) = (0.0, f64::INFINITY);
+        for i in 0..=2400 {
+            let beta = 3.1 + i as f64 * 0.0005;
+            let j = hand_j(&case.gait, beta);
+            if j < jb {
+                (b, jb) = (beta, j);
+            }
+        }
+        let (mut lo, mut hi) = (b - 0.001, b + 0.001);
+        for _ in 0..60 {
+            let (m1, m2) = (lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo));
+            if hand_j(&case.gait, m1) < hand_j(&case.gait, m2) {
+                hi = m2;
+            } else {
+                lo = m1;
+            }
+        }
+        let best = 0.5 * (lo + hi);
+        assert!(
+            (y[gene] - best).abs() < 1e-4,
+            "{}: {} against {best}",
+            case.name,
+            y[gene]
+        );
+        worst = worst.max(hand_j(&case.gait, best));
+    }
+    assert!((fy.j - worst).abs() <= 1e-6 * worst, "{} against {worst}", fy.j);
+}

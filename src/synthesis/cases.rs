@@ -646,3 +646,106 @@ pub fn adjustables_curve(
     }
     Ok(points)
 }
+
+/// Compass steps a per-gait refit starts with, as a fraction of each gene's range.
+const REFIT_STEP: f64 = 0.05;
+
+impl Problem {
+    /// The genes gait `k`'s per-gait parameters take in a design vector.
+    fn gait_genes(&self, c: &Cases, k: usize) -> Vec<usize> {
+        let (nf, np) = (self.free.len(), c.per_gait.len());
+        (0..np)
+            .map(|m| {
+                if k == 0 {
+                    c.per_gait[m].gene
+                } else {
+                    nf + (k - 1) * np + m
+                }
+            })
+            .collect()
+    }
+
+    /// Gait `k` alone at design vector `x`: its constraints and J.
+    fn gait_fitness(&self, c: &Cases, x: &[f64], k: usize) -> Fitness {
+        let one = Cases {
+            list: vec![c.list[k].clone()],
+            per_gait: Vec::new(),
+            objective: c.objective,
+        };
+        let values = self.case_values(c, x, k);
+        let genes: Vec<f64> = self.free.iter().map(|&i| values[i]).collect();
+        let mut own = self.scratch();
+        own.values.clone_from(&values);
+        let (f, _) = self.evaluate_set(&one, &genes, None, &mut own);
+        Fitness {
+            violation: f.violation,
+            j: own.case_j.first().copied().unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// The per-gait refit of a set's design vector `x` (fitness `f`): each gait's own
+    /// settings (its phase offset and adjustables) improved by a compass search on that
+    /// gait alone, the shared dimensions held — the part of a set's problem that
+    /// separates by gait, which an evolutionary step over all the genes at once rarely
+    /// improves for the gaits that tie for the worst J. At most `per_gait` evaluations
+    /// of one gait each; returns the better vector and fitness (the old ones when no
+    /// gain) and the evaluations made, in gait evaluations.
+    pub fn refit_gaits(
+        &self,
+        x: &[f64],
+        f: Fitness,
+        per_gait: usize,
+        cancel: &std::sync::atomic::AtomicBool,
+    ) -> (Vec<f64>, Fitness, u64) {
+        let Some(c) = &self.cases else {
+            return (x.to_vec(), f, 0);
+        };
+        let mut y = x.to_vec();
+        let mut evals = 0u64;
+        for k in 0..c.list.len() {
+            if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                break;
+            }
+            let genes = self.gait_genes(c, k);
+            let mut best = self.gait_fitness(c, &y, k);
+            evals += 1;
+            let mut steps: Vec<f64> = genes
+                .iter()
+                .map(|&g| REFIT_STEP * (self.upper[g] - self.lower[g]))
+                .collect();
+            let mut used = 1;
+            while used < per_gait
+                && steps
+                    .iter()
+                    .zip(&genes)
+                    .any(|(st, &g)| *st > 1e-7 * (self.upper[g] - self.lower[g]))
+            {
+                let mut gained = false;
+                for (m, &g) in genes.iter().enumerate() {
+                    for dir in [1.0, -1.0] {
+                        let mut z = y.clone();
+                        z[g] += dir * steps[m];
+                        self.repair(&mut z, &y);
+                        let fz = self.gait_fitness(c, &z, k);
+                        used += 1;
+                        if fz.better_than(&best) {
+                            (y, best, gained) = (z, fz, true);
+                            break;
+                        }
+                    }
+                }
+                if !gained {
+                    steps.iter_mut().for_each(|st| *st *= 0.5);
+                }
+            }
+            evals += used as u64;
+        }
+        let (fy, _) = self.evaluate(&y, None, &mut self.scratch());
+        evals += c.list.len() as u64;
+        if fy.better_than(&f) {
+            (y, fy, evals)
+        } else {
+            (x.to_vec(), f, evals)
+        }
+    }
+}

@@ -484,6 +484,9 @@ pub fn run_with_clock(
         if f.better_than(&best.f) {
             best = Member { x, f };
         }
+        let (x, f, n) = problem.refit_gaits(&best.x, best.f, settings.polish_evaluations / 10, cancel);
+        evaluations += n;
+        best = Member { x, f };
         history.push(Some(best.f.j));
     }
     let values = problem.values(&best.x);

@@ -12,15 +12,23 @@ use std::time::Duration;
 /// put back when it gains; returns the evaluations made.
 pub(super) fn polish_best(problem: &Problem, pop: &mut [Member], cancel: &AtomicBool) -> u64 {
     let bi = best_index(pop);
+    // A gait set's settings first: each gait's own, with the shared dimensions held.
+    let (x, f, mut n) = problem.refit_gaits(&pop[bi].x, pop[bi].f, REFIT_EVALUATIONS, cancel);
+    pop[bi] = Member { x, f };
     if !pop[bi].f.feasible() {
-        return 0;
+        return n;
     }
-    let (x, f, n) = constrained_gauss_newton(problem, &pop[bi].x, pop[bi].f, 400, cancel);
+    let (x, f, m) = constrained_gauss_newton(problem, &pop[bi].x, pop[bi].f, 400, cancel);
+    n += m;
     if f.better_than(&pop[bi].f) {
         pop[bi] = Member { x, f };
     }
     n
 }
+
+/// Evaluations of one gait a memetic step's per-gait refit may spend on each gait of a
+/// set.
+pub(super) const REFIT_EVALUATIONS: usize = 60;
 
 /// The hints as (gene index, value clamped to its bounds); unknown or fixed names are
 /// skipped.
