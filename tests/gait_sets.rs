@@ -39,6 +39,19 @@ fn hand_j(gait: &Gait, beta: f64) -> f64 {
         .sum()
 }
 
+/// The crank start in [lo, hi] that minimises the hand J, by golden sections.
+fn golden(gait: &Gait, mut lo: f64, mut hi: f64) -> f64 {
+    for _ in 0..60 {
+        let (m1, m2) = (lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo));
+        if hand_j(gait, m1) < hand_j(gait, m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[test]
 fn a_sets_objective_is_the_worst_or_mean_of_each_gaits_j_at_its_own_phase_offset() {
     let set = GaitSet {
@@ -118,16 +131,8 @@ fn a_gaits_fitted_phase_offset_is_the_brute_force_minimum() {
             (best, jb) = (b, j);
         }
     }
-    let (mut lo, mut hi) = (best - 0.002, best + 0.002);
-    for _ in 0..60 {
-        let (m1, m2) = (lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo));
-        if hand_j(&gait, m1) < hand_j(&gait, m2) {
-            hi = m2;
-        } else {
-            lo = m1;
-        }
-    }
-    let (b_star, j_star) = (0.5 * (lo + hi), hand_j(&gait, 0.5 * (lo + hi)));
+    let b_star = golden(&gait, best - 0.002, best + 0.002);
+    let j_star = hand_j(&gait, b_star);
     let fitted = fit.settings[0].1;
     assert!(wrap(fitted - b_star).abs() < 1e-3, "fitted {fitted} against {b_star}");
     assert!(fit.j <= j_star * (1.0 + 1e-6), "fitted J {} against {j_star}", fit.j);
@@ -667,16 +672,7 @@ fn a_per_gait_refit_finds_each_gaits_own_best_phase_with_the_machine_held() {
                 (b, jb) = (beta, j);
             }
         }
-        let (mut lo, mut hi) = (b - 0.001, b + 0.001);
-        for _ in 0..60 {
-            let (m1, m2) = (lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo));
-            if hand_j(&case.gait, m1) < hand_j(&case.gait, m2) {
-                hi = m2;
-            } else {
-                lo = m1;
-            }
-        }
-        let best = 0.5 * (lo + hi);
+        let best = golden(&case.gait, b - 0.001, b + 0.001);
         assert!(
             (y[gene] - best).abs() < 1e-4,
             "{}: {} against {best}",

@@ -333,7 +333,8 @@ impl ExolinkApp {
 
     /// The Gait set plot tab: every gait's hip and knee with its fit.
     pub(super) fn gait_set_plot(&mut self, ui: &mut egui::Ui, h: f32) {
-        let Some(Some(Ok(m))) = self.panels.gait_set.measure.as_mut().map(|t| t.poll().cloned()) else {
+        // Borrowed, not cloned: this runs every frame the tab shows.
+        let Some(Some(Ok(m))) = self.panels.gait_set.measure.as_mut().map(|t| t.poll()) else {
             ui.label("Measure the design over its gait set (Gait set, in the design panel) to plot every gait.");
             return;
         };

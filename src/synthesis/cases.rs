@@ -140,12 +140,8 @@ pub(super) struct Cases {
     pub(super) list: Vec<Case>,
     pub(super) per_gait: Vec<PerGait>,
     pub(super) objective: SetObjective,
-}
-
-impl Cases {
-    fn weights(&self) -> Vec<f64> {
-        self.list.iter().map(|c| c.weight).collect()
-    }
+    /// Each gait's normalised weight, in order (kept, not rebuilt per evaluation).
+    pub(super) weights: Vec<f64>,
 }
 
 /// One gait's part of a set's result.
@@ -232,6 +228,7 @@ impl Problem {
             }
         }
         problem.cases = Some(Cases {
+            weights: list.iter().map(|c| c.weight).collect(),
             list,
             per_gait,
             objective,
@@ -271,7 +268,7 @@ impl Problem {
 
     /// The gaits' normalised weights (one 1 without a set).
     pub fn gait_weights(&self) -> Vec<f64> {
-        self.cases.as_ref().map_or_else(|| vec![1.0], Cases::weights)
+        self.cases.as_ref().map_or_else(|| vec![1.0], |c| c.weights.clone())
     }
 
     /// The parameters set per gait, by name (empty without a set).
@@ -344,7 +341,7 @@ impl Problem {
                 return (Fitness { violation: grashof, j }, false);
             }
         }
-        let j = c.objective.combine(&s.case_j, &c.weights());
+        let j = c.objective.combine(&s.case_j, &c.weights);
         let cheap = Fitness { violation: grashof, j };
         if cheap.cannot_beat(threshold) {
             return (cheap, false);
@@ -380,20 +377,11 @@ impl Problem {
                 settings: Vec::new(),
             }];
         };
+        let mut s = self.scratch();
         (0..c.list.len())
             .map(|k| {
+                let f = self.gait_fitness(c, x, k, &mut s);
                 let values = self.case_values(c, x, k);
-                let one = Cases {
-                    list: vec![c.list[k].clone()],
-                    per_gait: Vec::new(),
-                    objective: c.objective,
-                };
-                let mut s = self.scratch();
-                s.values.clone_from(&values);
-                let genes: Vec<f64> = self.free.iter().map(|&i| values[i]).collect();
-                let (f, _) = self.evaluate_set(&one, &genes, None, &mut s);
-                // This gait's own J, not its weighted share of a mean.
-                let j = s.case_j.first().copied().unwrap_or(f64::INFINITY);
                 CaseOutcome {
                     name: c.list[k].name.clone(),
                     settings: c
@@ -402,7 +390,7 @@ impl Problem {
                         .map(|g| (self.linkage.params[g.id].name.clone(), values[g.id]))
                         .collect(),
                     values,
-                    j,
+                    j: f.j,
                     violation: f.violation,
                 }
             })
@@ -432,7 +420,7 @@ impl Problem {
         let Some(c) = &self.cases else {
             return Vec::new();
         };
-        let weights = c.weights();
+        let weights = c.weights.clone();
         if c.objective == SetObjective::Mean {
             return weights;
         }
@@ -665,22 +653,25 @@ impl Problem {
             .collect()
     }
 
-    /// Gait `k` alone at design vector `x`: its constraints and J.
-    fn gait_fitness(&self, c: &Cases, x: &[f64], k: usize) -> Fitness {
-        let one = Cases {
-            list: vec![c.list[k].clone()],
-            per_gait: Vec::new(),
-            objective: c.objective,
+    /// Gait `k` alone at design vector `x`: its constraints (violation, as in
+    /// [`Problem::evaluate`]) and its own J.
+    fn gait_fitness<'s>(&'s self, c: &Cases, x: &[f64], k: usize, s: &mut EvalScratch<'s>) -> Fitness {
+        let ok = self.prepare_case(c, x, k, s);
+        let Some(p) = s.prepared.as_ref().filter(|_| ok) else {
+            return Fitness::WORST;
         };
-        let values = self.case_values(c, x, k);
-        let genes: Vec<f64> = self.free.iter().map(|&i| values[i]).collect();
-        let mut own = self.scratch();
-        own.values.clone_from(&values);
-        let (f, _) = self.evaluate_set(&one, &genes, None, &mut own);
-        Fitness {
-            violation: f.violation,
-            j: own.case_j.first().copied().unwrap_or(f64::INFINITY),
+        let ev = &c.list[k].evaluator;
+        p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
+        let grashof: f64 = self.loops.iter().map(|l| loop_violation(p, l, &s.rigid)).sum();
+        let j = ev.objective(p, &mut s.scratch).unwrap_or(f64::INFINITY);
+        ev.feasibility(p, &mut s.scratch, &mut s.feasibility);
+        s.slacks.clear();
+        self.sweep_slacks(&s.feasibility, &mut s.slacks);
+        let mut v = grashof + s.slacks.iter().map(|&g| (-g).max(0.0)).sum::<f64>();
+        if !j.is_finite() && v == 0.0 {
+            v = f64::MIN_POSITIVE;
         }
+        Fitness { violation: v, j }
     }
 
     /// The per-gait refit of a set's design vector `x` (fitness `f`): each gait's own
@@ -701,13 +692,14 @@ impl Problem {
             return (x.to_vec(), f, 0);
         };
         let mut y = x.to_vec();
+        let mut s = self.scratch();
         let mut evals = 0u64;
         for k in 0..c.list.len() {
             if cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 break;
             }
             let genes = self.gait_genes(c, k);
-            let mut best = self.gait_fitness(c, &y, k);
+            let mut best = self.gait_fitness(c, &y, k, &mut s);
             evals += 1;
             let mut steps: Vec<f64> = genes
                 .iter()
@@ -726,7 +718,7 @@ impl Problem {
                         let mut z = y.clone();
                         z[g] += dir * steps[m];
                         self.repair(&mut z, &y);
-                        let fz = self.gait_fitness(c, &z, k);
+                        let fz = self.gait_fitness(c, &z, k, &mut s);
                         used += 1;
                         if fz.better_than(&best) {
                             (y, best, gained) = (z, fz, true);
@@ -740,7 +732,7 @@ impl Problem {
             }
             evals += used as u64;
         }
-        let (fy, _) = self.evaluate(&y, None, &mut self.scratch());
+        let (fy, _) = self.evaluate(&y, None, &mut s);
         evals += c.list.len() as u64;
         if fy.better_than(&f) {
             (y, fy, evals)
