@@ -176,6 +176,7 @@ fn small_codesign() -> CoDesign {
         max_j: 0.5,
         caps: None,
         springs: exolink::synthesis::pareto::SpringMode::None,
+        set_loads: Vec::new(),
     }
 }
 
@@ -282,6 +283,7 @@ fn hypervolume_of_known_fronts() {
 fn constrained_domination_follows_debs_rules() {
     let p = |o: [f64; 4], v: f64| Point {
         values: Vec::new(),
+        genes: Vec::new(),
         objectives: o,
         violation: v,
         geometric_violation: v,
@@ -563,37 +565,6 @@ fn a_co_design_paused_keeps_its_budget_and_runs_on_a_named_thread() {
     assert!(out.elapsed_s < 1.0, "{} s of budget counted", out.elapsed_s);
 }
 
-/// The mechanical energy (J) of `mass` at crank angle `phi` turning at `omega` (rad/s):
-/// ½ Σ (m |ċ|² + I θ̇²) + g Σ m c_y, with every centre of mass placed from its arm and
-/// its velocity and the links' rates by central differences of the poses.
-fn mechanical_energy(p: &exolink::linkage::kinematics::Prepared<'_>, mass: &MassModel, phi: f64, omega: f64) -> f64 {
-    let pose = |phi: f64| {
-        let mut pos = vec![exolink::Vec2::ZERO; p.linkage().joints.len()];
-        p.positions_at(phi, &mut pos).unwrap();
-        pos
-    };
-    let com = |pos: &[exolink::Vec2], e: &exolink::dynamics::MassElement| {
-        let (a, b) = (1e-3 * pos[e.com.from], 1e-3 * pos[e.com.toward]);
-        let u = (1.0 / (b - a).norm()) * (b - a);
-        a + e.com.r_m * u.rotate_cs(e.com.gamma_rad.cos(), e.com.gamma_rad.sin())
-    };
-    let angle = |pos: &[exolink::Vec2], link: usize| {
-        let (o, t) = p.linkage().links[link].frame;
-        (pos[t] - pos[o]).angle()
-    };
-    let h = 1e-5;
-    let (here, ahead, behind) = (pose(phi), pose(phi + h), pose(phi - h));
-    mass.elements
-        .iter()
-        .map(|e| {
-            let v = (omega / (2.0 * h)) * (com(&ahead, e) - com(&behind, e));
-            let dth = exolink::geom::wrap_pi(angle(&ahead, e.link) - angle(&behind, e.link));
-            let w = omega * dth / (2.0 * h);
-            0.5 * e.mass_kg * v.norm2() + 0.5 * e.inertia_kgm2 * w * w + e.mass_kg * 9.81 * com(&here, e).y
-        })
-        .sum()
-}
-
 #[test]
 fn a_co_design_candidates_energy_and_torque_are_the_power_balance() {
     // A design on the front of a short run (the material model with its hardware and
@@ -618,8 +589,8 @@ fn a_co_design_candidates_energy_and_torque_are_the_power_balance() {
     for sm in &cycle.samples {
         let w = sm.crank_speed;
         let hh = 1e-3;
-        let tau = (mechanical_energy(&p, &mass, sm.crank_rad + hh, w)
-            - mechanical_energy(&p, &mass, sm.crank_rad - hh, w))
+        let tau = (common::mechanical_energy(&p, &mass, sm.crank_rad + hh, w)
+            - common::mechanical_energy(&p, &mass, sm.crank_rad - hh, w))
             / (2.0 * hh);
         worst = worst.max((tau - sm.torque_nm).abs());
         energy += (tau * w).abs() * dt;

@@ -447,14 +447,40 @@ fn the_command_line_synthesises_and_measures_a_gait_set_and_refuses_bad_sets() {
 
 #[test]
 fn a_studys_gait_set_survives_its_project_file_and_a_bad_one_is_refused_by_field() {
-    use exolink::study::{Command, Document, GaitSetSetting, apply};
+    use exolink::study::{Command, Document, GaitSetSetting, OwnGait, apply};
     let doc = Document::new(Design::thesis());
+    // The study's own gait named, weighted, timed and sized as a member of the set.
+    let own = OwnGait {
+        name: "thesis".into(),
+        weight: 2.0,
+        cycle_s: Some(1.2),
+        subject: exolink::gait::set::CaseSubject {
+            body_mass_kg: Some(80.0),
+            ..Default::default()
+        },
+    };
     let setting = GaitSetSetting {
         others: vec![schwartz("Slow"), schwartz("Fast")],
         adjustable: vec![Adjustable::parse("l10=380..420/5").unwrap()],
         objective: SetObjective::Mean,
+        own: own.clone(),
     };
     let doc = apply(&doc, &Command::SetGaitSet(Box::new(setting))).unwrap();
+    let cases = doc.gait_set_cases();
+    assert_eq!((cases.cases[0].name.as_str(), cases.cases[0].weight), ("thesis", 2.0));
+    assert_eq!(cases.cases[0].cycle_s, Some(1.2));
+    // Its load: the study's speed over its cycle, its body mass.
+    let (speed, subject) = doc.gait_load(&cases.cases[0]);
+    assert!((speed - 0.25 * 1.074 / 1.2).abs() < 1e-12 && subject.body_mass_kg == 80.0);
+    // A name used twice in the set is refused.
+    let twice = GaitSetSetting {
+        own: OwnGait {
+            name: "Slow".into(),
+            ..own
+        },
+        ..doc.gait_set.clone()
+    };
+    assert!(apply(&doc, &Command::SetGaitSet(Box::new(twice))).is_err());
     // An adjustable the design does not have is refused, and nothing changes.
     let bad = GaitSetSetting {
         adjustable: vec![Adjustable::parse("l99=1..2").unwrap()],
@@ -682,4 +708,206 @@ fn a_per_gait_refit_finds_each_gaits_own_best_phase_with_the_machine_held() {
         worst = worst.max(hand_j(&case.gait, best));
     }
     assert!((fy.j - worst).abs() <= 1e-6 * worst, "{} against {worst}", fy.j);
+}
+
+/// Each gait's best crank start and J for D112 by hand: a scan every 0.001 rad, then
+/// golden sections.
+fn best_phase(gait: &Gait) -> (f64, f64) {
+    let n = 6284;
+    let (mut best, mut jb) = (0.0, f64::INFINITY);
+    for i in 0..n {
+        let b = i as f64 * std::f64::consts::TAU / n as f64;
+        let j = hand_j(gait, b);
+        if j < jb {
+            (best, jb) = (b, j);
+        }
+    }
+    let b = golden(gait, best - 0.002, best + 0.002);
+    (b, hand_j(gait, b))
+}
+
+/// Energy per cycle (J) and peak |torque| (N·m) of `p` worn as `mass` at the cycle's
+/// crank angles and speed, by the power balance τ = dE/dφ of the mechanical energy
+/// (central differences of the hand-placed poses), not the program's inverse dynamics.
+fn power_balance(
+    p: &exolink::linkage::kinematics::Prepared<'_>,
+    mass: &exolink::dynamics::MassModel,
+    cycle: &exolink::dynamics::Cycle,
+) -> (f64, f64) {
+    let dt = cycle.period_s / cycle.samples.len() as f64;
+    let (mut energy, mut peak) = (0.0, 0.0_f64);
+    for sm in &cycle.samples {
+        let (w, h) = (sm.crank_speed, 1e-3);
+        let tau = (common::mechanical_energy(p, mass, sm.crank_rad + h, w)
+            - common::mechanical_energy(p, mass, sm.crank_rad - h, w))
+            / (2.0 * h);
+        energy += (tau * w).abs() * dt;
+        peak = peak.max(tau.abs());
+    }
+    (energy, peak)
+}
+
+#[test]
+fn a_co_design_over_a_set_scores_the_worst_gait_at_its_own_phase_speed_and_mass() {
+    use exolink::dynamics::{MassModel, Subject};
+    use exolink::synthesis::pareto::{CoDesign, CoDesignRequest, GaitLoad, ParetoSettings, SpringMode, run};
+    // D112's dimensions held and only each gait's crank start free: the gaits then
+    // separate, and the set's worst J is the largest of each gait's own best, found by
+    // brute force with D112 solved by hand.
+    let mut cases = Vec::new();
+    for (speed, cycle, kg) in [("VerySlow", 1.6, 50.0), ("Free", 1.074, 75.0), ("VeryFast", 0.85, 95.0)] {
+        let mut c = schwartz(speed);
+        c.cycle_s = Some(cycle);
+        c.subject.body_mass_kg = Some(kg);
+        cases.push(c);
+    }
+    let set = GaitSet { cases };
+    let d = Design::thesis();
+    let (_, _, _, _, start) = d.linkage.crank();
+    let fixed = (d.linkage.params.iter().zip(&d.values).enumerate())
+        .filter(|(i, (p, _))| !p.fixed && *i != start)
+        .map(|(_, (p, &v))| (p.name.clone(), v))
+        .collect();
+    // Segment masses from the body mass (de Leva), each gait's own.
+    let loads: Vec<GaitLoad> = (set.cases.iter())
+        .map(|c| GaitLoad {
+            subject: Subject {
+                body_mass_kg: c.subject.body_mass_kg.unwrap(),
+                thigh_kg: None,
+                shank_kg: None,
+                ..Subject::default()
+            },
+            speed_fraction: 0.25 * 1.074 / c.cycle_s.unwrap(),
+        })
+        .collect();
+    let req = CoDesignRequest {
+        limits: ProblemSettings {
+            fixed,
+            ..ProblemSettings::default()
+        },
+        max_j: 1.0,
+        dominate: None,
+        springs: SpringMode::None,
+    };
+    let co = CoDesign::for_set(&d, &set, loads.clone(), req.clone()).unwrap();
+    assert_eq!(co.problem.dimension(), 3, "one crank start per gait");
+    let settings = ParetoSettings {
+        seed: 3,
+        population: 16,
+        budget: None,
+        generations: Some(30),
+        tracking_starts: 1,
+        tracking_generations: 60,
+        ..ParetoSettings::default()
+    };
+    let out = run(&co, &settings, &Default::default(), |_, _| {});
+    let p = out.front.first().expect("a front");
+    let best: Vec<(f64, f64)> = set.cases.iter().map(|c| best_phase(&c.gait)).collect();
+    let worst = best.iter().map(|b| b.1).fold(0.0, f64::max);
+    assert!(
+        p.objectives[0] >= worst * (1.0 - 1e-6) && p.objectives[0] <= worst * (1.0 + 1e-3),
+        "the set's J {} against the brute-force min–max {worst}",
+        p.objectives[0]
+    );
+    // Each gait's part: its own J by hand at its own crank start; the gait that sets
+    // the worst J sits at its brute-force best start.
+    let outcomes = co.problem.case_outcomes(&p.genes);
+    let (mut energy, mut torque) = (Vec::new(), Vec::new());
+    for (k, o) in outcomes.iter().enumerate() {
+        let beta = o.values[start];
+        let j = hand_j(&set.cases[k].gait, beta);
+        assert!(
+            (o.j - j).abs() < 1e-9 * (1.0 + j),
+            "gait {}: J {} against {j} by hand",
+            o.name,
+            o.j
+        );
+        if best[k].1 == worst {
+            assert!(
+                wrap(beta - best[k].0).abs() < 0.02,
+                "gait {}: start {beta} against {}",
+                o.name,
+                best[k].0
+            );
+        }
+        let design = Design {
+            values: o.values.clone(),
+            ..d.clone()
+        };
+        let prepared = design.prepare();
+        let mass = MassModel::of_material(
+            &d.linkage,
+            &prepared,
+            &co.material,
+            &co.hardware,
+            Some(&loads[k].subject),
+        )
+        .unwrap();
+        let dynamics = exolink::dynamics::DynamicsSettings {
+            crank: exolink::dynamics::CrankMotion::Constant {
+                speed_fraction: loads[k].speed_fraction,
+            },
+            samples: co.dynamics_samples,
+            ..Default::default()
+        };
+        let cycle = exolink::dynamics::inverse_dynamics(&prepared, &mass, &dynamics).unwrap();
+        let (e, t) = power_balance(&prepared, &mass, &cycle);
+        energy.push(e);
+        torque.push(t);
+    }
+    // The heavier subject needs more energy: each gait's own mass is in its figures.
+    assert!(energy[2] > energy[0] * 1.2, "{energy:?}");
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    for (what, search, hand) in [
+        ("energy", p.objectives[1], max(&energy)),
+        ("peak torque", p.objectives[2], max(&torque)),
+    ] {
+        assert!(
+            (search / hand - 1.0).abs() < 1e-5,
+            "{what}: {search} against the worst gait's {hand}"
+        );
+    }
+    // The weighted mean instead: the same machine's energy is the mean of the gaits'.
+    let mean = CoDesign::for_set(
+        &d,
+        &set,
+        loads,
+        CoDesignRequest {
+            limits: ProblemSettings {
+                set_objective: SetObjective::Mean,
+                ..req.limits.clone()
+            },
+            ..req.clone()
+        },
+    )
+    .unwrap();
+    let q = mean.evaluate(&p.genes, &mut mean.problem.scratch());
+    let avg = energy.iter().sum::<f64>() / 3.0;
+    assert!(
+        (q.objectives[1] / avg - 1.0).abs() < 1e-5,
+        "{} against {avg}",
+        q.objectives[1]
+    );
+    // Springs over a set are refused by name.
+    let err = CoDesign::for_set(
+        &d,
+        &set,
+        loads_of(&set),
+        CoDesignRequest {
+            springs: SpringMode::Both,
+            ..req
+        },
+    )
+    .unwrap_err();
+    assert!(err.contains("springs"), "{err}");
+}
+
+/// Each gait's load: the thesis's speed over its cycle, the default subject.
+fn loads_of(set: &GaitSet) -> Vec<exolink::synthesis::pareto::GaitLoad> {
+    (set.cases.iter())
+        .map(|c| exolink::synthesis::pareto::GaitLoad {
+            subject: exolink::dynamics::Subject::default(),
+            speed_fraction: 0.25 * 1.074 / c.cycle_s.unwrap_or(1.074),
+        })
+        .collect()
 }

@@ -170,6 +170,7 @@ fn bench_pareto(a: &BenchArgs) -> Result<()> {
         max_j: 0.1,
         caps: None,
         springs: exolink::synthesis::pareto::SpringMode::None,
+        set_loads: Vec::new(),
     };
     // Evaluations per second of one feasible candidate (kinematics, mass model and
     // inverse dynamics), on one thread.

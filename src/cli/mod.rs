@@ -445,6 +445,32 @@ pub(crate) struct SetArgs {
     pub(crate) set_objective: Option<exolink::synthesis::SetObjective>,
 }
 
+/// `study` serving the gait set of `--gait` arguments (its first gait becomes the
+/// study's own) with `set`'s adjustable parameters and objective where given; the
+/// study's own set where no `--gait` is given. Checked as an edit of the study.
+pub(crate) fn study_with_set(
+    mut study: exolink::study::Document,
+    gaits: &[PathBuf],
+    set: &SetArgs,
+) -> Result<exolink::study::Document> {
+    let mut setting = study.gait_set.clone();
+    if let Some(cases) = gait_set(gaits)? {
+        study.gait = exolink::study::GaitSetting {
+            gait: cases.cases[0].gait.clone(),
+            report: None,
+        };
+        setting = exolink::study::GaitSetSetting::of_set(&cases, setting.adjustable, setting.objective);
+    }
+    if !set.adjustable.is_empty() {
+        setting.adjustable.clone_from(&set.adjustable);
+    }
+    if let Some(o) = set.set_objective {
+        setting.objective = o;
+    }
+    exolink::study::apply(&study, &exolink::study::Command::SetGaitSet(Box::new(setting)))
+        .map_err(|e| anyhow::anyhow!("the gait set: {e}"))
+}
+
 /// Says so when a study's gait set goes unused: co-design and the thesis procedure
 /// work on the study's own gait.
 pub(crate) fn warn_single_gait(study: &exolink::study::Document) {

@@ -15,6 +15,14 @@ pub(crate) struct ParetoArgs {
     /// Also start from this design's dimensions ("improve mine").
     #[arg(long)]
     from: Option<PathBuf>,
+    /// Gaits the machine must serve (repeat it, give a long table or an
+    /// `exolink-gait-set` file): one machine for them all, the first the study's own
+    /// gait; J, energy and peak torque are then the set's (worst or mean over the
+    /// gaits, each at its own speed and subject). Default: the study's gait or set.
+    #[arg(long)]
+    gait: Vec<PathBuf>,
+    #[command(flatten)]
+    set: SetArgs,
     /// Random seed; the same seed and generation count give the same front on any
     /// number of threads; default: the study's (1).
     #[arg(long)]
@@ -92,8 +100,8 @@ pub(crate) struct ParetoArgs {
 pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     use exolink::synthesis::ProblemSettings;
     use exolink::synthesis::pareto::run;
-    let mut study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
-    warn_single_gait(&study);
+    let study = with_problem(study_from_arg(&a.design)?, a.problem.as_deref())?;
+    let mut study = study_with_set(study, &a.gait, &a.set)?;
     if let Some(v) = a.speed {
         study.settings.speed_fraction = v;
     }
@@ -148,8 +156,8 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         evaluations: a.evaluations.map(|e| e as u64),
         tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
         // A plain front of D112's type also holds designs at least as good as D112
-        // where the search finds them.
-        reference: if a.dominate.is_none() {
+        // where the search finds them (D112's figures are of one gait).
+        reference: if a.dominate.is_none() && study.gait_set.is_single() {
             study.thesis_reference().map(|r| r.best)
         } else {
             None
@@ -189,6 +197,9 @@ fn nothing_found(outcome: &exolink::synthesis::pareto::Outcome) -> Result<()> {
 /// (its design measured with this study's gait, subject and speed).
 fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
     let what = || format!("--dominate {r}");
+    if !study.gait_set.is_single() {
+        return set_reference(r, study).with_context(what);
+    }
     if r == "thesis" {
         let t = exolink::analysis::metrics::thesis_reference(
             &study.gait.gait,
@@ -207,6 +218,28 @@ fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolin
         .same_structure(&study.design.linkage)
         .map_err(|e| anyhow::anyhow!("{}: not the same type as the search: {e}", what()))?;
     doc.metrics().map_err(anyhow::Error::msg).with_context(what)
+}
+
+/// The figures over a study's gait set of `--dominate`'s reference (`thesis`: D112):
+/// each gait's phase and adjustables fitted ([`exolink::study::Document::measure_set`]),
+/// combined as the search combines its own ([`exolink::study::SetReport::combined`]).
+fn set_reference(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
+    let mut doc = study.clone();
+    doc.design = if r == "thesis" {
+        exolink::Design::thesis()
+    } else {
+        load_study(Some(Path::new(r)))?.design
+    };
+    doc.design
+        .linkage
+        .same_structure(&study.design.linkage)
+        .map_err(|e| anyhow::anyhow!("not the same type as the search: {e}"))?;
+    let report = doc
+        .measure_set(&doc.gait_set_cases(), &doc.gait_set.adjustable)
+        .map_err(anyhow::Error::msg)?;
+    report
+        .combined(doc.gait_set.objective)
+        .ok_or_else(|| anyhow::anyhow!("its dynamics cannot be computed for every gait of the set"))
 }
 
 /// The columns of `front.csv` before the design's parameters.
@@ -233,6 +266,7 @@ fn front_file(name: &str) -> bool {
     let leftover = name.starts_with(".front") && name.ends_with(".tmp");
     leftover
         || name == "front.csv"
+        || name == "gaits.csv"
         || name
             .strip_prefix("front_")
             .and_then(|n| n.strip_suffix(".exoproj"))
@@ -251,6 +285,77 @@ struct Row {
     springs: Option<Vec<exolink::dynamics::Spring>>,
     file: PathBuf,
     beats: bool,
+    /// Over a gait set: each gait's figures at the design's settings for it.
+    set: Option<exolink::study::SetReport>,
+}
+
+/// Front design `p`'s study (named `name`) and its figures re-measured as `analyze`
+/// would: over a gait set, each gait at the settings the search gave it, the figures
+/// combined by the set's objective.
+fn measure_front(
+    study: &exolink::study::Document,
+    co: &exolink::synthesis::pareto::CoDesign,
+    p: &exolink::synthesis::pareto::Point,
+    name: &str,
+) -> Result<(
+    exolink::study::Document,
+    exolink::analysis::metrics::Metrics,
+    Option<exolink::study::SetReport>,
+)> {
+    let mut doc = study.clone();
+    doc.design = co.problem.design(&p.values, name);
+    if let Some(c) = &p.springs {
+        (doc.hip_spring, doc.knee_spring) = doc.spring_settings_of(c);
+    }
+    if study.gait_set.is_single() {
+        let m = doc.metrics().map_err(anyhow::Error::msg)?;
+        return Ok((doc, m, None));
+    }
+    let report = doc.measure_set_at(&doc.gait_set_cases(), co.problem.case_outcomes(&p.genes));
+    let m = report
+        .combined(doc.gait_set.objective)
+        .ok_or_else(|| anyhow::anyhow!("{name}: its dynamics cannot be computed for every gait of the set"))?;
+    Ok((doc, m, Some(report)))
+}
+
+/// `gaits.csv` of a front over a gait set: one row per design and gait.
+fn gaits_table(rows: &[Row]) -> exolink::text::CsvTable {
+    let settings: Vec<String> = rows
+        .iter()
+        .find_map(|r| r.set.as_ref())
+        .and_then(|s| s.gaits.first())
+        .map(|g| g.settings.iter().map(|(n, _)| n.clone()).collect())
+        .unwrap_or_default();
+    let mut header: Vec<String> = [
+        "rank",
+        "gait",
+        "objective_j",
+        "feasible",
+        "speed_fraction",
+        "energy_j",
+        "peak_torque_nm",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(settings);
+    let mut csv = exolink::text::CsvTable::new(header);
+    for (k, r) in rows.iter().enumerate() {
+        for g in r.set.iter().flat_map(|s| &s.gaits) {
+            let num = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+            let mut row = vec![
+                (k + 1).to_string(),
+                g.name.clone(),
+                g.objective_j.to_string(),
+                g.feasible.to_string(),
+                g.speed_fraction.to_string(),
+                num(g.energy_j),
+                num(g.peak_torque_nm),
+            ];
+            row.extend(g.settings.iter().map(|(_, v)| v.to_string()));
+            csv.row(row);
+        }
+    }
+    csv
 }
 
 /// Re-measures every front design as `analyze` and `dynamics` would, writes the files
@@ -275,20 +380,14 @@ fn write_front(
     let reference = study.thesis_reference();
     let mut rows = Vec::new();
     for (k, p) in outcome.front.iter().enumerate() {
-        let mut doc = study.clone();
-        doc.design = co
-            .problem
-            .design(&p.values, &format!("{} front {:03}", study.design.type_name, k + 1));
-        if let Some(c) = &p.springs {
-            (doc.hip_spring, doc.knee_spring) = doc.spring_settings_of(c);
-        }
-        let m = doc.metrics().map_err(anyhow::Error::msg)?;
+        let title = format!("{} front {:03}", study.design.type_name, k + 1);
+        let (doc, m, set) = measure_front(study, co, p, &title)?;
         let sprung = doc.metrics_with_springs().map_err(anyhow::Error::msg)?;
         let name = format!("front_{:03}.exoproj", k + 1);
         let file = a.out.join(&name);
         exolink::io::project::save(&doc, &staged.path(&name))?;
         // Like with like: the bare machine against the bare thesis design.
-        let beats = reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
+        let beats = set.is_none() && reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
         let (e, t) = sprung.unwrap_or((m.energy_j, m.peak_torque_nm));
         let mut row = vec![(k + 1).to_string(), file.display().to_string()];
         row.extend(
@@ -316,9 +415,13 @@ fn write_front(
             m,
             file,
             beats,
+            set,
         });
     }
     exolink::files::write_atomic(&staged.path("front.csv"), csv.finish().as_bytes())?;
+    if !study.gait_set.is_single() {
+        exolink::files::write_atomic(&staged.path("gaits.csv"), gaits_table(&rows).finish().as_bytes())?;
+    }
     staged.commit()?;
     let csv_path = a.out.join("front.csv");
     if a.json {
@@ -339,12 +442,14 @@ fn write_front(
                     "mass_kg": m.mass_kg,
                     "beats_thesis_design": r.beats,
                     "file": r.file.display().to_string(),
+                    "gaits": r.set.as_ref().map(|s| &s.gaits),
                 })
             })
             .collect();
         let out = json!({
             "front": front,
-            "thesis_design": reference,
+            "thesis_design": reference.filter(|_| study.gait_set.is_single()),
+            "set_objective": (!study.gait_set.is_single()).then_some(study.gait_set.objective),
             "evaluations": outcome.evaluations,
             "generations": outcome.generations,
             "elapsed_s": outcome.elapsed_s,
@@ -361,6 +466,17 @@ fn write_front(
         outcome.elapsed_s,
         csv_path.display()
     );
+    if !study.gait_set.is_single() {
+        println!(
+            "each figure is the {} over the set's {} gaits (the footprint and transmission the worst); per gait: {}",
+            match study.gait_set.objective {
+                exolink::synthesis::SetObjective::Worst => "worst",
+                exolink::synthesis::SetObjective::Mean => "weighted mean",
+            },
+            study.gait_set.others.len() + 1,
+            a.out.join("gaits.csv").display()
+        );
+    }
     println!(
         "{:>4} {:>9} {:>9} {:>8} {:>8} {:>7}  file",
         "", "J", "E (J)", "τ (N·m)", "extent", "μ min"

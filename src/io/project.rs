@@ -184,6 +184,25 @@ pub struct GaitSetEntry {
     /// `worst` or `mean`.
     #[serde(default)]
     pub objective: crate::synthesis::SetObjective,
+    /// The study's own gait's name, weight, cycle and subject, where not the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub own: Option<OwnGaitEntry>,
+}
+
+/// The study's own gait as a member of its set (its curves are the study's gait).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OwnGaitEntry {
+    /// Its name.
+    pub name: String,
+    /// Weight in the mean objective.
+    pub weight: f64,
+    /// Cycle time at full speed (s), where known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycle_s: Option<f64>,
+    /// The subject's size, where known.
+    #[serde(default)]
+    pub subject: crate::gait::set::CaseSubject,
 }
 
 fn gait_entry(g: &Gait, report: Option<ImportReport>) -> GaitEntry {
@@ -261,6 +280,15 @@ impl ProjectFile {
                     .collect(),
                 adjustable: doc.gait_set.adjustable.clone(),
                 objective: doc.gait_set.objective,
+                own: {
+                    let o = &doc.gait_set.own;
+                    (*o != crate::study::OwnGait::default()).then(|| OwnGaitEntry {
+                        name: o.name.clone(),
+                        weight: o.weight,
+                        cycle_s: o.cycle_s,
+                        subject: o.subject.clone(),
+                    })
+                },
             }),
         }
     }
@@ -362,6 +390,15 @@ impl ProjectFile {
             others,
             adjustable: set.adjustable.clone(),
             objective: set.objective,
+            own: set
+                .own
+                .as_ref()
+                .map_or_else(Default::default, |o| crate::study::OwnGait {
+                    name: o.name.clone(),
+                    weight: o.weight,
+                    cycle_s: o.cycle_s,
+                    subject: o.subject.clone(),
+                }),
         };
         crate::study::apply(&doc, &crate::study::Command::SetGaitSet(Box::new(setting)))
             .map_err(|e| field("gait_set", e.to_string()))

@@ -5,8 +5,8 @@
 use super::{Document, SubjectSetting, mass_model};
 use crate::analysis::metrics;
 use crate::dynamics::NORMAL_CYCLE_S;
-use crate::gait::set::GaitSet;
-use crate::synthesis::{Adjustable, fit_gait};
+use crate::gait::set::{GaitCase, GaitSet};
+use crate::synthesis::{Adjustable, CaseOutcome, fit_gait};
 use serde::Serialize;
 
 /// One gait's figures.
@@ -38,6 +38,10 @@ pub struct GaitFigures {
     pub peak_torque_nm: Option<f64>,
     /// Why there are no dynamics, if there are none.
     pub dynamics_error: Option<String>,
+    /// Every figure of the machine at this gait's settings and speed (as `analyze`
+    /// gives them for one gait), where its dynamics can be computed.
+    #[serde(skip)]
+    pub metrics: Option<metrics::Metrics>,
 }
 
 /// A design over a gait set: every gait's figures, and the worst and weighted mean.
@@ -71,45 +75,98 @@ impl Document {
             adjustable: adjustable.to_vec(),
             ..self.settings.problem_settings()
         };
-        let mut gaits = Vec::with_capacity(set.cases.len());
+        let mut fits = Vec::with_capacity(set.cases.len());
         for case in &set.cases {
             let mut design = self.design.clone();
             if let (Some(t), Some(i)) = (case.subject.thigh_mm, design.linkage.thigh_param()) {
                 design.values[i] = t;
             }
-            let fit = fit_gait(&design, case, &settings).map_err(|e| format!("gait `{}`: {e}", case.name))?;
-            design.values.clone_from(&fit.values);
-            let cycle_s = case.cycle_s.unwrap_or(NORMAL_CYCLE_S);
-            let speed = self.settings.speed_fraction * NORMAL_CYCLE_S / cycle_s;
-            let subject = match case.subject.body_mass_kg {
-                Some(m) => SubjectSetting {
-                    thesis_masses: false,
-                    body_mass_kg: m,
-                    height_m: None,
-                },
-                None => self.subject.clone(),
-            };
-            let dynamics = mass_model(&design, &subject, &self.settings.hardware)
-                .and_then(|mass| metrics::metrics(&design, &case.gait, &mass, speed));
-            gaits.push(GaitFigures {
-                name: case.name.clone(),
-                objective_j: fit.j,
-                feasible: fit.violation == 0.0,
-                violation: fit.violation,
-                settings: fit.settings,
-                values: fit.values,
-                speed_fraction: speed,
-                cycle_s,
-                energy_j: dynamics.as_ref().ok().map(|m| m.energy_j),
-                peak_torque_nm: dynamics.as_ref().ok().map(|m| m.peak_torque_nm),
-                dynamics_error: dynamics.err(),
-            });
+            fits.push(fit_gait(&design, case, &settings).map_err(|e| format!("gait `{}`: {e}", case.name))?);
         }
-        Ok(SetReport::of(gaits, &set.normalised_weights()))
+        Ok(self.measure_set_at(set, fits))
+    }
+
+    /// This study's machine over `set` at given settings, `fits[k]` gait k's (its full
+    /// parameter vector, J, violation and settings, e.g. a co-design's
+    /// [`crate::synthesis::Problem::case_outcomes`]): each gait's dynamics at its own
+    /// speed with its subject's mass ([`Document::gait_load`]).
+    pub fn measure_set_at(&self, set: &GaitSet, fits: Vec<CaseOutcome>) -> SetReport {
+        let gaits = set
+            .cases
+            .iter()
+            .zip(fits)
+            .map(|(case, fit)| {
+                let design = crate::Design {
+                    values: fit.values.clone(),
+                    ..self.design.clone()
+                };
+                let (speed, subject) = self.gait_load(case);
+                let dynamics = mass_model(&design, &subject, &self.settings.hardware)
+                    .and_then(|mass| metrics::metrics(&design, &case.gait, &mass, speed));
+                GaitFigures {
+                    name: case.name.clone(),
+                    objective_j: fit.j,
+                    feasible: fit.violation == 0.0,
+                    violation: fit.violation,
+                    settings: fit.settings,
+                    values: fit.values,
+                    speed_fraction: speed,
+                    cycle_s: case.cycle_s.unwrap_or(NORMAL_CYCLE_S),
+                    energy_j: dynamics.as_ref().ok().map(|m| m.energy_j),
+                    peak_torque_nm: dynamics.as_ref().ok().map(|m| m.peak_torque_nm),
+                    metrics: dynamics.as_ref().ok().cloned(),
+                    dynamics_error: dynamics.err(),
+                }
+            })
+            .collect();
+        SetReport::of(gaits, &set.normalised_weights())
+    }
+
+    /// How fast the machine runs for `case` and who wears it: the study's speed scaled
+    /// by the normal cycle over the gait's own (fraction of normal walking), and a
+    /// subject of the gait's body mass (the study's subject where it has none).
+    pub fn gait_load(&self, case: &GaitCase) -> (f64, SubjectSetting) {
+        let speed = self.settings.speed_fraction * NORMAL_CYCLE_S / case.cycle_s.unwrap_or(NORMAL_CYCLE_S);
+        let subject = match case.subject.body_mass_kg {
+            Some(m) => SubjectSetting {
+                thesis_masses: false,
+                body_mass_kg: m,
+                height_m: None,
+            },
+            None => self.subject.clone(),
+        };
+        (speed, subject)
     }
 }
 
 impl SetReport {
+    /// The set's figures as one machine's: J, energy and peak torque combined by
+    /// `objective` (the worst, or the weighted mean), the footprint and extent the
+    /// largest and the transmission angle and hole distance the smallest over the
+    /// gaits, the mass the first gait's; `None` where a gait's dynamics are undefined.
+    pub fn combined(&self, objective: crate::synthesis::SetObjective) -> Option<metrics::Metrics> {
+        use crate::synthesis::SetObjective::{Mean, Worst};
+        let all: Vec<&metrics::Metrics> = self.gaits.iter().map(|g| g.metrics.as_ref()).collect::<Option<_>>()?;
+        let mut m = (*all.first()?).clone();
+        (m.objective_j, m.energy_j, m.peak_torque_nm) = match objective {
+            Worst => (self.worst_j, self.worst_energy_j?, self.worst_peak_torque_nm?),
+            Mean => (self.mean_j, self.mean_energy_j?, self.mean_peak_torque_nm?),
+        };
+        for g in &all[1..] {
+            m.footprint_mm = [0, 1].map(|i| m.footprint_mm[i].max(g.footprint_mm[i]));
+            m.extent_mm = m.extent_mm.max(g.extent_mm);
+            if g.min_transmission_deg < m.min_transmission_deg {
+                m.min_transmission_deg = g.min_transmission_deg;
+                m.worst_dyad.clone_from(&g.worst_dyad);
+            }
+            if g.closest_holes_mm < m.closest_holes_mm {
+                m.closest_holes_mm = g.closest_holes_mm;
+                m.closest_holes.clone_from(&g.closest_holes);
+            }
+        }
+        Some(m)
+    }
+
     /// The summary of per-gait figures with normalised `weights`.
     fn of(gaits: Vec<GaitFigures>, weights: &[f64]) -> SetReport {
         let worst = |v: Vec<Option<f64>>| -> Option<f64> {

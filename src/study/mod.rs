@@ -338,20 +338,86 @@ pub struct GaitSetSetting {
     pub adjustable: Vec<crate::synthesis::Adjustable>,
     /// Worst-case or weighted-mean J.
     pub objective: crate::synthesis::SetObjective,
+    /// How the study's own gait enters the set.
+    pub own: OwnGait,
+}
+
+/// The study's own gait as a member of its gait set: its name, weight, full-speed
+/// cycle and subject (its curves are [`Document::gait`]'s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OwnGait {
+    /// Its name in per-gait reports (`study` by default).
+    pub name: String,
+    /// Weight in the mean objective.
+    pub weight: f64,
+    /// Cycle time at full speed (s); `None`: the normal cycle.
+    pub cycle_s: Option<f64>,
+    /// Its subject's size, where known.
+    pub subject: crate::gait::set::CaseSubject,
+}
+
+impl Default for OwnGait {
+    fn default() -> Self {
+        OwnGait {
+            name: "study".into(),
+            weight: 1.0,
+            cycle_s: None,
+            subject: Default::default(),
+        }
+    }
+}
+
+impl OwnGait {
+    /// The own gait's part of a set case `c` (its curves aside).
+    pub fn of_case(c: &crate::gait::set::GaitCase) -> OwnGait {
+        OwnGait {
+            name: c.name.clone(),
+            weight: c.weight,
+            cycle_s: c.cycle_s,
+            subject: c.subject.clone(),
+        }
+    }
+
+    /// The set case of this own gait with curves `gait`.
+    pub fn case(&self, gait: &crate::Gait) -> crate::gait::set::GaitCase {
+        crate::gait::set::GaitCase {
+            name: self.name.clone(),
+            gait: gait.clone(),
+            weight: self.weight,
+            cycle_s: self.cycle_s,
+            subject: self.subject.clone(),
+        }
+    }
 }
 
 impl GaitSetSetting {
-    /// True when the study serves one gait and adjusts nothing.
+    /// True when the study serves one gait, adjusts nothing and gives its own gait
+    /// nothing beyond the defaults.
     pub fn is_single(&self) -> bool {
-        self.others.is_empty() && self.adjustable.is_empty()
+        self.others.is_empty() && self.adjustable.is_empty() && self.own == OwnGait::default()
+    }
+
+    /// The setting of a whole gait set `set` (its first gait the study's own, whose
+    /// curves the caller puts into [`Document::gait`]).
+    pub fn of_set(
+        set: &crate::gait::set::GaitSet,
+        adjustable: Vec<crate::synthesis::Adjustable>,
+        objective: crate::synthesis::SetObjective,
+    ) -> GaitSetSetting {
+        GaitSetSetting {
+            own: set.cases.first().map(OwnGait::of_case).unwrap_or_default(),
+            others: set.cases.iter().skip(1).cloned().collect(),
+            adjustable,
+            objective,
+        }
     }
 }
 
 impl Document {
-    /// The study's gait set: its own gait (named `study`, weight 1) first, then the
-    /// others.
+    /// The study's gait set: its own gait ([`GaitSetSetting::own`], by default named
+    /// `study`, weight 1) first, then the others.
     pub fn gait_set_cases(&self) -> crate::gait::set::GaitSet {
-        let mut cases = vec![crate::gait::set::GaitCase::new("study", self.gait.gait.clone())];
+        let mut cases = vec![self.gait_set.own.case(&self.gait.gait)];
         cases.extend(self.gait_set.others.iter().cloned());
         crate::gait::set::GaitSet { cases }
     }
@@ -549,7 +615,7 @@ pub fn apply(doc: &Document, cmd: &Command) -> Result<Document, EditError> {
         }
         Command::SetGaitSet(g) => {
             let set = crate::gait::set::GaitSet {
-                cases: std::iter::once(crate::gait::set::GaitCase::new("study", d.gait.gait.clone()))
+                cases: std::iter::once(g.own.case(&d.gait.gait))
                     .chain(g.others.iter().cloned())
                     .collect(),
             };

@@ -5,7 +5,7 @@
 
 use super::{Document, StudySettings};
 use crate::analysis::metrics::{self, Metrics};
-use crate::synthesis::pareto::{CoDesign, CoDesignRequest, ParetoSettings};
+use crate::synthesis::pareto::{CoDesign, CoDesignRequest, GaitLoad, ParetoSettings};
 use crate::synthesis::procedure::ProcedureSettings;
 use crate::synthesis::{ProblemSettings, Settings};
 
@@ -97,13 +97,39 @@ impl Document {
         .ok()
     }
 
-    /// The co-design of this study's design type for its gait, subject and speed.
+    /// The co-design of this study's design type for its gait set (its own gait alone
+    /// where it has no set): each gait at its own speed and subject
+    /// ([`Document::gait_load`]), its adjustable parameters and set objective, the
+    /// request's limits and the study's hardware.
     pub fn codesign(&self, req: CoDesignRequest) -> Result<CoDesign, String> {
-        self.codesign_of(&self.design, req)
+        if self.gait_set.is_single() {
+            return self.codesign_of(&self.design, req);
+        }
+        let set = self.gait_set_cases();
+        let loads = set
+            .cases
+            .iter()
+            .map(|case| {
+                let (speed_fraction, subject) = self.gait_load(case);
+                GaitLoad {
+                    subject: subject.subject(),
+                    speed_fraction,
+                }
+            })
+            .collect();
+        let limits = ProblemSettings {
+            adjustable: self.gait_set.adjustable.clone(),
+            set_objective: self.gait_set.objective,
+            ..req.limits
+        };
+        let mut co = CoDesign::for_set(&self.design, &set, loads, CoDesignRequest { limits, ..req })?;
+        co.hardware = self.settings.hardware.clone();
+        Ok(co)
     }
 
     /// The co-design of `design`'s type (another than the study's, e.g. a screened
-    /// leg) for this study's gait, subject, hardware and speed.
+    /// leg) for this study's own gait, subject, hardware and speed (not its gait set,
+    /// whose adjustable parameters are the study design's).
     pub fn codesign_of(&self, design: &crate::Design, req: CoDesignRequest) -> Result<CoDesign, String> {
         let mut co = CoDesign::new(
             design,

@@ -305,6 +305,24 @@ impl Problem {
         self.prepare_values(s)
     }
 
+    /// Prepares gait `k`'s linkage for design vector `x` in `s` (its settings of a
+    /// gait set's per-gait parameters); false where it cannot be prepared, or without a
+    /// set.
+    pub(super) fn prepare_gait<'s>(&'s self, x: &[f64], k: usize, s: &mut EvalScratch<'s>) -> bool {
+        self.cases
+            .as_ref()
+            .is_some_and(|c| k < c.list.len() && self.prepare_case(c, x, k, s))
+    }
+
+    /// The design vector of a synthesis result over this problem: each gait's settings
+    /// from its [`Outcome::gaits`](super::Outcome::gaits) where it has them, else the
+    /// best candidate's values for every gait.
+    pub fn genes_of_outcome(&self, out: &super::Outcome) -> Vec<f64> {
+        let gaits: Vec<(String, Vec<f64>)> = out.gaits.iter().map(|g| (g.name.clone(), g.values.clone())).collect();
+        self.genes_of_gaits(&gaits)
+            .unwrap_or_else(|| self.genes(&out.best.values))
+    }
+
     /// Gait `k`'s full parameter vector for design vector `x`.
     pub(super) fn case_values(&self, c: &Cases, x: &[f64], k: usize) -> Vec<f64> {
         let mut v = self.base.clone();
@@ -357,7 +375,9 @@ impl Problem {
             let from = s.slacks.len();
             self.sweep_slacks(&s.feasibility, &mut s.slacks);
             v += s.slacks[from..].iter().map(|&g| (-g).max(0.0)).sum::<f64>();
+            fold_worst(&mut s.set_worst, &s.feasibility, k == 0);
         }
+        std::mem::swap(&mut s.feasibility, &mut s.set_worst);
         if !j.is_finite() && v == 0.0 {
             v = f64::MIN_POSITIVE;
         }
@@ -740,4 +760,24 @@ impl Problem {
             (x.to_vec(), f, evals)
         }
     }
+}
+
+/// Folds one gait's whole-revolution figures `f` into `acc`, each figure the worst over
+/// the gaits so far (`first`: `acc` becomes `f`): the set's figures a co-design ranks.
+fn fold_worst(
+    acc: &mut crate::analysis::evaluate::Feasibility,
+    f: &crate::analysis::evaluate::Feasibility,
+    first: bool,
+) {
+    if first {
+        acc.clone_from(f);
+        return;
+    }
+    let min_each = |a: &mut Vec<f64>, b: &[f64]| a.iter_mut().zip(b).for_each(|(a, &b)| *a = a.min(b));
+    min_each(&mut acc.dyad_margins_mm, &f.dyad_margins_mm);
+    min_each(&mut acc.limit_slack_rad, &f.limit_slack_rad);
+    min_each(&mut acc.transmission_rad, &f.transmission_rad);
+    acc.extent_mm = acc.extent_mm.max(f.extent_mm);
+    acc.footprint_mm = [0, 1].map(|i| acc.footprint_mm[i].max(f.footprint_mm[i]));
+    acc.closest_holes_mm = acc.closest_holes_mm.min(f.closest_holes_mm);
 }

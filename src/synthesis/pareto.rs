@@ -62,6 +62,18 @@ pub struct CoDesign {
     /// The inverse-dynamics plan of `problem`'s linkage ([`DynamicsPlan::new`]), made
     /// once for every candidate.
     pub dynamics: DynamicsPlan,
+    /// Over a gait set ([`CoDesign::for_set`]): each gait's subject and crank speed, in
+    /// the set's order; empty for one gait, worn by `subject` at `speed_fraction`.
+    pub set_loads: Vec<GaitLoad>,
+}
+
+/// Who wears the machine for one gait of a set, and how fast it runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaitLoad {
+    /// The subject (body mass and segment masses).
+    pub subject: Subject,
+    /// Crank speed for this gait (fraction of normal walking).
+    pub speed_fraction: f64,
 }
 
 /// What a co-design asks of its study beyond the study itself.
@@ -89,9 +101,52 @@ impl CoDesign {
         speed_fraction: f64,
         req: CoDesignRequest,
     ) -> Result<CoDesign, String> {
+        CoDesign::assemble(req, subject, speed_fraction, |limits| {
+            Problem::new(design, gait, limits)
+        })
+    }
+
+    /// The co-design of `design`'s type for every gait of `set`: one machine, its shared
+    /// dimensions for all gaits, the crank's start and `req.limits.adjustable` set per
+    /// gait ([`Problem::for_set`]); gait k worn by `loads[k].subject` at
+    /// `loads[k].speed_fraction`. J, energy and peak torque are each combined over the
+    /// gaits by the set's objective (the worst, or the weighted mean); the footprint,
+    /// extent and transmission angle are each the worst over the gaits. A reference to
+    /// dominate gives figures over the same set.
+    pub fn for_set(
+        design: &crate::Design,
+        set: &crate::gait::set::GaitSet,
+        loads: Vec<GaitLoad>,
+        req: CoDesignRequest,
+    ) -> Result<CoDesign, String> {
+        if loads.len() != set.cases.len() {
+            return Err(format!("{} gait loads for {} gaits", loads.len(), set.cases.len()));
+        }
+        let first = loads.first().ok_or("the gait set is empty")?.clone();
+        let springs = req.springs;
+        let mut co = CoDesign::assemble(req, first.subject, first.speed_fraction, |limits| {
+            Problem::for_set(design, set, limits)
+        })?;
+        if co.problem.cases.is_some() {
+            if springs == SpringMode::Both {
+                return Err("springs in a co-design over a gait set are not built (one spring window would have to serve every gait); use --springs none".into());
+            }
+            co.set_loads = loads;
+        }
+        Ok(co)
+    }
+
+    /// The co-design of the problem `problem_of` builds under the request's limits
+    /// (tightened by a reference to dominate), for one gait.
+    fn assemble(
+        req: CoDesignRequest,
+        subject: Subject,
+        speed_fraction: f64,
+        problem_of: impl FnOnce(crate::synthesis::ProblemSettings) -> Result<Problem, crate::synthesis::SynthError>,
+    ) -> Result<CoDesign, String> {
         let mut limits = req.limits;
         let held = req.dominate.as_ref().map(|m| dominate(&mut limits, req.max_j, m));
-        let problem = Problem::new(design, gait, limits).map_err(|e| e.to_string())?;
+        let problem = problem_of(limits).map_err(|e| e.to_string())?;
         Ok(CoDesign {
             dynamics: DynamicsPlan::new(&problem.linkage).map_err(|e| e.to_string())?,
             problem,
@@ -103,6 +158,7 @@ impl CoDesign {
             max_j: held.map_or(req.max_j, |h| h.0),
             caps: held.map(|h| h.1),
             springs: req.springs,
+            set_loads: Vec::new(),
         })
     }
 }
@@ -204,8 +260,11 @@ const J_TO_MM: f64 = 100.0;
 /// One evaluated candidate.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Point {
-    /// Full parameter vector.
+    /// Full parameter vector (over a gait set, the first gait's).
     pub values: Vec<f64>,
+    /// The design vector ([`Problem::genes`]): over a gait set it holds every gait's
+    /// settings ([`Problem::case_outcomes`] lists them).
+    pub genes: Vec<f64>,
     /// J (rad²), energy per cycle (J), peak torque (N·m), extent (mm); infinite when
     /// infeasible.
     pub objectives: [f64; 4],
@@ -255,6 +314,7 @@ impl CoDesign {
         let fe = s.feasibility();
         let mut point = Point {
             values,
+            genes: x.to_vec(),
             objectives: [f64::INFINITY; 4],
             violation: f.violation,
             geometric_violation: f.violation,
@@ -272,38 +332,61 @@ impl CoDesign {
             return point;
         }
         let extent = fe.extent_mm;
-        let Some(p) = s.prepared() else {
-            point.geometric_violation = f64::MIN_POSITIVE;
-            point.violation = f64::MIN_POSITIVE;
-            return point;
-        };
-        let settings = self.dynamics_at(self.dynamics_samples);
-        let sizing = MassModel::of_material(
-            &self.problem.linkage,
-            p,
-            &self.material,
-            &self.hardware,
-            Some(&self.subject),
-        )
-        .and_then(|m| self.dynamics.cycle(p, &m, &settings))
-        .map(|c| c.sizing());
-        match sizing {
-            Ok(z) if z.energy_j.is_finite() && z.peak_torque_nm.is_finite() => {
-                point.objectives = [f.j, z.energy_j, z.peak_torque_nm, extent];
-            }
+        match self.sizing(x, s, self.dynamics_samples) {
+            Some((energy, torque)) => point.objectives = [f.j, energy, torque, extent],
             // Dynamics undefined (a singular pose): not a design to build.
-            _ => point.geometric_violation = f64::MIN_POSITIVE,
+            None => point.geometric_violation = f64::MIN_POSITIVE,
         }
         rescore(&mut point, &self.final_limits());
         point
     }
 
-    /// Inverse-dynamics settings at the study's crank speed with `samples` per cycle.
-    fn dynamics_at(&self, samples: usize) -> DynamicsSettings {
+    /// Motor energy per cycle (J) and peak |torque| (N·m) of design vector `x`, whose
+    /// evaluation left its linkage prepared in `s`, at `samples` per cycle; over a gait
+    /// set, each gait's at its own settings, subject and speed, combined by the set's
+    /// objective. `None` where the dynamics are undefined.
+    fn sizing<'s>(&'s self, x: &[f64], s: &mut EvalScratch<'s>, samples: usize) -> Option<(f64, f64)> {
+        let Some(c) = self.problem.cases.as_ref().filter(|_| !self.set_loads.is_empty()) else {
+            return self.sizing_at(s.prepared()?, &self.subject, self.speed_fraction, samples);
+        };
+        let n = self.set_loads.len();
+        let (mut energy, mut torque) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for (k, load) in self.set_loads.iter().enumerate() {
+            if !self.problem.prepare_gait(x, k, s) {
+                return None;
+            }
+            let (e, t) = self.sizing_at(s.prepared()?, &load.subject, load.speed_fraction, samples)?;
+            energy.push(e);
+            torque.push(t);
+        }
+        Some((
+            c.objective.combine(&energy, &c.weights),
+            c.objective.combine(&torque, &c.weights),
+        ))
+    }
+
+    /// Energy and peak torque of prepared linkage `p` worn by `subject` at
+    /// `speed_fraction`, with its material-model masses.
+    fn sizing_at(
+        &self,
+        p: &crate::linkage::kinematics::Prepared<'_>,
+        subject: &Subject,
+        speed_fraction: f64,
+        samples: usize,
+    ) -> Option<(f64, f64)> {
+        let settings = self.dynamics_at(speed_fraction, samples);
+        let z = MassModel::of_material(&self.problem.linkage, p, &self.material, &self.hardware, Some(subject))
+            .and_then(|m| self.dynamics.cycle(p, &m, &settings))
+            .ok()?
+            .sizing();
+        (z.energy_j.is_finite() && z.peak_torque_nm.is_finite()).then_some((z.energy_j, z.peak_torque_nm))
+    }
+
+    /// Inverse-dynamics settings at crank speed `speed_fraction` with `samples` per
+    /// cycle.
+    fn dynamics_at(&self, speed_fraction: f64, samples: usize) -> DynamicsSettings {
         DynamicsSettings {
-            crank: CrankMotion::Constant {
-                speed_fraction: self.speed_fraction,
-            },
+            crank: CrankMotion::Constant { speed_fraction },
             samples,
             ..DynamicsSettings::default()
         }
@@ -315,21 +398,12 @@ impl CoDesign {
     /// design re-measured by `exolink dynamics` is within them too.
     pub fn within_caps_as_reported(&self, p: &Point) -> bool {
         let Some(c) = &self.caps else { return true };
-        let design = self.problem.design(&p.values, "candidate");
-        let prepared = design.prepare();
-        let settings = self.dynamics_at(crate::analysis::metrics::METRIC_SAMPLES);
-        MassModel::of_material(
-            &self.problem.linkage,
-            &prepared,
-            &self.material,
-            &self.hardware,
-            Some(&self.subject),
-        )
-        .and_then(|m| self.dynamics.cycle(&prepared, &m, &settings))
-        .is_ok_and(|cycle| {
-            let z = cycle.sizing();
-            c.violation(z.energy_j, z.peak_torque_nm) == 0.0
-        })
+        let mut s = self.problem.scratch();
+        let (f, _) = self.problem.evaluate(&p.genes, None, &mut s);
+        f.feasible()
+            && self
+                .sizing(&p.genes, &mut s, crate::analysis::metrics::METRIC_SAMPLES)
+                .is_some_and(|(e, t)| c.violation(e, t) == 0.0)
     }
 
     /// The optimal springs of design `values` (thesis case "both" on the outputs the
@@ -339,7 +413,7 @@ impl CoDesign {
         use crate::dynamics::{SpringGeometry, SpringKind, SpringStudy, THESIS_RELEASE_SHARPNESS};
         let design = self.problem.design(values, "candidate");
         let prepared = design.prepare();
-        let settings = self.dynamics_at(self.dynamics_samples);
+        let settings = self.dynamics_at(self.speed_fraction, self.dynamics_samples);
         let mass = MassModel::of_material(
             &self.problem.linkage,
             &prepared,
@@ -387,6 +461,10 @@ pub struct ParetoSettings {
     pub archive: usize,
     /// Full parameter vectors to start from besides random ones ("improve mine").
     pub starts: Vec<Vec<f64>>,
+    /// Design vectors ([`Problem::genes`]'s layout, e.g. an earlier front's
+    /// [`Point::genes`]) to start from before `starts`: over a gait set they keep each
+    /// gait's settings, which a full parameter vector cannot hold.
+    pub gene_starts: Vec<Vec<f64>>,
     /// Tracking starts: this many single-objective syntheses (together at most half the
     /// budget) (JADE with its
     /// constrained Gauss–Newton polish, from random starts, seeds derived from `seed`) put
@@ -410,6 +488,7 @@ impl Default for ParetoSettings {
             evaluations: None,
             archive: 100,
             starts: Vec::new(),
+            gene_starts: Vec::new(),
             tracking_starts: 4,
             tracking_generations: 5000,
             reference: None,
@@ -757,7 +836,7 @@ fn polish(
     } else {
         rng.below(pop.len())
     };
-    let x = co.problem.genes(&pop[i].values);
+    let x = pop[i].genes.clone();
     let mut s = co.problem.scratch();
     let (f0, _) = co.problem.evaluate(&x, None, &mut s);
     if !f0.feasible() {
@@ -804,8 +883,8 @@ fn spring_stage(co: &CoDesign, archive: &mut Vec<Point>) {
     }
 }
 
-/// Well-tracking designs from short single-objective syntheses (full parameter
-/// vectors), and the evaluations they took.
+/// Well-tracking designs from short single-objective syntheses (design vectors, each
+/// gait's settings kept over a gait set), and the evaluations they took.
 fn tracking_starts(
     co: &CoDesign,
     settings: &ParetoSettings,
@@ -839,8 +918,9 @@ fn tracking_starts(
         evaluations += out.evaluations;
         // Kept even above the J limit: the search takes them on from there.
         if out.feasible {
-            found_one(&out.best.values, evaluations);
-            found.push(out.best.values);
+            let x = co.problem.genes_of_outcome(&out);
+            found_one(&x, evaluations);
+            found.push(x);
         }
     }
     (found, evaluations)
@@ -867,7 +947,8 @@ pub fn run_with_clock(
     clock: &dyn Clock,
     on_generation: impl FnMut(&Progress, &[Point]),
 ) -> Outcome {
-    let plain = co.caps.is_none() && co.springs == SpringMode::None;
+    // A reference's figures are of one gait: not a bar for a set's combined figures.
+    let plain = co.caps.is_none() && co.springs == SpringMode::None && co.set_loads.is_empty();
     if let Some(r) = settings.reference.as_ref().filter(|_| plain) {
         // Tighter limits of a problem that was built are accepted; if not, the plain
         // search alone.
@@ -894,7 +975,7 @@ fn search(
     // the front so far is never empty for long.
     let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, cancel, |x, evaluations| {
         let mut s = co.problem.scratch();
-        let p = co.evaluate(&co.problem.genes(x), &mut s);
+        let p = co.evaluate(x, &mut s);
         offer(co, &mut archive, &p, settings.archive);
         let progress = Progress {
             generation: 0,
@@ -906,8 +987,12 @@ fn search(
         };
         on_generation(&progress, &archive);
     });
-    for (x, s) in xs.iter_mut().zip(settings.starts.iter().chain(&tracked)) {
-        *x = co.problem.genes(s);
+    let dimension = co.problem.dimension();
+    let starts = (settings.gene_starts.iter().filter(|x| x.len() == dimension).cloned())
+        .chain(settings.starts.iter().map(|v| co.problem.genes(v)))
+        .chain(tracked);
+    for (x, s) in xs.iter_mut().zip(starts) {
+        *x = s;
     }
     let mut pop = co.evaluate_all(&xs);
     evaluations += pop.len() as u64;
@@ -942,7 +1027,7 @@ fn search(
         for p in &mut pop {
             rescore(p, &limit);
         }
-        let genes: Vec<Vec<f64>> = pop.iter().map(|p| co.problem.genes(&p.values)).collect();
+        let genes: Vec<Vec<f64>> = pop.iter().map(|p| p.genes.clone()).collect();
         let trials: Vec<Vec<f64>> = (0..pop.len()).map(|i| trial(co, &genes, i, &mut rng)).collect();
         let mut evaluated = co.evaluate_all(&trials);
         for p in &mut evaluated {
@@ -1054,12 +1139,12 @@ fn run_with_reference(
         evaluations: settings.evaluations.map(|e| e.saturating_sub(first.evaluations).max(1)),
         ..settings.clone()
     };
-    rest.starts.extend(
+    rest.gene_starts.extend(
         first
             .front
             .iter()
             .take(settings.population / 2)
-            .map(|p| p.values.clone()),
+            .map(|p| p.genes.clone()),
     );
     let mut out = search(co, &rest, cancel, clock, |p, front| {
         let whole = Progress {

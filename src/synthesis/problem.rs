@@ -180,12 +180,15 @@ pub struct EvalScratch<'a> {
     pub(super) slacks: Vec<f64>,
     /// A gait set's J per gait of the last evaluation.
     pub(super) case_j: Vec<f64>,
+    /// A gait set's figures folded over its gaits during an evaluation.
+    pub(super) set_worst: Feasibility,
     /// A gait set's weight per gait in a local polish's residuals.
     pub(super) case_lambda: Vec<f64>,
 }
 
 impl EvalScratch<'_> {
-    /// The whole-revolution figures of the last candidate fully evaluated.
+    /// The whole-revolution figures of the last candidate fully evaluated; over a gait
+    /// set, each figure's worst over the gaits at their own settings.
     pub fn feasibility(&self) -> &Feasibility {
         &self.feasibility
     }
@@ -380,6 +383,7 @@ impl Problem {
             slacks: Vec::new(),
             case_j: Vec::new(),
             case_lambda: Vec::new(),
+            set_worst: Feasibility::default(),
         }
     }
 

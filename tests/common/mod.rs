@@ -194,3 +194,39 @@ pub fn d112_j() -> f64 {
         })
         .sum()
 }
+
+/// The mechanical energy (J) of `mass` at crank angle `phi` turning at `omega` (rad/s):
+/// ½ Σ (m |ċ|² + I θ̇²) + g Σ m c_y, with every centre of mass placed from its arm and
+/// its velocity and the links' rates by central differences of the poses.
+pub fn mechanical_energy(
+    p: &exolink::linkage::kinematics::Prepared<'_>,
+    mass: &exolink::dynamics::MassModel,
+    phi: f64,
+    omega: f64,
+) -> f64 {
+    let pose = |phi: f64| {
+        let mut pos = vec![exolink::Vec2::ZERO; p.linkage().joints.len()];
+        p.positions_at(phi, &mut pos).unwrap();
+        pos
+    };
+    let com = |pos: &[exolink::Vec2], e: &exolink::dynamics::MassElement| {
+        let (a, b) = (1e-3 * pos[e.com.from], 1e-3 * pos[e.com.toward]);
+        let u = (1.0 / (b - a).norm()) * (b - a);
+        a + e.com.r_m * u.rotate_cs(e.com.gamma_rad.cos(), e.com.gamma_rad.sin())
+    };
+    let angle = |pos: &[exolink::Vec2], link: usize| {
+        let (o, t) = p.linkage().links[link].frame;
+        (pos[t] - pos[o]).angle()
+    };
+    let h = 1e-5;
+    let (here, ahead, behind) = (pose(phi), pose(phi + h), pose(phi - h));
+    mass.elements
+        .iter()
+        .map(|e| {
+            let v = (omega / (2.0 * h)) * (com(&ahead, e) - com(&behind, e));
+            let dth = exolink::geom::wrap_pi(angle(&ahead, e.link) - angle(&behind, e.link));
+            let w = omega * dth / (2.0 * h);
+            0.5 * e.mass_kg * v.norm2() + 0.5 * e.inertia_kgm2 * w * w + e.mass_kg * 9.81 * com(&here, e).y
+        })
+        .sum()
+}
