@@ -516,7 +516,8 @@ fn a_studys_gait_set_survives_its_project_file_and_a_bad_one_is_refused_by_field
     let adjustable: Vec<&str> = bom.lines().filter(|l| l.starts_with("adjustable,")).collect();
     assert_eq!(adjustable.len(), 1, "{bom}");
     assert!(
-        adjustable[0].contains("\"l10 380 … 420 mm, row of holes every 5 mm\",9,"),
+        adjustable[0]
+            .contains("\"l10 380 … 420 mm, row of holes every 5 mm, cut as one slot (Ø8 mm holes would overlap)\",9,"),
         "{}",
         adjustable[0]
     );
@@ -910,4 +911,144 @@ fn loads_of(set: &GaitSet) -> Vec<exolink::synthesis::pareto::GaitLoad> {
             speed_fraction: 0.25 * 1.074 / c.cycle_s.unwrap_or(1.074),
         })
         .collect()
+}
+
+#[test]
+fn the_design_procedure_over_a_set_ranks_each_candidate_by_its_worst_gait() {
+    use exolink::synthesis::procedure::{Candidates, ProcedureSettings, run_procedure};
+    let set = GaitSet {
+        cases: vec![schwartz("Slow"), schwartz("Fast")],
+    };
+    let settings = ProcedureSettings {
+        generations: Some((80, 80)),
+        candidates: Candidates::Thesis,
+        stop_at_first_acceptable: true,
+        max_error_rad: vec![("hip".into(), 0.3), ("knee".into(), 0.4)],
+        ..ProcedureSettings::default()
+    };
+    let r = run_procedure(&set, &settings, &Default::default(), |_| {}).unwrap();
+    for row in std::iter::once(&r.hip).chain(&r.table) {
+        // Each gait at its own settings: the row's J is the worst gait's, each output's
+        // error its worst gait's, recomputed here gait by gait.
+        assert_eq!(row.gaits.len(), 2, "{}", row.design);
+        let mut worst_j = 0.0_f64;
+        let mut worst_err = std::collections::BTreeMap::<String, f64>::new();
+        for (case, g) in set.cases.iter().zip(&row.gaits) {
+            let d = Design {
+                values: g.values.clone(),
+                ..row.result.clone()
+            };
+            let ev = exolink::analysis::evaluate::Evaluator::new(&case.gait, &d.linkage).unwrap();
+            let e = exolink::analysis::evaluate::evaluate(&ev, &d.prepare(), 720);
+            let j = e.objective_j.unwrap();
+            assert!(
+                (j - g.j).abs() < 1e-9 * (1.0 + j),
+                "{}: {j} against {}",
+                row.design,
+                g.j
+            );
+            worst_j = worst_j.max(j);
+            for o in &e.outputs {
+                let w = worst_err.entry(o.name.clone()).or_default();
+                *w = w.max(o.max_error_rad);
+            }
+        }
+        let j = row.objective_j.unwrap();
+        assert!(
+            (j - worst_j).abs() < 1e-9 * (1.0 + j),
+            "{}: {j} against {worst_j}",
+            row.design
+        );
+        for o in &row.errors {
+            assert!((o.max_rad - worst_err[&o.name]).abs() < 1e-9, "{}: {o:?}", row.design);
+        }
+        // The first gait's settings are the row's design.
+        assert_eq!(row.gaits[0].values, row.result.values);
+    }
+    // The phase is per gait: some row runs its gaits from different crank starts.
+    let starts = |row: &exolink::synthesis::procedure::Row| {
+        let (_, _, _, _, s) = row.result.linkage.crank();
+        wrap(row.gaits[0].values[s] - row.gaits[1].values[s]).abs()
+    };
+    assert!(r.table.iter().any(|row| starts(row) > 1e-3));
+    assert!(r.table.iter().any(|row| row.acceptable));
+}
+
+#[test]
+fn the_command_line_co_designs_and_runs_the_procedure_over_a_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("front");
+    let (slow, fast) = (path("Slow"), path("Fast"));
+    let mut args = vec![
+        "pareto",
+        "--gait",
+        &slow,
+        "--gait",
+        &fast,
+        "--evaluations",
+        "8000",
+        "--population",
+        "16",
+        "--tracking-starts",
+        "1",
+        "--max-j",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    let run = common::exolink(&args);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let front = v["front"].as_array().unwrap();
+    assert!(!front.is_empty());
+    assert_eq!(v["set_objective"], "worst");
+    for f in front {
+        // Every figure is the worst gait's.
+        let gaits = f["gaits"].as_array().unwrap();
+        assert_eq!(gaits.len(), 2);
+        for (key, per) in [
+            ("objective_j", "objective_j"),
+            ("energy_j", "energy_j"),
+            ("peak_torque_nm", "peak_torque_nm"),
+        ] {
+            let worst = gaits.iter().map(|g| g[per].as_f64().unwrap()).fold(0.0, f64::max);
+            assert_eq!(f[key].as_f64().unwrap(), worst, "{key}");
+        }
+    }
+    // One row per design and gait, with each gait's crank start.
+    let table = std::fs::read_to_string(out.join("gaits.csv")).unwrap();
+    assert!(table.lines().next().unwrap().ends_with(",beta"), "{table}");
+    assert_eq!(table.lines().count(), 1 + 2 * front.len());
+    // The front's project files keep the set: analyze measures them over it.
+    let first = out.join("front_001.exoproj");
+    let a = common::exolink(&["analyze", first.to_str().unwrap(), "--json"]);
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let m: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    assert_eq!(m["set"]["gaits"].as_array().unwrap().len(), 2);
+    // Springs over a set are refused by name; the front is left as it was.
+    args.extend(["--springs", "both"]);
+    let bad = common::exolink(&args);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("springs"));
+    assert!(first.exists());
+    // The procedure's hip four-bar over the set: one crank start per gait.
+    let p = common::exolink(&[
+        "procedure",
+        "--gait",
+        &slow,
+        "--gait",
+        &fast,
+        "--outputs",
+        "hip",
+        "--hip-budget",
+        "1s",
+        "--json",
+    ]);
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&p.stdout).unwrap();
+    let names: Vec<&str> = (r["hip"]["gaits"].as_array().unwrap().iter())
+        .map(|g| g["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
 }

@@ -1291,8 +1291,8 @@ fn a_gait_set_is_added_measured_plotted_and_saved_with_the_study() {
         doc,
         "the saved study differs"
     );
-    // An adjustable link added from the panel (the first length, about ±10 % in 1 mm
-    // holes through its value),
+    // An adjustable link added from the panel (the first length, about ±10 %: a slot,
+    // since l1's range holds no hole of the hardware's pitch either side of it),
     // then the curve of worst-case J against adjustables, 1 s of synthesis per point.
     let mut st = doc.settings.clone();
     st.synthesis.budget_s = 1.0;
@@ -1302,9 +1302,10 @@ fn a_gait_set_is_added_measured_plotted_and_saved_with_the_study() {
     h.run();
     let adj = h.state().doc().gait_set.adjustable.clone();
     assert_eq!(adj.len(), 1);
-    assert_eq!((adj[0].name.as_str(), adj[0].step), ("l1", Some(1.0)));
+    assert_eq!((adj[0].name.as_str(), adj[0].step), ("l1", None));
     let v = h.state().doc().design.values[0];
-    assert_eq!(adj[0].settle(v), v, "the design's own l1 is one of the holes");
+    assert_eq!(adj[0].settle(v), v, "the design's own l1 is in the slot");
+    assert!((adj[0].lower - 0.9 * v).abs() < 1e-9 && (adj[0].upper - 1.1 * v).abs() < 1e-9);
     h.get_by_label_contains("Adjustable l1:");
     h.get_by_label("Adjustables curve").click();
     wait_until(&mut h, "the curve", &|h| {

@@ -399,9 +399,12 @@ fn the_design_procedure_ranks_candidates_and_can_stop_at_the_first_acceptable() 
         ..ProcedureSettings::default()
     };
     let seen = std::sync::Mutex::new(Vec::new());
-    let r = run_procedure(&gait, &settings, &AtomicBool::new(false), |row| {
-        seen.lock().unwrap().push(row.design.clone())
-    })
+    let r = run_procedure(
+        &exolink::gait::set::GaitSet::single("thesis", gait.clone()),
+        &settings,
+        &AtomicBool::new(false),
+        |row| seen.lock().unwrap().push(row.design.clone()),
+    )
     .unwrap();
     // Step one: a hip-only four-bar that follows the hip.
     assert_eq!(r.hip.design, "K1");

@@ -233,18 +233,20 @@ impl ExolinkApp {
         let Some(&first) = free.first() else {
             return;
         };
+        // Holes closer than the bore and two webs would run into each other.
+        let pitch = doc.settings.hardware.min_hole_distance_mm().ceil();
         let (mut k, mut lo, mut hi, mut step) = self
             .panels
             .gait_set
             .adding
-            .unwrap_or_else(|| around(first, doc.design.values[first]));
+            .unwrap_or_else(|| around(first, doc.design.values[first], pitch));
         ui.horizontal(|ui| {
             egui::ComboBox::new("adjustable param", "adjust")
                 .selected_text(lk.params.get(k).map_or("", |p| p.name.as_str()).to_string())
                 .show_ui(ui, |ui| {
                     for &f in &free {
                         if ui.selectable_label(k == f, &lk.params[f].name).clicked() && k != f {
-                            (k, lo, hi, step) = around(f, doc.design.values[f]);
+                            (k, lo, hi, step) = around(f, doc.design.values[f], pitch);
                         }
                     }
                 });
@@ -443,11 +445,15 @@ fn curve_view(ui: &mut egui::Ui, points: &[CurvePoint]) {
         });
 }
 
-/// A first guess at an adjustable length `v` (mm), parameter `k`: holes every 1 mm
-/// under 50 mm, else every 5 mm, about ±10 % of it, one hole on `v` itself (so the
-/// design as it is stays one of the settings).
-fn around(k: usize, v: f64) -> (usize, f64, f64, f64) {
-    let step = if v < 50.0 { 1.0 } else { 5.0 };
-    let n = (0.1 * v / step).round().max(1.0);
-    (k, v - n * step, v + n * step, step)
+/// A first guess at an adjustable length `v` (mm), parameter `k`: about ±10 % of it,
+/// as a row of holes `pitch` mm apart (the closest the hardware lets two holes be) with
+/// one on `v` itself, so that the design as it is stays one of the settings; a slot
+/// (step 0) where that range holds no hole either side of `v`.
+fn around(k: usize, v: f64, pitch: f64) -> (usize, f64, f64, f64) {
+    let n = (0.1 * v / pitch).round();
+    if n >= 1.0 {
+        (k, v - n * pitch, v + n * pitch, pitch)
+    } else {
+        (k, 0.9 * v, 1.1 * v, 0.0)
+    }
 }

@@ -4,7 +4,6 @@
 
 use crate::dynamics::predictive::{PdResult, PdSettings, predictive_dynamics_until};
 use crate::dynamics::{MassModel, SpringCase, SpringKind, SpringStudy, thesis_cases};
-use crate::gait::Gait;
 use crate::job::Job;
 use crate::linkage::design::Design;
 use crate::synthesis::procedure::{ProcedureResult, ProcedureSettings, Row, run_procedure};
@@ -240,9 +239,10 @@ pub fn start_pd(design: &Design, mass: MassModel, speed: f64, springs: Vec<Strin
     })
 }
 
-/// Starts the thesis's design procedure (hip four-bar, then every candidate type).
-pub fn start_procedure(gait: &Gait, settings: ProcedureSettings) -> Task<ProcedureResult> {
-    let gait = gait.clone();
+/// Starts the thesis's design procedure (hip four-bar, then every candidate type) over
+/// the study's gait set.
+pub fn start_procedure(set: &crate::gait::set::GaitSet, settings: ProcedureSettings) -> Task<ProcedureResult> {
+    let set = set.clone();
     Task::spawn("design procedure", move |cancel, status| {
         let rows = Mutex::new(0usize);
         let on_row = |r: &Row| {
@@ -254,6 +254,6 @@ pub fn start_procedure(gait: &Gait, settings: ProcedureSettings) -> Task<Procedu
                 ));
             }
         };
-        run_procedure(&gait, &settings, cancel, on_row).map_err(|e| e.to_string())
+        run_procedure(&set, &settings, cancel, on_row).map_err(|e| e.to_string())
     })
 }

@@ -696,7 +696,15 @@ impl ExolinkApp {
             Export::Svg => crate::io::export::drawing_svg(d, phase)
                 .map_err(|e| e.to_string())?
                 .into_bytes(),
-            Export::Dxf => crate::io::export::dxf(d, phase, &Default::default()).map_err(|e| e.to_string())?,
+            Export::Dxf => {
+                // The study's bore, and its adjustables as slots and rows of holes.
+                let opts = crate::io::export::DxfOptions {
+                    hole_diameter_mm: self.doc().settings.hardware.bore_mm,
+                    adjustable: self.doc().gait_set.adjustable.clone(),
+                    ..Default::default()
+                };
+                crate::io::export::dxf(d, phase, &opts).map_err(|e| e.to_string())?
+            }
             Export::Gif => crate::io::export::gif(d, 60, 640, 480, self.doc().settings.speed_fraction)
                 .map_err(|e| e.to_string())?,
             Export::Html => crate::io::export::report_html(&self.good_study())

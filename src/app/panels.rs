@@ -1106,8 +1106,8 @@ impl ExolinkApp {
             candidate_budget: Duration::from_secs(5),
             ..self.doc().procedure_settings()
         };
-        let gait = self.doc().gait.gait.clone();
-        self.panels.procedure = Some(start_procedure(&gait, settings));
+        let set = self.doc().gait_set_cases();
+        self.panels.procedure = Some(start_procedure(&set, settings));
     }
 
     fn procedure_result(&mut self, ui: &mut egui::Ui) {

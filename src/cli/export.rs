@@ -81,6 +81,7 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                     DxfLayout::Parts
                 },
                 sheet_mm: a.sheet,
+                adjustable: doc.gait_set.adjustable.clone(),
                 ..DxfOptions::default()
             },
         )?,
@@ -97,7 +98,14 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                 let report = doc
                     .measure_set(&doc.gait_set_cases(), &doc.gait_set.adjustable)
                     .map_err(anyhow::Error::msg)?;
-                exolink::io::parts::bom_settings_rows(&bom, &design, &doc.gait_set.adjustable, &report).into_bytes()
+                exolink::io::parts::bom_settings_rows(
+                    &bom,
+                    &design,
+                    &doc.gait_set.adjustable,
+                    &report,
+                    doc.settings.hardware.bore_mm,
+                )
+                .into_bytes()
             }
         }
         "gif" => gif(&design, a.frames, a.size.0, a.size.1, doc.settings.speed_fraction)?,

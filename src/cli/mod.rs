@@ -460,6 +460,14 @@ pub(crate) fn study_with_set(
             report: None,
         };
         setting = exolink::study::GaitSetSetting::of_set(&cases, setting.adjustable, setting.objective);
+        if let [one] = cases.cases.as_slice() {
+            // One gait replaces the study's own; its name and weight mean nothing alone.
+            setting.own = exolink::study::OwnGait {
+                cycle_s: one.cycle_s,
+                subject: one.subject.clone(),
+                ..Default::default()
+            };
+        }
     }
     if !set.adjustable.is_empty() {
         setting.adjustable.clone_from(&set.adjustable);
@@ -469,17 +477,6 @@ pub(crate) fn study_with_set(
     }
     exolink::study::apply(&study, &exolink::study::Command::SetGaitSet(Box::new(setting)))
         .map_err(|e| anyhow::anyhow!("the gait set: {e}"))
-}
-
-/// Says so when a study's gait set goes unused: co-design and the thesis procedure
-/// work on the study's own gait.
-pub(crate) fn warn_single_gait(study: &exolink::study::Document) {
-    if !study.gait_set.is_single() {
-        eprintln!(
-            "warning: this study serves {} gaits; this command works on its own gait only (synth and analyze take the set)",
-            study.gait_set.others.len() + 1
-        );
-    }
 }
 
 /// A design from a code (`D112`, via type synthesis) or a file.

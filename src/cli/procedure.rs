@@ -46,9 +46,15 @@ pub(crate) struct ProcedureArgs {
     #[arg(long, value_parser = real(100.0, 1000.0, "mm"))]
     thigh: Option<f64>,
     /// Reference gait replacing the study's: a table, an `exolink-gait` file or a lab
-    /// file (C3D, .mot/.sto, CSV); default: the study's, else thesis Table 4.1.
+    /// file (C3D, .mot/.sto, CSV); default: the study's gait or set, else thesis Table
+    /// 4.1. Repeat it, give a long table or an `exolink-gait-set` file for candidates
+    /// that each serve several gaits (each gait at its own phase offset).
     #[arg(long)]
-    gait: Option<PathBuf>,
+    gait: Vec<PathBuf>,
+    /// How a set's gaits make each candidate's objective: `worst` (min–max) or `mean`;
+    /// default: the study's (worst).
+    #[arg(long, value_enum)]
+    set_objective: Option<exolink::synthesis::SetObjective>,
     /// Random seed; default: the study's (1).
     #[arg(long)]
     seed: Option<u64>,
@@ -69,12 +75,27 @@ pub(crate) struct ProcedureArgs {
 /// procedure's constraints.
 fn save_row(
     r: &exolink::synthesis::procedure::Row,
-    gait: &Gait,
+    set: &exolink::gait::set::GaitSet,
     problem: &exolink::synthesis::ProblemSettings,
     out: &Path,
     force: bool,
 ) -> Result<exolink::io::project::Saved> {
-    let p = exolink::synthesis::Problem::new(&r.result, gait, problem.clone())?;
+    if !r.gaits.is_empty() && out.exists() && !force {
+        // A design file holds no per-gait settings: the one there cannot be scored
+        // over the set, so it is kept and the row goes beside it.
+        let path = exolink::linkage::design::sibling_path(out, "set");
+        r.result.save(&path)?;
+        return Ok(exolink::io::project::Saved {
+            message: format!(
+                "{} exists and a gait set's result cannot be scored against a design alone: it is kept and the row was written to {} (--force replaces it)",
+                out.display(),
+                path.display()
+            ),
+            path,
+            replaced_as_asked: false,
+        });
+    }
+    let p = exolink::synthesis::Problem::new(&r.result, &set.cases[0].gait, problem.clone())?;
     // The row's own verdict where its values are not this problem's (a fixed thigh).
     let fitness = p.fitness_of(&r.result.values).unwrap_or(exolink::synthesis::Fitness {
         violation: if r.feasible { 0.0 } else { 1.0 },
@@ -94,11 +115,17 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         other => anyhow::bail!("--outputs must be `hip` or `hip,knee`, got `{other}`"),
     };
     let study = with_problem(load_study(a.study.as_deref())?, a.problem.as_deref())?;
-    warn_single_gait(&study);
-    let gait = match a.gait.as_deref() {
-        Some(p) => load_gait(p)?.gait,
-        None => study.gait.gait.clone(),
+    let only = SetArgs {
+        adjustable: Vec::new(),
+        set_objective: a.set_objective,
     };
+    let study = study_with_set(study, &a.gait, &only)?;
+    if !study.gait_set.adjustable.is_empty() {
+        eprintln!(
+            "note: the study's adjustable parameters are its design's; the procedure's candidates are other types and adjust only each gait's phase"
+        );
+    }
+    let set = study.gait_set_cases();
     let base = study.procedure_settings();
     let settings = ProcedureSettings {
         hip_budget: a.hip_budget,
@@ -118,7 +145,14 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
     };
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let quiet = a.json;
-    let result = run_procedure(&gait, &settings, &cancel, |r| {
+    let settings = ProcedureSettings {
+        problem: ProblemSettings {
+            set_objective: study.gait_set.objective,
+            ..settings.problem
+        },
+        ..settings
+    };
+    let result = run_procedure(&set, &settings, &cancel, |r| {
         if !quiet {
             eprintln!(
                 "  {:<8} {} J {}",
@@ -139,7 +173,7 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         exolink::files::write_atomic(&dir.join("results.csv"), table_csv(&result).as_bytes())?;
         for r in std::iter::once(&result.hip).chain(&result.table) {
             let out = dir.join(format!("{}.json", r.design));
-            let saved = save_row(r, &gait, &settings.problem, &out, a.force)?;
+            let saved = save_row(r, &set, &settings.problem, &out, a.force)?;
             if !saved.replaced_as_asked {
                 eprintln!("{}: {}", r.design, saved.message);
             }

@@ -276,6 +276,9 @@ pub struct DxfOptions {
     pub gap_mm: f64,
     /// Stock, for each part's label (its name and thickness).
     pub material: crate::dynamics::LinkMaterial,
+    /// Parameters the machine adjusts (a gait set's): on the parts, each moving hole
+    /// becomes a slot or a row of holes over its range ([`crate::io::parts::adjustments`]).
+    pub adjustable: Vec<crate::synthesis::Adjustable>,
 }
 
 impl Default for DxfOptions {
@@ -288,6 +291,7 @@ impl Default for DxfOptions {
             sheet_mm: (600.0, 400.0),
             gap_mm: 5.0,
             material: crate::dynamics::LinkMaterial::default(),
+            adjustable: Vec::new(),
         }
     }
 }
@@ -379,19 +383,38 @@ fn dxf_assembly(d: &mut DxfWriter, design: &Design, phase: f64, opts: &DxfOption
 }
 
 fn dxf_parts(d: &mut DxfWriter, design: &Design, opts: &DxfOptions) -> Result<(), ExportError> {
-    use crate::io::parts::{flat_parts, pack};
+    use crate::io::parts::{adjustments, flat_parts, pack};
     let parts = flat_parts(design, opts.link_width_mm).map_err(|e| ExportError::Settings(e.to_string()))?;
+    let (adjust, not_drawn) = adjustments(design, &opts.adjustable);
+    if let Some(name) = not_drawn.first() {
+        return Err(ExportError::Settings(format!(
+            "adjustable {name} is not a hole distance on one moving link (an angle or a ground pivot's place): a flat part cannot show it"
+        )));
+    }
     let m = &opts.material;
     let stock = format!("{}, {} mm", m.name, m.thickness_mm);
     let text_h = 4.0;
-    // Each part's slot: its outline with a band below for two lines of label, as wide
-    // as the longer line (about 0.6 of the height per character).
-    let slots: Vec<crate::io::parts::Part> = parts
+    // Each part's place: its outline (over its adjustments' ranges) with a band below
+    // for two lines of label and one per adjustment, as wide as the longest line
+    // (about 0.6 of the height per character).
+    let notes: Vec<Vec<String>> = parts
         .iter()
         .map(|p| {
-            let mut slot = p.clone();
-            let chars = stock.chars().count().max(p.name.chars().count()) as f64;
-            slot.bounds.0.y -= 2.6 * text_h;
+            (adjust.iter().filter(|a| a.part == p.name))
+                .map(|a| adjustment_note(a, opts.hole_for(&a.at)))
+                .collect()
+        })
+        .collect();
+    let slots: Vec<crate::io::parts::Part> = parts
+        .iter()
+        .zip(&notes)
+        .map(|(p, notes)| {
+            let mut slot = p.with_adjustments(&adjust, opts.link_width_mm);
+            let chars = (notes.iter().chain([&stock, &p.name]))
+                .map(|l| l.chars().count())
+                .max()
+                .unwrap_or(0) as f64;
+            slot.bounds.0.y -= (2.6 + notes.len() as f64) * text_h;
             slot.bounds.1.x = slot.bounds.1.x.max(slot.bounds.0.x + 0.6 * 0.7 * text_h * chars);
             slot
         })
@@ -406,19 +429,85 @@ fn dxf_parts(d: &mut DxfWriter, design: &Design, opts: &DxfOptions) -> Result<()
         let corners = [o, o + Vec2::new(w, 0.0), o + Vec2::new(w, h), o + Vec2::new(0.0, h)];
         d.polyline("SHEET", &corners.map(|c| (c.x, c.y, 0.0)));
     }
-    for ((part, slot), &(sheet, off)) in parts.iter().zip(&slots).zip(&places) {
+    for (((part, slot), notes), &(sheet, off)) in parts.iter().zip(&slots).zip(&notes).zip(&places) {
         let shift = sheet_origin(sheet) + off;
         let layer = link_layer(&part.name);
+        let mine: Vec<&crate::io::parts::Adjustment> = adjust.iter().filter(|a| a.part == part.name).collect();
+        let ends: Vec<(Vec2, Vec2)> = mine
+            .iter()
+            .filter_map(|a| part.adjustment_ends(a))
+            .map(|(lo, hi)| (lo + shift, hi + shift))
+            .collect();
         let pts: Vec<Vec2> = part.hole_points().into_iter().map(|p| p + shift).collect();
-        d.polyline(&layer, &outline(&pts, 0.5 * opts.link_width_mm));
+        let hull: Vec<Vec2> = pts
+            .iter()
+            .copied()
+            .chain(ends.iter().flat_map(|e| [e.0, e.1]))
+            .collect();
+        d.polyline(&layer, &outline(&hull, 0.5 * opts.link_width_mm));
         for (p, (joint, _)) in pts.iter().zip(&part.holes) {
-            d.circle(&layer, *p, 0.5 * opts.hole_for(joint));
+            // A moving hole is drawn as its slot or row.
+            if !mine.iter().any(|a| a.at == *joint) {
+                d.circle(&layer, *p, 0.5 * opts.hole_for(joint));
+            }
+        }
+        for (a, &(lo, hi)) in mine.iter().zip(&ends) {
+            draw_adjustment(d, &layer, a, (lo, hi), 0.5 * opts.hole_for(&a.at));
         }
         let corner = slot.bounds.0 + shift;
-        d.text("LABELS", corner + Vec2::new(0.0, 1.4 * text_h), text_h, &part.name);
-        d.text("LABELS", corner + Vec2::new(0.0, 0.2 * text_h), 0.7 * text_h, &stock);
+        let n = notes.len() as f64;
+        d.text(
+            "LABELS",
+            corner + Vec2::new(0.0, (1.4 + n) * text_h),
+            text_h,
+            &part.name,
+        );
+        d.text(
+            "LABELS",
+            corner + Vec2::new(0.0, (0.2 + n) * text_h),
+            0.7 * text_h,
+            &stock,
+        );
+        for (k, note) in notes.iter().enumerate() {
+            let y = (0.2 + n - 1.0 - k as f64) * text_h;
+            d.text("LABELS", corner + Vec2::new(0.0, y), 0.7 * text_h, note);
+        }
     }
     Ok(())
+}
+
+/// The label line of adjustment `a` with holes of diameter `hole_mm`, e.g.
+/// `l10: 380–420 mm from K, 9 holes every 5 mm`.
+fn adjustment_note(a: &crate::io::parts::Adjustment, hole_mm: f64) -> String {
+    use crate::text::num;
+    let range = format!(
+        "{}: {}–{} mm from {}",
+        a.param,
+        num(a.lower_mm),
+        num(a.upper_mm),
+        a.from
+    );
+    match a.holes_mm.as_slice() {
+        [] => format!("{range}, slot"),
+        [_] => format!("{range}, 1 hole"),
+        h if crate::io::parts::cut_as_slot(&a.holes_mm, hole_mm) => {
+            format!("{range}, slot (holes every {} mm would overlap)", num(h[1] - h[0]))
+        }
+        h => format!("{range}, {} holes every {} mm", h.len(), num(h[1] - h[0])),
+    }
+}
+
+/// Draws adjustment `a` between centres `lo` and `hi` with holes of radius `r`: a
+/// row of circles, or a slot (a closed outline round both ends).
+fn draw_adjustment(d: &mut DxfWriter, layer: &str, a: &crate::io::parts::Adjustment, (lo, hi): (Vec2, Vec2), r: f64) {
+    if !crate::io::parts::cut_as_slot(&a.holes_mm, 2.0 * r) {
+        let u = (1.0 / (hi - lo).norm()) * (hi - lo);
+        for &h in &a.holes_mm {
+            d.circle(layer, lo + (h - a.lower_mm) * u, r);
+        }
+        return;
+    }
+    d.polyline(layer, &outline(&[lo, hi], r));
 }
 
 /// A small DXF R2000 writer over the `dxf` crate that CAD readers open without

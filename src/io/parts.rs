@@ -94,6 +94,133 @@ pub fn flat_parts(design: &Design, width_mm: f64) -> Result<Vec<Part>, PartsErro
         .collect())
 }
 
+/// An adjustable length drawn on its part: the hole `at` moves along the line from
+/// hole `from` (a slot, or a row of holes), between `lower_mm` and `upper_mm` from it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Adjustment {
+    /// The adjustable parameter.
+    pub param: String,
+    /// The part (link name) it is on.
+    pub part: String,
+    /// The hole that stays put.
+    pub from: String,
+    /// The hole that moves: a slot or a row of holes replaces it.
+    pub at: String,
+    /// Nearest and farthest centre distance from `from` (mm).
+    pub lower_mm: f64,
+    /// Farthest centre distance (mm).
+    pub upper_mm: f64,
+    /// The centre distances of a row of holes (mm); empty: a slot.
+    pub holes_mm: Vec<f64>,
+}
+
+/// Smallest web (mm) between two holes of a row; closer holes are cut as a slot.
+pub const MIN_ROW_WEB_MM: f64 = 1.0;
+
+/// Whether a row of holes at centre distances `holes_mm` (empty: a slot) of diameter
+/// `hole_mm` is cut as one slot: it is a slot, or two of its holes would leave less
+/// than [`MIN_ROW_WEB_MM`] between them.
+pub fn cut_as_slot(holes_mm: &[f64], hole_mm: f64) -> bool {
+    holes_mm.is_empty() || holes_mm.windows(2).any(|w| w[1] - w[0] < hole_mm + MIN_ROW_WEB_MM)
+}
+
+/// Change of a parameter (mm) by which [`adjustments`] tells which holes it moves.
+const PROBE_MM: f64 = 0.5;
+
+/// Where each of `adjustable` sits on `design`'s parts: the pair of holes on one moving
+/// link whose centre distance is the parameter — found by changing it by
+/// [`PROBE_MM`] and seeing which distance follows — and which of the two moves (the
+/// one whose distances to the link's other holes change with it). Also the names of
+/// the adjustables that are no hole distance on one part (an angle, a ground pivot's
+/// place), which a flat part cannot show.
+pub fn adjustments(design: &Design, adjustable: &[crate::synthesis::Adjustable]) -> (Vec<Adjustment>, Vec<String>) {
+    let (mut found, mut not) = (Vec::new(), Vec::new());
+    let Ok(here) = design.prepare().pose_at_phase(0.0) else {
+        return (found, adjustable.iter().map(|a| a.name.clone()).collect());
+    };
+    for a in adjustable {
+        match adjustment(design, &here, a) {
+            Some(x) => found.push(x),
+            None => not.push(a.name.clone()),
+        }
+    }
+    (found, not)
+}
+
+/// [`adjustments`] for one adjustable, `here` the design's pose at phase 0.
+fn adjustment(design: &Design, here: &[Vec2], a: &crate::synthesis::Adjustable) -> Option<Adjustment> {
+    let lk = &design.linkage;
+    let id = lk.param_id(&a.name)?;
+    if lk.params[id].unit != crate::linkage::model::Unit::Millimetre {
+        return None;
+    }
+    let v = design.values[id];
+    let probe = [PROBE_MM, -PROBE_MM].into_iter().find_map(|d| {
+        let mut moved = design.clone();
+        moved.values[id] = v + d;
+        moved.prepare().pose_at_phase(0.0).ok().map(|p| (d, p))
+    });
+    let (d, there) = probe?;
+    let dist = |p: &[Vec2], i: usize, j: usize| (p[i] - p[j]).norm();
+    for l in &lk.links {
+        for (x, &i) in l.joints.iter().enumerate() {
+            for &j in &l.joints[x + 1..] {
+                let follows = (dist(here, i, j) - v).abs() < 1e-6 && (dist(&there, i, j) - v - d).abs() < 1e-6;
+                if !follows {
+                    continue;
+                }
+                // The hole that moves keeps none of its distances to the others.
+                let changes = |k: usize| {
+                    l.joints
+                        .iter()
+                        .filter(|&&o| o != i && o != j)
+                        .any(|&o| (dist(here, k, o) - dist(&there, k, o)).abs() > 1e-6)
+                };
+                let (from, at) = match (changes(i), changes(j)) {
+                    (false, _) => (i, j),
+                    (true, false) => (j, i),
+                    (true, true) => return None,
+                };
+                return Some(Adjustment {
+                    param: a.name.clone(),
+                    part: l.name.clone(),
+                    from: lk.joints[from].clone(),
+                    at: lk.joints[at].clone(),
+                    lower_mm: a.lower,
+                    upper_mm: a.upper,
+                    holes_mm: a.holes(),
+                });
+            }
+        }
+    }
+    None
+}
+
+impl Part {
+    /// The centres (mm, in the part's frame) of the nearest and farthest place of
+    /// adjustment `adj`'s moving hole; `None` when it is not on this part.
+    pub fn adjustment_ends(&self, adj: &Adjustment) -> Option<(Vec2, Vec2)> {
+        let hole = |n: &str| self.holes.iter().find(|h| h.0 == n).map(|h| h.1);
+        let (o, t) = (hole(&adj.from)?, hole(&adj.at)?);
+        let d = t - o;
+        let u = (1.0 / d.norm()) * d;
+        Some((o + adj.lower_mm * u, o + adj.upper_mm * u))
+    }
+
+    /// This part with its outline grown over the range of each of `adj` on it.
+    pub fn with_adjustments(&self, adj: &[Adjustment], width_mm: f64) -> Part {
+        let r = 0.5 * width_mm;
+        let mut p = self.clone();
+        for (lo, hi) in adj.iter().filter_map(|a| self.adjustment_ends(a)) {
+            for q in [lo, hi] {
+                p.bounds.0 = Vec2::new(p.bounds.0.x.min(q.x - r), p.bounds.0.y.min(q.y - r));
+                p.bounds.1 = Vec2::new(p.bounds.1.x.max(q.x + r), p.bounds.1.y.max(q.y + r));
+            }
+        }
+        p
+    }
+}
+
 /// Where each part goes: (sheet index, offset to add to the part's own coordinates).
 pub type Placement = (usize, Vec2);
 
@@ -279,12 +406,15 @@ pub fn bom_csv(
 /// adjusts between gaits: each adjustable parameter (`adjustable`: its range and hole
 /// pitch, with the number of holes), then each gait's setting of every per-gait
 /// parameter (`setting`: the gait, the parameter and its value in mm, or degrees for an
-/// angle such as the crank's start).
+/// angle such as the crank's start). A row of holes of diameter `hole_mm` too close to
+/// leave a web between them is listed as cut as one slot ([`cut_as_slot`]), as the
+/// drawing cuts it.
 pub fn bom_settings_rows(
     bom: &str,
     design: &Design,
     adjustable: &[crate::synthesis::Adjustable],
     report: &crate::study::SetReport,
+    hole_mm: f64,
 ) -> String {
     let mut t = crate::text::CsvTable::new(BOM_COLUMNS);
     let row = |item: &str, name: String, n: String, value: String| {
@@ -302,10 +432,15 @@ pub fn bom_settings_rows(
     };
     for a in adjustable {
         let (kind, n) = match a.step {
-            Some(s) => (
-                format!("row of holes every {} mm", crate::text::num(s)),
-                ((a.upper - a.lower) / s + 1e-9).floor() as usize + 1,
+            Some(s) if cut_as_slot(&a.holes(), hole_mm) => (
+                format!(
+                    "row of holes every {} mm, cut as one slot (Ø{} mm holes would overlap)",
+                    crate::text::num(s),
+                    crate::text::num(hole_mm)
+                ),
+                a.hole_count(),
             ),
+            Some(s) => (format!("row of holes every {} mm", crate::text::num(s)), a.hole_count()),
             None => ("slot".to_string(), 1),
         };
         t.row(row(

@@ -143,13 +143,14 @@ impl Document {
     }
 
     /// The settings of the thesis's design procedure for this study: its constraints,
-    /// its design's thigh length and its seed, the budgets and candidates at their
+    /// its design's thigh length, its gait set's objective and its seed, the budgets and candidates at their
     /// defaults.
     pub fn procedure_settings(&self) -> ProcedureSettings {
         let thigh = self.design.linkage.thigh_param().map(|i| self.design.values[i]);
         ProcedureSettings {
             problem: ProblemSettings {
                 thigh_mm: thigh,
+                set_objective: self.gait_set.objective,
                 ..self.settings.problem_settings()
             },
             seed: self.settings.synthesis.seed,

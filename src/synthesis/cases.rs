@@ -105,11 +105,24 @@ impl Adjustable {
         match self.step {
             None => v.clamp(self.lower, self.upper),
             Some(st) => {
-                let n = ((self.upper - self.lower) / st + 1e-9).floor();
+                let n = self.hole_count().saturating_sub(1) as f64;
                 let k = ((v - self.lower) / st).round().clamp(0.0, n);
                 self.lower + k * st
             }
         }
+    }
+
+    /// Holes in a row (`lower`, `lower + step`, … not past `upper`); 1 for a slot.
+    pub fn hole_count(&self) -> usize {
+        self.step
+            .map_or(1, |st| ((self.upper - self.lower) / st + 1e-9).floor() as usize + 1)
+    }
+
+    /// The settings a row of holes offers, in order; empty for a slot.
+    pub fn holes(&self) -> Vec<f64> {
+        self.step.map_or_else(Vec::new, |st| {
+            (0..self.hole_count()).map(|k| self.lower + k as f64 * st).collect()
+        })
     }
 }
 

@@ -1,9 +1,11 @@
 //! The thesis's design procedure (Fig. 3.5): synthesise the driving four-bar for the
 //! hip alone, then every knee candidate from type synthesis (seeded with that
-//! four-bar), and rank them in a results table like thesis Table 4.3.
+//! four-bar), and rank them in a results table like thesis Table 4.3. Over a gait set
+//! every candidate is one machine for all its gaits, each gait at its own phase
+//! offset ([`Problem::for_set`]), ranked by the set's objective and its worst errors.
 
 use crate::analysis::evaluate::{Evaluator, evaluate};
-use crate::gait::Gait;
+use crate::gait::set::GaitSet;
 use crate::linkage::design::Design;
 use crate::linkage::model::Unit;
 use crate::structure::{LinkageType, leg_family, leg_fourbar};
@@ -98,7 +100,10 @@ pub struct Row {
     pub elapsed_s: f64,
     /// For an infeasible result: why.
     pub diagnosis: Option<String>,
-    /// The synthesised design.
+    /// Over a gait set: each gait's settings, J and violation (empty for one gait).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub gaits: Vec<crate::synthesis::CaseOutcome>,
+    /// The synthesised design (over a gait set, at the first gait's settings).
     #[serde(skip)]
     pub result: Design,
 }
@@ -114,32 +119,73 @@ pub struct ProcedureResult {
     pub skipped: Vec<String>,
 }
 
+/// One gait's evaluation of a result: per-output errors, J and the smallest margin.
+fn evaluate_gait(gait: &crate::gait::Gait, design: &Design) -> Option<crate::analysis::evaluate::Evaluation> {
+    let ev = Evaluator::new(gait, &design.linkage).ok()?;
+    Some(evaluate(
+        &ev,
+        &design.prepare(),
+        crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES,
+    ))
+}
+
+/// The errors of every gait at its own settings folded into one row's: each output's
+/// largest max and RMS error over the gaits, J combined by the set's objective (the
+/// single gait's J without a set), the smallest margin.
+fn set_errors(
+    problem: &Problem,
+    set: &GaitSet,
+    out: &Outcome,
+    design: &Design,
+) -> (Vec<OutputErrors>, Option<f64>, Option<f64>) {
+    let values: Vec<&[f64]> = if out.gaits.is_empty() {
+        vec![&out.best.values]
+    } else {
+        out.gaits.iter().map(|g| g.values.as_slice()).collect()
+    };
+    let mut errors: Vec<OutputErrors> = Vec::new();
+    let (mut js, mut margin) = (Vec::new(), None::<f64>);
+    for (case, v) in set.cases.iter().zip(values) {
+        let at = Design {
+            values: v.to_vec(),
+            ..design.clone()
+        };
+        let Some(e) = evaluate_gait(&case.gait, &at) else {
+            js.push(None);
+            continue;
+        };
+        js.push(e.objective_j);
+        let m = e.sweep.min_margin_mm();
+        margin = Some(margin.map_or(m, |x| x.min(m)));
+        for o in &e.outputs {
+            match errors.iter_mut().find(|x| x.name == o.name) {
+                Some(x) => {
+                    x.max_rad = x.max_rad.max(o.max_error_rad);
+                    x.rms_rad = x.rms_rad.max(o.rms_error_rad);
+                }
+                None => errors.push(OutputErrors {
+                    name: o.name.clone(),
+                    max_rad: o.max_error_rad,
+                    rms_rad: o.rms_error_rad,
+                }),
+            }
+        }
+    }
+    let js: Option<Vec<f64>> = js.into_iter().collect();
+    let j = js.map(|js| problem.settings().set_objective.combine(&js, &problem.gait_weights()));
+    (errors, j, margin.filter(|m| m.is_finite()))
+}
+
 fn row(
     problem: &Problem,
-    gait: &Gait,
+    set: &GaitSet,
     out: &Outcome,
     code: &str,
     t: &LinkageType,
     thresholds: &[(String, f64)],
 ) -> Row {
     let design = problem.design(&out.best.values, code);
-    let ev = Evaluator::new(gait, &design.linkage).ok();
-    let e = ev
-        .as_ref()
-        .map(|ev| evaluate(ev, &design.prepare(), crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES));
-    let errors: Vec<OutputErrors> = e
-        .as_ref()
-        .map(|e| {
-            e.outputs
-                .iter()
-                .map(|o| OutputErrors {
-                    name: o.name.clone(),
-                    max_rad: o.max_error_rad,
-                    rms_rad: o.rms_error_rad,
-                })
-                .collect()
-        })
-        .unwrap_or_default();
+    let (errors, objective_j, min_margin_mm) = set_errors(problem, set, out, &design);
     let acceptable = out.feasible
         && errors.iter().all(|o| {
             thresholds
@@ -160,12 +206,13 @@ fn row(
         type_name: t.name.clone(),
         feasible: out.feasible,
         acceptable,
-        objective_j: e.as_ref().and_then(|e| e.objective_j),
+        objective_j,
         errors,
-        min_margin_mm: e.as_ref().map(|e| e.sweep.min_margin_mm()).filter(|m| m.is_finite()),
+        min_margin_mm,
         largest_link_mm: largest,
         elapsed_s: out.elapsed_s,
         diagnosis: out.diagnosis.clone(),
+        gaits: out.gaits.clone(),
         result: design,
     }
 }
@@ -174,9 +221,12 @@ fn blank_design(t: &LinkageType, code: &str) -> Result<Design, SynthError> {
     t.blank_design(code).map_err(|e| SynthError::Settings(e.to_string()))
 }
 
-/// Runs the procedure. `on_row` is called as each candidate finishes.
+/// Runs the procedure over `set` (one gait: [`GaitSet::single`]). `on_row` is called
+/// as each candidate finishes. A set's adjustable parameters
+/// ([`ProblemSettings::adjustable`]) are the study design's, so none carries over to
+/// the candidates, which are other types: each gait gets its own phase offset.
 pub fn run_procedure(
-    gait: &Gait,
+    set: &GaitSet,
     settings: &ProcedureSettings,
     cancel: &AtomicBool,
     on_row: impl Fn(&Row) + Sync,
@@ -186,10 +236,11 @@ pub fn run_procedure(
     let code = "K1";
     let hip_design = blank_design(&fourbar, "1")?;
     let mut hip_problem_settings = settings.problem.clone();
+    hip_problem_settings.adjustable.clear();
     hip_problem_settings
         .fixed
         .retain(|(n, _)| hip_design.linkage.param_id(n).is_some());
-    let hip_problem = Problem::new(&hip_design, gait, hip_problem_settings)?;
+    let hip_problem = Problem::for_set(&hip_design, set, hip_problem_settings)?;
     let hip_settings = Settings {
         budget: settings.generations.is_none().then_some(settings.hip_budget),
         generations: settings.generations.map(|g| g.0),
@@ -197,7 +248,7 @@ pub fn run_procedure(
         ..Settings::default()
     };
     let hip_out = run(&hip_problem, &hip_settings, cancel, |_, _| {});
-    let hip = row(&hip_problem, gait, &hip_out, code, &fourbar, &settings.max_error_rad);
+    let hip = row(&hip_problem, set, &hip_out, code, &fourbar, &settings.max_error_rad);
     on_row(&hip);
     if settings.hip_only || cancel.load(Ordering::Relaxed) {
         return Ok(ProcedureResult {
@@ -240,7 +291,11 @@ pub fn run_procedure(
             .map(|(k, (t, c))| {
                 let name = format!("{}{c}", t.display_name());
                 let design = blank_design(t, c)?;
-                let problem = Problem::new(&design, gait, settings.problem.clone())?;
+                let candidate = ProblemSettings {
+                    adjustable: Vec::new(),
+                    ..settings.problem.clone()
+                };
+                let problem = Problem::for_set(&design, set, candidate)?;
                 let s = Settings {
                     budget: settings.generations.is_none().then_some(settings.candidate_budget),
                     generations: settings.generations.map(|g| g.1),
@@ -249,7 +304,7 @@ pub fn run_procedure(
                     ..Settings::default()
                 };
                 let out = run(&problem, &s, cancel, |_, _| {});
-                let r = row(&problem, gait, &out, &name, t, &settings.max_error_rad);
+                let r = row(&problem, set, &out, &name, t, &settings.max_error_rad);
                 on_row(&r);
                 Ok(r)
             })

@@ -265,3 +265,139 @@ fn bearing_seats_get_their_own_diameter_in_the_dxf_and_the_bom() {
     assert!(!out.status.success() && err.contains("Z"), "{err}");
     assert!(!dir.path().join("z.dxf").exists());
 }
+
+#[test]
+fn adjustable_links_are_cut_as_slots_and_rows_of_holes_over_their_range() {
+    use exolink::study::{Command as Edit, Document, GaitSetSetting, apply};
+    use exolink::synthesis::Adjustable;
+    let dir = tempfile::tempdir().unwrap();
+    let doc = Document::new(exolink::Design::thesis());
+    let setting = GaitSetSetting {
+        // l10 (link IJ) in a row of holes every 10 mm, l3 (thigh arm CH) in a slot.
+        adjustable: vec![
+            Adjustable::parse("l10=380..420/10").unwrap(),
+            Adjustable::parse("l3=80..100").unwrap(),
+        ],
+        ..GaitSetSetting::default()
+    };
+    let doc = apply(&doc, &Edit::SetGaitSet(Box::new(setting.clone()))).unwrap();
+    exolink::io::project::save(&doc, &dir.path().join("adj.exoproj")).unwrap();
+    let out = exolink(
+        dir.path(),
+        &["export", "adj.exoproj", "--format", "dxf", "--out", "parts.dxf"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("parts.dxf"));
+    assert_clean(&r);
+    let layers = r["layers"].as_object().unwrap();
+    let centre = |c: &Value| (c[0].as_f64().unwrap(), c[1].as_f64().unwrap());
+    let dist = |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+    // IJ: I's hole and five holes 380, 390, … 420 mm from it on one line.
+    let ij = layers["LINK_IJ"]["circles"].as_array().unwrap();
+    assert_eq!(ij.len(), 1 + 5, "{ij:?}");
+    let holes: Vec<(f64, f64)> = ij.iter().map(centre).collect();
+    let i = *holes
+        .iter()
+        .find(|&&h| holes.iter().all(|&o| o == h || dist(h, o) > 300.0))
+        .unwrap();
+    let mut from_i: Vec<f64> = holes.iter().filter(|&&h| h != i).map(|&h| dist(i, h)).collect();
+    from_i.sort_by(f64::total_cmp);
+    for (k, d) in from_i.iter().enumerate() {
+        assert!((d - (380.0 + 10.0 * k as f64)).abs() < 1e-6, "{from_i:?}");
+    }
+    // The outline covers the farthest hole with its half width.
+    let ij_outline = &layers["LINK_IJ"]["polylines"].as_array().unwrap()[0];
+    let (lo, hi) = (&ij_outline["min"], &ij_outline["max"]);
+    for h in &holes {
+        assert!(h.0 - 10.0 >= lo[0].as_f64().unwrap() - 1e-6 && h.0 + 10.0 <= hi[0].as_f64().unwrap() + 1e-6);
+    }
+    // CHK: the holes at H and K, C's hole replaced by a slot 80–100 mm from H on the
+    // line K → H → C (D112's K lies on the line CH, beyond H).
+    let chk = &layers["LINK_CHK"];
+    let c: Vec<(f64, f64)> = chk["circles"].as_array().unwrap().iter().map(centre).collect();
+    assert_eq!(c.len(), 2);
+    let (h, k) = if (dist(c[0], c[1]) - 370.0).abs() < 1e-6 {
+        (c[0], c[1])
+    } else {
+        panic!("{c:?}")
+    };
+    let at_h = |hk: ((f64, f64), (f64, f64))| {
+        // The hole among the two whose slot ends are 80 and 100 mm from it.
+        let (a, b) = hk;
+        let u = ((a.0 - b.0) / 370.0, (a.1 - b.1) / 370.0);
+        (a, u)
+    };
+    let polys = chk["polylines"].as_array().unwrap();
+    assert_eq!(polys.len(), 2, "the outline and the slot");
+    let slot = polys
+        .iter()
+        .min_by(|p, q| {
+            let w = |p: &Value| p["max"][0].as_f64().unwrap() - p["min"][0].as_f64().unwrap();
+            w(p).total_cmp(&w(q))
+        })
+        .unwrap();
+    let fits = |(o, u): ((f64, f64), (f64, f64))| {
+        let ends = [80.0, 100.0].map(|t| (o.0 + t * u.0, o.1 + t * u.1));
+        let want_min = (ends[0].0.min(ends[1].0) - 4.0, ends[0].1.min(ends[1].1) - 4.0);
+        let want_max = (ends[0].0.max(ends[1].0) + 4.0, ends[0].1.max(ends[1].1) + 4.0);
+        let got = |k: &str, i: usize| slot[k][i].as_f64().unwrap();
+        [
+            (got("min", 0), want_min.0),
+            (got("min", 1), want_min.1),
+            (got("max", 0), want_max.0),
+            (got("max", 1), want_max.1),
+        ]
+        .iter()
+        .all(|(g, w)| (g - w).abs() < 1e-3)
+    };
+    // Whichever of the two circles is H, the slot runs from it away from K.
+    assert!(fits(at_h((h, k))) || fits(at_h((k, h))), "{slot} from {h:?} {k:?}");
+    let texts: Vec<&str> = (layers["LABELS"]["texts"].as_array().unwrap().iter())
+        .map(|t| t.as_str().unwrap())
+        .collect();
+    assert!(
+        texts.contains(&"l10: 380–420 mm from I, 5 holes every 10 mm"),
+        "{texts:?}"
+    );
+    assert!(texts.contains(&"l3: 80–100 mm from H, slot"), "{texts:?}");
+    // Ø8 mm holes every 5 mm would run into each other: that row is cut as a slot and
+    // labelled so.
+    let close = GaitSetSetting {
+        adjustable: vec![Adjustable::parse("l10=380..420/5").unwrap()],
+        ..setting.clone()
+    };
+    let close = apply(&doc, &Edit::SetGaitSet(Box::new(close))).unwrap();
+    exolink::io::project::save(&close, &dir.path().join("close.exoproj")).unwrap();
+    let out = exolink(
+        dir.path(),
+        &["export", "close.exoproj", "--format", "dxf", "--out", "close.dxf"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("close.dxf"));
+    let ij = &r["layers"]["LINK_IJ"];
+    assert_eq!(ij["circles"].as_array().unwrap().len(), 1);
+    assert_eq!(ij["polylines"].as_array().unwrap().len(), 2);
+    assert!(
+        r["layers"]["LABELS"]["texts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|t| t == "l10: 380–420 mm from I, slot (holes every 5 mm would overlap)"),
+        "{}",
+        r["layers"]["LABELS"]
+    );
+    // A ground dimension is no part's hole distance: refused by name, nothing written.
+    let ground = GaitSetSetting {
+        adjustable: vec![Adjustable::parse("l4=140..160").unwrap()],
+        ..setting
+    };
+    let doc = apply(&doc, &Edit::SetGaitSet(Box::new(ground))).unwrap();
+    exolink::io::project::save(&doc, &dir.path().join("ground.exoproj")).unwrap();
+    let out = exolink(
+        dir.path(),
+        &["export", "ground.exoproj", "--format", "dxf", "--out", "g.dxf"],
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("l4"));
+    assert!(!dir.path().join("g.dxf").exists());
+}
