@@ -262,6 +262,7 @@ fn a_gaits_subject_sets_the_thigh_and_its_speed_and_body_mass_the_dynamics() {
     tall.name = "tall".into();
     tall.subject.thigh_mm = Some(390.0);
     tall.subject.body_mass_kg = Some(90.0);
+    tall.subject.shank_mm = Some(480.0);
     let set = GaitSet {
         cases: vec![short, tall],
     };
@@ -289,7 +290,7 @@ fn a_gaits_subject_sets_the_thigh_and_its_speed_and_body_mass_the_dynamics() {
         "the thigh moves the knee"
     );
     // Dynamics at each gait's own speed (the study's ¼ scaled by 1.074 s over its
-    // cycle) with its own body mass.
+    // cycle) with its own body mass (de Leva segments) and, where given, shank.
     let doc = Document::new(d112.clone());
     let r = doc.measure_set(&set, &[]).unwrap();
     let speeds = [0.25 * 1.074 / 1.2, 0.25];
@@ -309,9 +310,26 @@ fn a_gaits_subject_sets_the_thigh_and_its_speed_and_body_mass_the_dynamics() {
             height_m: None,
         };
         let m = exolink::study::mass_model(&design, &subject, &doc.settings.hardware).unwrap();
+        let plain = exolink::analysis::metrics::metrics(&design, &set.cases[0].gait, &m, speed).unwrap();
+        let mut person = exolink::dynamics::Subject::of_body_mass(*mass);
+        if g.name == "tall" {
+            person.shank_length_m = 0.48;
+        }
+        let p = design.prepare();
+        let m = exolink::dynamics::MassModel::of_material(
+            &design.linkage,
+            &p,
+            &Default::default(),
+            &doc.settings.hardware,
+            Some(&person),
+        )
+        .unwrap();
         let direct = exolink::analysis::metrics::metrics(&design, &set.cases[0].gait, &m, speed).unwrap();
         assert!((g.energy_j.unwrap() - direct.energy_j).abs() < 1e-9 * direct.energy_j);
         assert!((g.peak_torque_nm.unwrap() - direct.peak_torque_nm).abs() < 1e-9 * direct.peak_torque_nm);
+        // The longer shank moves its mass farther from the knee: other figures.
+        let moved = (direct.energy_j - plain.energy_j).abs() > 1e-6 * plain.energy_j;
+        assert_eq!(moved, g.name == "tall", "{}", g.name);
     }
     // The heavier user at the faster cycle costs the motor more.
     assert!(r.gaits[1].energy_j.unwrap() > r.gaits[0].energy_j.unwrap());

@@ -66,7 +66,7 @@ impl ExolinkApp {
         let doc = self.good_study();
         let st = &doc.settings;
         let bar = if dominate {
-            match doc.metrics() {
+            match doc.codesign_figures() {
                 Ok(m) => Some(m),
                 Err(e) => return self.toast_error(format!("Co-design: this design cannot be measured: {e}")),
             }
@@ -84,7 +84,11 @@ impl ExolinkApp {
             Err(e) => return self.toast_error(format!("Co-design: {e}")),
         };
         let problem = co.problem.clone();
-        let reference = doc.thesis_reference().map(|r| r.best);
+        // D112's figures are of one gait: no marker for a set's combined figures.
+        let reference = doc
+            .thesis_reference()
+            .map(|r| r.best)
+            .filter(|_| doc.gait_set.is_single());
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
             // A plain front also holds designs at least as good as D112 where found.

@@ -193,12 +193,16 @@ fn nothing_found(outcome: &exolink::synthesis::pareto::Outcome) -> Result<()> {
 }
 
 /// The figures of `--dominate`'s reference for this study: `thesis` (D112, the better
-/// of Table 7.2 and the material model on every figure) or a design or project file
-/// (its design measured with this study's gait, subject and speed).
+/// of Table 7.2 and the material model on every figure; over a gait set, D112 measured
+/// over it) or a design or project file (its design measured with this study's gait or
+/// set, subject and speed: [`exolink::study::Document::codesign_figures`]).
 fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
     let what = || format!("--dominate {r}");
-    if !study.gait_set.is_single() {
-        return set_reference(r, study).with_context(what);
+    if r == "thesis" && !study.gait_set.is_single() {
+        // Table 7.2 is of one gait: D112 measured over the set instead.
+        let mut doc = study.clone();
+        doc.design = exolink::Design::thesis();
+        return doc.codesign_figures().map_err(anyhow::Error::msg).with_context(what);
     }
     if r == "thesis" {
         let t = exolink::analysis::metrics::thesis_reference(
@@ -217,29 +221,7 @@ fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolin
         .linkage
         .same_structure(&study.design.linkage)
         .map_err(|e| anyhow::anyhow!("{}: not the same type as the search: {e}", what()))?;
-    doc.metrics().map_err(anyhow::Error::msg).with_context(what)
-}
-
-/// The figures over a study's gait set of `--dominate`'s reference (`thesis`: D112):
-/// each gait's phase and adjustables fitted ([`exolink::study::Document::measure_set`]),
-/// combined as the search combines its own ([`exolink::study::SetReport::combined`]).
-fn set_reference(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
-    let mut doc = study.clone();
-    doc.design = if r == "thesis" {
-        exolink::Design::thesis()
-    } else {
-        load_study(Some(Path::new(r)))?.design
-    };
-    doc.design
-        .linkage
-        .same_structure(&study.design.linkage)
-        .map_err(|e| anyhow::anyhow!("not the same type as the search: {e}"))?;
-    let report = doc
-        .measure_set(&doc.gait_set_cases(), &doc.gait_set.adjustable)
-        .map_err(anyhow::Error::msg)?;
-    report
-        .combined(doc.gait_set.objective)
-        .ok_or_else(|| anyhow::anyhow!("its dynamics cannot be computed for every gait of the set"))
+    doc.codesign_figures().map_err(anyhow::Error::msg).with_context(what)
 }
 
 /// The columns of `front.csv` before the design's parameters.

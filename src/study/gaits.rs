@@ -2,9 +2,10 @@
 //! offset and the adjustable parameters, fitted with the shared dimensions held), J,
 //! and the dynamics at that gait's own speed with its subject's mass.
 
-use super::{Document, SubjectSetting, mass_model};
+use super::{Document, mass_model};
 use crate::analysis::metrics;
 use crate::dynamics::NORMAL_CYCLE_S;
+use crate::dynamics::Subject;
 use crate::gait::set::{GaitCase, GaitSet};
 use crate::synthesis::{Adjustable, CaseOutcome, fit_gait};
 use serde::Serialize;
@@ -100,8 +101,9 @@ impl Document {
                     values: fit.values.clone(),
                     ..self.design.clone()
                 };
-                let (speed, subject) = self.gait_load(case);
-                let dynamics = mass_model(&design, &subject, &self.settings.hardware)
+                let (speed, _) = self.gait_load(case);
+                let dynamics = self
+                    .gait_mass(&design, case)
                     .and_then(|mass| metrics::metrics(&design, &case.gait, &mass, speed));
                 GaitFigures {
                     name: case.name.clone(),
@@ -123,19 +125,54 @@ impl Document {
     }
 
     /// How fast the machine runs for `case` and who wears it: the study's speed scaled
-    /// by the normal cycle over the gait's own (fraction of normal walking), and a
-    /// subject of the gait's body mass (the study's subject where it has none).
-    pub fn gait_load(&self, case: &GaitCase) -> (f64, SubjectSetting) {
+    /// by the normal cycle over the gait's own (fraction of normal walking), and the
+    /// gait's subject — its body mass (de Leva segments) and shank length where given,
+    /// else the study's subject's.
+    pub fn gait_load(&self, case: &GaitCase) -> (f64, Subject) {
         let speed = self.settings.speed_fraction * NORMAL_CYCLE_S / case.cycle_s.unwrap_or(NORMAL_CYCLE_S);
-        let subject = match case.subject.body_mass_kg {
-            Some(m) => SubjectSetting {
-                thesis_masses: false,
-                body_mass_kg: m,
-                height_m: None,
-            },
-            None => self.subject.clone(),
-        };
+        let mut subject = case
+            .subject
+            .body_mass_kg
+            .map_or_else(|| self.subject.subject(), Subject::of_body_mass);
+        if let Some(mm) = case.subject.shank_mm {
+            subject.shank_length_m = 1e-3 * mm;
+        }
         (speed, subject)
+    }
+
+    /// The mass model of `design` worn for `case`: the study's ([`mass_model`], Table
+    /// 7.2 where it applies) when the gait names no subject of its own, else links from
+    /// their dimensions carrying the gait's subject ([`Document::gait_load`]).
+    fn gait_mass(&self, design: &crate::Design, case: &GaitCase) -> Result<crate::dynamics::MassModel, String> {
+        let own = &case.subject;
+        if own.body_mass_kg.is_none() && own.shank_mm.is_none() {
+            return mass_model(design, &self.subject, &self.settings.hardware);
+        }
+        let (_, subject) = self.gait_load(case);
+        let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
+        crate::dynamics::MassModel::of_material(
+            &design.linkage,
+            &p,
+            &crate::dynamics::LinkMaterial::default(),
+            &self.settings.hardware,
+            Some(&subject),
+        )
+        .map_err(|e| e.to_string())
+    }
+}
+
+impl Document {
+    /// This study's design's figures as a co-design of the study ranks designs: over
+    /// its gait set, each gait's settings fitted ([`Document::measure_set`]) and the
+    /// figures combined by the set's objective ([`SetReport::combined`]); for one gait,
+    /// its own figures ([`Document::metrics`]).
+    pub fn codesign_figures(&self) -> Result<metrics::Metrics, String> {
+        if self.gait_set.is_single() {
+            return self.metrics();
+        }
+        self.measure_set(&self.gait_set_cases(), &self.gait_set.adjustable)?
+            .combined(self.gait_set.objective)
+            .ok_or_else(|| "its dynamics cannot be computed for every gait of the set".into())
     }
 }
 

@@ -112,7 +112,7 @@ impl Document {
             .map(|case| {
                 let (speed_fraction, subject) = self.gait_load(case);
                 GaitLoad {
-                    subject: subject.subject(),
+                    subject,
                     speed_fraction,
                 }
             })
