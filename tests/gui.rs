@@ -1317,3 +1317,194 @@ fn a_gait_set_is_added_measured_plotted_and_saved_with_the_study() {
     assert!(points.iter().all(|p| p.worst_j.is_finite() && p.gaits.len() == 3));
     assert!(h.query_all_by_label(&format!("{:.5}", points[1].worst_j)).count() >= 1);
 }
+
+/// Replaces the text of the text field labelled `label` with `text` (select all, type,
+/// Enter).
+fn retype(h: &mut Harness<'static, ExolinkApp>, label: &str, text: &str) {
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, label).focus();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.get_by_role_and_label(egui::accesskit::Role::TextInput, label)
+        .type_text(text);
+    h.run();
+    h.key_press(egui::Key::Enter);
+    h.run();
+}
+
+#[test]
+fn exolinks_own_file_browser_imports_saves_and_refuses_what_is_not_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let lab_dir = dir.path().join("lab");
+    std::fs::create_dir(&lab_dir).unwrap();
+    std::fs::copy(lab("subject01_walk1_ik.mot"), lab_dir.join("walk.mot")).unwrap();
+    std::fs::write(lab_dir.join("notes.txt"), "not a gait").unwrap();
+    let mut opts = options(dir.path());
+    opts.dialogs = exolink::app::Dialogs::InApp;
+    let mut h = harness_with(opts);
+    h.run();
+    // File → Import gait…: the browser opens inside the app (no system dialog).
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Import gait…").click();
+    h.run();
+    assert!(h.state().dialog_open());
+    h.get_by_label("Import a gait");
+    retype(&mut h, "Folder", lab_dir.to_str().unwrap());
+    // Only the gait kinds are listed; the gait is picked by a click and opened.
+    assert!(h.query_by_label("notes.txt").is_none(), "a text file among the gaits");
+    h.get_by_label("walk.mot").click();
+    h.run();
+    h.get_by_label("Open").click();
+    h.run();
+    assert!(!h.state().dialog_open());
+    assert!(h.state().doc().gait.report.is_some(), "the gait was not imported");
+    assert_eq!(h.state().history().undo_len(), 1);
+    // A file that is not there is refused in the browser, which stays open; Cancel
+    // changes nothing.
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Import gait…").click();
+    h.run();
+    retype(&mut h, "Folder", lab_dir.to_str().unwrap());
+    retype(&mut h, "File name", "missing.mot");
+    h.get_by_label("Open").click();
+    h.run();
+    assert!(h.state().dialog_open());
+    h.get_by_label_contains("is not a file");
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(!h.state().dialog_open());
+    assert_eq!(h.state().history().undo_len(), 1);
+    // Save As into a folder typed in, under the suggested name.
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::S);
+    h.run();
+    h.get_by_label("Save the study as");
+    retype(&mut h, "Folder", dir.path().to_str().unwrap());
+    h.get_by_label("Save").click();
+    h.run();
+    assert!(!h.state().dialog_open());
+    assert!(!h.state().history().is_dirty());
+    let saved: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "exoproj"))
+        .collect();
+    assert_eq!(saved.len(), 1, "{saved:?}");
+    assert_eq!(&exolink::io::project::load(&saved[0]).unwrap(), h.state().doc());
+}
+
+#[test]
+fn without_a_system_file_dialog_the_app_says_so_and_opens_its_own() {
+    // What a Linux desktop without an xdg-desktop-portal or zenity gives (as on CI):
+    // the system dialog answers nothing at once. Elsewhere a real dialog would open
+    // and wait for a person, so there is nothing to check here.
+    let zenity = std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("zenity").exists()));
+    if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some() || zenity || !cfg!(target_os = "linux") {
+        eprintln!("a system file dialog may be here: not checked");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Import gait…").click();
+    wait_until(&mut h, "exolink's own browser", &|h| {
+        h.query_by_label("Import a gait").is_some()
+    });
+    assert!(
+        h.state()
+            .toasts()
+            .iter()
+            .any(|t| t.text.contains("exolink's own file browser")),
+        "no word of the fallback"
+    );
+    // The rest of the session uses exolink's own at once.
+    h.get_by_label("Cancel").click();
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::S);
+    h.run();
+    h.get_by_label("Save the study as");
+}
+
+#[test]
+fn the_plots_panel_keeps_its_height_while_the_pointer_moves_on_every_tab() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let tabs = [
+        "Joint angles",
+        "Dyad margins",
+        "Motor torque & power",
+        "Energy",
+        "Synthesis",
+        "Co-design",
+        "Every gait",
+    ];
+    // The tab strip's top: it moves when the panel below the canvas grows.
+    let top = |h: &Harness<'static, ExolinkApp>| h.get_by_label("Joint angles").rect().min.y;
+    let start = top(&h);
+    for tab in tabs {
+        h.get_by_label(tab).click();
+        h.run();
+        let before = top(&h);
+        for k in 0..200 {
+            // Across the canvas and over the plot, as a user's mouse goes.
+            let t = k as f32 / 200.0;
+            h.hover_at(egui::pos2(400.0 + 600.0 * t, 150.0 + 650.0 * t));
+            h.step();
+        }
+        h.run();
+        assert_eq!(top(&h), before, "the plots panel moved on the {tab} tab");
+        assert_eq!(before, start, "the {tab} tab resized the panel");
+    }
+}
+
+#[test]
+fn a_fast_drag_edits_the_joint_it_started_on_and_a_stuck_joint_says_so_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let d = h.state().doc().design.clone();
+    let g = d.linkage.joint_id("G").unwrap();
+    let start = h.state().joint_screen_pos(g).expect("G is on the canvas");
+    // The button goes down on G and the pointer is 30 px away by the next frame, as at
+    // a normal speed: the drag is recognised only there, off the joint.
+    h.drag_at(start);
+    h.hover_at(start + egui::vec2(30.0, 0.0));
+    h.run();
+    for k in 1..=4 {
+        h.hover_at(start + egui::vec2(30.0 + 2.0 * k as f32, 0.0));
+        h.run();
+    }
+    h.drop_at(start + egui::vec2(38.0, 0.0));
+    h.run();
+    let x = |d: &Design| d.prepare().pose_at_phase(0.0).unwrap()[g].x;
+    let after = h.state().doc().design.clone();
+    assert!(
+        x(&after) > x(&d) + 5.0,
+        "G x {} → {}: the drag panned instead",
+        x(&d),
+        x(&after)
+    );
+    assert_eq!(h.state().history().undo_len(), 1);
+    // The thigh K–H is the user's, measured: K cannot leave its circle about H. One
+    // drag, one word of it, however many frames.
+    let k = d.linkage.joint_id("K").unwrap();
+    let at = h.state().joint_screen_pos(k).unwrap();
+    let before = h.state().toasts().len();
+    h.drag_at(at);
+    h.run();
+    for step in 1..=30 {
+        h.hover_at(at + egui::vec2(0.0, -3.0 * step as f32));
+        h.run();
+    }
+    h.drop_at(at + egui::vec2(0.0, -90.0));
+    h.run();
+    let said: Vec<&str> = h.state().toasts()[before..]
+        .iter()
+        .filter(|t| t.error)
+        .map(|t| t.text.as_str())
+        .collect();
+    assert_eq!(said.len(), 1, "{said:?}");
+}

@@ -149,7 +149,7 @@ impl ExolinkApp {
             .collect();
         let reference = c.reference.clone();
         let response = Plot::new("pareto")
-            .height((height - 30.0).max(60.0) as f32)
+            .height(super::plots::plot_height(ui, height as f32))
             .legend(Legend::default())
             .x_axis_label("motor energy per cycle (J)")
             .y_axis_label("J (rad²)")

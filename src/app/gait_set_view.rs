@@ -116,16 +116,13 @@ impl ExolinkApp {
                 .on_hover_text("Gait files, a long table (a subject or speed column) or an exolink-gait-set file")
                 .clicked()
                 && super::first_pass(ui)
-                && let Some(p) = self.dialogs.pick(false, "", super::GAIT_SET_FILTERS)
             {
-                match crate::io::project::load_gait_cases(&p) {
-                    Ok(cases) => {
-                        let mut s = set.clone();
-                        s.others.extend(cases);
-                        edited = Some(s);
-                    }
-                    Err(e) => self.toast_error(format!("Cannot add gaits from {}: {e}", p.display())),
-                }
+                self.ask_file(
+                    super::FilePurpose::AddGaits,
+                    super::BrowseKind::Open,
+                    "",
+                    super::GAIT_SET_FILTERS,
+                );
             }
             if ui
                 .add_enabled(!set.others.is_empty(), egui::Button::new("Clear"))
@@ -152,6 +149,19 @@ impl ExolinkApp {
         }
         self.measure_rows(ui, &doc);
         self.curve_rows(ui, &doc);
+    }
+
+    /// Adds the gaits of file `p` (gait files, long tables, set files) to the study's
+    /// set, one undo step; a file that cannot be read is reported and changes nothing.
+    pub fn add_gaits_from(&mut self, p: &std::path::Path) {
+        match crate::io::project::load_gait_cases(p) {
+            Ok(cases) => {
+                let mut s = self.doc().gait_set.clone();
+                s.others.extend(cases);
+                self.edit(Command::SetGaitSet(Box::new(s)), None);
+            }
+            Err(e) => self.toast_error(format!("Cannot add gaits from {}: {e}", p.display())),
+        }
     }
 
     /// "Adjustables curve": one synthesis per number of adjustables (the study's

@@ -7,6 +7,8 @@ mod atlas_view;
 mod autosave;
 pub mod canvas;
 mod codesign;
+mod dialogs;
+mod file_browser;
 mod gait_set_view;
 pub mod jobs;
 mod panels;
@@ -15,6 +17,9 @@ mod preview;
 mod screen_view;
 mod sketch;
 
+pub use dialogs::Dialogs;
+use dialogs::FilePurpose;
+use file_browser::BrowseKind;
 pub use panels::Export;
 
 use crate::geom::Vec2;
@@ -92,47 +97,10 @@ pub struct AppOptions {
     pub clock: Clock,
     /// Read and write settings (theme, recent files) through eframe's storage.
     pub persist: bool,
-    /// Where file dialogs get their answers: the native dialogs, or (in tests) a queue
-    /// of paths, one taken per dialog (an empty queue is a cancelled dialog).
+    /// Where file dialogs get their answers: the system's dialogs (exolink's own
+    /// browser where none answers), exolink's own, or (in tests) a queue of paths, one
+    /// taken per dialog (an empty queue is a cancelled dialog).
     pub dialogs: Dialogs,
-}
-
-/// File dialogs: native, or scripted for tests.
-#[derive(Clone, Debug, Default)]
-pub enum Dialogs {
-    /// The platform's dialogs (rfd).
-    #[default]
-    Native,
-    /// Each dialog returns the next path of the queue.
-    Scripted(Arc<std::sync::Mutex<std::collections::VecDeque<PathBuf>>>),
-}
-
-impl Dialogs {
-    /// A file to open (`save` false) or to save to, with the given filters.
-    fn pick(&self, save: bool, name: &str, filters: &[(&str, &[&str])]) -> Option<PathBuf> {
-        match self {
-            Dialogs::Native => {
-                let mut d = rfd::FileDialog::new();
-                for (label, ext) in filters {
-                    d = d.add_filter(*label, ext);
-                }
-                if save {
-                    d.set_file_name(name).save_file()
-                } else {
-                    d.pick_file()
-                }
-            }
-            Dialogs::Scripted(q) => q.lock().ok()?.pop_front(),
-        }
-    }
-
-    /// A folder to use.
-    fn pick_folder(&self) -> Option<PathBuf> {
-        match self {
-            Dialogs::Native => rfd::FileDialog::new().pick_folder(),
-            Dialogs::Scripted(q) => q.lock().ok()?.pop_front(),
-        }
-    }
 }
 
 /// File kinds the app opens as studies, and those it imports as gaits.
@@ -225,6 +193,9 @@ struct JointDrag {
     pose: Vec<Vec2>,
     design: Design,
     phase: f64,
+    /// Whether this drag has said why the joint cannot move (once a drag, not once a
+    /// frame).
+    warned: bool,
 }
 
 /// The exolink application.
@@ -259,6 +230,8 @@ pub struct ExolinkApp {
     autosave_file: Option<autosave::Slot>,
     persist: bool,
     dialogs: Dialogs,
+    /// The file dialog under way, if any.
+    dialog: Option<dialogs::OpenDialog>,
     render_state: Option<egui_wgpu::RenderState>,
     panels: panels::PanelState,
     last_canvas: Option<(egui::Rect, View)>,
@@ -321,6 +294,7 @@ impl ExolinkApp {
             autosave_file,
             persist: options.persist,
             dialogs: options.dialogs,
+            dialog: None,
             render_state,
             panels: panels::PanelState::default(),
             last_canvas: None,
@@ -522,9 +496,7 @@ impl ExolinkApp {
     fn save_as(&mut self) {
         let name = format!("{}.exoproj", self.history.doc().design.name.replace(['/', '\\'], "_"));
         let filters: &[(&str, &[&str])] = &[("exolink project", &["exoproj"])];
-        if let Some(p) = self.dialogs.pick(true, &name, filters) {
-            self.save_to(&p);
-        }
+        self.ask_file(FilePurpose::SaveStudy, BrowseKind::Save, &name, filters);
     }
 
     /// Imports a gait file into the study (one undo step); the import report is kept
@@ -564,9 +536,7 @@ impl ExolinkApp {
 
     /// File → Import gait…: a file dialog, then [`ExolinkApp::import_gait`].
     pub fn import_gait_dialog(&mut self) {
-        if let Some(p) = self.dialogs.pick(false, "", GAIT_FILTERS) {
-            self.import_gait(&p);
-        }
+        self.ask_file(FilePurpose::ImportGait, BrowseKind::Open, "", GAIT_FILTERS);
     }
 
     fn request(&mut self, what: Pending) {
@@ -589,9 +559,7 @@ impl ExolinkApp {
                 self.open_path(&p);
             }
             Pending::Open(None) => {
-                if let Some(p) = self.dialogs.pick(false, "", STUDY_FILTERS) {
-                    self.open_path(&p);
-                }
+                self.ask_file(FilePurpose::OpenStudy, BrowseKind::Open, "", STUDY_FILTERS);
             }
             Pending::Quit => {
                 self.allow_close = true;
@@ -669,17 +637,8 @@ impl ExolinkApp {
             Export::Gif => ("gif", "GIF animation"),
             Export::Html => ("html", "HTML report"),
         };
-        let Some(path) = rfd::FileDialog::new()
-            .add_filter(label, &[ext])
-            .set_file_name(format!("{}.{ext}", d.name.replace(['/', '\\'], "_")))
-            .save_file()
-        else {
-            return;
-        };
-        match self.export_to(what, &path) {
-            Ok(()) => self.toast(format!("Exported {}", path.display())),
-            Err(e) => self.toast_error(format!("Export failed: {e}")),
-        }
+        let name = format!("{}.{ext}", d.name.replace(['/', '\\'], "_"));
+        self.ask_file(FilePurpose::Export(what), BrowseKind::Save, &name, &[(label, &[ext])]);
     }
 
     /// Writes an export of the last good design to `path` (atomically).
@@ -891,6 +850,7 @@ impl ExolinkApp {
                         }
                     }
                 });
+                self.dialogs_menu(ui);
                 ui.separator();
                 if ui
                     .add(egui::Button::new("Quit").shortcut_text(ctx.format_shortcut(&keys::QUIT)))
@@ -1115,8 +1075,15 @@ impl ExolinkApp {
             (Some(p), Some(at), true) if self.drag.is_none() => canvas::joint_at(p, &view, rect, at, 9.0),
             _ => None,
         };
+        // The joint under the button where it went down: a fast drag is recognised
+        // only once the pointer has left it.
+        let pressed_on = ui.input(|i| i.pointer.press_origin());
+        let picked = match (&pose, pressed_on, preview.is_none()) {
+            (Some(p), Some(at), true) => canvas::joint_at(p, &view, rect, at, 9.0),
+            _ => None,
+        };
         if response.drag_started_by(egui::PointerButton::Primary)
-            && let (Some(j), Some(p)) = (self.hover, &pose)
+            && let (Some(j), Some(p)) = (picked, &pose)
         {
             let gesture = self.new_gesture();
             self.drag = Some(JointDrag {
@@ -1125,6 +1092,7 @@ impl ExolinkApp {
                 pose: p.clone(),
                 design: self.good.clone(),
                 phase,
+                warned: false,
             });
             self.anim.playing = false;
         }
@@ -1234,8 +1202,11 @@ impl ExolinkApp {
                 self.edit(cmd, Some(drag.gesture));
             }
             Err(e) => {
-                if !self.toasts.last().is_some_and(|t| t.text.ends_with(&e.to_string())) {
+                if !drag.warned {
                     self.toast_error(format!("Cannot move {}: {e}", lk.joints[drag.joint]));
+                    if let Some(d) = self.drag.as_mut() {
+                        d.warned = true;
+                    }
                 }
             }
         }
@@ -1474,6 +1445,7 @@ impl eframe::App for ExolinkApp {
         self.toasts_ui(&ctx);
         self.modals(&ctx);
         self.types_window(&ctx);
+        self.dialog_frame(&ctx);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {

@@ -110,7 +110,7 @@ impl ExolinkApp {
             ));
         }
         Plot::new("energy")
-            .height(h)
+            .height(plot_height(ui, h))
             .legend(Legend::default())
             .y_axis_label("motor energy per cycle (J)")
             .x_axis_formatter(|m, _| {
@@ -151,11 +151,9 @@ impl ExolinkApp {
         if pts.is_empty() && self.panels.synth.is_none() {
             ui.label("Run a synthesis (Run > Dimensional synthesis) to see its convergence here.");
         }
-        let top = ui.cursor().top();
         self.synthesis_status(ui);
-        let used = ui.cursor().top() - top;
         Plot::new("convergence")
-            .height((h - used).max(60.0))
+            .height(plot_height(ui, h))
             .x_axis_label("generation")
             // Short enough to fit beside a low plot (a long rotated label ran
             // over the status lines above it).
@@ -172,6 +170,13 @@ impl ExolinkApp {
                 pui.line(Line::new("best J", PlotPoints::new(pts)).width(2.0));
             });
     }
+}
+
+/// The height (points) for a plot below what its tab drew above it: what is left of
+/// the panel, at most the tab's `h`. Never more than is left, or the panel would grow
+/// to fit it, the plot with it, every frame.
+pub(super) fn plot_height(ui: &egui::Ui, h: f32) -> f32 {
+    (ui.available_height() - 8.0).min(h).max(20.0)
 }
 
 /// The plot cursor at the animation's phase (% of the cycle).

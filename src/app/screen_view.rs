@@ -124,10 +124,8 @@ impl ExolinkApp {
     pub(super) fn screen_tab(&mut self, ui: &mut egui::Ui) -> bool {
         ui.label("An atlas screen: every leg synthesised on the study's gait, ranked, the best co-designed (exolink atlas screen).");
         ui.horizontal(|ui| {
-            if ui.button("Choose folder…").clicked()
-                && let Some(dir) = self.dialogs.pick_folder()
-            {
-                self.open_screen(dir);
+            if ui.button("Choose folder…").clicked() {
+                self.ask_file(super::FilePurpose::ScreenFolder, super::BrowseKind::Folder, "", &[]);
             }
             let folder = self.panels.screen.folder.clone();
             ui.label(folder.as_ref().map_or("no folder".into(), |f| f.display().to_string()));
