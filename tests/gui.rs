@@ -8,7 +8,7 @@
 mod common;
 
 use common::lab;
-use egui_kittest::{Harness, SnapshotOptions, kittest::Queryable};
+use egui_kittest::{Harness, SnapshotOptions, kittest::NodeT, kittest::Queryable};
 use exolink::Design;
 use exolink::app::{AppOptions, Clock, ExolinkApp};
 use exolink::render::{self, Gpu, View};
@@ -1507,4 +1507,47 @@ fn a_fast_drag_edits_the_joint_it_started_on_and_a_stuck_joint_says_so_once() {
         .map(|t| t.text.as_str())
         .collect();
     assert_eq!(said.len(), 1, "{said:?}");
+}
+
+#[test]
+fn results_computed_for_other_inputs_are_marked_stale() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = options(dir.path());
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 1600.0))
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts));
+    h.run();
+    // Room for the jobs at the bottom of the side panel.
+    h.get_by_label("Dimensions").click();
+    h.run();
+    h.get_by_label("Optimise springs").click();
+    h.step();
+    wait_until(&mut h, "the spring cases", &|h| h.query_by_label("saving").is_some());
+    h.run();
+    assert!(h.query_by_label_contains("Stale:").is_none());
+    assert!(!h.state().springs_stale());
+    // The springs themselves are what the optimisation finds: turning one on changes
+    // none of its inputs.
+    let mut hip = h.state().doc().hip_spring.clone();
+    hip.enabled = true;
+    let knee = h.state().doc().knee_spring.clone();
+    h.state_mut().edit(Command::SetSprings(hip, knee), None);
+    h.run();
+    assert!(!h.state().springs_stale());
+    // Another body mass: the result is marked stale and cannot be applied.
+    let mut subject = h.state().doc().subject.clone();
+    subject.thesis_masses = false;
+    subject.body_mass_kg = 90.0;
+    h.state_mut().edit(Command::SetSubject(subject), None);
+    h.run();
+    assert!(h.state().springs_stale());
+    h.get_by_label_contains("Stale: the design, subject, speed or hardware changed");
+    let apply: Vec<_> = h.query_all_by_label("Apply").collect();
+    assert!(!apply.is_empty() && apply.iter().all(|b| b.accesskit_node().is_disabled()));
+    // Back to the inputs it was computed for: no longer stale.
+    h.state_mut().undo();
+    h.run();
+    assert!(!h.state().springs_stale());
+    assert!(h.query_by_label_contains("Stale:").is_none());
 }

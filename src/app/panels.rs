@@ -78,10 +78,16 @@ pub struct PanelState {
     pub k_max: f64,
     /// Spring optimisation job.
     pub springs: Option<Task<Vec<SpringCase>>>,
+    /// What the spring optimisation was run for ([`ExolinkApp::dynamics_inputs`]).
+    springs_for: Option<crate::study::Document>,
     /// Predictive-dynamics job.
     pub pd: Option<Task<PdResult>>,
+    /// What the predictive dynamics were run for.
+    pd_for: Option<crate::study::Document>,
     /// Design-procedure job.
     pub procedure: Option<Task<ProcedureResult>>,
+    /// What the procedure was run for: the gait set and its settings.
+    procedure_for: Option<(crate::gait::set::GaitSet, ProcedureSettings)>,
     /// Type picker open.
     pub show_types: bool,
     types: Option<Task<Vec<TypeThumb>>>,
@@ -120,8 +126,11 @@ impl Default for PanelState {
             springs_clutched: true,
             k_max: 200.0,
             springs: None,
+            springs_for: None,
             pd: None,
+            pd_for: None,
             procedure: None,
+            procedure_for: None,
             show_types: false,
             types: None,
             picker_tab: PickerTab::Family,
@@ -211,6 +220,13 @@ fn start_row<T: Send + 'static>(ui: &mut egui::Ui, label: &str, task: Option<&Ta
         }
     });
     clicked
+}
+
+/// Says that a result shown below was computed for other inputs, when `stale`.
+fn stale_line(ui: &mut egui::Ui, stale: bool, why: &str) {
+    if stale {
+        ui.colored_label(ui.visuals().warn_fg_color, format!("Stale: {why}."));
+    }
 }
 
 /// A finished task's result; its error is shown in red. `None` while it runs or when
@@ -951,6 +967,24 @@ impl ExolinkApp {
         }
     }
 
+    /// What the spring optimisation and the predictive dynamics depend on: the study
+    /// with the last good design, its own springs left out (both find springs).
+    fn dynamics_inputs(&self) -> crate::study::Document {
+        crate::study::Document {
+            hip_spring: crate::study::SpringSetting::off(),
+            knee_spring: crate::study::SpringSetting::off(),
+            ..self.good_document()
+        }
+    }
+
+    /// Whether the spring optimisation's result is for other inputs than the study's now.
+    pub fn springs_stale(&self) -> bool {
+        self.panels
+            .springs_for
+            .as_ref()
+            .is_some_and(|d| *d != self.dynamics_inputs())
+    }
+
     /// True when the finished synthesis found a feasible design.
     pub fn synthesis_feasible(&self) -> bool {
         self.panels
@@ -1008,12 +1042,19 @@ impl ExolinkApp {
             self.panels.springs_clutched,
             self.panels.k_max,
         ));
+        self.panels.springs_for = Some(self.dynamics_inputs());
     }
 
     fn springs_result(&mut self, ui: &mut egui::Ui) {
         let Some(cases) = finished(ui, self.panels.springs.as_mut()) else {
             return;
         };
+        let stale = self.springs_stale();
+        stale_line(
+            ui,
+            stale,
+            "the design, subject, speed or hardware changed since: optimise again",
+        );
         let mut apply = None;
         egui::Grid::new("spring cases")
             .num_columns(4)
@@ -1030,7 +1071,12 @@ impl ExolinkApp {
                     ui.label(format!("{:.1} %", c.saving_percent));
                     if c.springs.is_empty() {
                         ui.label("");
-                    } else if ui.button("Apply").on_hover_text(spring_text(c)).clicked() {
+                    } else if ui
+                        .add_enabled(!stale, egui::Button::new("Apply"))
+                        .on_hover_text(spring_text(c))
+                        .on_disabled_hover_text("Optimised for other inputs: optimise again")
+                        .clicked()
+                    {
                         apply = Some(i);
                     }
                     ui.end_row();
@@ -1058,12 +1104,23 @@ impl ExolinkApp {
         };
         let speed = self.doc().settings.speed_fraction;
         self.panels.pd = Some(start_pd(&self.good, mass, speed, outs));
+        self.panels.pd_for = Some(self.dynamics_inputs());
     }
 
     fn pd_result(&mut self, ui: &mut egui::Ui) {
         let Some(r) = finished(ui, self.panels.pd.as_mut()) else {
             return;
         };
+        let stale = self
+            .panels
+            .pd_for
+            .as_ref()
+            .is_some_and(|d| *d != self.dynamics_inputs());
+        stale_line(
+            ui,
+            stale,
+            "the design, subject, speed or hardware changed since: run again",
+        );
         ui.label(format!(
             "Energy {:.2} J per cycle; timing error {:.2} % of the cycle",
             r.energy_j,
@@ -1076,7 +1133,11 @@ impl ExolinkApp {
                 off * 100.0
             ));
         }
-        if !r.springs.is_empty() && ui.button("Apply these springs").clicked() {
+        if !r.springs.is_empty()
+            && ui
+                .add_enabled(!stale, egui::Button::new("Apply these springs"))
+                .clicked()
+        {
             let doc = self.doc().clone();
             let mut h = doc.hip_spring.clone();
             let mut kn = doc.knee_spring.clone();
@@ -1107,13 +1168,21 @@ impl ExolinkApp {
             ..self.doc().procedure_settings()
         };
         let set = self.doc().gait_set_cases();
-        self.panels.procedure = Some(start_procedure(&set, settings));
+        self.panels.procedure = Some(start_procedure(&set, settings.clone()));
+        self.panels.procedure_for = Some((set, settings));
     }
 
     fn procedure_result(&mut self, ui: &mut egui::Ui) {
         let Some(r) = finished(ui, self.panels.procedure.as_mut()) else {
             return;
         };
+        let now = (self.doc().gait_set_cases(), self.doc().procedure_settings());
+        let stale = self
+            .panels
+            .procedure_for
+            .as_ref()
+            .is_some_and(|(set, st)| *set != now.0 || st.problem != now.1.problem || st.seed != now.1.seed);
+        stale_line(ui, stale, "the gaits or the limits changed since: run again");
         let mut open = None;
         egui::Grid::new("procedure")
             .num_columns(3)

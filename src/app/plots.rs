@@ -89,11 +89,16 @@ impl ExolinkApp {
             }
         }
         let mut opt = Vec::new();
+        let stale = self.springs_stale();
         if let Some(Some(Ok(cases))) = self.panels.springs.as_mut().map(|t| t.poll().cloned()) {
             for (i, c) in cases.iter().enumerate() {
                 opt.push(
                     Bar::new(i as f64 + 0.4, c.energy_j)
-                        .name(format!("{} (optimised)", c.case))
+                        .name(format!(
+                            "{} (optimised{})",
+                            c.case,
+                            if stale { " for other inputs: stale" } else { "" }
+                        ))
                         .width(0.35),
                 );
                 labels.push(([i as f64 + 0.4, c.energy_j], format!("{:.2} J", c.energy_j)));
