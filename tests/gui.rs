@@ -995,6 +995,48 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     assert!(!front.is_empty(), "the front is empty");
     assert!(front.iter().all(|p| p.feasible()));
     h.get_by_label_contains("designs on the front");
+    // The colour scale of the peak torque, and D112's marker clear of the legend.
+    h.get_by_label("colour: peak torque");
+    let d112 = h.state().codesign_reference_pos().expect("the D112 marker");
+    for entry in h.query_all_by_label_contains("thesis D112") {
+        assert!(
+            !entry.rect().expand(6.0).contains(d112),
+            "the legend covers D112's marker"
+        );
+    }
+    // Hovering a point: its figures (on the plot's line and in a tooltip), and its
+    // preview on the canvas named as a co-design's.
+    // The front design drawn farthest from any other (several can share a pixel).
+    let pos: Vec<egui::Pos2> = (0..front.len())
+        .map(|k| h.state().codesign_point_pos(k).expect("every front design is drawn"))
+        .collect();
+    let apart = |k: usize| {
+        (0..pos.len())
+            .filter(|&o| o != k)
+            .map(|o| pos[k].distance(pos[o]))
+            .fold(f32::INFINITY, f32::min)
+    };
+    let k = (0..pos.len()).max_by(|&a, &b| apart(a).total_cmp(&apart(b))).unwrap();
+    h.hover_at(pos[k]);
+    // The tooltip shows once the pointer rests.
+    for _ in 0..60 {
+        h.step();
+    }
+    h.run();
+    let line = format!("Front design #{}: J {:.5} rad²", k + 1, front[k].objectives[0]);
+    h.get_by_label_contains(&line);
+    h.get_by_label(&format!("front design #{}", k + 1));
+    h.get_by_label("click to apply it to the study");
+    assert!(
+        h.state()
+            .preview_label()
+            .is_some_and(|l| l.starts_with(&format!("co-design front #{}", k + 1))),
+        "{:?}",
+        h.state().preview_label()
+    );
+    h.hover_at(egui::pos2(5.0, 5.0));
+    h.run();
+    h.get_by_label_contains("Hover a point for its figures");
     let steps = h.state().history().undo_len();
     assert!(h.state_mut().apply_codesign(0));
     h.run();

@@ -24,6 +24,8 @@ pub struct CodesignState {
     pub max_extent: f64,
     hovered: Option<(usize, Preview)>,
     finished: bool,
+    /// Where the plot drew the front last frame (screen from plot coordinates).
+    transform: Option<egui_plot::PlotTransform>,
 }
 
 impl CodesignState {
@@ -104,6 +106,7 @@ impl ExolinkApp {
             max_extent: 2000.0,
             hovered: None,
             finished: false,
+            transform: None,
         });
         self.prefs.plot_tab = super::plots::PlotTab::Codesign;
     }
@@ -148,19 +151,34 @@ impl ExolinkApp {
             .map(|(k, p)| (*k, [p.objectives[1], p.objectives[0]], p.objectives[2]))
             .collect();
         let reference = c.reference.clone();
+        // Colour for peak torque: green (low) to red (high) over the shown range.
+        let (lo, hi) = shown
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |a, s| (a.0.min(s.2), a.1.max(s.2)));
+        torque_scale(ui, lo, hi);
+        // One line, always there (no widget below it moves): the hovered design's
+        // figures, or what hovering does.
+        let line = c
+            .hovered
+            .as_ref()
+            .and_then(|h| c.front.get(h.0).map(|p| figures_line(h.0, p)));
+        ui.label(line.unwrap_or_else(|| "Hover a point for its figures; click it to apply that design.".into()));
+        // Room above the highest point for the legend, so it hides no marker.
+        let ys = shown
+            .iter()
+            .map(|s| s.1[1])
+            .chain(reference.iter().map(|r| r.objective_j));
+        let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |a, y| (a.0.min(y), a.1.max(y)));
+        let headroom = if y1 > y0 { y1 + 0.35 * (y1 - y0) } else { y1 * 1.35 };
         let response = Plot::new("pareto")
             .height(super::plots::plot_height(ui, height as f32))
-            .legend(Legend::default())
+            .legend(Legend::default().position(egui_plot::Corner::RightTop))
+            .include_y(if headroom.is_finite() { headroom } else { 0.0 })
             .x_axis_label("motor energy per cycle (J)")
             .y_axis_label("J (rad²)")
             .show(ui, |pui| {
-                // Colour for peak torque: green (low) to red (high) over the shown range.
-                let (lo, hi) = shown
-                    .iter()
-                    .fold((f64::INFINITY, 0.0f64), |a, s| (a.0.min(s.2), a.1.max(s.2)));
                 for (_, xy, tau) in &shown {
-                    let u = if hi > lo { ((tau - lo) / (hi - lo)) as f32 } else { 0.0 };
-                    let color = egui::Color32::from_rgb((60.0 + 190.0 * u) as u8, (190.0 - 130.0 * u) as u8, 70);
+                    let color = torque_colour(tau_share(*tau, lo, hi));
                     pui.points(
                         Points::new("front (colour: peak torque)", PlotPoints::new(vec![*xy]))
                             .radius(4.0)
@@ -175,15 +193,47 @@ impl ExolinkApp {
                             .color(egui::Color32::from_rgb(40, 110, 190)),
                     );
                 }
-                pui.pointer_coordinate().map(|p| (p, pui.plot_bounds()))
+                (
+                    pui.pointer_coordinate().map(|p| (p, pui.plot_bounds())),
+                    *pui.transform(),
+                )
             });
-        let hovered = response.inner.and_then(|(p, bounds)| nearest(&shown, p, &bounds));
-        self.codesign_hover(hovered);
-        if response.response.clicked()
-            && let Some(k) = hovered
+        let (at, transform) = response.inner;
+        c.transform = Some(transform);
+        let hovered = at.and_then(|(p, bounds)| nearest(&shown, p, &bounds));
+        let clicked = response.response.clicked();
+        if let Some(k) = hovered
+            && let Some(p) = c.front.get(k)
         {
+            // At once, not after egui's hover delay: the point is what is hovered, and
+            // the plot under it keeps moving the pointer's coordinates.
+            egui::Popup::from_response(&response.response)
+                .kind(egui::PopupKind::Tooltip)
+                .at_pointer()
+                .gap(12.0)
+                .open(true)
+                .show(|ui| point_tooltip(ui, k, p));
+        }
+        self.codesign_hover(hovered);
+        if clicked && let Some(k) = hovered {
             self.apply_codesign(k);
         }
+    }
+
+    /// Where the thesis design's marker was drawn last frame (points), if shown.
+    pub fn codesign_reference_pos(&self) -> Option<egui::Pos2> {
+        let c = self.panels.codesign.as_ref()?;
+        let r = c.reference.as_ref()?;
+        let t = c.transform.as_ref()?;
+        Some(t.position_from_point(&egui_plot::PlotPoint::new(r.energy_j, r.objective_j)))
+    }
+
+    /// Where front design `k` was drawn on the screen last frame (points).
+    pub fn codesign_point_pos(&self, k: usize) -> Option<egui::Pos2> {
+        let c = self.panels.codesign.as_ref()?;
+        let p = c.front.get(k)?;
+        let t = c.transform.as_ref()?;
+        Some(t.position_from_point(&egui_plot::PlotPoint::new(p.objectives[1], p.objectives[0])))
     }
 
     /// Solves the hovered design for the canvas (once per newly hovered point).
@@ -193,11 +243,75 @@ impl ExolinkApp {
             None => c.hovered = None,
             Some(k) if c.hovered.as_ref().is_some_and(|h| h.0 == k) => {}
             Some(k) => {
-                let design = c.problem.design(&c.front[k].values, "co-design preview");
-                c.hovered = Preview::of(design).map(|p| (k, p));
+                let p = &c.front[k];
+                let design = c.problem.design(&p.values, "co-design preview");
+                let what = format!(
+                    "co-design front #{} (J {:.4}, {:.2} J, {:.2} N·m)",
+                    k + 1,
+                    p.objectives[0],
+                    p.objectives[1],
+                    p.objectives[2]
+                );
+                c.hovered = Preview::of(design).map(|mut pv| {
+                    pv.what = what;
+                    (k, pv)
+                });
             }
         }
     }
+}
+
+/// Where peak torque `tau` lies between `lo` and `hi` (0–1; 0 when they coincide).
+fn tau_share(tau: f64, lo: f64, hi: f64) -> f32 {
+    if hi > lo { ((tau - lo) / (hi - lo)) as f32 } else { 0.0 }
+}
+
+/// The front's colour at share `u` of the peak-torque range: green to red.
+fn torque_colour(u: f32) -> egui::Color32 {
+    egui::Color32::from_rgb((60.0 + 190.0 * u) as u8, (190.0 - 130.0 * u) as u8, 70)
+}
+
+/// The colour scale of the front's peak torque, `lo` to `hi` N·m, in five steps.
+fn torque_scale(ui: &mut egui::Ui, lo: f64, hi: f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return;
+    }
+    ui.horizontal(|ui| {
+        ui.label("colour: peak torque");
+        for i in 0..5 {
+            let u = i as f32 / 4.0;
+            let tau = lo + f64::from(u) * (hi - lo);
+            let (swatch, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+            ui.painter().rect_filled(swatch, 2.0, torque_colour(u));
+            ui.label(format!("{tau:.2}"));
+        }
+        ui.label("N·m");
+    });
+}
+
+/// Front design `k`'s figures on one line.
+fn figures_line(k: usize, p: &Point) -> String {
+    let [j, e, t, x] = p.objectives;
+    format!(
+        "Front design #{}: J {j:.5} rad², {e:.3} J per cycle, peak torque {t:.3} N·m, extent {x:.0} mm, transmission ≥ {:.1}°",
+        k + 1,
+        p.min_transmission_deg
+    )
+}
+
+/// The figures of front design `k` (`p`), under the pointer.
+fn point_tooltip(ui: &mut egui::Ui, k: usize, p: &Point) {
+    ui.strong(format!("front design #{}", k + 1));
+    let [j, e, t, x] = p.objectives;
+    ui.label(format!("J {j:.5} rad²"));
+    ui.label(format!("motor energy {e:.3} J per cycle"));
+    ui.label(format!("peak torque {t:.3} N·m"));
+    ui.label(format!(
+        "extent {x:.1} mm; footprint {:.0} × {:.0} mm",
+        p.footprint_mm[0], p.footprint_mm[1]
+    ));
+    ui.label(format!("worst transmission angle {:.1}°", p.min_transmission_deg));
+    ui.weak("click to apply it to the study");
 }
 
 /// The shown point nearest to the pointer, within 3 % of the plot's size.

@@ -1152,11 +1152,11 @@ impl ExolinkApp {
                 ui.visuals().strong_text_color(),
             );
         }
-        if preview.is_some() {
+        if let Some(p) = &preview {
             painter.text(
                 rect.left_top() + egui::vec2(10.0, 10.0),
                 egui::Align2::LEFT_TOP,
-                "preview: synthesis best so far",
+                format!("preview: {}", p.what),
                 egui::FontId::proportional(14.0),
                 ui.visuals().warn_fg_color,
             );

@@ -948,6 +948,11 @@ impl ExolinkApp {
         self.panels.preview().is_some()
     }
 
+    /// What the canvas's preview is, as it labels it.
+    pub fn preview_label(&self) -> Option<&str> {
+        self.panels.preview().map(|p| p.what.as_str())
+    }
+
     /// The synthesis's latest progress and whether it is paused.
     pub fn synthesis_progress(&self) -> Option<(crate::synthesis::Progress, bool)> {
         let j = self.panels.synth.as_ref()?;

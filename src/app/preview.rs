@@ -13,6 +13,8 @@ pub struct Preview {
     pub design: Design,
     /// Its joint paths.
     pub traces: Traces,
+    /// What it is, as the canvas labels it (e.g. `synthesis best so far`).
+    pub what: String,
 }
 
 impl Preview {
@@ -24,7 +26,12 @@ impl Preview {
     /// A design solved for the canvas, identified by `key` (the candidate's values).
     pub fn keyed(key: Vec<f64>, design: Design) -> Option<Preview> {
         let traces = Traces::of(&design, 120).ok()?;
-        Some(Preview { key, design, traces })
+        Some(Preview {
+            key,
+            design,
+            traces,
+            what: "synthesis best so far".into(),
+        })
     }
 
     /// True when this preview shows the candidate identified by `key`.
