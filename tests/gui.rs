@@ -1593,3 +1593,39 @@ fn results_computed_for_other_inputs_are_marked_stale() {
     assert!(!h.state().springs_stale());
     assert!(h.query_by_label_contains("Stale:").is_none());
 }
+
+#[test]
+fn warnings_in_the_summary_move_no_widget_below_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let mass_y = |h: &Harness<'static, ExolinkApp>| {
+        h.get_by_role_and_label(egui::accesskit::Role::SpinButton, "Body mass")
+            .rect()
+            .min
+            .y
+    };
+    let y0 = mass_y(&h);
+    let l10 = h.state().doc().design.linkage.param_id("l10").unwrap();
+    let v = h.state().doc().design.values[l10];
+    // Lengths either side of D112's: its figures turn worse and better than D112's
+    // (the orange lines come and go), the widgets below stay where they were.
+    let mut warned = 0;
+    for dv in [-12.0, -6.0, 6.0, 12.0, 0.0] {
+        h.state_mut().edit(
+            Command::SetParam {
+                index: l10,
+                value: v + dv,
+            },
+            None,
+        );
+        h.run();
+        warned += usize::from(h.query_all_by_label_contains("worse than D112").next().is_some());
+        assert_eq!(mass_y(&h), y0, "Body mass moved at l10 {:+}", dv);
+    }
+    assert!(warned > 0, "no edit made a figure worse than D112's");
+    // The feasibility line says why.
+    h.state_mut().edit(Command::SetParam { index: l10, value: v }, None);
+    h.run();
+    h.get_by_label("yes");
+}

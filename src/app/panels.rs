@@ -411,7 +411,8 @@ impl ExolinkApp {
             ui.label(format!("{:.2} mm", ev.sweep.min_margin_mm()));
             ui.end_row();
             ui.label("Feasible (ξ = 5 mm)");
-            ui.label(if ev.feasible(5.0) { "yes" } else { "no" });
+            let why = infeasible_because(ev, 5.0);
+            one_line(ui, why.map_or_else(|| "yes".into(), |w| format!("no: {w}")), None);
             ui.end_row();
         });
         if let Some(m) = &a.metrics {
@@ -1363,9 +1364,9 @@ fn limit_rows(ui: &mut egui::Ui, m: &crate::analysis::metrics::Metrics, doc: &cr
     let [mu_short, hole_short] = doc.short_of_limits(m);
     let line = |ui: &mut egui::Ui, set: Option<f64>, key: &str, short: Option<String>, met: String| {
         match (set, short) {
-            (None, _) => ui.label(format!("No {key} limit (the thesis's problem)")),
-            (Some(_), Some(s)) => ui.colored_label(warn, format!("Limit: {s}")),
-            (Some(_), None) => ui.label(met),
+            (None, _) => one_line(ui, format!("No {key} limit (the thesis's problem)"), None),
+            (Some(_), Some(s)) => one_line(ui, format!("Limit: {s}"), Some(warn)),
+            (Some(_), None) => one_line(ui, met, None),
         };
     };
     line(
@@ -1404,47 +1405,88 @@ fn engineering_rows(
     // figure's width changes during a drag.
     let row = |ui: &mut egui::Ui, label: &str, text: String, worse: Option<String>| {
         match worse {
-            Some(w) => ui.colored_label(warn, format!("{label}: {text} — worse than D112 ({w})")),
-            None => ui.label(format!("{label}: {text}")),
+            Some(w) => one_line(ui, format!("{label}: {text} — worse than D112 ({w})"), Some(warn)),
+            None => one_line(ui, format!("{label}: {text}"), None),
         };
     };
     let r = reference;
-    let worse = |bad: bool, v: String| (bad).then_some(v);
+    // Worse only where it shows: not at a figure that prints as D112's own.
+    let worse = |bad: bool, v: String, mine: &str| (bad && mine != v).then_some(v);
+    let energy = format!("{:.3} J", m.energy_j);
     row(
         ui,
         "Motor energy per cycle",
-        format!("{:.3} J", m.energy_j),
-        r.and_then(|r| worse(m.energy_j > r.energy_j, format!("{:.3} J", r.energy_j))),
+        energy.clone(),
+        r.and_then(|r| worse(m.energy_j > r.energy_j, format!("{:.3} J", r.energy_j), &energy)),
     );
+    let torque = format!("{:.3} N·m", m.peak_torque_nm);
     row(
         ui,
         "Peak motor torque",
-        format!("{:.3} N·m", m.peak_torque_nm),
+        torque.clone(),
         r.and_then(|r| {
             worse(
                 m.peak_torque_nm > r.peak_torque_nm,
                 format!("{:.3} N·m", r.peak_torque_nm),
+                &torque,
             )
         }),
     );
+    let mu = format!("{:.1}°", m.min_transmission_deg);
     row(
         ui,
         "Worst transmission",
-        format!("{:.1}° ({})", m.min_transmission_deg, m.worst_dyad),
+        format!("{mu} ({})", m.worst_dyad),
         r.and_then(|r| {
             worse(
                 m.min_transmission_deg < r.min_transmission_deg,
                 format!("{:.1}°", r.min_transmission_deg),
+                &mu,
             )
         }),
     );
+    let footprint = format!("{:.0} × {:.0} mm", m.footprint_mm[0], m.footprint_mm[1]);
     row(
         ui,
         "Footprint",
-        format!("{:.0} × {:.0} mm", m.footprint_mm[0], m.footprint_mm[1]),
+        footprint.clone(),
         r.and_then(|r| {
             let bad = m.footprint_mm[0] > r.footprint_mm[0] || m.footprint_mm[1] > r.footprint_mm[1];
-            worse(bad, format!("{:.0} × {:.0} mm", r.footprint_mm[0], r.footprint_mm[1]))
+            worse(
+                bad,
+                format!("{:.0} × {:.0} mm", r.footprint_mm[0], r.footprint_mm[1]),
+                &footprint,
+            )
         }),
     );
+}
+
+/// A summary line that never wraps, so that the widgets below stay put while it
+/// changes (a warning coming and going moved them under the pointer): cut to the
+/// panel's width, the whole line on hover.
+fn one_line(ui: &mut egui::Ui, text: String, colour: Option<egui::Color32>) {
+    let rich = egui::RichText::new(text.as_str());
+    let rich = match colour {
+        Some(c) => rich.color(c),
+        None => rich,
+    };
+    ui.add(egui::Label::new(rich).truncate()).on_hover_text(text);
+}
+
+/// Why evaluation `ev` is not feasible at margin `xi_mm` (the first reason), or `None`.
+fn infeasible_because(ev: &crate::analysis::evaluate::Evaluation, xi_mm: f64) -> Option<String> {
+    if !ev.sweep.assembles() || ev.objective_j.is_none() {
+        return Some("it does not close over the whole cycle".into());
+    }
+    let m = ev.sweep.min_margin_mm();
+    if m < xi_mm {
+        return Some(format!("singularity margin {m:.2} mm is under {xi_mm} mm"));
+    }
+    if let Some(f) = ev.four_bars.iter().find(|f| !f.crank_shortest_coupler_longest) {
+        return Some(format!("four-bar {} is not a crank-rocker", f.name));
+    }
+    ev.outputs
+        .iter()
+        .find(|o| !o.within_limits)
+        .map(|o| format!("{} leaves its joint limits", o.name))
 }
