@@ -1629,3 +1629,60 @@ fn warnings_in_the_summary_move_no_widget_below_them() {
     h.run();
     h.get_by_label("yes");
 }
+
+#[test]
+fn an_idle_edit_is_autosaved_without_input_and_recovers_still_linked_to_its_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    let study = dir.path().join("mine.exoproj");
+    exolink::io::project::save(&exolink::study::Document::new(Design::thesis()), &study).unwrap();
+    let mut opts = options(&data);
+    opts.design_path = Some(study.clone());
+    let mut h = harness_with(opts);
+    h.run();
+    assert_eq!(h.state().window_title_text(), "mine.exoproj — exolink");
+    let l3 = h.state().doc().design.linkage.param_id("l3").unwrap();
+    h.state_mut().edit(Command::SetParam { index: l3, value: 88.5 }, None);
+    h.run();
+    assert_eq!(h.state().window_title_text(), "mine.exoproj • — exolink");
+    let autosaves = || -> Vec<PathBuf> {
+        std::fs::read_dir(&data)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "exoproj"))
+            .collect()
+    };
+    assert!(autosaves().is_empty(), "autosaved at once");
+    // Nothing else will repaint: the app has asked for the frame its autosave needs.
+    let delay = h.output().viewport_output[&egui::ViewportId::ROOT].repaint_delay;
+    assert!(
+        delay > std::time::Duration::ZERO && delay <= std::time::Duration::from_secs(2),
+        "{delay:?}"
+    );
+    // That frame, 2.5 s later and with no input: the edit is autosaved.
+    h.state_mut().set_clock(Clock::Fixed(2.5));
+    h.step();
+    assert_eq!(autosaves().len(), 1);
+    // Undo back to the saved state: nothing unsaved, and the title says so.
+    h.state_mut().undo();
+    h.run();
+    assert!(!h.state().history().is_dirty());
+    assert_eq!(h.state().window_title_text(), "mine.exoproj — exolink");
+    h.state_mut().redo();
+    h.run();
+    // The instance goes without a clean exit; the next recovers the work, still the
+    // study of mine.exoproj (unsaved).
+    drop(h);
+    let mut next = harness(&data);
+    next.run();
+    next.get_by_label("Recover").click();
+    next.run();
+    assert_eq!(next.state().doc().design.value("l3"), Some(88.5));
+    assert!(next.state().history().is_dirty());
+    assert_eq!(next.state().window_title_text(), "mine.exoproj • — exolink");
+    assert!(
+        next.state().toasts().iter().any(|t| t.text.contains("mine.exoproj")),
+        "the recovery does not name the file"
+    );
+}

@@ -49,6 +49,12 @@ impl Drop for Slot {
     }
 }
 
+/// The file beside autosave `p` that names the study's own file, where it has one (so
+/// that a recovered study is still that file's).
+pub fn link_of(p: &Path) -> PathBuf {
+    p.with_extension("path")
+}
+
 /// (pid, instance) of an autosave file name.
 fn parse_name(name: &str) -> Option<(u32, u64)> {
     let rest = name.strip_prefix("autosave-")?.strip_suffix(".exoproj")?;

@@ -34,8 +34,10 @@ use std::sync::Arc;
 pub const APP_ID: &str = "exolink";
 /// Most recent files remembered.
 pub const MAX_RECENT: usize = 8;
-/// Seconds between autosaves of unsaved work.
+/// Seconds between autosaves of unsaved work while edits go on.
 pub const AUTOSAVE_EVERY_S: f64 = 20.0;
+/// Seconds after the last edit (once edits pause) that unsaved work is autosaved.
+pub const AUTOSAVE_AFTER_EDIT_S: f64 = 2.0;
 
 /// Keyboard shortcuts, shown in the menus and handled in one place.
 pub mod keys {
@@ -225,6 +227,12 @@ pub struct ExolinkApp {
     allow_close: bool,
     clock: Clock,
     last_autosave: f64,
+    /// The history state last autosaved.
+    autosaved: Option<u64>,
+    /// The history state last seen, and when it was first seen (clock s).
+    seen: (u64, f64),
+    /// The window title last set.
+    title: String,
     recovery: Option<PathBuf>,
     /// This instance's autosave file (one per running instance).
     autosave_file: Option<autosave::Slot>,
@@ -290,6 +298,9 @@ impl ExolinkApp {
             allow_close: false,
             clock: options.clock,
             last_autosave: 0.0,
+            autosaved: None,
+            seen: (0, 0.0),
+            title: String::new(),
             recovery,
             autosave_file,
             persist: options.persist,
@@ -581,26 +592,51 @@ impl ExolinkApp {
     }
 
     /// Writes unsaved work (the whole study, with the last design that assembled) to
-    /// this instance's autosave file in the data folder.
-    fn autosave(&mut self) {
+    /// this instance's autosave file in the data folder, with the study's own file's
+    /// path beside it: [`AUTOSAVE_AFTER_EDIT_S`] after the last edit, or every
+    /// [`AUTOSAVE_EVERY_S`] while edits go on. Returns how long until one is due (s),
+    /// for the frame that must come then whether or not anything else repaints.
+    fn autosave(&mut self) -> Option<f64> {
         let now = self.clock.now();
-        if !self.history.is_dirty() || now - self.last_autosave < AUTOSAVE_EVERY_S {
-            return;
+        let rev = self.history.revision();
+        if rev != self.seen.0 {
+            self.seen = (rev, now);
+        }
+        if !self.history.is_dirty() || self.autosaved == Some(rev) {
+            return None;
+        }
+        let p = self.autosave_path()?;
+        let wait = (AUTOSAVE_AFTER_EDIT_S - (now - self.seen.1)).min(AUTOSAVE_EVERY_S - (now - self.last_autosave));
+        if wait > 0.0 {
+            return Some(wait);
         }
         self.last_autosave = now;
-        let Some(p) = self.autosave_path() else { return };
+        self.autosaved = Some(rev);
         if let Some(dir) = p.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        if let Err(e) = crate::io::project::save(&self.good_study(), &p) {
+        let linked = self.path.as_ref().map(|f| f.display().to_string());
+        let written = crate::io::project::save(&self.good_study(), &p)
+            .map_err(|e| e.to_string())
+            .and_then(|()| match linked {
+                Some(f) => crate::files::write_atomic(&autosave::link_of(&p), f.as_bytes()).map_err(|e| e.to_string()),
+                None => {
+                    let _ = std::fs::remove_file(autosave::link_of(&p));
+                    Ok(())
+                }
+            });
+        if let Err(e) = written {
             self.toast_error(format!("Autosave failed: {e}"));
         }
+        None
     }
 
     fn remove_autosave(&mut self) {
         if let Some(p) = self.autosave_path() {
+            let _ = std::fs::remove_file(autosave::link_of(&p));
             let _ = std::fs::remove_file(p);
         }
+        self.autosaved = None;
     }
 
     /// Restores the autosaved study of an instance that did not close normally, found at
@@ -611,9 +647,18 @@ impl ExolinkApp {
             Ok(doc) => {
                 self.edit(Command::ReplaceDocument(Box::new(doc)), None);
                 self.fit_requested = true;
+                // Still the study of the file it was opened from (unsaved).
+                let link = autosave::link_of(&p);
+                if let Ok(f) = std::fs::read_to_string(&link) {
+                    self.path = Some(PathBuf::from(f.trim_end()));
+                }
                 // The work now lives in this instance (and its own autosave).
+                let _ = std::fs::remove_file(&link);
                 let _ = std::fs::remove_file(&p);
-                self.toast("Recovered the autosaved study");
+                self.toast(match &self.path {
+                    Some(f) => format!("Recovered the autosaved study of {}", f.display()),
+                    None => "Recovered the autosaved study".into(),
+                });
                 true
             }
             Err(e) => {
@@ -931,6 +976,27 @@ impl ExolinkApp {
                 }
             });
         });
+    }
+
+    /// The window's title: the study's file (or "unsaved study") and a dot while there
+    /// is unsaved work, set when it changes.
+    fn window_title(&mut self, ctx: &egui::Context) {
+        let name = self
+            .path
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map_or_else(|| "unsaved study".to_string(), |f| f.to_string_lossy().into_owned());
+        let dirty = if self.history.is_dirty() { " •" } else { "" };
+        let title = format!("{name}{dirty} — {APP_ID}");
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+    }
+
+    /// The window's title as last set.
+    pub fn window_title_text(&self) -> &str {
+        &self.title
     }
 
     fn status_bar(&mut self, ui: &mut egui::Ui) {
@@ -1298,6 +1364,7 @@ impl ExolinkApp {
                     // The orphan goes, not this instance's own (still empty) slot, or it
                     // would be offered again at every start.
                     if let Some(p) = self.recovery.take() {
+                        let _ = std::fs::remove_file(autosave::link_of(&p));
                         let _ = std::fs::remove_file(p);
                     }
                 }
@@ -1397,7 +1464,10 @@ impl eframe::App for ExolinkApp {
         if self.panels.poll_jobs() {
             self.collect_job_results();
         }
-        self.autosave();
+        if let Some(wait) = self.autosave() {
+            ctx.request_repaint_after(std::time::Duration::from_secs_f64(wait.max(0.05)));
+        }
+        self.window_title(ctx);
         if self.anim.playing || self.panels.any_running() {
             ctx.request_repaint();
         }

@@ -639,12 +639,17 @@ pub const MAX_UNDO: usize = 500;
 #[derive(Clone, Debug)]
 pub struct History {
     current: Document,
-    undo: Vec<(Document, String)>,
-    redo: Vec<(Document, String)>,
+    /// Earlier states: the document, the step's label and the state's id.
+    undo: Vec<(Document, String, u64)>,
+    /// Undone states, the same way.
+    redo: Vec<(Document, String, u64)>,
     /// Gesture id of the last step, while it may still merge.
     open_gesture: Option<u64>,
-    /// Edits since the last save (or load).
+    /// The current state's id: every edit makes a new one, undo and redo bring back
+    /// the id of the state they return to, so undoing to the saved state is clean.
     revision: u64,
+    /// The last id given out.
+    last_id: u64,
     saved_revision: u64,
 }
 
@@ -657,6 +662,7 @@ impl History {
             redo: Vec::new(),
             open_gesture: None,
             revision: 0,
+            last_id: 0,
             saved_revision: 0,
         }
     }
@@ -677,7 +683,7 @@ impl History {
         let merge = gesture.is_some() && gesture == self.open_gesture && !self.undo.is_empty();
         if !merge {
             let label = cmd.describe(&self.current);
-            self.undo.push((self.current.clone(), label));
+            self.undo.push((self.current.clone(), label, self.revision));
             if self.undo.len() > MAX_UNDO {
                 self.undo.remove(0);
             }
@@ -685,7 +691,8 @@ impl History {
         self.open_gesture = gesture;
         self.redo.clear();
         self.current = next;
-        self.revision += 1;
+        self.last_id += 1;
+        self.revision = self.last_id;
         Ok(true)
     }
 
@@ -696,34 +703,36 @@ impl History {
 
     /// Undoes the last step; false when there is none.
     pub fn undo(&mut self) -> bool {
-        let Some((prev, label)) = self.undo.pop() else {
+        let Some((prev, label, id)) = self.undo.pop() else {
             return false;
         };
-        self.redo.push((std::mem::replace(&mut self.current, prev), label));
+        self.redo
+            .push((std::mem::replace(&mut self.current, prev), label, self.revision));
         self.open_gesture = None;
-        self.revision += 1;
+        self.revision = id;
         true
     }
 
     /// Redoes the last undone step; false when there is none.
     pub fn redo(&mut self) -> bool {
-        let Some((next, label)) = self.redo.pop() else {
+        let Some((next, label, id)) = self.redo.pop() else {
             return false;
         };
-        self.undo.push((std::mem::replace(&mut self.current, next), label));
+        self.undo
+            .push((std::mem::replace(&mut self.current, next), label, self.revision));
         self.open_gesture = None;
-        self.revision += 1;
+        self.revision = id;
         true
     }
 
     /// What Undo would undo.
     pub fn undo_label(&self) -> Option<&str> {
-        self.undo.last().map(|(_, l)| l.as_str())
+        self.undo.last().map(|(_, l, _)| l.as_str())
     }
 
     /// What Redo would redo.
     pub fn redo_label(&self) -> Option<&str> {
-        self.redo.last().map(|(_, l)| l.as_str())
+        self.redo.last().map(|(_, l, _)| l.as_str())
     }
 
     /// Number of undo steps.
@@ -741,7 +750,14 @@ impl History {
         self.saved_revision = self.revision;
     }
 
-    /// True when the document changed since it was loaded or saved.
+    /// The current state's id: it changes with every edit, undo and redo, and comes
+    /// back with the state (what was autosaved is known by it).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// True when the document is not the state last loaded or saved (undoing back to
+    /// that state makes it clean again).
     pub fn is_dirty(&self) -> bool {
         self.revision != self.saved_revision
     }

@@ -231,3 +231,30 @@ fn every_run_starts_from_the_study_s_settings() {
     // The thigh the procedure keeps is the study design's (D112's l12, the thigh: 370 mm).
     assert_eq!(pr.problem.thigh_mm, Some(370.0));
 }
+
+#[test]
+fn undoing_back_to_the_saved_state_is_clean_and_leaving_it_is_not() {
+    let mut h = history();
+    let (i, orig) = l3(&h);
+    h.apply(Command::SetParam { index: i, value: 90.0 }, None).unwrap();
+    h.mark_saved();
+    h.apply(Command::SetParam { index: i, value: 91.0 }, None).unwrap();
+    assert!(h.is_dirty());
+    // Back to what was saved: nothing unsaved.
+    assert!(h.undo());
+    assert!(!h.is_dirty());
+    // Past it, or forward again: unsaved.
+    assert!(h.undo());
+    assert_eq!(h.doc().design.values[i], orig);
+    assert!(h.is_dirty());
+    assert!(h.redo());
+    assert!(!h.is_dirty());
+    assert!(h.redo());
+    assert!(h.is_dirty());
+    // A new edit from the saved state is a new state, however it was reached.
+    assert!(h.undo());
+    h.apply(Command::SetParam { index: i, value: 92.0 }, None).unwrap();
+    assert!(h.is_dirty());
+    assert!(h.undo());
+    assert!(!h.is_dirty());
+}
