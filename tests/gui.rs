@@ -338,12 +338,28 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
         h.state().synthesis_feasible(),
         "60 generations found no feasible design"
     );
+    // The result's energy and torque before it is applied, as the study will have
+    // them after.
+    let line = h
+        .get_by_label_contains("Result: feasible")
+        .accesskit_node()
+        .value()
+        .unwrap_or_default();
+    assert!(line.contains("J per cycle") && line.contains("peak torque"), "{line}");
     h.get_by_label("Apply result").scroll_to_me();
     h.run();
     h.get_by_label("Apply result").click();
     h.run();
     assert_eq!(h.state().history().undo_len(), undo_before + 1);
     assert!(h.state().doc().design.name.contains("synthesised"));
+    let m = h.state().doc().metrics().unwrap();
+    assert!(
+        line.contains(&format!(
+            "{:.3} J per cycle, peak torque {:.3} N·m",
+            m.energy_j, m.peak_torque_nm
+        )),
+        "{line}"
+    );
     assert!(h.state().invalid().is_none());
 }
 
@@ -1685,4 +1701,101 @@ fn an_idle_edit_is_autosaved_without_input_and_recovers_still_linked_to_its_file
         next.state().toasts().iter().any(|t| t.text.contains("mine.exoproj")),
         "the recovery does not name the file"
     );
+}
+
+#[test]
+fn the_animation_keeps_real_time_the_scrub_shows_at_once_and_a_gif_exports_in_the_background() {
+    let dir = tempfile::tempdir().unwrap();
+    let gif = dir.path().join("cycle.gif");
+    let mut opts = options(dir.path());
+    opts.dialogs =
+        exolink::app::Dialogs::Scripted(std::sync::Arc::new(std::sync::Mutex::new(vec![gif.clone()].into())));
+    // Six frames a second, as on a software renderer.
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .with_step_dt(1.0 / 6.0)
+        .wgpu()
+        .build_eframe(move |cc| ExolinkApp::new(cc, opts));
+    h.run();
+    h.get_by_label_contains("Play").click();
+    h.run_steps(1);
+    let p0 = h.state().anim.phase;
+    h.run_steps(3);
+    let p1 = h.state().anim.phase;
+    // Half a second at 1.00 × walking: 0.5 s of the 1.074 s cycle.
+    approx::assert_abs_diff_eq!((p1 - p0).rem_euclid(1.0), 0.5 / 1.074, epsilon = 1e-6);
+    h.get_by_label_contains("Pause").click();
+    h.run();
+    // The status line shows where the scrub left the phase, without another input.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "gait %")
+        .set_value_accesskit(25.0);
+    h.run();
+    h.get_by_label("gait 25.0 %");
+    // The height not given reads so, not 0.000 m.
+    let height = h.get_by_role_and_label(egui::accesskit::Role::SpinButton, "Height");
+    assert_eq!(height.accesskit_node().value().as_deref(), Some("not given"));
+    // File → Export → GIF: written on a thread of its own, then said.
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Export").click();
+    h.run();
+    h.get_by_label_contains("GIF").click();
+    h.step();
+    wait_until(&mut h, "the GIF", &|h| !h.state().exporting());
+    h.run();
+    assert!(
+        h.state()
+            .toasts()
+            .iter()
+            .any(|t| t.text.starts_with("Exported") && !t.error)
+    );
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+}
+
+#[test]
+fn shift_makes_a_parameter_slider_fine() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let l3 = h.state().doc().design.linkage.param_id("l3").unwrap();
+    let drag = |h: &mut Harness<'static, ExolinkApp>, shift: bool| {
+        let v = h.state().doc().design.values[l3];
+        let slider = h.get_by_role_and_label(egui::accesskit::Role::Slider, "l3").rect();
+        let at = slider.center();
+        let held = if shift {
+            egui::Modifiers::SHIFT
+        } else {
+            egui::Modifiers::NONE
+        };
+        h.event(egui::Event::ModifiersChanged(held));
+        h.drag_at(at);
+        h.run();
+        h.hover_at(at + egui::vec2(20.0, 0.0));
+        h.run();
+        h.drop_at(at + egui::vec2(20.0, 0.0));
+        h.run();
+        h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+        h.run();
+        h.state().doc().design.values[l3] - v
+    };
+    // With Shift, 20 px of motion is a tenth of 20 px of the slider's range, with no
+    // jump to where the button went down.
+    let fine = drag(&mut h, true);
+    let p = &h.state().doc().design.linkage.params[l3];
+    let width = f64::from(
+        h.get_by_role_and_label(egui::accesskit::Role::Slider, "l3")
+            .rect()
+            .width(),
+    );
+    let want = 0.1 * 20.0 * (p.upper - p.lower) / width;
+    assert!(
+        (fine - want).abs() < 0.25 * want,
+        "with Shift {fine} mm against {want} mm"
+    );
+    // Without: the slider's own motion, ten times as far or more.
+    h.state_mut().undo();
+    h.run();
+    let coarse = drag(&mut h, false);
+    assert!(coarse.abs() > 5.0 * fine, "{coarse} mm against {fine} mm with Shift");
 }

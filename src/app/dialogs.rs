@@ -227,10 +227,7 @@ impl ExolinkApp {
                 self.import_gait(p);
             }
             FilePurpose::AddGaits => self.add_gaits_from(p),
-            FilePurpose::Export(what) => match self.export_to(what, p) {
-                Ok(()) => self.toast(format!("Exported {}", p.display())),
-                Err(e) => self.toast_error(format!("Export failed: {e}")),
-            },
+            FilePurpose::Export(what) => self.export_in_background(what, p),
             FilePurpose::ScreenFolder => self.open_screen(p.to_path_buf()),
         }
     }

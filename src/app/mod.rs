@@ -233,6 +233,8 @@ pub struct ExolinkApp {
     seen: (u64, f64),
     /// The window title last set.
     title: String,
+    /// An export being written in the background.
+    exporting: Option<jobs::Task<PathBuf>>,
     recovery: Option<PathBuf>,
     /// This instance's autosave file (one per running instance).
     autosave_file: Option<autosave::Slot>,
@@ -301,6 +303,7 @@ impl ExolinkApp {
             autosaved: None,
             seen: (0, 0.0),
             title: String::new(),
+            exporting: None,
             recovery,
             autosave_file,
             persist: options.persist,
@@ -688,34 +691,48 @@ impl ExolinkApp {
 
     /// Writes an export of the last good design to `path` (atomically).
     pub fn export_to(&self, what: panels::Export, path: &Path) -> Result<(), String> {
-        use panels::Export;
-        let d = &self.good;
-        let phase = self.anim.phase;
-        let bytes: Vec<u8> = match what {
-            Export::Png => return self.export_png(path),
-            Export::Json => d.to_json().into_bytes(),
-            Export::Csv => crate::io::export::cycle_csv(&self.good_study(), 360)
-                .map_err(|e| e.to_string())?
-                .into_bytes(),
-            Export::Svg => crate::io::export::drawing_svg(d, phase)
-                .map_err(|e| e.to_string())?
-                .into_bytes(),
-            Export::Dxf => {
-                // The study's bore, and its adjustables as slots and rows of holes.
-                let opts = crate::io::export::DxfOptions {
-                    hole_diameter_mm: self.doc().settings.hardware.bore_mm,
-                    adjustable: self.doc().gait_set.adjustable.clone(),
-                    ..Default::default()
-                };
-                crate::io::export::dxf(d, phase, &opts).map_err(|e| e.to_string())?
-            }
-            Export::Gif => crate::io::export::gif(d, 60, 640, 480, self.doc().settings.speed_fraction)
-                .map_err(|e| e.to_string())?,
-            Export::Html => crate::io::export::report_html(&self.good_study())
-                .map_err(|e| e.to_string())?
-                .into_bytes(),
-        };
+        if what == panels::Export::Png {
+            return self.export_png(path);
+        }
+        let bytes = export_bytes(what, &self.good_study(), self.anim.phase)?;
         crate::files::write_atomic(path, &bytes).map_err(|e| e.to_string())
+    }
+
+    /// Writes an export to `path` on a thread named `export` (a GIF takes seconds; the
+    /// UI goes on), saying so when it is written; the PNG, which needs the renderer,
+    /// at once.
+    pub(super) fn export_in_background(&mut self, what: panels::Export, path: &Path) {
+        if what == panels::Export::Png || self.exporting.as_ref().is_some_and(|t| t.running()) {
+            match self.export_to(what, path) {
+                Ok(()) => self.toast(format!("Exported {}", path.display())),
+                Err(e) => self.toast_error(format!("Export failed: {e}")),
+            }
+            return;
+        }
+        let (study, phase, path) = (self.good_study(), self.anim.phase, path.to_path_buf());
+        self.exporting = Some(jobs::Task::spawn("export", move |_, status| {
+            status(format!("writing {}", path.display()));
+            let bytes = export_bytes(what, &study, phase)?;
+            crate::files::write_atomic(&path, &bytes).map_err(|e| e.to_string())?;
+            Ok(path)
+        }));
+    }
+
+    /// Says when a background export is written; true while one runs.
+    fn poll_export(&mut self) -> bool {
+        let Some(t) = &mut self.exporting else { return false };
+        let Some(r) = t.poll().cloned() else { return true };
+        self.exporting = None;
+        match r {
+            Ok(p) => self.toast(format!("Exported {}", p.display())),
+            Err(e) => self.toast_error(format!("Export failed: {e}")),
+        }
+        false
+    }
+
+    /// True while an export is being written in the background.
+    pub fn exporting(&self) -> bool {
+        self.exporting.as_ref().is_some_and(|t| t.running())
     }
 
     /// The canvas as a PNG at twice its on-screen size, drawn by the same renderer.
@@ -1091,6 +1108,8 @@ impl ExolinkApp {
             {
                 self.anim.phase = (pct / 100.0).clamp(0.0, 1.0) % 1.0;
                 self.anim.playing = false;
+                // The status line above was drawn with the old phase.
+                ui.ctx().request_repaint();
             }
         });
     }
@@ -1459,7 +1478,8 @@ impl eframe::App for ExolinkApp {
         self.dropped_files(ctx);
         self.handle_close(ctx);
         self.shortcuts(ctx);
-        let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.1);
+        // The frame's real time (at a few frames a second too), capped after a stall.
+        let dt = f64::from(ctx.input(|i| i.stable_dt)).min(0.5);
         self.advance(dt);
         if self.panels.poll_jobs() {
             self.collect_job_results();
@@ -1468,6 +1488,9 @@ impl eframe::App for ExolinkApp {
             ctx.request_repaint_after(std::time::Duration::from_secs_f64(wait.max(0.05)));
         }
         self.window_title(ctx);
+        if self.poll_export() {
+            ctx.request_repaint_after(std::time::Duration::from_millis(100));
+        }
         if self.anim.playing || self.panels.any_running() {
             ctx.request_repaint();
         }
@@ -1534,4 +1557,29 @@ impl eframe::App for ExolinkApp {
             self.remove_autosave();
         }
     }
+}
+
+/// The bytes of export `what` (not the PNG, which needs the renderer) of `study` (its
+/// last good design) at gait phase `phase`.
+fn export_bytes(what: panels::Export, study: &Document, phase: f64) -> Result<Vec<u8>, String> {
+    use panels::Export;
+    let d = &study.design;
+    let e = |e: crate::io::export::ExportError| e.to_string();
+    Ok(match what {
+        Export::Png => return Err("a PNG needs the renderer".into()),
+        Export::Json => d.to_json().into_bytes(),
+        Export::Csv => crate::io::export::cycle_csv(study, 360).map_err(e)?.into_bytes(),
+        Export::Svg => crate::io::export::drawing_svg(d, phase).map_err(e)?.into_bytes(),
+        Export::Dxf => {
+            // The study's bore, and its adjustables as slots and rows of holes.
+            let opts = crate::io::export::DxfOptions {
+                hole_diameter_mm: study.settings.hardware.bore_mm,
+                adjustable: study.gait_set.adjustable.clone(),
+                ..Default::default()
+            };
+            crate::io::export::dxf(d, phase, &opts).map_err(e)?
+        }
+        Export::Gif => crate::io::export::gif(d, 60, 640, 480, study.settings.speed_fraction).map_err(e)?,
+        Export::Html => crate::io::export::report_html(study).map_err(e)?.into_bytes(),
+    })
 }

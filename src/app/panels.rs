@@ -69,6 +69,9 @@ pub struct PanelState {
     pub synth_ui: SynthUi,
     /// The synthesis job.
     pub synth: Option<SynthesisJob>,
+    /// The finished synthesis's best design's figures (its own gait), before it is
+    /// applied.
+    synth_figures: Option<Result<crate::analysis::metrics::Metrics, String>>,
     synth_started: f64,
     /// When the running synthesis was first seen finished (app clock, s).
     synth_ended: Option<f64>,
@@ -123,6 +126,7 @@ impl Default for PanelState {
             synth: None,
             synth_started: 0.0,
             synth_ended: None,
+            synth_figures: None,
             springs_clutched: true,
             k_max: 200.0,
             springs: None,
@@ -430,11 +434,19 @@ impl ExolinkApp {
                     Unit::Millimetre => (" mm", 0.2),
                     Unit::Radian => (" rad", 0.002),
                 };
+                let bounds = match p.unit {
+                    Unit::Millimetre => format!("{:.1} – {:.1} mm", p.lower, p.upper),
+                    Unit::Radian => format!(
+                        "{:.4} – {:.4} rad ({:.1}° – {:.1}°)",
+                        p.lower,
+                        p.upper,
+                        p.lower.to_degrees(),
+                        p.upper.to_degrees()
+                    ),
+                };
                 let label = ui.label(&p.name).on_hover_text(format!(
-                    "{}\nbounds {} – {}{unit}{}",
+                    "{}\nbounds {bounds}{}\nslider: hold Shift for a tenth of the motion",
                     p.meaning,
-                    p.lower,
-                    p.upper,
                     if p.fixed { "\nfixed (measured on the user)" } else { "" }
                 ));
                 let key = i as u64;
@@ -450,6 +462,16 @@ impl ExolinkApp {
                 let r2 = ui
                     .add(egui::Slider::new(&mut y, p.lower..=p.upper).show_value(false))
                     .labelled_by(label.id);
+                // Shift: the slider moves a tenth as far (its whole range is many
+                // times a length's useful change).
+                // With Shift, the pointer's motion counts a tenth and a click does not
+                // jump to where it lands.
+                let y = if ui.input(|i| i.modifiers.shift) && r2.changed() {
+                    let per_point = (p.upper - p.lower) / f64::from(r2.rect.width().max(1.0));
+                    (v + 0.1 * per_point * f64::from(r2.drag_delta().x)).clamp(p.lower, p.upper)
+                } else {
+                    y
+                };
                 for (r, val) in [(&r1, x), (&r2, y)] {
                     if r.changed() && val != v {
                         let g = gesture_for(self, key, r);
@@ -538,9 +560,28 @@ impl ExolinkApp {
         let r3 = ui
             .horizontal(|ui| {
                 let l = ui.label("Height");
-                ui.add(egui::DragValue::new(&mut h).range(0.0..=2.5).speed(0.005).suffix(" m"))
-                    .labelled_by(l.id)
-                    .on_hover_text("Recorded with the study (below 0.5 m: not given)")
+                ui.add(
+                    egui::DragValue::new(&mut h)
+                        .range(0.0..=2.5)
+                        .speed(0.005)
+                        .custom_formatter(|v, _| {
+                            if v < 0.5 {
+                                "not given".into()
+                            } else {
+                                format!("{v:.3} m")
+                            }
+                        })
+                        .custom_parser(|t| {
+                            let t = t.trim().trim_end_matches('m').trim();
+                            if t.is_empty() || t == "not given" {
+                                Some(0.0)
+                            } else {
+                                t.parse().ok()
+                            }
+                        }),
+                )
+                .labelled_by(l.id)
+                .on_hover_text("Recorded with the study (below 0.5 m: not given)")
             })
             .inner;
         n.height_m = (h >= 0.5).then_some(h);
@@ -636,6 +677,7 @@ impl ExolinkApp {
                                 egui::DragValue::new(&mut n.t_on_percent)
                                     .range(0.0..=100.0)
                                     .speed(0.2)
+                                    .max_decimals(1)
                                     .suffix(" %"),
                             )
                             .labelled_by(l.id),
@@ -646,10 +688,20 @@ impl ExolinkApp {
                                 egui::DragValue::new(&mut n.t_off_percent)
                                     .range(0.0..=100.0)
                                     .speed(0.2)
+                                    .max_decimals(1)
                                     .suffix(" %"),
                             )
                             .labelled_by(l.id),
                         );
+                        // Always there (nothing moves): how long it holds, also when
+                        // its window runs through the cycle's end.
+                        let held = (n.t_off_percent - n.t_on_percent).rem_euclid(100.0);
+                        let wraps = if n.t_off_percent < n.t_on_percent {
+                            ", through the cycle's end"
+                        } else {
+                            ""
+                        };
+                        ui.weak(format!("engaged {held:.1} % of the cycle{wraps}"));
                     } else {
                         let l = ui.label(format!("{label} rest angle"));
                         rs.push(
@@ -892,7 +944,15 @@ impl ExolinkApp {
             .map(|o| (o.feasible, o.best.fitness.j, o.diagnosis.clone()));
         if let Some((feasible, j, diagnosis)) = outcome {
             if feasible {
-                ui.label(format!("Result: feasible, J = {j:.6}"));
+                let figures = match &self.panels.synth_figures {
+                    Some(Ok(m)) => format!(
+                        "; {:.3} J per cycle, peak torque {:.3} N·m, transmission ≥ {:.1}°",
+                        m.energy_j, m.peak_torque_nm, m.min_transmission_deg
+                    ),
+                    Some(Err(e)) => format!("; no dynamics: {e}"),
+                    None => String::new(),
+                };
+                ui.label(format!("Result: feasible, J = {j:.6}{figures}"));
             } else {
                 ui.colored_label(
                     ui.visuals().warn_fg_color,
@@ -936,6 +996,7 @@ impl ExolinkApp {
         match SynthesisJob::start(&self.good, &doc.gait_set_cases(), problem, settings, pause_after) {
             Ok(j) => {
                 self.panels.synth = Some(j);
+                self.panels.synth_figures = None;
                 self.panels.synth_started = self.clock.now();
                 self.panels.synth_ended = None;
                 self.prefs.plot_tab = super::plots::PlotTab::Synthesis;
@@ -1014,6 +1075,16 @@ impl ExolinkApp {
     }
 
     pub(super) fn collect_job_results(&mut self) {
+        if self.panels.synth_figures.is_none()
+            && let Some(j) = &self.panels.synth
+            && let Some(o) = j.outcome.as_ref().filter(|o| o.feasible)
+        {
+            let doc = crate::study::Document {
+                design: j.design_of(&o.best),
+                ..self.doc().clone()
+            };
+            self.panels.synth_figures = Some(doc.metrics());
+        }
         if let Some(j) = &self.panels.synth
             && let Some(o) = &j.outcome
         {
@@ -1133,11 +1204,7 @@ impl ExolinkApp {
             100.0 * r.max_timing_error
         ));
         for (o, on, off, k) in &r.springs {
-            ui.label(format!(
-                "{o}: k = {k:.2} N·m/rad, on {:.1} %, off {:.1} %",
-                on * 100.0,
-                off * 100.0
-            ));
+            ui.label(format!("{o}: k = {k:.2} N·m/rad, {}", window_text(*on, *off)));
         }
         if !r.springs.is_empty()
             && ui
@@ -1312,6 +1379,25 @@ impl ExolinkApp {
     }
 }
 
+/// A clutched spring's window from `on` to `off` (fractions of the cycle), said so
+/// that one that wraps past the cycle's end reads as such.
+fn window_text(on: f64, off: f64) -> String {
+    let held = 100.0 * (off - on).rem_euclid(1.0);
+    if off >= on {
+        format!(
+            "on {:.1} %, off {:.1} % ({held:.1} % of the cycle)",
+            100.0 * on,
+            100.0 * off
+        )
+    } else {
+        format!(
+            "on {:.1} % through the cycle's end, off {:.1} % ({held:.1} % of the cycle)",
+            100.0 * on,
+            100.0 * off
+        )
+    }
+}
+
 fn spring_text(c: &SpringCase) -> String {
     c.springs
         .iter()
@@ -1321,7 +1407,7 @@ fn spring_text(c: &SpringCase) -> String {
                 s.spring.output,
                 s.spring.k_nm_per_rad,
                 match (s.t_on, s.t_off) {
-                    (Some(a), Some(b)) => format!(", on {:.1} %, off {:.1} %", a * 100.0, b * 100.0),
+                    (Some(a), Some(b)) => format!(", {}", window_text(a, b)),
                     _ => String::new(),
                 }
             )

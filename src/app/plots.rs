@@ -157,8 +157,19 @@ impl ExolinkApp {
             ui.label("Run a synthesis (Run > Dimensional synthesis) to see its convergence here.");
         }
         self.synthesis_status(ui);
+        // Before any point: a hundred generations and J from 0.001 to 1, not egui's
+        // unit box about nothing.
+        let (x1, (y0, y1)) = if pts.is_empty() {
+            (100.0, (-3.0, 0.0))
+        } else {
+            (1.0, (pts[0][1], pts[0][1]))
+        };
         Plot::new("convergence")
             .height(plot_height(ui, h))
+            .include_x(0.0)
+            .include_x(x1)
+            .include_y(y0)
+            .include_y(y1)
             .x_axis_label("generation")
             // Short enough to fit beside a low plot (a long rotated label ran
             // over the status lines above it).
