@@ -320,6 +320,8 @@ fn synthesis_runs_in_the_background_with_progress_and_applies_as_one_step() {
     }
     h.run();
     assert_eq!(h.state().synthesis_progress().unwrap().0.generation, 60);
+    // Done is 100 %, never more.
+    h.get_by_label_contains("synthesis finished 100 %");
     // A finished run's time and rate stay put while the app's clock moves on.
     let status = |h: &Harness<'static, ExolinkApp>| {
         use egui_kittest::kittest::NodeT;
