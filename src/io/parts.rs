@@ -129,7 +129,7 @@ const PROBE_MM: f64 = 0.5;
 
 /// Where each of `adjustable` sits on `design`'s parts: the pair of holes on one moving
 /// link whose centre distance is the parameter — found by changing it by
-/// [`PROBE_MM`] and seeing which distance follows — and which of the two moves (the
+/// half a millimetre and seeing which distance follows — and which of the two moves (the
 /// one whose distances to the link's other holes change with it). Also the names of
 /// the adjustables that are no hole distance on one part (an angle, a ground pivot's
 /// place), which a flat part cannot show.
