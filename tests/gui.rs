@@ -950,6 +950,9 @@ fn an_autosave_of_a_second_instance_survives_the_first_ones_clean_exit() {
         .state_mut()
         .edit(exolink::study::Command::SetParam { index: i, value: 88.5 }, None);
     second.run();
+    // Autosaved once the edits pause.
+    second.state_mut().set_clock(Clock::Fixed(102.5));
+    second.step();
     let autosaves = || -> Vec<PathBuf> {
         std::fs::read_dir(dir.path())
             .unwrap()
@@ -1595,6 +1598,12 @@ fn results_computed_for_other_inputs_are_marked_stale() {
     h.state_mut().edit(Command::SetSprings(hip, knee), None);
     h.run();
     assert!(!h.state().springs_stale());
+    // Nor does a setting it does not read, such as the synthesis budget.
+    let mut st = h.state().doc().settings.clone();
+    st.synthesis.budget_s = 7.0;
+    h.state_mut().edit(Command::SetSettings(st), None);
+    h.run();
+    assert!(!h.state().springs_stale());
     // Another body mass: the result is marked stale and cannot be applied.
     let mut subject = h.state().doc().subject.clone();
     subject.thesis_masses = false;
@@ -1800,4 +1809,64 @@ fn shift_makes_a_parameter_slider_fine() {
     h.run();
     let coarse = drag(&mut h, false);
     assert!(coarse.abs() > 5.0 * fine, "{coarse} mm against {fine} mm with Shift");
+}
+
+#[test]
+fn save_in_the_unsaved_changes_box_carries_on_once_the_file_is_chosen() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    let mut opts = options(&data);
+    opts.dialogs = exolink::app::Dialogs::InApp;
+    let mut h = harness_with(opts);
+    h.run();
+    let l3 = h.state().doc().design.linkage.param_id("l3").unwrap();
+    h.state_mut().edit(Command::SetParam { index: l3, value: 88.5 }, None);
+    h.run();
+    // Autosaved after its pause, so there is an autosave for New to clear.
+    h.state_mut().set_clock(Clock::Fixed(3.0));
+    h.step();
+    let autosaves = || std::fs::read_dir(&data).unwrap().count();
+    assert_eq!(autosaves(), 1);
+    // New asks; Save opens the browser (the study has no file yet), whose answer comes
+    // frames later: the New waits for it.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::N);
+    h.run();
+    h.get_by_label("Unsaved changes");
+    h.get_by_label("Save").click();
+    h.run();
+    h.get_by_label("Save the study as");
+    retype(&mut h, "Folder", dir.path().to_str().unwrap());
+    retype(&mut h, "File name", "kept");
+    // The file kind is added, and the New then happens.
+    h.get_by_label("Save").click();
+    h.run();
+    let kept = dir.path().join("kept.exoproj");
+    assert_eq!(
+        exolink::io::project::load(&kept).unwrap().design.value("l3"),
+        Some(88.5)
+    );
+    assert_eq!(h.state().doc(), &exolink::study::Document::new(Design::thesis()));
+    assert!(!h.state().history().is_dirty());
+    assert_eq!(autosaves(), 0, "the saved work's autosave is left behind");
+    // Saving onto an existing file asks for a second Save.
+    h.state_mut().edit(Command::SetParam { index: l3, value: 90.0 }, None);
+    h.run();
+    h.key_press_modifiers(egui::Modifiers::COMMAND | egui::Modifiers::SHIFT, egui::Key::S);
+    h.run();
+    retype(&mut h, "Folder", dir.path().to_str().unwrap());
+    retype(&mut h, "File name", "kept.exoproj");
+    h.get_by_label("Save").click();
+    h.run();
+    h.get_by_label_contains("exists: Save again to replace it");
+    assert_eq!(
+        exolink::io::project::load(&kept).unwrap().design.value("l3"),
+        Some(88.5)
+    );
+    h.get_by_label("Save").click();
+    h.run();
+    assert_eq!(
+        exolink::io::project::load(&kept).unwrap().design.value("l3"),
+        Some(90.0)
+    );
 }

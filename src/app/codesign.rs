@@ -67,13 +67,15 @@ impl ExolinkApp {
     pub fn start_codesign(&mut self, dominate: bool) {
         let doc = self.good_study();
         let st = &doc.settings;
-        let bar = if dominate {
-            match doc.codesign_figures() {
-                Ok(m) => Some(m),
+        // Held to this design's figures: over a gait set, measured with each gait's
+        // settings fitted, which the search then also starts from.
+        let (bar, fits) = if dominate {
+            match doc.codesign_reference() {
+                Ok((m, fits)) => (Some(m), fits),
                 Err(e) => return self.toast_error(format!("Co-design: this design cannot be measured: {e}")),
             }
         } else {
-            None
+            (None, Vec::new())
         };
         let request = crate::synthesis::pareto::CoDesignRequest {
             limits: st.problem_settings(),
@@ -95,6 +97,7 @@ impl ExolinkApp {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
             // A plain front also holds designs at least as good as D112 where found.
             reference: if dominate { None } else { reference.clone() },
+            gene_starts: co.problem.genes_of_gaits(&fits).into_iter().collect(),
             ..st.pareto_settings(dominate, vec![doc.design.values.clone()])
         };
         self.panels.codesign = Some(CodesignState {

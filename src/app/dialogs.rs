@@ -126,8 +126,9 @@ impl ExolinkApp {
         match &self.dialogs {
             Dialogs::Scripted(q) => {
                 let next = q.lock().ok().and_then(|mut q| q.pop_front());
-                if let Some(p) = next {
-                    self.on_file(purpose, &p);
+                match next {
+                    Some(p) => self.on_file(purpose, &p),
+                    None => self.after_save = None,
                 }
             }
             Dialogs::InApp => self.open_browser(request),
@@ -172,7 +173,7 @@ impl ExolinkApp {
         match dialog {
             OpenDialog::System { request, since, answer } => match answer.try_recv() {
                 Ok(Some(p)) => self.on_file(request.purpose, &p),
-                Ok(None) if since.elapsed() >= NO_DIALOG_WITHIN => {}
+                Ok(None) if since.elapsed() >= NO_DIALOG_WITHIN => self.after_save = None,
                 Ok(None) | Err(TryRecvError::Disconnected) => {
                     self.dialogs = Dialogs::InApp;
                     self.toast(
@@ -187,7 +188,7 @@ impl ExolinkApp {
             },
             OpenDialog::Browser { request, mut browser } => match browser.show(ctx) {
                 Browsed::Chosen(p) => self.on_file(request.purpose, &p),
-                Browsed::Cancelled => {}
+                Browsed::Cancelled => self.after_save = None,
                 Browsed::Open => self.dialog = Some(OpenDialog::Browser { request, browser }),
             },
         }
@@ -221,7 +222,13 @@ impl ExolinkApp {
                 self.open_path(p);
             }
             FilePurpose::SaveStudy => {
-                self.save_to(p);
+                let saved = self.save_to(p);
+                if let Some(what) = self.after_save.take()
+                    && saved
+                {
+                    self.close_now = what == super::Pending::Quit;
+                    self.carry_out(what);
+                }
             }
             FilePurpose::ImportGait => {
                 self.import_gait(p);

@@ -43,6 +43,8 @@ pub struct FileBrowser {
     listed: PathBuf,
     /// Why the last OK was refused.
     problem: Option<String>,
+    /// An existing file the user was told a second Save replaces.
+    replace: Option<PathBuf>,
 }
 
 /// What one frame of the browser came to.
@@ -74,6 +76,7 @@ impl FileBrowser {
             listing: Ok(Vec::new()),
             listed: PathBuf::new(),
             problem: None,
+            replace: None,
         };
         b.relist();
         b
@@ -120,11 +123,18 @@ impl FileBrowser {
         if name.is_empty() {
             return Err("give a file name".into());
         }
-        let p = if Path::new(name).is_absolute() {
+        let mut p = if Path::new(name).is_absolute() {
             PathBuf::from(name)
         } else {
             dir.join(name)
         };
+        // A saved file gets the kind it is saved as, so that Open lists it.
+        if self.kind == BrowseKind::Save
+            && p.extension().is_none()
+            && let Some(ext) = self.extensions.first()
+        {
+            p.set_extension(ext);
+        }
         match self.kind {
             BrowseKind::Open if !p.is_file() => Err(format!("{} is not a file", p.display())),
             BrowseKind::Save if p.is_dir() => Err(format!("{} is a folder", p.display())),
@@ -190,6 +200,11 @@ impl FileBrowser {
             };
             if ui.button(ok).clicked() {
                 match self.choice() {
+                    // An existing file is replaced only when asked twice.
+                    Ok(p) if self.kind == BrowseKind::Save && p.exists() && self.replace.as_ref() != Some(&p) => {
+                        self.problem = Some(format!("{} exists: Save again to replace it", p.display()));
+                        self.replace = Some(p);
+                    }
                     Ok(p) => result = Browsed::Chosen(p),
                     Err(e) => self.problem = Some(e),
                 }

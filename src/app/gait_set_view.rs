@@ -460,7 +460,7 @@ fn curve_view(ui: &mut egui::Ui, points: &[CurvePoint]) {
 /// one on `v` itself, so that the design as it is stays one of the settings; a slot
 /// (step 0) where that range holds no hole either side of `v`.
 fn around(k: usize, v: f64, pitch: f64) -> (usize, f64, f64, f64) {
-    let n = (0.1 * v / pitch).round();
+    let n = if pitch > 0.0 { (0.1 * v / pitch).round() } else { 0.0 };
     if n >= 1.0 {
         (k, v - n * pitch, v + n * pitch, pitch)
     } else {

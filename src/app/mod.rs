@@ -235,6 +235,12 @@ pub struct ExolinkApp {
     title: String,
     /// An export being written in the background.
     exporting: Option<jobs::Task<PathBuf>>,
+    /// What waits for a Save as under way (New, Open or Quit after "Save").
+    after_save: Option<Pending>,
+    /// Close the window at the next frame (a Quit carried out after a save).
+    close_now: bool,
+    /// When the first edit not yet autosaved was made (clock s).
+    unsaved_since: Option<f64>,
     recovery: Option<PathBuf>,
     /// This instance's autosave file (one per running instance).
     autosave_file: Option<autosave::Slot>,
@@ -304,6 +310,9 @@ impl ExolinkApp {
             seen: (0, 0.0),
             title: String::new(),
             exporting: None,
+            after_save: None,
+            close_now: false,
+            unsaved_since: None,
             recovery,
             autosave_file,
             persist: options.persist,
@@ -453,6 +462,7 @@ impl ExolinkApp {
         match crate::io::project::load(path) {
             Ok(doc) => {
                 self.history.reset(doc);
+                self.remove_autosave();
                 self.path = Some(path.to_path_buf());
                 self.add_recent(path);
                 self.fit_requested = true;
@@ -565,6 +575,8 @@ impl ExolinkApp {
         match what {
             Pending::New => {
                 self.history.reset(Document::new(Design::thesis()));
+                // The unsaved work was saved or let go: its autosave goes with it.
+                self.remove_autosave();
                 self.path = None;
                 self.fit_requested = true;
                 self.refresh();
@@ -606,15 +618,16 @@ impl ExolinkApp {
             self.seen = (rev, now);
         }
         if !self.history.is_dirty() || self.autosaved == Some(rev) {
+            self.unsaved_since = None;
             return None;
         }
         let p = self.autosave_path()?;
-        let wait = (AUTOSAVE_AFTER_EDIT_S - (now - self.seen.1)).min(AUTOSAVE_EVERY_S - (now - self.last_autosave));
+        let since = *self.unsaved_since.get_or_insert(self.seen.1);
+        // Once edits pause, or every AUTOSAVE_EVERY_S of edits that go on.
+        let wait = (AUTOSAVE_AFTER_EDIT_S - (now - self.seen.1)).min(AUTOSAVE_EVERY_S - (now - since));
         if wait > 0.0 {
             return Some(wait);
         }
-        self.last_autosave = now;
-        self.autosaved = Some(rev);
         if let Some(dir) = p.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
@@ -628,10 +641,20 @@ impl ExolinkApp {
                     Ok(())
                 }
             });
-        if let Err(e) = written {
-            self.toast_error(format!("Autosave failed: {e}"));
+        match written {
+            Ok(()) => {
+                self.autosaved = Some(rev);
+                self.unsaved_since = None;
+                self.last_autosave = now;
+                None
+            }
+            Err(e) => {
+                // Tried again after another pause.
+                self.seen.1 = now;
+                self.toast_error(format!("Autosave failed: {e}"));
+                Some(AUTOSAVE_AFTER_EDIT_S)
+            }
         }
-        None
     }
 
     fn remove_autosave(&mut self) {
@@ -640,6 +663,7 @@ impl ExolinkApp {
             let _ = std::fs::remove_file(p);
         }
         self.autosaved = None;
+        self.unsaved_since = None;
     }
 
     /// Restores the autosaved study of an instance that did not close normally, found at
@@ -702,7 +726,12 @@ impl ExolinkApp {
     /// UI goes on), saying so when it is written; the PNG, which needs the renderer,
     /// at once.
     pub(super) fn export_in_background(&mut self, what: panels::Export, path: &Path) {
-        if what == panels::Export::Png || self.exporting.as_ref().is_some_and(|t| t.running()) {
+        // A finished export says so before another takes its place.
+        if self.poll_export() {
+            self.toast_error("An export is still being written: export again once it is done");
+            return;
+        }
+        if what == panels::Export::Png {
             match self.export_to(what, path) {
                 Ok(()) => self.toast(format!("Exported {}", path.display())),
                 Err(e) => self.toast_error(format!("Export failed: {e}")),
@@ -1346,10 +1375,17 @@ impl ExolinkApp {
             });
             match choice {
                 Some(0) => {
-                    self.save();
                     self.pending = None;
-                    if !self.history.is_dirty() {
-                        self.carry_out_and_close(ctx, what);
+                    if self.path.is_none() {
+                        // Save as asks for a file, answered in a later frame: what was
+                        // waiting is carried out once that save succeeds.
+                        self.after_save = Some(what);
+                        self.save_as();
+                    } else {
+                        self.save();
+                        if !self.history.is_dirty() {
+                            self.carry_out_and_close(ctx, what);
+                        }
                     }
                 }
                 Some(1) => {
@@ -1488,6 +1524,9 @@ impl eframe::App for ExolinkApp {
             ctx.request_repaint_after(std::time::Duration::from_secs_f64(wait.max(0.05)));
         }
         self.window_title(ctx);
+        if std::mem::take(&mut self.close_now) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
         if self.poll_export() {
             ctx.request_repaint_after(std::time::Duration::from_millis(100));
         }

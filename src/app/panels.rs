@@ -82,11 +82,11 @@ pub struct PanelState {
     /// Spring optimisation job.
     pub springs: Option<Task<Vec<SpringCase>>>,
     /// What the spring optimisation was run for ([`ExolinkApp::dynamics_inputs`]).
-    springs_for: Option<crate::study::Document>,
+    springs_for: Option<DynamicsInputs>,
     /// Predictive-dynamics job.
     pub pd: Option<Task<PdResult>>,
     /// What the predictive dynamics were run for.
-    pd_for: Option<crate::study::Document>,
+    pd_for: Option<DynamicsInputs>,
     /// Design-procedure job.
     pub procedure: Option<Task<ProcedureResult>>,
     /// What the procedure was run for: the gait set and its settings.
@@ -225,6 +225,15 @@ fn start_row<T: Send + 'static>(ui: &mut egui::Ui, label: &str, task: Option<&Ta
     });
     clicked
 }
+
+/// What a spring optimisation or predictive-dynamics result depends on: the design,
+/// the subject, the crank speed (fraction of normal walking) and the hardware.
+type DynamicsInputs = (
+    crate::linkage::design::Design,
+    crate::study::SubjectSetting,
+    f64,
+    crate::dynamics::Hardware,
+);
 
 /// Says that a result shown below was computed for other inputs, when `stale`.
 fn stale_line(ui: &mut egui::Ui, stale: bool, why: &str) {
@@ -1034,14 +1043,17 @@ impl ExolinkApp {
         }
     }
 
-    /// What the spring optimisation and the predictive dynamics depend on: the study
-    /// with the last good design, its own springs left out (both find springs).
-    fn dynamics_inputs(&self) -> crate::study::Document {
-        crate::study::Document {
-            hip_spring: crate::study::SpringSetting::off(),
-            knee_spring: crate::study::SpringSetting::off(),
-            ..self.good_document()
-        }
+    /// What the spring optimisation and the predictive dynamics depend on: the last
+    /// good design, the subject, the speed and the hardware (not the study's own
+    /// springs, which both find, nor settings they do not read).
+    fn dynamics_inputs(&self) -> DynamicsInputs {
+        let d = self.doc();
+        (
+            self.good.clone(),
+            d.subject.clone(),
+            d.settings.speed_fraction,
+            d.settings.hardware.clone(),
+        )
     }
 
     /// Whether the spring optimisation's result is for other inputs than the study's now.

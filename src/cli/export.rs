@@ -103,7 +103,8 @@ pub(crate) fn export(a: &ExportArgs) -> Result<()> {
                     &design,
                     &doc.gait_set.adjustable,
                     &report,
-                    doc.settings.hardware.bore_mm,
+                    a.hole.unwrap_or(doc.settings.hardware.bore_mm),
+                    &a.hole_at,
                 )
                 .into_bytes()
             }

@@ -122,15 +122,26 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         min_transmission_deg: a.min_transmission.or(of_study.min_transmission_deg),
         ..of_study
     };
-    let starts = match &a.from {
+    // Over a gait set, --from's design is measured over it and the search starts from
+    // each gait's fitted settings.
+    let (starts, fits) = match &a.from {
         Some(p) => {
             let mine = load_study(Some(p))?.design;
             mine.linkage
                 .same_structure(&study.design.linkage)
                 .map_err(|e| anyhow::anyhow!("--from {}: not the same type: {e}", p.display()))?;
-            vec![mine.values]
+            let fits = if study.gait_set.is_single() {
+                Vec::new()
+            } else {
+                let mut doc = study.clone();
+                doc.design = mine.clone();
+                doc.codesign_reference()
+                    .map_err(|e| anyhow::anyhow!("--from {}: {e}", p.display()))?
+                    .1
+            };
+            (vec![mine.values], fits)
         }
-        None => Vec::new(),
+        None => (Vec::new(), Vec::new()),
     };
     let springs = if a.springs == "both" {
         exolink::synthesis::pareto::SpringMode::Both
@@ -147,6 +158,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     let co = study.codesign(request).map_err(anyhow::Error::msg)?;
     let of_study = study.settings.pareto_settings(a.dominate.is_some(), starts);
     let settings = ParetoSettings {
+        gene_starts: co.problem.genes_of_gaits(&fits).into_iter().collect(),
         seed: a.seed.unwrap_or(of_study.seed),
         population: a.population,
         budget: a.budget.or_else(|| {
@@ -364,7 +376,12 @@ fn write_front(
     for (k, p) in outcome.front.iter().enumerate() {
         let title = format!("{} front {:03}", study.design.type_name, k + 1);
         let (doc, m, set) = measure_front(study, co, p, &title)?;
-        let sprung = doc.metrics_with_springs().map_err(anyhow::Error::msg)?;
+        // Over a set the figures are the set's, springs and all (none are optimised
+        // there): the study's springs on one gait would mix in another measure.
+        let sprung = match set {
+            Some(_) => None,
+            None => doc.metrics_with_springs().map_err(anyhow::Error::msg)?,
+        };
         let name = format!("front_{:03}.exoproj", k + 1);
         let file = a.out.join(&name);
         exolink::io::project::save(&doc, &staged.path(&name))?;

@@ -406,16 +406,25 @@ pub fn bom_csv(
 /// adjusts between gaits: each adjustable parameter (`adjustable`: its range and hole
 /// pitch, with the number of holes), then each gait's setting of every per-gait
 /// parameter (`setting`: the gait, the parameter and its value in mm, or degrees for an
-/// angle such as the crank's start). A row of holes of diameter `hole_mm` too close to
-/// leave a web between them is listed as cut as one slot ([`cut_as_slot`]), as the
-/// drawing cuts it.
+/// angle such as the crank's start). A row of holes too close to leave a web between
+/// them is listed as cut as one slot ([`cut_as_slot`]), as the drawing cuts it: holes
+/// of diameter `hole_mm`, or the one `hole_at` gives the joint that moves.
 pub fn bom_settings_rows(
     bom: &str,
     design: &Design,
     adjustable: &[crate::synthesis::Adjustable],
     report: &crate::study::SetReport,
     hole_mm: f64,
+    hole_at: &[(String, f64)],
 ) -> String {
+    let (moving, _) = adjustments(design, adjustable);
+    let bore = |name: &str| {
+        moving
+            .iter()
+            .find(|m| m.param == name)
+            .and_then(|m| hole_at.iter().find(|h| h.0 == m.at))
+            .map_or(hole_mm, |h| h.1)
+    };
     let mut t = crate::text::CsvTable::new(BOM_COLUMNS);
     let row = |item: &str, name: String, n: String, value: String| {
         [
@@ -432,11 +441,11 @@ pub fn bom_settings_rows(
     };
     for a in adjustable {
         let (kind, n) = match a.step {
-            Some(s) if cut_as_slot(&a.holes(), hole_mm) => (
+            Some(s) if cut_as_slot(&a.holes(), bore(&a.name)) => (
                 format!(
                     "row of holes every {} mm, cut as one slot (Ø{} mm holes would overlap)",
                     crate::text::num(s),
-                    crate::text::num(hole_mm)
+                    crate::text::num(bore(&a.name))
                 ),
                 a.hole_count(),
             ),

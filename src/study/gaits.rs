@@ -161,18 +161,30 @@ impl Document {
     }
 }
 
+/// Each gait's name and the machine's full parameter vector at its settings.
+pub type GaitValues = Vec<(String, Vec<f64>)>;
+
 impl Document {
     /// This study's design's figures as a co-design of the study ranks designs: over
     /// its gait set, each gait's settings fitted ([`Document::measure_set`]) and the
     /// figures combined by the set's objective ([`SetReport::combined`]); for one gait,
     /// its own figures ([`Document::metrics`]).
     pub fn codesign_figures(&self) -> Result<metrics::Metrics, String> {
+        self.codesign_reference().map(|r| r.0)
+    }
+
+    /// [`Document::codesign_figures`] and, over a gait set, each gait's fitted settings
+    /// (its name and full parameter vector), from which a co-design of the study starts
+    /// ([`crate::synthesis::Problem::genes_of_gaits`]); none for one gait.
+    pub fn codesign_reference(&self) -> Result<(metrics::Metrics, GaitValues), String> {
         if self.gait_set.is_single() {
-            return self.metrics();
+            return Ok((self.metrics()?, Vec::new()));
         }
-        self.measure_set(&self.gait_set_cases(), &self.gait_set.adjustable)?
+        let r = self.measure_set(&self.gait_set_cases(), &self.gait_set.adjustable)?;
+        let m = r
             .combined(self.gait_set.objective)
-            .ok_or_else(|| "its dynamics cannot be computed for every gait of the set".into())
+            .ok_or("its dynamics cannot be computed for every gait of the set")?;
+        Ok((m, r.gaits.into_iter().map(|g| (g.name, g.values)).collect()))
     }
 }
 

@@ -386,6 +386,44 @@ fn adjustable_links_are_cut_as_slots_and_rows_of_holes_over_their_range() {
         "{}",
         r["layers"]["LABELS"]
     );
+    // Ø4 mm holes at J (--hole-at) leave their web every 5 mm: a row, in the drawing
+    // and in the bill of materials alike.
+    let out = exolink(
+        dir.path(),
+        &[
+            "export",
+            "close.exoproj",
+            "--format",
+            "dxf",
+            "--hole-at",
+            "J=4",
+            "--out",
+            "row.dxf",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r = ezdxf(&dir.path().join("row.dxf"));
+    assert_eq!(r["layers"]["LINK_IJ"]["circles"].as_array().unwrap().len(), 1 + 9);
+    let out = exolink(
+        dir.path(),
+        &[
+            "export",
+            "close.exoproj",
+            "--format",
+            "bom",
+            "--hole-at",
+            "J=4",
+            "--out",
+            "row.csv",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bom = std::fs::read_to_string(dir.path().join("row.csv")).unwrap();
+    let line = bom.lines().find(|l| l.starts_with("adjustable,")).unwrap();
+    assert!(
+        line.contains("row of holes every 5 mm\"") && !line.contains("slot"),
+        "{line}"
+    );
     // A ground dimension is no part's hole distance: refused by name, nothing written.
     let ground = GaitSetSetting {
         adjustable: vec![Adjustable::parse("l4=140..160").unwrap()],
