@@ -26,6 +26,8 @@ pub struct CodesignState {
     finished: bool,
     /// Where the plot drew the front last frame (screen from plot coordinates).
     transform: Option<egui_plot::PlotTransform>,
+    /// The run's progress (generation, evaluations) when the front was last taken.
+    taken_at: Option<(usize, u64)>,
 }
 
 impl CodesignState {
@@ -36,9 +38,14 @@ impl CodesignState {
 
     /// Takes the latest front; true when the run just finished.
     pub fn poll(&mut self) -> bool {
-        self.front = self.job.front();
-        self.front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
         let done = !self.finished && self.job.is_finished();
+        // The front is copied when the run has moved on, not every frame.
+        let at = self.job.progress().map(|p| (p.generation, p.evaluations));
+        if done || at != self.taken_at {
+            self.front = self.job.front();
+            self.front.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+            self.taken_at = at;
+        }
         self.finished |= done;
         done
     }
@@ -110,6 +117,7 @@ impl ExolinkApp {
             hovered: None,
             finished: false,
             transform: None,
+            taken_at: None,
         });
         self.prefs.plot_tab = super::plots::PlotTab::Codesign;
     }

@@ -68,6 +68,10 @@ pub struct SynthesisJob {
     problem: Problem,
     /// The final outcome, once finished.
     pub outcome: Option<synthesis::Outcome>,
+    /// Why it ended without an outcome (its thread did not start, or crashed).
+    pub error: Option<String>,
+    /// Whether its end has been told (one toast per run).
+    pub announced: bool,
     /// Generation limit, for the progress bar (when set).
     pub generations: Option<usize>,
     /// Time budget (s), for the progress bar (when set).
@@ -94,6 +98,8 @@ impl SynthesisJob {
             job: Some(job),
             problem,
             outcome: None,
+            error: None,
+            announced: false,
             generations,
             budget_s,
             name: format!("{} synthesised", design.code()),
@@ -110,7 +116,10 @@ impl SynthesisJob {
             && self.job.as_ref().is_some_and(|j| j.is_finished())
             && let Some(j) = self.job.take()
         {
-            self.outcome = j.join().ok();
+            match j.join() {
+                Ok(o) => self.outcome = Some(o),
+                Err(e) => self.error = Some(e.to_string()),
+            }
             return true;
         }
         false

@@ -947,6 +947,9 @@ impl ExolinkApp {
                 100.0 * p.feasible_fraction
             ));
         }
+        if let Some(e) = &job.error {
+            ui.colored_label(ui.visuals().error_fg_color, format!("Failed: {e}"));
+        }
         let outcome = job
             .outcome
             .as_ref()
@@ -1097,9 +1100,15 @@ impl ExolinkApp {
             };
             self.panels.synth_figures = Some(doc.metrics());
         }
-        if let Some(j) = &self.panels.synth
+        if let Some(j) = self.panels.synth.as_mut().filter(|j| !j.announced && j.error.is_some()) {
+            j.announced = true;
+            let e = j.error.clone().unwrap_or_default();
+            self.toast_error(format!("Synthesis failed: {e}"));
+        }
+        if let Some(j) = self.panels.synth.as_mut().filter(|j| !j.announced)
             && let Some(o) = &j.outcome
         {
+            j.announced = true;
             let how = if j.cancelled() { "cancelled" } else { "finished" };
             let msg = if o.feasible {
                 format!(
