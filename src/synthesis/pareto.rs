@@ -349,20 +349,25 @@ impl CoDesign {
         let Some(c) = self.problem.cases.as_ref().filter(|_| !self.set_loads.is_empty()) else {
             return self.sizing_at(s.prepared()?, &self.subject, self.speed_fraction, samples);
         };
-        let n = self.set_loads.len();
-        let (mut energy, mut torque) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for (k, load) in self.set_loads.iter().enumerate() {
+        // Combined as they come (no buffers per evaluation), as SetObjective::combine
+        // combines: the largest, or the weighted sum in the set's order.
+        use crate::synthesis::SetObjective::{Mean, Worst};
+        let start = match c.objective {
+            Worst => f64::NEG_INFINITY,
+            Mean => 0.0,
+        };
+        let (mut energy, mut torque) = (start, start);
+        for (k, (load, &w)) in self.set_loads.iter().zip(&c.weights).enumerate() {
             if !self.problem.prepare_gait(x, k, s) {
                 return None;
             }
             let (e, t) = self.sizing_at(s.prepared()?, &load.subject, load.speed_fraction, samples)?;
-            energy.push(e);
-            torque.push(t);
+            (energy, torque) = match c.objective {
+                Worst => (energy.max(e), torque.max(t)),
+                Mean => (energy + e * w, torque + t * w),
+            };
         }
-        Some((
-            c.objective.combine(&energy, &c.weights),
-            c.objective.combine(&torque, &c.weights),
-        ))
+        Some((energy, torque))
     }
 
     /// Energy and peak torque of prepared linkage `p` worn by `subject` at
