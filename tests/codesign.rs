@@ -90,11 +90,12 @@ fn d112_metrics_match_the_thesis_figures() {
     // figures, from the thesis design's geometry).
     let m = Document::new(Design::thesis()).metrics().unwrap();
     assert!(
-        approx::abs_diff_eq!(m.min_transmission_deg, 27.6, epsilon = 0.05),
-        "{}",
+        m.min_transmission_deg
+            .is_some_and(|t| approx::abs_diff_eq!(t, 27.6, epsilon = 0.05)),
+        "{:?}",
         m.min_transmission_deg
     );
-    assert_eq!(m.worst_dyad, "D–E–G");
+    assert_eq!(m.worst_group, "D–E–G");
     assert!(
         (m.footprint_mm[0] - 417.0).abs() < 1.0 && (m.footprint_mm[1] - 481.0).abs() < 1.0,
         "{:?}",
@@ -122,7 +123,7 @@ fn the_transmission_angle_is_the_angle_at_the_middle_joint() {
         worst = worst.min(mu.min(std::f64::consts::PI - mu));
     }
     let f = exolink::analysis::metrics::feasibility(&d, &exolink::Gait::thesis()).unwrap();
-    let (deg, name) = exolink::analysis::metrics::worst_transmission(&d, &f);
+    let (deg, name) = exolink::analysis::metrics::worst_transmission(&d, &f).unwrap();
     assert_eq!(name, "D–E–G");
     assert!(
         approx::abs_diff_eq!(deg, worst.to_degrees(), epsilon = 1e-9),
@@ -349,8 +350,8 @@ fn the_shipped_co_design_is_at_least_as_good_as_d112_on_every_figure() {
         doc.settings.speed_fraction,
     )
     .unwrap();
-    assert!(m.at_least_as_good_as(&r.best), "{m:?}\nvs\n{:?}", r.best);
-    // Against the Table 7.2 figures too (the better of the two is the stricter bar).
+    assert!(m.at_least_as_good_as(&r.same_model), "{m:?}\nvs\n{:?}", r.same_model);
+    // Against the Table 7.2 figures too (with the above: the better of the two).
     assert!(m.energy_j <= r.table_7_2.energy_j && m.peak_torque_nm <= r.table_7_2.peak_torque_nm);
     let e = exolink::analysis::evaluate::evaluate(
         &exolink::analysis::evaluate::Evaluator::new(&doc.gait.gait, &doc.design.linkage).unwrap(),
@@ -388,7 +389,7 @@ fn pareto_from_the_shipped_co_design(extra: &[&str], dir: &std::path::Path) -> s
 }
 
 /// Whether the design in `file`, re-measured by `analyze` and `dynamics` at their own
-/// sample counts, is at least as good as `r` (a front's `thesis_design.best`) on every
+/// sample counts, is at least as good as `r` (a front's `thesis_design.same_model`) on every
 /// figure; also its worst transmission angle (deg).
 fn as_good_as(file: &str, r: &serde_json::Value) -> (bool, f64) {
     let f = |x: &serde_json::Value| x.as_f64().unwrap();
@@ -414,7 +415,7 @@ fn a_front_that_must_dominate_a_reference_holds_only_designs_that_do() {
     assert!(!front.is_empty());
     for p in front {
         let file = p["file"].as_str().unwrap();
-        assert!(as_good_as(file, &v["thesis_design"]["best"]).0, "{file}");
+        assert!(as_good_as(file, &v["thesis_design"]["same_model"]).0, "{file}");
         assert_eq!(p["beats_thesis_design"], true);
     }
 }
@@ -429,7 +430,7 @@ fn a_plain_front_of_d112s_type_keeps_designs_at_least_as_good_as_d112_within_the
     let mut beating = 0;
     for p in v["front"].as_array().unwrap() {
         let file = p["file"].as_str().unwrap();
-        let (good, mu) = as_good_as(file, &v["thesis_design"]["best"]);
+        let (good, mu) = as_good_as(file, &v["thesis_design"]["same_model"]);
         assert!(mu >= 30.0 - 1e-9, "{file}: {mu}°");
         assert_eq!(p["beats_thesis_design"], good, "{file}");
         beating += usize::from(good);
@@ -611,4 +612,37 @@ fn a_co_design_candidates_energy_and_torque_are_the_power_balance() {
             "{what}: co-design {search}, power balance {balance}"
         );
     }
+}
+
+#[test]
+fn d112_as_a_reference_is_measured_with_the_studys_subject_in_the_candidates_model() {
+    // An 80-kg study of the unchanged thesis design: the reference every comparison
+    // uses is D112 weighed as the candidates are (the material model carrying this
+    // subject), which is exactly the study's own D112; Table 7.2 (the prototype's
+    // masses at the thesis's subject) stays beside it, whatever the study's subject.
+    let mut heavy = Document::new(Design::thesis());
+    heavy.subject.thesis_masses = false;
+    heavy.subject.body_mass_kg = 80.0;
+    let r = heavy.thesis_reference().unwrap();
+    let own = heavy.metrics().unwrap();
+    assert_eq!(r.same_model, heavy.candidate_metrics().unwrap());
+    assert_eq!(r.same_model.energy_j, own.energy_j);
+    assert_eq!(r.same_model.peak_torque_nm, own.peak_torque_nm);
+    assert_eq!(heavy.reference_for_design().unwrap(), own);
+    // So D112 is not worse than itself, and the co-design's bar is the study's D112.
+    assert!(own.at_least_as_good_as(&r.same_model) && r.same_model.at_least_as_good_as(&own));
+
+    let thesis = Document::new(Design::thesis());
+    let t = thesis.thesis_reference().unwrap();
+    assert_eq!(
+        t.table_7_2, r.table_7_2,
+        "Table 7.2 does not follow the study's subject"
+    );
+    // The thesis subject's design is weighed with Table 7.2 and compared with it; its
+    // candidates (and the screen's and co-design's reference) with the material model.
+    assert_eq!(thesis.reference_for_design().unwrap(), thesis.metrics().unwrap());
+    assert_eq!(t.same_model, thesis.candidate_metrics().unwrap());
+    assert_ne!(t.same_model.energy_j, t.table_7_2.energy_j);
+    // A heavier subject costs the motor more on the same machine.
+    assert!(r.same_model.energy_j > t.same_model.energy_j && r.same_model.peak_torque_nm > t.same_model.peak_torque_nm);
 }

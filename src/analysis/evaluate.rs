@@ -47,6 +47,8 @@ pub struct Scratch {
     dir_x: Vec<f64>,
     dir_y: Vec<f64>,
     t: Vec<f64>,
+    /// One sample's pose, for groups whose figures need the whole pose.
+    pose: Vec<Vec2>,
 }
 
 impl Scratch {
@@ -58,6 +60,7 @@ impl Scratch {
             dir_x: Vec::new(),
             dir_y: Vec::new(),
             t: Vec::new(),
+            pose: Vec::new(),
         }
     }
 }
@@ -112,9 +115,10 @@ pub struct Feasibility {
     /// Footprint: width (x) and height (y) of the bounding box of every joint over the
     /// revolution (mm).
     pub footprint_mm: [f64; 2],
-    /// Per dyad in solve order: the worst transmission quality min(μ, π − μ) over the
-    /// revolution (rad), μ the angle between its two links at its middle joint; 0 at a
-    /// singular (folded or stretched) position.
+    /// Per closing group in solve order (as `dyad_margins_mm`): the worst transmission
+    /// angle over the revolution (rad), asin of the group's transmission index
+    /// ([`crate::linkage::groups::Group::transmission`]); on a dyad min(μ, π − μ), μ the
+    /// angle between its two links at its middle joint; 0 at a turning point.
     pub transmission_rad: Vec<f64>,
     /// The smallest distance between two hole centres on one part (a moving link or
     /// the ground frame's pivots, mm; [`crate::linkage::geometry::closest_holes`]).
@@ -146,6 +150,57 @@ fn atan_small(t: f64) -> f64 {
         p = c + s * p;
     }
     t * p
+}
+
+/// Per closing group in solve order, its worst transmission angle asin(index) over
+/// the `n` samples of `batch` (rad; see [`crate::linkage::groups::Group::transmission`]),
+/// into `out`. A sample where the group does not close counts as singular (0).
+fn transmissions(p: &Prepared<'_>, batch: &Batch, n: usize, pose: &mut Vec<Vec2>, out: &mut Vec<f64>) {
+    let lk = p.linkage();
+    out.clear();
+    for (st, step) in lk.dyad_steps() {
+        let worst = match step.as_dyad() {
+            Some(d) => dyad_worst_cos(p, batch, n, [d.first, d.joint, d.second])
+                .min(1.0)
+                .acos(),
+            None => {
+                pose.resize(lk.joints.len(), Vec2::ZERO);
+                // Only the group's own joints are read.
+                let mut joints = step.needs();
+                joints.extend_from_slice(step.placed());
+                let rows: Vec<_> = joints.iter().map(|&j| (j, p.batch_rows(batch, j))).collect();
+                let mut least = 1.0f64;
+                for i in 0..n {
+                    for &(j, (xs, ys)) in &rows {
+                        pose[j] = Vec2::new(xs[i], ys[i]);
+                    }
+                    least = least.min(p.group_transmission(st, pose).unwrap_or(0.0));
+                }
+                least.clamp(0.0, 1.0).asin()
+            }
+        };
+        out.push(worst);
+    }
+}
+
+/// The largest |cos μ| over a batch of the dyad `[first, joint, second]`, μ the angle
+/// at its middle joint: the worst transmission with no trigonometry per sample; a NaN
+/// position (the dyad did not close) counts as singular (1).
+fn dyad_worst_cos(p: &Prepared<'_>, batch: &Batch, n: usize, [first, joint, second]: [usize; 3]) -> f64 {
+    let ((ax, ay), (mx, my), (bx, by)) = (
+        p.batch_rows(batch, first),
+        p.batch_rows(batch, joint),
+        p.batch_rows(batch, second),
+    );
+    let mut worst = 0.0f64;
+    for i in 0..n {
+        let (ux, uy) = (ax[i] - mx[i], ay[i] - my[i]);
+        let (vx, vy) = (bx[i] - mx[i], by[i] - my[i]);
+        let d = ((ux * ux + uy * uy) * (vx * vx + vy * vy)).sqrt();
+        let c = if d > 0.0 { ((ux * vx + uy * vy) / d).abs() } else { 1.0 };
+        worst = if c.is_nan() { 1.0 } else { worst.max(c) };
+    }
+    worst
 }
 
 /// A failed solve at a reference sample, by index.
@@ -247,7 +302,9 @@ impl Evaluator {
     /// trigonometry per sample (the grid's rotations and the reference directions are
     /// precomputed; each error angle comes from a complex product and a short series).
     pub fn objective(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<f64, SampleFailure> {
-        let Scratch { batch, dir_x, dir_y, t } = scratch;
+        let Scratch {
+            batch, dir_x, dir_y, t, ..
+        } = scratch;
         let n = self.rotations.len();
         crank_dirs(p, &self.rotations, dir_x, dir_y);
         p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
@@ -347,7 +404,11 @@ impl Evaluator {
     /// [`Evaluator::objective`]: no trigonometry per sample except one `acos` per output.
     pub fn feasibility(&self, p: &Prepared<'_>, scratch: &mut Scratch, out: &mut Feasibility) {
         let Scratch {
-            batch, dir_x, dir_y, ..
+            batch,
+            dir_x,
+            dir_y,
+            pose,
+            ..
         } = scratch;
         crank_dirs(p, &self.sweep_rotations, dir_x, dir_y);
         p.positions_batch_relaxed(dir_x, dir_y, batch, &mut out.dyad_margins_mm);
@@ -410,31 +471,7 @@ impl Evaluator {
             )
         };
         out.closest_holes_mm = crate::linkage::geometry::closest_holes(lk, first).map_or(f64::INFINITY, |c| c.0);
-        out.transmission_rad.clear();
-        for (_, step) in lk.dyad_steps() {
-            let Some(&crate::linkage::groups::Dyad {
-                first, joint, second, ..
-            }) = step.as_dyad()
-            else {
-                continue;
-            };
-            let ((ax, ay), (mx, my), (bx, by)) = (
-                p.batch_rows(batch, first),
-                p.batch_rows(batch, joint),
-                p.batch_rows(batch, second),
-            );
-            // The worst quality is at the largest |cos μ|: no trigonometry per sample.
-            let mut worst = 0.0f64;
-            for i in 0..n {
-                let (ux, uy) = (ax[i] - mx[i], ay[i] - my[i]);
-                let (vx, vy) = (bx[i] - mx[i], by[i] - my[i]);
-                let d = ((ux * ux + uy * uy) * (vx * vx + vy * vy)).sqrt();
-                let c = if d > 0.0 { ((ux * vx + uy * vy) / d).abs() } else { 1.0 };
-                // A NaN position (the dyad did not close) counts as singular.
-                worst = if c.is_nan() { 1.0 } else { worst.max(c) };
-            }
-            out.transmission_rad.push(worst.min(1.0).acos());
-        }
+        transmissions(p, batch, n, pose, &mut out.transmission_rad);
     }
 
     /// Output angles (rad) at each reference sample, followed continuously, with a

@@ -2,7 +2,7 @@
 //! they can stand beside each other: tracking (J), motor energy per cycle and peak
 //! motor torque (inverse dynamics with the study's mass model, at the study's speed,
 //! without springs), footprint (the bounding box of every joint over the revolution)
-//! and the worst transmission angle of any dyad.
+//! and the worst transmission angle of any Assur group.
 
 use crate::analysis::evaluate::{Evaluator, Feasibility, Scratch};
 use crate::dynamics::{CrankMotion, DynamicsSettings, MassModel, inverse_dynamics};
@@ -28,10 +28,13 @@ pub struct Metrics {
     pub footprint_mm: [f64; 2],
     /// Largest side of the footprint (mm).
     pub extent_mm: f64,
-    /// Worst transmission quality min(μ, 180° − μ) over every dyad and the cycle (deg).
-    pub min_transmission_deg: f64,
-    /// The dyad where it occurs, e.g. `D–E–G`.
-    pub worst_dyad: String,
+    /// Worst transmission angle over every closing group and the cycle (deg): on a
+    /// dyad min(μ, 180° − μ); on a higher group asin of its transmission index
+    /// ([`crate::linkage::groups::Group::transmission`]). `None` only for a linkage that
+    /// closes no loop.
+    pub min_transmission_deg: Option<f64>,
+    /// The group where it occurs, e.g. `D–E–G` (empty when there is none).
+    pub worst_group: String,
     /// The smallest distance between two hole centres on one part (mm).
     pub closest_holes_mm: f64,
     /// Those two holes, e.g. `A–B`.
@@ -48,15 +51,15 @@ pub fn feasibility(design: &Design, gait: &Gait) -> Result<Feasibility, String> 
     Ok(f)
 }
 
-/// The worst transmission quality (deg) and its dyad's name.
-pub fn worst_transmission(design: &Design, f: &Feasibility) -> (f64, String) {
+/// The worst transmission angle (deg) over every closing group and the cycle, and that
+/// group's name; `None` for a linkage that closes no loop (nothing transmits force
+/// through a group, so there is nothing to measure).
+pub fn worst_transmission(design: &Design, f: &Feasibility) -> Option<(f64, String)> {
     let lk = &design.linkage;
     lk.dyad_steps()
-        .filter(|(_, s)| s.as_dyad().is_some())
         .zip(&f.transmission_rad)
         .map(|((i, _), &t)| (t.to_degrees(), lk.dyad_name(i)))
         .min_by(|a, b| a.0.total_cmp(&b.0))
-        .unwrap_or((90.0, String::new()))
 }
 
 /// Every figure of `design` for `gait`, with `mass` at `speed` (fraction of normal
@@ -83,7 +86,7 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
     let z = inverse_dynamics(&p, mass, &settings)
         .map_err(|e| e.to_string())?
         .sizing();
-    let (min_transmission_deg, worst_dyad) = worst_transmission(design, &f);
+    let (min_transmission_deg, worst_group) = worst_transmission(design, &f).unzip();
     let pose = p.pose_at_phase(0.0).map_err(|e| e.to_string())?;
     let lk = &design.linkage;
     let (closest_holes_mm, closest_holes) = crate::linkage::geometry::closest_holes(lk, |j| pose[j])
@@ -98,7 +101,7 @@ pub fn metrics(design: &Design, gait: &Gait, mass: &MassModel, speed: f64) -> Re
         footprint_mm: f.footprint_mm,
         extent_mm: f.extent_mm,
         min_transmission_deg,
-        worst_dyad,
+        worst_group: worst_group.unwrap_or_default(),
         closest_holes_mm,
         closest_holes,
     })
@@ -113,25 +116,26 @@ impl Metrics {
             && self.peak_torque_nm <= r.peak_torque_nm
             && self.footprint_mm[0] <= r.footprint_mm[0]
             && self.footprint_mm[1] <= r.footprint_mm[1]
-            && self.min_transmission_deg >= r.min_transmission_deg
+            // A linkage that closes no loop loses no force in a group: no limit to compare.
+            && self.min_transmission_deg.unwrap_or(f64::INFINITY) >= r.min_transmission_deg.unwrap_or(f64::INFINITY)
     }
 }
 
-/// The thesis design D112 as a reference: its figures with Table 7.2 masses, with the
-/// dimension-following material model, and the better of the two on every figure (so
-/// that a lighter material model cannot win a comparison by itself).
+/// The thesis design D112 as a reference, measured as every candidate of a study is.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ThesisReference {
-    /// The better of the two on every figure.
-    pub best: Metrics,
-    /// With thesis Table 7.2.
+    /// The reference every comparison uses: D112 in the mass model every candidate is
+    /// weighed in ([`crate::dynamics::MassModel::of_material`], carrying the study's
+    /// hardware and subject) at the study's gait and speed.
+    pub same_model: Metrics,
+    /// Beside it, never compared with: D112 with the prototype's measured masses
+    /// (thesis Table 7.2, which carry the thesis's subject whatever the study's) at the
+    /// study's gait and speed.
     pub table_7_2: Metrics,
-    /// With [`crate::dynamics::MassModel::of_material`] and `subject`.
-    pub material: Metrics,
 }
 
-/// D112's figures for `gait` at `speed`, its material model carrying `hardware` and
-/// `subject`.
+/// D112's figures for `gait` at `speed`: in the material model carrying `hardware` and
+/// `subject` (the candidates' model), and with Table 7.2's prototype masses.
 pub fn thesis_reference(
     gait: &Gait,
     subject: &crate::dynamics::Subject,
@@ -148,15 +152,9 @@ pub fn thesis_reference(
         Some(subject),
     )
     .map_err(|e| e.to_string())?;
-    let (a, b) = (metrics(&d, gait, &table, speed)?, metrics(&d, gait, &material, speed)?);
-    let mut best = a.clone();
-    best.energy_j = a.energy_j.min(b.energy_j);
-    best.peak_torque_nm = a.peak_torque_nm.min(b.peak_torque_nm);
-    best.mass_kg = a.mass_kg.min(b.mass_kg);
     Ok(ThesisReference {
-        best,
-        table_7_2: a,
-        material: b,
+        same_model: metrics(&d, gait, &material, speed)?,
+        table_7_2: metrics(&d, gait, &table, speed)?,
     })
 }
 

@@ -8,8 +8,8 @@ use crate::linkage::design::Design;
 use serde_json::{Map, Value, json};
 
 /// The `analyze --json` object. With the design's [`Metrics`] it also carries
-/// `min_transmission_deg` (worst of min(μ, 180° − μ) over dyads and cycle),
-/// `worst_transmission_dyad`, `extent_mm` (largest side of the bounding box of every
+/// `min_transmission_deg` (the worst transmission angle over every closing group and
+/// the cycle; `null` for a linkage that closes no loop), `worst_transmission_group`, `extent_mm` (largest side of the bounding box of every
 /// joint over the cycle), `footprint_mm` ([width, height]), and the study's
 /// `energy_j`, `peak_torque_nm` and `mass_kg` (no springs). When they cannot be
 /// computed, those fields are `null` and `metrics_error` says why: a figure is never
@@ -59,7 +59,7 @@ pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Result<&Metr
     });
     let figures = [
         "min_transmission_deg",
-        "worst_transmission_dyad",
+        "worst_transmission_group",
         "extent_mm",
         "footprint_mm",
         "energy_j",
@@ -69,7 +69,7 @@ pub fn report_json(design: &Design, gait: &Gait, e: &Evaluation, m: Result<&Metr
     let values = match m {
         Ok(m) => [
             json!(m.min_transmission_deg),
-            json!(m.worst_dyad),
+            json!(m.worst_group),
             json!(m.extent_mm),
             json!(m.footprint_mm),
             json!(m.energy_j),
@@ -154,28 +154,28 @@ pub fn report_text(design: &Design, gait: &Gait, e: &Evaluation, xi: f64) -> Str
     );
     let _ = writeln!(
         s,
-        "{:<10} {:>16} {:>18} {:>26}",
-        "dyad", "min margin", "span range", "transmission angle"
+        "{:<16} {:>16} {:>20} {:>18} {:>26}",
+        "group", "min margin", "worst transmission", "span range", "angle at middle joint"
     );
     for d in &sw.dyads {
+        let worst = d.min_transmission_rad.map_or("not closed".to_string(), |t| {
+            format!("{:.1}° @{:>3.0}%", deg(t), d.min_transmission_phase * 100.0)
+        });
+        let head = format!(
+            "{:<16} {:>8.2} mm @{:>3.0}% {:>20}",
+            d.dyad,
+            d.min_margin_mm,
+            d.min_margin_phase * 100.0,
+            worst
+        );
         if !d.is_dyad() {
-            // A higher group: its margin is the distance to a turning point; span and
-            // transmission angle are a dyad's notions.
-            let _ = writeln!(
-                s,
-                "{:<10} {:>8.2} mm @{:>3.0}%",
-                d.dyad,
-                d.min_margin_mm,
-                d.min_margin_phase * 100.0
-            );
+            // A higher group: span and the angle at a middle joint are a dyad's notions.
+            let _ = writeln!(s, "{head}");
             continue;
         }
         let _ = writeln!(
             s,
-            "{:<10} {:>8.2} mm @{:>3.0}% {:>7.1} … {:<7.1} mm {:>8.1}° … {:.1}°",
-            d.dyad,
-            d.min_margin_mm,
-            d.min_margin_phase * 100.0,
+            "{head} {:>7.1} … {:<7.1} mm {:>8.1}° … {:.1}°",
             d.span_range_mm[0],
             d.span_range_mm[1],
             deg(d.transmission_angle_range_rad[0]),

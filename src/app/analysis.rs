@@ -193,7 +193,7 @@ impl Analysis {
             drive,
             mass,
             metrics: doc.metrics().ok(),
-            reference: doc.thesis_reference().map(|r| r.best),
+            reference: doc.reference_for_design(),
         })
     }
 }

@@ -98,7 +98,7 @@ impl ExolinkApp {
         // D112's figures are of one gait: no marker for a set's combined figures.
         let reference = doc
             .thesis_reference()
-            .map(|r| r.best)
+            .map(|r| r.same_model)
             .filter(|_| doc.gait_set.is_single());
         let settings = ParetoSettings {
             budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),

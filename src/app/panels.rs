@@ -958,8 +958,11 @@ impl ExolinkApp {
             if feasible {
                 let figures = match &self.panels.synth_figures {
                     Some(Ok(m)) => format!(
-                        "; {:.3} J per cycle, peak torque {:.3} N·m, transmission ≥ {:.1}°",
-                        m.energy_j, m.peak_torque_nm, m.min_transmission_deg
+                        "; {:.3} J per cycle, peak torque {:.3} N·m{}",
+                        m.energy_j,
+                        m.peak_torque_nm,
+                        m.min_transmission_deg
+                            .map_or(String::new(), |t| format!(", transmission ≥ {t:.1}°"))
                     ),
                     Some(Err(e)) => format!("; no dynamics: {e}"),
                     None => String::new(),
@@ -1539,17 +1542,20 @@ fn engineering_rows(
             )
         }),
     );
-    let mu = format!("{:.1}°", m.min_transmission_deg);
+    let deg = |t: Option<f64>| t.map_or("not measured (no group closes a loop)".into(), |t| format!("{t:.1}°"));
+    let mu = deg(m.min_transmission_deg);
     row(
         ui,
         "Worst transmission",
-        format!("{mu} ({})", m.worst_dyad),
+        match m.min_transmission_deg {
+            Some(_) => format!("{mu} ({})", m.worst_group),
+            None => mu.clone(),
+        },
         r.and_then(|r| {
-            worse(
-                m.min_transmission_deg < r.min_transmission_deg,
-                format!("{:.1}°", r.min_transmission_deg),
-                &mu,
-            )
+            let (Some(t), Some(rt)) = (m.min_transmission_deg, r.min_transmission_deg) else {
+                return None;
+            };
+            worse(t < rt, deg(Some(rt)), &mu)
         }),
     );
     let footprint = format!("{:.0} × {:.0} mm", m.footprint_mm[0], m.footprint_mm[1]);

@@ -284,7 +284,7 @@ fn screen_grid(
                     );
                     ui.label(num(f.map(|f| f.energy_j), 2));
                     ui.label(num(f.map(|f| f.peak_torque_nm), 2));
-                    ui.label(num(f.map(|f| f.min_transmission_deg), 1));
+                    ui.label(num(f.and_then(|f| f.min_transmission_deg), 1));
                     ui.label(
                         results
                             .survivors

@@ -36,7 +36,7 @@ pub(crate) struct BenchArgs {
     /// With --robust or --pareto: the first seed (seeds run from it on).
     #[arg(long, default_value_t = 1, value_parser = count(0, 1_000_000))]
     first_seed: usize,
-    /// With --robust: a transmission-angle limit (deg) every dyad keeps, min(μ, 180° − μ).
+    /// With --robust: a transmission-angle limit (deg) every Assur group keeps (on a dyad min(μ, 180° − μ)).
     #[arg(long, value_parser = real(0.0, 89.0, "deg"))]
     min_transmission: Option<f64>,
     /// With --robust: the best J known for this problem (a long run's); the summary
@@ -231,7 +231,7 @@ fn evaluations_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: 
     use exolink::synthesis::pareto::ParetoSettings;
     let r = exolink::analysis::metrics::thesis_reference(&Gait::thesis(), &co.subject, &co.hardware, co.speed_fraction)
         .map_err(anyhow::Error::msg)?
-        .best;
+        .same_model;
     let beat = co.dominating(&r).map_err(anyhow::Error::msg)?;
     for (what, co, tracking) in [
         ("plain front", co, ParetoSettings::default().tracking_starts),

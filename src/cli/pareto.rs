@@ -47,13 +47,13 @@ pub(crate) struct ParetoArgs {
     /// Singularity margin ξ (mm); default: the study's (5).
     #[arg(long, value_parser = xi_mm)]
     xi: Option<f64>,
-    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// Engineering limits: `buildable` (every Assur group's transmission angle at least 30°,
     /// hole centres on one part at least the hardware's bore plus two webs apart) or
     /// `thesis` (the thesis's problem, without those two); default: the study's (a new
     /// study, a design code or a design file: buildable).
     #[arg(long, value_parser = ["buildable", "thesis"])]
     problem: Option<String>,
-    /// Smallest transmission angle min(μ, 180° − μ) of every dyad (deg); default: the
+    /// Smallest transmission angle of every Assur group (deg; on a dyad min(μ, 180° − μ)); default: the
     /// study's limit, if any.
     #[arg(long, value_parser = transmission_deg)]
     min_transmission: Option<f64>,
@@ -83,8 +83,8 @@ pub(crate) struct ParetoArgs {
     springs: String,
     /// Keep only designs at least as good as this one on every figure: J, motor energy,
     /// peak torque, footprint and worst transmission angle become constraints at its
-    /// values (re-measured for this study). `thesis` is D112 with the better of its
-    /// Table 7.2 and material-model figures. Its dimensions are not a start (add
+    /// values (re-measured for this study). `thesis` is D112 measured as every candidate
+    /// is (the material model with the study's subject, hardware and speed). Its dimensions are not a start (add
     /// `--from` for that).
     #[arg(long, value_name = "FILE|thesis")]
     dominate: Option<String>,
@@ -170,7 +170,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         // A plain front of D112's type also holds designs at least as good as D112
         // where the search finds them (D112's figures are of one gait).
         reference: if a.dominate.is_none() && study.gait_set.is_single() {
-            study.thesis_reference().map(|r| r.best)
+            study.thesis_reference().map(|r| r.same_model)
         } else {
             None
         },
@@ -204,9 +204,9 @@ fn nothing_found(outcome: &exolink::synthesis::pareto::Outcome) -> Result<()> {
     }
 }
 
-/// The figures of `--dominate`'s reference for this study: `thesis` (D112, the better
-/// of Table 7.2 and the material model on every figure; over a gait set, D112 measured
-/// over it) or a design or project file (its design measured with this study's gait or
+/// The figures of `--dominate`'s reference for this study: `thesis` (D112 measured as
+/// the candidates are: the material model with the study's subject, hardware and speed;
+/// over a gait set, D112 measured over it) or a design or project file (its design measured with this study's gait or
 /// set, subject and speed: [`exolink::study::Document::codesign_figures`]).
 fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolink::analysis::metrics::Metrics> {
     let what = || format!("--dominate {r}");
@@ -225,7 +225,7 @@ fn reference_metrics(r: &str, study: &exolink::study::Document) -> Result<exolin
         )
         .map_err(anyhow::Error::msg)
         .with_context(what)?;
-        return Ok(t.best);
+        return Ok(t.same_model);
     }
     let mut doc = study.clone();
     doc.design = load_study(Some(Path::new(r))).with_context(what)?.design;
@@ -249,7 +249,7 @@ const FRONT_COLUMNS: [&str; 13] = [
     "footprint_w_mm",
     "footprint_h_mm",
     "min_transmission_deg",
-    "worst_dyad",
+    "worst_group",
     "mass_kg",
 ];
 
@@ -386,7 +386,7 @@ fn write_front(
         let file = a.out.join(&name);
         exolink::io::project::save(&doc, &staged.path(&name))?;
         // Like with like: the bare machine against the bare thesis design.
-        let beats = set.is_none() && reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.best));
+        let beats = set.is_none() && reference.as_ref().is_some_and(|r| m.at_least_as_good_as(&r.same_model));
         let (e, t) = sprung.unwrap_or((m.energy_j, m.peak_torque_nm));
         let mut row = vec![(k + 1).to_string(), file.display().to_string()];
         row.extend(
@@ -399,11 +399,12 @@ fn write_front(
                 m.extent_mm,
                 m.footprint_mm[0],
                 m.footprint_mm[1],
-                m.min_transmission_deg,
             ]
             .map(|v| v.to_string()),
         );
-        row.push(m.worst_dyad.clone());
+        // Empty where nothing was measured (a linkage that closes no loop).
+        row.push(m.min_transmission_deg.map_or(String::new(), |t| t.to_string()));
+        row.push(m.worst_group.clone());
         row.push(m.mass_kg.to_string());
         row.extend(doc.design.values.iter().map(|v| v.to_string()));
         csv.row(row);
@@ -482,13 +483,13 @@ fn write_front(
     );
     for (k, r) in rows.iter().enumerate() {
         println!(
-            "{:>4} {:>9.5} {:>9.3} {:>8.3} {:>8.1} {:>6.1}°  {}{}",
+            "{:>4} {:>9.5} {:>9.3} {:>8.3} {:>8.1} {:>7}  {}{}",
             k + 1,
             r.m.objective_j,
             r.energy_j,
             r.peak_torque_nm,
             r.m.extent_mm,
-            r.m.min_transmission_deg,
+            r.m.min_transmission_deg.map_or("-".into(), |t| format!("{t:.1}°")),
             r.file.display(),
             if r.beats {
                 "  (at least as good as D112 on every figure)"

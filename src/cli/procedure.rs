@@ -30,7 +30,7 @@ pub(crate) struct ProcedureArgs {
     /// limit, largest link and seed are the defaults of the options below.
     #[arg(long)]
     study: Option<PathBuf>,
-    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// Engineering limits: `buildable` (every Assur group's transmission angle at least 30°,
     /// hole centres on one part at least the hardware's bore plus two webs apart) or
     /// `thesis` (the thesis's problem, without those two); default: the study's (a new
     /// study, a design code or a design file: buildable).

@@ -223,7 +223,7 @@ fn print_summary(dir: &ScreenDir, s: &Summary, secs: f64) {
             num(b.and_then(|b| b.objective_j), 5),
             num(f.map(|f| f.energy_j), 2),
             num(f.map(|f| f.peak_torque_nm), 2),
-            num(f.map(|f| f.min_transmission_deg), 1),
+            num(f.and_then(|f| f.min_transmission_deg), 1),
             if b.is_some_and(|b| b.feasible) {
                 ""
             } else {

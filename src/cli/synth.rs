@@ -43,13 +43,13 @@ pub(crate) struct SynthArgs {
     /// Footprint limit WxH (mm): the bounding box of every joint over the cycle.
     #[arg(long, value_name = "WxH", value_parser = parse_size_mm)]
     max_footprint: Option<(f64, f64)>,
-    /// Engineering limits: `buildable` (every dyad's transmission angle at least 30°,
+    /// Engineering limits: `buildable` (every Assur group's transmission angle at least 30°,
     /// hole centres on one part at least the hardware's bore plus two webs apart) or
     /// `thesis` (the thesis's problem, without those two); default: the study's (a new
     /// study, a design code or a design file: buildable).
     #[arg(long, value_parser = ["buildable", "thesis"])]
     problem: Option<String>,
-    /// Smallest transmission angle min(μ, 180° − μ) every dyad keeps (deg); default:
+    /// Smallest transmission angle every Assur group keeps (deg; on a dyad min(μ, 180° − μ)); default:
     /// the study's limit, if any.
     #[arg(long, value_parser = transmission_deg)]
     min_transmission: Option<f64>,

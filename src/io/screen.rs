@@ -388,9 +388,10 @@ impl ScreenDir {
         if chosen.is_empty() {
             return Ok(Vec::new());
         }
+        // Weighed as the survivors are: the same mass model, subject and hardware.
         let reference = self
             .doc
-            .metrics()
+            .candidate_metrics()
             .map_err(|e| ScreenDirError::Study(format!("the study's design: {e}")))?;
         let mut out = Vec::new();
         for leg in chosen {

@@ -60,7 +60,7 @@ pub fn ranking_csv(ranked: &[LegResult], survivors: &[SurvivorResult]) -> String
             opt(b.and_then(|b| b.objective_j), 6),
             opt(f.map(|f| f.energy_j), 4),
             opt(f.map(|f| f.peak_torque_nm), 4),
-            opt(f.map(|f| f.min_transmission_deg), 2),
+            opt(f.and_then(|f| f.min_transmission_deg), 2),
             opt(f.map(|f| f.footprint_mm[0]), 1),
             opt(f.map(|f| f.footprint_mm[1]), 1),
             opt(f.map(|f| f.mass_kg), 3),
@@ -210,7 +210,7 @@ fn front_svg(s: &SurvivorResult, reference: Option<(f64, f64)>) -> String {
 
 /// The HTML report: settings, the ranking with thumbnails, the survivors' fronts.
 fn report_html(dir: &ScreenDir, ranked: &[LegResult], co: &[SurvivorResult]) -> String {
-    let reference = dir.doc.metrics().ok();
+    let reference = dir.doc.candidate_metrics().ok();
     let s = &dir.settings;
     let mut o = String::from(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>exolink atlas screen</title><style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 6px;font-size:13px}</style></head><body>\n",
@@ -232,14 +232,22 @@ fn report_html(dir: &ScreenDir, ranked: &[LegResult], co: &[SurvivorResult]) -> 
     if let Some(r) = &reference {
         let _ = writeln!(
             o,
-            "<p>The study's design ({}): J {:.5} rad², {:.2} J, {:.2} N·m, transmission {:.1}°, footprint {:.0}×{:.0} mm.</p>",
+            "<p>The study's design ({}), weighed as every candidate is (links from their dimensions, the study's subject and hardware): J {:.5} rad², {:.2} J, {:.2} N·m, transmission {}, footprint {:.0}×{:.0} mm.</p>",
             xml_escape(&dir.doc.design.name),
             r.objective_j,
             r.energy_j,
             r.peak_torque_nm,
-            r.min_transmission_deg,
+            r.min_transmission_deg
+                .map_or("not measured (no group closes a loop)".into(), |t| format!("{t:.1}°")),
             r.footprint_mm[0],
             r.footprint_mm[1]
+        );
+    }
+    if let Some(t) = dir.doc.thesis_reference() {
+        let _ = writeln!(
+            o,
+            "<p>Beside it, not compared with: D112 with the prototype's measured masses (thesis Table 7.2, at the thesis's subject): {:.2} J, {:.2} N·m.</p>",
+            t.table_7_2.energy_j, t.table_7_2.peak_torque_nm
         );
     }
     o.push_str(&survivor_sections(
@@ -263,7 +271,7 @@ fn report_html(dir: &ScreenDir, ranked: &[LegResult], co: &[SurvivorResult]) -> 
             opt(b.and_then(|b| b.objective_j), 5),
             opt(f.map(|f| f.energy_j), 2),
             opt(f.map(|f| f.peak_torque_nm), 2),
-            opt(f.map(|f| f.min_transmission_deg), 1),
+            opt(f.and_then(|f| f.min_transmission_deg), 1),
             f.map_or(String::new(), |f| format!(
                 "{:.0}×{:.0}",
                 f.footprint_mm[0], f.footprint_mm[1]

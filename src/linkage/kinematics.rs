@@ -501,6 +501,12 @@ impl<'a> Prepared<'a> {
         self.solvers.get(step).and_then(|s| s.margin(pos))
     }
 
+    /// Transmission index (see [`crate::linkage::groups::Group::transmission`]) of the
+    /// group at step `step` in a solved pose; `None` for steps that close no loop.
+    pub fn group_transmission(&self, step: usize, pos: &[Vec2]) -> Option<f64> {
+        self.solvers.get(step).and_then(|s| s.transmission(pos))
+    }
+
     /// Positions (mm) of the ground pivots and of the joints on the crank with the crank
     /// at angle `phi`: the part of the linkage that always assembles (for Grashof checks
     /// on a design that does not close). Other joints are left at zero.

@@ -28,6 +28,12 @@ pub struct DyadSweep {
     pub transmission_angle_range_rad: [f64; 2],
     /// Samples at which this dyad was reached (earlier dyads closed).
     pub samples_reached: usize,
+    /// The group's worst transmission angle over the samples where it closed (rad):
+    /// asin of its transmission index ([`crate::linkage::groups::Group::transmission`]),
+    /// on a dyad min(μ, π − μ); `None` where it closed at no sample.
+    pub min_transmission_rad: Option<f64>,
+    /// Phase of that worst transmission angle.
+    pub min_transmission_phase: f64,
 }
 
 /// Result of sweeping the crank through a whole revolution.
@@ -123,6 +129,7 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
     let mut span = vec![[f64::INFINITY, f64::NEG_INFINITY]; dyad_steps.len()];
     let mut worst = vec![(f64::INFINITY, 0.0); dyad_steps.len()];
     let mut reached = vec![0usize; dyad_steps.len()];
+    let mut least: Vec<Option<(f64, f64)>> = vec![None; dyad_steps.len()];
     let mut ranges = vec![[f64::INFINITY, f64::NEG_INFINITY]; lk.outputs.len()];
     let mut pos = vec![Vec2::ZERO; lk.joints.len()];
     let mut out = vec![0.0; lk.outputs.len()];
@@ -154,6 +161,12 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
             };
             if m < worst[di].0 {
                 worst[di] = (m, phase);
+            }
+            if failed.is_none()
+                && let Some(t) = p.group_transmission(st, &pos)
+                && least[di].is_none_or(|l| t < l.0)
+            {
+                least[di] = Some((t, phase));
             }
         }
         match res {
@@ -195,6 +208,8 @@ pub fn sweep(p: &Prepared<'_>, n: usize) -> Sweep {
                 // μ grows with the span d, so the extremes of d give those of μ.
                 transmission_angle_range_rad: [mu(dmin), mu(dmax)],
                 samples_reached: reached[di],
+                min_transmission_rad: least[di].map(|l| l.0.clamp(0.0, 1.0).asin()),
+                min_transmission_phase: least[di].map_or(0.0, |l| l.1),
             }
         })
         .collect();

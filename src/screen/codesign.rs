@@ -24,7 +24,7 @@ pub struct FrontDesign {
     pub peak_torque_nm: f64,
     /// Largest side of the footprint (mm).
     pub extent_mm: f64,
-    /// Worst transmission quality over the dyads (deg).
+    /// Worst transmission angle over every Assur group (deg).
     pub min_transmission_deg: f64,
     /// Footprint width and height (mm).
     pub footprint_mm: [f64; 2],

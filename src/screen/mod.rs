@@ -251,9 +251,10 @@ pub struct Figures {
     pub energy_j: f64,
     /// Peak |motor torque| (N·m).
     pub peak_torque_nm: f64,
-    /// Worst transmission quality min(μ, 180° − μ) over the dyads and the cycle (deg);
-    /// 90 when the leg has no dyad.
-    pub min_transmission_deg: f64,
+    /// Worst transmission angle over every closing group and the cycle (deg; see
+    /// [`crate::analysis::metrics::Metrics::min_transmission_deg`]); `None` for a leg
+    /// that closes no loop.
+    pub min_transmission_deg: Option<f64>,
     /// Bounding box of every joint over the cycle, width and height (mm).
     pub footprint_mm: [f64; 2],
     /// Moving mass (kg).

@@ -168,7 +168,7 @@ impl Document {
     /// This study's design's figures as a co-design of the study ranks designs: over
     /// its gait set, each gait's settings fitted ([`Document::measure_set`]) and the
     /// figures combined by the set's objective ([`SetReport::combined`]); for one gait,
-    /// its own figures ([`Document::metrics`]).
+    /// its figures weighed as the candidates are ([`Document::candidate_metrics`]).
     pub fn codesign_figures(&self) -> Result<metrics::Metrics, String> {
         self.codesign_reference().map(|r| r.0)
     }
@@ -178,7 +178,7 @@ impl Document {
     /// ([`crate::synthesis::Problem::genes_of_gaits`]); none for one gait.
     pub fn codesign_reference(&self) -> Result<(metrics::Metrics, GaitValues), String> {
         if self.gait_set.is_single() {
-            return Ok((self.metrics()?, Vec::new()));
+            return Ok((self.candidate_metrics()?, Vec::new()));
         }
         let r = self.measure_set(&self.gait_set_cases(), &self.gait_set.adjustable)?;
         let m = r
@@ -204,9 +204,11 @@ impl SetReport {
         for g in &all[1..] {
             m.footprint_mm = [0, 1].map(|i| m.footprint_mm[i].max(g.footprint_mm[i]));
             m.extent_mm = m.extent_mm.max(g.extent_mm);
-            if g.min_transmission_deg < m.min_transmission_deg {
-                m.min_transmission_deg = g.min_transmission_deg;
-                m.worst_dyad.clone_from(&g.worst_dyad);
+            if let Some(t) = g.min_transmission_deg
+                && m.min_transmission_deg.is_none_or(|w| t < w)
+            {
+                m.min_transmission_deg = Some(t);
+                m.worst_group.clone_from(&g.worst_group);
             }
             if g.closest_holes_mm < m.closest_holes_mm {
                 m.closest_holes_mm = g.closest_holes_mm;

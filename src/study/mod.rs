@@ -151,10 +151,7 @@ impl SubjectSetting {
 /// ([`MassModel::of_material`], aluminium flat bar by default) carrying the subject's
 /// thigh and shank.
 pub fn mass_model(design: &Design, subject: &SubjectSetting, hardware: &Hardware) -> Result<MassModel, String> {
-    let thesis = Design::thesis();
-    if subject.thesis_masses
-        && design.values == thesis.values
-        && design.linkage.same_structure(&thesis.linkage).is_ok()
+    if uses_table_7_2(design, subject)
         && let Ok(m) = MassModel::thesis_d112(&design.linkage)
     {
         return Ok(m);
@@ -168,6 +165,13 @@ pub fn mass_model(design: &Design, subject: &SubjectSetting, hardware: &Hardware
         Some(&subject.subject()),
     )
     .map_err(|e| e.to_string())
+}
+
+/// True where [`mass_model`] weighs `design` with thesis Table 7.2: the thesis design
+/// itself, at its own dimensions, with the thesis's masses.
+pub fn uses_table_7_2(design: &Design, subject: &SubjectSetting) -> bool {
+    let thesis = Design::thesis();
+    subject.thesis_masses && design.values == thesis.values && design.linkage.same_structure(&thesis.linkage).is_ok()
 }
 
 /// The gait a study designs for, with its import report.
@@ -208,7 +212,7 @@ pub struct StudySettings {
     pub speed_fraction: f64,
     /// Singularity margin ξ (mm) for the analysis and synthesis.
     pub xi_mm: f64,
-    /// Smallest transmission angle (deg) every dyad must keep; 0 = none. New studies
+    /// Smallest transmission angle (deg) every Assur group must keep; 0 = none. New studies
     /// ask [`BUILDABLE_TRANSMISSION_DEG`]; the thesis's problem none.
     pub min_transmission_deg: f64,
     /// Whether two hole centres on one part must be at least the hardware's
@@ -240,7 +244,7 @@ impl Default for StudySettings {
     }
 }
 
-/// The smallest transmission angle (deg) a new study asks of every dyad: 30°, the
+/// The smallest transmission angle (deg) a new study asks of every Assur group: 30°, the
 /// usual lower limit for a linkage that runs smoothly (Norton, *Design of Machinery*,
 /// 5th ed., §3.3; practice asks 30–40°).
 pub const BUILDABLE_TRANSMISSION_DEG: f64 = 30.0;

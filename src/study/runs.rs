@@ -59,12 +59,12 @@ impl Document {
         let limits = self.settings.problem_settings();
         let mut out = [None, None];
         if let Some(mu) = limits.min_transmission_deg
-            && m.min_transmission_deg < mu
+            && let Some(t) = m.min_transmission_deg
+            && t < mu
         {
             out[0] = Some(format!(
-                "transmission {:.1}° in {} is under the {}° limit",
-                m.min_transmission_deg,
-                m.worst_dyad,
+                "transmission {t:.1}° in {} is under the {}° limit",
+                m.worst_group,
                 crate::text::num(mu)
             ));
         }
@@ -81,8 +81,9 @@ impl Document {
         out
     }
 
-    /// D112's figures for this study's gait, subject, hardware and speed (the better of
-    /// Table 7.2 and the material model, and each), when its design is of D112's type.
+    /// D112's figures for this study's gait, subject, hardware and speed (in the
+    /// candidates' mass model, and with Table 7.2's prototype masses beside it), when
+    /// its design is of D112's type.
     pub fn thesis_reference(&self) -> Option<metrics::ThesisReference> {
         self.design
             .linkage
@@ -95,6 +96,19 @@ impl Document {
             self.settings.speed_fraction,
         )
         .ok()
+    }
+
+    /// D112's figures to set beside the study's own design's [`Document::metrics`]: in
+    /// the mass model that design is weighed in — Table 7.2 where the study's design is
+    /// D112 itself with the thesis's masses ([`crate::study::mass_model`]), else the
+    /// material model with the study's subject — so that like is compared with like.
+    pub fn reference_for_design(&self) -> Option<Metrics> {
+        let r = self.thesis_reference()?;
+        Some(if super::uses_table_7_2(&self.design, &self.subject) {
+            r.table_7_2
+        } else {
+            r.same_model
+        })
     }
 
     /// The co-design of this study's design type for its gait set (its own gait alone
@@ -161,6 +175,27 @@ impl Document {
     /// The engineering figures of this study's design: its gait, mass model and speed.
     pub fn metrics(&self) -> Result<Metrics, String> {
         let mass = self.mass_model()?;
+        metrics::metrics(&self.design, &self.gait.gait, &mass, self.settings.speed_fraction)
+    }
+
+    /// This study's design's figures weighed as every candidate of its co-design and
+    /// screen is: links from their dimensions ([`crate::dynamics::MassModel::of_material`])
+    /// with the study's hardware and subject — never Table 7.2, which only the thesis
+    /// design at its own dimensions can have — at the study's gait and speed.
+    pub fn candidate_metrics(&self) -> Result<Metrics, String> {
+        let p = self
+            .design
+            .linkage
+            .prepare(&self.design.values)
+            .map_err(|e| e.to_string())?;
+        let mass = crate::dynamics::MassModel::of_material(
+            &self.design.linkage,
+            &p,
+            &crate::dynamics::LinkMaterial::default(),
+            &self.settings.hardware,
+            Some(&self.subject.subject()),
+        )
+        .map_err(|e| e.to_string())?;
         metrics::metrics(&self.design, &self.gait.gait, &mass, self.settings.speed_fraction)
     }
 

@@ -217,7 +217,9 @@ pub fn dominate(
     max_j: f64,
     m: &crate::analysis::metrics::Metrics,
 ) -> (f64, Caps) {
-    limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(m.min_transmission_deg));
+    if let Some(t) = m.min_transmission_deg {
+        limits.min_transmission_deg = Some(limits.min_transmission_deg.unwrap_or(0.0).max(t));
+    }
     let [w, h] = m.footprint_mm;
     limits.max_footprint_mm = Some(limits.max_footprint_mm.map_or((w, h), |(a, b)| (a.min(w), b.min(h))));
     let caps = Caps {
@@ -275,7 +277,8 @@ pub struct Point {
     pub geometric_violation: f64,
     /// J (rad²), also where it is above the limit.
     pub j_rad2: f64,
-    /// Worst transmission quality min(μ, 180° − μ) over dyads and cycle (deg).
+    /// Worst transmission angle over every Assur group and the cycle (deg; on a dyad
+    /// min(μ, 180° − μ)); infinite for a linkage that closes no loop.
     pub min_transmission_deg: f64,
     /// Bounding box of every joint over the cycle, width and height (mm).
     pub footprint_mm: [f64; 2],
@@ -1093,7 +1096,7 @@ pub fn at_least_as_good(p: &Point, r: &crate::analysis::metrics::Metrics) -> boo
         && t <= r.peak_torque_nm
         && p.footprint_mm[0] <= r.footprint_mm[0]
         && p.footprint_mm[1] <= r.footprint_mm[1]
-        && p.min_transmission_deg >= r.min_transmission_deg
+        && r.min_transmission_deg.is_none_or(|t| p.min_transmission_deg >= t)
 }
 
 /// A plain co-design (no caps) whose front also holds designs at least as good as

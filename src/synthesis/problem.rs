@@ -22,8 +22,8 @@ pub struct ProblemSettings {
     pub max_extent_mm: Option<f64>,
     /// Footprint limit W × H (mm): the bounding box of every joint over the revolution.
     pub max_footprint_mm: Option<(f64, f64)>,
-    /// Smallest transmission quality min(μ, 180° − μ) (deg) every dyad must keep over
-    /// the revolution (practice asks 30–40°).
+    /// Smallest transmission angle (deg) every Assur group must keep over the revolution
+    /// (on a dyad min(μ, 180° − μ); see [`crate::linkage::groups::Group::transmission`]) (practice asks 30–40°).
     pub min_transmission_deg: Option<f64>,
     /// Smallest distance between two hole centres on one part (mm), e.g. the
     /// hardware's bore plus two webs ([`crate::dynamics::Hardware::min_hole_distance_mm`]).
@@ -212,7 +212,7 @@ pub struct Violations {
     pub extent_mm: f64,
     /// Footprint beyond the limit, width and height (mm).
     pub footprint_mm: [f64; 2],
-    /// Per dyad (name, rad below the transmission limit where positive).
+    /// Per closing group (name, rad below the transmission limit where positive).
     pub transmission_rad: Vec<(String, f64)>,
     /// How far the closest two hole centres on one part fall short of the hole limit
     /// (mm).
@@ -531,12 +531,8 @@ impl Problem {
         p.rigid_positions_into(p.crank_angle(0.0), &mut s.rigid);
         evaluator.feasibility(&p, &mut s.scratch, &mut s.feasibility);
         let lk = &self.linkage;
-        // Transmission angles are a dyad's: one per dyad, in solve order.
-        let names: Vec<String> = lk
-            .dyad_steps()
-            .filter(|(_, st)| st.as_dyad().is_some())
-            .map(|(i, _)| lk.dyad_name(i))
-            .collect();
+        // Margins and transmission angles: one per closing group, in solve order.
+        let names: Vec<String> = lk.dyad_steps().map(|(i, _)| lk.dyad_name(i)).collect();
         let f = &s.feasibility;
         let (w, h) = self.settings.max_footprint_mm.unwrap_or((f64::INFINITY, f64::INFINITY));
         let mu = self.settings.min_transmission_deg.map_or(0.0, f64::to_radians);

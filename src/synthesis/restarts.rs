@@ -292,7 +292,7 @@ pub(super) fn describe(problem: &Problem, v: &super::Violations) -> String {
             items.push((
                 RAD_TO_MM * x,
                 format!(
-                    "dyad {n}'s transmission angle falls to {:.1}° (limit {limit}°)",
+                    "{n}'s transmission angle falls to {:.1}° (limit {limit}°)",
                     limit - x.to_degrees()
                 ),
             ));

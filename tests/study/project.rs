@@ -397,7 +397,8 @@ fn check_meaning(doc: &Document) -> Result<(), String> {
             m.peak_torque_nm,
             m.mass_kg,
             m.extent_mm,
-            m.min_transmission_deg,
+            // Every design here closes a loop: an unmeasured figure is an error too.
+            m.min_transmission_deg.unwrap_or(f64::NAN),
         ];
         if !all.iter().all(|v| v.is_finite()) {
             return Err(format!("a figure is not finite: {m:?}"));

@@ -99,6 +99,10 @@ pub(super) trait Cut<const K: usize, const N: usize> {
     fn inner(&self, a: &[Vec2; K]) -> Inner;
     /// Distance constraint `r` of the 2N that define the group.
     fn pair(&self, r: usize) -> Pair;
+    /// The constraints (indices into [`Cut::pair`]) that are two-force members: binary
+    /// links, which carry force only along the line between their joints (the sides of
+    /// a ternary link are not: see [`transmission`]).
+    fn members(&self) -> &'static [usize];
     /// A distance (mm) across the group, reported when it cannot close.
     fn span(&self, a: &[Vec2; K]) -> f64;
 }
@@ -1326,6 +1330,52 @@ fn jacobian<const K: usize, const N: usize>(g: &impl Cut<K, N>, p: &[Vec2; N], a
     m
 }
 
+/// The group's transmission index at placed joints `p` (known joints `a`; see
+/// [`super::Group::transmission`]): for each two-force member k of [`Cut::members`],
+/// the motion the group gains when k alone is taken out is column k of the closure
+/// Jacobian's inverse (it keeps every other constraint and stretches k), and cos α_k =
+/// |d·w| / (|d|·|w|), d the member's line and w its ends' relative velocity in that
+/// motion. The smallest over the members; 0 where the Jacobian is singular, `None`
+/// where `p` does not close the group.
+pub(super) fn transmission<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    p: &[Vec2; N],
+    a: &[Vec2; K],
+) -> Option<f64> {
+    let pos = |i: usize| if i < N { p[i] } else { a[i - N] };
+    // |d² − l²| = |d − l|·(d + l): within 1e-6·(1 + l) of the length, without a root.
+    let closes = (0..2 * N).all(|r| {
+        let (i, j, l) = g.pair(r);
+        ((pos(i) - pos(j)).norm2() - l * l).abs() <= 2e-6 * (1.0 + l) * l
+    });
+    if !closes || !p.iter().chain(a).all(|q| q.is_finite()) {
+        return None;
+    }
+    let Some(lu) = Lu::new(jacobian(g, p, a), 2 * N, size(g).powi(2)) else {
+        return Some(0.0);
+    };
+    let mut worst = 1.0f64;
+    for &k in g.members() {
+        let mut e = [0.0; 8];
+        e[k] = 1.0;
+        let x = lu.solve(e);
+        let rate = |i: usize| {
+            if i < N {
+                Vec2::new(x[2 * i], x[2 * i + 1])
+            } else {
+                Vec2::ZERO
+            }
+        };
+        let (i, j, _) = g.pair(k);
+        let (d, w) = (pos(i) - pos(j), rate(i) - rate(j));
+        let (nd, nw) = (d.norm(), w.norm());
+        if nd > 0.0 && nw > 0.0 {
+            worst = worst.min((d.dot(w) / (nd * nw)).abs());
+        }
+    }
+    Some(worst)
+}
+
 /// An assembly refined by Newton's method on all 2N distance constraints, so its
 /// accuracy is the mechanism's own rather than the cut's (a cut near its inner dyad's
 /// turning point amplifies the rounding in the cut angle). Two steps from a bracketed
@@ -1347,6 +1397,57 @@ fn polish<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], mut
         }
     }
     p
+}
+
+/// The LU factors (partial pivoting) of the leading `d`×`d` block of a matrix, for
+/// several right-hand sides.
+struct Lu {
+    m: [[f64; 8]; 8],
+    perm: [usize; 8],
+    d: usize,
+}
+
+impl Lu {
+    /// `None` when singular relative to `scale` (as [`solve`]).
+    fn new(mut m: [[f64; 8]; 8], d: usize, scale: f64) -> Option<Self> {
+        let mut perm: [usize; 8] = std::array::from_fn(|i| i);
+        for col in 0..d {
+            let mut piv = col;
+            for i in col + 1..d {
+                if m[i][col].abs() > m[piv][col].abs() {
+                    piv = i;
+                }
+            }
+            // Also refuses a NaN pivot.
+            if !(m[piv][col].abs() > 1e-12 * scale) {
+                return None;
+            }
+            m.swap(col, piv);
+            perm.swap(col, piv);
+            for r in col + 1..d {
+                let f = m[r][col] / m[col][col];
+                m[r][col] = f;
+                for k in col + 1..d {
+                    m[r][k] -= f * m[col][k];
+                }
+            }
+        }
+        Some(Self { m, perm, d })
+    }
+
+    /// x with m·x = b.
+    fn solve(&self, b: [f64; 8]) -> [f64; 8] {
+        let (m, d) = (&self.m, self.d);
+        let mut y = [0.0; 8];
+        for r in 0..d {
+            y[r] = b[self.perm[r]] - (0..r).map(|k| m[r][k] * y[k]).sum::<f64>();
+        }
+        let mut x = [0.0; 8];
+        for r in (0..d).rev() {
+            x[r] = (y[r] - (r + 1..d).map(|k| m[r][k] * x[k]).sum::<f64>()) / m[r][r];
+        }
+        x
+    }
 }
 
 /// Solves the leading `d`×`d` block of `m·x = b` by Gaussian elimination with partial
@@ -1709,6 +1810,205 @@ mod tests {
                 m > 1.0 && m <= 0.5 * apart + 1e-9,
                 "margin {m} mm, assemblies {apart} mm apart"
             );
+        }
+    }
+
+    /// A random triad's parameters: arms, sides |P1P2| and |P1P3|, angle at P1.
+    type TriadParams = ([f64; 3], f64, f64, f64);
+    /// A random four-loop group's parameters: six lengths, the angles at A and B.
+    type FourLoopParams = ([f64; 6], f64, f64);
+
+    fn triad_params(r: &mut Rng) -> TriadParams {
+        (
+            std::array::from_fn(|_| r.range(20.0, 200.0)),
+            r.range(20.0, 200.0),
+            r.range(20.0, 200.0),
+            r.range(-3.0, 3.0),
+        )
+    }
+
+    fn four_loop_params(r: &mut Rng) -> FourLoopParams {
+        (
+            std::array::from_fn(|_| r.range(20.0, 200.0)),
+            r.range(-3.0, 3.0),
+            r.range(-3.0, 3.0),
+        )
+    }
+
+    /// The triad with the length of its member `m` (arm m) moved by `delta` (mm).
+    fn triad_with(p: TriadParams, m: usize, delta: f64) -> TriadConst {
+        let mut arms = p.0;
+        arms[m] += delta;
+        TriadConst::new(arms, p.1, p.2, p.3)
+    }
+
+    /// The four-loop group with member `m` (coupler Y, then W) moved by `delta` (mm).
+    fn four_loop_with(p: FourLoopParams, m: usize, delta: f64) -> FourLoopConst {
+        let mut l = p.0;
+        l[4 + m] += delta;
+        FourLoopConst::new(l, p.1, p.2)
+    }
+
+    /// The worst cos α over a group's members by finite differences of its own solver:
+    /// each member in turn lengthened and shortened by h, the assembly nearest the pose
+    /// found by a full scan, and α the angle between the member's line and its ends'
+    /// relative displacement. `None` where a moved group has no assembly beside the pose.
+    fn transmission_by_differences<const K: usize, const N: usize, G: Cut<K, N>>(
+        make: &impl Fn(usize, f64) -> G,
+        a: &[Vec2; K],
+        pts: &[Vec2; N],
+    ) -> Option<f64> {
+        let g = make(0, 0.0);
+        let at = |p: &[Vec2; N], i: usize| if i < N { p[i] } else { a[i - N] };
+        let mut worst = 1.0f64;
+        for (m, &k) in g.members().iter().enumerate() {
+            let (i, j, l) = g.pair(k);
+            let h = 1e-6 * l;
+            let moved = |s: f64| {
+                let roots = scan(&make(m, s * h), a, SCAN).0;
+                let q = roots[nearest(&roots, pts)?].pts;
+                (0..N).all(|n| (q[n] - pts[n]).norm() < 1e-2).then_some(q)
+            };
+            let (p, q) = (moved(1.0)?, moved(-1.0)?);
+            let w = (0.5 / h) * ((at(&p, i) - at(&q, i)) - (at(&p, j) - at(&q, j)));
+            let d = at(pts, i) - at(pts, j);
+            worst = worst.min((d.dot(w) / (d.norm() * w.norm())).abs());
+        }
+        Some(worst)
+    }
+
+    /// Against finite differences of the group's own placement, for random triads and
+    /// four-loop groups at every assembly a scan finds: the transmission index is the
+    /// worst member's cos α (the member's pressure angle) to 1e-5.
+    #[test]
+    fn the_transmission_index_is_each_members_pressure_angle_by_finite_differences() {
+        let mut r = Rng::new(21);
+        let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        let mut compared = [0usize; 2];
+        fn check<const K: usize, const N: usize, G: Cut<K, N>>(
+            make: &impl Fn(usize, f64) -> G,
+            a: &[Vec2; K],
+            compared: &mut usize,
+        ) {
+            let g = make(0, 0.0);
+            for root in scan(&g, a, SCAN).0 {
+                let got = transmission(&g, &root.pts, a).unwrap();
+                // Beside a turning point differences of width h are no reference.
+                if got < 0.05 {
+                    continue;
+                }
+                if let Some(fd) = transmission_by_differences(make, a, &root.pts) {
+                    assert!((got - fd).abs() < 1e-5, "index {got}, by differences {fd}");
+                    *compared += 1;
+                }
+            }
+        }
+        for _ in 0..300 {
+            let (tp, ta) = (triad_params(&mut r), [v(&mut r), v(&mut r), v(&mut r)]);
+            check(&|m, d| triad_with(tp, m, d), &ta, &mut compared[0]);
+            let (fp, fa) = (four_loop_params(&mut r), [v(&mut r), v(&mut r)]);
+            check(&|m, d| four_loop_with(fp, m, d), &fa, &mut compared[1]);
+        }
+        assert!(compared.iter().all(|&c| c > 100), "compared {compared:?}");
+    }
+
+    /// The closing member's length at which a group closes at cut angle φ on branch
+    /// `sign`: its residual plus that length (the closing distance).
+    fn closing_distance<const K: usize, const N: usize>(
+        g: &impl Cut<K, N>,
+        a: &[Vec2; K],
+        phi: f64,
+        sign: f64,
+    ) -> Option<f64> {
+        let closing = g.pair(2 * N - 1).2;
+        g.at(a, phi, sign).map(|(_, f)| f + closing)
+    }
+
+    /// Turning points built on purpose: where the closing distance c(φ) is extremal, a
+    /// closing member of length c(φ*) makes two assemblies meet at φ* — the group's
+    /// closure is singular and its transmission index is 0, and beside it (φ* + δ) the
+    /// index falls in proportion to δ. Where only the cut's inner dyad folds (the end
+    /// of a branch, a closing member of the closing distance there) the group is
+    /// regular: its index stays well above 0 although the inner dyad's margin is 0.
+    #[test]
+    fn the_transmission_index_vanishes_at_turning_points_and_not_where_the_inner_dyad_folds() {
+        fn extrema<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], sign: f64) -> Vec<f64> {
+            let n = 2000;
+            let c = |k: usize| closing_distance(g, a, TAU * k as f64 / n as f64, sign);
+            let mut out = Vec::new();
+            for k in 1..n - 1 {
+                let (Some(x), Some(y), Some(z)) = (c(k - 1), c(k), c(k + 1)) else {
+                    continue;
+                };
+                if (y - x) * (z - y) < 0.0 {
+                    // Golden-section search for the extremum within the bracket.
+                    let s = if y > x { -1.0 } else { 1.0 };
+                    let f = |phi: f64| closing_distance(g, a, phi, sign).map_or(f64::INFINITY, |d| s * d);
+                    let (mut lo, mut hi) = (TAU * (k - 1) as f64 / n as f64, TAU * (k + 1) as f64 / n as f64);
+                    for _ in 0..80 {
+                        let (m1, m2) = (hi - 0.618 * (hi - lo), lo + 0.618 * (hi - lo));
+                        if f(m1) < f(m2) { hi = m2 } else { lo = m1 }
+                    }
+                    out.push(0.5 * (lo + hi));
+                }
+            }
+            out
+        }
+        fn at_turning<const K: usize, const N: usize, G: Cut<K, N>>(
+            make: &impl Fn(usize, f64) -> G,
+            a: &[Vec2; K],
+            counts: &mut [usize; 3],
+        ) {
+            let g = make(0, 0.0);
+            let last = g.members().len() - 1;
+            let closing = g.pair(2 * N - 1).2;
+            // The closing member is the last member: the group with it set to close at φ.
+            let closed_at = |phi: f64, sign: f64| {
+                let len = closing_distance(&g, a, phi, sign)?;
+                let h = make(last, len - closing);
+                let (pts, f) = h.at(a, phi, sign)?;
+                (f.abs() < 1e-9).then(|| transmission(&h, &pts, a).unwrap())
+            };
+            for sign in [1.0, -1.0] {
+                for phi in extrema(&g, a, sign) {
+                    let Some(t0) = closed_at(phi, sign) else { continue };
+                    assert!(t0 < 1e-5, "index {t0} at a turning point");
+                    let near: Vec<f64> = [1e-4, 1e-5]
+                        .iter()
+                        .filter_map(|&d| closed_at(phi + d, sign).map(|t| t / d))
+                        .collect();
+                    if let [a1, a2] = near[..] {
+                        assert!(a1 > 0.0 && (a1 / a2 - 1.0).abs() < 0.2, "index / δ: {a1} and {a2}");
+                    }
+                    counts[0] += 1;
+                }
+                for &e in g.inner(a).ends().iter() {
+                    // Just inside the branch: the inner dyad all but folded.
+                    let phi = [e + 1e-9, e - 1e-9].into_iter().find(|&p| g.at(a, p, sign).is_some());
+                    let Some(t) = phi.and_then(|p| closed_at(p, sign)) else {
+                        continue;
+                    };
+                    counts[1] += 1;
+                    if t > 1e-2 {
+                        counts[2] += 1;
+                    }
+                }
+            }
+        }
+        let mut r = Rng::new(5);
+        let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        let (mut triads, mut loops) = ([0usize; 3], [0usize; 3]);
+        for _ in 0..150 {
+            let (tp, ta) = (triad_params(&mut r), [v(&mut r), v(&mut r), v(&mut r)]);
+            at_turning(&|m, d| triad_with(tp, m, d), &ta, &mut triads);
+            let (fp, fa) = (four_loop_params(&mut r), [v(&mut r), v(&mut r)]);
+            at_turning(&|m, d| four_loop_with(fp, m, d), &fa, &mut loops);
+        }
+        for (what, c) in [("triads", triads), ("four-loop groups", loops)] {
+            assert!(c[0] > 50 && c[1] > 50, "{what}: {c:?}");
+            // Regular where the inner dyad folds: all but the odd pose that happens to
+            // lie near a turning point too.
+            assert!(c[2] as f64 >= 0.9 * c[1] as f64, "{what}: {c:?}");
         }
     }
 }

@@ -286,6 +286,9 @@ impl Group for Dyad {
     fn margin(&self, c: &DyadConst, pos: &[Vec2]) -> Option<f64> {
         Some(c.margin((pos[self.second] - pos[self.first]).norm()))
     }
+    fn transmission(&self, c: &DyadConst, pos: &[Vec2]) -> Option<f64> {
+        super::two_link_transmission(pos, [self.first, self.joint, self.second], (c.a, c.b))
+    }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         let (a, b) = (fit.dist(self.first, self.joint)?, fit.dist(self.second, self.joint)?);
         fit.assign(self.first_length, a)?;

@@ -147,6 +147,10 @@ impl Cut<2, 4> for FourLoopConst {
             _ => (1, 3, self.l[5]),
         }
     }
+    /// The couplers Y and W (X and Z are ternary links).
+    fn members(&self) -> &'static [usize] {
+        &[6, 7]
+    }
     fn span(&self, a: &[Vec2; 2]) -> f64 {
         (a[1] - a[0]).norm()
     }
@@ -244,6 +248,9 @@ impl Group for FourLoop {
     }
     fn margin(&self, c: &FourLoopConst, pos: &[Vec2]) -> Option<f64> {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))
+    }
+    fn transmission(&self, c: &FourLoopConst, pos: &[Vec2]) -> Option<f64> {
+        cut::transmission(c, &self.joints.map(|j| pos[j]), &self.known_at(pos))
     }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         for (a, b, p) in self.length_pairs() {

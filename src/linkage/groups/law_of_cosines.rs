@@ -142,6 +142,9 @@ impl Group for CosineDyad {
     fn margin(&self, c: &(f64, f64), pos: &[Vec2]) -> Option<f64> {
         Some(margin(c.0, c.1, (pos[self.second] - pos[self.first]).norm()))
     }
+    fn transmission(&self, c: &(f64, f64), pos: &[Vec2]) -> Option<f64> {
+        super::two_link_transmission(pos, [self.first, self.joint, self.second], *c)
+    }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         let (a, b) = (fit.dist(self.first, self.joint)?, fit.dist(self.second, self.joint)?);
         fit.assign(self.a, a)?;

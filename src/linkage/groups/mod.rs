@@ -110,6 +110,21 @@ pub trait Group: Copy + Debug + PartialEq {
     fn margin(&self, _c: &Self::Const, _pos: &[Vec2]) -> Option<f64> {
         None
     }
+    /// Transmission index at a solved pose, in [0, 1]: the sine of the group's worst
+    /// transmission angle. At each of its two-force members (a link that carries force
+    /// only along the line between its two joints) the force acts along that line, and
+    /// the member's pressure angle α is the angle between the line and the relative
+    /// velocity of its two ends in the motion the group gains when that member alone is
+    /// taken out (Balli & Chand, "Transmission angle in mechanisms", Mech. Mach. Theory
+    /// 37, 2002); cos α is Sutherland & Roth's transmission index (ASME J. Eng. Ind. 95,
+    /// 1973), the power the member's force delivers over the most it could. The group's
+    /// index is the smallest cos α over its members: on a dyad |sin μ|, μ the angle
+    /// between its links at the middle joint, so the transmission angle asin(index) is
+    /// min(μ, 180° − μ); 0 where the group's closure is singular (a turning point).
+    /// `None` for steps that close no loop, and on a pose that does not close.
+    fn transmission(&self, _c: &Self::Const, _pos: &[Vec2]) -> Option<f64> {
+        None
+    }
 
     /// Sets the parameters (and the assembly mode) this step reads so that it puts its
     /// joints where the pose has them.
@@ -140,6 +155,17 @@ pub trait Group: Copy + Debug + PartialEq {
     fn branch_char(&self) -> Option<char> {
         None
     }
+}
+
+/// The transmission index |sin μ| of two links meeting at `joints[1]` from `joints[0]`
+/// and `joints[2]` with lengths `(a, b)` (mm): μ the angle between them at the middle
+/// joint ([`Group::transmission`] on a dyad). `None` where the pose does not keep the
+/// lengths (a relaxed pose of a dyad that cannot close).
+pub fn two_link_transmission(pos: &[Vec2], joints: [JointId; 3], (a, b): (f64, f64)) -> Option<f64> {
+    let (u, v) = (pos[joints[0]] - pos[joints[1]], pos[joints[2]] - pos[joints[1]]);
+    let (nu, nv) = (u.norm(), v.norm());
+    let keeps = |n: f64, l: f64| (n - l).abs() <= 1e-6 * (1.0 + l);
+    (keeps(nu, a) && keeps(nv, b) && nu > 0.0 && nv > 0.0).then(|| (u.cross(v) / (nu * nv)).abs().min(1.0))
 }
 
 /// What a step reads and records while its constants are computed.
@@ -532,6 +558,10 @@ macro_rules! groups {
             /// See [`Group::margin`].
             pub fn margin(&self, pos: &[Vec2]) -> Option<f64> {
                 match self { $($(#[$attr])* Solver::$kind(g, c) => g.margin(c, pos),)* }
+            }
+            /// See [`Group::transmission`].
+            pub fn transmission(&self, pos: &[Vec2]) -> Option<f64> {
+                match self { $($(#[$attr])* Solver::$kind(g, c) => g.transmission(c, pos),)* }
             }
             /// The step this solves.
             pub fn step(&self) -> Step {

@@ -129,6 +129,10 @@ impl Cut<3, 3> for TriadConst {
             _ => (1, 2, self.d23),
         }
     }
+    /// The three arms (the sides belong to the rigid ternary link).
+    fn members(&self) -> &'static [usize] {
+        &[0, 1, 2]
+    }
     fn span(&self, a: &[Vec2; 3]) -> f64 {
         (a[2] - a[0]).norm()
     }
@@ -210,6 +214,9 @@ impl Group for Triad {
     }
     fn margin(&self, c: &TriadConst, pos: &[Vec2]) -> Option<f64> {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))
+    }
+    fn transmission(&self, c: &TriadConst, pos: &[Vec2]) -> Option<f64> {
+        cut::transmission(c, &self.joints.map(|j| pos[j]), &self.known_at(pos))
     }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         for (a, b, p) in self.lengths() {
