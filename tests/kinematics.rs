@@ -1252,3 +1252,131 @@ mod cut_groups {
         );
     }
 }
+
+/// One assembly for every figure: every 8-link atlas leg with a triad or a four-loop
+/// group, at the dimensions `atlas design` gives it for seeds 1 and 5. J is defined at
+/// the thesis gait's reference points exactly where the whole-revolution sweep closes,
+/// and the output angles J measures there are the ones found by following the linkage
+/// through the sweep's 720 crank positions from phase 0, as the sweep does (the thesis
+/// gait's 21 phases lie on that grid).
+#[test]
+fn a_cut_group_legs_angles_at_the_gait_phases_are_the_sweeps() {
+    use exolink::structure::atlas::{GroupClass, assignments, describe};
+    let gait = Gait::thesis();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let legs = assignments(8).unwrap();
+    let (mut compared, mut both_fail) = (0usize, 0usize);
+    let mut disagree = Vec::new();
+    for (index, a) in legs.iter().enumerate() {
+        let classes: Vec<GroupClass> = a.groups.iter().map(|g| g.class).collect();
+        let cut = classes
+            .iter()
+            .any(|c| matches!(c, GroupClass::Triad | GroupClass::FourLoop));
+        if !cut || classes.iter().any(|c| matches!(c, GroupClass::Larger(_))) {
+            continue;
+        }
+        for seed in [1, 5] {
+            let id = describe::LegId { links: 8, index };
+            let Ok(d) = describe::design(id, seed..=seed, 20_000, &never) else {
+                continue;
+            };
+            let p = d.prepare();
+            let ev = Evaluator::new(&gait, &d.linkage).unwrap();
+            let e = evaluate(&ev, &p, 720);
+            // The sweep's way: each crank position continued from the one before.
+            let n = 720;
+            let mut pos = vec![Vec2::ZERO; d.linkage.joints.len()];
+            let mut out = vec![0.0; d.linkage.outputs.len()];
+            let mut at_phases = Vec::new();
+            let mut closed = true;
+            for k in 0..n {
+                if p.positions_at(p.crank_angle(k as f64 / n as f64), &mut pos).is_err() {
+                    closed = false;
+                    break;
+                }
+                if k % 36 == 0 {
+                    p.outputs(&pos, &mut out);
+                    at_phases.push(out.clone());
+                }
+            }
+            assert_eq!(
+                closed,
+                e.sweep.assembled == e.sweep.samples,
+                "{id} seed {seed}: the sweep"
+            );
+            match (closed, e.objective_j) {
+                (true, Some(_)) => {
+                    for (s, want) in e.samples.iter().zip(&at_phases) {
+                        for (x, w) in s.exo_rad.iter().zip(want) {
+                            let diff = (x - w).rem_euclid(TAU);
+                            assert!(
+                                diff.min(TAU - diff) < 1e-6,
+                                "{id} seed {seed} at {}: {x} against the sweep's {w}",
+                                s.phase
+                            );
+                        }
+                    }
+                    compared += 1;
+                }
+                (false, None) => both_fail += 1,
+                _ => disagree.push(format!(
+                    "{id} seed {seed}: sweep closes {closed}, J {:?}",
+                    e.objective_j
+                )),
+            }
+        }
+    }
+    assert!(disagree.is_empty(), "{disagree:?}");
+    assert!(compared > 50, "{compared} compared, {both_fail} closing at neither");
+}
+
+/// A four-loop group carried across the end of its cut's inner-dyad branch: atlas leg
+/// 6-4 (seed 5) with KD 11.9–12 % longer, where the cut's inner dyad folds near 1–2 % of
+/// the cycle but the group itself does not. It closes at every crank position, J is
+/// defined and moves smoothly with the length, and the group's own closure stays
+/// regular: at every sample of the sweep its distance constraints hold (loop closure,
+/// checked here from the joints) and its transmission index stays well above 0; its
+/// joints move continuously from sample to sample. Before, 11.95 % and 12 % were
+/// refused as locking ("reaches a turning point at 2.5 %").
+#[test]
+fn a_four_loop_group_is_followed_across_its_inner_dyads_fold() {
+    use exolink::structure::atlas::describe;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let id: describe::LegId = "6-4".parse().unwrap();
+    let base = describe::design(id, 5..=5, 20_000, &never).unwrap();
+    let l7 = base.linkage.param_id("l7").unwrap();
+    let gait = Gait::thesis();
+    let mut js = Vec::new();
+    for f in [1.1190, 1.1195, 1.1200] {
+        let mut values = base.values.clone();
+        values[l7] *= f;
+        let d =
+            Design::new("6-4", "atlas6-4", "", base.linkage.clone(), values).unwrap_or_else(|e| panic!("×{f}: {e}"));
+        let p = d.prepare();
+        let e = evaluate(&Evaluator::new(&gait, &d.linkage).unwrap(), &p, 720);
+        assert!(e.sweep.assembles(), "×{f}: {:?}", e.sweep.first_failure);
+        js.push(e.objective_j.unwrap_or_else(|| panic!("×{f}: J undefined")));
+        let (st, _) = d.linkage.dyad_steps().find(|(_, s)| s.kind() == "four-loop").unwrap();
+        let lengths = d.linkage.steps[st].lengths();
+        let mut pos = vec![Vec2::ZERO; d.linkage.joints.len()];
+        let mut last: Option<Vec<Vec2>> = None;
+        for k in 0..720 {
+            p.positions_at(p.crank_angle(k as f64 / 720.0), &mut pos).unwrap();
+            for &(a, b, prm) in &lengths {
+                assert!(
+                    ((pos[a] - pos[b]).norm() - d.values[prm]).abs() < 1e-6,
+                    "×{f} at {k}: a constraint is off"
+                );
+            }
+            let t = p.group_transmission(st, &pos).unwrap();
+            assert!(t > 0.05, "×{f} at {k}: transmission index {t}");
+            if let Some(q) = &last {
+                let jump = (0..pos.len()).map(|j| (pos[j] - q[j]).norm()).fold(0.0, f64::max);
+                assert!(jump < 10.0, "×{f} at {k}: a joint jumps {jump} mm");
+            }
+            last = Some(pos.clone());
+        }
+    }
+    // J changes smoothly with the length: no other assembly was taken.
+    assert!((js[0] - js[1]).abs() < 0.01 && (js[1] - js[2]).abs() < 0.01, "{js:?}");
+}

@@ -28,6 +28,44 @@ pub struct Evaluator {
     windows: Vec<(f64, f64)>,
     /// Weight r_j / Σr of each output (thesis eq. 3.5, typo of eq. 4.17 corrected).
     weights: Vec<f64>,
+    /// The path from phase 0 through every reference sample in phase order, for
+    /// linkages whose groups follow their assembly by continuity: every
+    /// [`FOLLOW_EVERY`]th crank position of the sweep's grid before each sample, then
+    /// the sample; (phase, rotation) per step.
+    path: Vec<(f64, (f64, f64))>,
+    /// Index in `path` of each reference sample.
+    path_index: Vec<usize>,
+}
+
+/// The reference samples of a linkage whose groups follow their assembly by continuity
+/// are reached along the crank's own path through every this many crank positions of
+/// the sweep's grid (2° steps, each walked in shorter ones where needed): so a figure
+/// at a gait phase is the one the sweep finds there, whatever the gait's spacing.
+const FOLLOW_EVERY: usize = 4;
+
+/// The path of [`Evaluator`]'s `path` for reference `phases` (in increasing order in
+/// [0, 1)).
+fn follow_path(phases: &[f64]) -> (Vec<(f64, (f64, f64))>, Vec<usize>) {
+    let rot = |s: f64| {
+        let (sn, c) = (-TAU * s).sin_cos();
+        (c, sn)
+    };
+    let grid = DEFAULT_SWEEP_SAMPLES / FOLLOW_EVERY;
+    let (mut path, mut index) = (Vec::new(), Vec::with_capacity(phases.len()));
+    let mut k = 0;
+    for &s in phases {
+        while k < grid && (k as f64 / grid as f64) < s {
+            path.push((k as f64 / grid as f64, rot(k as f64 / grid as f64)));
+            k += 1;
+        }
+        index.push(path.len());
+        path.push((s, rot(s)));
+        // A grid point on the sample itself is the sample.
+        if k < grid && (k as f64 / grid as f64) <= s {
+            k += 1;
+        }
+    }
+    (path, index)
 }
 
 /// A linkage output that the gait has no column for.
@@ -49,6 +87,8 @@ pub struct Scratch {
     t: Vec<f64>,
     /// One sample's pose, for groups whose figures need the whole pose.
     pose: Vec<Vec2>,
+    /// The crank's path to the reference samples (see [`Evaluator::place_samples`]).
+    path: Batch,
 }
 
 impl Scratch {
@@ -61,6 +101,7 @@ impl Scratch {
             dir_y: Vec::new(),
             t: Vec::new(),
             pose: Vec::new(),
+            path: Batch::new(),
         }
     }
 }
@@ -275,6 +316,7 @@ impl Evaluator {
                 (0.5 * (lo + hi), 0.5 * (hi - lo))
             })
             .collect();
+        let (path, path_index) = follow_path(&gait.phases);
         Ok(Self {
             gait: gait.clone(),
             rotations,
@@ -283,6 +325,8 @@ impl Evaluator {
             weights,
             sweep_rotations,
             windows,
+            path,
+            path_index,
         })
     }
 
@@ -296,22 +340,56 @@ impl Evaluator {
         &self.weights
     }
 
+    /// Every reference sample solved into `scratch`'s batch: in one batch where each
+    /// group places its joints at a crank position by itself (dyads: the branch), and
+    /// along the crank's path from phase 0 ([`FOLLOW_EVERY`]) where a group follows its
+    /// assembly by continuity, so that the assembly at every sample is the sweep's.
+    fn place_samples(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<(), SampleFailure> {
+        let Scratch {
+            batch,
+            path,
+            dir_x,
+            dir_y,
+            ..
+        } = scratch;
+        if !p.linkage().steps.iter().any(|s| s.modes() > 2) {
+            crank_dirs(p, &self.rotations, dir_x, dir_y);
+            return p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
+                sample: f.sample,
+                phase: self.gait.phases[f.sample],
+                failure: f.failure,
+            });
+        }
+        let e0 = Vec2::from_angle(p.crank_angle(0.0));
+        dir_x.clear();
+        dir_y.clear();
+        for &(_, (c, s)) in &self.path {
+            let u = e0.rotate_cs(c, s);
+            dir_x.push(u.x);
+            dir_y.push(u.y);
+        }
+        p.positions_batch(dir_x, dir_y, path).map_err(|f| SampleFailure {
+            // The first reference sample at or after where the path failed.
+            sample: self
+                .path_index
+                .partition_point(|&i| i < f.sample)
+                .min(self.path_index.len() - 1),
+            phase: self.path[f.sample].0,
+            failure: f.failure,
+        })?;
+        batch.select_from(path, &self.path_index);
+        Ok(())
+    }
+
     /// Objective J (rad²): Σ_j w_j Σ_i e_ij², e_ij = θ_ref − θ_exo wrapped to (−π, π],
     /// over the gait's samples. The hot path of synthesis: every sample is solved in one
     /// structure-of-arrays batch, no allocation once `scratch` has grown, no
     /// trigonometry per sample (the grid's rotations and the reference directions are
     /// precomputed; each error angle comes from a complex product and a short series).
     pub fn objective(&self, p: &Prepared<'_>, scratch: &mut Scratch) -> Result<f64, SampleFailure> {
-        let Scratch {
-            batch, dir_x, dir_y, t, ..
-        } = scratch;
+        self.place_samples(p, scratch)?;
+        let Scratch { batch, t, .. } = scratch;
         let n = self.rotations.len();
-        crank_dirs(p, &self.rotations, dir_x, dir_y);
-        p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
-            sample: f.sample,
-            phase: self.gait.phases[f.sample],
-            failure: f.failure,
-        })?;
         t.resize(n, 0.0);
         let lk = p.linkage();
         let mut j_sum = 0.0;
@@ -365,15 +443,8 @@ impl Evaluator {
     /// Weighted residuals √w_j · (θ_exo − θ_ref) (rad), output by output, sample by
     /// sample: J is their sum of squares. For least-squares polishing.
     pub fn residuals(&self, p: &Prepared<'_>, scratch: &mut Scratch, out: &mut Vec<f64>) -> Result<(), SampleFailure> {
-        let Scratch {
-            batch, dir_x, dir_y, ..
-        } = scratch;
-        crank_dirs(p, &self.rotations, dir_x, dir_y);
-        p.positions_batch(dir_x, dir_y, batch).map_err(|f| SampleFailure {
-            sample: f.sample,
-            phase: self.gait.phases[f.sample],
-            failure: f.failure,
-        })?;
+        self.place_samples(p, scratch)?;
+        let batch = &scratch.batch;
         out.clear();
         let n = self.rotations.len();
         for (k, o) in p.linkage().outputs.iter().enumerate() {
@@ -478,13 +549,17 @@ impl Evaluator {
     /// named error on failure.
     pub fn sample_outputs(&self, p: &Prepared<'_>) -> Result<Vec<Vec<f64>>, KinematicsError> {
         let lk = p.linkage();
+        let mut scratch = Scratch::new(lk);
+        // The same placement as J's, so the angles are those J measures.
+        self.place_samples(p, &mut scratch)
+            .map_err(|f| p.describe(f.failure, f.phase))?;
         let mut pos = vec![Vec2::ZERO; lk.joints.len()];
         let mut out = vec![0.0; lk.outputs.len()];
-        let e0 = Vec2::from_angle(p.crank_angle(0.0));
         let mut rows: Vec<Vec<f64>> = Vec::with_capacity(self.rotations.len());
-        for (i, &(c, s)) in self.rotations.iter().enumerate() {
-            p.positions_dir(e0.rotate_cs(c, s), &mut pos)
-                .map_err(|f| p.describe(f, self.gait.phases[i]))?;
+        for i in 0..self.rotations.len() {
+            for (j, q) in pos.iter_mut().enumerate() {
+                *q = p.batch_joint(&scratch.batch, j, i);
+            }
             p.outputs(&pos, &mut out);
             if let Some(last) = rows.last() {
                 for (v, &pv) in out.iter_mut().zip(last) {

@@ -86,18 +86,35 @@ impl Batch {
     pub fn samples(&self) -> usize {
         self.n
     }
+
+    /// Makes this batch the samples `picks` (indices into `from`'s samples, in that
+    /// order) of every joint row of `from`.
+    pub fn select_from(&mut self, from: &Batch, picks: &[usize]) {
+        let rows = if from.n > 0 { from.x.len() / from.n } else { 0 };
+        self.n = picks.len();
+        self.x.clear();
+        self.y.clear();
+        for r in 0..rows {
+            let base = r * from.n;
+            self.x.extend(picks.iter().map(|&k| from.x[base + k]));
+            self.y.extend(picks.iter().map(|&k| from.y[base + k]));
+        }
+    }
 }
 
 /// A kinematic failure with names and the gait phase, for people.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum KinematicsError {
-    /// A dyad's two links cannot reach between its known joints.
+    /// A group cannot close between its known joints: a dyad's two links cannot reach,
+    /// or a higher group has no assembly there.
     #[error(
-        "dyad {dyad} cannot assemble at {percent:.1} % of the gait cycle: its joints are {span_mm:.3} mm apart but the links {reach}",
+        "{} cannot assemble at {percent:.1} % of the gait cycle: {}",
+        if dyad.contains(' ') { dyad.clone() } else { format!("dyad {dyad}") },
+        if dyad.contains(' ') { format!("it {reach} (across {span_mm:.3} mm)") } else { format!("its joints are {span_mm:.3} mm apart but the links {reach}") },
         percent = phase * 100.0
     )]
     CannotAssemble {
-        /// Dyad name, e.g. `I–J–K`.
+        /// Group name, e.g. `I–J–K` for a dyad, `four-loop KBDE`.
         dyad: String,
         /// Gait phase in [0, 1).
         phase: f64,

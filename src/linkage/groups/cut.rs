@@ -1113,6 +1113,9 @@ fn batch_sample<const K: usize, const N: usize>(
         return Ok(found);
     }
     let (roots, miss) = scan(g, a, n);
+    if let Some(found) = across_inner_fold(g, (a0, a), previous, &roots) {
+        return Ok(found);
+    }
     // With other assemblies left, the one followed has met one of them and ended: a
     // turning point (singular); with none, the group cannot close at all.
     let (margin, pts, singular) = match nearest(&roots, previous) {
@@ -1133,6 +1136,37 @@ fn batch_sample<const K: usize, const N: usize>(
         pts,
     ))
 }
+
+/// The assembly the group moves on to where the walk from `previous` (known joints
+/// `a0`) to known joints `a1` ended only because of the cut, not the group: beside the
+/// end of an inner-dyad branch (where the two inner branches meet and the group's own
+/// motion goes on smoothly onto the other one, or where the secant steps leave the
+/// branch before they reach a root just inside it). Taken when the group's closure is
+/// regular both before and after ([`transmission`] at least [`REGULAR_INDEX`]: no
+/// turning point of the group's own) and the scan's root nearest the pose before lies
+/// within the distance the group may move in the step ([`MAX_SPEED_RATIO`], [`SLACK`]);
+/// where the followed assembly truly ends, the group is singular there.
+fn across_inner_fold<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    (a0, a1): (&[Vec2; K], &[Vec2; K]),
+    previous: &[Vec2; N],
+    roots: &[Root<N>],
+) -> Option<(Root<N>, f64)> {
+    let k = nearest(roots, previous)?;
+    let r = roots[k];
+    let moved = (0..K).map(|i| (a1[i] - a0[i]).norm()).fold(0.0, f64::max);
+    let reach = (MAX_SPEED_RATIO * moved + SLACK * (g.radius() + size(g))).min(0.2 * (g.radius() + size(g)));
+    let jump = (0..N).map(|i| (r.pts[i] - previous[i]).norm()).fold(0.0, f64::max);
+    let regular = |p: &[Vec2; N], a: &[Vec2; K]| transmission(g, p, a).is_some_and(|t| t >= REGULAR_INDEX);
+    (jump <= reach && regular(previous, a0) && regular(&r.pts, a1)).then(|| {
+        let m = margin_among(roots, k, g.radius()).min(local_margin(g, a1, Vec2::from_angle(r.phi), r.sign, None));
+        (r, m)
+    })
+}
+
+/// The smallest transmission index at which a group's closure counts as regular when
+/// its followed assembly is carried across the cut's inner fold (sin 0.5°).
+const REGULAR_INDEX: f64 = 0.0087;
 
 /// Places the group's `joints` in `pos` from its `known` joints there: followed from
 /// `before` (the whole pose at a nearby crank position) where that is a pose of the
