@@ -1330,20 +1330,50 @@ fn a_cut_group_legs_angles_at_the_gait_phases_are_the_sweeps() {
     assert!(compared > 50, "{compared} compared, {both_fail} closing at neither");
 }
 
+/// Atlas leg 6-4 at the dimensions `atlas design 6-4 --seed 5` gave it when the issue
+/// on four-loop margins was measured (l1 … alpha4, mm and rad; the generator's poses
+/// since depend on the solver, so they are kept here as the test's input).
+fn leg_6_4_of_the_issue() -> Design {
+    use exolink::structure::atlas::describe;
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let base = describe::design("6-4".parse().unwrap(), 5..=5, 20_000, &never).unwrap();
+    let values = vec![
+        103.51107496162996,
+        2.035738420949141,
+        33.79407033458823,
+        4.681798834821404,
+        370.0,
+        42.2984693085512,
+        0.21953135636919652,
+        83.26735660839186,
+        46.67326286955746,
+        4.807730484320244,
+        296.0036073330755,
+        71.88788693007835,
+        std::f64::consts::PI,
+    ];
+    let names: Vec<&str> = base.linkage.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "l1", "alpha1", "l2", "beta", "l3", "l4", "alpha2", "l5", "l6", "alpha3", "l7", "l8", "alpha4"
+        ]
+    );
+    Design::new("6-4", "atlas6-4", "", base.linkage, values).unwrap()
+}
+
 /// A four-loop group carried across the end of its cut's inner-dyad branch: atlas leg
-/// 6-4 (seed 5) with KD 11.9–12 % longer, where the cut's inner dyad folds near 1–2 % of
+/// 6-4 (the issue's dimensions) with KD 11.9–12 % longer, where the cut's inner dyad folds near 1–2 % of
 /// the cycle but the group itself does not. It closes at every crank position, J is
 /// defined and moves smoothly with the length, and the group's own closure stays
 /// regular: at every sample of the sweep its distance constraints hold (loop closure,
 /// checked here from the joints) and its transmission index stays well above 0; its
-/// joints move continuously from sample to sample. Before, 11.95 % and 12 % were
-/// refused as locking ("reaches a turning point at 2.5 %").
+/// joints move continuously from sample to sample, and its margin stays above 1 mm.
+/// Before, 11.95 % and 12 % were refused as locking ("reaches a turning point at
+/// 2.5 %") and 11.9 % read a margin of 0.00 mm (the inner dyad's).
 #[test]
 fn a_four_loop_group_is_followed_across_its_inner_dyads_fold() {
-    use exolink::structure::atlas::describe;
-    let never = std::sync::atomic::AtomicBool::new(false);
-    let id: describe::LegId = "6-4".parse().unwrap();
-    let base = describe::design(id, 5..=5, 20_000, &never).unwrap();
+    let base = leg_6_4_of_the_issue();
     let l7 = base.linkage.param_id("l7").unwrap();
     let gait = Gait::thesis();
     let mut js = Vec::new();
@@ -1356,6 +1386,9 @@ fn a_four_loop_group_is_followed_across_its_inner_dyads_fold() {
         let e = evaluate(&Evaluator::new(&gait, &d.linkage).unwrap(), &p, 720);
         assert!(e.sweep.assembles(), "×{f}: {:?}", e.sweep.first_failure);
         js.push(e.objective_j.unwrap_or_else(|| panic!("×{f}: J undefined")));
+        // The group's own margin: not the inner dyad's 0 where it folds.
+        let four = e.sweep.dyads.iter().find(|g| g.dyad.starts_with("four-loop")).unwrap();
+        assert!(four.min_margin_mm > 1.0, "×{f}: margin {} mm", four.min_margin_mm);
         let (st, _) = d.linkage.dyad_steps().find(|(_, s)| s.kind() == "four-loop").unwrap();
         let lengths = d.linkage.steps[st].lengths();
         let mut pos = vec![Vec2::ZERO; d.linkage.joints.len()];
@@ -1379,4 +1412,46 @@ fn a_four_loop_group_is_followed_across_its_inner_dyads_fold() {
     }
     // J changes smoothly with the length: no other assembly was taken.
     assert!((js[0] - js[1]).abs() < 0.01 && (js[1] - js[2]).abs() < 0.01, "{js:?}");
+}
+
+/// Where the group itself folds, the design is refused, and only there: atlas leg 6-4
+/// (the issue's dimensions) closes with KD at 0.8 of its length and not at 0.7. Between them, found by
+/// bisection to 1e-6, the last length that closes brings the four-loop group to a
+/// turning point of its own: its worst transmission angle and its margin go to 0 there
+/// (under 2° and 1 mm), and the first that does not close is refused naming the group.
+#[test]
+fn a_four_loop_group_is_refused_where_its_own_closure_folds() {
+    let base = leg_6_4_of_the_issue();
+    let l7 = base.linkage.param_id("l7").unwrap();
+    let gait = Gait::thesis();
+    let at = |f: f64| {
+        let mut values = base.values.clone();
+        values[l7] *= f;
+        let lk = base.linkage.clone();
+        let d = exolink::linkage::design::Design {
+            values,
+            ..Design::new("6-4", "atlas6-4", "", lk, base.values.clone()).unwrap()
+        };
+        let e = evaluate(&Evaluator::new(&gait, &d.linkage).unwrap(), &d.prepare(), 720);
+        (e.sweep.assembled == e.sweep.samples, e)
+    };
+    assert!(at(0.8).0 && !at(0.7).0);
+    let (mut lo, mut hi) = (0.7, 0.8);
+    while hi - lo > 1e-6 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid).0 { hi = mid } else { lo = mid }
+    }
+    let (closes, e) = at(hi);
+    assert!(closes);
+    let group = e.sweep.dyads.iter().find(|d| d.dyad.starts_with("four-loop")).unwrap();
+    let mu = group.min_transmission_rad.unwrap().to_degrees();
+    assert!(
+        mu < 2.0 && group.min_margin_mm < 1.0,
+        "at the fold: {mu}°, margin {} mm",
+        group.min_margin_mm
+    );
+    let (closes, e) = at(lo);
+    assert!(!closes);
+    let failure = e.sweep.first_failure.unwrap().to_string();
+    assert!(failure.contains("four-loop"), "{failure}");
 }

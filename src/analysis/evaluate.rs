@@ -32,10 +32,13 @@ pub struct Evaluator {
     /// linkages whose groups follow their assembly by continuity: every
     /// [`FOLLOW_EVERY`]th crank position of the sweep's grid before each sample, then
     /// the sample; (phase, rotation) per step.
-    path: Vec<(f64, (f64, f64))>,
+    path: Vec<PathStep>,
     /// Index in `path` of each reference sample.
     path_index: Vec<usize>,
 }
+
+/// One step of [`Evaluator`]'s path: the phase and the rotation (cos, sin) of −2π·phase.
+type PathStep = (f64, (f64, f64));
 
 /// The reference samples of a linkage whose groups follow their assembly by continuity
 /// are reached along the crank's own path through every this many crank positions of
@@ -45,7 +48,7 @@ const FOLLOW_EVERY: usize = 4;
 
 /// The path of [`Evaluator`]'s `path` for reference `phases` (in increasing order in
 /// [0, 1)).
-fn follow_path(phases: &[f64]) -> (Vec<(f64, (f64, f64))>, Vec<usize>) {
+fn follow_path(phases: &[f64]) -> (Vec<PathStep>, Vec<usize>) {
     let rot = |s: f64| {
         let (sn, c) = (-TAU * s).sin_cos();
         (c, sn)

@@ -90,7 +90,7 @@ impl Batch {
     /// Makes this batch the samples `picks` (indices into `from`'s samples, in that
     /// order) of every joint row of `from`.
     pub fn select_from(&mut self, from: &Batch, picks: &[usize]) {
-        let rows = if from.n > 0 { from.x.len() / from.n } else { 0 };
+        let rows = from.x.len().checked_div(from.n).unwrap_or(0);
         self.n = picks.len();
         self.x.clear();
         self.y.clear();

@@ -702,8 +702,7 @@ fn follow<const K: usize, const N: usize>(
         Some(v) => (5e-7, v),
         None => (-5e-7, f(-5e-7)?),
     };
-    let (start, probe) = ((0.0, f0), (t, last.1));
-    let (mut first_step, mut older) = (None, None);
+    let mut older = None;
     for _ in 0..30 {
         let f1 = last.1;
         if f1.abs() <= done {
@@ -727,7 +726,6 @@ fn follow<const K: usize, const N: usize>(
             return None;
         }
         last = f(t)?;
-        first_step.get_or_insert((t, last.1));
         if step.abs() <= 5e-16 {
             break;
         }
@@ -739,8 +737,6 @@ fn follow<const K: usize, const N: usize>(
         root: Root { phi, sign, pts },
         u: turned(u0, t),
         residual: r,
-        curve: curve_at([start, probe, first_step.unwrap_or((t, r)), (t, r)])
-            .filter(|&d| far_from_turning(d, 2.0 * t.atan())),
     })
 }
 
@@ -750,67 +746,22 @@ fn inverse_quadratic((xa, fa): (f64, f64), (xb, fb): (f64, f64), (xc, fc): (f64,
     xc + (xa - xc) * fb * fc / ((fa - fb) * (fa - fc)) + (xb - xc) * fa * fc / ((fb - fa) * (fb - fc))
 }
 
-/// The slope and curvature (mm per rad, per rad²) of the residual at the root a
-/// [`follow`] converged to, in the cut angle φ, from the cubic through four points it
-/// evaluated anyway, `[start, probe, first step, root]` as (t, f) with t = tan(Δφ/2):
-/// the residual where it started (t = 0), its probe beside that, its first step's and
-/// the root's. The two pairs give the slope at either end of the step and the cubic the
-/// curvature between them. `None` where the root is too close to the start (under 1e-4
-/// in t) or to the first step (under 1e-8) for rounding to stay below that of
-/// [`local_margin`]'s differences.
-fn curve_at(pts: [(f64, f64); 4]) -> Option<(f64, f64)> {
-    let (x, t) = (pts.map(|p| p.0), pts[3].0);
-    if t.abs() < 1e-4 || (t - x[2]).abs() < 1e-8 {
-        return None;
-    }
-    // Newton's divided differences, then the form's first two derivatives at t by the
-    // nested recurrence.
-    let mut c = pts.map(|p| p.1);
-    for k in 1..4 {
-        for i in (k..4).rev() {
-            c[i] = (c[i] - c[i - 1]) / (x[i] - x[i - k]);
-        }
-    }
-    let (mut p, mut dp, mut ddp) = (c[3], 0.0, 0.0);
-    for k in (0..3).rev() {
-        ddp = ddp * (t - x[k]) + 2.0 * dp;
-        dp = dp * (t - x[k]) + p;
-        p = p * (t - x[k]) + c[k];
-    }
-    // φ = 2·atan(t): dt/dφ = (1 + t²)/2, d²t/dφ² = t·(1 + t²)/2.
-    let j = 0.5 * (1.0 + t * t);
-    let (d1, d2) = (dp * j, ddp * j * j + dp * t * j);
-    (d1.is_finite() && d2.is_finite()).then_some((d1, d2))
-}
-
 /// An assembly [`follow`] found: its cut direction and its residual (mm) with it.
 struct Followed<const N: usize> {
     root: Root<N>,
     u: Vec2,
     residual: f64,
-    /// The residual's slope and curvature in φ there, where the follow's own points
-    /// give them (see [`curve_at`]) and the turning point is far (see
-    /// [`far_from_turning`]).
-    curve: Option<(f64, f64)>,
 }
 
 impl<const N: usize> Followed<N> {
-    /// The assembly and its [`local_margin`] (from the follow's own points where they
-    /// give the residual's curvature).
+    /// The assembly and its [`local_margin`]; beside the end of an inner-dyad branch,
+    /// where there is none, the distance to the nearest other assembly
+    /// ([`among_by_scan`]).
     fn with_margin<const K: usize>(self, g: &impl Cut<K, N>, a: &[Vec2; K]) -> (Root<N>, f64) {
-        let m = match self.curve {
-            Some(d) => margin_from(g, a, self.u, d),
-            None => local_margin(g, a, self.u, self.root.sign, Some(self.residual)),
-        };
-        (self.root, m)
+        let m = local_margin(g, a, self.u, self.root.sign, Some(self.residual));
+        let pts = self.root.pts;
+        (self.root, m.unwrap_or_else(|| among_by_scan(g, a, &pts).1))
     }
-}
-
-/// True when slope and curvature `(d1, d2)` put the residual's turning point at least
-/// ten steps of `turn` (rad) away: nearer, the curvature a [`follow`]'s cubic spreads
-/// over its step can be tens of percent off the one at the root.
-fn far_from_turning((d1, d2): (f64, f64), turn: f64) -> bool {
-    d1.abs() >= 10.0 * turn.abs() * d2.abs()
 }
 
 /// The unit vector `u` turned by 2·atan(t) counter-clockwise: ((1 − t²)·u + 2t·u⊥) / (1 + t²).
@@ -820,40 +771,37 @@ fn turned(u: Vec2, t: f64) -> Vec2 {
     ((1.0 - t * t) * q) * u + (2.0 * t * q) * u.perp()
 }
 
-/// A local singularity margin (mm) at an assembly: the inner dyad's margin, and the
-/// distance along the cut circle to where the residual turns (two assemblies meeting),
-/// estimated from its slope and curvature, |f′/f″|·r.
-/// `f0` is the residual at `u` where the caller has it.
+/// A local singularity margin (mm) at an assembly: how far the group's joints move
+/// (the Euclidean norm over all its placed joints, so in the group's own motion, not
+/// the cut's) before the residual turns — two assemblies meeting, a turning point of
+/// the group — estimated from the residual's slope and curvature along that motion,
+/// |f′/f″|, capped at four cut radii. The residual and the joints at cut angles ±h
+/// give the motion's length between them; in the cut angle itself the estimate would
+/// shrink toward the end of an inner-dyad branch (where the inner dyad folds and the
+/// residual grows like a square root of the angle) whether or not the group turns.
+/// `None` within h of a branch end (the caller then measures the distance to the
+/// nearest other assembly). `_f0` is the residual at `u` where the caller has it.
 fn local_margin<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     a: &[Vec2; K],
     u: Vec2,
     sign: f64,
-    f0: Option<f64>,
-) -> f64 {
+    _f0: Option<f64>,
+) -> Option<f64> {
     // Turns of ±h, h = 2·atan(5e-5) ≈ 1e-4 rad.
-    let h = 1e-4;
-    let f = |t: f64| g.at_dir(a, turned(u, t), sign).map(|x| x.1);
-    match (f(-5e-5), f0.or_else(|| f(0.0)), f(5e-5)) {
-        (Some(fm), Some(f0), Some(fp)) => margin_from(g, a, u, ((fp - fm) / (2.0 * h), (fp - 2.0 * f0 + fm) / (h * h))),
-        _ => 0.0f64.min(g.inner(a).margin(u)),
+    let at = |t: f64| g.at_dir(a, turned(u, t), sign);
+    let (m, z, p) = (at(-5e-5)?, at(0.0)?, at(5e-5)?);
+    let apart = |x: &[Vec2; N], y: &[Vec2; N]| (0..N).map(|i| (x[i] - y[i]).norm2()).sum::<f64>().sqrt();
+    let (sp, sm) = (apart(&p.0, &z.0), -apart(&z.0, &m.0));
+    if !(sp > 0.0 && sm < 0.0) {
+        return None;
     }
-}
-
-/// [`local_margin`] from the residual's slope and curvature `(d1, d2)` (mm per rad, per
-/// rad²) at cut direction `u`.
-fn margin_from<const K: usize, const N: usize>(
-    g: &impl Cut<K, N>,
-    a: &[Vec2; K],
-    u: Vec2,
-    (d1, d2): (f64, f64),
-) -> f64 {
-    let turn = if d2.abs() > 0.0 {
-        (d1 / d2).abs() * g.radius()
-    } else {
-        f64::INFINITY
-    };
-    turn.min(g.inner(a).margin(u)).min(4.0 * g.radius())
+    // The parabola through (s−, f−), (0, f0), (s+, f+): its slope and curvature at 0.
+    let (d_plus, d_minus) = ((p.1 - z.1) / sp, (m.1 - z.1) / sm);
+    let f2 = 2.0 * (d_plus - d_minus) / (sp - sm);
+    let f1 = d_plus - 0.5 * f2 * sp;
+    let turn = if f2.abs() > 0.0 { (f1 / f2).abs() } else { f64::INFINITY };
+    Some(turn.min(4.0 * g.radius()))
 }
 
 /// Half the distance (mm) from root `k` to the nearest other root, the farthest any of
@@ -885,6 +833,19 @@ pub(super) fn margin<const K: usize, const N: usize>(
     a: &[Vec2; K],
     pts: &[Vec2; N],
 ) -> Option<f64> {
+    let (root, among) = among_by_scan(g, a, pts);
+    let r = root?;
+    Some(among.min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None).unwrap_or(f64::INFINITY)))
+}
+
+/// The assembly nearest `pts` among those a scan at [`COARSE`] cut angles finds (dips
+/// searched; at [`SCAN`] where that scan does not find the pose's own assembly), and
+/// its [`margin_among`] the others (mm; 0 with no assembly).
+fn among_by_scan<const K: usize, const N: usize>(
+    g: &impl Cut<K, N>,
+    a: &[Vec2; K],
+    pts: &[Vec2; N],
+) -> (Option<Root<N>>, f64) {
     let close =
         |roots: &[Root<N>], k: usize| (0..N).all(|i| (roots[k].pts[i] - pts[i]).norm() <= 1e-6 * (1.0 + size(g)));
     let mut roots = scan(g, a, COARSE).0;
@@ -893,14 +854,10 @@ pub(super) fn margin<const K: usize, const N: usize>(
         // the fine scan.
         roots = scan(g, a, SCAN).0;
     }
-    let k = nearest(&roots, pts)?;
-    Some(margin_among(&roots, k, g.radius()).min(local_margin(
-        g,
-        a,
-        Vec2::from_angle(roots[k].phi),
-        roots[k].sign,
-        None,
-    )))
+    match nearest(&roots, pts) {
+        Some(k) => (Some(roots[k]), margin_among(&roots, k, g.radius())),
+        None => (None, 0.0),
+    }
 }
 
 /// The assembly to take — continued from the previous pose, else nearest it, else mode
@@ -928,7 +885,8 @@ pub(super) fn choose<const K: usize, const N: usize>(
             let r = roots[k];
             Ok((
                 r,
-                margin_among(&roots, k, g.radius()).min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None)),
+                margin_among(&roots, k, g.radius())
+                    .min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None).unwrap_or(f64::INFINITY)),
             ))
         }
         None => Err((
@@ -1159,7 +1117,8 @@ fn across_inner_fold<const K: usize, const N: usize>(
     let jump = (0..N).map(|i| (r.pts[i] - previous[i]).norm()).fold(0.0, f64::max);
     let regular = |p: &[Vec2; N], a: &[Vec2; K]| transmission(g, p, a).is_some_and(|t| t >= REGULAR_INDEX);
     (jump <= reach && regular(previous, a0) && regular(&r.pts, a1)).then(|| {
-        let m = margin_among(roots, k, g.radius()).min(local_margin(g, a1, Vec2::from_angle(r.phi), r.sign, None));
+        let local = local_margin(g, a1, Vec2::from_angle(r.phi), r.sign, None);
+        let m = margin_among(roots, k, g.radius()).min(local.unwrap_or(f64::INFINITY));
         (r, m)
     })
 }
@@ -1722,56 +1681,6 @@ mod tests {
         assert!(
             roots.iter().any(|r| (0..3).all(|i| (r.pts[i] - pose[i]).norm() < 1e-6)),
             "{roots:?}"
-        );
-    }
-
-    /// The margin a follow takes from its own points (the cubic through its start, its
-    /// probe, its first step and the root) is the one central differences at the root
-    /// give, to 0.2 %, for random triads and four-loop groups whose known joints moved by
-    /// up to 1 mm.
-    #[test]
-    fn a_follows_margin_from_its_own_points_is_the_differences_margin() {
-        fn pair<const K: usize, const N: usize>(
-            g: &impl Cut<K, N>,
-            a: &[Vec2; K],
-            moved: &[Vec2; K],
-        ) -> Vec<(f64, f64)> {
-            let roots = scan(g, a, COARSE).0;
-            roots
-                .iter()
-                .filter_map(|root| {
-                    let found = follow(g, moved, &root.pts, f64::INFINITY)?;
-                    let d = found.curve?;
-                    let diff = local_margin(g, moved, found.u, found.root.sign, Some(found.residual));
-                    let own = margin_from(g, moved, found.u, d);
-                    (diff < 3.9 * g.radius()).then_some((own, diff))
-                })
-                .collect()
-        }
-        let mut r = Rng::new(5);
-        let v = |r: &mut Rng, s: f64| Vec2::new(r.range(-s, s), r.range(-s, s));
-        let (mut compared, mut worst, mut small) = (0, 0.0f64, 0);
-        for _ in 0..400 {
-            let t = random_triad(&mut r);
-            let ta = [v(&mut r, 150.0), v(&mut r, 150.0), v(&mut r, 150.0)];
-            let tm = ta.map(|p| p + v(&mut r, 0.7));
-            let f = random_four_loop(&mut r);
-            let fa = [v(&mut r, 150.0), v(&mut r, 150.0)];
-            let fm = fa.map(|p| p + v(&mut r, 0.7));
-            let mut found = pair(&t, &ta, &tm);
-            found.extend(pair(&f, &fa, &fm));
-            for (from_points, by_differences) in found {
-                let rel = (from_points - by_differences).abs() / by_differences.abs().max(1e-9);
-                assert!(rel < 2e-3, "{from_points} against {by_differences}");
-                worst = worst.max(rel);
-                compared += 1;
-                small += usize::from(by_differences < 10.0);
-            }
-        }
-        eprintln!("{compared} compared ({small} under 10 mm), worst relative difference {worst:.2e}");
-        assert!(
-            compared > 300 && small > 30,
-            "only {compared} margins compared, {small} under 10 mm"
         );
     }
 
