@@ -58,6 +58,15 @@ pub(super) const SCAN: usize = 720;
 /// does not take (dips are still searched).
 pub(super) const COARSE: usize = 120;
 
+/// Whether a placement measures the singularity margin of the assembly it takes
+/// (relaxed batches, for constraints) or only places the joints (strict placement,
+/// whose margin nobody reads; [`Margin::Skip`] gives an infinite one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Margin {
+    Measure,
+    Skip,
+}
+
 /// One distance constraint of a group: two joints (indices below N are the group's placed
 /// joints in order, from N its known joints) and their distance (mm).
 pub(super) type Pair = (usize, usize, f64);
@@ -101,8 +110,12 @@ pub(super) trait Cut<const K: usize, const N: usize> {
     fn pair(&self, r: usize) -> Pair;
     /// The constraints (indices into [`Cut::pair`]) that are two-force members: binary
     /// links, which carry force only along the line between their joints (the sides of
-    /// a ternary link are not: see [`transmission`]).
+    /// a ternary link are not: see [`transmission`]); the general form's, in tests.
+    #[cfg(test)]
     fn members(&self) -> &'static [usize];
+    /// The group's transmission index at placed joints `p` ([`super::Group::transmission`];
+    /// `None` where `p` is no pose of the group).
+    fn transmission_index(&self, a: &[Vec2; K], p: &[Vec2; N]) -> Option<f64>;
     /// A distance (mm) across the group, reported when it cannot close.
     fn span(&self, a: &[Vec2; K]) -> f64;
 }
@@ -757,7 +770,10 @@ impl<const N: usize> Followed<N> {
     /// The assembly and its [`local_margin`]; beside the end of an inner-dyad branch,
     /// where there is none, the distance to the nearest other assembly
     /// ([`among_by_scan`]).
-    fn with_margin<const K: usize>(self, g: &impl Cut<K, N>, a: &[Vec2; K]) -> (Root<N>, f64) {
+    fn with_margin<const K: usize>(self, g: &impl Cut<K, N>, a: &[Vec2; K], want: Margin) -> (Root<N>, f64) {
+        if want == Margin::Skip {
+            return (self.root, f64::INFINITY);
+        }
         let m = local_margin(g, a, self.u, self.root.sign, Some(self.residual));
         let pts = self.root.pts;
         (self.root, m.unwrap_or_else(|| among_by_scan(g, a, &pts).1))
@@ -868,11 +884,11 @@ pub(super) fn choose<const K: usize, const N: usize>(
     a: &[Vec2; K],
     previous: &[Vec2; N],
     mode: usize,
-    n: usize,
+    (n, want): (usize, Margin),
 ) -> Result<(Root<N>, f64), (GroupFailure, [Vec2; N])> {
     let continued = is_pose(g, previous);
     if continued && let Some(found) = follow(g, a, previous, 0.2 * (g.radius() + size(g))) {
-        return Ok(found.with_margin(g, a));
+        return Ok(found.with_margin(g, a, want));
     }
     let (roots, miss) = scan(g, a, n);
     let pick = if continued {
@@ -883,11 +899,12 @@ pub(super) fn choose<const K: usize, const N: usize>(
     match pick {
         Some(k) => {
             let r = roots[k];
-            Ok((
-                r,
-                margin_among(&roots, k, g.radius())
+            let m = match want {
+                Margin::Skip => f64::INFINITY,
+                Margin::Measure => margin_among(&roots, k, g.radius())
                     .min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None).unwrap_or(f64::INFINITY)),
-            ))
+            };
+            Ok((r, m))
         }
         None => Err((
             GroupFailure {
@@ -933,6 +950,7 @@ fn walk<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     (a0, a1): (&[Vec2; K], &[Vec2; K]),
     previous: &[Vec2; N],
+    want: Margin,
 ) -> Option<(Root<N>, f64)> {
     let at = |t: f64| -> [Vec2; K] { std::array::from_fn(|i| a0[i] + t * (a1[i] - a0[i])) };
     let limit = 0.2 * (g.radius() + size(g));
@@ -945,7 +963,7 @@ fn walk<const K: usize, const N: usize>(
         let moved = (0..K).map(|i| (to[i] - from[i]).norm()).fold(0.0, f64::max);
         let reach = (MAX_SPEED_RATIO * moved + SLACK * (g.radius() + size(g))).min(limit);
         match follow(g, &to, &pts, reach) {
-            Some(found) if t1 >= 1.0 => return Some(found.with_margin(g, &to)),
+            Some(found) if t1 >= 1.0 => return Some(found.with_margin(g, &to, want)),
             Some(found) => {
                 (t, from, pts) = (t1, to, found.root.pts);
                 h = (2.0 * h).min(1.0);
@@ -1060,18 +1078,18 @@ fn batch_sample<const K: usize, const N: usize>(
     a: &[Vec2; K],
     before: Option<(&[Vec2; K], &[Vec2; N])>,
     mode: usize,
-    n: usize,
+    (n, want): (usize, Margin),
 ) -> Result<(Root<N>, f64), (GroupFailure, [Vec2; N])> {
     let Some((a0, previous)) = before else {
-        return choose(g, a, &[Vec2::new(f64::NAN, f64::NAN); N], mode, n);
+        return choose(g, a, &[Vec2::new(f64::NAN, f64::NAN); N], mode, (n, want));
     };
     if is_pose(g, previous)
-        && let Some(found) = walk(g, (a0, a), previous)
+        && let Some(found) = walk(g, (a0, a), previous, want)
     {
         return Ok(found);
     }
     let (roots, miss) = scan(g, a, n);
-    if let Some(found) = across_inner_fold(g, (a0, a), previous, &roots) {
+    if let Some(found) = across_inner_fold(g, (a0, a), previous, &roots, want) {
         return Ok(found);
     }
     // With other assemblies left, the one followed has met one of them and ended: a
@@ -1109,14 +1127,18 @@ fn across_inner_fold<const K: usize, const N: usize>(
     (a0, a1): (&[Vec2; K], &[Vec2; K]),
     previous: &[Vec2; N],
     roots: &[Root<N>],
+    want: Margin,
 ) -> Option<(Root<N>, f64)> {
     let k = nearest(roots, previous)?;
     let r = roots[k];
     let moved = (0..K).map(|i| (a1[i] - a0[i]).norm()).fold(0.0, f64::max);
     let reach = (MAX_SPEED_RATIO * moved + SLACK * (g.radius() + size(g))).min(0.2 * (g.radius() + size(g)));
     let jump = (0..N).map(|i| (r.pts[i] - previous[i]).norm()).fold(0.0, f64::max);
-    let regular = |p: &[Vec2; N], a: &[Vec2; K]| transmission(g, p, a).is_some_and(|t| t >= REGULAR_INDEX);
+    let regular = |p: &[Vec2; N], a: &[Vec2; K]| g.transmission_index(a, p).is_some_and(|t| t >= REGULAR_INDEX);
     (jump <= reach && regular(previous, a0) && regular(&r.pts, a1)).then(|| {
+        if want == Margin::Skip {
+            return (r, f64::INFINITY);
+        }
         let local = local_margin(g, a1, Vec2::from_angle(r.phi), r.sign, None);
         let m = margin_among(roots, k, g.radius()).min(local.unwrap_or(f64::INFINITY));
         (r, m)
@@ -1143,9 +1165,17 @@ pub(super) fn place<const K: usize, const N: usize>(
         Some(b) => {
             let a0 = known.map(|j| b[j]);
             let from = (a0.iter().all(|p| p.is_finite()) && is_pose(g, &previous)).then_some((&a0, &previous));
-            batch_sample(g, &a, from, mode, SCAN).map_err(|e| e.0)?.0.pts
+            batch_sample(g, &a, from, mode, (SCAN, Margin::Skip))
+                .map_err(|e| e.0)?
+                .0
+                .pts
         }
-        None => choose(g, &a, &previous, mode, SCAN).map_err(|e| e.0)?.0.pts,
+        None => {
+            choose(g, &a, &previous, mode, (SCAN, Margin::Skip))
+                .map_err(|e| e.0)?
+                .0
+                .pts
+        }
     };
     for (j, p) in joints.iter().zip(pts) {
         pos[*j] = p;
@@ -1200,7 +1230,8 @@ pub(super) fn place_batch<const K: usize, const N: usize>(
     let mut before: Option<([Vec2; K], [Vec2; N])> = None;
     for k in 0..io.n {
         let a = known_at(&rows, k);
-        let (root, _) = batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, SCAN).map_err(|e| (k, e.0))?;
+        let (root, _) = batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, (SCAN, Margin::Skip))
+            .map_err(|e| (k, e.0))?;
         write_sample(io, k, &root.pts);
         before = Some((a, root.pts));
     }
@@ -1245,7 +1276,13 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
         };
         let (pts, m, closes) = match looked {
             Some((miss, pts)) => (pts, -miss, false),
-            None => match batch_sample(g, &a, before.as_ref().map(|(x, y)| (x, y)), mode, COARSE) {
+            None => match batch_sample(
+                g,
+                &a,
+                before.as_ref().map(|(x, y)| (x, y)),
+                mode,
+                (COARSE, Margin::Measure),
+            ) {
                 Ok((r, m)) => (r.pts, m, true),
                 // Other assemblies (singular), or no mode of that number: it closes.
                 Err((f, near)) => (near, f.margin_mm, f.singular || f.margin_mm >= 0.0),
@@ -1262,7 +1299,7 @@ pub(super) fn place_batch_relaxed<const K: usize, const N: usize>(
     {
         let first: [Vec2; N] = std::array::from_fn(|i| Vec2::new(io.out_x[i * n], io.out_y[i * n]));
         let a0 = known_at(&rows, 0);
-        let again = match batch_sample(g, &a0, Some((&a_last, &last)), mode, COARSE) {
+        let again = match batch_sample(g, &a0, Some((&a_last, &last)), mode, (COARSE, Margin::Measure)) {
             Ok((r, _)) => r.pts,
             Err((_, near)) => near,
         };
@@ -1323,25 +1360,35 @@ fn jacobian<const K: usize, const N: usize>(g: &impl Cut<K, N>, p: &[Vec2; N], a
     m
 }
 
+/// True when placed joints `p` (known joints `a`) keep every distance constraint of
+/// the group to 1e-6·(1 + l): a pose of it.
+pub(super) fn closes<const K: usize, const N: usize>(g: &impl Cut<K, N>, p: &[Vec2; N], a: &[Vec2; K]) -> bool {
+    let pos = |i: usize| if i < N { p[i] } else { a[i - N] };
+    // |d² − l²| = |d − l|·(d + l): within 1e-6·(1 + l) of the length, without a root.
+    p.iter().chain(a).all(|q| q.is_finite())
+        && (0..2 * N).all(|r| {
+            let (i, j, l) = g.pair(r);
+            ((pos(i) - pos(j)).norm2() - l * l).abs() <= 2e-6 * (1.0 + l) * l
+        })
+}
+
 /// The group's transmission index at placed joints `p` (known joints `a`; see
-/// [`super::Group::transmission`]): for each two-force member k of [`Cut::members`],
-/// the motion the group gains when k alone is taken out is column k of the closure
-/// Jacobian's inverse (it keeps every other constraint and stretches k), and cos α_k =
-/// |d·w| / (|d|·|w|), d the member's line and w its ends' relative velocity in that
-/// motion. The smallest over the members; 0 where the Jacobian is singular, `None`
-/// where `p` does not close the group.
+/// [`super::Group::transmission`]) in its general form: for each two-force member k of
+/// [`Cut::members`], the motion the group gains when k alone is taken out is column k
+/// of the closure Jacobian's inverse (it keeps every other constraint and stretches k),
+/// and cos α_k = |d·w| / (|d|·|w|), d the member's line and w its ends' relative
+/// velocity in that motion. The smallest over the members; 0 where the Jacobian is
+/// singular, `None` where `p` does not close the group. The kinds solve the same in
+/// their rigid bodies' few coordinates (3 for the triad's plate, 2 for the four-loop
+/// group's rotations), which the tests check against this.
+#[cfg(test)]
 pub(super) fn transmission<const K: usize, const N: usize>(
     g: &impl Cut<K, N>,
     p: &[Vec2; N],
     a: &[Vec2; K],
 ) -> Option<f64> {
     let pos = |i: usize| if i < N { p[i] } else { a[i - N] };
-    // |d² − l²| = |d − l|·(d + l): within 1e-6·(1 + l) of the length, without a root.
-    let closes = (0..2 * N).all(|r| {
-        let (i, j, l) = g.pair(r);
-        ((pos(i) - pos(j)).norm2() - l * l).abs() <= 2e-6 * (1.0 + l) * l
-    });
-    if !closes || !p.iter().chain(a).all(|q| q.is_finite()) {
+    if !closes(g, p, a) {
         return None;
     }
     let Some(lu) = Lu::new(jacobian(g, p, a), 2 * N, size(g).powi(2)) else {
@@ -1394,12 +1441,14 @@ fn polish<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], mut
 
 /// The LU factors (partial pivoting) of the leading `d`×`d` block of a matrix, for
 /// several right-hand sides.
+#[cfg(test)]
 struct Lu {
     m: [[f64; 8]; 8],
     perm: [usize; 8],
     d: usize,
 }
 
+#[cfg(test)]
 impl Lu {
     /// `None` when singular relative to `scale` (as [`solve`]).
     fn new(mut m: [[f64; 8]; 8], d: usize, scale: f64) -> Option<Self> {
@@ -1818,6 +1867,37 @@ mod tests {
             worst = worst.min((d.dot(w) / (d.norm() * w.norm())).abs());
         }
         Some(worst)
+    }
+
+    /// Each kind's transmission index in its rigid bodies' coordinates is the general
+    /// form's (the 2N×2N closure Jacobian), to 1e-9, at every assembly of random triads
+    /// and four-loop groups.
+    #[test]
+    fn each_kinds_transmission_index_is_the_general_forms() {
+        let mut r = Rng::new(8);
+        let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        let mut compared = 0;
+        for _ in 0..300 {
+            let (t, ta) = (random_triad(&mut r), [v(&mut r), v(&mut r), v(&mut r)]);
+            for root in scan(&t, &ta, SCAN).0 {
+                let (own, general) = (t.transmission_index(&ta, &root.pts), transmission(&t, &root.pts, &ta));
+                assert!(
+                    (own.unwrap() - general.unwrap()).abs() < 1e-9,
+                    "triad: {own:?} against {general:?}"
+                );
+                compared += 1;
+            }
+            let (f, fa) = (random_four_loop(&mut r), [v(&mut r), v(&mut r)]);
+            for root in scan(&f, &fa, SCAN).0 {
+                let (own, general) = (f.transmission_index(&fa, &root.pts), transmission(&f, &root.pts, &fa));
+                assert!(
+                    (own.unwrap() - general.unwrap()).abs() < 1e-9,
+                    "four-loop: {own:?} against {general:?}"
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared > 300, "{compared}");
     }
 
     /// Against finite differences of the group's own placement, for random triads and

@@ -80,6 +80,38 @@ pub struct FourLoopConst {
 }
 
 impl FourLoopConst {
+    /// The transmission index ([`super::Group::transmission`]) at placed joints
+    /// `[P, Q, R, S]`, known joints `[A, B]`, in the rotations (ω_X, ω_Z) of X about A
+    /// and Z about B: coupler Y's rate is ω_X·((P − A) × y) − ω_Z·((R − B) × y), y its
+    /// unit line from R to P, and W's likewise with w from S to Q; taking one coupler
+    /// out and stretching it at unit rate is a column of that 2×2 matrix's inverse, and
+    /// cos α = 1/|v(P) − v(R)| (or |v(Q) − v(S)|) there. The smaller of the two; 0
+    /// where the matrix is singular (a turning point).
+    pub(super) fn transmission_at(&self, a: &[Vec2; 2], pts: &[Vec2; 4]) -> Option<f64> {
+        if !cut::closes(self, pts, a) {
+            return None;
+        }
+        let [p, q, r, s] = *pts;
+        let (pa, qa, rb, sb) = (p - a[0], q - a[0], r - a[1], s - a[1]);
+        let (y, w) = ((1.0 / self.l[4]) * (p - r), (1.0 / self.l[5]) * (q - s));
+        let m = [[pa.cross(y), -rb.cross(y)], [qa.cross(w), -sb.cross(w)]];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let scale = self.l.iter().fold(0.0f64, |x, &l| x.max(l));
+        if !(det.abs() > 1e-12 * scale * scale) {
+            return Some(0.0);
+        }
+        // Columns of the inverse: (m11, −m10)/det stretches Y, (−m01, m00)/det W.
+        let mut worst = 1.0f64;
+        for (wx, wz, (e1, e2)) in [(m[1][1], -m[1][0], (pa, rb)), (-m[0][1], m[0][0], (qa, sb))] {
+            let rel = (wx / det) * e1.perp() - (wz / det) * e2.perp();
+            let speed = rel.norm();
+            if speed > 0.0 {
+                worst = worst.min(1.0 / speed);
+            }
+        }
+        Some(worst.min(1.0))
+    }
+
     pub(super) fn new(l: [f64; 6], x_angle: f64, z_angle: f64) -> Self {
         let side = |a: f64, b: f64, g: f64| (a * a + b * b - 2.0 * a * b * g.cos()).max(0.0).sqrt();
         let (xs, xc) = x_angle.sin_cos();
@@ -148,6 +180,10 @@ impl Cut<2, 4> for FourLoopConst {
         }
     }
     /// The couplers Y and W (X and Z are ternary links).
+    fn transmission_index(&self, a: &[Vec2; 2], p: &[Vec2; 4]) -> Option<f64> {
+        self.transmission_at(a, p)
+    }
+    #[cfg(test)]
     fn members(&self) -> &'static [usize] {
         &[6, 7]
     }
@@ -250,7 +286,7 @@ impl Group for FourLoop {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))
     }
     fn transmission(&self, c: &FourLoopConst, pos: &[Vec2]) -> Option<f64> {
-        cut::transmission(c, &self.joints.map(|j| pos[j]), &self.known_at(pos))
+        c.transmission_at(&self.known_at(pos), &self.joints.map(|j| pos[j]))
     }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         for (a, b, p) in self.length_pairs() {

@@ -82,6 +82,48 @@ impl TriadConst {
     }
 }
 
+impl TriadConst {
+    /// The transmission index ([`super::Group::transmission`]) at placed joints `p`,
+    /// known joints `a`, in the ternary plate's twist (v, ω): arm i's rate is
+    /// uᵢ·v + ω·(rᵢ × uᵢ), uᵢ its unit line from Aᵢ to Pᵢ and rᵢ = Pᵢ − P1; taking arm k
+    /// out and stretching it at unit rate is column k of that 3×3 matrix's inverse, and
+    /// cos α_k = 1/|v(P_k)| there (u_k·v(P_k) = 1). The smallest over the arms; 0 where
+    /// the matrix is singular (the arms' lines meet in one point: a turning point).
+    pub(super) fn transmission_at(&self, a: &[Vec2; 3], p: &[Vec2; 3]) -> Option<f64> {
+        if !cut::closes(self, p, a) {
+            return None;
+        }
+        let u: [Vec2; 3] = std::array::from_fn(|i| (1.0 / self.l[i]) * (p[i] - a[i]));
+        let r: [Vec2; 3] = std::array::from_fn(|i| p[i] - p[0]);
+        let m: [[f64; 3]; 3] = std::array::from_fn(|i| [u[i].x, u[i].y, r[i].cross(u[i])]);
+        // Column k of the inverse is the cross product of the other two rows over the
+        // determinant.
+        let cross3 = |x: [f64; 3], y: [f64; 3]| {
+            [
+                x[1] * y[2] - x[2] * y[1],
+                x[2] * y[0] - x[0] * y[2],
+                x[0] * y[1] - x[1] * y[0],
+            ]
+        };
+        let c0 = cross3(m[1], m[2]);
+        let det = m[0][0] * c0[0] + m[0][1] * c0[1] + m[0][2] * c0[2];
+        let scale = self.d12.max(self.d13).max(self.d23);
+        if !(det.abs() > 1e-12 * scale) {
+            return Some(0.0);
+        }
+        let mut worst = 1.0f64;
+        for k in 0..3 {
+            let c = cross3(m[(k + 1) % 3], m[(k + 2) % 3]);
+            let (v, w) = (Vec2::new(c[0] / det, c[1] / det), c[2] / det);
+            let speed = (v + w * r[k].perp()).norm();
+            if speed > 0.0 {
+                worst = worst.min(1.0 / speed);
+            }
+        }
+        Some(worst.min(1.0))
+    }
+}
+
 /// Cut at the first arm's angle φ: P1 on its circle, a dyad (P1, A2) gives P2 on one of
 /// its branches, the rigid ternary link gives P3, and the residual is |P3 − A3| − L3.
 impl Cut<3, 3> for TriadConst {
@@ -130,6 +172,10 @@ impl Cut<3, 3> for TriadConst {
         }
     }
     /// The three arms (the sides belong to the rigid ternary link).
+    fn transmission_index(&self, a: &[Vec2; 3], p: &[Vec2; 3]) -> Option<f64> {
+        self.transmission_at(a, p)
+    }
+    #[cfg(test)]
     fn members(&self) -> &'static [usize] {
         &[0, 1, 2]
     }
@@ -216,7 +262,7 @@ impl Group for Triad {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))
     }
     fn transmission(&self, c: &TriadConst, pos: &[Vec2]) -> Option<f64> {
-        cut::transmission(c, &self.joints.map(|j| pos[j]), &self.known_at(pos))
+        c.transmission_at(&self.known_at(pos), &self.joints.map(|j| pos[j]))
     }
     fn fit_pose(&mut self, fit: &mut PoseFit<'_>) -> Result<(), PoseError> {
         for (a, b, p) in self.lengths() {
