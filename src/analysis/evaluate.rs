@@ -212,11 +212,10 @@ fn transmissions(p: &Prepared<'_>, batch: &Batch, n: usize, pose: &mut Vec<Vec2>
                 // Only the group's own joints are read.
                 let mut joints = step.needs();
                 joints.extend_from_slice(step.placed());
-                let rows: Vec<_> = joints.iter().map(|&j| (j, p.batch_rows(batch, j))).collect();
                 let mut least = 1.0f64;
                 for i in 0..n {
-                    for &(j, (xs, ys)) in &rows {
-                        pose[j] = Vec2::new(xs[i], ys[i]);
+                    for &j in &joints {
+                        pose[j] = p.batch_joint(batch, j, i);
                     }
                     least = least.min(p.group_transmission(st, pose).unwrap_or(0.0));
                 }

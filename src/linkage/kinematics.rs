@@ -108,19 +108,22 @@ pub enum KinematicsError {
     /// A group cannot close between its known joints: a dyad's two links cannot reach,
     /// or a higher group has no assembly there.
     #[error(
-        "{} cannot assemble at {percent:.1} % of the gait cycle: {}",
-        if dyad.contains(' ') { dyad.clone() } else { format!("dyad {dyad}") },
-        if dyad.contains(' ') { format!("it {reach} (across {span_mm:.3} mm)") } else { format!("its joints are {span_mm:.3} mm apart but the links {reach}") },
+        "{}{dyad} cannot assemble at {percent:.1} % of the gait cycle: {reach}",
+        if *is_dyad { "dyad " } else { "" },
         percent = phase * 100.0
     )]
     CannotAssemble {
         /// Group name, e.g. `I–J–K` for a dyad, `four-loop KBDE`.
         dyad: String,
+        /// True for a dyad, whose name is its joints (a higher group's names its kind).
+        is_dyad: bool,
         /// Gait phase in [0, 1).
         phase: f64,
         /// Distance between the dyad's known joints (mm).
         span_mm: f64,
-        /// Human-readable reach, e.g. "reach only 487.170 mm (396.350 + 90.820)".
+        /// Why it cannot close, for people, as the group's [`crate::linkage::groups::Group::reach`]
+        /// says it: e.g. "its joints are 490.000 mm apart but the links reach only
+        /// 487.170 mm (396.350 + 90.820)".
         reach: String,
     },
     /// A dyad is exactly at a singular (aligned) configuration; velocities are unbounded.
@@ -494,10 +497,11 @@ impl<'a> Prepared<'a> {
         }
         let reach = match self.solvers.get(f.step) {
             Some(s) => s.reach(f.span_mm),
-            None => format!("cannot close across {:.3} mm", f.span_mm),
+            None => format!("it cannot close across {:.3} mm", f.span_mm),
         };
         KinematicsError::CannotAssemble {
             dyad,
+            is_dyad: self.linkage.steps.get(f.step).is_some_and(|s| s.as_dyad().is_some()),
             phase,
             span_mm: f.span_mm,
             reach,

@@ -156,6 +156,14 @@ pub fn mass_model(design: &Design, subject: &SubjectSetting, hardware: &Hardware
     {
         return Ok(m);
     }
+    material_model(design, subject, hardware)
+}
+
+/// `design`'s links from their dimensions ([`MassModel::of_material`], aluminium flat
+/// bar by default) with `hardware`, carrying `subject`'s thigh and shank: the model
+/// every design but the thesis design itself is weighed in, and every candidate of a
+/// co-design or screen.
+pub fn material_model(design: &Design, subject: &SubjectSetting, hardware: &Hardware) -> Result<MassModel, String> {
     let p = design.linkage.prepare(&design.values).map_err(|e| e.to_string())?;
     MassModel::of_material(
         &design.linkage,

@@ -183,19 +183,7 @@ impl Document {
     /// with the study's hardware and subject — never Table 7.2, which only the thesis
     /// design at its own dimensions can have — at the study's gait and speed.
     pub fn candidate_metrics(&self) -> Result<Metrics, String> {
-        let p = self
-            .design
-            .linkage
-            .prepare(&self.design.values)
-            .map_err(|e| e.to_string())?;
-        let mass = crate::dynamics::MassModel::of_material(
-            &self.design.linkage,
-            &p,
-            &crate::dynamics::LinkMaterial::default(),
-            &self.settings.hardware,
-            Some(&self.subject.subject()),
-        )
-        .map_err(|e| e.to_string())?;
+        let mass = super::material_model(&self.design, &self.subject, &self.settings.hardware)?;
         metrics::metrics(&self.design, &self.gait.gait, &mass, self.settings.speed_fraction)
     }
 

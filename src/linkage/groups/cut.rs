@@ -749,7 +749,6 @@ fn follow<const K: usize, const N: usize>(
     (r.abs() <= 1e-9 * (1.0 + size(g)) && near).then_some(Followed {
         root: Root { phi, sign, pts },
         u: turned(u0, t),
-        residual: r,
     })
 }
 
@@ -759,11 +758,10 @@ fn inverse_quadratic((xa, fa): (f64, f64), (xb, fb): (f64, f64), (xc, fc): (f64,
     xc + (xa - xc) * fb * fc / ((fa - fb) * (fa - fc)) + (xb - xc) * fa * fc / ((fb - fa) * (fb - fc))
 }
 
-/// An assembly [`follow`] found: its cut direction and its residual (mm) with it.
+/// An assembly [`follow`] found, with its cut direction.
 struct Followed<const N: usize> {
     root: Root<N>,
     u: Vec2,
-    residual: f64,
 }
 
 impl<const N: usize> Followed<N> {
@@ -774,7 +772,7 @@ impl<const N: usize> Followed<N> {
         if want == Margin::Skip {
             return (self.root, f64::INFINITY);
         }
-        let m = local_margin(g, a, self.u, self.root.sign, Some(self.residual));
+        let m = local_margin(g, a, self.u, self.root.sign);
         let pts = self.root.pts;
         (self.root, m.unwrap_or_else(|| among_by_scan(g, a, &pts).1))
     }
@@ -796,14 +794,8 @@ fn turned(u: Vec2, t: f64) -> Vec2 {
 /// shrink toward the end of an inner-dyad branch (where the inner dyad folds and the
 /// residual grows like a square root of the angle) whether or not the group turns.
 /// `None` within h of a branch end (the caller then measures the distance to the
-/// nearest other assembly). `_f0` is the residual at `u` where the caller has it.
-fn local_margin<const K: usize, const N: usize>(
-    g: &impl Cut<K, N>,
-    a: &[Vec2; K],
-    u: Vec2,
-    sign: f64,
-    _f0: Option<f64>,
-) -> Option<f64> {
+/// nearest other assembly).
+fn local_margin<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K], u: Vec2, sign: f64) -> Option<f64> {
     // Turns of ±h, h = 2·atan(5e-5) ≈ 1e-4 rad.
     let at = |t: f64| g.at_dir(a, turned(u, t), sign);
     let (m, z, p) = (at(-5e-5)?, at(0.0)?, at(5e-5)?);
@@ -851,7 +843,7 @@ pub(super) fn margin<const K: usize, const N: usize>(
 ) -> Option<f64> {
     let (root, among) = among_by_scan(g, a, pts);
     let r = root?;
-    Some(among.min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None).unwrap_or(f64::INFINITY)))
+    Some(among.min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign).unwrap_or(f64::INFINITY)))
 }
 
 /// The assembly nearest `pts` among those a scan at [`COARSE`] cut angles finds (dips
@@ -902,7 +894,7 @@ pub(super) fn choose<const K: usize, const N: usize>(
             let m = match want {
                 Margin::Skip => f64::INFINITY,
                 Margin::Measure => margin_among(&roots, k, g.radius())
-                    .min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign, None).unwrap_or(f64::INFINITY)),
+                    .min(local_margin(g, a, Vec2::from_angle(r.phi), r.sign).unwrap_or(f64::INFINITY)),
             };
             Ok((r, m))
         }
@@ -1139,7 +1131,7 @@ fn across_inner_fold<const K: usize, const N: usize>(
         if want == Margin::Skip {
             return (r, f64::INFINITY);
         }
-        let local = local_margin(g, a1, Vec2::from_angle(r.phi), r.sign, None);
+        let local = local_margin(g, a1, Vec2::from_angle(r.phi), r.sign);
         let m = margin_among(roots, k, g.radius()).min(local.unwrap_or(f64::INFINITY));
         (r, m)
     })
@@ -1876,26 +1868,23 @@ mod tests {
     fn each_kinds_transmission_index_is_the_general_forms() {
         let mut r = Rng::new(8);
         let v = |r: &mut Rng| Vec2::new(r.range(-150.0, 150.0), r.range(-150.0, 150.0));
+        fn same<const K: usize, const N: usize>(g: &impl Cut<K, N>, a: &[Vec2; K]) -> usize {
+            let roots = scan(g, a, SCAN).0;
+            for root in &roots {
+                let (own, general) = (g.transmission_index(a, &root.pts), transmission(g, &root.pts, a));
+                assert!(
+                    (own.unwrap() - general.unwrap()).abs() < 1e-9,
+                    "{own:?} against {general:?}"
+                );
+            }
+            roots.len()
+        }
         let mut compared = 0;
         for _ in 0..300 {
             let (t, ta) = (random_triad(&mut r), [v(&mut r), v(&mut r), v(&mut r)]);
-            for root in scan(&t, &ta, SCAN).0 {
-                let (own, general) = (t.transmission_index(&ta, &root.pts), transmission(&t, &root.pts, &ta));
-                assert!(
-                    (own.unwrap() - general.unwrap()).abs() < 1e-9,
-                    "triad: {own:?} against {general:?}"
-                );
-                compared += 1;
-            }
+            compared += same(&t, &ta);
             let (f, fa) = (random_four_loop(&mut r), [v(&mut r), v(&mut r)]);
-            for root in scan(&f, &fa, SCAN).0 {
-                let (own, general) = (f.transmission_index(&fa, &root.pts), transmission(&f, &root.pts, &fa));
-                assert!(
-                    (own.unwrap() - general.unwrap()).abs() < 1e-9,
-                    "four-loop: {own:?} against {general:?}"
-                );
-                compared += 1;
-            }
+            compared += same(&f, &fa);
         }
         assert!(compared > 300, "{compared}");
     }

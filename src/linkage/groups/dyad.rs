@@ -277,10 +277,11 @@ impl Group for Dyad {
     }
     fn reach(&self, c: &DyadConst, span_mm: f64) -> String {
         let (a, b) = (c.a, c.b);
+        let apart = format!("its joints are {span_mm:.3} mm apart but the links");
         if span_mm > a + b {
-            format!("reach only {:.3} mm ({a:.3} + {b:.3})", a + b)
+            format!("{apart} reach only {:.3} mm ({a:.3} + {b:.3})", a + b)
         } else {
-            format!("cannot fold closer than {:.3} mm (|{a:.3} − {b:.3}|)", (a - b).abs())
+            format!("{apart} cannot fold closer than {:.3} mm (|{a:.3} − {b:.3}|)", (a - b).abs())
         }
     }
     fn margin(&self, c: &DyadConst, pos: &[Vec2]) -> Option<f64> {

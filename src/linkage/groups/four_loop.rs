@@ -280,7 +280,7 @@ impl Group for FourLoop {
         Ok(())
     }
     fn reach(&self, _c: &FourLoopConst, _span_mm: f64) -> String {
-        "has no assembly: its loop cannot close".into()
+        "it has no assembly: its loop cannot close".into()
     }
     fn margin(&self, c: &FourLoopConst, pos: &[Vec2]) -> Option<f64> {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))

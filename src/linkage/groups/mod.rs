@@ -102,9 +102,10 @@ pub trait Group: Copy + Debug + PartialEq {
     /// Velocities and accelerations of the placed joints and of the links this step
     /// positions, from those of the joints it needs (positions already solved).
     fn rates(&self, c: &Self::Const, crank: CrankState, m: &mut Motion) -> Result<(), GroupFailure>;
-    /// Why a failed placement could not reach, for people.
+    /// Why a failed placement could not reach, for people: the clause that follows the
+    /// group's name in a message ("it cannot close across 12.000 mm").
     fn reach(&self, _c: &Self::Const, span_mm: f64) -> String {
-        format!("cannot close across {span_mm:.3} mm")
+        format!("it cannot close across {span_mm:.3} mm")
     }
     /// Singularity margin (mm) at a solved pose; `None` for steps that always close.
     fn margin(&self, _c: &Self::Const, _pos: &[Vec2]) -> Option<f64> {

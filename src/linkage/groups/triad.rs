@@ -256,7 +256,7 @@ impl Group for Triad {
         Ok(())
     }
     fn reach(&self, _c: &TriadConst, _span_mm: f64) -> String {
-        "has no assembly: its third arm cannot reach".into()
+        "it has no assembly: its third arm cannot reach".into()
     }
     fn margin(&self, c: &TriadConst, pos: &[Vec2]) -> Option<f64> {
         cut::margin(c, &self.known_at(pos), &self.joints.map(|j| pos[j]))
