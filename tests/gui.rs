@@ -664,26 +664,27 @@ fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
     use exolink::io::screen::{ScreenDir, load_results};
     let dir = tempfile::tempdir().unwrap();
     let folder = dir.path().join("screen");
-    // A small screen set up in the folder (two six-link legs, few generations), not run.
+    // A small screen set up in the folder (two six-link legs, few generations, against
+    // a weak reference that so few generations can clear), not run.
     let settings = exolink::screen::ScreenSettings {
         links: vec![6],
         only: vec!["6-1".into(), "6-6".into()],
-        generations: 3,
-        population: 8,
+        generations: 10,
+        population: 12,
         poses: 300,
-        polish: 40,
+        polish: 100,
         survivors: 1,
-        codesign_generations: 3,
-        codesign_population: 8,
+        codesign_generations: 40,
+        codesign_population: 16,
         max_j: 2.0,
         ..Default::default()
     };
-    ScreenDir::open(
-        &folder,
-        Some((exolink::study::Document::new(Design::thesis()), settings)),
-        None,
-    )
+    let study = exolink::io::project::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/d112_long_crank.json"
+    )))
     .unwrap();
+    ScreenDir::open(&folder, Some((study, settings)), None).unwrap();
     let mut h = scripted(dir.path(), vec![folder.clone()]);
     h.run();
     h.get_by_label("Choose type…").click();
@@ -718,8 +719,14 @@ fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
     assert!(h.query_by_label("0 of the 2 legs screened").is_some());
     h.get_by_label("all groups").click();
     h.run_steps(2);
-    let survivor = &results.survivors[0];
-    let pick = survivor.picked().expect("the survivor's front has a design");
+    let build = results.machine_to_build.as_ref().expect("a machine to build");
+    assert!(
+        h.query_by_label_contains(&format!("The machine to build: leg {}", build.id))
+            .is_some()
+    );
+    let survivor = &results.ranking[0];
+    assert_eq!(survivor.id, build.id);
+    let pick = survivor.machine().expect("the first leg has a machine");
     let before = h.state().history().undo_len();
     h.get_by_label(&format!("Open screened leg {}", survivor.id)).click();
     h.run_steps(3);

@@ -53,15 +53,11 @@ impl ScreenBrowser {
     }
 }
 
-/// The machine a ranked leg stands for: a survivor with its co-designed dimensions (and
-/// true), any other leg with its synthesised ones.
-fn screened_design(leg: &LegResult, results: &Results) -> Result<(Design, bool), String> {
+/// The machine a ranked leg stands for: its best co-designed machine (and true), or
+/// for a leg without one its synthesised design.
+fn screened_design(leg: &LegResult) -> Result<(Design, bool), String> {
     let best = leg.best.as_ref().ok_or("the leg has no design")?;
-    let picked = results
-        .survivors
-        .iter()
-        .find(|s| s.id == leg.id)
-        .and_then(|s| s.picked());
+    let picked = leg.machine();
     let values = picked.map_or_else(|| best.values.clone(), |p| p.values.clone());
     let id = leg.id.parse().map_err(|e: String| e)?;
     let design = leg_design(id, &best.mode, values).map_err(|e| e.to_string())?;
@@ -77,7 +73,7 @@ fn draw_ranking(results: Results) -> Task<HashMap<String, Sketch>> {
             if cancel.load(Ordering::Relaxed) {
                 break;
             }
-            if let Ok((d, _)) = screened_design(leg, &results)
+            if let Ok((d, _)) = screened_design(leg)
                 && let Some(s) = Sketch::posed(&d.linkage, &d.values)
             {
                 out.insert(leg.id.clone(), s);
@@ -103,8 +99,6 @@ fn run_screen(dir: PathBuf, doc: crate::study::Document) -> Task<()> {
                 let d = done.fetch_add(1, Ordering::Relaxed) + 1;
                 status(format!("{d} of {} legs (last {})", total.load(Ordering::Relaxed), l.id));
             }
-            Event::Survivors(n) => status(format!("co-designing {n} survivors")),
-            Event::Survivor(s) => status(format!("co-designed {}", s.id)),
             Event::Redo(..) => {}
         };
         screen.run(cancel, &on_event).map_err(|e| e.to_string())?;
@@ -122,7 +116,7 @@ impl ExolinkApp {
 
     /// The Screen tab; returns true when a leg was opened (the picker then closes).
     pub(super) fn screen_tab(&mut self, ui: &mut egui::Ui) -> bool {
-        ui.label("An atlas screen: every leg synthesised on the study's gait, ranked, the best co-designed (exolink atlas screen).");
+        ui.label("An atlas screen: every leg synthesised on the study's gait, each that passes co-designed, ranked by its best machine (exolink atlas screen).");
         ui.horizontal(|ui| {
             if ui.button("Choose folder…").clicked() {
                 self.ask_file(super::FilePurpose::ScreenFolder, super::BrowseKind::Folder, "", &[]);
@@ -169,6 +163,7 @@ impl ExolinkApp {
                 ui.selectable_value(&mut b.groups, i, *name);
             }
         });
+        ui.label(machine_line(results.machine_to_build.as_ref()));
         let shown: Vec<(usize, &LegResult)> = results.ranking.iter().enumerate().filter(|(_, l)| b.keeps(l)).collect();
         ui.label(format!(
             "{} of the {} legs screened",
@@ -176,8 +171,8 @@ impl ExolinkApp {
             results.ranking.len()
         ));
         let sketches = b.sketches.as_mut().and_then(|t| t.poll()).and_then(|r| r.as_ref().ok());
-        let open = screen_grid(ui, &shown, &results, sketches);
-        open.is_some_and(|(rank, leg)| self.open_screened(rank, &leg, &results))
+        let open = screen_grid(ui, &shown, sketches);
+        open.is_some_and(|(rank, leg)| self.open_screened(rank, &leg))
     }
 
     /// The running screen's progress and Cancel; reloads the results when it ends.
@@ -211,10 +206,10 @@ impl ExolinkApp {
         }
     }
 
-    /// Opens ranked leg `leg` (rank `rank`, 1-based) as one undo step: a survivor with
-    /// its co-designed dimensions, any other leg with its synthesised ones.
-    fn open_screened(&mut self, rank: usize, leg: &LegResult, results: &Results) -> bool {
-        match screened_design(leg, results) {
+    /// Opens ranked leg `leg` (rank `rank`, 1-based) as one undo step: its best
+    /// machine's dimensions, or for a leg without one its synthesised ones.
+    fn open_screened(&mut self, rank: usize, leg: &LegResult) -> bool {
+        match screened_design(leg) {
             Ok((mut d, codesigned)) => {
                 let mode = leg.best.as_ref().map_or("", |b| b.mode.as_str());
                 d.name = format!(
@@ -236,11 +231,29 @@ impl ExolinkApp {
     }
 }
 
+/// The machine to build in one line: its figures against the study's design in the
+/// same model.
+fn machine_line(b: Option<&crate::screen::MachineToBuild>) -> String {
+    use crate::screen::change_percent as pc;
+    let Some(b) = b else {
+        return "No machine to build: no leg's co-design met the machine limits.".into();
+    };
+    let (f, r) = (&b.figures, &b.reference);
+    format!(
+        "The machine to build: leg {} ({}), {:.2} J ({:+.0} %) and {:.2} N·m ({:+.0} %) against the study's design in the same model.",
+        b.id,
+        b.needs,
+        f.energy_j,
+        pc(f.energy_j, r.energy_j),
+        f.peak_torque_nm,
+        pc(f.peak_torque_nm, r.peak_torque_nm)
+    )
+}
+
 /// The ranking's table; returns the rank and leg whose Open was clicked.
 fn screen_grid(
     ui: &mut egui::Ui,
     shown: &[(usize, &LegResult)],
-    results: &Results,
     sketches: Option<&HashMap<String, Sketch>>,
 ) -> Option<(usize, LegResult)> {
     let mut open = None;
@@ -256,11 +269,11 @@ fn screen_grid(
                     "leg",
                     "groups",
                     "mode",
-                    "J (rad²)",
-                    "energy (J)",
+                    "J stage (rad²)",
+                    "machine: energy (J)",
                     "torque (N·m)",
                     "μ min (°)",
-                    "co-design",
+                    "machines",
                     "",
                 ] {
                     ui.strong(h);
@@ -268,7 +281,6 @@ fn screen_grid(
                 ui.end_row();
                 for (i, l) in shown {
                     let b = l.best.as_ref();
-                    let f = b.and_then(|b| b.figures.as_ref());
                     ui.label((i + 1).to_string());
                     thumbnail(ui, &l.id, sketches.and_then(|m| m.get(&l.id)));
                     ui.monospace(&l.id);
@@ -282,20 +294,16 @@ fn screen_grid(
                                 " (infeasible)"
                             },
                     );
-                    ui.label(num(f.map(|f| f.energy_j), 2));
-                    ui.label(num(f.map(|f| f.peak_torque_nm), 2));
-                    ui.label(num(f.and_then(|f| f.min_transmission_deg), 1));
-                    ui.label(
-                        results
-                            .survivors
-                            .iter()
-                            .find(|s| s.id == l.id)
-                            .map_or(String::new(), |s| match (s.front.len(), s.dominates_reference) {
-                                (0, _) => "none found".into(),
-                                (n, true) => format!("{n}, as good as the study's design"),
-                                (n, false) => format!("{n} (plain front)"),
-                            }),
-                    );
+                    let m = l.machine();
+                    ui.label(num(m.map(|m| m.energy_j), 2));
+                    ui.label(num(m.map(|m| m.peak_torque_nm), 2));
+                    ui.label(num(m.map(|m| m.min_transmission_deg), 1));
+                    let machines = l.machines.as_ref().map(|m| m.front.len());
+                    ui.label(match (machines, l.machine_note.as_deref()) {
+                        (Some(n), None) => format!("{n} on its front"),
+                        (_, Some(note)) => note.to_string(),
+                        (None, None) => String::new(),
+                    });
                     let button = ui.add_enabled(b.is_some(), egui::Button::new("Open"));
                     let label = format!("Open screened leg {}", l.id);
                     button.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, b.is_some(), label.clone()));

@@ -21,8 +21,8 @@ pub(crate) struct ScreenArgs {
     #[arg(long, value_delimiter = ',')]
     legs: Vec<String>,
     /// The study (a project file) whose gait, subject, speed and limits the screen
-    /// uses, and whose design the survivors' co-design must match or beat; default:
-    /// the thesis design on the thesis gait.
+    /// uses, and whose design is the reference every machine must match on J and
+    /// footprint and is compared with; default: the thesis design on the thesis gait.
     #[arg(long)]
     study: Option<PathBuf>,
     /// Base seed (each leg, mode and round derives its own).
@@ -40,13 +40,18 @@ pub(crate) struct ScreenArgs {
     /// Polish evaluations at the end of a leg's last round.
     #[arg(long)]
     polish: Option<usize>,
-    /// Legs co-designed after the ranking (the best feasible ones).
+    /// J stages (from unrelated seeds) of each leg with a triad or four-loop group;
+    /// the best is kept and the spread reported.
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// The best machines given a project file in `survivors/` and a front plot in
+    /// the report.
     #[arg(long)]
     survivors: Option<usize>,
-    /// Population of each survivor's co-design.
+    /// Population of each leg's co-design.
     #[arg(long)]
     codesign_population: Option<usize>,
-    /// Generations of each survivor's co-design.
+    /// Generations of each leg's co-design (a fixed evaluation count).
     #[arg(long)]
     codesign_generations: Option<usize>,
     /// Largest J of a co-designed machine (rad²).
@@ -77,6 +82,7 @@ impl ScreenArgs {
             || self.population.is_some()
             || self.generations.is_some()
             || self.polish.is_some()
+            || self.seeds.is_some()
             || self.survivors.is_some()
             || self.codesign_population.is_some()
             || self.codesign_generations.is_some()
@@ -93,6 +99,7 @@ impl ScreenArgs {
             population: self.population.unwrap_or(d.population),
             generations: self.generations.unwrap_or(d.generations),
             polish: self.polish.unwrap_or(d.polish),
+            seeds: self.seeds.unwrap_or(d.seeds),
             survivors: self.survivors.unwrap_or(d.survivors),
             codesign_population: self.codesign_population.unwrap_or(d.codesign_population),
             codesign_generations: self.codesign_generations.unwrap_or(d.codesign_generations),
@@ -144,20 +151,12 @@ fn run_screen(dir: &ScreenDir, budget: Option<std::time::Duration>, quiet: bool)
                     .as_ref()
                     .and_then(|b| b.objective_j)
                     .map_or("–".into(), |j| format!("{j:.5}"));
-                bar.set_message(format!("last {} J {j}", r.id));
+                let m = r
+                    .machine()
+                    .map_or(String::new(), |m| format!(", machine {:.2} J", m.energy_j));
+                bar.set_message(format!("last {} J {j}{m}", r.id));
             }
             Event::Redo(p, why) => bar.println(format!("{}: {why}; redone (kept aside)", p.display())),
-            Event::Survivors(n) => bar.set_message(format!("co-designing {n} survivors")),
-            Event::Survivor(s) => bar.println(format!(
-                "co-designed {}: {} front designs{}",
-                s.id,
-                s.front.len(),
-                if s.dominates_reference {
-                    ", at least as good as the study's design"
-                } else {
-                    ""
-                }
-            )),
         }
     };
     // A watcher raises the cancel flag when the budget is spent: the units running
@@ -206,47 +205,70 @@ fn print_summary(dir: &ScreenDir, s: &Summary, secs: f64) {
         "atlas screen of {} legs ({} computed in this run, {secs:.0} s) in {out}",
         s.legs, s.computed
     );
+    print_machine(s.machine_to_build.as_ref());
     println!(
-        "{:>4} {:>7} {:<22} {:>5} {:>9} {:>8} {:>8} {:>6}",
-        "rank", "leg", "needs", "mode", "J", "energy", "torque", "μ min"
+        "{:>4} {:>7} {:<22} {:>5} {:>9} {:>9} {:>8} {:>9} {:>6}",
+        "rank", "leg", "needs", "mode", "J stage", "energy", "torque", "J", "μ min"
     );
     for (i, l) in ranking.iter().take(10).enumerate() {
         let b = l.best.as_ref();
-        let f = b.and_then(|b| b.figures.as_ref());
+        let m = l.machine();
         let num = |v: Option<f64>, d: usize| v.map_or("–".to_string(), |v| format!("{v:.d$}"));
         println!(
-            "{:>4} {:>7} {:<22} {:>5} {:>9} {:>8} {:>8} {:>6}{}",
+            "{:>4} {:>7} {:<22} {:>5} {:>9} {:>9} {:>8} {:>9} {:>6}{}",
             i + 1,
             l.id,
             l.needs,
             b.map_or("", |b| b.mode.as_str()),
             num(b.and_then(|b| b.objective_j), 5),
-            num(f.map(|f| f.energy_j), 2),
-            num(f.map(|f| f.peak_torque_nm), 2),
-            num(f.and_then(|f| f.min_transmission_deg), 1),
-            if b.is_some_and(|b| b.feasible) {
-                ""
-            } else {
-                "  (infeasible)"
-            }
+            num(m.map(|m| m.energy_j), 3),
+            num(m.map(|m| m.peak_torque_nm), 3),
+            num(m.map(|m| m.objective_j), 5),
+            num(m.map(|m| m.min_transmission_deg), 1),
+            l.machine_note.as_deref().map_or(String::new(), |n| format!("  ({n})"))
         );
     }
-    for c in &s.survivors {
-        match (c.front.len(), c.dominates_reference) {
-            (0, _) => println!(
-                "survivor {}: no feasible co-design ({})",
-                c.id,
-                c.diagnosis.as_deref().unwrap_or("no candidate met the limits")
-            ),
-            (n, true) => println!(
-                "survivor {}: {n} designs, each at least as good as the study's design on every figure",
-                c.id
-            ),
-            (n, false) => println!(
-                "survivor {}: {n} designs on the plain front (none at least as good as the study's design)",
-                c.id
-            ),
+    println!(
+        "ranking.csv, ranking.json, report.html, designs/{} written in {out}",
+        if s.machine_to_build.is_some() {
+            ", machine/ and survivors/"
+        } else {
+            ""
         }
+    );
+}
+
+/// The machine to build against the study's design in the same model (and Table 7.2).
+fn print_machine(b: Option<&exolink::screen::MachineToBuild>) {
+    use exolink::screen::change_percent as pc;
+    let Some(b) = b else {
+        println!("no machine to build: no leg's co-design met the machine limits");
+        return;
+    };
+    let (f, r) = (&b.figures, &b.reference);
+    println!(
+        "the machine to build: leg {} ({}), mode {}: J {:.5} rad², {:.3} J ({:+.1} %), {:.3} N·m ({:+.1} %) against the study's design in the same model ({:.3} J, {:.3} N·m)",
+        b.id,
+        b.needs,
+        b.mode,
+        f.objective_j,
+        f.energy_j,
+        pc(f.energy_j, r.energy_j),
+        f.peak_torque_nm,
+        pc(f.peak_torque_nm, r.peak_torque_nm),
+        r.energy_j,
+        r.peak_torque_nm
+    );
+    if let Some(p) = &b.table_7_2 {
+        println!(
+            "  against the prototype's measured masses (thesis Table 7.2: {:.3} J, {:.3} N·m): {:+.1} % energy, {:+.1} % peak torque",
+            p.energy_j,
+            p.peak_torque_nm,
+            pc(f.energy_j, p.energy_j),
+            pc(f.peak_torque_nm, p.peak_torque_nm)
+        );
     }
-    println!("ranking.csv, ranking.json, report.html and survivors/ written in {out}");
+    if let (Some(e), Some(re)) = (f.springs_energy_j, r.springs_energy_j) {
+        println!("  with optimal springs at hip and knee: {e:.3} J against the study's design's {re:.3} J");
+    }
 }

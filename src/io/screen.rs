@@ -1,16 +1,15 @@
 //! An atlas screen's folder: the manifest (`screen.json`: the study and the settings),
-//! one result file per leg (`legs/ID.json`) and per co-designed survivor
-//! (`codesign/ID.json`), each written whole by a rename as soon as it is done — so a
-//! screen killed at any moment resumes from its folder, redoing only the units that
-//! were running — and, once every leg is in, the ranking (`ranking.csv`,
-//! `ranking.json`), a project file per survivor (`survivors/`) and `report.html`.
+//! one result file per leg (`legs/ID.json`: its J stages and its machines), each
+//! written whole by a rename as soon as it is done — so a screen killed at any moment
+//! resumes from its folder, redoing only the legs that were running — and, once every
+//! leg is in, the ranking (`ranking.csv`, `ranking.json`), the machine to build
+//! (`machine/`: project, drawing, DXF parts, bill of materials), a project file per
+//! best machine (`survivors/`), every leg's design (`designs/`) and `report.html`.
 //! Shards write the same leg files; merging folders is copying them.
 
 use super::project::ProjectFile;
 use crate::files::{FileError, read_text_capped, write_atomic};
-use crate::screen::{
-    LegResult, ScreenError, ScreenSettings, Shard, SurvivorResult, codesign_survivor, rank, screen_leg, survivors,
-};
+use crate::screen::{LegResult, ScreenError, ScreenSettings, Shard, rank, screen_leg};
 use crate::structure::atlas::describe::LegId;
 use crate::study::Document;
 use rayon::prelude::*;
@@ -21,7 +20,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// The manifest's file name.
 pub const MANIFEST: &str = "screen.json";
 const FORMAT: &str = "exolink-screen";
-const VERSION: u32 = 1;
+/// 2: every leg that passes the J stage is co-designed in its own unit, and cut-group
+/// legs run several J stages.
+const VERSION: u32 = 2;
 /// Largest result file read back (bytes).
 const MAX_FILE: u64 = 64 << 20;
 
@@ -103,10 +104,6 @@ pub enum Event<'a> {
     Leg(&'a LegResult),
     /// A leg file was unreadable and is redone (kept aside as `NAME.unreadable`).
     Redo(&'a Path, String),
-    /// Co-design of the survivors starts.
-    Survivors(usize),
-    /// A survivor was co-designed (and is saved).
-    Survivor(&'a SurvivorResult),
 }
 
 /// What a run did.
@@ -118,8 +115,8 @@ pub struct Summary {
     pub computed: usize,
     /// The ranking, when the whole screen is done (not for a shard).
     pub ranking: Option<Vec<LegResult>>,
-    /// The survivors' co-designs, in ranking order.
-    pub survivors: Vec<SurvivorResult>,
+    /// The machine to build, when the whole screen is done and a leg has a machine.
+    pub machine_to_build: Option<crate::screen::MachineToBuild>,
 }
 
 fn manifest_path(dir: &Path) -> PathBuf {
@@ -265,10 +262,6 @@ impl ScreenDir {
         self.dir.join("legs").join(format!("{id}.json"))
     }
 
-    fn survivor_path(&self, id: &str) -> PathBuf {
-        self.dir.join("codesign").join(format!("{id}.json"))
-    }
-
     /// The legs this folder covers.
     pub fn plan(&self) -> Result<Vec<LegId>, ScreenDirError> {
         let all = self.settings.legs()?;
@@ -311,7 +304,7 @@ fn set_aside(path: &Path) {
 impl ScreenDir {
     /// Runs what is left of the screen: every leg of the plan not yet in the folder (as
     /// many at once as rayon has threads), then — for the whole screen, not a shard —
-    /// the ranking, the survivors' co-design and the outputs. Cancelled, it stops after
+    /// the ranking and the outputs. Cancelled, it stops after
     /// the units running and keeps every finished one.
     pub fn run(&self, cancel: &AtomicBool, on_event: &(dyn Fn(Event<'_>) + Sync)) -> Result<Summary, ScreenDirError> {
         let plan = self.plan()?;
@@ -360,64 +353,15 @@ impl ScreenDir {
             legs: plan.len(),
             computed: n_computed,
             ranking: None,
-            survivors: Vec::new(),
+            machine_to_build: None,
         };
         if cancel.load(Ordering::Relaxed) || self.shard.is_some() || done.len() < plan.len() {
             return Ok(summary);
         }
         rank(&mut done);
-        let co = self.codesign(&done, cancel, on_event)?;
-        if cancel.load(Ordering::Relaxed) {
-            return Ok(summary);
-        }
-        self.write_outputs(&done, &co)?;
+        summary.machine_to_build = self.write_outputs(&done)?;
         summary.ranking = Some(done);
-        summary.survivors = co;
         Ok(summary)
-    }
-
-    /// Co-designs the ranking's survivors not yet in the folder.
-    fn codesign(
-        &self,
-        ranked: &[LegResult],
-        cancel: &AtomicBool,
-        on_event: &(dyn Fn(Event<'_>) + Sync),
-    ) -> Result<Vec<SurvivorResult>, ScreenDirError> {
-        let chosen = survivors(ranked, self.settings.survivors);
-        on_event(Event::Survivors(chosen.len()));
-        if chosen.is_empty() {
-            return Ok(Vec::new());
-        }
-        // Weighed as the survivors are: the same mass model, subject and hardware.
-        let reference = self
-            .doc
-            .candidate_metrics()
-            .map_err(|e| ScreenDirError::Study(format!("the study's design: {e}")))?;
-        let mut out = Vec::new();
-        for leg in chosen {
-            let path = self.survivor_path(&leg.id);
-            match read_result::<SurvivorResult>(&path) {
-                Ok(Some(r)) if r.id == leg.id => {
-                    out.push(r);
-                    continue;
-                }
-                Ok(None) => {}
-                Ok(Some(_)) | Err(_) => {
-                    on_event(Event::Redo(&path, "unreadable or another leg's".into()));
-                    set_aside(&path);
-                }
-            }
-            match codesign_survivor(leg, &self.doc, &reference, &self.settings, cancel) {
-                Ok(r) => {
-                    write_json(&path, &r)?;
-                    on_event(Event::Survivor(&r));
-                    out.push(r);
-                }
-                Err(ScreenError::Cancelled) => return Ok(out),
-                Err(e) => return Err(e.into()),
-            }
-        }
-        Ok(out)
     }
 }
 
@@ -511,10 +455,10 @@ fn same_result(a: &LegResult, b: &LegResult) -> bool {
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Results {
-    /// Every leg, best first.
+    /// Every leg, best machine first.
     pub ranking: Vec<LegResult>,
-    /// The co-designed survivors, in ranking order.
-    pub survivors: Vec<SurvivorResult>,
+    /// The machine to build, when a leg has a machine.
+    pub machine_to_build: Option<crate::screen::MachineToBuild>,
 }
 
 /// Reads the results of the finished screen in `dir`.

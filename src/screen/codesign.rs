@@ -1,16 +1,18 @@
-//! A surviving leg co-designed: a Pareto front over J, motor energy, peak torque and
-//! extent, held to the study's design where it can be ("at least as good as it on
-//! every figure"), otherwise the plain front.
+//! A leg's machines: the leg co-designed from its synthesised design under the
+//! machine limits — J no worse than the study's design, a footprint within its own,
+//! and the study's limits for every Assur group (transmission, hole spacing) — a
+//! Pareto front over J, motor energy, peak torque and extent, of which the leg's best
+//! machine is the least energy (peak torque breaks ties).
 
-use super::{LegResult, ScreenError, ScreenSettings, derive_seed, leg_design};
+use super::{ScreenError, ScreenSettings};
+use crate::Design;
 use crate::analysis::metrics::Metrics;
-use crate::structure::atlas::describe::LegId;
 use crate::study::Document;
 use crate::synthesis::pareto::{self, CoDesignRequest, ParetoSettings, Point, SpringMode};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// One design of a survivor's front.
+/// One design of a leg's front.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrontDesign {
@@ -44,105 +46,86 @@ impl FrontDesign {
     }
 }
 
-/// What co-designing one surviving leg found.
+/// What co-designing one leg found: its front under the machine limits.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SurvivorResult {
-    /// The leg's id.
-    pub id: String,
-    /// Its configuration code.
-    pub mode: String,
-    /// The front holds designs at least as good as the study's design on every figure
-    /// (J, energy, peak torque, footprint, transmission); otherwise it is the plain
-    /// front under the study's limits.
-    pub dominates_reference: bool,
-    /// The front, by increasing J.
-    pub front: Vec<FrontDesign>,
-    /// The design picked for the survivor's project: the front's least motor energy.
-    pub pick: Option<usize>,
-    /// Evaluations of the co-design runs.
+pub struct Machines {
+    /// Evaluations of the co-design (population × (generations + 1), fixed by the
+    /// settings).
     pub evaluations: u64,
-    /// With an empty front: what the candidate closest to feasible still violates.
+    /// The front, by increasing J; every design meets the machine limits.
+    pub front: Vec<FrontDesign>,
+    /// The leg's best machine: the front's least motor energy, then least peak torque.
+    pub best: Option<usize>,
+    /// With an empty front: what the candidate closest to the limits still violates.
     pub diagnosis: Option<String>,
-    /// Seconds it took (not part of the ranking, which leaves it out).
-    #[serde(default)]
-    pub seconds: f64,
 }
 
-impl SurvivorResult {
-    /// The picked design, if any.
-    pub fn picked(&self) -> Option<&FrontDesign> {
-        self.pick.and_then(|i| self.front.get(i))
+impl Machines {
+    /// The leg's best machine, if any.
+    pub fn best(&self) -> Option<&FrontDesign> {
+        self.best.and_then(|i| self.front.get(i))
     }
 }
 
-/// Co-designs `leg` (a feasible leg of a ranking) for `doc`'s gait, subject and speed,
-/// starting from its synthesised design; `reference` is the figures of the study's own
-/// design, which the first run must match or beat on every figure.
-pub fn codesign_survivor(
-    leg: &LegResult,
+/// The limits every machine is held to, the same for every leg and group: the study's
+/// constraints (transmission of every Assur group, hole spacing, link bounds), a
+/// footprint within the reference's own, and J no worse than the reference's. Returns
+/// the constraints and the J limit (rad²).
+pub fn machine_limits(
+    doc: &Document,
+    design: &Design,
+    reference: &Metrics,
+    s: &ScreenSettings,
+) -> (crate::synthesis::ProblemSettings, f64) {
+    let mut limits = super::leg::limits(doc, design);
+    let [w, h] = reference.footprint_mm;
+    limits.max_footprint_mm = Some(limits.max_footprint_mm.map_or((w, h), |(a, b)| (a.min(w), b.min(h))));
+    (limits, s.max_j.min(reference.objective_j))
+}
+
+/// Co-designs `design` (a leg's synthesised design, the search's start) for `doc`'s
+/// gait, subject and speed under the [`machine_limits`] of `reference` (the study's
+/// design weighed as every candidate is), with a fixed evaluation count.
+pub fn codesign_leg(
+    design: &Design,
+    seed: u64,
     doc: &Document,
     reference: &Metrics,
     s: &ScreenSettings,
     cancel: &AtomicBool,
-) -> Result<SurvivorResult, ScreenError> {
-    let start = std::time::Instant::now();
-    let best = leg
-        .best
-        .as_ref()
-        .ok_or_else(|| ScreenError::Settings(format!("leg {} has no design to co-design", leg.id)))?;
-    let id: LegId = leg.id.parse().map_err(ScreenError::Settings)?;
-    let design = leg_design(id, &best.mode, best.values.clone())?;
-    let seed = derive_seed(s.seed, &[id.links as u64, id.index as u64, u64::MAX]);
-    let mut evaluations = 0;
-    let mut last_diagnosis = None;
-    for dominate in [Some(reference.clone()), None] {
-        let dominating = dominate.is_some();
-        let req = CoDesignRequest {
-            limits: super::leg::limits(doc, &design),
-            max_j: s.max_j,
-            dominate,
-            springs: SpringMode::None,
-        };
-        let co = doc.codesign_of(&design, req).map_err(ScreenError::Study)?;
-        let settings = ParetoSettings {
-            seed,
-            population: s.codesign_population,
-            budget: None,
-            generations: Some(s.codesign_generations),
-            starts: vec![best.values.clone()],
-            tracking_starts: 0,
-            ..ParetoSettings::default()
-        };
-        let out = pareto::run(&co, &settings, cancel, |_, _| {});
-        if cancel.load(Ordering::Relaxed) {
-            return Err(ScreenError::Cancelled);
-        }
-        evaluations += out.evaluations;
-        if !out.front.is_empty() {
-            let front: Vec<FrontDesign> = out.front.iter().map(FrontDesign::of).collect();
-            let pick = (0..front.len()).min_by(|&a, &b| front[a].energy_j.total_cmp(&front[b].energy_j));
-            return Ok(SurvivorResult {
-                id: leg.id.clone(),
-                mode: best.mode.clone(),
-                dominates_reference: dominating,
-                front,
-                pick,
-                evaluations,
-                diagnosis: None,
-                seconds: start.elapsed().as_secs_f64(),
-            });
-        }
-        last_diagnosis = out.diagnosis;
+) -> Result<Machines, ScreenError> {
+    let (limits, max_j) = machine_limits(doc, design, reference, s);
+    let req = CoDesignRequest {
+        limits,
+        max_j,
+        dominate: None,
+        springs: SpringMode::None,
+    };
+    let co = doc.codesign_of(design, req).map_err(ScreenError::Study)?;
+    let settings = ParetoSettings {
+        seed,
+        population: s.codesign_population,
+        budget: None,
+        generations: Some(s.codesign_generations),
+        starts: vec![design.values.clone()],
+        tracking_starts: 0,
+        ..ParetoSettings::default()
+    };
+    let out = pareto::run(&co, &settings, cancel, |_, _| {});
+    if cancel.load(Ordering::Relaxed) {
+        return Err(ScreenError::Cancelled);
     }
-    Ok(SurvivorResult {
-        id: leg.id.clone(),
-        mode: best.mode.clone(),
-        dominates_reference: false,
-        front: Vec::new(),
-        pick: None,
-        evaluations,
-        diagnosis: last_diagnosis,
-        seconds: start.elapsed().as_secs_f64(),
+    let front: Vec<FrontDesign> = out.front.iter().map(FrontDesign::of).collect();
+    let best = (0..front.len()).min_by(|&a, &b| {
+        (front[a].energy_j.total_cmp(&front[b].energy_j))
+            .then(front[a].peak_torque_nm.total_cmp(&front[b].peak_torque_nm))
+            .then(a.cmp(&b))
+    });
+    Ok(Machines {
+        evaluations: out.evaluations,
+        diagnosis: if front.is_empty() { out.diagnosis } else { None },
+        front,
+        best,
     })
 }

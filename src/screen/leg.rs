@@ -1,10 +1,11 @@
 //! One leg screened: dimensions that assemble for each mode, then successive halving
 //! over the modes.
 
-use super::{ETA, Figures, LegBest, LegResult, ModeStanding, Round, ScreenError, ScreenSettings, derive_seed};
+use super::codesign::{Machines, codesign_leg};
+use super::{ETA, Figures, LegBest, LegResult, ModeStanding, Round, ScreenError, ScreenSettings, SeedRun, derive_seed};
 use crate::Design;
 use crate::structure::atlas::describe::{self, LegId, class_name};
-use crate::structure::atlas::{Assignment, AtlasError};
+use crate::structure::atlas::{Assignment, AtlasError, GroupClass};
 use crate::study::Document;
 use crate::synthesis::{Outcome, Problem, ProblemSettings, Settings, run};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -85,9 +86,14 @@ impl Contender {
     }
 }
 
-/// Screens leg `id` on `doc`'s gait under its constraints: every mode with dimensions
-/// that assemble gets `settings.generations`, the better half [`ETA`] times as many,
-/// and so on until one is left, which gets the last round and the polish.
+/// Screens leg `id` on `doc`'s gait under its constraints, then co-designs its machines.
+/// The J stage: every mode with dimensions that assemble gets `settings.generations`,
+/// the better half [`ETA`] times as many, and so on until one is left, which gets the
+/// last round and the polish — once for a leg of dyads, [`ScreenSettings::seeds`]
+/// times from unrelated seeds for a leg with a cut group (triad or four-loop), whose
+/// random start finds assembling dimensions less reliably. A leg whose best design is
+/// feasible with J no worse than the study's design's is co-designed
+/// ([`codesign_leg`](super::codesign::codesign_leg)).
 pub fn screen_leg(
     id: LegId,
     doc: &Document,
@@ -96,10 +102,81 @@ pub fn screen_leg(
 ) -> Result<LegResult, ScreenError> {
     let start = std::time::Instant::now();
     let (lk, a) = leg_linkage(id, "")?;
-    let leg_seed = derive_seed(s.seed, &[id.links as u64, id.index as u64]);
-    let modes = lk.configurations();
+    let reference = doc
+        .candidate_metrics()
+        .map_err(|e| ScreenError::Study(format!("the study's design: {e}")))?;
+    let cut = a.groups.iter().any(|g| g.class != GroupClass::Dyad);
+    let runs = if cut { s.seeds } else { 1 };
+    let mut seed_runs = Vec::new();
+    let mut chosen: Option<(Contender, Vec<Round>, Vec<String>)> = None;
+    let mut evaluations = 0;
+    for k in 0..runs {
+        let (winner, rounds, assembled, evals) = j_stage(id, &lk, stage_seed(s.seed, id, k), doc, s, cancel)?;
+        evaluations += evals;
+        seed_runs.push(SeedRun {
+            mode: winner.as_ref().map(|c| c.mode.clone()),
+            feasible: winner.as_ref().is_some_and(|c| c.feasible),
+            objective_j: winner.as_ref().and_then(|c| c.objective_j),
+        });
+        let better = match (&winner, &chosen) {
+            (Some(w), Some((c, ..))) => w.cmp(c).is_lt(),
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        if better {
+            chosen = winner.map(|w| (w, rounds, assembled));
+        }
+    }
+    let (best, rounds, assembled) = match chosen {
+        Some((c, rounds, assembled)) => (Some(c), rounds, assembled),
+        None => (None, Vec::new(), Vec::new()),
+    };
+    let best = best.map(|c| best_of(id, c, doc));
+    let (machines, machine_note) = machines_of(id, best.as_ref(), doc, &reference, s, cancel)?;
+    evaluations += machines.as_ref().map_or(0, |m| m.evaluations);
+    Ok(LegResult {
+        id: id.to_string(),
+        links: id.links,
+        chain: a.chain,
+        needs: a.needs(),
+        groups: a.groups.iter().map(|x| class_name(x.class)).collect(),
+        modes: lk.configurations().len(),
+        assembled,
+        rounds,
+        seed_runs: if cut { seed_runs } else { Vec::new() },
+        best,
+        machines,
+        machine_note,
+        evaluations,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The seed of a leg's `k`-th J stage: the first is the one a single-seed screen uses.
+fn stage_seed(base: u64, id: LegId, k: usize) -> u64 {
+    let leg = [id.links as u64, id.index as u64];
+    if k == 0 {
+        derive_seed(base, &leg)
+    } else {
+        derive_seed(base, &[leg[0], leg[1], u64::MAX - k as u64])
+    }
+}
+
+/// What a J stage gives: its last mode standing, the rounds, the modes that assembled
+/// and the evaluations.
+type Stage = (Option<Contender>, Vec<Round>, Vec<String>, u64);
+
+/// One J stage of leg `id` (linkage `lk`) from `leg_seed`.
+fn j_stage(
+    id: LegId,
+    lk: &crate::Linkage,
+    leg_seed: u64,
+    doc: &Document,
+    s: &ScreenSettings,
+    cancel: &AtomicBool,
+) -> Result<Stage, ScreenError> {
     let mut alive = Vec::new();
-    for (m, mode) in modes.iter().enumerate() {
+    for (m, mode) in lk.configurations().iter().enumerate() {
         if cancel.load(Ordering::Relaxed) {
             return Err(ScreenError::Cancelled);
         }
@@ -109,20 +186,45 @@ pub fn screen_leg(
     }
     let assembled: Vec<String> = alive.iter().map(|c| c.mode.clone()).collect();
     let (rounds, evaluations) = halve(&mut alive, leg_seed, s, cancel)?;
-    let best = alive.into_iter().next().map(|c| best_of(id, c, doc));
-    Ok(LegResult {
-        id: id.to_string(),
-        links: id.links,
-        chain: a.chain,
-        needs: a.needs(),
-        groups: a.groups.iter().map(|x| class_name(x.class)).collect(),
-        modes: modes.len(),
-        assembled,
-        rounds,
-        best,
-        evaluations,
-        seconds: start.elapsed().as_secs_f64(),
-    })
+    Ok((alive.into_iter().next(), rounds, assembled, evaluations))
+}
+
+/// The leg's machines when its best design passes the J stage (feasible, J no worse
+/// than the reference's), otherwise why it was not co-designed.
+fn machines_of(
+    id: LegId,
+    best: Option<&LegBest>,
+    doc: &Document,
+    reference: &crate::analysis::metrics::Metrics,
+    s: &ScreenSettings,
+    cancel: &AtomicBool,
+) -> Result<(Option<Machines>, Option<String>), ScreenError> {
+    let Some(b) = best else {
+        return Ok((None, Some("no mode assembled".into())));
+    };
+    let limit = s.max_j.min(reference.objective_j);
+    match b.objective_j {
+        _ if !b.feasible => Ok((None, Some("its best design breaks a limit".into()))),
+        Some(j) if j <= limit => {
+            let design = leg_design(id, &b.mode, b.values.clone())?;
+            let seed = derive_seed(s.seed, &[id.links as u64, id.index as u64, u64::MAX]);
+            let m = codesign_leg(&design, seed, doc, reference, s, cancel)?;
+            let note = m.best.is_none().then(|| {
+                format!(
+                    "no machine met the limits ({})",
+                    m.diagnosis.as_deref().unwrap_or("none feasible")
+                )
+            });
+            Ok((Some(m), note))
+        }
+        j => Ok((
+            None,
+            Some(format!(
+                "J {} above the reference's {limit:.5} rad²",
+                j.map_or("undefined".into(), |j| format!("{j:.5}"))
+            )),
+        )),
+    }
 }
 
 /// Mode `mode` of leg `id` ready to synthesise, or `None` when no dimensions that

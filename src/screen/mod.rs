@@ -8,12 +8,17 @@
 //! synthesis; successive halving (Jamieson & Talwalkar, "Non-stochastic best arm
 //! identification and hyperparameter optimization", AISTATS 2016) keeps the better half
 //! and doubles its generations until one mode is left, so a leg's generations go mostly
-//! to its best mode. The legs are then ranked by J; the best few go through co-design.
+//! to its best mode. Legs with a cut group run this J stage from several seeds. Every
+//! leg whose best design passes (feasible, J no worse than the study's design's) is
+//! co-designed with a fixed evaluation count under the same machine limits, and the
+//! legs are ranked by their best machine: the least motor energy.
 
+mod build;
 mod codesign;
 mod leg;
 
-pub use codesign::{FrontDesign, SurvivorResult, codesign_survivor};
+pub use build::{MachineFigures, MachineToBuild, Prototype, change_percent, measure};
+pub use codesign::{FrontDesign, Machines, codesign_leg, machine_limits};
 pub use leg::{leg_design, screen_leg};
 
 use crate::structure::atlas::describe::LegId;
@@ -62,13 +67,17 @@ pub struct ScreenSettings {
     /// Constrained Gauss–Newton and Nelder–Mead polish evaluations at the end of a
     /// leg's last round.
     pub polish: usize,
-    /// Legs co-designed after the ranking (the best feasible ones).
+    /// J stages (from unrelated seeds) of a leg with a cut group; its best is kept
+    /// and the spread reported. A leg of dyads runs one.
+    pub seeds: usize,
+    /// The best machines given a project file in `survivors/` and a front plot in the
+    /// report.
     pub survivors: usize,
-    /// Population of each survivor's co-design.
+    /// Population of each leg's co-design.
     pub codesign_population: usize,
-    /// Generations of each survivor's co-design.
+    /// Generations of each leg's co-design.
     pub codesign_generations: usize,
-    /// Largest J a co-designed machine may have (rad²).
+    /// Largest J a co-designed machine may have (rad²), besides the study design's J.
     pub max_j: f64,
 }
 
@@ -82,6 +91,7 @@ impl Default for ScreenSettings {
             population: 32,
             generations: 40,
             polish: 1500,
+            seeds: 3,
             survivors: 5,
             codesign_population: 48,
             codesign_generations: 300,
@@ -112,6 +122,7 @@ impl ScreenSettings {
             ("poses", self.poses, 1, 10_000_000),
             ("polish", self.polish, 0, 1_000_000),
             ("survivors", self.survivors, 0, 10_000),
+            ("seeds", self.seeds, 1, 100),
         ] {
             if !(min..=max).contains(&v) {
                 return bad(format!("{name} must be {min} to {max}, got {v}"));
@@ -274,6 +285,18 @@ impl Figures {
     }
 }
 
+/// The outcome of one of a cut-group leg's J stages.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeedRun {
+    /// The mode it ended with, when any assembled.
+    pub mode: Option<String>,
+    /// Its best design meets every constraint.
+    pub feasible: bool,
+    /// Its best design's J (rad²).
+    pub objective_j: Option<f64>,
+}
+
 /// A leg's best design.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -310,11 +333,18 @@ pub struct LegResult {
     pub modes: usize,
     /// The modes for which dimensions that assemble over the whole cycle were found.
     pub assembled: Vec<String>,
-    /// The rounds of the halving.
+    /// The rounds of the halving (of the J stage that gave the best design).
     pub rounds: Vec<Round>,
+    /// For a leg with a cut group: each J stage's outcome, in seed order (empty for a
+    /// leg of dyads, which runs one).
+    pub seed_runs: Vec<SeedRun>,
     /// Its best design, when any mode assembled.
     pub best: Option<LegBest>,
-    /// Evaluations of all its syntheses.
+    /// Its co-designed machines, when its best design passed the J stage.
+    pub machines: Option<Machines>,
+    /// Why it has no machine, when it has none.
+    pub machine_note: Option<String>,
+    /// Evaluations of all its syntheses and its co-design.
     pub evaluations: u64,
     /// Seconds it took (varies with the machine; not part of the ranking, which
     /// leaves it out).
@@ -323,34 +353,60 @@ pub struct LegResult {
 }
 
 impl LegResult {
-    /// The ranking key: feasible legs first, by J, then the rest by J; ties by id.
-    fn key(&self) -> (bool, f64, LegId) {
+    /// Its best machine, if it has one.
+    pub fn machine(&self) -> Option<&FrontDesign> {
+        self.machines.as_ref().and_then(Machines::best)
+    }
+
+    /// The ranking key: legs with a machine first, by its energy and then its peak
+    /// torque; then the rest, feasible first, by J; ties by id.
+    fn key(&self) -> (bool, f64, f64, bool, f64, LegId) {
         let b = self.best.as_ref();
+        let m = self.machine();
         let id = self.id.parse().unwrap_or(LegId { links: 0, index: 0 });
         (
+            m.is_none(),
+            m.map_or(f64::INFINITY, |m| m.energy_j),
+            m.map_or(f64::INFINITY, |m| m.peak_torque_nm),
             !b.is_some_and(|b| b.feasible),
             b.and_then(|b| b.objective_j).unwrap_or(f64::INFINITY),
             id,
         )
     }
+
+    /// The spread of its J stages' J (rad²): least and largest among the stages that
+    /// closed; `None` for a leg that ran one stage.
+    pub fn seed_spread(&self) -> Option<(f64, f64)> {
+        let js: Vec<f64> = self.seed_runs.iter().filter_map(|r| r.objective_j).collect();
+        (self.seed_runs.len() > 1 && !js.is_empty()).then(|| {
+            (
+                js.iter().copied().fold(f64::INFINITY, f64::min),
+                js.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            )
+        })
+    }
 }
 
-/// The legs ranked: feasible first by J, then infeasible by J, then those with no
+/// The legs ranked by their best machines: least energy first, peak torque on ties;
+/// then the legs without a machine, feasible first by J, then those with no
 /// assembling mode; ties by id. A total order, so every run ranks the same legs alike.
 pub fn rank(legs: &mut [LegResult]) {
     legs.sort_by(|a, b| {
         let (ka, kb) = (a.key(), b.key());
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(ka.2.cmp(&kb.2))
+        (ka.0.cmp(&kb.0))
+            .then(ka.1.total_cmp(&kb.1))
+            .then(ka.2.total_cmp(&kb.2))
+            .then(ka.3.cmp(&kb.3))
+            .then(ka.4.total_cmp(&kb.4))
+            .then(ka.5.cmp(&kb.5))
     });
 }
 
-/// The survivors of a ranking: its first `n` feasible legs.
-pub fn survivors(ranked: &[LegResult], n: usize) -> Vec<&LegResult> {
-    ranked
-        .iter()
-        .filter(|l| l.best.as_ref().is_some_and(|b| b.feasible))
-        .take(n)
-        .collect()
+/// The best leg of each class (its `needs`: dyads only, a triad, …) in a ranking, in
+/// ranking order: the first leg of each class.
+pub fn best_per_class(ranked: &[LegResult]) -> Vec<&LegResult> {
+    let mut seen = std::collections::HashSet::new();
+    ranked.iter().filter(|l| seen.insert(l.needs.as_str())).collect()
 }
 
 #[cfg(test)]

@@ -6,28 +6,34 @@ use super::common::exolink;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// A small screen: four 6-link legs (dyads only and one with a triad), few generations.
-const SCREEN: [&str; 24] = [
+/// A small screen: four 6-link legs (dyads only and one with a triad), few
+/// generations, against a weak reference (D112 with a 45 mm crank, J ≈ 0.70 rad²)
+/// that so few generations can clear, so that some legs have machines.
+const SCREEN: [&str; 28] = [
     "atlas",
     "screen",
     "--links",
     "6",
     "--legs",
     "6-1,6-3,6-6,6-13",
+    "--study",
+    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/d112_long_crank.json"),
     "--generations",
-    "3",
+    "10",
     "--population",
-    "8",
+    "12",
     "--poses",
     "300",
     "--polish",
-    "60",
+    "100",
     "--survivors",
-    "1",
+    "2",
     "--codesign-generations",
-    "3",
+    "40",
     "--codesign-population",
-    "8",
+    "16",
+    "--seeds",
+    "2",
     "--seed",
     "5",
     "--max-j",
@@ -191,7 +197,7 @@ fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("other settings") && err.contains("generations 3 there, 4 here"),
+        err.contains("other settings") && err.contains("generations 10 there, 4 here"),
         "{err}"
     );
     let o = run(&["--shard", "2/3"], &s1);
@@ -250,34 +256,125 @@ fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled
     assert!(String::from_utf8_lossy(&o.stderr).contains("not an atlas screen folder"));
 }
 
+/// Reads `--json` output of an exolink command.
+fn json(args: &[&str]) -> serde_json::Value {
+    super::common::exolink_json(args)
+}
+
 #[test]
-fn the_screens_survivor_re_measured_by_analyze_has_the_figures_the_ranking_gives() {
+fn the_ranking_is_by_machine_and_the_machine_to_build_re_measured_is_what_the_report_says() {
     let (_, one) = single();
     let ranking: serde_json::Value = serde_json::from_str(&read(one, "ranking.json")).unwrap();
-    let survivor = &ranking["survivors"][0];
-    let leg = survivor["id"].as_str().unwrap();
-    assert_eq!(ranking["ranking"][0]["id"], leg, "the survivor is the best leg");
-    let pick = &survivor["front"][survivor["pick"].as_u64().expect("a front design") as usize];
-    let project = one.join("survivors").join(format!("01-{leg}.exoproj"));
-    let a = super::common::exolink_json(&["analyze", &project.display().to_string(), "--json"]);
-    let (j, j_front) = (
-        a["objective_j"].as_f64().unwrap(),
-        pick["objective_j"].as_f64().unwrap(),
-    );
+    let legs = ranking["ranking"].as_array().unwrap();
+    let study = SCREEN[7];
+    let reference = json(&["analyze", study, "--json"]);
+    let ref_j = reference["objective_j"].as_f64().unwrap();
+    // Every leg whose J stage passed (feasible, J no worse than the study's design's)
+    // was co-designed, and no other.
+    for l in legs {
+        let best = &l["best"];
+        let passed = best["feasible"] == true && best["objective_j"].as_f64().is_some_and(|j| j <= ref_j);
+        assert_eq!(l["machines"].is_object(), passed, "{}: {}", l["id"], l["machine_note"]);
+    }
+    // Legs with a machine come first, by its energy.
+    let energy = |l: &serde_json::Value| {
+        let m = &l["machines"];
+        m["best"]
+            .as_u64()
+            .map(|i| m["front"][i as usize]["energy_j"].as_f64().unwrap())
+    };
+    let with: Vec<f64> = legs.iter().map_while(energy).collect();
+    assert!(!with.is_empty(), "no leg has a machine: {}", read(one, "ranking.csv"));
+    assert!(with.windows(2).all(|w| w[0] <= w[1]), "{with:?}");
+    assert!(legs[with.len()..].iter().all(|l| energy(l).is_none()));
+    // A leg with a cut group ran two J stages, a leg of dyads one.
+    for l in legs {
+        let cut = l["needs"] != "dyads only";
+        assert_eq!(l["seed_runs"].as_array().unwrap().len(), if cut { 2 } else { 0 }, "{l}");
+    }
+    // The machine to build is the first leg's best machine, re-measured by `analyze`.
+    let build = &ranking["machine_to_build"];
+    assert_eq!(build["id"], legs[0]["id"]);
+    let project = one.join("machine").join("machine.exoproj");
+    let a = json(&["analyze", &project.display().to_string(), "--json"]);
+    let f = &build["figures"];
+    for key in ["objective_j", "energy_j", "peak_torque_nm", "mass_kg"] {
+        let (got, want) = (a[key].as_f64().unwrap(), f[key].as_f64().unwrap());
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{key}: analyze {got} vs {want}"
+        );
+    }
+    let front_best = &legs[0]["machines"]["front"][legs[0]["machines"]["best"].as_u64().unwrap() as usize];
+    let e = front_best["energy_j"].as_f64().unwrap();
     assert!(
-        (j - j_front).abs() <= 1e-9 * j,
-        "analyze J {j} vs the front's {j_front}"
+        (a["energy_j"].as_f64().unwrap() - e).abs() <= 2e-3 * e,
+        "{a} vs {front_best}"
     );
-    assert_eq!(a["assembles"], true, "{a}");
-    // Its motor energy, re-measured by `analyze` through the study's mass model.
-    let (e, e_front) = (a["energy_j"].as_f64().unwrap(), pick["energy_j"].as_f64().unwrap());
+    // It meets the machine limits: J and footprint no worse than the study's design's,
+    // every group's transmission at least 30°.
+    assert!(a["objective_j"].as_f64().unwrap() <= ref_j);
+    for k in 0..2 {
+        assert!(a["footprint_mm"][k].as_f64().unwrap() <= reference["footprint_mm"][k].as_f64().unwrap() + 1e-6);
+    }
+    assert!(a["min_transmission_deg"].as_f64().unwrap() >= 30.0 - 1e-6, "{a}");
+    // The reference is the study's design in the same model: `analyze` of it (a
+    // design at dimensions no prototype was measured at, so weighed from its links).
+    let r = &build["reference"];
+    for key in ["objective_j", "energy_j", "peak_torque_nm"] {
+        let (got, want) = (reference[key].as_f64().unwrap(), r[key].as_f64().unwrap());
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{key}: {got} vs {want}"
+        );
+    }
+    // With optimal springs at hip and knee, as `springs` finds them for each.
+    let both = |file: &str| {
+        let s = json(&["springs", file, "--json"]);
+        let c = s["cases"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["case"] == "both")
+            .unwrap()
+            .clone();
+        (c["energy_j"].as_f64().unwrap(), c["peak_torque_nm"].as_f64().unwrap())
+    };
+    for (file, figures) in [(project.display().to_string(), f), (study.to_string(), r)] {
+        let (e, t) = both(&file);
+        let (we, wt) = (
+            figures["springs_energy_j"].as_f64().unwrap(),
+            figures["springs_peak_torque_nm"].as_f64().unwrap(),
+        );
+        assert!(
+            (e - we).abs() <= 1e-6 * we && (t - wt).abs() <= 1e-6 * wt,
+            "{file}: springs {e} J {t} N·m vs {we} {wt}"
+        );
+    }
+    // No prototype measured this reference: no Table 7.2 beside it.
+    assert!(build["table_7_2"].is_null());
+    // The files to build it: a drawing, DXF parts with a layer per link, a bill of
+    // materials with a row per link.
+    let saved: serde_json::Value = serde_json::from_str(&read(&one.join("machine"), "machine.exoproj")).unwrap();
+    let links = saved["design"]["links"].as_array().map_or(0, Vec::len);
+    let dxf = read(&one.join("machine"), "parts.dxf");
+    assert!(dxf.contains("$INSUNITS") && dxf.contains("LINK_"), "not a DXF of parts");
+    let bom = read(&one.join("machine"), "bom.csv");
     assert!(
-        (e - e_front).abs() <= 1e-3 * e,
-        "analyze energy {e} J vs the front's {e_front} J"
+        links > 0 && bom.lines().filter(|l| l.starts_with("link,")).count() == links,
+        "{bom}"
     );
+    assert!(read(&one.join("machine"), "drawing.svg").starts_with("<svg"));
+    // The report opens with it; its front's plots name their axes.
+    let html = read(one, "report.html");
+    let opening = html.find("The machine to build").unwrap();
+    assert!(opening < html.find("Ranking").unwrap());
+    assert!(html.contains("motor energy per cycle (J)") && html.contains("peak motor torque (N·m)"));
     // The ranking's CSV gives the same figures, rounded.
     let csv = read(one, "ranking.csv");
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
-    assert_eq!(row[1], leg);
-    assert_eq!(row[20], format!("{j_front:.6}"));
+    let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("leg"), build["id"].as_str().unwrap());
+    assert_eq!(col("machine_energy_j"), format!("{e:.4}"));
 }
