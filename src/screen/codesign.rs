@@ -78,10 +78,10 @@ pub fn machine_limits(
     reference: &Metrics,
     s: &ScreenSettings,
 ) -> (crate::synthesis::ProblemSettings, f64) {
-    let mut limits = super::leg::limits(doc, design);
-    let [w, h] = reference.footprint_mm;
-    limits.max_footprint_mm = Some(limits.max_footprint_mm.map_or((w, h), |(a, b)| (a.min(w), b.min(h))));
-    (limits, s.max_j.min(reference.objective_j))
+    (
+        super::leg::screen_limits(doc, design, reference),
+        s.max_j.min(reference.objective_j),
+    )
 }
 
 /// Co-designs `design` (a leg's synthesised design, the search's start) for `doc`'s

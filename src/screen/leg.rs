@@ -4,6 +4,7 @@
 use super::codesign::{Machines, codesign_leg};
 use super::{ETA, Figures, LegBest, LegResult, ModeStanding, Round, ScreenError, ScreenSettings, SeedRun, derive_seed};
 use crate::Design;
+use crate::analysis::metrics::Metrics;
 use crate::structure::atlas::describe::{self, LegId, class_name};
 use crate::structure::atlas::{Assignment, AtlasError, GroupClass};
 use crate::study::Document;
@@ -50,11 +51,23 @@ pub fn leg_design(id: LegId, mode: &str, values: Vec<f64>) -> Result<Design, Scr
     })
 }
 
-/// The synthesis constraints of a screen: the study's, with its thigh length, and only
-/// the fixed parameters the leg has.
+/// The study's synthesis constraints for a leg: with its thigh length, and only the
+/// fixed parameters the leg has.
 pub(super) fn limits(doc: &Document, design: &Design) -> ProblemSettings {
     let mut p = doc.procedure_settings().problem;
     p.fixed.retain(|(n, _)| design.linkage.param_id(n).is_some());
+    p
+}
+
+/// The geometric limits every stage of a screen holds a leg to, the same for every leg
+/// and group: the study's constraints ([`limits`]: transmission of every Assur group,
+/// hole spacing, link bounds) and a footprint within the reference's own (the study's
+/// design weighed as every candidate is), so that a design the J stage passes is one
+/// the machine limits admit.
+pub(super) fn screen_limits(doc: &Document, design: &Design, reference: &Metrics) -> ProblemSettings {
+    let mut p = limits(doc, design);
+    let [w, h] = reference.footprint_mm;
+    p.max_footprint_mm = Some(p.max_footprint_mm.map_or((w, h), |(a, b)| (a.min(w), b.min(h))));
     p
 }
 
@@ -111,7 +124,8 @@ pub fn screen_leg(
     let mut chosen: Option<(Contender, Vec<Round>, Vec<String>)> = None;
     let mut evaluations = 0;
     for k in 0..runs {
-        let (winner, rounds, assembled, evals) = j_stage(id, &lk, stage_seed(s.seed, id, k), doc, s, cancel)?;
+        let (winner, rounds, assembled, evals) =
+            j_stage(id, &lk, stage_seed(s.seed, id, k), doc, &reference, s, cancel)?;
         evaluations += evals;
         seed_runs.push(SeedRun {
             mode: winner.as_ref().map(|c| c.mode.clone()),
@@ -172,6 +186,7 @@ fn j_stage(
     lk: &crate::Linkage,
     leg_seed: u64,
     doc: &Document,
+    reference: &Metrics,
     s: &ScreenSettings,
     cancel: &AtomicBool,
 ) -> Result<Stage, ScreenError> {
@@ -180,7 +195,7 @@ fn j_stage(
         if cancel.load(Ordering::Relaxed) {
             return Err(ScreenError::Cancelled);
         }
-        if let Some(c) = contender(id, mode, derive_seed(leg_seed, &[m as u64]), doc, s)? {
+        if let Some(c) = contender(id, mode, derive_seed(leg_seed, &[m as u64]), doc, reference, s)? {
             alive.push(c);
         }
     }
@@ -195,7 +210,7 @@ fn machines_of(
     id: LegId,
     best: Option<&LegBest>,
     doc: &Document,
-    reference: &crate::analysis::metrics::Metrics,
+    reference: &Metrics,
     s: &ScreenSettings,
     cancel: &AtomicBool,
 ) -> Result<(Option<Machines>, Option<String>), ScreenError> {
@@ -234,6 +249,7 @@ fn contender(
     mode: &str,
     seed: u64,
     doc: &Document,
+    reference: &Metrics,
     s: &ScreenSettings,
 ) -> Result<Option<Contender>, ScreenError> {
     let (lk, _) = leg_linkage(id, mode)?;
@@ -241,7 +257,7 @@ fn contender(
         return Ok(None);
     };
     let design = leg_design(id, mode, values.clone())?;
-    let problem = Problem::new(&design, &doc.gait.gait, limits(doc, &design))
+    let problem = Problem::new(&design, &doc.gait.gait, screen_limits(doc, &design, reference))
         .map_err(|e| ScreenError::Study(format!("leg {id} mode {mode}: {e}")))?;
     Ok(Some(Contender {
         mode: mode.to_string(),
