@@ -67,14 +67,21 @@ fn io_at(path: &Path) -> impl Fn(std::io::Error) -> FileError + '_ {
 }
 
 /// Reads at most `max` bytes of `path`; more is [`FileError::TooLarge`] (`what` names
-/// the kind of file in the message). A folder is [`FileError::NotAFile`].
+/// the kind of file in the message). Anything but a regular file (a folder, a pipe, a
+/// socket, a device; links followed) is [`FileError::NotAFile`], found before the file
+/// is opened: opening a pipe would wait for a writer for ever.
 pub fn read_capped(path: &Path, max: u64, what: &'static str) -> Result<Vec<u8>, FileError> {
+    let refuse = |kind| FileError::NotAFile {
+        path: path.to_path_buf(),
+        kind,
+    };
+    if let Some(kind) = not_a_file(&std::fs::metadata(path).map_err(io_at(path))?) {
+        return Err(refuse(kind));
+    }
     let f = std::fs::File::open(path).map_err(io_at(path))?;
-    if f.metadata().is_ok_and(|m| m.is_dir()) {
-        return Err(FileError::NotAFile {
-            path: path.to_path_buf(),
-            kind: "a folder",
-        });
+    // What was checked is what was opened (it may have been replaced in between).
+    if let Some(kind) = f.metadata().ok().as_ref().and_then(not_a_file) {
+        return Err(refuse(kind));
     }
     let mut bytes = Vec::new();
     f.take(max.saturating_add(1))
@@ -90,12 +97,22 @@ pub fn read_capped(path: &Path, max: u64, what: &'static str) -> Result<Vec<u8>,
     Ok(bytes)
 }
 
-/// [`read_capped`] as UTF-8 text; other bytes are an error naming the file.
+/// [`read_capped`] as UTF-8 text, without a leading byte-order mark (Excel's "CSV
+/// UTF-8" and Windows editors write one); other bytes are an error naming the file.
 pub fn read_text_capped(path: &Path, max: u64, what: &'static str) -> Result<String, FileError> {
-    String::from_utf8(read_capped(path, max, what)?).map_err(|e| FileError::Io {
+    text_of(read_capped(path, max, what)?).map_err(|e| FileError::Io {
         path: path.to_path_buf(),
         error: std::io::Error::new(std::io::ErrorKind::InvalidData, format!("not UTF-8 text ({e})")),
     })
+}
+
+/// `bytes` as UTF-8 text without a leading byte-order mark (U+FEFF).
+pub fn text_of(bytes: Vec<u8>) -> Result<String, std::string::FromUtf8Error> {
+    let mut text = String::from_utf8(bytes)?;
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
+    }
+    Ok(text)
 }
 
 /// What is at `path` when it is not a regular file: a device, a folder, a pipe.

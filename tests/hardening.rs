@@ -443,3 +443,71 @@ fn the_procedure_never_replaces_a_design_with_an_infeasible_row() {
     assert!(out_dir.join("K1.json").exists() && out_dir.join("A12.json").exists());
     check_files(&out_dir, "procedure");
 }
+
+/// A named pipe (FIFO) at `path`, made by coreutils' `mkfifo`.
+#[cfg(unix)]
+fn mkfifo(path: &Path) {
+    let ok = Command::new("mkfifo").arg(path).status().unwrap().success();
+    assert!(ok, "mkfifo {}", path.display());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_pipe_given_as_any_input_is_refused_by_name_and_never_waited_on() {
+    // Opening a FIFO blocks until something writes to it: `analyze --gait`, a design
+    // argument and `atlas screen --study` each used to hang for ever.
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("f.csv");
+    mkfifo(&fifo);
+    let design_fifo = dir.path().join("d.json");
+    mkfifo(&design_fifo);
+    let study_fifo = dir.path().join("s.exoproj");
+    mkfifo(&study_fifo);
+    let cases: [Vec<String>; 4] = [
+        vec!["analyze".into(), "--gait".into(), "f.csv".into()],
+        vec!["analyze".into(), "d.json".into()],
+        vec!["springs".into(), "d.json".into()],
+        vec![
+            "atlas".into(),
+            "screen".into(),
+            "--study".into(),
+            "s.exoproj".into(),
+            "--legs".into(),
+            "6-1".into(),
+            "--out".into(),
+            "screen".into(),
+        ],
+    ];
+    for args in cases {
+        let out = run_in(dir.path(), &args, Duration::from_secs(60)).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("a pipe, not a regular file"), "{args:?}: {err}");
+    }
+    // Nothing was started for the screen.
+    assert!(!dir.path().join("screen").join("screen.json").exists());
+}
+
+#[test]
+fn a_gait_file_with_a_byte_order_mark_reads_as_without() {
+    // Excel's "CSV UTF-8" starts with U+FEFF, which used to hide the `#` comment line:
+    // "line 2, column 0: expected 2 columns, found 3".
+    let dir = tempfile::tempdir().unwrap();
+    let plain = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait_bovi2011.csv")).unwrap();
+    let mut marked = "\u{feff}".as_bytes().to_vec();
+    marked.extend_from_slice(&plain);
+    std::fs::write(dir.path().join("plain.csv"), &plain).unwrap();
+    std::fs::write(dir.path().join("marked.csv"), &marked).unwrap();
+    let j = |name: &str| {
+        let out = run_in(
+            dir.path(),
+            &["analyze".into(), "--gait".into(), name.into(), "--json".into()],
+            Duration::from_secs(60),
+        )
+        .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["objective_j"].as_f64().unwrap()
+    };
+    assert_eq!(j("marked.csv"), j("plain.csv"));
+}

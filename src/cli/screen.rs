@@ -71,29 +71,20 @@ pub(crate) struct ScreenArgs {
 }
 
 impl ScreenArgs {
-    /// The settings these options ask for, or `None` when none is given (resume as is).
-    fn requested(&self) -> Option<ScreenSettings> {
-        let d = ScreenSettings::default();
-        let any = !self.links.is_empty()
-            || !self.legs.is_empty()
-            || self.study.is_some()
-            || self.seed.is_some()
-            || self.poses.is_some()
-            || self.population.is_some()
-            || self.generations.is_some()
-            || self.polish.is_some()
-            || self.seeds.is_some()
-            || self.survivors.is_some()
-            || self.codesign_population.is_some()
-            || self.codesign_generations.is_some()
-            || self.max_j.is_some();
-        any.then(|| ScreenSettings {
+    /// `base` with the options given in its place.
+    fn over(&self, base: &ScreenSettings) -> ScreenSettings {
+        let d = base.clone();
+        ScreenSettings {
             links: if self.links.is_empty() {
                 d.links.clone()
             } else {
                 self.links.clone()
             },
-            only: self.legs.iter().map(|s| s.trim().to_string()).collect(),
+            only: if self.legs.is_empty() {
+                d.only.clone()
+            } else {
+                self.legs.iter().map(|s| s.trim().to_string()).collect()
+            },
             seed: self.seed.unwrap_or(d.seed),
             poses: self.poses.unwrap_or(d.poses),
             population: self.population.unwrap_or(d.population),
@@ -104,19 +95,34 @@ impl ScreenArgs {
             codesign_population: self.codesign_population.unwrap_or(d.codesign_population),
             codesign_generations: self.codesign_generations.unwrap_or(d.codesign_generations),
             max_j: self.max_j.unwrap_or(d.max_j),
-        })
+        }
     }
 }
 
-/// `exolink atlas screen`.
+/// `exolink atlas screen`: a new screen from the options given over the defaults, or
+/// the folder's screen resumed, where every option given must match it (and only those
+/// given are compared).
 pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
     let has_manifest = a.out.join(exolink::io::screen::MANIFEST).exists();
-    let requested = match a.requested() {
-        Some(s) => Some((load_study(a.study.as_deref())?, s)),
-        None if has_manifest => None,
-        None => Some((load_study(None)?, ScreenSettings::default())),
+    let dir = if has_manifest {
+        let dir = ScreenDir::open(&a.out, None, a.shard)?;
+        let wanted = a.over(&dir.settings);
+        if wanted != dir.settings {
+            return Err(exolink::io::screen::ScreenDirError::Mismatch {
+                path: a.out.join(exolink::io::screen::MANIFEST),
+                what: "settings",
+                message: exolink::io::screen::settings_difference(&dir.settings, &wanted),
+            }
+            .into());
+        }
+        match &a.study {
+            Some(study) => ScreenDir::open(&a.out, Some((load_study(Some(study))?, wanted)), a.shard)?,
+            None => dir,
+        }
+    } else {
+        let settings = a.over(&ScreenSettings::default());
+        ScreenDir::open(&a.out, Some((load_study(a.study.as_deref())?, settings)), a.shard)?
     };
-    let dir = ScreenDir::open(&a.out, requested, a.shard)?;
     run_screen(&dir, a.budget, a.quiet)
 }
 

@@ -20,9 +20,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// The manifest's file name.
 pub const MANIFEST: &str = "screen.json";
 const FORMAT: &str = "exolink-screen";
-/// 2: every leg that passes the J stage is co-designed in its own unit, and cut-group
-/// legs run several J stages.
-const VERSION: u32 = 2;
+/// 3: every leg that passes the J stage is co-designed in its own unit, cut-group legs
+/// run several J stages, and each leg file records its screen and a checksum.
+const VERSION: u32 = 3;
 /// Largest result file read back (bytes).
 const MAX_FILE: u64 = 64 << 20;
 
@@ -161,8 +161,9 @@ fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), ScreenDirError
     Ok(())
 }
 
-/// The difference between two settings, field by field, for the refusal message.
-fn settings_difference(a: &ScreenSettings, b: &ScreenSettings) -> String {
+/// The difference between two settings, field by field, for the refusal message:
+/// `a` is what the folder holds, `b` what was asked for.
+pub fn settings_difference(a: &ScreenSettings, b: &ScreenSettings) -> String {
     let (a, b) = (
         serde_json::to_value(a).unwrap_or_default(),
         serde_json::to_value(b).unwrap_or_default(),
@@ -262,6 +263,46 @@ impl ScreenDir {
         self.dir.join("legs").join(format!("{id}.json"))
     }
 
+    /// The screen's identity: [`fnv1a`] of the folder format, the settings and the
+    /// study, which every leg file of it records.
+    pub fn digest(&self) -> String {
+        let text = serde_json::json!({
+            "format": FORMAT,
+            "version": VERSION,
+            "settings": self.settings,
+            "study": ProjectFile::of(&self.doc),
+        });
+        fnv1a(&text.to_string())
+    }
+
+    /// Reads leg `id`'s file at `path` and checks it: of this screen, unedited, and
+    /// its figures those its designs give ([`crate::screen::verify_leg`]).
+    fn read_leg(&self, path: &Path, id: LegId, digest: &str) -> Result<Option<LegFile>, String> {
+        let Some(f) = read_leg_file(path, id, digest)? else {
+            return Ok(None);
+        };
+        crate::screen::verify_leg(&f.leg, &self.doc, &self.settings)
+            .map_err(|e| format!("its figures are not its design's: {e}"))?;
+        Ok(Some(f))
+    }
+
+    /// Writes `leg` whole as this screen's, computed by `shard`.
+    fn write_leg(
+        &self,
+        path: &Path,
+        leg: &LegResult,
+        shard: Option<Shard>,
+        digest: &str,
+    ) -> Result<(), ScreenDirError> {
+        let f = LegFile {
+            screen: digest.to_string(),
+            shard,
+            checksum: checksum(leg),
+            leg: leg.clone(),
+        };
+        write_json(path, &f)
+    }
+
     /// The legs this folder covers.
     pub fn plan(&self) -> Result<Vec<LegId>, ScreenDirError> {
         let all = self.settings.legs()?;
@@ -287,13 +328,58 @@ fn refuse_foreign(dir: &Path) -> Result<(), ScreenDirError> {
     Ok(())
 }
 
-/// Reads a result file: `Ok(None)` when absent, `Err` with the reason when unreadable.
-fn read_result<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Option<T>, String> {
+/// A leg's file: its result, the screen it belongs to and a checksum of the result,
+/// so that a merge or a resume can tell a file of this screen, written whole and not
+/// edited since, from any other.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LegFile {
+    /// The screen it was computed for ([`ScreenDir::digest`]).
+    screen: String,
+    /// The shard that computed it (`None`: a whole screen).
+    shard: Option<Shard>,
+    /// [`checksum`] of `leg` as written.
+    checksum: String,
+    /// The result.
+    leg: LegResult,
+}
+
+/// FNV-1a, 64 bits (Fowler, Noll & Vo): a stable digest of `text` in hex (the same on
+/// every build and platform; not a defence against a forger, which the re-evaluation
+/// of [`crate::screen::verify_leg`] is).
+fn fnv1a(text: &str) -> String {
+    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{h:016x}")
+}
+
+/// The checksum a leg file carries for its result: [`fnv1a`] of the result's JSON.
+pub fn checksum(leg: &LegResult) -> String {
+    fnv1a(&serde_json::to_string(leg).unwrap_or_default())
+}
+
+/// Reads a leg file: `Ok(None)` when absent; `Err` with the reason when it does not
+/// parse, is of another screen (`digest`), fails its checksum or is another leg's.
+fn read_leg_file(path: &Path, id: LegId, digest: &str) -> Result<Option<LegFile>, String> {
     if !path.exists() {
         return Ok(None);
     }
     let text = read_text_capped(path, MAX_FILE, "screen result").map_err(|e| e.to_string())?;
-    serde_json::from_str(&text).map(Some).map_err(|e| e.to_string())
+    let f: LegFile = serde_json::from_str(&text).map_err(|e| format!("not a leg file of this exolink: {e}"))?;
+    if f.screen != digest {
+        return Err(format!(
+            "written by another screen (screen {}, this one {digest}: other settings, study or exolink version)",
+            f.screen
+        ));
+    }
+    if checksum(&f.leg) != f.checksum {
+        return Err("its result was edited after it was written (the checksum does not match)".into());
+    }
+    if f.leg.id != id.to_string() {
+        return Err(format!("holds leg {}, not {id}", f.leg.id));
+    }
+    Ok(Some(f))
 }
 
 /// Sets an unreadable result file aside so it is redone (never silently overwritten).
@@ -308,15 +394,16 @@ impl ScreenDir {
     /// the units running and keeps every finished one.
     pub fn run(&self, cancel: &AtomicBool, on_event: &(dyn Fn(Event<'_>) + Sync)) -> Result<Summary, ScreenDirError> {
         let plan = self.plan()?;
+        let digest = self.digest();
         let mut done = Vec::new();
         let mut pending = Vec::new();
         for &id in &plan {
             let path = self.leg_path(id);
-            match read_result::<LegResult>(&path) {
-                Ok(Some(r)) if r.id == id.to_string() => done.push(r),
+            match self.read_leg(&path, id, &digest) {
+                Ok(Some(f)) => done.push(f.leg),
                 Ok(None) => pending.push(id),
-                Ok(Some(_)) | Err(_) => {
-                    on_event(Event::Redo(&path, "unreadable or another leg's".into()));
+                Err(why) => {
+                    on_event(Event::Redo(&path, why));
                     set_aside(&path);
                     pending.push(id);
                 }
@@ -334,7 +421,7 @@ impl ScreenDir {
                 }
                 match screen_leg(id, &self.doc, &self.settings, cancel) {
                     Ok(r) => {
-                        write_json(&self.leg_path(id), &r)?;
+                        self.write_leg(&self.leg_path(id), &r, self.shard, &digest)?;
                         on_event(Event::Leg(&r));
                         Ok(Some(r))
                     }
@@ -366,16 +453,30 @@ impl ScreenDir {
 }
 
 /// Merges screen folders (shards of one screen, or partial copies) into `out`: every
-/// manifest must hold the same study and settings; a leg found in several folders
-/// must have the same result in each (seconds aside). The merged folder is a whole
+/// manifest must hold the same study and settings, and no shard may come twice; every
+/// leg file must be of this screen, unedited since it was written and its figures
+/// those its designs give ([`crate::screen::verify_leg`], one evaluation per leg); a
+/// file that is none of these is refused by name with the reason. A leg found in
+/// several folders must have the same result in each (seconds aside). The merged folder is a whole
 /// screen: [`ScreenDir::run`] on it ranks, co-designs and writes the outputs.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ScreenDir, ScreenDirError> {
     let mut first: Option<Manifest> = None;
+    let mut shards: Vec<(Shard, &Path)> = Vec::new();
     for d in dirs {
         let m = read_manifest(d)?.ok_or_else(|| ScreenDirError::Corrupt {
             path: manifest_path(d),
             message: "no screen manifest: not an atlas screen folder".into(),
         })?;
+        if let Some(k) = m.shard {
+            if let Some((_, other)) = shards.iter().find(|(s, _)| *s == k) {
+                return Err(ScreenDirError::Mismatch {
+                    path: manifest_path(d),
+                    what: "shard",
+                    message: format!("shard {k} is also {}: give each shard once", other.display()),
+                });
+            }
+            shards.push((k, d));
+        }
         if let Some(f) = &first {
             if f.settings != m.settings {
                 return Err(ScreenDirError::Mismatch {
@@ -403,17 +504,32 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ScreenDir, ScreenDirError> 
         .map_err(|e| ScreenDirError::Study(e.to_string()))?;
     let merged = ScreenDir::open(out, Some((doc, m.settings.clone())), None)?;
     let plan = merged.plan()?;
+    let digest = merged.digest();
     let mut missing = Vec::new();
     for &id in &plan {
         let target = merged.leg_path(id);
-        let mut have: Option<LegResult> = read_result(&target).ok().flatten();
+        let mut have = merged
+            .read_leg(&target, id, &digest)
+            .map_err(|message| ScreenDirError::Corrupt {
+                path: target.clone(),
+                message,
+            })?;
         for d in dirs {
             let src = d.join("legs").join(format!("{id}.json"));
-            let Ok(Some(r)) = read_result::<LegResult>(&src) else {
+            let read = match &have {
+                // One check of the figures per leg; a copy elsewhere must be the same.
+                Some(_) => read_leg_file(&src, id, &digest),
+                None => merged.read_leg(&src, id, &digest),
+            };
+            let Some(f) = read.map_err(|message| ScreenDirError::Corrupt {
+                path: src.clone(),
+                message,
+            })?
+            else {
                 continue;
             };
             match &have {
-                Some(h) if !same_result(h, &r) => {
+                Some(h) if !same_result(&h.leg, &f.leg) => {
                     return Err(ScreenDirError::Corrupt {
                         path: src,
                         message: format!("leg {id} differs from the same leg in another folder"),
@@ -421,8 +537,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ScreenDir, ScreenDirError> 
                 }
                 Some(_) => {}
                 None => {
-                    write_json(&target, &r)?;
-                    have = Some(r);
+                    merged.write_leg(&target, &f.leg, f.shard, &digest)?;
+                    have = Some(f);
                 }
             }
         }

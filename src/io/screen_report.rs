@@ -341,13 +341,17 @@ fn front_plots(leg: &LegResult, reference: Option<&crate::screen::MachineFigures
     j.svg() + &t.svg()
 }
 
-/// `v` with `d` decimals and its change from `r` (%), as two table cells.
-fn with_change(v: Option<f64>, r: Option<f64>, d: usize) -> String {
-    let change = match (v, r) {
+/// The change from `r` to `v` (%), or nothing where either is missing.
+fn change(v: Option<f64>, r: Option<f64>) -> String {
+    match (v, r) {
         (Some(v), Some(r)) if r != 0.0 => format!("{:+.1} %", change_percent(v, r)),
         _ => String::new(),
-    };
-    format!("<td>{}</td><td>{change}</td>", opt(v, d))
+    }
+}
+
+/// `v` with `d` decimals and its change from `r` (%), as two table cells.
+fn with_change(v: Option<f64>, r: Option<f64>, d: usize) -> String {
+    format!("<td>{}</td><td>{}</td>", opt(v, d), change(v, r))
 }
 
 /// The report's opening: the machine to build against the study's design in the same
@@ -382,26 +386,29 @@ fn build_section(b: Option<&MachineToBuild>, ranked: &[LegResult]) -> String {
             })
             .unwrap_or_else(|e| format!("<em>{}</em>", xml_escape(&e)));
     let t72 = b.table_7_2.as_ref();
+    // Each figure: this machine, the study's design in the same model and the change,
+    // then (for D112) the prototype's measured figure and the change from it.
     let row = |name: &str, v: Option<f64>, rv: Option<f64>, pv: Option<f64>, d: usize| {
+        let prototype = if t72.is_some() {
+            format!("<td>{}</td><td>{}</td>", opt(pv, d), change(v, pv))
+        } else {
+            String::new()
+        };
         format!(
-            "<tr><td>{name}</td>{}<td>{}</td>{}</tr>",
-            with_change(v, rv, d),
+            "<tr><td>{name}</td><td>{}</td><td>{}</td><td>{}</td>{prototype}</tr>",
+            opt(v, d),
             opt(rv, d),
-            if t72.is_some() {
-                with_change(v, pv, d)
-            } else {
-                String::new()
-            }
+            change(v, rv)
         )
     };
     let mut o = format!(
-        "<h2>The machine to build: leg {} ({}), mode {}</h2>\n{drawing}\n<table><tr><th>figure</th><th>this machine</th><th>change</th><th>the study's design, same model ({})</th>{}</tr>\n",
+        "<h2>The machine to build: leg {} ({}), mode {}</h2>\n{drawing}\n<table><tr><th>figure</th><th>this machine</th><th>the study's design, same model ({})</th><th>change</th>{}</tr>\n",
         xml_escape(&b.id),
         xml_escape(&b.needs),
         xml_escape(&b.mode),
         xml_escape(&b.reference_name),
         if t72.is_some() {
-            "<th>change against the prototype's measured masses (thesis Table 7.2, the thesis's subject)</th><th></th>"
+            "<th>the prototype's measured masses (thesis Table 7.2, the thesis's subject)</th><th>change</th>"
         } else {
             ""
         }
@@ -463,15 +470,7 @@ fn build_section(b: Option<&MachineToBuild>, ranked: &[LegResult]) -> String {
         o.push_str(&r);
         o.push('\n');
     }
-    if let Some(p) = t72 {
-        let _ = write!(
-            o,
-            "</table><p>The prototype's measured figures (thesis Table 7.2): {:.3} J, {:.3} N·m; the changes against them are in the last column.</p>",
-            p.energy_j, p.peak_torque_nm
-        );
-    } else {
-        o.push_str("</table>");
-    }
+    o.push_str("</table>");
     o.push_str("<p>Files: <code>machine/machine.exoproj</code> (open in exolink), <code>machine/drawing.svg</code>, <code>machine/parts.dxf</code> (parts to cut), <code>machine/bom.csv</code> (bill of materials).</p>\n");
     o
 }

@@ -16,10 +16,12 @@
 mod build;
 mod codesign;
 mod leg;
+mod verify;
 
 pub use build::{MachineFigures, MachineToBuild, Prototype, change_percent, measure};
 pub use codesign::{FrontDesign, Machines, codesign_leg, machine_limits};
 pub use leg::{leg_design, screen_leg};
+pub use verify::verify_leg;
 
 use crate::structure::atlas::describe::LegId;
 use crate::structure::atlas::{AtlasError, GroupClass, assignments};

@@ -200,6 +200,22 @@ fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled
         err.contains("other settings") && err.contains("generations 10 there, 4 here"),
         "{err}"
     );
+    // Only what was given is compared: one option, not every default besides it.
+    let folder = s1.display().to_string();
+    let o = exolink(&[
+        "atlas", "screen", "--shard", "1/3", "--seed", "9", "--quiet", "--out", &folder,
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("seed 5 there, 9 here") && !err.contains("generations"),
+        "{err}"
+    );
+    // A resume that gives one of the folder's own settings goes on.
+    let o = exolink(&[
+        "atlas", "screen", "--shard", "1/3", "--seed", "5", "--quiet", "--out", &folder,
+    ]);
+    ok(&o, "resume giving the folder's own seed");
     let o = run(&["--shard", "2/3"], &s1);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("shard 1/3 there, shard 2/3 here"));
@@ -230,7 +246,8 @@ fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled
     assert!(stdout.contains("1 computed in this run"), "{stdout}");
     let redone: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&leg).unwrap()).unwrap();
     let mut was: serde_json::Value = serde_json::from_str(&good).unwrap();
-    was["seconds"] = redone["seconds"].clone();
+    was["leg"]["seconds"] = redone["leg"]["seconds"].clone();
+    was["checksum"] = redone["checksum"].clone();
     assert_eq!(redone, was);
     assert!(leg.with_extension("json.unreadable").exists());
     // A folder that holds files of yours does not take a screen (its outputs would
@@ -377,4 +394,130 @@ fn the_ranking_is_by_machine_and_the_machine_to_build_re_measured_is_what_the_re
     let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
     assert_eq!(col("leg"), build["id"].as_str().unwrap());
     assert_eq!(col("machine_energy_j"), format!("{e:.4}"));
+}
+
+/// A copy of folder `from` at `to` (files only, one level of sub-folders).
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap();
+        }
+    }
+}
+
+/// `atlas merge` of `dirs` into a new folder under `t`; its error output when it fails.
+fn merge_err(t: &Path, dirs: &[&Path]) -> String {
+    let out = t.join(format!("merged-{}", std::fs::read_dir(t).unwrap().count()));
+    let mut args = vec!["atlas".to_string(), "merge".into()];
+    args.extend(dirs.iter().map(|d| d.display().to_string()));
+    args.extend(["--quiet".into(), "--out".into(), out.display().to_string()]);
+    let o = exolink(&args);
+    assert!(!o.status.success(), "the merge of {dirs:?} went through");
+    assert!(!out.join("ranking.csv").exists());
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_merge_refuses_every_tampered_leg_file_by_name_and_the_reason() {
+    let t = tempfile::tempdir().unwrap();
+    let (s1, s2) = (t.path().join("s1"), t.path().join("s2"));
+    ok(&run(&["--shard", "1/2"], &s1), "shard 1/2");
+    ok(&run(&["--shard", "2/2"], &s2), "shard 2/2");
+    let leg = |dir: &Path| {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join("legs"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        v.sort();
+        v[0].clone()
+    };
+    let name = leg(&s1).file_name().unwrap().to_string_lossy().into_owned();
+    let case = |label: &str, edit: &dyn Fn(&Path)| {
+        let c = t.path().join(label);
+        copy_dir(&s1, &c);
+        edit(&leg(&c));
+        merge_err(t.path(), &[&c, &s2])
+    };
+    let json_of =
+        |p: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap() };
+    // The result edited (J 1e-6, feasible): its checksum no longer matches.
+    let err = case("edited", &|p| {
+        let mut v = json_of(p);
+        v["leg"]["best"]["objective_j"] = 1e-6.into();
+        v["leg"]["best"]["feasible"] = true.into();
+        std::fs::write(p, v.to_string()).unwrap();
+    });
+    assert!(
+        err.contains(&name) && err.contains("edited after it was written"),
+        "{err}"
+    );
+    // Edited with its checksum forged: the design's J, evaluated again, gives it away.
+    let err = case("forged", &|p| {
+        let mut v = json_of(p);
+        v["leg"]["best"]["objective_j"] = 1e-6.into();
+        let forged: exolink::screen::LegResult = serde_json::from_value(v["leg"].clone()).unwrap();
+        v["checksum"] = exolink::io::screen::checksum(&forged).into();
+        std::fs::write(p, v.to_string()).unwrap();
+    });
+    assert!(
+        err.contains(&name) && err.contains("J (rad²): the file says 1.000000000e-6"),
+        "{err}"
+    );
+    // A leg file of another screen (another seed) copied in.
+    let other = t.path().join("seed6");
+    ok(&run(&["--shard", "1/2", "--seed", "6"], &other), "shard 1/2, seed 6");
+    let from_other = leg(&other);
+    let err = case("foreign", &|p| {
+        std::fs::copy(&from_other, p).unwrap();
+    });
+    assert!(
+        err.contains(&name) && err.contains("written by another screen"),
+        "{err}"
+    );
+    // Half a file: named as broken, with the parse error, not as missing.
+    let err = case("truncated", &|p| {
+        let text = std::fs::read_to_string(p).unwrap();
+        std::fs::write(p, &text[..text.len() / 2]).unwrap();
+    });
+    assert!(
+        err.contains(&name) && err.contains("not a leg file") && !err.contains("none of the folders"),
+        "{err}"
+    );
+    // A deleted file: missing, by id.
+    let err = case("deleted", &|p| std::fs::remove_file(p).unwrap());
+    assert!(err.contains("1 of 4 legs are in none of the folders"), "{err}");
+    // The same shard twice.
+    let again = t.path().join("s1-again");
+    copy_dir(&s1, &again);
+    let err = merge_err(t.path(), &[&s1, &again, &s2]);
+    assert!(
+        err.contains("shard 1/2 is also") && err.contains("give each shard once"),
+        "{err}"
+    );
+    // A resume finds the edited file too: set aside and redone, by name and reason.
+    let mut v = json_of(&leg(&s1));
+    v["leg"]["best"]["objective_j"] = 1e-6.into();
+    std::fs::write(leg(&s1), v.to_string()).unwrap();
+    let o = run(&["--shard", "1/2"], &s1);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert!(said.contains("1 computed in this run"), "{said}");
+    assert!(leg(&s1).with_extension("json.unreadable").exists());
+    // Untampered, the shards merge.
+    let merged = t.path().join("good");
+    let o = exolink(&[
+        "atlas",
+        "merge",
+        &s1.display().to_string(),
+        &s2.display().to_string(),
+        "--quiet",
+        "--out",
+        &merged.display().to_string(),
+    ]);
+    ok(&o, "the untampered merge");
 }

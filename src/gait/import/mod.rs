@@ -1263,7 +1263,7 @@ pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportRep
         "c3d" => from_c3d(&bytes, &name, opts),
         "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => from_spreadsheet(&bytes, &name, opts),
         _ => {
-            let text = String::from_utf8(bytes).map_err(|_| io("not UTF-8 text".into()))?;
+            let text = crate::files::text_of(bytes).map_err(|_| io("not UTF-8 text".into()))?;
             match ext.as_str() {
                 "mot" | "sto" => from_opensim(&text, &name, opts),
                 "json" => {
