@@ -263,7 +263,7 @@ impl ScreenDir {
         self.dir.join("legs").join(format!("{id}.json"))
     }
 
-    /// The screen's identity: [`fnv1a`] of the folder format, the settings and the
+    /// The screen's identity: an FNV-1a digest of the folder format, the settings and the
     /// study, which every leg file of it records.
     pub fn digest(&self) -> String {
         let text = serde_json::json!({
@@ -354,7 +354,7 @@ fn fnv1a(text: &str) -> String {
     format!("{h:016x}")
 }
 
-/// The checksum a leg file carries for its result: [`fnv1a`] of the result's JSON.
+/// The checksum a leg file carries for its result: an FNV-1a digest of the result's JSON.
 pub fn checksum(leg: &LegResult) -> String {
     fnv1a(&serde_json::to_string(leg).unwrap_or_default())
 }

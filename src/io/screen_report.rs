@@ -3,8 +3,8 @@
 //! machine, one design file per ranked leg, and the HTML report: the machine to build
 //! against the study's design, the best machine per class, the seed spread of the
 //! cut-group legs, the best machines' fronts and the ranking. Every output is a
-//! function of the leg files only (no times), so a merged screen writes exactly what
-//! one run writes.
+//! function of the leg files only (no times; the DXF's creation date aside), so a
+//! merged screen writes exactly what one run writes.
 
 use super::schematic::{Style, svg, xml_escape};
 use super::screen::{ScreenDir, ScreenDirError};
