@@ -338,9 +338,16 @@ mod tests {
     use super::*;
 
     #[test]
-    fn reads_stop_at_the_cap_on_a_device_that_never_ends() {
+    fn a_device_is_refused_before_it_is_read_and_a_file_over_the_cap_is_refused() {
+        // A device that never ends (or a pipe that never opens) is not read at all.
         let e = read_capped(Path::new("/dev/zero"), 1000, "test files").unwrap_err();
+        assert!(matches!(e, FileError::NotAFile { kind: "a device", .. }), "{e}");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.csv");
+        std::fs::write(&path, vec![b'x'; 1001]).unwrap();
+        let e = read_capped(&path, 1000, "test files").unwrap_err();
         assert!(matches!(e, FileError::TooLarge { max: 1000, .. }), "{e}");
+        assert_eq!(read_capped(&path, 1001, "test files").unwrap().len(), 1001);
     }
 
     #[test]

@@ -84,6 +84,24 @@ pub fn machine_limits(
     )
 }
 
+/// The co-design of `design` for `doc`'s gait, subject and speed under the
+/// [`machine_limits`] of `reference`, its springs off.
+pub(super) fn machine_codesign(
+    doc: &Document,
+    design: &Design,
+    reference: &Metrics,
+    s: &ScreenSettings,
+) -> Result<pareto::CoDesign, ScreenError> {
+    let (limits, max_j) = machine_limits(doc, design, reference, s);
+    let req = CoDesignRequest {
+        limits,
+        max_j,
+        dominate: None,
+        springs: SpringMode::None,
+    };
+    doc.codesign_of(design, req).map_err(ScreenError::Study)
+}
+
 /// Co-designs `design` (a leg's synthesised design, the search's start) for `doc`'s
 /// gait, subject and speed under the [`machine_limits`] of `reference` (the study's
 /// design weighed as every candidate is), with a fixed evaluation count.
@@ -95,14 +113,7 @@ pub fn codesign_leg(
     s: &ScreenSettings,
     cancel: &AtomicBool,
 ) -> Result<Machines, ScreenError> {
-    let (limits, max_j) = machine_limits(doc, design, reference, s);
-    let req = CoDesignRequest {
-        limits,
-        max_j,
-        dominate: None,
-        springs: SpringMode::None,
-    };
-    let co = doc.codesign_of(design, req).map_err(ScreenError::Study)?;
+    let co = machine_codesign(doc, design, reference, s)?;
     let settings = ParetoSettings {
         seed,
         population: s.codesign_population,

@@ -6,7 +6,6 @@
 use super::{Figures, LegResult, ScreenError, ScreenSettings, leg_design};
 use crate::study::Document;
 use crate::synthesis::Problem;
-use crate::synthesis::pareto::{CoDesignRequest, SpringMode};
 
 /// Relative tolerance of a re-evaluated figure: the same build gives the same bits; a
 /// build on another CPU may differ in the last digits of its libm.
@@ -128,14 +127,7 @@ fn verify_machine(
         return Err(ScreenError::Study("its best machine is not on its front".into()));
     }
     let Some(b) = m.best() else { return Ok(()) };
-    let (limits, max_j) = super::machine_limits(doc, design, reference, s);
-    let req = CoDesignRequest {
-        limits,
-        max_j,
-        dominate: None,
-        springs: SpringMode::None,
-    };
-    let co = doc.codesign_of(design, req).map_err(ScreenError::Study)?;
+    let co = super::codesign::machine_codesign(doc, design, reference, s)?;
     let mut scratch = co.problem.scratch();
     let p = co.evaluate(&co.problem.genes(&b.values), &mut scratch);
     if !p.feasible() {
