@@ -348,7 +348,9 @@ fn an_output_path_that_is_a_link_is_followed_and_a_pipe_or_folder_is_refused() {
 
 #[cfg(unix)]
 #[test]
-fn a_device_that_never_ends_is_read_only_up_to_the_size_cap() {
+fn a_device_that_never_ends_is_refused_before_it_is_read() {
+    // Every input is checked to be a regular file before it is opened: a device that
+    // never ends is refused by what it is (it used to be read up to the size cap).
     let dir = tempfile::tempdir().unwrap();
     for args in [
         "analyze /dev/zero",
@@ -357,8 +359,12 @@ fn a_device_that_never_ends_is_read_only_up_to_the_size_cap() {
     ] {
         let (code, _, err) = run(dir.path(), args);
         assert_eq!(code, Some(1), "{args}: {err}");
-        assert!(err.contains("more than") && err.contains("bytes"), "{args}: {err}");
+        assert!(
+            err.contains("/dev/zero") && err.contains("a device, not a regular file"),
+            "{args}: {err}"
+        );
     }
+    assert!(!dir.path().join("g.json").exists());
 }
 
 #[test]
