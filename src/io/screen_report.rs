@@ -475,6 +475,22 @@ fn build_section(b: Option<&MachineToBuild>, ranked: &[LegResult]) -> String {
     o
 }
 
+/// The last cells of a leg's row in the report's tables: its best machine's J,
+/// transmission and footprint, and why it has no machine where it has none.
+fn machine_tail(l: &LegResult) -> String {
+    let m = l.machine();
+    format!(
+        "<td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
+        opt(m.map(|m| m.objective_j), 5),
+        opt(m.map(|m| m.min_transmission_deg), 1),
+        m.map_or(String::new(), |m| format!(
+            "{:.0}×{:.0}",
+            m.footprint_mm[0], m.footprint_mm[1]
+        )),
+        xml_escape(l.machine_note.as_deref().unwrap_or(""))
+    )
+}
+
 /// The best machine of each class of leg, against the study's design.
 fn class_section(ranked: &[LegResult], reference: Option<&crate::screen::MachineFigures>) -> String {
     let mut o = String::from(
@@ -485,18 +501,12 @@ fn class_section(ranked: &[LegResult], reference: Option<&crate::screen::Machine
         let m = l.machine();
         let _ = writeln!(
             o,
-            "<tr><td>{}</td><td>{}</td><td>{rank}</td>{}{}<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{rank}</td>{}{}{}</tr>",
             xml_escape(&l.needs),
             xml_escape(&l.id),
             with_change(m.map(|m| m.energy_j), reference.map(|r| r.energy_j), 3),
             with_change(m.map(|m| m.peak_torque_nm), reference.map(|r| r.peak_torque_nm), 3),
-            opt(m.map(|m| m.objective_j), 5),
-            opt(m.map(|m| m.min_transmission_deg), 1),
-            m.map_or(String::new(), |m| format!(
-                "{:.0}×{:.0}",
-                m.footprint_mm[0], m.footprint_mm[1]
-            )),
-            xml_escape(l.machine_note.as_deref().unwrap_or(""))
+            machine_tail(l)
         );
     }
     o + "</table>\n"
@@ -595,7 +605,7 @@ fn ranking_table(ranked: &[LegResult]) -> String {
         let m = l.machine();
         let _ = writeln!(
             o,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}{}</td><td>{}</td><td>{}</td>{}</tr>",
             i + 1,
             xml_escape(&l.id),
             thumbnail(l),
@@ -609,13 +619,7 @@ fn ranking_table(ranked: &[LegResult]) -> String {
             },
             opt(m.map(|m| m.energy_j), 3),
             opt(m.map(|m| m.peak_torque_nm), 3),
-            opt(m.map(|m| m.objective_j), 5),
-            opt(m.map(|m| m.min_transmission_deg), 1),
-            m.map_or(String::new(), |m| format!(
-                "{:.0}×{:.0}",
-                m.footprint_mm[0], m.footprint_mm[1]
-            )),
-            xml_escape(l.machine_note.as_deref().unwrap_or(""))
+            machine_tail(l)
         );
     }
     o + "</table>\n"
