@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
     /// The operating system refused.
-    #[error("{}: {error}", path.display())]
+    #[error("{}: {error}{}", path.display(), hint(error.kind()))]
     Io {
         /// The file.
         path: PathBuf,
@@ -51,11 +51,27 @@ impl FileError {
     /// The message without the path, for an error that names the path itself.
     pub fn reason(&self) -> String {
         match self {
-            FileError::Io { error, .. } => error.to_string(),
+            FileError::Io { error, .. } => format!("{error}{}", hint(error.kind())),
             FileError::TooLarge { max, what, .. } => format!("more than {max} bytes; {what} are at most {max} bytes"),
             FileError::NotAFile { kind, .. } => format!("{kind}, not a regular file; give a file path"),
             FileError::Folder { message, .. } => message.clone(),
         }
+    }
+}
+
+/// What to do about an operating-system error, after its own words ("" where the
+/// words say it all).
+fn hint(kind: std::io::ErrorKind) -> &'static str {
+    use std::io::ErrorKind as K;
+    match kind {
+        K::NotFound => "; check the path (the file or a folder on the way to it is missing)",
+        K::PermissionDenied => "; choose a place you may write to, or change its permissions",
+        K::AlreadyExists => "; give another path, or remove what is there",
+        K::NotADirectory => "; a part of the path is a file where a folder was expected",
+        K::IsADirectory => "; give a file path, not a folder",
+        K::ReadOnlyFilesystem => "; the disk is mounted read-only: choose another place",
+        K::StorageFull | K::QuotaExceeded => "; free some space or choose another disk",
+        _ => "",
     }
 }
 
@@ -140,9 +156,9 @@ fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
     Some("not a regular file")
 }
 
-/// The file a write to `path` must replace: `path` itself, or the file its chain of
-/// symbolic links names (a link is kept and its target written, as editors do).
-fn write_target(path: &Path) -> Result<PathBuf, FileError> {
+/// `path` with its chain of symbolic links followed, and what is there (`None`: nothing
+/// yet). A link is followed as the operating system would, relative to its folder.
+fn resolve(path: &Path) -> Result<(PathBuf, Option<std::fs::Metadata>), FileError> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         match std::fs::symlink_metadata(&p) {
@@ -153,13 +169,8 @@ fn write_target(path: &Path) -> Result<PathBuf, FileError> {
                     None => to,
                 };
             }
-            Ok(m) => {
-                return match not_a_file(&m) {
-                    Some(kind) => Err(FileError::NotAFile { path: p, kind }),
-                    None => Ok(p),
-                };
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(p),
+            Ok(m) => return Ok((p, Some(m))),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((p, None)),
             Err(e) => return Err(io_at(&p)(e)),
         }
     }
@@ -167,6 +178,88 @@ fn write_target(path: &Path) -> Result<PathBuf, FileError> {
         path: path.to_path_buf(),
         error: std::io::Error::other("too many levels of symbolic links"),
     })
+}
+
+/// The file a write to `path` must replace: `path` itself, or the file its chain of
+/// symbolic links names (a link is kept and its target written, as editors do).
+fn write_target(path: &Path) -> Result<PathBuf, FileError> {
+    match resolve(path)? {
+        (p, Some(m)) => match not_a_file(&m) {
+            Some(kind) => Err(FileError::NotAFile { path: p, kind }),
+            None => Ok(p),
+        },
+        (p, None) => Ok(p),
+    }
+}
+
+/// The folder `path` is in (`.` for a bare name).
+fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Proves that a file can be created in the folder `dir` by creating and removing one
+/// (permissions alone do not tell: a read-only mount, a full quota, an ACL).
+fn probe_writable(dir: &Path, name: &std::ffi::OsStr) -> Result<(), FileError> {
+    let (tmp, f) = fresh_temp(dir, name).map_err(io_at(dir))?;
+    drop(f);
+    let _ = std::fs::remove_file(tmp);
+    Ok(())
+}
+
+/// Checks, before a long run, that [`write_atomic`] will be able to write `path`: it
+/// is a file or nothing yet (links followed), in an existing folder this process may
+/// write to. A run must not search for an hour and then fail on its output path.
+pub fn check_output_file(path: &Path) -> Result<(), FileError> {
+    let target = write_target(path)?;
+    let dir = parent_of(&target);
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(FileError::Folder {
+                path: dir,
+                message: "is a file, not a folder; give a path in an existing folder".into(),
+            });
+        }
+        Err(e) => return Err(io_at(&dir)(e)),
+    }
+    probe_writable(&dir, target.file_name().unwrap_or_default())
+}
+
+/// Checks, before a long run, that `dir` is a folder this process can write in, or one
+/// it can create (its nearest existing ancestor is a writable folder); links followed.
+pub fn check_output_dir(dir: &Path) -> Result<(), FileError> {
+    let (target, meta) = resolve(dir)?;
+    if let Some(m) = meta {
+        if !m.is_dir() {
+            return Err(FileError::Folder {
+                path: target,
+                message: "exists and is not a folder; give a folder path".into(),
+            });
+        }
+        return probe_writable(&target, std::ffi::OsStr::new("probe"));
+    }
+    let mut up = parent_of(&target);
+    loop {
+        match resolve(&up)? {
+            (p, Some(m)) if m.is_dir() => return probe_writable(&p, std::ffi::OsStr::new("probe")),
+            (p, Some(_)) => {
+                return Err(FileError::Folder {
+                    path: p,
+                    message: format!("is a file, so the folder {} cannot be made in it", dir.display()),
+                });
+            }
+            (p, None) => {
+                let next = parent_of(&p);
+                if next == p {
+                    return Err(io_at(&p)(std::io::ErrorKind::NotFound.into()));
+                }
+                up = next;
+            }
+        }
+    }
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename,
@@ -183,6 +276,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let file_name = target
         .file_name()
         .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path")))?;
+    sweep_leftovers(&dir, file_name);
     let (tmp, mut f) = fresh_temp(&dir, file_name).map_err(&io)?;
     let result = (|| {
         if let Ok(m) = std::fs::metadata(&target) {
@@ -231,6 +325,104 @@ fn sync_dir(dir: &Path) {
     }
 }
 
+/// Checks, before a long run, that a [`StagedDir`] can replace `target` (see
+/// [`StagedDir::new`]) and returns the folder it will replace, links followed.
+pub fn check_output_folder(target: &Path, owns: impl Fn(&str) -> bool) -> Result<PathBuf, FileError> {
+    let (target, meta) = resolve(target)?;
+    let Some(m) = meta else {
+        check_output_dir(&parent_of(&target))?;
+        return Ok(target);
+    };
+    if !m.is_dir() {
+        return Err(FileError::Folder {
+            path: target,
+            message: "exists and is not a folder; give a new or empty folder for the results".into(),
+        });
+    }
+    let entries = std::fs::read_dir(&target).map_err(io_at(&target))?;
+    for e in entries {
+        let name = e.map_err(io_at(&target))?.file_name().to_string_lossy().into_owned();
+        if !owns(&name) {
+            return Err(FileError::Folder {
+                path: target,
+                message: format!(
+                    "holds `{name}`, which this command did not write; give a new or empty folder (the whole folder is replaced)"
+                ),
+            });
+        }
+    }
+    // The staging folder is made beside it.
+    probe_writable(&parent_of(&target), target.file_name().unwrap_or_default())?;
+    Ok(target)
+}
+
+/// Removes what a killed run of exolink left in `dir` for the file or folder `name`:
+/// the temporary files `.NAME.PID-N.tmp` of [`write_atomic`] (and of the siblings
+/// `STEM.TAG.EXT` it writes beside `STEM.EXT`) and the `.NAME.PID-N.partial` folders of
+/// [`StagedDir`]; a `.NAME.PID-N.old` folder is the previous results of a swap cut off
+/// half-way, put back where `NAME` is missing. Only what is recognised by its name,
+/// belongs to this user and was left by a process that no longer runs; nothing is ever
+/// read from them. Linux only (elsewhere no process can be told dead; nothing is done).
+pub fn sweep_leftovers(dir: &Path, name: &std::ffi::OsStr) {
+    #[cfg(target_os = "linux")]
+    {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        let Some(name) = name.to_str() else { return };
+        for e in entries.flatten() {
+            let Some(entry) = e.file_name().to_str().map(str::to_owned) else {
+                continue;
+            };
+            let Some((pid, tag)) = leftover_of(&entry, name) else {
+                continue;
+            };
+            // A temporary file is a file, a staging or old folder a folder.
+            let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+            if is_dir != (tag != "tmp") || !left_by_a_dead_run_of_ours(&e.path(), pid) {
+                continue;
+            }
+            let path = e.path();
+            let _ = match tag {
+                "tmp" => std::fs::remove_file(&path),
+                "old" if !dir.join(name).exists() => std::fs::rename(&path, dir.join(name)),
+                _ => std::fs::remove_dir_all(&path),
+            };
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (dir, name);
+}
+
+/// The process id and the tag (`tmp`, `partial`, `old`) of `entry` when it is a
+/// leftover of a write to `name` (see [`sweep_leftovers`]).
+fn leftover_of<'a>(entry: &'a str, name: &str) -> Option<(u32, &'a str)> {
+    let rest = entry.strip_prefix('.')?;
+    let (rest, tag) = rest.rsplit_once('.')?;
+    if !matches!(tag, "tmp" | "partial" | "old") {
+        return None;
+    }
+    let (of, run) = rest.rsplit_once('.')?;
+    let (pid, n) = run.split_once('-')?;
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    if !digits(pid) || !digits(n) {
+        return None;
+    }
+    let stem = Path::new(name).file_stem().and_then(|s| s.to_str()).unwrap_or(name);
+    let sibling = of.strip_prefix(stem).is_some_and(|t| t.starts_with('.')) && tag == "tmp";
+    (of == name || sibling).then_some(())?;
+    Some((pid.parse().ok()?, tag))
+}
+
+/// Whether `path` belongs to this user and process `pid` no longer runs (nor is this
+/// one).
+#[cfg(target_os = "linux")]
+fn left_by_a_dead_run_of_ours(path: &Path, pid: u32) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let (Ok(me), Ok(it)) = (std::fs::metadata("/proc/self"), std::fs::symlink_metadata(path)) else {
+        return false;
+    };
+    pid != std::process::id() && it.uid() == me.uid() && !Path::new("/proc").join(pid.to_string()).exists()
+}
+
 /// A folder of results built beside its destination and swapped in whole by
 /// [`StagedDir::commit`]: a run killed while writing leaves the previous folder as it
 /// was (and a hidden `.NAME.PID-N.partial` folder beside it), and the committed folder
@@ -243,47 +435,28 @@ pub struct StagedDir {
 }
 
 impl StagedDir {
-    /// Starts a folder that will replace `target`. `owns(entry name)` says which files
+    /// Starts a folder that will replace `target` (a symbolic link is followed: the
+    /// folder it names is replaced, the link stays). `owns(entry name)` says which files
     /// a previous run of the same command writes: a `target` holding anything else is
     /// refused (it is not this command's folder, and a swap would lose those files).
+    /// What a killed run left beside it is tidied first ([`sweep_leftovers`]).
     pub fn new(target: &Path, owns: impl Fn(&str) -> bool) -> Result<StagedDir, FileError> {
-        if let Ok(m) = std::fs::symlink_metadata(target) {
-            if !m.is_dir() {
-                return Err(FileError::Folder {
-                    path: target.to_path_buf(),
-                    message: "exists and is not a folder".into(),
-                });
-            }
-            let entries = std::fs::read_dir(target).map_err(io_at(target))?;
-            for e in entries {
-                let name = e.map_err(io_at(target))?.file_name().to_string_lossy().into_owned();
-                if !owns(&name) {
-                    return Err(FileError::Folder {
-                        path: target.to_path_buf(),
-                        message: format!(
-                            "holds `{name}`, which this command did not write; give a new or empty folder (the whole folder is replaced)"
-                        ),
-                    });
-                }
-            }
-        }
+        let target = check_output_folder(target, owns)?;
         let name = target
             .file_name()
             .ok_or_else(|| FileError::Folder {
-                path: target.to_path_buf(),
+                path: target.clone(),
                 message: "not a folder name".into(),
             })?
             .to_os_string();
-        let parent = match target.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let parent = parent_of(&target);
         std::fs::create_dir_all(&parent).map_err(io_at(&parent))?;
+        sweep_leftovers(&parent, &name);
         let staging = parent.join(temp_name(&name, "partial"));
         std::fs::create_dir(&staging).map_err(io_at(&staging))?;
         Ok(StagedDir {
             staging,
-            target: target.to_path_buf(),
+            target,
             committed: false,
         })
     }
@@ -412,5 +585,54 @@ mod tests {
         assert!(!out.join("front_002.exoproj").exists());
         std::fs::write(out.join("notes.txt"), "mine").unwrap();
         assert!(matches!(StagedDir::new(&out, owns), Err(FileError::Folder { .. })));
+    }
+
+    /// The id of a process that has run and ended.
+    fn a_dead_pid() -> u32 {
+        let mut c = std::process::Command::new("true").spawn().unwrap();
+        let pid = c.id();
+        c.wait().unwrap();
+        pid
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn what_a_killed_run_left_is_tidied_by_the_next_write_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let dead = a_dead_pid();
+        let live = std::os::unix::process::parent_id();
+        let leftovers = [format!(".F.json.{dead}-0.tmp"), format!(".F.worse.json.{dead}-3.tmp")];
+        let kept = [
+            format!(".F.json.{live}-0.tmp"),     // a live run's
+            format!(".G.json.{dead}-0.tmp"),     // another file's
+            format!(".F.json.x{dead}-0.tmp"),    // not our name
+            format!(".F.json.{dead}-0.partial"), // a staging folder is a folder
+            "notes.txt".into(),
+        ];
+        for n in leftovers.iter().chain(&kept) {
+            std::fs::write(d.join(n), "x").unwrap();
+        }
+        write_atomic(&d.join("F.json"), b"new").unwrap();
+        for n in &leftovers {
+            assert!(!d.join(n).exists(), "{n} left");
+        }
+        for n in &kept {
+            assert!(d.join(n).exists(), "{n} removed");
+        }
+        // A folder: a dead run's staging folder goes; a swap cut off half-way (the old
+        // folder aside, the new one not yet in place) is put back, then replaced.
+        let partial = d.join(format!(".out.{dead}-0.partial"));
+        std::fs::create_dir(&partial).unwrap();
+        std::fs::write(partial.join("front.csv"), "half").unwrap();
+        let old = d.join(format!(".out.{dead}-1.old"));
+        std::fs::create_dir(&old).unwrap();
+        std::fs::write(old.join("front.csv"), "previous").unwrap();
+        let staged = StagedDir::new(&d.join("out"), |n| n == "front.csv").unwrap();
+        assert!(!partial.exists() && !old.exists());
+        assert_eq!(std::fs::read_to_string(d.join("out/front.csv")).unwrap(), "previous");
+        write_atomic(&staged.path("front.csv"), b"this run").unwrap();
+        staged.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(d.join("out/front.csv")).unwrap(), "this run");
     }
 }

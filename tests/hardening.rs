@@ -488,26 +488,306 @@ fn a_pipe_given_as_any_input_is_refused_by_name_and_never_waited_on() {
     assert!(!dir.path().join("screen").join("screen.json").exists());
 }
 
+/// The thesis gait as a Vicon GCD file (degrees, one row per 5 % of the cycle).
+fn bovi_as_gcd() -> String {
+    let csv = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait_bovi2011.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let block = |name: &str, col: usize| {
+        let mut b = format!("!{name}\n");
+        for r in &rows {
+            b += &format!(" {:.4} 0\n", (r[col] * 0.01).to_degrees());
+        }
+        b
+    };
+    format!("#!DST-0.1 GCD\n{}{}", block("HipFlexExt", 1), block("KneeFlexExt", 2))
+}
+
 #[test]
-fn a_gait_file_with_a_byte_order_mark_reads_as_without() {
-    // Excel's "CSV UTF-8" starts with U+FEFF, which used to hide the `#` comment line:
-    // "line 2, column 0: expected 2 columns, found 3".
+fn a_byte_order_mark_changes_nothing_in_any_text_format_we_read() {
+    // Excel's "CSV UTF-8" and Windows editors start a file with U+FEFF; it used to hide
+    // a CSV's `#` comment line ("line 2, column 0: expected 2 columns, found 3"). Each
+    // text format, plain in one folder and marked in another, gives the same output.
+    let root = tempfile::tempdir().unwrap();
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets");
+    let bovi = std::fs::read(assets.join("gait_bovi2011.csv")).unwrap();
+    let mot = std::fs::read(common::shared_data().join("lab/subject01_walk1_ik.mot")).unwrap();
+    let set = br#"{"format": "exolink-gait-set", "schema_version": 1, "gaits": [
+        {"file": "gait.csv", "name": "a"}, {"file": "gait.csv", "name": "b", "cycle_s": 1.3}]}"#;
+    let files: Vec<(&str, Vec<u8>)> = vec![
+        ("gait.csv", bovi.clone()),
+        ("walk.mot", mot),
+        ("normal.gcd", bovi_as_gcd().into_bytes()),
+        ("set.json", set.to_vec()),
+        (
+            "design.json",
+            std::fs::read(assets.join("designs/thesis_d112.json")).unwrap(),
+        ),
+        (
+            "study.exoproj",
+            std::fs::read(assets.join("designs/codesign_d_5min.exoproj")).unwrap(),
+        ),
+    ];
+    let (plain, marked) = (root.path().join("plain"), root.path().join("marked"));
+    for (dir, mark) in [(&plain, false), (&marked, true)] {
+        std::fs::create_dir(dir).unwrap();
+        for (name, bytes) in &files {
+            let mut b = if mark {
+                "\u{feff}".as_bytes().to_vec()
+            } else {
+                Vec::new()
+            };
+            b.extend_from_slice(bytes);
+            std::fs::write(dir.join(name), b).unwrap();
+        }
+    }
+    // An exolink-gait file, written by exolink, then marked.
+    let w = |args: &[&str]| {
+        let o = run_in(
+            &plain,
+            &args.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+            Duration::from_secs(120),
+        )
+        .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    w(&["gait", "import", "gait.csv", "--out", "gait.json"]);
+    let mut b = "\u{feff}".as_bytes().to_vec();
+    b.extend(std::fs::read(plain.join("gait.json")).unwrap());
+    std::fs::write(marked.join("gait.json"), b).unwrap();
+    let cases: [&[&str]; 9] = [
+        &["analyze", "--gait", "gait.csv", "--json"],
+        &["analyze", "--gait", "walk.mot", "--json"],
+        &["analyze", "--gait", "normal.gcd", "--json"],
+        &["analyze", "--gait", "gait.json", "--json"],
+        &["analyze", "--gait", "set.json", "--json"],
+        &["analyze", "design.json", "--json"],
+        &["analyze", "study.exoproj", "--json"],
+        &["dynamics", "study.exoproj", "--json"],
+        &[
+            "synth",
+            "--start",
+            "design.json",
+            "--generations",
+            "2",
+            "--seed",
+            "3",
+            "--min-transmission",
+            "20",
+            "--json",
+            "--quiet",
+        ],
+    ];
+    for args in cases {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        let out = |dir: &Path| {
+            let o = common::exolink_in(dir, &args);
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            let mut v: serde_json::Value = serde_json::from_slice(&o.stdout)
+                .unwrap_or_else(|e| panic!("{args:?} in {}: {e}: {err}", dir.display()));
+            // Wall-clock figures differ between any two runs.
+            if let Some(m) = v.as_object_mut() {
+                m.retain(|k, _| !k.contains("elapsed") && !k.contains("per_second"));
+            }
+            (o.status.code(), v, err)
+        };
+        let (a, b) = (out(&marked), out(&plain));
+        assert_eq!(a, b, "{args:?}");
+    }
+}
+
+/// `args` (strings) as owned strings.
+fn owned(args: &[&str]) -> Vec<String> {
+    args.iter().map(|a| a.to_string()).collect()
+}
+
+#[test]
+fn every_output_path_is_checked_before_the_search_starts() {
+    // `pareto --out FILE` used to search first and then say "exists and is not a
+    // folder"; `atlas screen --out FILE` said "File exists (os error 17)". Each search
+    // here would run for hours: a refusal must come before it, naming the path and
+    // saying what to do.
     let dir = tempfile::tempdir().unwrap();
-    let plain = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait_bovi2011.csv")).unwrap();
-    let mut marked = "\u{feff}".as_bytes().to_vec();
-    marked.extend_from_slice(&plain);
-    std::fs::write(dir.path().join("plain.csv"), &plain).unwrap();
-    std::fs::write(dir.path().join("marked.csv"), &marked).unwrap();
-    let j = |name: &str| {
+    std::fs::write(dir.path().join("FILE"), "mine").unwrap();
+    let long = ["--generations", "1000000"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            [&["pareto", "--out", "FILE"][..], &long].concat(),
+            "FILE: exists and is not a folder",
+        ),
+        (
+            [&["synth", "--out", "nodir/x.json"][..], &long].concat(),
+            "nodir: No such file or directory",
+        ),
+        (
+            [&["synth", "--out", "FILE/x.json"][..], &long].concat(),
+            "a part of the path is a file",
+        ),
+        (
+            vec!["procedure", "--out", "FILE"],
+            "FILE: exists and is not a folder; give a folder path",
+        ),
+        (
+            vec!["procedure", "--out", "FILE/sub"],
+            "FILE/sub: Not a directory (os error 20); a part of the path is a file",
+        ),
+        (
+            vec!["atlas", "screen", "--legs", "6-1", "--out", "FILE"],
+            "FILE: exists and is not a folder; give a folder path",
+        ),
+    ];
+    for (args, says) in cases {
+        let out =
+            run_in(dir.path(), &owned(&args), Duration::from_secs(120)).unwrap_or_else(|e| panic!("{args:?}: {e}"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!err.contains("gen "), "{args:?} searched first: {err}");
+    }
+    assert_eq!(std::fs::read_to_string(dir.path().join("FILE")).unwrap(), "mine");
+    assert!(!dir.path().join("x.json").exists());
+}
+
+#[test]
+fn a_symbolic_link_to_a_folder_is_followed_and_kept() {
+    // `pareto --out LINK` to an empty folder was refused as "exists and is not a folder".
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("fronts")).unwrap();
+    std::os::unix::fs::symlink("fronts", dir.path().join("link")).unwrap();
+    let args = owned(&["pareto", "--generations", "3", "--seed", "1", "--out", "link", "--json"]);
+    let out = run_in(dir.path(), &args, Duration::from_secs(300)).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        std::fs::symlink_metadata(dir.path().join("link"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(dir.path().join("fronts/front.csv").is_file());
+    // Only the front's files, nothing left beside.
+    let beside: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(beside.is_empty(), "{beside:?}");
+}
+
+#[test]
+fn atlas_merge_checks_its_output_before_it_reads_a_leg() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("FILE"), "mine").unwrap();
+    let screen = owned(&[
+        "atlas",
+        "screen",
+        "--links",
+        "6",
+        "--legs",
+        "6-1",
+        "--generations",
+        "2",
+        "--population",
+        "8",
+        "--poses",
+        "100",
+        "--polish",
+        "0",
+        "--seeds",
+        "1",
+        "--codesign-generations",
+        "2",
+        "--codesign-population",
+        "8",
+        "--quiet",
+        "--out",
+        "s",
+    ]);
+    let out = run_in(dir.path(), &screen, Duration::from_secs(300)).unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = run_in(
+        dir.path(),
+        &owned(&["atlas", "merge", "s", "--out", "FILE"]),
+        Duration::from_secs(60),
+    )
+    .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("FILE: exists and is not a folder; give a folder path"),
+        "{err}"
+    );
+    assert!(!err.contains("os error"), "{err}");
+}
+
+#[test]
+fn an_empty_gait_set_and_undrillable_hardware_are_refused_by_name() {
+    // They used to load: `gait_set: []` or `{}` as one gait, a bore or a web of 0 as a
+    // model the bill of materials then refused.
+    let dir = tempfile::tempdir().unwrap();
+    let study: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/designs/codesign_d_5min.exoproj"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let cases: [(&str, serde_json::Value, &str); 5] = [
+        ("gait_set", serde_json::json!([]), "gait_set: an empty gait set"),
+        ("gait_set", serde_json::json!({}), "gait_set: an empty gait set"),
+        (
+            "gait_set",
+            serde_json::json!({"others": []}),
+            "gait_set: an empty gait set",
+        ),
+        (
+            "bore_mm",
+            serde_json::json!(0.0),
+            "bore Ø0 mm must be at least the pin's",
+        ),
+        ("min_web_mm", serde_json::json!(0.0), "least web must be more than 0 mm"),
+    ];
+    for (k, (field, value, says)) in cases.into_iter().enumerate() {
+        let mut s = study.clone();
+        if field == "gait_set" {
+            s[field] = value;
+        } else {
+            s["hardware"][field] = value;
+        }
+        let name = format!("s{k}.exoproj");
+        std::fs::write(dir.path().join(&name), serde_json::to_string(&s).unwrap()).unwrap();
+        let out = run_in(dir.path(), &owned(&["analyze", &name]), Duration::from_secs(60)).unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{field} {}: {err}", s[field]);
+        assert!(err.contains(&name) && err.contains(says), "{field}: {err}");
+    }
+}
+
+#[test]
+fn a_leg_id_in_another_spelling_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for id in ["8-+1", " 8-288", "08-288", "8-0288"] {
+        let out = run_in(dir.path(), &owned(&["atlas", "show", id]), Duration::from_secs(60)).unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{id}: {err}");
+        assert!(err.contains("is not an atlas leg id"), "{id}: {err}");
+        // In a comma-separated `--legs` list, spaces around the commas are the list's
+        // (`6-1, 6-3`); the ids themselves have one spelling.
+        if id.starts_with(' ') {
+            continue;
+        }
         let out = run_in(
             dir.path(),
-            &["analyze".into(), "--gait".into(), name.into(), "--json".into()],
+            &owned(&["atlas", "screen", "--links", "8", "--legs", id, "--out", "s"]),
             Duration::from_secs(60),
         )
         .unwrap();
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        v["objective_j"].as_f64().unwrap()
-    };
-    assert_eq!(j("marked.csv"), j("plain.csv"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_ne!(out.status.code(), Some(0), "{id}: {err}");
+        assert!(err.contains("is not an atlas leg id"), "{id}: {err}");
+    }
+    assert!(!dir.path().join("s").exists());
 }

@@ -177,6 +177,8 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         ..of_study
     };
     settings.check().map_err(anyhow::Error::msg)?;
+    // Before the search: a run must not end by refusing its folder.
+    exolink::files::check_output_folder(&a.out, front_file)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let quiet = a.json;
     let progress = |p: &exolink::synthesis::pareto::Progress, _: &[exolink::synthesis::pareto::Point]| {

@@ -152,6 +152,10 @@ pub(crate) fn procedure(a: &ProcedureArgs) -> Result<()> {
         },
         ..settings
     };
+    if let Some(dir) = &a.out {
+        // Before the search: a run must not end by refusing its folder.
+        exolink::files::check_output_dir(dir)?;
+    }
     let result = run_procedure(&set, &settings, &cancel, |r| {
         if !quiet {
             eprintln!(

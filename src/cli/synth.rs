@@ -180,6 +180,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     if a.curve {
         return print_curve(&design, &set, &problem_settings, &settings, a.json);
     }
+    check_outputs(a, is_set)?;
     let bar = if a.quiet || a.json {
         indicatif::ProgressBar::hidden()
     } else {
@@ -210,12 +211,6 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
     bar.finish_and_clear();
     let name = format!("{} (synthesised, seed {})", design.name, settings.seed);
     let result = problem.design(&outcome.best.values, &name);
-    if is_set && let Some(out) = a.out.as_ref().filter(|o| o.exists() && !a.force) {
-        anyhow::bail!(
-            "{} exists: a gait set's result cannot be scored against it from a design alone; give another name or --force",
-            out.display()
-        );
-    }
     if let Some(p) = &a.settings_out {
         exolink::files::write_atomic(p, settings_csv(&problem, &outcome.gaits).as_bytes())
             .with_context(|| format!("cannot write {}", p.display()))?;
@@ -300,6 +295,30 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
 
 /// A set's per-gait settings with their units: the per-gait parameters' names and, per
 /// gait, (value in display units, unit) — degrees for angles.
+/// Checks `--out` and `--settings-out` before the search: an hour's run must not end by
+/// refusing its output path.
+fn check_outputs(a: &SynthArgs, is_set: bool) -> Result<()> {
+    if let Some(out) = &a.out {
+        if is_set && out.exists() && !a.force {
+            anyhow::bail!(
+                "{} exists: a gait set's result cannot be scored against it from a design alone; give another name or --force",
+                out.display()
+            );
+        }
+        exolink::files::check_output_file(out)?;
+        // A result that would not replace the file goes beside it.
+        if out.exists() {
+            for tag in ["worse", "infeasible"] {
+                exolink::files::check_output_file(&exolink::linkage::design::sibling_path(out, tag))?;
+            }
+        }
+    }
+    if let Some(p) = &a.settings_out {
+        exolink::files::check_output_file(p)?;
+    }
+    Ok(())
+}
+
 fn shown(problem: &exolink::synthesis::Problem, v: f64, name: &str) -> (f64, &'static str) {
     let angle = problem
         .linkage

@@ -100,4 +100,26 @@ impl Hardware {
         }
         Ok(())
     }
+
+    /// [`Hardware::check`] for a machine to build, as a study holds it: a bore of 0 (no
+    /// bushing, the links-only model of [`Hardware::none`]) or a web of 0 (bores that
+    /// touch) cannot be drilled, and the bill of materials and drawings would refuse
+    /// them; a study refuses them when it is loaded or edited instead.
+    pub fn check_buildable(&self, width_mm: f64) -> Result<(), DynamicsError> {
+        self.check(width_mm)?;
+        if self.bore_mm < self.pin_diameter_mm {
+            return Err(DynamicsError::MassModel(format!(
+                "hardware bore Ø{} mm must be at least the pin's Ø{} mm (a bore of 0 leaves no hole to drill)",
+                crate::text::num(self.bore_mm),
+                crate::text::num(self.pin_diameter_mm)
+            )));
+        }
+        if self.min_web_mm <= 0.0 {
+            return Err(DynamicsError::MassModel(format!(
+                "hardware least web must be more than 0 mm, got {} (bores would touch)",
+                crate::text::num(self.min_web_mm)
+            )));
+        }
+        Ok(())
+    }
 }

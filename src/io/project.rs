@@ -375,6 +375,16 @@ impl ProjectFile {
         let Some(set) = &self.gait_set else {
             return Ok(doc);
         };
+        // A section that says nothing (`[]`, `{}`, `others: []`) was meant as a set and
+        // lost its gaits: loading it as one gait would hide that.
+        if set.others.is_empty() && set.adjustable.is_empty() && set.own.is_none() {
+            return Err(field(
+                "gait_set",
+                "an empty gait set (no further gaits under `others`, no adjustable parameters); \
+                 list the set's other gaits under `others`, or remove the section for one gait"
+                    .into(),
+            ));
+        }
         let mut others = Vec::with_capacity(set.others.len());
         for (i, o) in set.others.iter().enumerate() {
             let gait = entry_gait(&o.gait).map_err(|e| field(&format!("gait_set.others[{i}].gait"), e.to_string()))?;

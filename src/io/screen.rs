@@ -240,6 +240,9 @@ impl ScreenDir {
                     message: "no screen here to resume".into(),
                 })?;
                 settings.legs()?;
+                crate::files::check_output_dir(dir)?;
+                // A run killed while it wrote the manifest left only its temporary file.
+                crate::files::sweep_leftovers(dir, std::ffi::OsStr::new(MANIFEST));
                 refuse_foreign(dir)?;
                 let m = Manifest {
                     format: FORMAT.into(),

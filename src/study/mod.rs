@@ -306,7 +306,7 @@ impl StudySettings {
             }
         }
         self.hardware
-            .check(LinkMaterial::default().width_mm)
+            .check_buildable(LinkMaterial::default().width_mm)
             .map_err(|e| e.to_string())?;
         if s.max_link_mm > 0.0 && s.max_link_mm < 1.0 {
             return Err(format!(

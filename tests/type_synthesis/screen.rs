@@ -86,13 +86,33 @@ fn outputs(dir: &Path) -> Vec<(String, String)> {
 
 /// The uninterrupted single run, shared by the tests that compare against it.
 fn single() -> &'static (tempfile::TempDir, PathBuf) {
-    static SINGLE: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    &single_timed().0
+}
+
+/// [`single`] and the wall time it took.
+fn single_timed() -> &'static ((tempfile::TempDir, PathBuf), std::time::Duration) {
+    static SINGLE: OnceLock<((tempfile::TempDir, PathBuf), std::time::Duration)> = OnceLock::new();
     SINGLE.get_or_init(|| {
         let t = tempfile::tempdir().unwrap();
         let out = t.path().join("single");
+        let start = std::time::Instant::now();
         ok(&run(&[], &out), "single run");
-        (t, out)
+        ((t, out), start.elapsed())
     })
+}
+
+/// Every hidden file or folder under `dir` (a temporary file or a staging folder).
+fn hidden_under(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().map(|e| e.unwrap()) {
+        let path = e.path();
+        if e.file_name().to_string_lossy().starts_with('.') {
+            found.push(path);
+        } else if path.is_dir() {
+            found.extend(hidden_under(&path));
+        }
+    }
+    found
 }
 
 #[test]
@@ -185,6 +205,68 @@ fn a_screen_killed_mid_run_resumes_to_the_single_runs_result() {
     );
     assert!(third.contains("(0 computed in this run"), "{third}");
     assert_eq!(outputs(&out), outputs(one));
+}
+
+#[test]
+fn a_screen_killed_at_random_moments_and_resumed_each_time_ends_as_the_single_run() {
+    let ((_, one), took) = single_timed();
+    // Random moments, reproducible: the seed is printed, and EXOLINK_KILL_SEED replays it.
+    let seed: u64 = std::env::var("EXOLINK_KILL_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .subsec_nanos()
+                .into()
+        });
+    eprintln!("kill moments from EXOLINK_KILL_SEED={seed}");
+    let mut state = seed | 1;
+    let mut uniform = move || {
+        // xorshift64*: enough for spreading kill times.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let t = tempfile::tempdir().unwrap();
+    let out = t.path().join("killed");
+    let mut args: Vec<String> = SCREEN.iter().map(|s| s.to_string()).collect();
+    args.extend(["--quiet".into(), "--out".into(), out.display().to_string()]);
+    let mut kills = 0;
+    for _ in 0..5 {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_exolink"))
+            .args(&args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Anywhere in the first 60 % of a whole run: before the folder exists, while a
+        // leg or the manifest is half-written, during the report.
+        std::thread::sleep(took.mul_f64(0.6 * uniform()));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success() || o.status.code().is_none(),
+            "a run between kills failed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // The last run goes to the end: the full options, as the folder may hold no
+    // manifest yet when the first kill came early.
+    ok(&exolink(&args), "the run after the kills");
+    assert_eq!(outputs(&out), outputs(one), "{kills} kills (EXOLINK_KILL_SEED={seed})");
+    // What the killed runs left (temporary files, staging folders) is gone.
+    assert_eq!(hidden_under(&out), Vec::<PathBuf>::new(), "EXOLINK_KILL_SEED={seed}");
+    assert!(
+        hidden_under(t.path()).is_empty(),
+        "beside the folder: {:?}",
+        hidden_under(t.path())
+    );
 }
 
 #[test]

@@ -28,7 +28,14 @@ impl std::str::FromStr for LegId {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || format!("`{s}` is not an atlas leg id such as 8-123 (links-number)");
-        let (l, i) = s.trim().split_once('-').ok_or_else(bad)?;
+        let (l, i) = s.split_once('-').ok_or_else(bad)?;
+        // Only the canonical spelling: an id names a file (`legs/8-123.json`) and a row,
+        // so `08-123`, `8-+123` or ` 8-123` would be a second name for one leg.
+        let canonical =
+            |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) && (t == "0" || !t.starts_with('0'));
+        if !canonical(l) || !canonical(i) {
+            return Err(bad());
+        }
         let links: usize = l.parse().map_err(|_| bad())?;
         let index: usize = i.parse().map_err(|_| bad())?;
         if !matches!(links, 6 | 8 | 10) {
@@ -292,4 +299,29 @@ pub fn design(
         id: id.to_string(),
         poses,
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::expect_used)]
+mod tests {
+    use super::LegId;
+
+    #[test]
+    fn a_leg_id_has_one_spelling() {
+        assert_eq!("8-123".parse::<LegId>(), Ok(LegId { links: 8, index: 123 }));
+        assert_eq!("6-0".parse::<LegId>(), Ok(LegId { links: 6, index: 0 }));
+        assert_eq!("10-7".parse::<LegId>(), Ok(LegId { links: 10, index: 7 }));
+        for bad in [
+            "8-+1", " 8-288", "8-288 ", "08-288", "8-0288", "8--1", "8-", "-1", "8", "8-1-2", "８-1",
+        ] {
+            let e = bad.parse::<LegId>().expect_err(bad);
+            assert!(e.contains("is not an atlas leg id"), "{bad}: {e}");
+        }
+        assert!(
+            "7-1"
+                .parse::<LegId>()
+                .expect_err("7 links")
+                .contains("6-, 8- and 10-link")
+        );
+    }
 }
