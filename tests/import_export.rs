@@ -277,6 +277,37 @@ proptest! {
 }
 
 #[test]
+fn one_design_gives_one_dxf_byte_for_byte_with_no_clock_in_it() {
+    // The dxf crate stamps the clock and random GUIDs into every header: a sharded
+    // screen's merge then differed from one run in `machine/parts.dxf` alone.
+    use exolink::io::export::{DxfOptions, dxf};
+    let d = exolink::Design::thesis();
+    let a = dxf(&d, 0.0, &DxfOptions::default()).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1100));
+    assert!(
+        a == dxf(&d, 0.0, &DxfOptions::default()).unwrap(),
+        "two exports of one design differ"
+    );
+    let mut longer = d.clone();
+    let i = longer.linkage.param_id("l10").unwrap();
+    longer.set_value(i, 420.0).unwrap();
+    let b = dxf(&longer, 0.0, &DxfOptions::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let read = |bytes: &[u8], name: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        ::dxf::Drawing::load_file(&path).unwrap().header
+    };
+    let (ha, hb) = (read(&a, "a.dxf"), read(&b, "b.dxf"));
+    // Another drawing, another fingerprint; no clock: the Unix epoch (to the second a
+    // Julian-day double holds).
+    assert_ne!(ha.fingerprint_guid, hb.fingerprint_guid);
+    assert_ne!(ha.fingerprint_guid, ::uuid::Uuid::nil());
+    assert!(ha.creation_date_universal.timestamp().abs() <= 1);
+    assert!(ha.update_date_universal.timestamp().abs() <= 1);
+}
+
+#[test]
 fn the_assembly_dxf_has_a_layer_per_link_closed_outlines_and_holes_at_the_joints() {
     use exolink::io::export::{DxfLayout, DxfOptions, dxf, link_layer};
     let d = exolink::Design::thesis();

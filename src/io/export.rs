@@ -514,6 +514,29 @@ fn draw_adjustment(d: &mut DxfWriter, layer: &str, a: &crate::io::parts::Adjustm
 /// repairs: entities carry no transparency code (R2004's group 440, written as 0,
 /// draws everything invisible in some readers) and every symbol-table head gets a
 /// handle (the crate writes none; readers then report "invalid table head handle").
+/// The DXF header's creation and update dates: `SOURCE_DATE_EPOCH` (seconds since
+/// 1970, the reproducible-builds convention) where set, else the epoch itself — never
+/// the clock, so that one design always gives the same bytes (a sharded screen's merge
+/// and one run agree file for file). The dates carry no part of the design.
+fn set_dates(h: &mut dxf::Header) {
+    use chrono::TimeZone;
+    let secs = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .unwrap_or(0);
+    let Some(utc) = chrono::Utc.timestamp_opt(secs, 0).single() else {
+        return;
+    };
+    // The "local" dates are the same wall-clock reading, whatever the machine's zone.
+    let Some(local) = chrono::Local.from_local_datetime(&utc.naive_utc()).earliest() else {
+        return;
+    };
+    h.creation_date = local;
+    h.update_date = local;
+    h.creation_date_universal = utc;
+    h.update_date_universal = utc;
+}
+
 struct DxfWriter {
     d: dxf::Drawing,
     layers: Vec<String>,
@@ -525,6 +548,7 @@ impl DxfWriter {
         // R2000: LWPOLYLINE and $INSUNITS exist, transparency (R2004) does not.
         d.header.version = dxf::enums::AcadVersion::R2000;
         d.header.default_drawing_units = dxf::enums::Units::Millimeters;
+        set_dates(&mut d.header);
         Self { d, layers: Vec::new() }
     }
 
@@ -578,12 +602,34 @@ impl DxfWriter {
         self.put(layer, dxf::entities::EntityType::Text(e));
     }
 
-    fn finish(self) -> Result<Vec<u8>, ExportError> {
+    fn finish(mut self) -> Result<Vec<u8>, ExportError> {
+        // The drawing's GUIDs (dxf draws them at random) from its content: one drawing,
+        // one set of bytes.
+        self.d.header.fingerprint_guid = uuid::Uuid::nil();
+        self.d.header.version_guid = uuid::Uuid::nil();
+        let bytes = self.save()?;
+        let (a, b) = (
+            fnv1a64(&bytes, 0xcbf2_9ce4_8422_2325),
+            fnv1a64(&bytes, 0x84222325cbf29ce4),
+        );
+        self.d.header.fingerprint_guid = uuid::Uuid::from_u64_pair(a, b);
+        self.d.header.version_guid = uuid::Uuid::from_u64_pair(b, a);
+        self.save()
+    }
+
+    fn save(&self) -> Result<Vec<u8>, ExportError> {
         let mut out = Vec::new();
         self.d.save(&mut out).map_err(|e| ExportError::Dxf(e.to_string()))?;
         let text = String::from_utf8(out).map_err(|e| ExportError::Dxf(e.to_string()))?;
         Ok(table_head_handles(&text).into_bytes())
     }
+}
+
+/// The FNV-1a hash of `bytes` from the offset basis `basis`.
+fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {
+    bytes
+        .iter()
+        .fold(basis, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Gives every `TABLE` head a handle (group 5) and owner (330 = 0) after its name,
