@@ -62,15 +62,16 @@ fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{}/{name}: {e}", dir.display()))
 }
 
-/// The outputs a screen folder ends with, by name (the survivors' project files and the
-/// legs' design files too).
+/// The outputs a screen folder ends with, by name (the survivors' project files, the
+/// legs' design files and the machine to build's files too).
 fn outputs(dir: &Path) -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = ["ranking.csv", "ranking.json", "report.html"]
         .iter()
         .map(|n| (n.to_string(), read(dir, n)))
         .collect();
-    let mut projects: Vec<PathBuf> = ["survivors", "designs"]
+    let mut projects: Vec<PathBuf> = ["survivors", "designs", "machine"]
         .iter()
+        .filter(|d| dir.join(d).is_dir())
         .flat_map(|d| std::fs::read_dir(dir.join(d)).unwrap())
         .map(|e| e.unwrap().path())
         .collect();
