@@ -13,6 +13,50 @@ use std::time::{Duration, Instant};
 pub trait Clock: Sync {
     /// Time since the run started.
     fn elapsed(&self) -> Duration;
+
+    /// Whether another thread may read the clock to enforce a deadline ([`with_deadline`]):
+    /// false for a clock whose reads move it ([`StepClock`]).
+    fn can_be_watched(&self) -> bool {
+        true
+    }
+}
+
+/// Runs `work` with a stop flag that is raised when `cancel` is, or when `clock` passes
+/// `deadline`: the phases of a run that take a cancel flag but do not read the clock
+/// themselves (a polish, a refit, sizing springs) then end on time, keeping their best
+/// so far. A named thread watches the clock every few milliseconds; without a deadline,
+/// or on a clock that cannot be watched, `work` gets `cancel` itself.
+pub fn with_deadline<R>(
+    cancel: &AtomicBool,
+    clock: &dyn Clock,
+    deadline: Option<Duration>,
+    work: impl FnOnce(&AtomicBool) -> R,
+) -> R {
+    let Some(deadline) = deadline.filter(|_| clock.can_be_watched()) else {
+        return work(cancel);
+    };
+    let stop = AtomicBool::new(false);
+    let done = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let watch = || {
+            while !done.load(Ordering::Relaxed) {
+                let left = deadline.saturating_sub(clock.elapsed());
+                if cancel.load(Ordering::Relaxed) || left.is_zero() {
+                    stop.store(true, Ordering::Relaxed);
+                    return;
+                }
+                std::thread::sleep(left.min(Duration::from_millis(5)));
+            }
+        };
+        // Without a watcher (the system refused a thread) the work still stops on cancel.
+        let watching = std::thread::Builder::new()
+            .name("exolink-deadline".into())
+            .spawn_scoped(scope, watch)
+            .is_ok();
+        let r = work(if watching { &stop } else { cancel });
+        done.store(true, Ordering::Relaxed);
+        r
+    })
 }
 
 /// The wall clock, from when it was made.
@@ -54,6 +98,10 @@ impl Clock for StepClock {
     fn elapsed(&self) -> Duration {
         let n = self.reads.fetch_add(1, Ordering::Relaxed) + 1;
         self.step.saturating_mul(u32::try_from(n).unwrap_or(u32::MAX))
+    }
+
+    fn can_be_watched(&self) -> bool {
+        false
     }
 }
 
@@ -127,6 +175,10 @@ impl<S: Send> Clock for Control<S> {
     fn elapsed(&self) -> Duration {
         let paused = self.paused_for.lock().map(|p| *p).unwrap_or_default();
         self.clock.elapsed().saturating_sub(paused)
+    }
+
+    fn can_be_watched(&self) -> bool {
+        self.clock.can_be_watched()
     }
 }
 
@@ -346,5 +398,49 @@ mod tests {
         job.pause();
         job.cancel();
         assert!(job.join().is_ok());
+    }
+
+    /// Spins until `stop` is raised; the spins it took.
+    fn until(stop: &AtomicBool) -> u64 {
+        let mut n = 0;
+        while !stop.load(Ordering::Relaxed) {
+            n += 1;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        n
+    }
+
+    #[test]
+    fn work_that_reads_no_clock_is_stopped_at_the_deadline_or_by_cancel() {
+        let clock = Manual(AtomicU64::new(0));
+        let cancel = AtomicBool::new(false);
+        std::thread::scope(|s| {
+            // The clock passes the 3 s deadline while the work spins.
+            s.spawn(|| {
+                std::thread::sleep(Duration::from_millis(30));
+                clock.0.store(3, Ordering::SeqCst);
+            });
+            let spins = with_deadline(&cancel, &clock, Some(Duration::from_secs(3)), until);
+            assert!(spins > 0);
+        });
+        assert!(!cancel.load(Ordering::Relaxed), "the user's flag is left alone");
+        // Cancel stops it too, before the deadline.
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                std::thread::sleep(Duration::from_millis(30));
+                cancel.store(true, Ordering::SeqCst);
+            });
+            with_deadline(&cancel, &clock, Some(Duration::from_secs(60)), until);
+        });
+        // No deadline, or a clock whose reads move it: the work gets the cancel flag.
+        let flag = AtomicBool::new(false);
+        let same = |f: &AtomicBool| std::ptr::eq(f, &flag);
+        assert!(with_deadline(&flag, &clock, None, same));
+        assert!(with_deadline(
+            &flag,
+            &StepClock::new(Duration::from_secs(1)),
+            Some(Duration::ZERO),
+            same
+        ));
     }
 }

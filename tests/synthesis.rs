@@ -514,3 +514,52 @@ fn time_spent_paused_is_not_budget() {
     assert_eq!(out.generations, 10);
     assert!(out.elapsed_s < 1.0, "{} s of budget counted", out.elapsed_s);
 }
+
+#[test]
+fn the_final_polish_ends_at_the_budget_it_does_not_read() {
+    // The polish (Gauss–Newton, Nelder–Mead, the per-gait refit) reads no clock: a
+    // 3 s budget used to end after seconds more of polish (10.9 s), as many as its
+    // evaluation count took. The clock here jumps to the budget at generation 3;
+    // the polish of a million evaluations must then stop at once.
+    let gait = Gait::thesis();
+    let d112 = Design::thesis();
+    let problem = Problem::new(&d112, &gait, ProblemSettings::default()).unwrap();
+    // From D112 (feasible in the thesis's problem): the best is feasible, so it is polished.
+    let settings = Settings {
+        budget: Some(Duration::from_secs(1)),
+        polish_evaluations: 1_000_000,
+        local_search_every: 0,
+        starts: vec![problem.genes(&d112.values)],
+        ..Settings::default()
+    };
+    let clock = HandClock(std::sync::atomic::AtomicU64::new(0));
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let mut searched = 0;
+            let out =
+                exolink::synthesis::run_with_clock(&problem, &settings, &AtomicBool::new(false), &clock, |p, _| {
+                    if p.generation == 3 {
+                        clock.0.store(1_000, std::sync::atomic::Ordering::Relaxed);
+                        searched = p.evaluations;
+                        // Time for the watcher to see the clock (it looks every 5 ms).
+                        std::thread::sleep(Duration::from_millis(100));
+                    }
+                });
+            let _ = tx.send((out, searched));
+        });
+        let (out, searched) = rx
+            .recv_timeout(Duration::from_secs(300))
+            .expect("the polish ran on past the budget");
+        assert_eq!(out.stopped, StopReason::Budget);
+        assert_eq!(out.generations, 3);
+        assert!(out.feasible);
+        // The search's evaluations and at most a step of each polish, where the polish
+        // to convergence takes thousands.
+        assert!(
+            out.evaluations - searched <= 50,
+            "{} polish evaluations",
+            out.evaluations - searched
+        );
+    });
+}

@@ -624,6 +624,8 @@ pub fn adjustables_curve(
     let all = &problem.adjustable;
     let mut points: Vec<CurvePoint> = Vec::with_capacity(all.len() + 1);
     for k in 0..=all.len() {
+        // Each point's budget covers its set-up too (fitting the start to every gait).
+        let began = std::time::Instant::now();
         // A link not yet adjustable is still built within its slot's range, so the
         // machine one point hands on is one the next can be.
         let mut bounds = problem.bounds.clone();
@@ -643,6 +645,7 @@ pub fn adjustables_curve(
         );
         let mut settings = run.clone();
         settings.starts.extend(p.genes_of_gaits(&start));
+        settings.budget = run.budget.map(|b| b.saturating_sub(began.elapsed()));
         let out = super::run(&p, &settings, cancel, |_, _| {});
         let gaits = if out.gaits.is_empty() {
             p.case_outcomes(&p.genes(&out.best.values))

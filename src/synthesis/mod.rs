@@ -364,18 +364,50 @@ pub fn run(
     run_with_clock(problem, settings, cancel, &WallClock::start(), on_generation)
 }
 
-/// As [`run`], with the budget measured on `clock`.
+/// Share of a time budget kept for the final polish (when there is one): the search
+/// stops at the rest, and the polish, which reads no clock, is stopped at the budget.
+pub const POLISH_SHARE: f64 = 0.15;
+
+/// As [`run`], with the budget measured on `clock`. The budget is a cap: every phase
+/// (the first population, the search, the polishes and refits) ends by it, give or
+/// take one evaluation batch.
 pub fn run_with_clock(
     problem: &Problem,
     settings: &Settings,
     cancel: &AtomicBool,
+    clock: &dyn Clock,
+    on_generation: impl FnMut(&Progress, &Candidate),
+) -> Outcome {
+    crate::job::with_deadline(cancel, clock, settings.budget, |stop| {
+        search_and_polish(problem, settings, (cancel, stop), clock, on_generation)
+    })
+}
+
+/// The search's share of the budget: all of it, less [`POLISH_SHARE`] with a polish.
+fn search_budget(settings: &Settings) -> Option<Duration> {
+    settings.budget.map(|b| {
+        if settings.polish_evaluations > 0 {
+            b.mul_f64(1.0 - POLISH_SHARE)
+        } else {
+            b
+        }
+    })
+}
+
+/// [`run_with_clock`]'s work: `cancel` is the user's (a cancelled run skips the final
+/// polish), `stop` is also raised at the budget (for the phases that read no clock).
+fn search_and_polish(
+    problem: &Problem,
+    settings: &Settings,
+    (cancel, stop): (&AtomicBool, &AtomicBool),
     clock: &dyn Clock,
     mut on_generation: impl FnMut(&Progress, &Candidate),
 ) -> Outcome {
     let mut rng = Rng::new(settings.seed);
     // Invariant: a population under 8 cannot run JADE; `Settings::check` refuses it.
     let np = settings.population.clamp(POPULATION.0, POPULATION.1);
-    let out_of_time = || cancel.load(Ordering::Relaxed) || settings.budget.is_some_and(|b| clock.elapsed() >= b);
+    let budget = search_budget(settings);
+    let out_of_time = || stop.load(Ordering::Relaxed) || budget.is_some_and(|b| clock.elapsed() >= b);
     let mut evaluations: u64 = 0;
     let mut history = Vec::new();
 
@@ -422,14 +454,7 @@ pub fn run_with_clock(
             },
         );
         let target_reached = settings.target_j.is_some_and(|t| best.f.feasible() && best.f.j <= t);
-        if let Some(reason) = stop_reason(
-            cancel,
-            target_reached,
-            generation,
-            settings.generations,
-            settings.budget,
-            clock,
-        ) {
+        if let Some(reason) = stop_reason(cancel, target_reached, generation, settings.generations, budget, clock) {
             stopped = reason;
             break;
         }
@@ -439,8 +464,8 @@ pub fn run_with_clock(
         };
         generation += 1;
         let due = settings.local_search_every > 0 && generation % settings.local_search_every == 0;
-        if due && !cancel.load(Ordering::Relaxed) {
-            evaluations += polish_best(problem, &mut pop, cancel);
+        if due && !stop.load(Ordering::Relaxed) {
+            evaluations += polish_best(problem, &mut pop, stop);
         }
         if settings.restart_after == 0 || generation - mark.1 < settings.restart_after {
             continue;
@@ -474,17 +499,17 @@ pub fn run_with_clock(
     }
     let mut best = niches.best_with(best_member(&pop)).clone();
     if best.f.feasible() && settings.polish_evaluations > 0 && stopped != StopReason::Cancelled {
-        let (x, f, n) = constrained_gauss_newton(problem, &best.x, best.f, settings.polish_evaluations, cancel);
+        let (x, f, n) = constrained_gauss_newton(problem, &best.x, best.f, settings.polish_evaluations, stop);
         evaluations += n;
         if f.better_than(&best.f) {
             best = Member { x, f };
         }
-        let (x, f, n) = nelder_mead(problem, &best.x, best.f, settings.polish_evaluations, cancel);
+        let (x, f, n) = nelder_mead(problem, &best.x, best.f, settings.polish_evaluations, stop);
         evaluations += n;
         if f.better_than(&best.f) {
             best = Member { x, f };
         }
-        let (x, f, n) = problem.refit_gaits(&best.x, best.f, settings.polish_evaluations / 10, cancel);
+        let (x, f, n) = problem.refit_gaits(&best.x, best.f, settings.polish_evaluations / 10, stop);
         evaluations += n;
         best = Member { x, f };
         history.push(Some(best.f.j));

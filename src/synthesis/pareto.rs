@@ -866,18 +866,43 @@ fn search_budget(co: &CoDesign, settings: &ParetoSettings) -> Option<Duration> {
     })
 }
 
-/// Gives every front design its optimal springs (in parallel, in order), counts energy
-/// and peak torque with them, and keeps the designs that stay non-dominated. A design
-/// whose springs cannot be optimised keeps its bare figures and no springs.
-fn spring_stage(co: &CoDesign, archive: &mut Vec<Point>) {
-    let cases: Vec<Option<crate::dynamics::SpringCase>> =
-        archive.par_iter().map(|p| co.optimal_springs(&p.values)).collect();
-    for (p, c) in archive.iter_mut().zip(cases) {
-        if let Some(c) = c {
-            p.objectives[1] = c.energy_j;
-            p.objectives[2] = c.peak_torque_nm;
-            p.springs = Some(c);
-        }
+/// Gives every front design its optimal springs (in parallel, best J first), counts
+/// energy and peak torque with them, and keeps the designs that stay non-dominated. A
+/// design whose springs cannot be optimised keeps its bare figures and no springs. Once
+/// `stop` is raised (the budget is spent) no further design is sized, and those left
+/// unsized leave the front — unless none was sized, when the bare front stays whole.
+fn spring_stage(
+    co: &CoDesign,
+    archive: &mut Vec<Point>,
+    stop: &AtomicBool,
+    left: impl Fn() -> Option<Duration> + Sync,
+) {
+    use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+    archive.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
+    // The longest sizing so far (ns): one is not started when less time than that is left.
+    let longest = AtomicU64::new(0);
+    let size = |p: &Point| {
+        let t = std::time::Instant::now();
+        let c = co.optimal_springs(&p.values);
+        longest.fetch_max(u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX), Relaxed);
+        c
+    };
+    let in_time = || !stop.load(Relaxed) && left().is_none_or(|l| l.as_nanos() >= u128::from(longest.load(Relaxed)));
+    // None: not reached in time; Some(None): its springs cannot be optimised.
+    let cases: Vec<Option<Option<crate::dynamics::SpringCase>>> =
+        archive.par_iter().map(|p| in_time().then(|| size(p))).collect();
+    if cases.iter().any(Option::is_some) {
+        let sized = std::mem::take(archive).into_iter().zip(cases);
+        *archive = sized
+            .filter_map(|(mut p, c)| {
+                if let Some(c) = c.as_ref()? {
+                    p.objectives[1] = c.energy_j;
+                    p.objectives[2] = c.peak_torque_nm;
+                    p.springs = Some(c.clone());
+                }
+                Some(p)
+            })
+            .collect();
     }
     let all = std::mem::take(archive);
     for (i, p) in all.iter().enumerate() {
@@ -967,11 +992,27 @@ pub fn run_with_clock(
     search(co, settings, cancel, clock, on_generation)
 }
 
-/// One co-design search (GDE3 with tracking starts and polish).
+/// One co-design search (GDE3 with tracking starts and polish). Its budget is a cap:
+/// the phases that read no clock (tracking starts, polishes, the spring stage) are
+/// stopped at it.
 fn search(
     co: &CoDesign,
     settings: &ParetoSettings,
     cancel: &AtomicBool,
+    clock: &dyn Clock,
+    on_generation: impl FnMut(&Progress, &[Point]),
+) -> Outcome {
+    crate::job::with_deadline(cancel, clock, settings.budget, |stop| {
+        search_until(co, settings, (cancel, stop), clock, on_generation)
+    })
+}
+
+/// [`search`]'s work: `cancel` decides the stop reason, `stop` (also raised at the
+/// budget) ends the phases that read no clock.
+fn search_until(
+    co: &CoDesign,
+    settings: &ParetoSettings,
+    (cancel, stop): (&AtomicBool, &AtomicBool),
     clock: &dyn Clock,
     mut on_generation: impl FnMut(&Progress, &[Point]),
 ) -> Outcome {
@@ -981,7 +1022,7 @@ fn search(
     let mut archive: Vec<Point> = Vec::new();
     // Each tracking start's design goes onto the front as soon as it is found, so that
     // the front so far is never empty for long.
-    let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, cancel, |x, evaluations| {
+    let (tracked, mut evaluations) = tracking_starts(co, settings, &mut rng, stop, |x, evaluations| {
         let mut s = co.problem.scratch();
         let p = co.evaluate(x, &mut s);
         offer(co, &mut archive, &p, settings.archive);
@@ -1055,20 +1096,14 @@ fn search(
             }
         }
         if generation % POLISH_EVERY == 0 {
-            evaluations += polish(
-                co,
-                &mut next,
-                &mut archive,
-                (settings.archive, &limit),
-                &mut rng,
-                cancel,
-            );
+            evaluations += polish(co, &mut next, &mut archive, (settings.archive, &limit), &mut rng, stop);
         }
         pop = truncate(next, np);
         generation += 1;
     };
     if co.springs == SpringMode::Both && stopped != StopReason::Cancelled {
-        spring_stage(co, &mut archive);
+        let left = || settings.budget.map(|b| b.saturating_sub(clock.elapsed()));
+        spring_stage(co, &mut archive, stop, left);
     }
     archive.sort_by(|a, b| a.objectives[0].total_cmp(&b.objectives[0]));
     Outcome {
