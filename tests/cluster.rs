@@ -14,34 +14,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-/// A small screen of every 6-link leg: few generations, a weak reference (D112 with a
-/// 45 mm crank) so that some legs have machines.
-const SCREEN: [&str; 24] = [
-    "--links",
-    "6",
-    "--study",
-    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/d112_long_crank.json"),
-    "--generations",
-    "10",
-    "--population",
-    "12",
-    "--poses",
-    "300",
-    "--polish",
-    "100",
-    "--survivors",
-    "2",
-    "--codesign-generations",
-    "40",
-    "--codesign-population",
-    "16",
-    "--seeds",
-    "2",
-    "--seed",
-    "5",
-    "--max-j",
-    "2",
-];
+/// A small screen of every 6-link leg.
+const SCREEN: [&str; 24] = common::SMALL_SCREEN;
 
 const EXOLINK: &str = env!("CARGO_BIN_EXE_exolink");
 const SBATCH_SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/atlas-screen.sbatch");

@@ -230,3 +230,33 @@ pub fn mechanical_energy(
         })
         .sum()
 }
+
+/// A small atlas screen's options (after `atlas screen`, with `--links 6`, before any
+/// `--legs`): few generations against a weak reference, D112 with a 45 mm crank
+/// (J ≈ 0.70 rad²), that so few generations can clear, so that some legs have machines.
+pub const SMALL_SCREEN: [&str; 24] = [
+    "--links",
+    "6",
+    "--study",
+    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/d112_long_crank.json"),
+    "--generations",
+    "10",
+    "--population",
+    "12",
+    "--poses",
+    "300",
+    "--polish",
+    "100",
+    "--survivors",
+    "2",
+    "--codesign-generations",
+    "40",
+    "--codesign-population",
+    "16",
+    "--seeds",
+    "2",
+    "--seed",
+    "5",
+    "--max-j",
+    "2",
+];

@@ -6,39 +6,12 @@ use super::common::exolink;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-/// A small screen: four 6-link legs (dyads only and one with a triad), few
-/// generations, against a weak reference (D112 with a 45 mm crank, J ≈ 0.70 rad²)
-/// that so few generations can clear, so that some legs have machines.
-const SCREEN: [&str; 28] = [
-    "atlas",
-    "screen",
-    "--links",
-    "6",
-    "--legs",
-    "6-1,6-3,6-6,6-13",
-    "--study",
-    concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/d112_long_crank.json"),
-    "--generations",
-    "10",
-    "--population",
-    "12",
-    "--poses",
-    "300",
-    "--polish",
-    "100",
-    "--survivors",
-    "2",
-    "--codesign-generations",
-    "40",
-    "--codesign-population",
-    "16",
-    "--seeds",
-    "2",
-    "--seed",
-    "5",
-    "--max-j",
-    "2",
-];
+/// A small screen of four 6-link legs (dyads only and one with a triad).
+static SCREEN: std::sync::LazyLock<Vec<&'static str>> = std::sync::LazyLock::new(|| {
+    let mut v = vec!["atlas", "screen", "--legs", "6-1,6-3,6-6,6-13"];
+    v.extend(super::common::SMALL_SCREEN);
+    v
+});
 
 /// [`SCREEN`] with `extra` options: one [`SCREEN`] has takes the new value.
 fn run(extra: &[&str], out: &Path) -> std::process::Output {
@@ -366,7 +339,7 @@ fn the_ranking_is_by_machine_and_the_machine_to_build_re_measured_is_what_the_re
     let (_, one) = single();
     let ranking: serde_json::Value = serde_json::from_str(&read(one, "ranking.json")).unwrap();
     let legs = ranking["ranking"].as_array().unwrap();
-    let study = SCREEN[7];
+    let study = SCREEN[SCREEN.iter().position(|a| *a == "--study").unwrap() + 1];
     let reference = json(&["analyze", study, "--json"]);
     let ref_j = reference["objective_j"].as_f64().unwrap();
     // Every leg whose J stage passed (feasible, J no worse than the study's design's)
