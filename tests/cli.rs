@@ -457,3 +457,140 @@ fn the_desktop_entry_opens_project_files_with_exolink() {
     );
     assert!(mime.contains(r#"<glob pattern="*.exoproj"/>"#), "{mime}");
 }
+
+/// Whether `text` holds Rust debug formatting: `Some(…)`, `None` as a word, or a
+/// struct's `Name { field: … }`.
+fn debug_formatting(text: &str) -> Option<String> {
+    let words: Vec<&str> = text.split(|c: char| !c.is_alphanumeric() && c != '_').collect();
+    if text.contains("Some(") || words.contains(&"None") {
+        return text
+            .lines()
+            .find(|l| l.contains("Some(") || l.contains("None"))
+            .map(str::to_string);
+    }
+    text.lines()
+        .find(|l| {
+            l.match_indices(" { ").any(|(i, _)| {
+                let before = l[..i].chars().last().is_some_and(char::is_alphanumeric);
+                let after = &l[i + 3..];
+                before && after.split_whitespace().next().is_some_and(|w| w.ends_with(':'))
+            })
+        })
+        .map(str::to_string)
+}
+
+#[test]
+fn no_command_prints_rust_debug_formatting() {
+    // `springs` used to print "Clutched { smooth_per_s: Some(300.0) } springs".
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let bovi = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/gait_bovi2011.csv");
+    let set = common::shared_data()
+        .join("normative/fda_gait_39boys_mean.csv")
+        .display()
+        .to_string();
+    let (g, p, x) = (d("g.json"), d("p"), d("x.json"));
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["analyze"],
+        vec!["dynamics"],
+        vec!["springs"],
+        vec!["springs", "--linear"],
+        vec!["pendulum"],
+        vec!["types"],
+        vec!["atlas", "--links", "6"],
+        vec!["atlas", "show", "8-86"],
+        vec!["gait", "import", bovi, "--out", &g],
+        vec!["synth", "--generations", "3", "--seed", "1", "--out", &x, "--force"],
+        vec![
+            "synth",
+            "--gait",
+            bovi,
+            "--gait",
+            bovi,
+            "--generations",
+            "2",
+            "--seed",
+            "1",
+        ],
+        vec!["analyze", "--gait", &set],
+        vec!["pareto", "--generations", "3", "--seed", "1", "--out", &p],
+        vec!["pd", "--starts", "1"],
+    ];
+    for args in runs {
+        let out = exolink(&args);
+        for (stream, text) in [("stdout", &out.stdout), ("stderr", &out.stderr)] {
+            let text = String::from_utf8_lossy(text);
+            if let Some(line) = debug_formatting(&text) {
+                panic!("`exolink {}` {stream}: {line}", args.join(" "));
+            }
+        }
+    }
+    // The scanner itself finds what it is for.
+    assert!(debug_formatting("Design D, Clutched { smooth_per_s: Some(300.0) } springs").is_some());
+    assert!(debug_formatting("objective: None").is_some());
+    assert!(debug_formatting("Springs { k: 3 }").is_some());
+    assert!(debug_formatting("J 0.05 (feasible), none left; {braces} ok").is_none());
+}
+
+#[test]
+fn scripts_install_puts_man_pages_and_completions_in_a_clean_home() {
+    // The install step a newcomer runs, into an empty HOME, for the binary under test.
+    let home = tempfile::tempdir().unwrap();
+    let out = Command::new("bash")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/install"))
+        .arg("--no-build")
+        .env("HOME", home.path())
+        .env_remove("XDG_DATA_HOME")
+        .env_remove("XDG_CONFIG_HOME")
+        .env("EXOLINK", env!("CARGO_BIN_EXE_exolink"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let data = home.path().join(".local/share");
+    // A page per command and subcommand, each a man page of that command.
+    for (page, says) in [
+        ("exolink.1", "exolink"),
+        ("exolink-analyze.1", "Evaluate a design against a reference gait"),
+        ("exolink-atlas-screen.1", "\\-\\-seeds"),
+        ("exolink-gait-import.1", "\\-\\-stride"),
+    ] {
+        let text = std::fs::read_to_string(data.join("man/man1").join(page)).unwrap_or_else(|e| panic!("{page}: {e}"));
+        assert!(
+            text.contains(".TH ") && text.contains(says),
+            "{page}: {}",
+            &text[..text.len().min(300)]
+        );
+    }
+    // man itself renders one, where it is installed.
+    if let Ok(o) = Command::new("man")
+        .arg("-l")
+        .arg(data.join("man/man1/exolink-synth.1"))
+        .env("MANPAGER", "cat")
+        .env("PAGER", "cat")
+        .output()
+    {
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.contains("--budget"), "man -l: {text}");
+    }
+    // bash completes a subcommand from its first letters.
+    let bash = data.join("bash-completion/completions/exolink");
+    let script = format!(
+        "source {}; COMP_WORDS=(exolink an); COMP_CWORD=1; _exolink exolink an exolink; echo \"${{COMPREPLY[@]}}\"",
+        bash.display()
+    );
+    let o = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let words = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        words.split_whitespace().any(|w| w == "analyze"),
+        "{words}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for f in [
+        data.join("zsh/site-functions/_exolink"),
+        home.path().join(".config/fish/completions/exolink.fish"),
+        data.join("applications/exolink.desktop"),
+        data.join("mime/packages/exolink-mime.xml"),
+    ] {
+        assert!(f.is_file(), "{} missing", f.display());
+    }
+}

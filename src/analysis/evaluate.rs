@@ -596,6 +596,19 @@ pub enum GrashofClass {
     NonGrashof,
 }
 
+impl std::fmt::Display for GrashofClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            GrashofClass::CrankRocker => "crank–rocker",
+            GrashofClass::DoubleCrank => "double crank",
+            GrashofClass::DoubleRocker => "double rocker",
+            GrashofClass::RockerCrank => "rocker–crank",
+            GrashofClass::ChangePoint => "change point",
+            GrashofClass::NonGrashof => "non-Grashof",
+        })
+    }
+}
+
 /// A four-bar loop in the linkage (a dyad between a point on the crank and a ground
 /// pivot) and its Grashof classification.
 #[derive(Clone, Debug, Serialize, PartialEq)]

@@ -187,7 +187,7 @@ pub fn report_text(design: &Design, gait: &Gait, e: &Evaluation, xi: f64) -> Str
         for f in &e.four_bars {
             let _ = writeln!(
                 s,
-                "  {:<12} {:>7.2} {:>7.2} {:>7.2} {:>7.2}  {:?}{}",
+                "  {:<12} {:>7.2} {:>7.2} {:>7.2} {:>7.2}  {}{}",
                 f.name,
                 f.ground_mm,
                 f.input_mm,

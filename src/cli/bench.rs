@@ -238,8 +238,8 @@ fn evaluations_to_beat_the_thesis(co: &exolink::synthesis::pareto::CoDesign, a: 
         ("--dominate thesis", &beat, 0),
     ] {
         println!(
-            "{what}: evaluations (and seconds) to a design at least as good as D112, budget {:?}:",
-            a.budget
+            "{what}: evaluations (and seconds) to a design at least as good as D112, budget {:.0} s:",
+            a.budget.as_secs_f64()
         );
         let mut found = Vec::new();
         for seed in a.first_seed as u64..(a.first_seed + a.seeds) as u64 {

@@ -94,7 +94,7 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         report.columns[0], report.columns[1], report.columns[2]
     );
     println!(
-        "  units: {:?}{}; knee {}",
+        "  units: {}{}; knee {}",
         report.units,
         if report.units_detected { " (detected)" } else { "" },
         if report.knee_negated {
@@ -104,7 +104,7 @@ pub(crate) fn gait_command(g: GaitCommand) -> Result<()> {
         }
     );
     println!(
-        "  stride: {} … {} ({:?}, {}), {} samples",
+        "  stride: {} … {} ({}, {}), {} samples",
         report.stride[0], report.stride[1], report.time_base, report.stride_from, report.samples_in_stride
     );
     if report.strides.len() > 1 {

@@ -24,6 +24,7 @@ mod pareto;
 mod pd;
 mod pendulum;
 mod procedure;
+mod reference;
 mod render;
 mod screen;
 mod springs;
@@ -196,6 +197,18 @@ pub(crate) enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print the shell completion script for SHELL (`scripts/install` puts it in place).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the command reference as Markdown (what `docs/cli.md` holds).
+    Reference,
+    /// Write the man pages (`exolink.1`, one `exolink-COMMAND.1` per command) into DIR.
+    Manpages {
+        /// The folder to write them into (made if missing).
+        dir: PathBuf,
+    },
 }
 
 /// What `exolink atlas` does with one leg.
@@ -335,6 +348,20 @@ pub(crate) fn run(cli: Cli) -> Result<()> {
             json,
             svg,
         }) => types(outputs, leg, json, svg.as_deref()),
+        Some(Command::Completions { shell }) => {
+            print!("{}", reference::completions(shell));
+            Ok(())
+        }
+        Some(Command::Reference) => {
+            print!("{}", reference::markdown());
+            Ok(())
+        }
+        Some(Command::Manpages { dir }) => {
+            for p in reference::manpages(&dir)? {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
         Some(Command::Synth(a)) => synth(&a),
         Some(Command::Procedure(a)) => procedure(&a),
         Some(Command::Bench(a)) => bench(&a),

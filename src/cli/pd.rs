@@ -89,12 +89,7 @@ pub(crate) fn pd(a: &PdArgs) -> Result<()> {
         );
     }
     println!("largest timing error: {:.2} % of the cycle", 100.0 * r.max_timing_error);
-    println!(
-        "energies from each start: {:?}",
-        r.starts_energy_j
-            .iter()
-            .map(|e| (e * 1e4).round() / 1e4)
-            .collect::<Vec<_>>()
-    );
+    let energies: Vec<String> = r.starts_energy_j.iter().map(|e| format!("{e:.4}")).collect();
+    println!("energies from each start (J): {}", energies.join(", "));
     Ok(())
 }

@@ -99,7 +99,7 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
         return Ok(());
     }
     println!(
-        "Design {} at {:.3} × normal speed, {:?} springs (optimised in {:.2} s)",
+        "Design {} at {:.3} × normal speed, {} springs (optimised in {:.2} s)",
         design.name, speed, kind, elapsed
     );
     println!(

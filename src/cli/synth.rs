@@ -251,7 +251,7 @@ pub(crate) fn synth(a: &SynthArgs) -> Result<()> {
         );
     } else {
         println!(
-            "{} generations ({} restarts), {} evaluations in {:.2} s ({:.0} evaluations/s); stopped: {:?}",
+            "{} generations ({} restarts), {} evaluations in {:.2} s ({:.0} evaluations/s); stopped by {}",
             outcome.generations,
             outcome.restarts,
             outcome.evaluations,
@@ -391,7 +391,7 @@ pub(crate) fn gaits_text(
     let worst = js.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let _ = writeln!(
         s,
-        "worst J {:.6}, weighted mean J {:.6} (objective: {:?})",
+        "worst J {:.6}, weighted mean J {:.6} (objective: {})",
         worst,
         exolink::synthesis::SetObjective::Mean.combine(&js, &problem.gait_weights()),
         objective

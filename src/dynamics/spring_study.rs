@@ -66,6 +66,18 @@ pub enum SpringKind {
     Unclutched,
 }
 
+impl std::fmt::Display for SpringKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SpringKind::Clutched { smooth_per_s: Some(s) } => {
+                write!(f, "clutched (released smoothly, sharpness {} /s)", crate::text::num(*s))
+            }
+            SpringKind::Clutched { smooth_per_s: None } => f.write_str("clutched (released at once)"),
+            SpringKind::Unclutched => f.write_str("unclutched"),
+        }
+    }
+}
+
 impl SpringStudy {
     /// The study of a linkage with a mass model and a crank motion (no springs).
     pub fn of_linkage(

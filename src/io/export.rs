@@ -992,7 +992,7 @@ pub fn report_html(doc: &Document) -> Result<String, ExportError> {
     for f in &e.four_bars {
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:?}{}</td></tr>",
+            "<tr><td>{}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{:.2}</td><td>{}{}</td></tr>",
             xml_escape(&f.name),
             f.ground_mm,
             f.input_mm,

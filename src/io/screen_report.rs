@@ -556,9 +556,9 @@ fn report_html(dir: &ScreenDir, ranked: &[LegResult], build: Option<&MachineToBu
     let reference = build.map(|b| &b.reference);
     let _ = writeln!(
         o,
-        "<h2>How it was screened</h2><p>{} legs of {:?} links on the study's gait ({}); seed {}. J stage: population {}, first round {} generations (×{} per halving round), {} random poses per mode, {} polish evaluations; {} J stages from unrelated seeds for a leg with a cut group. Every leg whose best design is feasible with J no worse than the study's design's is co-designed ({} × {} generations) under the machine limits: J no worse and footprint within the study's design's, the study's transmission limit on every Assur group and its hole spacing. Legs rank by their best machine: the least energy, peak torque on ties.</p>",
+        "<h2>How it was screened</h2><p>{} legs of {} links on the study's gait ({}); seed {}. J stage: population {}, first round {} generations (×{} per halving round), {} random poses per mode, {} polish evaluations; {} J stages from unrelated seeds for a leg with a cut group. Every leg whose best design is feasible with J no worse than the study's design's is co-designed ({} × {} generations) under the machine limits: J no worse and footprint within the study's design's, the study's transmission limit on every Assur group and its hole spacing. Legs rank by their best machine: the least energy, peak torque on ties.</p>",
         ranked.len(),
-        s.links,
+        s.links.iter().map(usize::to_string).collect::<Vec<_>>().join(" and "),
         xml_escape(&dir.doc.gait.gait.source),
         s.seed,
         s.population,

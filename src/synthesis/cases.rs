@@ -37,6 +37,15 @@ pub enum SetObjective {
     Mean,
 }
 
+impl std::fmt::Display for SetObjective {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SetObjective::Worst => "the worst gait's J",
+            SetObjective::Mean => "the weighted mean J",
+        })
+    }
+}
+
 impl SetObjective {
     /// The objective of per-gait `js` with normalised `weights`.
     pub fn combine(self, js: &[f64], weights: &[f64]) -> f64 {

@@ -255,6 +255,18 @@ pub enum StopReason {
     Cancelled,
 }
 
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StopReason::Generations => "the generation limit",
+            StopReason::Budget => "the time budget",
+            StopReason::Evaluations => "the evaluation limit",
+            StopReason::Target => "the target J, reached",
+            StopReason::Cancelled => "cancelled",
+        })
+    }
+}
+
 /// The result of a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Outcome {

@@ -41,6 +41,16 @@ pub enum AngleUnit {
     CentiRadians,
 }
 
+impl std::fmt::Display for AngleUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            AngleUnit::Degrees => "degrees",
+            AngleUnit::Radians => "radians",
+            AngleUnit::CentiRadians => "hundredths of a radian",
+        })
+    }
+}
+
 impl AngleUnit {
     fn to_rad(self) -> f64 {
         match self {
@@ -61,6 +71,16 @@ pub enum TimeBase {
     Percent,
     /// Gait phase as a fraction (0–1).
     Fraction,
+}
+
+impl std::fmt::Display for TimeBase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TimeBase::Seconds => "seconds",
+            TimeBase::Percent => "percent of the cycle",
+            TimeBase::Fraction => "fraction of the cycle",
+        })
+    }
 }
 
 /// How to read a source.

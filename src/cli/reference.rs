@@ -1,0 +1,166 @@
+//! What the program says about itself, generated from its clap definitions so that it
+//! cannot drift: the command reference `docs/cli.md` (`exolink reference`; a test
+//! fails when the file is stale), man pages and shell completions (`exolink manpages DIR`,
+//! `exolink completions SHELL`, which `scripts/install` puts in place).
+
+use super::{Cli, Path, Result};
+use clap::CommandFactory;
+use std::fmt::Write;
+
+/// The command reference, one section per command and subcommand, every option with
+/// its value, meaning, default (marked as the default) and allowed values.
+pub(crate) fn markdown() -> String {
+    let mut out = String::from(
+        "# exolink command reference\n\n\
+         Generated from the program's own option definitions: `cargo test` fails when this \
+         file is out of date, and `UPDATE_DOCS=1 cargo test --bin exolink reference` rewrites \
+         it. `exolink COMMAND --help` prints the same, and `man exolink-COMMAND` too once \
+         `scripts/install` has run.\n",
+    );
+    let mut cmd = Cli::command();
+    cmd.build();
+    section(&mut out, &cmd, "exolink", 2);
+    out
+}
+
+/// The visible subcommands of `cmd` (not `help`).
+fn subcommands(cmd: &clap::Command) -> impl Iterator<Item = &clap::Command> {
+    cmd.get_subcommands()
+        .filter(|s| !s.is_hide_set() && s.get_name() != "help")
+}
+
+fn section(out: &mut String, cmd: &clap::Command, path: &str, level: usize) {
+    let _ = write!(out, "\n{} `{path}`\n\n", "#".repeat(level));
+    if let Some(about) = cmd.get_long_about().or(cmd.get_about()) {
+        let _ = writeln!(out, "{}\n", about.to_string().trim());
+    }
+    let usage = cmd.clone().bin_name(path).render_usage().to_string();
+    let _ = writeln!(out, "```text\n{}\n```", usage.trim());
+    let args: Vec<&clap::Arg> = cmd
+        .get_arguments()
+        .filter(|a| !a.is_hide_set() && !matches!(a.get_id().as_str(), "help" | "version"))
+        .collect();
+    if !args.is_empty() {
+        out.push('\n');
+    }
+    for a in args {
+        let _ = writeln!(out, "- {}", argument(a));
+    }
+    for sub in subcommands(cmd) {
+        section(out, sub, &format!("{path} {}", sub.get_name()), (level + 1).min(4));
+    }
+}
+
+/// One option as a list item: `--name <VALUE>`, its help, its default, its values.
+fn argument(a: &clap::Arg) -> String {
+    let value = a
+        .get_value_names()
+        .map(|v| v.iter().map(|n| format!("<{n}>")).collect::<Vec<_>>().join(" "));
+    let takes_value = a.get_num_args().is_some_and(|n| n.takes_values());
+    let mut name = match (a.get_long(), a.get_short()) {
+        (Some(l), Some(s)) => format!("`-{s}`, `--{l}"),
+        (Some(l), None) => format!("`--{l}"),
+        (None, Some(s)) => format!("`-{s}"),
+        (None, None) => format!(
+            "`{}",
+            value.clone().unwrap_or_else(|| a.get_id().to_string().to_uppercase())
+        ),
+    };
+    let named = a.get_long().is_some() || a.get_short().is_some();
+    if let Some(v) = value.filter(|_| takes_value && named) {
+        name += &format!(" {v}");
+    }
+    name.push('`');
+    let help = a
+        .get_long_help()
+        .or(a.get_help())
+        .map(|h| h.to_string().split_whitespace().collect::<Vec<_>>().join(" "))
+        .unwrap_or_default();
+    let mut item = format!("{name} — {help}");
+    let defaults: Vec<String> = a
+        .get_default_values()
+        .iter()
+        .map(|d| d.to_string_lossy().into_owned())
+        .collect();
+    if !defaults.is_empty() && takes_value {
+        let _ = write!(item, " *Default: `{}`.*", defaults.join(" "));
+    }
+    let values: Vec<String> = a
+        .get_possible_values()
+        .iter()
+        .filter(|v| !v.is_hide_set())
+        .map(|v| format!("`{}`", v.get_name()))
+        .collect();
+    if !values.is_empty() && takes_value {
+        let _ = write!(item, " Values: {}.", values.join(", "));
+    }
+    if a.is_required_set() {
+        item += " Required.";
+    }
+    item
+}
+
+/// Writes `exolink.1` and one `exolink-COMMAND.1` per command (and subcommand) into
+/// `dir`, each through a temporary file and a rename; the files written.
+pub(crate) fn manpages(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let mut cmd = Cli::command();
+    cmd.build();
+    let mut written = Vec::new();
+    page(dir, &cmd, "exolink", &mut written)?;
+    Ok(written)
+}
+
+fn page(dir: &Path, cmd: &clap::Command, name: &str, written: &mut Vec<std::path::PathBuf>) -> Result<()> {
+    let named = cmd
+        .clone()
+        .name(name.to_string())
+        .bin_name(name.replace('-', " "))
+        .version(env!("CARGO_PKG_VERSION"));
+    let mut bytes = Vec::new();
+    clap_mangen::Man::new(named).render(&mut bytes)?;
+    let path = dir.join(format!("{name}.1"));
+    exolink::files::write_atomic(&path, &bytes)?;
+    written.push(path);
+    for sub in subcommands(cmd) {
+        page(dir, sub, &format!("{name}-{}", sub.get_name()), written)?;
+    }
+    Ok(())
+}
+
+/// The completion script for `shell`.
+pub(crate) fn completions(shell: clap_complete::Shell) -> String {
+    let mut bytes = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "exolink", &mut bytes);
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    #[test]
+    fn the_command_reference_in_docs_is_the_programs() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/cli.md");
+        let now = super::markdown();
+        if std::env::var("UPDATE_DOCS").as_deref() == Ok("1") {
+            std::fs::write(&path, &now).unwrap();
+        }
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            on_disk == now,
+            "docs/cli.md is not the program's reference: run `UPDATE_DOCS=1 cargo test --bin exolink reference`"
+        );
+        // Every command the program has is in it, with its options.
+        for (cmd, option) in [
+            ("exolink gait import", "--stride"),
+            ("exolink procedure", "--hip-budget"),
+            ("exolink bench", "--robust"),
+            ("exolink atlas screen", "--seeds"),
+        ] {
+            let at = now.find(&format!("`{cmd}`")).unwrap_or_else(|| panic!("{cmd} missing"));
+            let rest = &now[at..];
+            let end = rest[1..].find("\n#").map_or(rest.len(), |e| e + 1);
+            assert!(rest[..end].contains(&format!("`{option}")), "{cmd} lacks {option}");
+        }
+    }
+}
