@@ -284,6 +284,15 @@ fn dynamics_springs_and_pendulum_json() {
         let (on, off) = (s["t_on"].as_f64().unwrap(), s["t_off"].as_f64().unwrap());
         assert!((0.0..1.0).contains(&on) && (0.0..1.0).contains(&off));
     }
+    // A linear spring's stiffness is N/m, and its field says so.
+    let out = exolink(&["springs", "--case", "hip", "--linear", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v["cases"][0]["springs"][0];
+    assert!(
+        s["k_n_per_m"].as_f64().unwrap() > 0.0 && s.get("k_nm_per_rad").is_none(),
+        "{s}"
+    );
     let out = exolink(&["pendulum", "--json"]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();

@@ -94,6 +94,9 @@ pub(crate) struct ParetoArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// No progress lines (the front is still printed).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// `exolink pareto`.
@@ -180,7 +183,7 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     // Before the search: a run must not end by refusing its folder.
     exolink::files::check_output_folder(&a.out, front_file)?;
     let cancel = std::sync::atomic::AtomicBool::new(false);
-    let quiet = a.json;
+    let quiet = a.json || a.quiet;
     let progress = |p: &exolink::synthesis::pareto::Progress, _: &[exolink::synthesis::pareto::Point]| {
         if !quiet && p.generation.is_multiple_of(20) {
             eprintln!(

@@ -70,6 +70,8 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
         cases.retain(|c| c.case == a.case);
     }
     let unit = if a.linear { "N/m" } else { "N·m/rad" };
+    // The field names the stiffness's unit: a linear spring's is N/m.
+    let k_key = if a.linear { "k_n_per_m" } else { "k_nm_per_rad" };
     if a.dynamics.json {
         let out: Vec<Value> = cases
             .iter()
@@ -81,7 +83,7 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
                     "peak_torque_nm": c.peak_torque_nm,
                     "springs": c.springs.iter().map(|s| json!({
                         "output": s.spring.output,
-                        "k_nm_per_rad": s.spring.k_nm_per_rad,
+                        k_key: s.spring.k_nm_per_rad,
                         "t_on": s.t_on,
                         "t_off": s.t_off,
                         "engagement": s.spring.engagement,
