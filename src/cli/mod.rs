@@ -307,13 +307,26 @@ pub(crate) fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
     std::time::Duration::try_from_secs_f64(secs).map_err(|_| format!("`{s}` is too long a duration"))
 }
 
+/// The command line as parsed and as documented (`--help`, `docs/cli.md`, the man
+/// pages, the completions): the derived definitions with the defaults the program sets
+/// itself stated in their help.
+pub(crate) fn command() -> clap::Command {
+    use clap::CommandFactory;
+    Cli::command().mut_subcommand("atlas", |a| a.mut_subcommand("screen", state_defaults))
+}
+
+/// Parses the process's arguments against [`command`] (a usage error exits, as clap does).
+pub(crate) fn parse() -> Cli {
+    use clap::FromArgMatches;
+    Cli::from_arg_matches(&command().get_matches()).unwrap_or_else(|e| e.exit())
+}
+
 pub(crate) fn run(cli: Cli) -> Result<()> {
     match cli.command {
         None if cfg!(feature = "gui") => gui(None),
         None => {
             // A build without the app: the bare command explains itself.
-            use clap::CommandFactory;
-            Cli::command().print_help()?;
+            command().print_help()?;
             println!();
             Ok(())
         }
@@ -539,7 +552,6 @@ pub(crate) fn study_from_arg(arg: &str) -> Result<exolink::study::Document> {
 /// The file of `exolink FILE`: one argument that names an existing file. Anything else
 /// is a mistyped command, refused as clap would refuse it, with the commands listed.
 fn file_to_open(args: &[OsString]) -> Result<PathBuf> {
-    use clap::CommandFactory;
     let first = args.first().map(PathBuf::from).unwrap_or_default();
     if args.len() == 1 && first.is_file() {
         return Ok(first);
@@ -547,7 +559,7 @@ fn file_to_open(args: &[OsString]) -> Result<PathBuf> {
     if args.len() == 1 && (first.extension().is_some() || first.components().count() > 1) {
         anyhow::bail!("cannot open {}: no such file", first.display());
     }
-    let commands: Vec<String> = Cli::command()
+    let commands: Vec<String> = command()
         .get_subcommands()
         .filter(|c| !c.is_hide_set())
         .map(|c| c.get_name().to_string())

@@ -3,8 +3,7 @@
 //! fails when the file is stale), man pages and shell completions (`exolink manpages DIR`,
 //! `exolink completions SHELL`, which `scripts/install` puts in place).
 
-use super::{Cli, Path, Result};
-use clap::CommandFactory;
+use super::{Path, Result, command};
 use std::fmt::Write;
 
 /// The command reference, one section per command and subcommand, every option with
@@ -17,7 +16,7 @@ pub(crate) fn markdown() -> String {
          it. `exolink COMMAND --help` prints the same, and `man exolink-COMMAND` too once \
          `scripts/install` has run.\n",
     );
-    let mut cmd = Cli::command();
+    let mut cmd = command();
     cmd.build();
     section(&mut out, &cmd, "exolink", 2);
     out
@@ -104,7 +103,7 @@ fn argument(a: &clap::Arg) -> String {
 /// `dir`, each through a temporary file and a rename; the files written.
 pub(crate) fn manpages(dir: &Path) -> Result<Vec<std::path::PathBuf>> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
-    let mut cmd = Cli::command();
+    let mut cmd = command();
     cmd.build();
     let mut written = Vec::new();
     page(dir, &cmd, "exolink", &mut written)?;
@@ -131,13 +130,159 @@ fn page(dir: &Path, cmd: &clap::Command, name: &str, written: &mut Vec<std::path
 /// The completion script for `shell`.
 pub(crate) fn completions(shell: clap_complete::Shell) -> String {
     let mut bytes = Vec::new();
-    clap_complete::generate(shell, &mut Cli::command(), "exolink", &mut bytes);
+    clap_complete::generate(shell, &mut command(), "exolink", &mut bytes);
     String::from_utf8_lossy(&bytes).into_owned()
+}
+
+#[cfg(test)]
+/// What is wrong with the README's command synopses (its ```text blocks of `exolink …`
+/// lines) against the program: an option a command does not have, a bracketed value
+/// that is neither the option's default nor a placeholder (`N`, `MM`, `a|b`), a command
+/// the program has that no synopsis shows.
+pub(crate) fn readme_synopsis_problems(readme: &str) -> Vec<String> {
+    let mut root = command();
+    root.build();
+    let mut problems = Vec::new();
+    let mut shown: Vec<String> = Vec::new();
+    for line in synopsis_lines(readme) {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let mut cmd = &root;
+        let mut path = vec!["exolink".to_string()];
+        for w in &words[1..] {
+            match cmd.find_subcommand(w.trim_start_matches('[')) {
+                Some(sub) if !w.starts_with('-') => {
+                    path.push(sub.get_name().to_string());
+                    cmd = sub;
+                }
+                _ => break,
+            }
+        }
+        shown.push(path.join(" "));
+        problems.extend(option_problems(cmd, &path.join(" "), &words));
+    }
+    for p in all_paths(&root, "exolink") {
+        if !shown.iter().any(|s| s == &p) {
+            problems.push(format!("`{p}` is in no synopsis"));
+        }
+    }
+    problems
+}
+
+#[cfg(test)]
+/// The `exolink …` lines of the README's text blocks, each with its continuation lines.
+fn synopsis_lines(readme: &str) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut in_text = false;
+    for l in readme.lines() {
+        if l.starts_with("```") {
+            in_text = l == "```text";
+            continue;
+        }
+        if !in_text {
+            continue;
+        }
+        if l.starts_with("exolink") {
+            lines.push(l.to_string());
+        } else if l.starts_with(' ') {
+            if let Some(last) = lines.last_mut() {
+                last.push(' ');
+                last.push_str(l.trim());
+            }
+        }
+    }
+    lines
+}
+
+#[cfg(test)]
+fn option_problems(cmd: &clap::Command, path: &str, words: &[&str]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (i, w) in words.iter().enumerate() {
+        let Some(flag) = w.trim_start_matches('[').strip_prefix("--") else {
+            continue;
+        };
+        let flag = flag.trim_end_matches(']');
+        let Some(arg) = cmd.get_arguments().find(|a| a.get_long() == Some(flag)) else {
+            problems.push(format!("`{path}` has no --{flag}"));
+            continue;
+        };
+        let bracketed = w.starts_with('[');
+        let Some(value) = words
+            .get(i + 1)
+            .filter(|v| bracketed && !v.starts_with('-') && !v.starts_with('['))
+        else {
+            continue;
+        };
+        let value = value.trim_end_matches(']');
+        // `N`, `MM`, `WxH`, `a|b`, `ID,…`: a placeholder; a number is read as the default.
+        let placeholder = value.contains('|') || value.contains('…') || value.chars().any(|c| c.is_ascii_uppercase());
+        let defaults: Vec<String> = arg
+            .get_default_values()
+            .iter()
+            .map(|d| d.to_string_lossy().into_owned())
+            .collect();
+        let numeric = value.chars().next().is_some_and(|c| c.is_ascii_digit());
+        // A default the program sets itself (an option left unset means "the study's" or
+        // "the screen's") is stated in the option's help.
+        let help = arg
+            .get_long_help()
+            .or(arg.get_help())
+            .map(|h| h.to_string())
+            .unwrap_or_default();
+        let stated = help.contains("default")
+            && help
+                .split(|c: char| c.is_whitespace() || "();:[]`".contains(c))
+                .any(|t| t == value);
+        if numeric && !defaults.iter().any(|d| d == value) && !placeholder && !stated {
+            problems.push(format!(
+                "`{path}`: [--{flag} {value}] reads as the default, which is {}",
+                if defaults.is_empty() {
+                    "none".to_string()
+                } else {
+                    defaults.join(" ")
+                }
+            ));
+        }
+    }
+    problems
+}
+
+#[cfg(test)]
+/// Every visible command path, `exolink` itself aside.
+fn all_paths(cmd: &clap::Command, path: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for sub in subcommands(cmd) {
+        let p = format!("{path} {}", sub.get_name());
+        // A bare group of subcommands (`gait`) is shown by its subcommands.
+        let own = sub
+            .get_arguments()
+            .any(|a| !matches!(a.get_id().as_str(), "help" | "version"));
+        if own || !sub.has_subcommands() {
+            out.push(p.clone());
+        }
+        out.extend(all_paths(sub, &p));
+    }
+    out
 }
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    #[test]
+    fn the_readme_synopses_are_the_programs() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+        let problems = super::readme_synopsis_problems(&readme);
+        assert!(problems.is_empty(), "README.md:\n{}", problems.join("\n"));
+        // The checker finds what it is for.
+        let bad = "```text\nexolink render [--phase 0.25] [--wobble 3] --out FILE\n```\n";
+        let found = super::readme_synopsis_problems(bad);
+        assert!(found.iter().any(|p| p.contains("--phase 0.25")), "{found:?}");
+        assert!(found.iter().any(|p| p.contains("no --wobble")), "{found:?}");
+        assert!(
+            found.iter().any(|p| p.contains("`exolink synth` is in no synopsis")),
+            "{found:?}"
+        );
+    }
+
     #[test]
     fn the_command_reference_in_docs_is_the_programs() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/cli.md");

@@ -14,7 +14,7 @@ pub(crate) struct ScreenArgs {
     /// given must match the folder's.
     #[arg(long)]
     out: PathBuf,
-    /// Links per chain: 6, 8 or both (`6,8`); default both.
+    /// Links per chain: 6, 8 or both (`6,8`).
     #[arg(long, value_delimiter = ',', value_parser = atlas_links)]
     links: Vec<usize>,
     /// Only these legs (ids as `exolink atlas --list` prints them, comma-separated).
@@ -68,6 +68,34 @@ pub(crate) struct ScreenArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+/// `atlas screen`'s options with the defaults they take when not given stated in their
+/// help (they are `Option`s so that a resume compares only the options given, and so
+/// clap cannot show the defaults itself): read from [`ScreenSettings::default`], never
+/// written twice.
+pub(crate) fn state_defaults(cmd: clap::Command) -> clap::Command {
+    let d = ScreenSettings::default();
+    let links = d.links.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+    let stated: [(&str, String); 11] = [
+        ("links", links),
+        ("seed", d.seed.to_string()),
+        ("poses", d.poses.to_string()),
+        ("population", d.population.to_string()),
+        ("generations", d.generations.to_string()),
+        ("polish", d.polish.to_string()),
+        ("seeds", d.seeds.to_string()),
+        ("survivors", d.survivors.to_string()),
+        ("codesign_population", d.codesign_population.to_string()),
+        ("codesign_generations", d.codesign_generations.to_string()),
+        ("max_j", d.max_j.to_string()),
+    ];
+    stated.into_iter().fold(cmd, |cmd, (id, value)| {
+        cmd.mut_arg(id, |a| {
+            let help = a.get_help().map(ToString::to_string).unwrap_or_default();
+            a.help(format!("{help} [default: {value}]"))
+        })
+    })
 }
 
 impl ScreenArgs {
