@@ -183,11 +183,9 @@ fn synopsis_lines(readme: &str) -> Vec<String> {
         }
         if l.starts_with("exolink") {
             lines.push(l.to_string());
-        } else if l.starts_with(' ') {
-            if let Some(last) = lines.last_mut() {
-                last.push(' ');
-                last.push_str(l.trim());
-            }
+        } else if let Some(last) = lines.last_mut().filter(|_| l.starts_with(' ')) {
+            last.push(' ');
+            last.push_str(l.trim());
         }
     }
     lines
