@@ -177,8 +177,10 @@ fn every_numeric_option_of_every_command_fails_cleanly_or_works() {
     let mut cases: Vec<(Vec<String>, String, &str)> = Vec::new();
     for cmd in subcommands() {
         let options = value_options(&cmd);
+        // Commands whose only inputs are positional (a shell, a folder) or none.
+        let positional_only = ["pendulum", "completions", "reference", "manpages"];
         assert!(
-            !options.is_empty() || cmd[0] == "pendulum",
+            !options.is_empty() || positional_only.contains(&cmd[0].as_str()),
             "{cmd:?}: no options found in its help"
         );
         for opt in options {
