@@ -29,14 +29,19 @@ if ! command -v "$exe" >/dev/null; then
     echo "atlas-screen.sbatch: \`$exe\` not found on $(hostname): set EXOLINK=/path/to/exolink (sbatch --export=ALL,EXOLINK=…) or put exolink on PATH (cargo install --path .)" >&2
     exit 2
 fi
-if [ "${SLURM_ARRAY_TASK_MIN:-1}" != 1 ] || [ "$SLURM_ARRAY_TASK_MAX" != "$SLURM_ARRAY_TASK_COUNT" ]; then
-    echo "atlas-screen.sbatch: submit with --array=1-N (got ${SLURM_ARRAY_TASK_MIN:-?}-$SLURM_ARRAY_TASK_MAX, $SLURM_ARRAY_TASK_COUNT tasks)" >&2
-    exit 2
-fi
 export RAYON_NUM_THREADS="${SLURM_CPUS_PER_TASK:-1}"
 dir="${SCREEN_DIR:-screen}"
+out="$dir/shard-${SLURM_ARRAY_TASK_ID}"
 mkdir -p "$dir"
+if [ -f "$out/screen.json" ]; then
+    # A rerun (requeued, resubmitted): the folder knows its screen and shard; Slurm's
+    # view of the array (its task count) may have changed since the first run.
+    exec "$exe" atlas screen --quiet --out "$out"
+fi
+if [ "${SLURM_ARRAY_TASK_MIN:-1}" != 1 ]; then
+    echo "atlas-screen.sbatch: submit with --array=1-N (the tasks start at ${SLURM_ARRAY_TASK_MIN})" >&2
+    exit 2
+fi
 # shellcheck disable=SC2086 # SCREEN_ARGS is a list of options
 exec "$exe" atlas screen ${SCREEN_ARGS:-} --quiet \
-    --shard "${SLURM_ARRAY_TASK_ID}/${SLURM_ARRAY_TASK_COUNT}" \
-    --out "$dir/shard-${SLURM_ARRAY_TASK_ID}"
+    --shard "${SLURM_ARRAY_TASK_ID}/${SLURM_ARRAY_TASK_COUNT}" --out "$out"

@@ -252,6 +252,16 @@ impl LocalSlurm {
         Ok(String::from_utf8_lossy(&o.stdout).into_owned())
     }
 
+    /// What `scontrol show job` says of `id`'s state (`PENDING`, `RUNNING`,
+    /// `COMPLETED`, …; "" when it cannot say).
+    fn job_state(&self, id: &str) -> String {
+        let info = self.client("scontrol", &["show", "job", id]).unwrap_or_default();
+        info.split_whitespace()
+            .find_map(|w| w.strip_prefix("JobState="))
+            .unwrap_or_default()
+            .to_string()
+    }
+
     /// Submits the README's array in `work`, shards into `work/screen`: the job id.
     fn submit(&self, work: &Path, tasks: usize, screen_dir: &str) -> String {
         let array = format!("--array=1-{tasks}");
@@ -366,17 +376,45 @@ fn the_sbatch_array_under_a_real_slurm_merges_to_one_run_even_with_a_task_requeu
     slurm.client("scontrol", &["requeue", &task]).unwrap();
     // Slurm holds a requeued job back for two minutes; once it is pending again, let it
     // start now.
+    // (squeue can list no task for a moment while the requeue goes through, so the
+    // task's own state is what is waited on.)
     slurm
         .wait_for(
-            || {
-                slurm
-                    .client("squeue", &["-h", "-j", &task, "-o", "%t"])
-                    .is_ok_and(|o| o.trim() != "R" && o.trim() != "CG")
-            },
+            || slurm.job_state(&task) == "PENDING",
             "the requeued task to be pending",
         )
         .unwrap();
-    let _ = slurm.client("scontrol", &["update", &format!("jobid={task}"), "StartTime=now"]);
+    // The harder case: the array's other task ends first, so that Slurm describes the
+    // array to the rerun as what is left of it (its task count and range change).
+    let other = format!("{job}_2");
+    slurm
+        .wait_up_to(
+            Duration::from_secs(600),
+            || slurm.job_state(&other) == "COMPLETED",
+            "task 2 to end",
+        )
+        .unwrap();
+    slurm
+        .client("scontrol", &["update", &format!("jobid={task}"), "StartTime=now"])
+        .unwrap();
+    slurm
+        .wait_up_to(
+            Duration::from_secs(600),
+            || {
+                matches!(
+                    slurm.job_state(&task).as_str(),
+                    "COMPLETED" | "FAILED" | "CANCELLED" | "TIMEOUT"
+                )
+            },
+            "the requeued task to end",
+        )
+        .unwrap();
+    assert_eq!(
+        slurm.job_state(&task),
+        "COMPLETED",
+        "task 1's log: {}",
+        task_logs(w, &job, 2)[0]
+    );
     slurm.wait_job(&job);
     let info = slurm.client("scontrol", &["show", "job", &task]).unwrap_or_default();
     assert!(info.contains("Restarts=1"), "task 1 was not requeued: {info}");

@@ -133,7 +133,9 @@ impl ScreenArgs {
 pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
     let has_manifest = a.out.join(exolink::io::screen::MANIFEST).exists();
     let dir = if has_manifest {
-        let dir = ScreenDir::open(&a.out, None, a.shard)?;
+        // A shard's folder resumes as that shard unless --shard says otherwise.
+        let shard = a.shard.or(exolink::io::screen::folder_shard(&a.out)?);
+        let dir = ScreenDir::open(&a.out, None, shard)?;
         let wanted = a.over(&dir.settings);
         if wanted != dir.settings {
             return Err(exolink::io::screen::ScreenDirError::Mismatch {
@@ -144,7 +146,7 @@ pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
             .into());
         }
         match &a.study {
-            Some(study) => ScreenDir::open(&a.out, Some((load_study(Some(study))?, wanted)), a.shard)?,
+            Some(study) => ScreenDir::open(&a.out, Some((load_study(Some(study))?, wanted)), shard)?,
             None => dir,
         }
     } else {

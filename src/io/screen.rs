@@ -123,6 +123,12 @@ fn manifest_path(dir: &Path) -> PathBuf {
     dir.join(MANIFEST)
 }
 
+/// The shard a screen folder holds (`None`: a whole screen, or no screen there), so that
+/// a resume needs no option but the folder.
+pub fn folder_shard(dir: &Path) -> Result<Option<Shard>, ScreenDirError> {
+    Ok(read_manifest(dir)?.and_then(|m| m.shard))
+}
+
 fn read_manifest(dir: &Path) -> Result<Option<Manifest>, ScreenDirError> {
     let path = manifest_path(dir);
     if !path.exists() {
