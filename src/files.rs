@@ -505,6 +505,18 @@ impl Drop for StagedDir {
     }
 }
 
+/// The FNV-1a 64-bit offset basis.
+pub const FNV_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a, 64 bits, from `basis` ([`FNV_BASIS`] for the standard hash): a digest that is
+/// the same on every build and platform, for checksums and identifiers derived from
+/// content (not for security).
+pub fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {
+    bytes
+        .iter()
+        .fold(basis, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

@@ -1269,6 +1269,60 @@ fn the_layout_survives_a_resize_and_the_linkage_stays_in_view() {
     h.snapshot_options("app_1024x700_after_resizes", &app_snapshot_options());
 }
 
+/// The canvas's screen box (points) of every joint of the drawn design over the cycle.
+fn drawn_screen_box(h: &mut Harness<'static, ExolinkApp>) -> egui::Rect {
+    let mut b = egui::Rect::NOTHING;
+    for k in 0..24 {
+        h.state_mut().anim.phase = f64::from(k) / 24.0;
+        let app = h.state();
+        for j in 0..app.good_design().linkage.joints.len() {
+            b.extend_with(app.joint_screen_pos(j).unwrap());
+        }
+    }
+    h.state_mut().anim.phase = 0.0;
+    b
+}
+
+#[test]
+fn the_canvas_frames_a_design_that_replaces_the_one_shown_and_the_one_an_undo_brings_back() {
+    // A result applied, an atlas leg opened and an undo all replace the design drawn; the
+    // view then frames the new one (every joint over the cycle on the canvas, and not
+    // shrunk to a corner of it) without the user pressing F.
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(dir.path());
+    h.run();
+    let framed = |h: &mut Harness<'static, ExolinkApp>, what: &str| {
+        h.run();
+        let b = drawn_screen_box(h);
+        let rect = h.state().canvas_rect().unwrap();
+        assert!(
+            rect.contains_rect(b),
+            "{what}: the linkage {b:?} is not all on the canvas {rect:?}"
+        );
+        assert!(
+            b.width() >= 0.4 * rect.width() || b.height() >= 0.4 * rect.height(),
+            "{what}: the linkage {b:?} is shrunk to a corner of the canvas {rect:?}"
+        );
+    };
+    framed(&mut h, "D112 at start");
+    // D112 at twice its size (every length doubled): a design no longer in the view.
+    let mut big = Design::thesis();
+    for (p, v) in big.linkage.params.iter().zip(big.values.iter_mut()) {
+        if p.unit == exolink::linkage::model::Unit::Millimetre {
+            *v *= 2.0;
+        }
+    }
+    h.state_mut().edit(Command::ReplaceDesign(big), None);
+    framed(&mut h, "D112 doubled, replacing D112");
+    assert!(h.state_mut().undo());
+    framed(&mut h, "D112 again after the undo");
+    // An atlas leg as the Atlas tab opens it (its own random dimensions).
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let leg = exolink::structure::atlas::describe::design("8-37".parse().unwrap(), 1..=8, 2_500, &cancel).unwrap();
+    h.state_mut().edit(Command::ReplaceDesign(leg), None);
+    framed(&mut h, "atlas leg 8-37");
+}
+
 #[test]
 fn reset_layout_brings_back_the_default_panels() {
     let dir = tempfile::tempdir().unwrap();
@@ -1713,7 +1767,7 @@ fn warnings_in_the_summary_move_no_widget_below_them() {
     // The feasibility line says why.
     h.state_mut().edit(Command::SetParam { index: l10, value: v }, None);
     h.run();
-    h.get_by_label("yes");
+    h.get_by_label("feasible");
 }
 
 #[test]

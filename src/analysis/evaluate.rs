@@ -143,6 +143,26 @@ fn vec_at(d: &Option<(Rows<'_>, Rows<'_>)>, i: usize) -> (f64, f64) {
     }
 }
 
+/// An output's angle error θ_exo − θ_ref at sample `i` as the unnormalised complex
+/// number (x, y) whose argument it is: u · conj(w) · g · conj(q), with u the measured
+/// direction, w the one it is measured from, g = e^{i·offset} and q the reference
+/// direction. The one kernel of J, its residuals and its fast path.
+#[inline(always)]
+fn error_at(
+    u: &Option<(Rows<'_>, Rows<'_>)>,
+    w: &Option<(Rows<'_>, Rows<'_>)>,
+    g: Vec2,
+    q: (f64, f64),
+    i: usize,
+) -> (f64, f64) {
+    let (ux, uy) = vec_at(u, i);
+    let (wx, wy) = vec_at(w, i);
+    let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
+    let (qx, qy) = q;
+    let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
+    (zx * mx - zy * my, zx * my + zy * mx)
+}
+
 /// Whole-revolution constraint values of one design, from
 /// [`Evaluator::feasibility`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -396,8 +416,7 @@ impl Evaluator {
         let lk = p.linkage();
         let mut j_sum = 0.0;
         for (k, o) in lk.outputs.iter().enumerate() {
-            // θ_exo − θ_ref = arg(u · conj(w) · e^{i·offset} · conj(q)), u the measured
-            // direction, w the one it is measured from, q the reference direction.
+            // θ_exo − θ_ref = arg(error_at(…)).
             let g = Vec2::from_angle(p.output_offsets()[k]);
             let q = &self.reference_dirs[k];
             let (u, w) = (
@@ -407,12 +426,7 @@ impl Evaluator {
             let mut sum = 0.0;
             let mut slow = false;
             for i in 0..n {
-                let (ux, uy) = vec_at(&u, i);
-                let (wx, wy) = vec_at(&w, i);
-                let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
-                let (qx, qy) = q[i];
-                let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
-                let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                let (x, y) = error_at(&u, &w, g, q[i], i);
                 // tan(e/2) = y / (|z| + x): well conditioned for any |e| < π.
                 let th = y / ((x * x + y * y).sqrt() + x);
                 t[i] = th;
@@ -426,12 +440,7 @@ impl Evaluator {
                 // valid.
                 for i in 0..n {
                     if !(t[i].abs() <= FAST_ATAN_LIMIT) {
-                        let (ux, uy) = vec_at(&u, i);
-                        let (wx, wy) = vec_at(&w, i);
-                        let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
-                        let (qx, qy) = q[i];
-                        let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
-                        let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                        let (x, y) = error_at(&u, &w, g, q[i], i);
                         let e = y.atan2(x);
                         sum += e * e;
                     }
@@ -458,12 +467,7 @@ impl Evaluator {
                 direction_rows(p, batch, o.relative_to),
             );
             for i in 0..n {
-                let (ux, uy) = vec_at(&u, i);
-                let (wx, wy) = vec_at(&w, i);
-                let (zx, zy) = (ux * wx + uy * wy, uy * wx - ux * wy);
-                let (qx, qy) = q[i];
-                let (mx, my) = (g.x * qx + g.y * qy, g.y * qx - g.x * qy);
-                let (x, y) = (zx * mx - zy * my, zx * my + zy * mx);
+                let (x, y) = error_at(&u, &w, g, q[i], i);
                 out.push(sw * y.atan2(x));
             }
         }

@@ -218,7 +218,7 @@ pub fn report_text(design: &Design, gait: &Gait, e: &Evaluation, xi: f64) -> Str
     }
     let _ = writeln!(
         s,
-        "\nFeasible (closes everywhere, margin ≥ {xi} mm, crank-rocker loops, joints within limits): {}",
+        "\nFeasible for the thesis's problem (closes everywhere, margin ≥ {xi} mm, crank-rocker loops, joints within limits): {}",
         if e.feasible(xi) { "yes" } else { "no" }
     );
     s

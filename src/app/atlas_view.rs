@@ -148,16 +148,8 @@ impl ExolinkApp {
             }
         });
         let task = b.rows.get_or_insert_with(|| Task::spawn("atlas legs", |_, _| rows()));
-        let all = match task.poll() {
-            None => {
-                ui.spinner();
-                return false;
-            }
-            Some(Err(e)) => {
-                ui.label(e.clone());
-                return false;
-            }
-            Some(Ok(r)) => r.clone(),
+        let Some(all) = task.ready_or_show(ui).cloned() else {
+            return false;
         };
         let shown: Vec<&AtlasRow> = all
             .iter()
@@ -245,7 +237,7 @@ impl ExolinkApp {
                     Ok(d) => {
                         let code = d.linkage.configuration_code();
                         self.edit(Command::ReplaceDesign(d), None);
-                        self.fit_requested = true;
+                        self.framing.request_fit();
                         self.toast(format!("atlas leg {id} (configuration {code}): dimensions that assemble; run synthesis to fit the gait"));
                         true
                     }

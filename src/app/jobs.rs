@@ -60,6 +60,22 @@ impl<T: Send + 'static> Task<T> {
         self.result.as_ref()
     }
 
+    /// The result once it is in; until then a spinner, and after a failure its message,
+    /// in `ui` (`None` in both cases).
+    pub fn ready_or_show(&mut self, ui: &mut egui::Ui) -> Option<&T> {
+        match self.poll() {
+            None => {
+                ui.spinner();
+                None
+            }
+            Some(Err(e)) => {
+                ui.colored_label(ui.visuals().error_fg_color, e.clone());
+                None
+            }
+            Some(Ok(r)) => Some(r),
+        }
+    }
+
     /// True while the thread runs.
     pub fn running(&self) -> bool {
         self.result.is_none() && !self.job.is_finished()

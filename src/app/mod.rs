@@ -9,6 +9,7 @@ pub mod canvas;
 mod codesign;
 mod dialogs;
 mod file_browser;
+mod framing;
 mod gait_set_view;
 mod import_view;
 pub mod jobs;
@@ -211,12 +212,8 @@ pub struct ExolinkApp {
     analysed: Option<Document>,
     /// Animation.
     pub anim: Animation,
-    view: Option<View>,
-    fit_requested: bool,
-    /// Canvas size (points) at the last fit, and whether the user has zoomed or panned
-    /// since: a resized canvas refits the linkage unless the user placed the view.
-    fitted: Option<[f32; 2]>,
-    view_moved: bool,
+    /// The canvas's view and what it frames.
+    framing: framing::Framing,
     /// Forget the panels' sizes next frame (View → Reset layout).
     reset_layout: bool,
     hover: Option<usize>,
@@ -295,10 +292,7 @@ impl ExolinkApp {
                 playing: false,
                 looping: true,
             },
-            view: None,
-            fit_requested: true,
-            fitted: None,
-            view_moved: false,
+            framing: framing::Framing::new(),
             reset_layout: false,
             hover: None,
             drag: None,
@@ -475,7 +469,7 @@ impl ExolinkApp {
                 self.remove_autosave();
                 self.path = Some(path.to_path_buf());
                 self.add_recent(path);
-                self.fit_requested = true;
+                self.framing.request_fit();
                 self.refresh();
                 self.toast(format!("Opened {}", path.display()));
                 true
@@ -598,7 +592,7 @@ impl ExolinkApp {
                 // The unsaved work was saved or let go: its autosave goes with it.
                 self.remove_autosave();
                 self.path = None;
-                self.fit_requested = true;
+                self.framing.request_fit();
                 self.refresh();
             }
             Pending::Open(Some(p)) => {
@@ -693,7 +687,7 @@ impl ExolinkApp {
         match crate::io::project::load(&p) {
             Ok(doc) => {
                 self.edit(Command::ReplaceDocument(Box::new(doc)), None);
-                self.fit_requested = true;
+                self.framing.request_fit();
                 // Still the study of the file it was opened from (unsaved).
                 let link = autosave::link_of(&p);
                 if let Ok(f) = std::fs::read_to_string(&link) {
@@ -883,7 +877,7 @@ impl ExolinkApp {
             self.step_frame(1);
         }
         if pressed(&keys::FIT) {
-            self.fit_requested = true;
+            self.framing.request_fit();
         }
     }
 
@@ -1006,11 +1000,11 @@ impl ExolinkApp {
                     .clicked()
                     && first_pass(ui)
                 {
-                    self.fit_requested = true;
+                    self.framing.request_fit();
                 }
                 if ui.button("Reset layout").clicked() && first_pass(ui) {
                     self.reset_layout = true;
-                    self.fit_requested = true;
+                    self.framing.request_fit();
                 }
                 ui.checkbox(&mut self.prefs.traces, "Joint traces");
                 ui.checkbox(&mut self.prefs.leg, "Leg overlay");
@@ -1179,27 +1173,8 @@ impl ExolinkApp {
         let design_for_pose = preview.as_ref().map_or(&self.good, |p| &p.design);
         let pose = design_for_pose.prepare().pose_at_phase(phase).ok();
         let joint_names = design_for_pose.linkage.joints.clone();
-        let resized = self
-            .fitted
-            .is_some_and(|f| (f[0] - size[0]).abs() > 1.0 || (f[1] - size[1]).abs() > 1.0);
-        if resized && !self.view_moved {
-            self.fit_requested = true;
-        }
-        if self.fit_requested || self.view.is_none() {
-            let b = self
-                .analysis
-                .as_ref()
-                .and_then(|a| a.traces.bounds())
-                .unwrap_or((Vec2::new(-200.0, -400.0), Vec2::new(400.0, 100.0)));
-            self.view = Some(View::fit(b.0, b.1, size, 30.0));
-            self.fit_requested = false;
-            self.fitted = Some(size);
-            self.view_moved = false;
-        }
-        let mut view = self.view.unwrap_or(View {
-            center: Vec2::ZERO,
-            scale: 1.0,
-        });
+        let fallback = self.analysis.as_ref().and_then(|a| a.traces.bounds());
+        let mut view = self.framing.frame(design_for_pose, size, fallback);
         // Zoom about the pointer, pan with the secondary or middle button or on empty space.
         if response.hovered() {
             let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
@@ -1207,7 +1182,7 @@ impl ExolinkApp {
                 let factor = f64::from(zoom) * (f64::from(scroll) / 200.0).exp();
                 if (factor - 1.0).abs() > 1e-6 {
                     view.zoom_at(factor, [at.x - rect.min.x, at.y - rect.min.y], size);
-                    self.view_moved = true;
+                    self.framing.moved = true;
                 }
             }
         }
@@ -1247,7 +1222,7 @@ impl ExolinkApp {
                 }
                 None => {
                     let d = response.drag_delta();
-                    self.view_moved |= d != egui::Vec2::ZERO;
+                    self.framing.moved |= d != egui::Vec2::ZERO;
                     view.center = Vec2::new(
                         view.center.x - f64::from(d.x) / view.scale,
                         view.center.y + f64::from(d.y) / view.scale,
@@ -1260,9 +1235,9 @@ impl ExolinkApp {
             self.end_gesture();
         }
         if response.double_clicked() {
-            self.fit_requested = true;
+            self.framing.request_fit();
         }
-        self.view = Some(view);
+        self.framing.view = Some(view);
         self.last_canvas = Some((rect, view));
         let scene = Arc::new(match &pose {
             Some(p) => self.scene_at(p, preview.as_ref()),

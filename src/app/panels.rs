@@ -420,9 +420,15 @@ impl ExolinkApp {
             ui.label("Min singularity margin");
             ui.label(format!("{:.2} mm", ev.sweep.min_margin_mm()));
             ui.end_row();
-            ui.label("Feasible (ξ = 5 mm)");
-            let why = infeasible_because(ev, 5.0);
-            one_line(ui, why.map_or_else(|| "yes".into(), |w| format!("no: {w}")), None);
+            // The thesis's feasibility, at the study's ξ; the buildable limits follow.
+            let xi = self.doc().settings.xi_mm;
+            ui.label(format!("Thesis problem (ξ {} mm)", crate::text::num(xi)));
+            let why = infeasible_because(ev, xi);
+            one_line(
+                ui,
+                why.map_or_else(|| "feasible".into(), |w| format!("infeasible: {w}")),
+                None,
+            );
             ui.end_row();
         });
         if let Some(m) = &a.metrics {
@@ -1121,7 +1127,7 @@ impl ExolinkApp {
         }
         let Some(d) = job.result_design().cloned() else { return };
         self.edit(Command::ReplaceDesign(d), None);
-        self.fit_requested = true;
+        self.framing.request_fit();
     }
 
     pub(super) fn collect_job_results(&mut self) {
@@ -1334,7 +1340,7 @@ impl ExolinkApp {
             });
         if let Some(i) = open {
             self.edit(Command::ReplaceDesign(r.table[i].result.clone()), None);
-            self.fit_requested = true;
+            self.framing.request_fit();
         }
     }
 
@@ -1418,7 +1424,7 @@ impl ExolinkApp {
             match design_of_type(&t, &code) {
                 Ok(d) => {
                     self.edit(Command::ReplaceDesign(d), None);
-                    self.fit_requested = true;
+                    self.framing.request_fit();
                     self.toast(format!(
                         "{}{code}: dimensions that assemble; run synthesis to fit the gait",
                         t.display_name()

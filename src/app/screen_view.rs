@@ -215,16 +215,8 @@ impl ExolinkApp {
         let Some(task) = &mut b.results else {
             return false;
         };
-        let loaded = match task.poll() {
-            None => {
-                ui.spinner();
-                return false;
-            }
-            Some(Err(e)) => {
-                ui.colored_label(ui.visuals().error_fg_color, e.clone());
-                return false;
-            }
-            Some(Ok(r)) => r.clone(),
+        let Some(loaded) = task.ready_or_show(ui).cloned() else {
+            return false;
         };
         // While a screen runs its progress says it all; the folder's state is of before.
         if !running {
@@ -318,7 +310,7 @@ impl ExolinkApp {
                 );
                 let name = d.name.clone();
                 self.edit(Command::ReplaceDesign(d), None);
-                self.fit_requested = true;
+                self.framing.request_fit();
                 self.toast(format!("{name} opened"));
                 true
             }

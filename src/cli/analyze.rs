@@ -185,17 +185,17 @@ fn print_limits(doc: &exolink::study::Document, m: &exolink::analysis::metrics::
     .flatten()
     .collect();
     if set.is_empty() {
-        println!("\nLimits: the thesis's problem (no transmission or hole limit)");
+        println!("\nBuildable limits: none (this study is the thesis's problem)");
         return;
     }
     let short: Vec<String> = doc.short_of_limits(m).into_iter().flatten().collect();
     println!(
-        "\nLimits: {} — {}",
+        "\nBuildable limits, this study's on top of the thesis's problem ({}): {}",
         set.join(", "),
         if short.is_empty() {
             "met".to_string()
         } else {
-            short.join("; ")
+            format!("not met — {}", short.join("; "))
         }
     );
 }

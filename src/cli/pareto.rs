@@ -27,8 +27,8 @@ pub(crate) struct ParetoArgs {
     /// number of threads; default: the study's (1).
     #[arg(long)]
     seed: Option<u64>,
-    /// Time budget, e.g. 60s, 10m; default: 60 s, none when --generations or
-    /// --evaluations is given.
+    /// Time budget of the whole run — search, springs and writing the front (5 % of it) —
+    /// e.g. 60s, 10m; default: 60 s, none when --generations or --evaluations is given.
     #[arg(long, value_parser = parse_duration)]
     budget: Option<std::time::Duration>,
     /// Stop after this many generations (also).
@@ -164,9 +164,13 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         gene_starts: co.problem.genes_of_gaits(&fits).into_iter().collect(),
         seed: a.seed.unwrap_or(of_study.seed),
         population: a.population,
-        budget: a.budget.or_else(|| {
-            (a.generations.is_none() && a.evaluations.is_none()).then_some(std::time::Duration::from_secs(60))
-        }),
+        // The search's share of the budget: the rest re-measures and writes the front.
+        budget: a
+            .budget
+            .or_else(|| {
+                (a.generations.is_none() && a.evaluations.is_none()).then_some(std::time::Duration::from_secs(60))
+            })
+            .map(|b| b.mul_f64(1.0 - WRITE_SHARE)),
         generations: a.generations,
         evaluations: a.evaluations.map(|e| e as u64),
         tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
@@ -200,6 +204,12 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     let outcome = run(&co, &settings, &cancel, progress);
     write_front(a, &study, &co, &outcome)
 }
+
+/// The share of a time budget kept for after the search: every front design re-measured
+/// as `analyze` and `dynamics` report it and written (a few milliseconds each, up to about
+/// 0.6 s for 100 designs on a loaded 2-core machine), so that the whole command keeps
+/// its budget, not only the search.
+const WRITE_SHARE: f64 = 0.05;
 
 /// An empty front is an error that says what the closest candidate still violates.
 fn nothing_found(outcome: &exolink::synthesis::pareto::Outcome) -> Result<()> {

@@ -135,7 +135,28 @@ pub(crate) fn completions(shell: clap_complete::Shell) -> String {
 }
 
 #[cfg(test)]
-/// What is wrong with the README's command synopses (its ```text blocks of `exolink …`
+/// The `exolink …` command lines of a Markdown text's ```sh blocks, as words (a `#`
+/// comment dropped); lines with shell substitutions (`$(…)`, `{}`) are a template, not a
+/// command, and are left out.
+fn shell_command_lines(text: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut in_sh = false;
+    for l in text.lines() {
+        if l.starts_with("```") {
+            in_sh = l == "```sh";
+            continue;
+        }
+        let line = l.split(" #").next().unwrap_or("").trim();
+        if !in_sh || !line.starts_with("exolink ") || line.contains('$') || line.contains('{') {
+            continue;
+        }
+        out.push(line.split_whitespace().map(str::to_string).collect());
+    }
+    out
+}
+
+#[cfg(test)]
+/// What is wrong with a guide's command synopses (its ```text blocks of `exolink …`
 /// lines) against the program: an option a command does not have, a bracketed value
 /// that is neither the option's default nor a placeholder (`N`, `MM`, `a|b`), a command
 /// the program has that no synopsis shows.
@@ -265,11 +286,14 @@ fn all_paths(cmd: &clap::Command, path: &str) -> Vec<String> {
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
+    fn read(path: &str) -> String {
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).unwrap()
+    }
+
     #[test]
-    fn the_readme_synopses_are_the_programs() {
-        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
-        let problems = super::readme_synopsis_problems(&readme);
-        assert!(problems.is_empty(), "README.md:\n{}", problems.join("\n"));
+    fn the_guides_synopses_are_the_programs() {
+        let problems = super::readme_synopsis_problems(&read("docs/guide.md"));
+        assert!(problems.is_empty(), "docs/guide.md:\n{}", problems.join("\n"));
         // The checker finds what it is for.
         let bad = "```text\nexolink render [--phase 0.25] [--wobble 3] --out FILE\n```\n";
         let found = super::readme_synopsis_problems(bad);
@@ -279,6 +303,27 @@ mod tests {
             found.iter().any(|p| p.contains("`exolink synth` is in no synopsis")),
             "{found:?}"
         );
+    }
+
+    #[test]
+    fn every_command_line_the_readme_and_the_guide_give_is_one_the_program_takes() {
+        let mut tried = 0;
+        for path in ["README.md", "docs/guide.md"] {
+            let text = read(path);
+            let lines = super::shell_command_lines(&text);
+            for words in &lines {
+                if let Err(e) = super::command().try_get_matches_from(words) {
+                    panic!("{path}: `{}` is refused by the program:\n{e}", words.join(" "));
+                }
+            }
+            tried += lines.len();
+        }
+        // The README's walkthrough alone has seven; the guide's cluster lines more.
+        assert!(tried >= 9, "only {tried} command lines found");
+        // The checker finds what it is for.
+        let bad = super::shell_command_lines("```sh\nexolink synth --wobble 3   # no such flag\n```\n");
+        assert_eq!(bad.len(), 1);
+        assert!(super::command().try_get_matches_from(&bad[0]).is_err());
     }
 
     #[test]

@@ -609,8 +609,8 @@ impl DxfWriter {
         self.d.header.version_guid = uuid::Uuid::nil();
         let bytes = self.save()?;
         let (a, b) = (
-            fnv1a64(&bytes, 0xcbf2_9ce4_8422_2325),
-            fnv1a64(&bytes, 0x84222325cbf29ce4),
+            crate::files::fnv1a64(&bytes, crate::files::FNV_BASIS),
+            crate::files::fnv1a64(&bytes, 0x84222325cbf29ce4),
         );
         self.d.header.fingerprint_guid = uuid::Uuid::from_u64_pair(a, b);
         self.d.header.version_guid = uuid::Uuid::from_u64_pair(b, a);
@@ -623,13 +623,6 @@ impl DxfWriter {
         let text = String::from_utf8(out).map_err(|e| ExportError::Dxf(e.to_string()))?;
         Ok(table_head_handles(&text).into_bytes())
     }
-}
-
-/// The FNV-1a hash of `bytes` from the offset basis `basis`.
-fn fnv1a64(bytes: &[u8], basis: u64) -> u64 {
-    bytes
-        .iter()
-        .fold(basis, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Gives every `TABLE` head a handle (group 5) and owner (330 = 0) after its name,

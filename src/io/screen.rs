@@ -357,10 +357,10 @@ struct LegFile {
 /// every build and platform; not a defence against a forger, which the re-evaluation
 /// of [`crate::screen::verify_leg`] is).
 fn fnv1a(text: &str) -> String {
-    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    });
-    format!("{h:016x}")
+    format!(
+        "{:016x}",
+        crate::files::fnv1a64(text.as_bytes(), crate::files::FNV_BASIS)
+    )
 }
 
 /// The checksum a leg file carries for its result: an FNV-1a digest of the result's JSON.

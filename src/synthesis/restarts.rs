@@ -354,14 +354,16 @@ pub(super) fn progress_of(
                 .outputs
                 .iter()
                 .enumerate()
-                .map(|(k, o)| {
-                    let gj = g.joint_index(&o.name).unwrap_or(0);
+                .filter_map(|(k, o)| {
+                    // The evaluator was built only where every output has a gait column
+                    // (`UnmatchedOutput` otherwise), so none is skipped here; never column 0.
+                    let gj = g.joint_index(&o.name)?;
                     let e = rows
                         .iter()
                         .zip(&g.joints[gj].values_rad)
                         .map(|(r, &h)| crate::geom::wrap_pi(h - r[k]).abs())
                         .fold(0.0, f64::max);
-                    (o.name.clone(), e)
+                    Some((o.name.clone(), e))
                 })
                 .collect()
         })
