@@ -111,7 +111,8 @@ pub enum Event<'a> {
 pub struct Summary {
     /// Legs of this run.
     pub legs: usize,
-    /// Legs computed now (the rest were in the folder).
+    /// Legs computed and saved by this run (the rest were in the folder; a leg a budget
+    /// or cancel stopped is not counted: it is redone by the next run).
     pub computed: usize,
     /// The ranking, when the whole screen is done (not for a shard).
     pub ranking: Option<Vec<LegResult>>,
@@ -439,10 +440,12 @@ impl ScreenDir {
                 }
             })
             .collect();
-        let n_computed = pending.len();
+        // Only the legs finished now: one a budget or cancel stopped is redone later.
+        let mut n_computed = 0;
         for r in computed {
             if let Some(r) = r? {
                 done.push(r);
+                n_computed += 1;
             }
         }
         let mut summary = Summary {

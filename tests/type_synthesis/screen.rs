@@ -244,6 +244,36 @@ fn a_screen_killed_at_random_moments_and_resumed_each_time_ends_as_the_single_ru
 }
 
 #[test]
+fn a_screen_stopped_by_its_budget_in_the_middle_of_a_leg_ends_there_and_counts_it_as_not_done() {
+    // 8-112 (a triad leg) takes its default J stage well over a minute on two cores; a
+    // 2-second budget stops it inside that leg, which is then neither saved nor counted.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let t = std::time::Instant::now();
+    let o = exolink(&[
+        "atlas",
+        "screen",
+        "--legs",
+        "8-112",
+        "--budget",
+        "2s",
+        "--quiet",
+        "--out",
+        &out.display().to_string(),
+    ]);
+    let secs = t.elapsed().as_secs_f64();
+    let said = ok(&o, "budgeted screen");
+    assert!(said.contains("1 legs, 0 computed in this run"), "{said}");
+    assert!(said.contains("stopped before the end"), "{said}");
+    assert!(
+        !out.join("legs").join("8-112.json").exists(),
+        "a leg cut short was saved"
+    );
+    // Generous: the leg itself runs for over a minute, a cap ends the run near 2 s.
+    assert!(secs < 30.0, "the 2 s budget ended after {secs:.1} s");
+}
+
+#[test]
 fn another_screens_folder_an_incomplete_merge_and_a_damaged_leg_file_are_handled() {
     let t = tempfile::tempdir().unwrap();
     let s1 = t.path().join("s1");
