@@ -1507,15 +1507,22 @@ fn retype(h: &mut Harness<'static, ExolinkApp>, label: &str, text: &str) {
     h.run();
 }
 
+/// App options that use exolink's own file browser, and a folder `lab` under `dir`
+/// holding one real OpenSim motion file, `walk.mot`.
+fn in_app_browser(dir: &Path) -> (PathBuf, AppOptions) {
+    let lab_dir = dir.join("lab");
+    std::fs::create_dir(&lab_dir).unwrap();
+    std::fs::copy(lab("subject01_walk1_ik.mot"), lab_dir.join("walk.mot")).unwrap();
+    let mut opts = options(dir);
+    opts.dialogs = exolink::app::Dialogs::InApp;
+    (lab_dir, opts)
+}
+
 #[test]
 fn exolinks_own_file_browser_imports_saves_and_refuses_what_is_not_there() {
     let dir = tempfile::tempdir().unwrap();
-    let lab_dir = dir.path().join("lab");
-    std::fs::create_dir(&lab_dir).unwrap();
-    std::fs::copy(lab("subject01_walk1_ik.mot"), lab_dir.join("walk.mot")).unwrap();
+    let (lab_dir, opts) = in_app_browser(dir.path());
     std::fs::write(lab_dir.join("notes.txt"), "not a gait").unwrap();
-    let mut opts = options(dir.path());
-    opts.dialogs = exolink::app::Dialogs::InApp;
     let mut h = harness_with(opts);
     h.run();
     // File → Import gait…: the browser opens inside the app (no system dialog).
@@ -2228,12 +2235,8 @@ fn spring_optimisation_from_the_run_menu_shows_its_results_in_the_energy_tab() {
 #[test]
 fn in_exolinks_own_browser_enter_in_the_name_and_a_double_click_choose_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let lab_dir = dir.path().join("lab");
-    std::fs::create_dir(&lab_dir).unwrap();
-    std::fs::copy(lab("subject01_walk1_ik.mot"), lab_dir.join("walk.mot")).unwrap();
+    let (lab_dir, opts) = in_app_browser(dir.path());
     std::fs::copy(lab("subject01_walk_IK.mot"), lab_dir.join("other.mot")).unwrap();
-    let mut opts = options(dir.path());
-    opts.dialogs = exolink::app::Dialogs::InApp;
     // Frames 50 ms apart, as a real display's are at most: two clicks a frame apart
     // are then a double-click (the default 0.25 s steps are too slow for one).
     let mut h = Harness::builder()

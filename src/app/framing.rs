@@ -1,8 +1,8 @@
 //! How the canvas frames the linkage it draws: fitted at start, on request (F,
 //! double-click, View → Fit) and on a resize, and whenever the design drawn — the
 //! study's, a synthesis's best so far, a co-design preview, a result applied or undone,
-//! an atlas leg opened — sweeps outside the view; a view the user zoomed or panned is
-//! left where they put it until they ask for a fit.
+//! an atlas leg opened — sweeps outside the view, and a preview whenever it changes; a
+//! view the user zoomed or panned is left where they put it until they ask for a fit.
 
 use crate::geom::Vec2;
 use crate::linkage::design::Design;
@@ -20,8 +20,8 @@ const SMALL_SHARE: f32 = 0.4;
 pub(super) struct Framing {
     /// The view; `None` until the first fit.
     pub view: Option<View>,
-    /// Fit at the next frame.
-    pub fit_requested: bool,
+    /// Fit at the next frame ([`Framing::request_fit`]).
+    fit_requested: bool,
     /// Canvas size (points) at the last fit: a resized canvas refits the linkage unless
     /// the user placed the view.
     fitted: Option<[f32; 2]>,
@@ -46,26 +46,35 @@ impl Framing {
         self.fit_requested = true;
     }
 
-    /// The view for this frame of a `size` canvas drawing `drawn`: refitted where asked,
-    /// resized, or where a changed design leaves the view (and the user has not placed
-    /// it); `fallback` is the box used where the design does not assemble.
-    pub fn frame(&mut self, drawn: &Design, size: [f32; 2], fallback: Option<(Vec2, Vec2)>) -> View {
+    /// The view for this frame of a `size` canvas drawing `drawn` (a `preview` or the
+    /// study's design): refitted where asked, resized, or where a changed design leaves
+    /// the view (a changed preview always), unless the user has placed it; `fallback` is
+    /// the box used where the design does not assemble.
+    pub fn frame(&mut self, drawn: &Design, preview: bool, size: [f32; 2], fallback: Option<(Vec2, Vec2)>) -> View {
         let resized = self
             .fitted
             .is_some_and(|f| (f[0] - size[0]).abs() > 1.0 || (f[1] - size[1]).abs() > 1.0);
-        let key = (drawn.type_name.clone(), drawn.values.clone());
-        let changed = self.checked.as_ref() != Some(&key);
+        // Compared in place: a copy of the key only when the design changed.
+        let changed = self
+            .checked
+            .as_ref()
+            .is_none_or(|(t, v)| *t != drawn.type_name || *v != drawn.values);
         let mut swept = None;
         if changed {
             swept = swept_box(drawn);
-            self.checked = Some(key);
+            self.checked = Some((drawn.type_name.clone(), drawn.values.clone()));
         }
         // A changed design that leaves the view, or shrinks to a corner of it.
         let misframed = match (&self.view, swept) {
-            (Some(v), Some(b)) => !inside(v, b, size) || small(v, b, size),
+            (Some(v), Some(b)) => misframed(v, b, size),
             _ => false,
         };
-        if self.fit_requested || self.view.is_none() || (!self.moved && (resized || misframed)) {
+        // A preview (a search's best so far, a hovered front design) is fitted whenever it
+        // changes: nothing is dragged on it, and its view is then that of the design shown,
+        // not of whichever earlier one last left the view. The study's own design is
+        // refitted only when it leaves the view, so a joint being dragged stays put.
+        let follow = preview && changed;
+        if self.fit_requested || self.view.is_none() || (!self.moved && (resized || misframed || follow)) {
             let b = swept
                 .or_else(|| swept_box(drawn))
                 .or(fallback)
@@ -91,17 +100,11 @@ pub(super) fn swept_box(design: &Design) -> Option<(Vec2, Vec2)> {
         .bounds()
 }
 
-/// True when the box `b` (mm) lies on a `size` canvas under `view`, a pixel of slack
-/// aside.
-fn inside(view: &View, (lo, hi): (Vec2, Vec2), size: [f32; 2]) -> bool {
+/// True when the box `b` (mm) leaves a `size` canvas under `view` (a pixel of slack
+/// aside), or spans less than [`SMALL_SHARE`] of it both across and up.
+fn misframed(view: &View, (lo, hi): (Vec2, Vec2), size: [f32; 2]) -> bool {
     let (a, z) = (view.to_screen(lo, size), view.to_screen(hi, size));
-    let ok = |s: [f32; 2]| s[0] >= -1.0 && s[0] <= size[0] + 1.0 && s[1] >= -1.0 && s[1] <= size[1] + 1.0;
-    ok(a) && ok(z)
-}
-
-/// True when the box `b` (mm) spans less than [`SMALL_SHARE`] of the canvas both across
-/// and up.
-fn small(view: &View, (lo, hi): (Vec2, Vec2), size: [f32; 2]) -> bool {
-    let (a, z) = (view.to_screen(lo, size), view.to_screen(hi, size));
-    (z[0] - a[0]).abs() < SMALL_SHARE * size[0] && (a[1] - z[1]).abs() < SMALL_SHARE * size[1]
+    let on = |s: [f32; 2]| s[0] >= -1.0 && s[0] <= size[0] + 1.0 && s[1] >= -1.0 && s[1] <= size[1] + 1.0;
+    let small = (z[0] - a[0]).abs() < SMALL_SHARE * size[0] && (a[1] - z[1]).abs() < SMALL_SHARE * size[1];
+    !(on(a) && on(z)) || small
 }

@@ -1174,7 +1174,7 @@ impl ExolinkApp {
         let pose = design_for_pose.prepare().pose_at_phase(phase).ok();
         let joint_names = design_for_pose.linkage.joints.clone();
         let fallback = self.analysis.as_ref().and_then(|a| a.traces.bounds());
-        let mut view = self.framing.frame(design_for_pose, size, fallback);
+        let mut view = self.framing.frame(design_for_pose, preview.is_some(), size, fallback);
         // Zoom about the pointer, pan with the secondary or middle button or on empty space.
         if response.hovered() {
             let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
