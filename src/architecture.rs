@@ -162,3 +162,48 @@ fn the_checker_sees_an_import_and_ignores_comments_and_tests() {
     assert!(reaches_itself(&may, "a") && !reaches_itself(&may, "c"));
     assert!(names_any("let x = egui::Ui;", &["egui"]) && !names_any("// egui::Ui", &["egui"]));
 }
+
+/// Code in `text` (outside comments and tests) that names a string in `names`
+/// quoted: `"triad"`.
+fn quotes_any<'a>(text: &str, names: &[&'a str]) -> Vec<&'a str> {
+    let code: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.starts_with("#[cfg(test)]"))
+        .map(|l| l.split("//").next().unwrap_or_default())
+        .collect();
+    names
+        .iter()
+        .copied()
+        .filter(|n| code.iter().any(|c| c.contains(&format!("\"{n}\""))))
+        .collect()
+}
+
+/// A kind of Assur group is its file in `linkage/groups/`: no code elsewhere picks a
+/// kind out by name (the atlas, the screen and the app read the registered kinds), so
+/// a new kind needs no edit outside its file and the `groups!` line.
+#[test]
+#[allow(clippy::unwrap_used)]
+fn no_code_outside_the_group_files_picks_a_group_kind_by_name() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let names: Vec<&str> = crate::linkage::groups::assur::assur_kinds()
+        .iter()
+        .map(|k| k.name)
+        .collect();
+    assert_eq!(names, ["dyad", "triad", "four-loop"], "the registered kinds");
+    let groups = root.join("linkage").join("groups");
+    let mut wrong = Vec::new();
+    // This file is a test module as a whole.
+    let this = root.join("architecture.rs");
+    for f in rust_files(&root)
+        .into_iter()
+        .filter(|f| !f.starts_with(&groups) && *f != this)
+    {
+        let found = quotes_any(&std::fs::read_to_string(&f).unwrap(), &names);
+        if !found.is_empty() {
+            wrong.push(format!("{} names {found:?}", f.display()));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    assert_eq!(quotes_any("if g == \"triad\" {}", &names), ["triad"]);
+    assert!(quotes_any("// \"triad\"\n#[cfg(test)]\nx == \"dyad\"", &names).is_empty());
+}

@@ -1271,8 +1271,8 @@ fn a_cut_group_legs_angles_at_the_gait_phases_are_the_sweeps() {
         let classes: Vec<GroupClass> = a.groups.iter().map(|g| g.class).collect();
         let cut = classes
             .iter()
-            .any(|c| matches!(c, GroupClass::Triad | GroupClass::FourLoop));
-        if !cut || classes.iter().any(|c| matches!(c, GroupClass::Larger(_))) {
+            .any(|c| matches!(c.name().as_str(), "triad" | "four-loop"));
+        if !cut || classes.iter().any(|c| !c.solvable()) {
             continue;
         }
         for seed in [1, 5] {

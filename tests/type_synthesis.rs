@@ -222,7 +222,7 @@ fn every_leg_type_has_its_thigh_shank_hip_and_knee_decided_once() {
 }
 
 mod atlas {
-    use exolink::structure::atlas::{GroupClass, assignments, chains, ground_choices};
+    use exolink::structure::atlas::{assignments, chains, ground_choices};
     use std::collections::BTreeMap;
 
     /// Counts from the literature and the atlas issue's independent reproduction: 2 and
@@ -271,11 +271,11 @@ mod atlas {
             let mut got: BTreeMap<usize, usize> = BTreeMap::new();
             let chains = chains(n, false).unwrap();
             for a in assignments(n).unwrap() {
-                let key = match a.largest() {
-                    GroupClass::Dyad => 0,
-                    GroupClass::Triad => 1,
-                    GroupClass::FourLoop => 2,
-                    GroupClass::Larger(_) => 3,
+                let key = match a.largest().map(|c| c.name()).as_deref() {
+                    Some("dyad") => 0,
+                    Some("triad") => 1,
+                    Some("four-loop") => 2,
+                    _ => 3,
                 };
                 *got.entry(key).or_default() += 1;
                 let g = &chains[a.chain];
@@ -392,7 +392,7 @@ mod atlas_ten {
 }
 
 mod atlas_legs {
-    use exolink::structure::atlas::{GroupClass, assignments, chains, compile::compile};
+    use exolink::structure::atlas::{assignments, chains, compile::compile};
     use exolink::structure::{check_structure, find_assembling_values};
 
     /// Every six- and eight-link leg that dyads, triads and four-loop groups solve becomes
@@ -409,7 +409,7 @@ mod atlas_legs {
             let chains = chains(n, false).unwrap();
             for (i, a) in assignments(n).unwrap().iter().enumerate() {
                 let g = &chains[a.chain];
-                let dyads_only = a.groups.iter().all(|x| !matches!(x.class, GroupClass::Larger(_)));
+                let dyads_only = a.groups.iter().all(|x| x.class.solvable());
                 let lk = match compile(g, a) {
                     Ok(lk) => lk,
                     Err(e) => {
@@ -437,7 +437,7 @@ mod atlas_legs {
                 // Dimensions for every dyad leg and the six-link legs (a random search
                 // for eight-link legs with larger groups takes minutes: not a unit
                 // test's job).
-                let larger = a.groups.iter().any(|x| x.class != GroupClass::Dyad);
+                let larger = a.groups.iter().any(|x| !x.class.is_dyad());
                 if !larger || n == 6 {
                     let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0)
                         .unwrap_or_else(|| panic!("{n}-link leg {i}: no assembling dimensions"));

@@ -6,6 +6,7 @@ use super::ExolinkApp;
 use super::jobs::Task;
 use super::sketch::{Sketch, draw_thumb};
 use crate::linkage::design::Design;
+use crate::linkage::groups::assur::assur_kinds;
 use crate::structure::atlas::describe::{LegId, leg, type_map};
 use crate::structure::atlas::{GroupClass, assignments};
 use crate::study::Command;
@@ -18,42 +19,68 @@ pub struct AtlasRow {
     /// The groups beyond dyads it needs, in words.
     pub needs: String,
     /// The largest group class it needs.
-    pub largest: GroupClass,
+    pub largest: Option<GroupClass>,
+    /// True when exolink solves every group it needs.
+    pub solvable: bool,
     /// exolink's leg type names for it, if any.
     pub types: String,
 }
 
-/// Which legs the list shows by the groups they need.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which legs a list shows by the Assur groups they need: one choice per kind the
+/// `linkage::groups` list registers, so a new kind appears in the Atlas and Screen tabs
+/// with no change here.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ClassFilter {
     /// Every leg.
+    #[default]
     All,
     /// Dyads alone.
     Dyads,
-    /// A triad as the largest group.
-    Triad,
-    /// A four-loop group as the largest group.
-    FourLoop,
-    /// Six-link or larger groups (not yet solvable).
+    /// The registered kind at this index of `assur_kinds()` (not the dyad).
+    Kind(usize),
+    /// Groups no registered kind solves.
     Larger,
 }
 
 impl ClassFilter {
-    const ALL: [(ClassFilter, &'static str); 5] = [
-        (ClassFilter::All, "all groups"),
-        (ClassFilter::Dyads, "dyads only"),
-        (ClassFilter::Triad, "with a triad"),
-        (ClassFilter::FourLoop, "with a four-loop group"),
-        (ClassFilter::Larger, "with larger groups"),
-    ];
+    /// Every filter with its label; `larger` adds the unsolvable groups' filter.
+    pub(super) fn choices(larger: bool) -> Vec<(ClassFilter, String)> {
+        let mut out = vec![
+            (ClassFilter::All, "all groups".to_string()),
+            (ClassFilter::Dyads, "dyads only".to_string()),
+        ];
+        for (i, k) in assur_kinds().iter().enumerate() {
+            if k.links > 2 {
+                out.push((ClassFilter::Kind(i), format!("with {}", k.called)));
+            }
+        }
+        if larger {
+            out.push((ClassFilter::Larger, "with larger groups".to_string()));
+        }
+        out
+    }
 
-    fn keeps(self, c: GroupClass) -> bool {
+    /// True when a leg whose largest group is `c` is shown.
+    fn keeps(self, c: Option<GroupClass>) -> bool {
+        match (self, c) {
+            (ClassFilter::All, _) => true,
+            (_, None) => false,
+            (ClassFilter::Dyads, Some(c)) => c.is_dyad(),
+            (ClassFilter::Kind(i), Some(c)) => matches!(c, GroupClass::Solved { kind, .. } if kind == i),
+            (ClassFilter::Larger, Some(c)) => !c.solvable(),
+        }
+    }
+
+    /// True when a screened leg that needs `groups` (class names in solve order) is
+    /// shown: it holds a group of the chosen kind.
+    pub(super) fn keeps_screened(self, groups: &[String]) -> bool {
+        let has = |name: &str| groups.iter().any(|g| g == name);
+        let kind = |name: &str| assur_kinds().iter().find(|k| k.name == name);
         match self {
             ClassFilter::All => true,
-            ClassFilter::Dyads => c == GroupClass::Dyad,
-            ClassFilter::Triad => c == GroupClass::Triad,
-            ClassFilter::FourLoop => c == GroupClass::FourLoop,
-            ClassFilter::Larger => matches!(c, GroupClass::Larger(_)),
+            ClassFilter::Dyads => groups.iter().all(|g| kind(g).is_some_and(|k| k.links == 2)),
+            ClassFilter::Kind(i) => assur_kinds().get(i).is_some_and(|k| has(k.name)),
+            ClassFilter::Larger => groups.iter().any(|g| kind(g).is_none()),
         }
     }
 }
@@ -96,6 +123,7 @@ fn rows() -> Result<Vec<AtlasRow>, String> {
                 id,
                 needs: a.needs(),
                 largest: a.largest(),
+                solvable: a.solvable(),
                 types: types.get(&id).map(|t| t.join(", ")).unwrap_or_default(),
             });
         }
@@ -143,7 +171,7 @@ impl ExolinkApp {
             ui.checkbox(&mut b.solvable_only, "solvable only");
         });
         ui.horizontal_wrapped(|ui| {
-            for (c, name) in ClassFilter::ALL {
+            for (c, name) in ClassFilter::choices(true) {
                 ui.selectable_value(&mut b.class, c, name);
             }
         });
@@ -154,7 +182,7 @@ impl ExolinkApp {
         let shown: Vec<&AtlasRow> = all
             .iter()
             .filter(|r| r.id.links == b.links && b.class.keeps(r.largest))
-            .filter(|r| !b.solvable_only || !matches!(r.largest, GroupClass::Larger(_)))
+            .filter(|r| !b.solvable_only || r.solvable)
             .collect();
         ui.label(format!(
             "{} of the {} {}-link legs",
@@ -173,7 +201,7 @@ impl ExolinkApp {
                         ui.monospace(r.id.to_string());
                         ui.label(&r.needs);
                         ui.label(&r.types);
-                        let solvable = !matches!(r.largest, GroupClass::Larger(_));
+                        let solvable = r.solvable;
                         let button = ui.add_enabled(solvable && !busy, egui::Button::new("Open"));
                         let label = format!("Open atlas leg {}", r.id);
                         button.widget_info(|| {

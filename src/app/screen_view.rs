@@ -4,6 +4,7 @@
 //! started, or a stopped one resumed, in the background with progress and cancel.
 
 use super::ExolinkApp;
+use super::atlas_view::ClassFilter;
 use super::jobs::Task;
 use super::sketch::{Sketch, draw_thumb};
 use crate::io::screen::{Event, FolderScreen, Results, ScreenDir, folder_screen, load_results};
@@ -15,14 +16,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// Which legs the ranking shows by the groups they need.
-const GROUPS: [(&str, &str); 4] = [
-    ("", "all groups"),
-    ("dyads only", "dyads only"),
-    ("triad", "with a triad"),
-    ("four-loop", "with a four-loop group"),
-];
-
 /// The Screen tab's state.
 #[derive(Default)]
 pub struct ScreenBrowser {
@@ -30,8 +23,8 @@ pub struct ScreenBrowser {
     pub folder: Option<PathBuf>,
     /// Links shown (0: all).
     pub links: usize,
-    /// Index into the group filters.
-    pub groups: usize,
+    /// The group filter.
+    pub groups: ClassFilter,
     results: Option<Task<Loaded>>,
     /// Drawings of the ranked machines by leg id, computed once the results are read.
     sketches: Option<Task<HashMap<String, Sketch>>>,
@@ -64,8 +57,7 @@ struct ScreenProgress {
 
 impl ScreenBrowser {
     fn keeps(&self, l: &LegResult) -> bool {
-        let want = GROUPS[self.groups.min(GROUPS.len() - 1)].0;
-        (self.links == 0 || l.links == self.links) && (want.is_empty() || l.needs.contains(want))
+        (self.links == 0 || l.links == self.links) && self.groups.keeps_screened(&l.groups)
     }
 
     fn load(&mut self) {
@@ -235,8 +227,8 @@ impl ExolinkApp {
             }
         });
         ui.horizontal_wrapped(|ui| {
-            for (i, (_, name)) in GROUPS.iter().enumerate() {
-                ui.selectable_value(&mut b.groups, i, *name);
+            for (c, name) in ClassFilter::choices(false) {
+                ui.selectable_value(&mut b.groups, c, name);
             }
         });
         ui.label(machine_line(results.machine_to_build.as_ref()));

@@ -34,6 +34,14 @@ pub(crate) fn atlas(links: usize, as_json: bool) -> Result<()> {
     for (k, v) in &c.by_groups {
         println!("    {k:<28} {v}");
     }
+    println!("  legs by their largest group:");
+    for (k, v) in &c.by_class {
+        println!("    {k:<28} {v}");
+    }
+    println!(
+        "  solvable (every group of a kind exolink solves): {} of {}",
+        c.solvable, c.legs
+    );
     println!("  ({secs:.2} s)");
     Ok(())
 }

@@ -5,8 +5,8 @@ use super::codesign::{Machines, codesign_leg};
 use super::{ETA, Figures, LegBest, LegResult, ModeStanding, Round, ScreenError, ScreenSettings, SeedRun, derive_seed};
 use crate::Design;
 use crate::analysis::metrics::Metrics;
-use crate::structure::atlas::describe::{self, LegId, class_name};
-use crate::structure::atlas::{Assignment, AtlasError, GroupClass};
+use crate::structure::atlas::describe::{self, LegId};
+use crate::structure::atlas::{Assignment, AtlasError};
 use crate::study::Document;
 use crate::synthesis::{Outcome, Problem, ProblemSettings, Settings, run};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -118,7 +118,7 @@ pub fn screen_leg(
     let reference = doc
         .candidate_metrics()
         .map_err(|e| ScreenError::Study(format!("the study's design: {e}")))?;
-    let cut = a.groups.iter().any(|g| g.class != GroupClass::Dyad);
+    let cut = a.groups.iter().any(|g| !g.class.closed_form());
     let runs = if cut { s.seeds } else { 1 };
     let mut seed_runs = Vec::new();
     let mut chosen: Option<(Contender, Vec<Round>, Vec<String>)> = None;
@@ -153,7 +153,7 @@ pub fn screen_leg(
         links: id.links,
         chain: a.chain,
         needs: a.needs(),
-        groups: a.groups.iter().map(|x| class_name(x.class)).collect(),
+        groups: a.groups.iter().map(|x| x.class.name()).collect(),
         modes: lk.configurations().len(),
         assembled,
         rounds,

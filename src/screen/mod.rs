@@ -24,7 +24,7 @@ pub use leg::{leg_design, screen_leg};
 pub use verify::verify_leg;
 
 use crate::structure::atlas::describe::LegId;
-use crate::structure::atlas::{AtlasError, GroupClass, assignments};
+use crate::structure::atlas::{AtlasError, assignments};
 use serde::{Deserialize, Serialize};
 
 /// Why a screen step failed.
@@ -146,7 +146,7 @@ impl ScreenSettings {
         let mut out = Vec::new();
         for &links in &self.links {
             for (index, a) in assignments(links)?.iter().enumerate() {
-                if solvable(a) {
+                if a.solvable() {
                     out.push(LegId { links, index });
                 }
             }
@@ -176,11 +176,6 @@ impl ScreenSettings {
         chosen.sort();
         Ok(chosen)
     }
-}
-
-/// A leg exolink can solve: every group a dyad, triad or four-loop group.
-fn solvable(a: &crate::structure::atlas::Assignment) -> bool {
-    a.groups.iter().all(|g| !matches!(g.class, GroupClass::Larger(_)))
 }
 
 /// A deterministic part of a screen: `k` of `n` (1-based) takes every leg whose place in
@@ -447,7 +442,7 @@ mod tests {
             ..ScreenSettings::default()
         };
         assert_eq!(only(&["8-7", "6-3", "8-7"]).legs().unwrap().len(), 2);
-        let six_link_group = assignments(8).unwrap().iter().position(|a| !solvable(a)).unwrap();
+        let six_link_group = assignments(8).unwrap().iter().position(|a| !a.solvable()).unwrap();
         let err = only(&[&format!("8-{six_link_group}")]).legs().unwrap_err().to_string();
         assert!(err.contains("not a solvable leg"), "{err}");
         assert!(

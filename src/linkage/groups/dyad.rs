@@ -5,6 +5,7 @@
 //! with `λ = (a² − b² + d²)/(2d²)` and `h = √(a²/d² − λ²)`. Velocities and accelerations
 //! come from differentiating the two circle constraints: a 2×2 linear solve.
 
+use super::assur::{AssurKind, LegBuild, bits, misshapen};
 use super::{BatchIo, Constants, CrankState, Group, GroupFailure, Matching, PoseFit, PoseSampler, Step};
 use crate::geom::Vec2;
 use crate::linkage::kinematics::{Motion, PoseError, parabola_min};
@@ -140,6 +141,15 @@ impl Group for Dyad {
     type Const = DyadConst;
     type Entry = DyadEntry;
     const KIND: &'static str = "dyad";
+    const ASSUR: Option<AssurKind> = Some(AssurKind {
+        name: "dyad",
+        called: "a dyad",
+        links: 2,
+        // The only Assur group of two links (class II).
+        recognise: |s| s.links == 2,
+        closed_form: true,
+        build: atlas_dyad,
+    });
 
     fn placed(&self) -> &[JointId] {
         std::slice::from_ref(&self.joint)
@@ -483,4 +493,28 @@ impl LinkageBuilder {
             _ => Err(invalid(ctx, "no dyad places this joint")),
         }
     }
+}
+
+/// The dyad of links `links` (two) in an atlas leg: their joints to placed links made
+/// known first, then the middle joint; configuration left.
+fn atlas_dyad(w: &mut dyn LegBuild, links: u16) -> Result<(), ModelError> {
+    let mut it = bits(links);
+    let (Some(x), Some(y)) = (it.next(), it.next()) else {
+        return Err(misshapen("dyad", "a dyad has two links"));
+    };
+    let known = w.placed_links();
+    let outer = |v: usize| bits(w.neighbours(v) & known).next();
+    let (Some(kx), Some(ky)) = (outer(x), outer(y)) else {
+        return Err(misshapen("dyad", "a dyad link has no joint to a placed link"));
+    };
+    let (jx, jy, mid) = (w.joint(x, kx), w.joint(y, ky), w.joint(x, y));
+    w.on_link(&jx, kx)?;
+    w.on_link(&jy, ky)?;
+    let la = w.length(&jx, &mid)?;
+    let lb = w.length(&jy, &mid)?;
+    let (nx, ny) = (w.link_name(x), w.link_name(y));
+    w.builder().dyad(&jx, &mid, &jy, &nx, &la, &ny, &lb, Branch::Left)?;
+    w.positioned(x, &jx, &mid);
+    w.positioned(y, &jy, &mid);
+    Ok(())
 }

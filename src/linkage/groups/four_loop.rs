@@ -10,6 +10,7 @@
 //! accelerations come from its eight distance constraints (three on each ternary link,
 //! the two couplers).
 
+use super::assur::{AssurKind, LegBuild, bits, misshapen};
 use super::cut::{self, Cut, JointRates, Pair, SCAN};
 use super::{BatchIo, Constants, CrankState, Group, GroupFailure, Matching, PoseFit, PoseSampler, Step};
 use crate::geom::Vec2;
@@ -222,6 +223,15 @@ impl Group for FourLoop {
     type Const = FourLoopConst;
     type Entry = FourLoopEntry;
     const KIND: &'static str = "four-loop";
+    const ASSUR: Option<AssurKind> = Some(AssurKind {
+        name: "four-loop",
+        called: "a four-loop group",
+        links: 4,
+        // Class IV, order 2: four links in one loop, two outer joints.
+        recognise: |s| s.links == 4 && s.inner_joints == 4,
+        closed_form: false,
+        build: atlas_four_loop,
+    });
 
     fn placed(&self) -> &[JointId] {
         &self.joints
@@ -414,4 +424,52 @@ impl LinkageBuilder {
             mode: e.mode,
         }))
     }
+}
+
+/// The class IV order-2 group of links `links` (a loop of four) in an atlas leg: X and
+/// Z the two links with a joint to a placed link (opposite in the loop), Y and W the
+/// couplers; the outer joints made known first; assembly mode 0.
+fn atlas_four_loop(w: &mut dyn LegBuild, links: u16) -> Result<(), ModelError> {
+    let bad = |m: &str| misshapen("four-loop group", m);
+    let known = w.placed_links();
+    let ends: Vec<(usize, usize)> = bits(links)
+        .filter_map(|v| bits(w.neighbours(v) & known).next().map(|k| (v, k)))
+        .collect();
+    let [(x, kx), (z, kz)] = ends[..] else {
+        return Err(bad("a four-loop group has two links with outer joints"));
+    };
+    let adj = |u: usize, v: usize| w.neighbours(u) & (1 << v) != 0;
+    let mut couplers = bits(links & !(1 << x) & !(1 << z));
+    let (Some(y), Some(wl)) = (couplers.next(), couplers.next()) else {
+        return Err(bad("a four-loop group has two couplers"));
+    };
+    if adj(x, z) || ![y, wl].iter().all(|&c| adj(c, x) && adj(c, z)) {
+        return Err(bad("the links with outer joints must be opposite in the loop"));
+    }
+    let (a, b) = (w.joint(x, kx), w.joint(z, kz));
+    let (p, q, r, s) = (w.joint(x, y), w.joint(x, wl), w.joint(z, y), w.joint(z, wl));
+    w.on_link(&a, kx)?;
+    w.on_link(&b, kz)?;
+    let x_sides = [w.length(&a, &p)?, w.length(&a, &q)?];
+    let x_angle = w.angle(&format!("angle at {a} from {a}{p} to {a}{q}"))?;
+    let z_sides = [w.length(&b, &r)?, w.length(&b, &s)?];
+    let z_angle = w.angle(&format!("angle at {b} from {b}{r} to {b}{s}"))?;
+    let couplers = [w.length(&p, &r)?, w.length(&q, &s)?];
+    let entry = FourLoopEntry {
+        joints: [p.clone(), q.clone(), r.clone(), s.clone()],
+        known: [a.clone(), b.clone()],
+        links: [w.link_name(x), w.link_name(z), w.link_name(y), w.link_name(wl)],
+        x_sides,
+        x_angle,
+        z_sides,
+        z_angle,
+        couplers,
+        mode: 0,
+    };
+    w.builder().four_loop(&entry)?;
+    w.positioned(x, &a, &p);
+    w.positioned(z, &b, &r);
+    w.positioned(y, &p, &r);
+    w.positioned(wl, &q, &s);
+    Ok(())
 }

@@ -9,6 +9,7 @@
 //! ([`Solver`]) and the design-file entry ([`StepEntry`]). A new kind is one new file
 //! and one line in that list.
 
+pub mod assur;
 mod cut;
 
 use super::kinematics::{Motion, PoseError};
@@ -53,6 +54,9 @@ pub trait Group: Copy + Debug + PartialEq {
     type Entry: Serialize + DeserializeOwned + Clone + Debug + PartialEq;
     /// Name of the kind in messages (`"dyad"`).
     const KIND: &'static str;
+    /// How the leg atlas recognises and compiles this kind, for the Assur groups it
+    /// decomposes legs into; `None` for other steps.
+    const ASSUR: Option<assur::AssurKind> = None;
 
     /// The joints this step places, in order (one for every current kind).
     fn placed(&self) -> &[JointId];
@@ -422,6 +426,9 @@ macro_rules! groups {
     ($($(#[$attr:meta])* $file:ident :: $kind:ident),* $(,)?) => {
         $($(#[$attr])* pub mod $file;)*
         $($(#[$attr])* pub use $file::$kind;)*
+
+        /// Each registered kind's atlas entry, in the list's order.
+        static REGISTERED_ASSUR: &[Option<assur::AssurKind>] = &[$($(#[$attr])* <$kind as Group>::ASSUR,)*];
 
         /// One solve step: a kind of group and its joints, links and parameters.
         #[derive(Clone, Copy, Debug, PartialEq)]

@@ -10,6 +10,7 @@
 //! index in the scan's order. Velocities and accelerations come from differentiating the
 //! six distance constraints (three binary links, three sides of the ternary link).
 
+use super::assur::{AssurKind, LegBuild, bits, misshapen};
 use super::cut::{self, Cut, Pair, SCAN};
 use super::{BatchIo, Constants, CrankState, Group, GroupFailure, Matching, PoseFit, PoseSampler, Step};
 use crate::geom::Vec2;
@@ -194,6 +195,15 @@ impl Group for Triad {
     type Const = TriadConst;
     type Entry = TriadEntry;
     const KIND: &'static str = "triad";
+    const ASSUR: Option<AssurKind> = Some(AssurKind {
+        name: "triad",
+        called: "a triad",
+        links: 4,
+        // Class III: a ternary link and three binary arms, three joints inside.
+        recognise: |s| s.links == 4 && s.inner_joints == 3,
+        closed_form: false,
+        build: atlas_triad,
+    });
 
     fn placed(&self) -> &[JointId] {
         &self.joints
@@ -385,4 +395,48 @@ impl LinkageBuilder {
             mode: e.mode,
         }))
     }
+}
+
+/// The triad of links `links` (four) in an atlas leg: the ternary link's joints P1–P3
+/// to the binary arms, each arm's joint Ai to a placed link made known first; assembly
+/// mode 0.
+fn atlas_triad(w: &mut dyn LegBuild, links: u16) -> Result<(), ModelError> {
+    let inner = |v: usize| (w.neighbours(v) & links).count_ones();
+    let Some(centre) = bits(links).find(|&v| inner(v) == 3) else {
+        return Err(misshapen("triad", "no ternary link joined to the three others"));
+    };
+    let known = w.placed_links();
+    let mut arms = Vec::new();
+    for v in bits(links & !(1 << centre)) {
+        let Some(k) = bits(w.neighbours(v) & known).next() else {
+            return Err(misshapen("triad", "an arm has no joint to a placed link"));
+        };
+        arms.push((v, k, w.joint(v, k), w.joint(v, centre)));
+    }
+    let [a1, a2, a3] = &arms[..] else {
+        return Err(misshapen("triad", "a triad has three arms"));
+    };
+    for (_, k, a, _) in &arms {
+        w.on_link(a, *k)?;
+    }
+    let lengths = [w.length(&a1.2, &a1.3)?, w.length(&a2.2, &a2.3)?, w.length(&a3.2, &a3.3)?];
+    let (p1, p2, p3) = (a1.3.clone(), a2.3.clone(), a3.3.clone());
+    let sides = [w.length(&p1, &p2)?, w.length(&p1, &p3)?];
+    let angle = w.angle(&format!("angle at {p1} from {p1}{p2} to {p1}{p3}"))?;
+    let entry = TriadEntry {
+        joints: [p1.clone(), p2.clone(), p3],
+        known: [a1.2.clone(), a2.2.clone(), a3.2.clone()],
+        ternary: w.link_name(centre),
+        binaries: [w.link_name(a1.0), w.link_name(a2.0), w.link_name(a3.0)],
+        arms: lengths,
+        sides,
+        angle,
+        mode: 0,
+    };
+    w.builder().triad(&entry)?;
+    for (v, _, a, p) in &arms {
+        w.positioned(*v, a, p);
+    }
+    w.positioned(centre, &p1, &p2);
+    Ok(())
 }

@@ -9,18 +9,28 @@
 //! knee output is the angle from the shank direction K→(its other joint) to K→H, less a
 //! free offset — the thesis's convention for type D.
 
+use super::Assignment;
 use super::graph::{Graph, bits};
-use super::{Assignment, GroupClass};
-use crate::linkage::model::{Branch, Linkage, LinkageBuilder, ModelError, Unit};
+use crate::linkage::groups::assur::{LegBuild, assur_kinds};
+use crate::linkage::model::{Linkage, LinkageBuilder, ModelError, Unit};
 use crate::structure::{LENGTH_BOUNDS_MM, THIGH_MM};
 use std::collections::HashMap;
 use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// The registered kinds in words: "dyads, triads and four-loop groups".
+fn solved_kinds() -> String {
+    let names: Vec<String> = assur_kinds().iter().map(|k| k.plural()).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => names.concat(),
+    }
+}
 
 /// Why an atlas leg cannot be compiled.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CompileError {
     /// It needs a group kind exolink does not solve yet.
-    #[error("this leg needs {0}, which exolink does not solve yet (dyads, triads and four-loop groups so far)")]
+    #[error("this leg needs {0}, which exolink does not solve yet (it solves {solved})", solved = solved_kinds())]
     Unsupported(String),
     /// The linkage model refused a step (a bug: compiled legs are checked by tests).
     #[error("{0}")]
@@ -147,8 +157,8 @@ impl Build<'_> {
 /// synthesis bounds but the thigh (fixed at the thesis's subject). Legs needing groups
 /// of six or more links are refused.
 pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
-    if let Some(grp) = a.groups.iter().find(|x| matches!(x.class, GroupClass::Larger(_))) {
-        return Err(CompileError::Unsupported(a.needs_of(grp.class)));
+    if let Some(grp) = a.groups.iter().find(|x| !x.class.solvable()) {
+        return Err(CompileError::Unsupported(grp.class.called()));
     }
     let mut w = Build {
         g,
@@ -170,10 +180,8 @@ pub fn compile(g: &Graph, a: &Assignment) -> Result<Linkage, CompileError> {
     grounds(&mut w)?;
     crank(&mut w)?;
     for grp in &a.groups {
-        match grp.class {
-            GroupClass::Triad => triad(&mut w, grp.links)?,
-            GroupClass::FourLoop => four_loop(&mut w, grp.links)?,
-            _ => dyad(&mut w, grp.links)?,
+        if let Some(kind) = grp.class.kind() {
+            (kind.build)(&mut w, grp.links)?;
         }
     }
     outputs(&mut w)?;
@@ -219,148 +227,6 @@ fn crank(w: &mut Build<'_>) -> Result<(), ModelError> {
     Ok(())
 }
 
-/// The dyad of links `links` (two): their joints to placed links first, then the
-/// middle joint; configuration left.
-fn dyad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
-    let (x, y) = {
-        let mut it = bits(links);
-        (it.next().unwrap_or_default(), it.next().unwrap_or_default())
-    };
-    let known: Vec<usize> = w.frame.keys().copied().chain([w.a.ground]).collect();
-    let outer = |v: usize| bits(w.g.neighbours(v)).find(|u| known.contains(u));
-    let (Some(kx), Some(ky)) = (outer(x), outer(y)) else {
-        return Err(ModelError::Invalid {
-            context: "atlas dyad".into(),
-            message: "a dyad link has no joint to a placed link".into(),
-        });
-    };
-    let (jx, jy, mid) = (
-        w.names.of(x, kx).to_string(),
-        w.names.of(y, ky).to_string(),
-        w.names.of(x, y).to_string(),
-    );
-    for (j, k) in [(jx.clone(), kx), (jy.clone(), ky)] {
-        if k != w.a.ground {
-            w.point(&j, k)?;
-        }
-    }
-    let la = w.length_between(&jx, &mid)?;
-    let lb = w.length_between(&jy, &mid)?;
-    let (nx, ny) = (w.link_name(x), w.link_name(y));
-    w.b.dyad(&jx, &mid, &jy, &nx, &la, &ny, &lb, Branch::Left)?;
-    w.placed.push(mid.clone());
-    w.frame.insert(x, (jx, mid.clone()));
-    w.frame.insert(y, (jy, mid));
-    Ok(())
-}
-
-/// The triad of links `links` (four): the ternary link's joints P1–P3 to the binary
-/// arms, each arm's joint Ai to a placed link placed first; assembly mode 0.
-fn triad(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
-    let inner = |v: usize| (w.g.neighbours(v) & links).count_ones();
-    let Some(centre) = bits(links).find(|&v| inner(v) == 3) else {
-        return Err(ModelError::Invalid {
-            context: "atlas triad".into(),
-            message: "no ternary link joined to the three others".into(),
-        });
-    };
-    let known: Vec<usize> = w.frame.keys().copied().chain([w.a.ground]).collect();
-    let mut arms = Vec::new();
-    for v in bits(links & !(1 << centre)) {
-        let Some(k) = bits(w.g.neighbours(v)).find(|u| known.contains(u)) else {
-            return Err(ModelError::Invalid {
-                context: "atlas triad".into(),
-                message: "an arm has no joint to a placed link".into(),
-            });
-        };
-        arms.push((v, k, w.names.of(v, k).to_string(), w.names.of(v, centre).to_string()));
-    }
-    for (_, k, a, _) in &arms {
-        if *k != w.a.ground {
-            w.point(a, *k)?;
-        }
-    }
-    let mut arm_len = Vec::new();
-    for (_, _, a, p) in &arms {
-        arm_len.push(w.length_between(a, p)?);
-    }
-    let (p1, p2, p3) = (arms[0].3.clone(), arms[1].3.clone(), arms[2].3.clone());
-    let sides = [w.length_between(&p1, &p2)?, w.length_between(&p1, &p3)?];
-    let angle = w.angle(&format!("angle at {p1} from {p1}{p2} to {p1}{p3}"))?;
-    let entry = crate::linkage::groups::triad::TriadEntry {
-        joints: [p1.clone(), p2.clone(), p3],
-        known: [arms[0].2.clone(), arms[1].2.clone(), arms[2].2.clone()],
-        ternary: w.link_name(centre),
-        binaries: [w.link_name(arms[0].0), w.link_name(arms[1].0), w.link_name(arms[2].0)],
-        arms: [arm_len[0].clone(), arm_len[1].clone(), arm_len[2].clone()],
-        sides,
-        angle,
-        mode: 0,
-    };
-    w.b.triad(&entry)?;
-    for (v, _, a, p) in &arms {
-        w.placed.push(p.clone());
-        w.frame.insert(*v, (a.clone(), p.clone()));
-    }
-    w.frame.insert(centre, (p1, p2));
-    Ok(())
-}
-
-/// The class IV order-2 group of links `links` (a loop of four): X and Z the two links
-/// with a joint to a placed link (opposite in the loop), Y and W the couplers; the outer
-/// joints placed first; assembly mode 0.
-fn four_loop(w: &mut Build<'_>, links: u16) -> Result<(), ModelError> {
-    let bad = |m: &str| ModelError::Invalid {
-        context: "atlas four-loop group".into(),
-        message: m.into(),
-    };
-    let known: Vec<usize> = w.frame.keys().copied().chain([w.a.ground]).collect();
-    let outer = |v: usize| bits(w.g.neighbours(v)).find(|u| known.contains(u));
-    let ends: Vec<(usize, usize)> = bits(links).filter_map(|v| outer(v).map(|k| (v, k))).collect();
-    let [(x, kx), (z, kz)] = ends[..] else {
-        return Err(bad("a four-loop group has two links with outer joints"));
-    };
-    let adj = |u: usize, v: usize| w.g.neighbours(u) & (1 << v) != 0;
-    let mut couplers = bits(links & !(1 << x) & !(1 << z));
-    let (Some(y), Some(wl)) = (couplers.next(), couplers.next()) else {
-        return Err(bad("a four-loop group has two couplers"));
-    };
-    if adj(x, z) || ![y, wl].iter().all(|&c| adj(c, x) && adj(c, z)) {
-        return Err(bad("the links with outer joints must be opposite in the loop"));
-    }
-    let n = |u: usize, v: usize| w.names.of(u, v).to_string();
-    let (a, b) = (n(x, kx), n(z, kz));
-    let (p, q, r, s) = (n(x, y), n(x, wl), n(z, y), n(z, wl));
-    for (j, k) in [(a.clone(), kx), (b.clone(), kz)] {
-        if k != w.a.ground {
-            w.point(&j, k)?;
-        }
-    }
-    let x_sides = [w.length_between(&a, &p)?, w.length_between(&a, &q)?];
-    let x_angle = w.angle(&format!("angle at {a} from {a}{p} to {a}{q}"))?;
-    let z_sides = [w.length_between(&b, &r)?, w.length_between(&b, &s)?];
-    let z_angle = w.angle(&format!("angle at {b} from {b}{r} to {b}{s}"))?;
-    let couplers = [w.length_between(&p, &r)?, w.length_between(&q, &s)?];
-    let entry = crate::linkage::groups::four_loop::FourLoopEntry {
-        joints: [p.clone(), q.clone(), r.clone(), s.clone()],
-        known: [a.clone(), b.clone()],
-        links: [w.link_name(x), w.link_name(z), w.link_name(y), w.link_name(wl)],
-        x_sides,
-        x_angle,
-        z_sides,
-        z_angle,
-        couplers,
-        mode: 0,
-    };
-    w.b.four_loop(&entry)?;
-    w.placed.extend([p.clone(), q.clone(), r.clone(), s.clone()]);
-    w.frame.insert(x, (a, p.clone()));
-    w.frame.insert(z, (b, r.clone()));
-    w.frame.insert(y, (p, r));
-    w.frame.insert(wl, (q, s));
-    Ok(())
-}
-
 /// Hip and knee outputs, the knee offset a free angle.
 fn outputs(w: &mut Build<'_>) -> Result<(), ModelError> {
     w.b.output("hip", ("H", "K"), None, FRAC_PI_2, &[])?;
@@ -372,13 +238,43 @@ fn outputs(w: &mut Build<'_>) -> Result<(), ModelError> {
     Ok(())
 }
 
-impl Assignment {
-    fn needs_of(&self, class: GroupClass) -> String {
-        match class {
-            GroupClass::Dyad => "a dyad".into(),
-            GroupClass::Triad => "a triad (class III)".into(),
-            GroupClass::FourLoop => "a four-loop group (class IV, order 2)".into(),
-            GroupClass::Larger(n) => format!("a {n}-link Assur group"),
+impl LegBuild for Build<'_> {
+    fn neighbours(&self, link: usize) -> u16 {
+        self.g.neighbours(link)
+    }
+    fn placed_links(&self) -> u16 {
+        self.frame.keys().fold(1 << self.a.ground, |m, &v| m | 1 << v)
+    }
+    fn ground(&self) -> usize {
+        self.a.ground
+    }
+    fn joint(&self, a: usize, b: usize) -> String {
+        self.names.of(a, b).to_string()
+    }
+    fn link_name(&self, link: usize) -> String {
+        Build::link_name(self, link)
+    }
+    fn on_link(&mut self, joint: &str, link: usize) -> Result<(), ModelError> {
+        if link == self.a.ground {
+            return Ok(());
         }
+        self.point(joint, link)
+    }
+    fn length(&mut self, from: &str, to: &str) -> Result<String, ModelError> {
+        self.length_between(from, to)
+    }
+    fn angle(&mut self, what: &str) -> Result<String, ModelError> {
+        Build::angle(self, what)
+    }
+    fn builder(&mut self) -> &mut LinkageBuilder {
+        &mut self.b
+    }
+    fn positioned(&mut self, link: usize, from: &str, to: &str) {
+        for j in [from, to] {
+            if !self.placed.iter().any(|p| p == j) {
+                self.placed.push(j.to_string());
+            }
+        }
+        self.frame.insert(link, (from.to_string(), to.to_string()));
     }
 }

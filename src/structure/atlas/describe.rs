@@ -4,7 +4,7 @@
 
 use super::compile::{link_name, name_joints};
 use super::graph::bits;
-use super::{Assignment, AtlasError, GroupClass, assignments, chains};
+use super::{Assignment, AtlasError, assignments, chains};
 use serde::Serialize;
 
 /// An atlas leg's id, `"<links>-<number>"` (e.g. `8-123`): the number is the leg's place
@@ -92,16 +92,6 @@ pub struct LegSheet {
     pub types: Vec<String>,
 }
 
-/// The class's name in a sheet.
-pub fn class_name(c: GroupClass) -> String {
-    match c {
-        GroupClass::Dyad => "dyad".into(),
-        GroupClass::Triad => "triad".into(),
-        GroupClass::FourLoop => "four-loop".into(),
-        GroupClass::Larger(n) => format!("{n}-link group"),
-    }
-}
-
 /// The assignment an id names, with its chain.
 pub fn leg(id: LegId) -> Result<(super::graph::Graph, Assignment), AtlasError> {
     let atlas = enumerated(id.links)?;
@@ -173,12 +163,12 @@ pub fn describe(id: LegId) -> Result<LegSheet, AtlasError> {
             .groups
             .iter()
             .map(|x| GroupSheet {
-                class: class_name(x.class),
+                class: x.class.name(),
                 links: bits(x.links).map(name_of).collect(),
             })
             .collect(),
         needs: a.needs(),
-        solvable: a.groups.iter().all(|x| !matches!(x.class, GroupClass::Larger(_))),
+        solvable: a.solvable(),
         types: type_names(id),
     })
 }

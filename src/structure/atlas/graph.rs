@@ -214,10 +214,9 @@ pub fn full(n: usize) -> u16 {
     if n >= 16 { u16::MAX } else { (1u16 << n) - 1 }
 }
 
-/// The set bits of a mask, lowest first.
-pub fn bits(mask: u16) -> impl Iterator<Item = usize> {
-    (0..16).filter(move |&v| mask >> v & 1 == 1)
-}
+/// The set bits of a mask, lowest first (one definition, shared with the group kinds'
+/// atlas builders).
+pub use crate::linkage::groups::assur::bits;
 
 #[cfg(test)]
 mod tests {

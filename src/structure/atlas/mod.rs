@@ -19,6 +19,7 @@ pub mod compile;
 pub mod describe;
 pub mod graph;
 
+use crate::linkage::groups::assur::{AssurKind, Shape, assur_kinds};
 use graph::{Canonical, Graph, bits, full};
 use std::collections::HashSet;
 
@@ -163,26 +164,87 @@ pub struct Assignment {
     /// The shank, jointed to the thigh at the knee and not to the ground.
     pub shank: usize,
     /// The Assur groups in solve order, given ground and crank.
-    pub groups: Vec<Group>,
+    pub groups: Vec<AssurGroup>,
 }
 
-/// The kinds of Assur group by their links and joints.
+/// The class of an Assur group: a kind registered in `linkage::groups` (see
+/// [`assur_kinds`]), or a group no registered kind recognises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum GroupClass {
-    /// Two links, three joints (class II, the RRR dyad).
-    Dyad,
-    /// Four links: a ternary link and three binary ones, each binary carrying one outer
-    /// joint (class III).
-    Triad,
-    /// Four links in a closed loop with two outer joints (class IV, order 2).
-    FourLoop,
-    /// Six or more links (the number given).
+    /// The registered kind at this index of [`assur_kinds`], with its links.
+    Solved {
+        /// Index into [`assur_kinds`].
+        kind: usize,
+        /// Links in the group.
+        links: usize,
+    },
+    /// A group of this many links that no registered kind solves.
     Larger(usize),
+}
+
+impl GroupClass {
+    /// The class of a group of this shape: the first registered kind that recognises
+    /// it, else [`GroupClass::Larger`].
+    pub fn of(shape: &Shape) -> GroupClass {
+        assur_kinds()
+            .iter()
+            .position(|k| (k.recognise)(shape))
+            .map_or(GroupClass::Larger(shape.links), |kind| GroupClass::Solved {
+                kind,
+                links: shape.links,
+            })
+    }
+
+    /// The registered kind, for a group exolink solves.
+    pub fn kind(self) -> Option<&'static AssurKind> {
+        match self {
+            GroupClass::Solved { kind, .. } => assur_kinds().get(kind),
+            GroupClass::Larger(_) => None,
+        }
+    }
+
+    /// True when a registered kind solves it.
+    pub fn solvable(self) -> bool {
+        self.kind().is_some()
+    }
+
+    /// Links in the group.
+    pub fn links(self) -> usize {
+        match self {
+            GroupClass::Solved { links, .. } | GroupClass::Larger(links) => links,
+        }
+    }
+
+    /// True for the dyad, the one Assur group of two links: the atlas's plain case
+    /// ("dyads only").
+    pub fn is_dyad(self) -> bool {
+        self.links() == 2
+    }
+
+    /// True when its joints follow in closed form at each crank angle (see
+    /// [`AssurKind::closed_form`]).
+    pub fn closed_form(self) -> bool {
+        self.kind().is_some_and(|k| k.closed_form)
+    }
+
+    /// Its name in sheets and censuses (`"triad"`, `"6-link group"`).
+    pub fn name(self) -> String {
+        self.kind()
+            .map_or_else(|| format!("{}-link group", self.links()), |k| k.name.to_string())
+    }
+
+    /// Its name with an article in sentences (`"a triad"`, `"a 6-link Assur group"`).
+    pub fn called(self) -> String {
+        self.kind().map_or_else(
+            || format!("a {}-link Assur group", self.links()),
+            |k| k.called.to_string(),
+        )
+    }
 }
 
 /// One Assur group of a decomposition.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Group {
+pub struct AssurGroup {
     /// Its links (a bitmask of chain vertices).
     pub links: u16,
     /// Its class.
@@ -193,21 +255,21 @@ pub struct Group {
 /// solve order: repeatedly the smallest set X of unplaced links whose joints among
 /// themselves and to placed links number 3|X|/2 (zero degrees of freedom). `None` when
 /// the chain does not decompose (not one degree of freedom with this driver).
-pub fn assur_groups(g: &Graph, mut known: u16) -> Option<Vec<Group>> {
+pub fn assur_groups(g: &Graph, mut known: u16) -> Option<Vec<AssurGroup>> {
     let all = full(g.n());
     let mut out = Vec::new();
     while known != all {
         let unknown = all & !known;
         let x = smallest_group(g, known, unknown)?;
-        let inner = g.edges_within(x);
-        let size = x.count_ones() as usize;
-        let class = match (size, inner) {
-            (2, _) => GroupClass::Dyad,
-            (4, 3) => GroupClass::Triad,
-            (4, _) => GroupClass::FourLoop,
-            (s, _) => GroupClass::Larger(s),
+        let shape = Shape {
+            links: x.count_ones() as usize,
+            inner_joints: g.edges_within(x),
+            outer_joints: bits(x).map(|v| (g.neighbours(v) & known).count_ones() as usize).sum(),
         };
-        out.push(Group { links: x, class });
+        out.push(AssurGroup {
+            links: x,
+            class: GroupClass::of(&shape),
+        });
         known |= x;
     }
     Some(out)
@@ -297,27 +359,20 @@ fn roles(g: &Graph) -> Vec<(usize, usize, usize, usize)> {
 }
 
 impl Assignment {
-    /// The largest group's class (dyad for a leg solved by dyads alone).
-    pub fn largest(&self) -> GroupClass {
-        self.groups
-            .iter()
-            .map(|g| g.class)
-            .max_by_key(|c| (size_of(*c), *c))
-            .unwrap_or(GroupClass::Dyad)
+    /// The largest group's class (ties broken by registration order, later kinds
+    /// larger); `None` for a leg with no groups.
+    pub fn largest(&self) -> Option<GroupClass> {
+        self.groups.iter().map(|g| g.class).max_by_key(|c| (c.links(), *c))
+    }
+
+    /// True when a registered kind solves every group it needs.
+    pub fn solvable(&self) -> bool {
+        self.groups.iter().all(|g| g.class.solvable())
     }
 
     /// How many groups of `class` it needs.
     pub fn count(&self, class: GroupClass) -> usize {
         self.groups.iter().filter(|g| g.class == class).count()
-    }
-}
-
-/// Links in a group of `class`.
-pub fn size_of(class: GroupClass) -> usize {
-    match class {
-        GroupClass::Dyad => 2,
-        GroupClass::Triad | GroupClass::FourLoop => 4,
-        GroupClass::Larger(s) => s,
     }
 }
 
@@ -335,6 +390,11 @@ pub struct Census {
     /// Legs by the groups beyond dyads they need (`"dyads only"`, `"1 triad"`,
     /// `"1 triad + 1 four-loop"`, `"1 six-link group"`, ...).
     pub by_groups: std::collections::BTreeMap<String, usize>,
+    /// Legs by the class of their largest group (`"dyad"`, `"triad"`, `"four-loop"`,
+    /// `"6-link group"`, ...): the registered kinds and the groups none solves.
+    pub by_class: std::collections::BTreeMap<String, usize>,
+    /// Legs every one of whose groups a registered kind solves.
+    pub solvable: usize,
 }
 
 /// Counts chains, grounds and legs of `n` links, and the legs by the Assur groups they
@@ -342,8 +402,12 @@ pub struct Census {
 pub fn census(n: usize) -> Result<Census, AtlasError> {
     let legs = assignments(n)?;
     let mut by_groups = std::collections::BTreeMap::new();
+    let mut by_class = std::collections::BTreeMap::new();
     for a in &legs {
         *by_groups.entry(a.needs()).or_insert(0) += 1;
+        if let Some(c) = a.largest() {
+            *by_class.entry(c.name()).or_insert(0) += 1;
+        }
     }
     Ok(Census {
         links: n,
@@ -351,6 +415,8 @@ pub fn census(n: usize) -> Result<Census, AtlasError> {
         grounds: ground_choices(n)?.len(),
         legs: legs.len(),
         by_groups,
+        by_class,
+        solvable: legs.iter().filter(|a| a.solvable()).count(),
     })
 }
 
@@ -358,7 +424,7 @@ impl Assignment {
     /// The groups beyond dyads it needs, in words (`"dyads only"` when none).
     pub fn needs(&self) -> String {
         let mut counts: std::collections::BTreeMap<GroupClass, usize> = std::collections::BTreeMap::new();
-        for g in self.groups.iter().filter(|g| g.class != GroupClass::Dyad) {
+        for g in self.groups.iter().filter(|g| !g.class.is_dyad()) {
             *counts.entry(g.class).or_insert(0) += 1;
         }
         if counts.is_empty() {
@@ -366,11 +432,54 @@ impl Assignment {
         }
         let words: Vec<String> = counts
             .iter()
-            .map(|(c, k)| {
-                let name = describe::class_name(*c);
-                format!("{k} {name}{}", if *k > 1 { "s" } else { "" })
-            })
+            .map(|(c, k)| format!("{k} {}{}", c.name(), if *k > 1 { "s" } else { "" }))
             .collect();
         words.join(" + ")
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The census's classes are the registered kinds and the groups none of them
+    /// solves, nothing else: the eight-link atlas holds every registered kind, and its
+    /// 58 legs with a six-link group are the unsolvable ones.
+    #[test]
+    fn the_census_classes_are_the_registered_kinds_and_the_larger_groups() {
+        let c = census(8).unwrap();
+        let mut want: Vec<String> = assur_kinds().iter().map(|k| k.name.to_string()).collect();
+        want.push("6-link group".into());
+        want.sort();
+        assert_eq!(c.by_class.keys().cloned().collect::<Vec<_>>(), want);
+        assert_eq!(c.by_class.values().sum::<usize>(), c.legs);
+        assert_eq!(c.solvable, c.legs - c.by_class["6-link group"]);
+        assert_eq!((c.legs, c.solvable), (346, 288));
+        let six = census(6).unwrap();
+        assert_eq!(six.solvable, six.legs, "every six-link leg is solvable");
+    }
+
+    /// A shape no registered kind recognises is a larger group, named by its size.
+    #[test]
+    fn an_unrecognised_shape_is_a_larger_group() {
+        let odd = Shape {
+            links: 6,
+            inner_joints: 6,
+            outer_joints: 3,
+        };
+        let c = GroupClass::of(&odd);
+        assert_eq!(c, GroupClass::Larger(6));
+        assert!(!c.solvable() && !c.closed_form());
+        assert_eq!(
+            (c.name(), c.called()),
+            ("6-link group".into(), "a 6-link Assur group".into())
+        );
+        let dyad = GroupClass::of(&Shape {
+            links: 2,
+            inner_joints: 1,
+            outer_joints: 2,
+        });
+        assert!(dyad.is_dyad() && dyad.closed_form() && dyad.name() == "dyad");
     }
 }
