@@ -1035,3 +1035,54 @@ fn link_outlines_have_the_area_moments_of_a_brute_force_integral() {
         }
     }
 }
+
+/// Hip and knee are the linkage's leg roles, not its output names: the thesis design
+/// with its outputs renamed (and its roles naming them) gets the same four spring
+/// cases, with each spring on the output its role names, and the same pendulum study.
+#[test]
+fn springs_follow_the_leg_roles_whatever_the_outputs_are_called() {
+    let d = Design::thesis();
+    let mut file: serde_json::Value = serde_json::from_str(&d.to_json()).unwrap();
+    for (i, name) in ["thigh_swing", "shank_swing"].into_iter().enumerate() {
+        file["outputs"][i]["name"] = name.into();
+    }
+    file["leg"]["hip_output"] = "thigh_swing".into();
+    file["leg"]["knee_output"] = "shank_swing".into();
+    let renamed = Design::from_json(&file.to_string()).unwrap();
+    assert!(
+        renamed
+            .linkage
+            .outputs
+            .iter()
+            .all(|o| o.name != "hip" && o.name != "knee")
+    );
+    let kind = SpringKind::Clutched {
+        smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
+    };
+    let cases_of = |d: &Design| {
+        let p = d.prepare();
+        let mass = MassModel::thesis_d112(&d.linkage).unwrap();
+        let study = SpringStudy::of_linkage(&p, &mass, &DynamicsSettings::default()).unwrap();
+        thesis_cases(&study, kind, 100.0).unwrap()
+    };
+    let (before, after) = (cases_of(&d), cases_of(&renamed));
+    for (b, a) in before.iter().zip(&after) {
+        assert_eq!(b.case, a.case);
+        approx::assert_abs_diff_eq!(b.energy_j, a.energy_j, epsilon = 1e-9);
+        let outs: Vec<&str> = a.springs.iter().map(|s| s.spring.output.as_str()).collect();
+        let want: &[&str] = match a.case.as_str() {
+            "none" => &[],
+            "hip" => &["thigh_swing"],
+            "knee" => &["shank_swing"],
+            _ => &["thigh_swing", "shank_swing"],
+        };
+        assert_eq!(outs, want, "{}", a.case);
+    }
+    let pend = |d: &Design| {
+        let st = pendulum_study(&d.prepare(), &Pendulum::default(), 0.5, 360).unwrap();
+        st.optimise("hip", &[st.outputs[0].as_str()], SpringKind::Unclutched, 100.0)
+            .unwrap()
+            .energy_j
+    };
+    approx::assert_abs_diff_eq!(pend(&d), pend(&renamed), epsilon = 1e-9);
+}

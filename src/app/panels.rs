@@ -8,6 +8,7 @@ use super::sketch::{Sketch, draw_thumb};
 use crate::dynamics::SpringCase;
 use crate::dynamics::predictive::PdResult;
 use crate::linkage::design::Design;
+use crate::linkage::leg::Role;
 use crate::linkage::model::Unit;
 use crate::structure::{LinkageType, find_assembling_values, find_type, leg_family};
 use crate::study::{Command, SpringJoint, SpringSetting};
@@ -1232,11 +1233,7 @@ impl ExolinkApp {
         if self.panels.pd.as_ref().is_some_and(|t| t.running()) {
             return;
         }
-        let outs: Vec<String> = ["hip", "knee"]
-            .into_iter()
-            .filter(|n| self.good.linkage.outputs.iter().any(|o| o.name == *n))
-            .map(String::from)
-            .collect();
+        let outs: Vec<String> = self.good.linkage.leg_outputs().into_iter().map(String::from).collect();
         let mass = match self.good_document().mass_model() {
             Ok(m) => m,
             Err(e) => return self.toast_error(format!("Predictive dynamics: {e}")),
@@ -1276,8 +1273,13 @@ impl ExolinkApp {
             let doc = self.doc().clone();
             let mut h = doc.hip_spring.clone();
             let mut kn = doc.knee_spring.clone();
+            let lk = &self.good.linkage;
             for (o, on, off, k) in &r.springs {
-                let s = if o == "hip" { &mut h } else { &mut kn };
+                let s = match lk.output_role(o) {
+                    Some(Role::Hip) => &mut h,
+                    Some(Role::Knee) => &mut kn,
+                    None => continue,
+                };
                 *s = SpringSetting {
                     enabled: true,
                     clutched: true,

@@ -1,6 +1,7 @@
 //! `exolink pd`: predictive dynamics.
 
 use super::*;
+use exolink::linkage::leg::Role;
 
 /// Options of `exolink pd`.
 #[derive(clap::Args, Debug)]
@@ -32,12 +33,21 @@ pub(crate) fn pd(a: &PdArgs) -> Result<()> {
     } = dynamics_setup(&a.dynamics)?;
     let p = design.prepare();
     let id = inverse_dynamics(&p, &mass, &settings)?.sizing();
-    let springs: Vec<String> = match a.case.as_str() {
-        "hip" => vec!["hip".into()],
-        "knee" => vec!["knee".into()],
-        "both" => vec!["hip".into(), "knee".into()],
-        _ => Vec::new(),
+    let roles: &[Role] = match a.case.as_str() {
+        "hip" => &[Role::Hip],
+        "knee" => &[Role::Knee],
+        "both" => &Role::BOTH,
+        _ => &[],
     };
+    let lk = &design.linkage;
+    let springs = roles
+        .iter()
+        .map(|&r| {
+            lk.role_output(r)
+                .map(String::from)
+                .with_context(|| format!("--case {}: the design drives no {}", a.case, r.name()))
+        })
+        .collect::<Result<Vec<String>>>()?;
     let t0 = std::time::Instant::now();
     let r = predictive_dynamics(
         &p,

@@ -1,6 +1,7 @@
 //! `exolink springs`: spring optimisation.
 
 use super::*;
+use exolink::linkage::leg::Role;
 
 /// Options of `exolink springs`.
 #[derive(clap::Args, Debug)]
@@ -46,8 +47,8 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
             smooth_per_s: (!a.step).then_some(THESIS_RELEASE_SHARPNESS),
         }
     };
-    let geometry = |o: &str| match (a.linear, o) {
-        (true, "hip") => SpringGeometry::THESIS_HIP,
+    let geometry = |o: &str| match (a.linear, study.roles.iter().find(|(_, n)| n == o).map(|(r, _)| *r)) {
+        (true, Some(Role::Hip)) => SpringGeometry::THESIS_HIP,
         (true, _) => SpringGeometry::THESIS_KNEE,
         (false, _) => SpringGeometry::Torsional,
     };
@@ -55,13 +56,19 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
     let t = std::time::Instant::now();
     let mut cases = Vec::new();
     let w = usize::from(a.windows);
-    for (case, outs) in [
-        ("none", vec![]),
-        ("hip", vec!["hip"; w]),
-        ("knee", vec!["knee"; w]),
-        ("both", [vec!["hip"; w], vec!["knee"; w]].concat()),
+    for (case, roles) in [
+        ("none", &[][..]),
+        ("hip", &[Role::Hip][..]),
+        ("knee", &[Role::Knee][..]),
+        ("both", &Role::BOTH[..]),
     ] {
         if a.case == "all" || a.case == case || case == "none" {
+            // Each role's spring `--windows` times: one per engagement window.
+            let outs: Vec<&str> = study
+                .role_outputs(roles)?
+                .into_iter()
+                .flat_map(|o| vec![o; w])
+                .collect();
             cases.push(study.optimise_with(case, &outs, kind, &geometry, k_max)?);
         }
     }

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::linkage::kinematics::{Motion, Prepared};
+use crate::linkage::leg::Role;
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -36,10 +37,9 @@ pub fn pendulum_study(
 ) -> Result<SpringStudy, DynamicsError> {
     let lk = p.linkage();
     let hip = lk
-        .outputs
-        .iter()
-        .position(|o| o.name == "hip")
-        .ok_or_else(|| DynamicsError::Settings("the pendulum study needs a `hip` output".into()))?;
+        .leg
+        .and_then(|l| l.output(Role::Hip))
+        .ok_or_else(|| DynamicsError::Settings("the pendulum study needs a linkage that drives a hip".into()))?;
     check_speed_fraction(speed)?;
     let n = samples.max(8);
     let period = NORMAL_CYCLE_S / speed;
@@ -69,7 +69,8 @@ pub fn pendulum_study(
         period_s: period,
         omega: qd,
         tau0,
-        outputs: vec!["hip".into()],
+        outputs: vec![lk.outputs[hip].name.clone()],
+        roles: vec![(Role::Hip, lk.outputs[hip].name.clone())],
         theta: vec![q],
         ratio: vec![vec![1.0; n]],
     })

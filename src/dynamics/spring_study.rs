@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::linkage::kinematics::{Motion, Prepared};
+use crate::linkage::leg::Role;
 use serde::Serialize;
 
 /// Motor torque with springs, decomposed for fast spring studies: with the motion
@@ -18,6 +19,9 @@ pub struct SpringStudy {
     pub tau0: Vec<f64>,
     /// Output names the springs may span.
     pub outputs: Vec<String>,
+    /// The outputs that drive the user's hip and knee, by the linkage's leg roles.
+    #[serde(skip)]
+    pub roles: Vec<(Role, String)>,
     /// Per output: its angle at each sample (rad).
     pub theta: Vec<Vec<f64>>,
     /// Per output: θ̇/ω at each sample.
@@ -122,6 +126,10 @@ impl SpringStudy {
             omega: cycle.samples.iter().map(|s| s.crank_speed).collect(),
             tau0: cycle.samples.iter().map(|s| s.torque_nm).collect(),
             outputs: lk.outputs.iter().map(|o| o.name.clone()).collect(),
+            roles: Role::BOTH
+                .into_iter()
+                .filter_map(|r| lk.role_output(r).map(|n| (r, n.to_string())))
+                .collect(),
             theta,
             ratio,
         })
@@ -157,13 +165,41 @@ impl SpringStudy {
     /// none, the hip's alone, the knee's alone, and all of them (the cases of thesis
     /// Table 7.4). The app's energy tab and `exolink dynamics` both show these.
     pub fn energy_cases(&self, springs: &[Spring]) -> Vec<(String, f64)> {
-        let only = |name: &str| -> Vec<Spring> { springs.iter().filter(|s| s.output == name).cloned().collect() };
+        let only = |role: Role| -> Vec<Spring> {
+            let name = self.role_output(role);
+            springs
+                .iter()
+                .filter(|s| Some(s.output.as_str()) == name)
+                .cloned()
+                .collect()
+        };
         vec![
             ("none".to_string(), self.energy(&[])),
-            ("hip".to_string(), self.energy(&only("hip"))),
-            ("knee".to_string(), self.energy(&only("knee"))),
+            ("hip".to_string(), self.energy(&only(Role::Hip))),
+            ("knee".to_string(), self.energy(&only(Role::Knee))),
             ("both".to_string(), self.energy(springs)),
         ]
+    }
+
+    /// The output that drives `role`, if the study's linkage drives that joint.
+    pub fn role_output(&self, role: Role) -> Option<&str> {
+        self.roles.iter().find(|(r, _)| *r == role).map(|(_, n)| n.as_str())
+    }
+
+    /// The outputs that drive `roles`, in order; an error names a joint the linkage
+    /// does not drive.
+    pub fn role_outputs(&self, roles: &[Role]) -> Result<Vec<&str>, DynamicsError> {
+        roles
+            .iter()
+            .map(|&r| {
+                self.role_output(r).ok_or_else(|| {
+                    DynamicsError::Settings(format!(
+                        "the linkage drives no {} (its leg roles name no {0} output)",
+                        r.name()
+                    ))
+                })
+            })
+            .collect()
     }
 
     /// The best spring on output `o` given a fixed background torque `base` (N·m):
@@ -440,13 +476,13 @@ pub fn thesis_cases_with(
     k_max: f64,
 ) -> Result<Vec<SpringCase>, DynamicsError> {
     let mut out = Vec::new();
-    for (case, outs) in [
-        ("none", vec![]),
-        ("hip", vec!["hip"]),
-        ("knee", vec!["knee"]),
-        ("both", vec!["hip", "knee"]),
+    for (case, roles) in [
+        ("none", &[][..]),
+        ("hip", &[Role::Hip][..]),
+        ("knee", &[Role::Knee][..]),
+        ("both", &Role::BOTH[..]),
     ] {
-        out.push(study.optimise_with(case, &outs, kind, geometry, k_max)?);
+        out.push(study.optimise_with(case, &study.role_outputs(roles)?, kind, geometry, k_max)?);
     }
     Ok(out)
 }

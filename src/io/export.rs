@@ -65,12 +65,7 @@ pub fn cycle_csv(doc: &Document, samples: usize) -> Result<String, ExportError> 
         ..DynamicsSettings::default()
     };
     let study = SpringStudy::of_linkage(&p, &mass, &settings)?;
-    let spring_outputs: Vec<&str> = lk
-        .outputs
-        .iter()
-        .map(|o| o.name.as_str())
-        .filter(|n| *n == "hip" || *n == "knee")
-        .collect();
+    let spring_outputs = lk.leg_outputs();
     let kind = SpringKind::Clutched {
         smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
     };
@@ -1028,8 +1023,7 @@ pub fn report_html(doc: &Document) -> Result<String, ExportError> {
             z.rms_torque_nm,
             z.peak_power_w
         );
-        let names: Vec<&str> = lk.outputs.iter().map(|o| o.name.as_str()).collect();
-        if names.contains(&"hip") && names.contains(&"knee") {
+        if lk.leg_outputs().len() == 2 {
             let study = SpringStudy::of_linkage(&p, &mass, &settings)?;
             let cases = thesis_cases(
                 &study,

@@ -26,6 +26,57 @@ pub struct Leg {
     pub thigh_length: Option<ParamId>,
 }
 
+/// A joint of the user's leg that an output of the linkage drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Role {
+    /// The hip: the thigh's angle from hanging down.
+    Hip,
+    /// The knee: the shank's angle from the thigh's line.
+    Knee,
+}
+
+impl Role {
+    /// Both roles, hip first.
+    pub const BOTH: [Role; 2] = [Role::Hip, Role::Knee];
+
+    /// The joint's name in messages and as a gait column (`"hip"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Hip => "hip",
+            Role::Knee => "knee",
+        }
+    }
+}
+
+impl Leg {
+    /// The output that drives `role`, if the linkage drives that joint.
+    pub fn output(&self, role: Role) -> Option<usize> {
+        match role {
+            Role::Hip => Some(self.hip_output),
+            Role::Knee => self.knee_output,
+        }
+    }
+}
+
+impl Linkage {
+    /// The name of the output that drives `role`, if the linkage has leg roles and
+    /// drives that joint.
+    pub fn role_output(&self, role: Role) -> Option<&str> {
+        let i = self.leg?.output(role)?;
+        self.outputs.get(i).map(|o| o.name.as_str())
+    }
+
+    /// The role the output named `name` drives, if any.
+    pub fn output_role(&self, name: &str) -> Option<Role> {
+        Role::BOTH.into_iter().find(|&r| self.role_output(r) == Some(name))
+    }
+
+    /// The names of the outputs that drive the leg's joints, hip first.
+    pub fn leg_outputs(&self) -> Vec<&str> {
+        Role::BOTH.into_iter().filter_map(|r| self.role_output(r)).collect()
+    }
+}
+
 /// Leg roles in a design file, by name.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]

@@ -14,6 +14,7 @@ use crate::dynamics::{
 use crate::gait::Gait;
 use crate::gait::import::ImportReport;
 use crate::linkage::design::Design;
+use crate::linkage::leg::Role;
 use crate::linkage::model::ParamError;
 
 /// One clutched-spring mechanism as the user sets it (also its form in project files).
@@ -466,7 +467,9 @@ impl Document {
 
     /// The hip and knee spring settings an optimised spring case stands for: its
     /// springs' stiffness and engagement, the springs it leaves out turned off (their
-    /// other settings kept).
+    /// other settings kept). A spring is the hip's or the knee's by the output it spans
+    /// and the design's leg roles; one on an output that drives neither is left out
+    /// (the study holds only those two springs).
     pub fn spring_settings_of(&self, c: &crate::dynamics::SpringCase) -> (SpringSetting, SpringSetting) {
         let mut h = SpringSetting {
             enabled: false,
@@ -476,8 +479,13 @@ impl Document {
             enabled: false,
             ..self.knee_spring.clone()
         };
+        let lk = &self.design.linkage;
         for s in &c.springs {
-            let target = if s.spring.output == "hip" { &mut h } else { &mut k };
+            let target = match lk.output_role(&s.spring.output) {
+                Some(Role::Hip) => &mut h,
+                Some(Role::Knee) => &mut k,
+                None => continue,
+            };
             target.enabled = true;
             target.k_nm_per_rad = s.spring.k_nm_per_rad;
             match (&s.spring.engagement, s.t_on, s.t_off) {
@@ -498,11 +506,10 @@ impl Document {
 
     /// The enabled springs, on the outputs the design has.
     pub fn springs(&self) -> Vec<Spring> {
-        let has = |n: &str| self.design.linkage.outputs.iter().any(|o| o.name == n);
-        [("hip", &self.hip_spring), ("knee", &self.knee_spring)]
+        let lk = &self.design.linkage;
+        [(Role::Hip, &self.hip_spring), (Role::Knee, &self.knee_spring)]
             .into_iter()
-            .filter(|(n, _)| has(n))
-            .filter_map(|(n, s)| s.spring(n))
+            .filter_map(|(r, s)| s.spring(lk.role_output(r)?))
             .collect()
     }
 }

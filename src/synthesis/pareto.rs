@@ -431,10 +431,7 @@ impl CoDesign {
         )
         .ok()?;
         let study = SpringStudy::of_linkage(&prepared, &mass, &settings).ok()?;
-        let outputs: Vec<&str> = ["hip", "knee"]
-            .into_iter()
-            .filter(|o| study.outputs.iter().any(|n| n == o))
-            .collect();
+        let outputs: Vec<&str> = study.roles.iter().map(|(_, n)| n.as_str()).collect();
         let kind = SpringKind::Clutched {
             smooth_per_s: Some(THESIS_RELEASE_SHARPNESS),
         };
