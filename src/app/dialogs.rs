@@ -114,7 +114,7 @@ impl ExolinkApp {
     /// one is open is ignored): at once with scripted dialogs, else when the dialog
     /// answers, in a later frame.
     pub(super) fn ask_file(&mut self, purpose: FilePurpose, kind: BrowseKind, name: &str, filters: &[(&str, &[&str])]) {
-        if self.dialog.is_some() {
+        if self.session.dialog.is_some() {
             return;
         }
         let request = FileRequest {
@@ -127,18 +127,18 @@ impl ExolinkApp {
                 .map(|(l, e)| (l.to_string(), e.iter().map(|x| x.to_string()).collect()))
                 .collect(),
         };
-        match &self.dialogs {
+        match &self.session.dialogs {
             Dialogs::Scripted(q) => {
                 let next = q.lock().ok().and_then(|mut q| q.pop_front());
                 match next {
                     Some(p) => self.on_file(purpose, &p),
-                    None => self.after_save = None,
+                    None => self.session.after_save = None,
                 }
             }
             Dialogs::InApp => self.open_browser(request),
             Dialogs::Native => match system_dialog(&request) {
                 Some(answer) => {
-                    self.dialog = Some(OpenDialog::System {
+                    self.session.dialog = Some(OpenDialog::System {
                         request,
                         since: Instant::now(),
                         answer,
@@ -153,6 +153,7 @@ impl ExolinkApp {
     /// working folder).
     fn open_browser(&mut self, request: FileRequest) {
         let dir = self
+            .session
             .path
             .as_deref()
             .and_then(Path::parent)
@@ -166,20 +167,22 @@ impl ExolinkApp {
             .collect();
         let borrowed: Vec<(&str, &[&str])> = filters.iter().map(|(l, e)| (*l, e.as_slice())).collect();
         let browser = FileBrowser::new(&request.title, request.kind, &dir, &request.name, &borrowed);
-        self.dialog = Some(OpenDialog::Browser { request, browser });
+        self.session.dialog = Some(OpenDialog::Browser { request, browser });
     }
 
     /// The dialog under way, for one frame: its answer carried out when it comes; a
     /// system dialog that answered nothing at once replaced by exolink's own browser
     /// (for the rest of the session), saying so.
     pub(super) fn dialog_frame(&mut self, ctx: &egui::Context) {
-        let Some(dialog) = self.dialog.take() else { return };
+        let Some(dialog) = self.session.dialog.take() else {
+            return;
+        };
         match dialog {
             OpenDialog::System { request, since, answer } => match answer.try_recv() {
                 Ok(Some(p)) => self.on_file(request.purpose, &p),
-                Ok(None) if since.elapsed() >= NO_DIALOG_WITHIN => self.after_save = None,
+                Ok(None) if since.elapsed() >= NO_DIALOG_WITHIN => self.session.after_save = None,
                 Ok(None) | Err(TryRecvError::Disconnected) => {
-                    self.dialogs = Dialogs::InApp;
+                    self.session.dialogs = Dialogs::InApp;
                     self.toast(
                         "No system file dialog answered (no xdg-desktop-portal or zenity here?): using exolink's own file browser",
                     );
@@ -187,13 +190,13 @@ impl ExolinkApp {
                 }
                 Err(TryRecvError::Empty) => {
                     ctx.request_repaint_after(Duration::from_millis(100));
-                    self.dialog = Some(OpenDialog::System { request, since, answer });
+                    self.session.dialog = Some(OpenDialog::System { request, since, answer });
                 }
             },
             OpenDialog::Browser { request, mut browser } => match browser.show(ctx) {
                 Browsed::Chosen(p) => self.on_file(request.purpose, &p),
-                Browsed::Cancelled => self.after_save = None,
-                Browsed::Open => self.dialog = Some(OpenDialog::Browser { request, browser }),
+                Browsed::Cancelled => self.session.after_save = None,
+                Browsed::Open => self.session.dialog = Some(OpenDialog::Browser { request, browser }),
             },
         }
     }
@@ -201,22 +204,22 @@ impl ExolinkApp {
     /// File → File dialogs: the system's or exolink's own (scripted ones, in tests,
     /// stay as they are).
     pub(super) fn dialogs_menu(&mut self, ui: &mut egui::Ui) {
-        if matches!(self.dialogs, Dialogs::Scripted(_)) {
+        if matches!(self.session.dialogs, Dialogs::Scripted(_)) {
             return;
         }
-        let mut own = matches!(self.dialogs, Dialogs::InApp);
+        let mut own = matches!(self.session.dialogs, Dialogs::InApp);
         if ui
             .checkbox(&mut own, "exolink's own file dialogs")
             .on_hover_text("Instead of the system's (which need an xdg-desktop-portal or zenity on Linux)")
             .changed()
         {
-            self.dialogs = if own { Dialogs::InApp } else { Dialogs::Native };
+            self.session.dialogs = if own { Dialogs::InApp } else { Dialogs::Native };
         }
     }
 
     /// Whether a file dialog is open (the app then takes no other).
     pub fn dialog_open(&self) -> bool {
-        self.dialog.is_some()
+        self.session.dialog.is_some()
     }
 
     /// Carries out what a chosen path `p` was asked for.
@@ -227,10 +230,10 @@ impl ExolinkApp {
             }
             FilePurpose::SaveStudy => {
                 let saved = self.save_to(p);
-                if let Some(what) = self.after_save.take()
+                if let Some(what) = self.session.after_save.take()
                     && saved
                 {
-                    self.close_now = what == super::Pending::Quit;
+                    self.session.close_now = what == super::Pending::Quit;
                     self.carry_out(what);
                 }
             }
