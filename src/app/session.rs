@@ -553,3 +553,100 @@ impl ExolinkApp {
         }
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn session_in(dir: Option<&Path>) -> Session {
+        Session::new(&AppOptions {
+            data_dir: dir.map(Path::to_path_buf),
+            persist: false,
+            dialogs: Dialogs::InApp,
+            ..AppOptions::default()
+        })
+    }
+
+    #[test]
+    fn the_title_names_the_file_and_marks_unsaved_work() {
+        let mut s = session_in(None);
+        assert_eq!(s.title_for(true), format!("unsaved study • — {APP_ID}"));
+        s.path = Some(PathBuf::from("/lab/walk.exoproj"));
+        assert_eq!(s.title_for(false), format!("walk.exoproj — {APP_ID}"));
+        assert!(s.retitle(s.title_for(false)));
+        assert!(!s.retitle(s.title_for(false)), "an unchanged title is not set again");
+        assert_eq!(s.title(), format!("walk.exoproj — {APP_ID}"));
+    }
+
+    #[test]
+    fn a_request_waits_for_the_user_only_over_unsaved_work() {
+        let mut s = session_in(None);
+        assert_eq!(s.hold(false, Pending::New), Some(Pending::New));
+        assert_eq!(s.pending, None);
+        assert_eq!(s.hold(true, Pending::Quit), None);
+        assert_eq!(s.pending, Some(Pending::Quit));
+    }
+
+    #[test]
+    fn a_close_waits_over_unsaved_work_and_goes_on_otherwise() {
+        let mut s = session_in(None);
+        assert!(s.close_requested(true));
+        assert_eq!(s.pending, Some(Pending::Quit));
+        assert!(!s.allow_close);
+        let mut clean = session_in(None);
+        assert!(!clean.close_requested(false));
+        assert!(clean.allow_close);
+        assert!(!clean.close_requested(true), "once allowed, a close goes on");
+    }
+
+    /// Two seconds after the last edit, or every twenty while edits go on; nothing for
+    /// saved work, for a revision already written, or without a data folder.
+    #[test]
+    fn an_autosave_is_due_after_a_pause_or_every_twenty_seconds_of_edits() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = session_in(Some(dir.path()));
+        let file = s.autosave.slot.as_ref().unwrap().path.clone();
+        assert_eq!(s.autosave_due(0, false, 0.0), AutosaveDue::Nothing);
+        assert_eq!(s.autosave_due(1, true, 10.0), AutosaveDue::In(AUTOSAVE_AFTER_EDIT_S));
+        assert_eq!(s.autosave_due(1, true, 11.5), AutosaveDue::In(0.5));
+        assert_eq!(s.autosave_due(1, true, 12.0), AutosaveDue::Now(file.clone()));
+        s.autosaved(1);
+        assert_eq!(s.autosave_due(1, true, 13.0), AutosaveDue::Nothing);
+        // An edit every second from t = 20: no pause, so due at 20 s of edits.
+        for t in 20..40 {
+            let due = s.autosave_due(t, true, f64::from(t as u32));
+            assert_eq!(
+                due,
+                AutosaveDue::In(AUTOSAVE_AFTER_EDIT_S.min(AUTOSAVE_EVERY_S - f64::from(t as u32 - 20)))
+            );
+        }
+        assert_eq!(s.autosave_due(40, true, 40.0), AutosaveDue::Now(file));
+        let mut none = session_in(None);
+        assert_eq!(none.autosave_due(1, true, 100.0), AutosaveDue::Nothing);
+    }
+
+    /// The study goes to the slot with the study's file named beside it; forgetting the
+    /// autosave removes both, and a failed write is tried again after another pause.
+    #[test]
+    fn an_autosave_holds_the_study_and_its_file_and_is_forgotten_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut s = session_in(Some(dir.path()));
+        let to = s.autosave.slot.as_ref().unwrap().path.clone();
+        let study = Document::new(Design::thesis());
+        s.path = Some(dir.path().join("mine.exoproj"));
+        s.write_autosave(&study, &to).unwrap();
+        assert_eq!(crate::io::project::load(&to).unwrap().design.name, study.design.name);
+        let link = std::fs::read_to_string(autosave::link_of(&to)).unwrap();
+        assert_eq!(PathBuf::from(link), dir.path().join("mine.exoproj"));
+        s.forget_autosave();
+        assert!(!to.exists() && !autosave::link_of(&to).exists());
+        assert_eq!(s.autosave_due(7, true, 48.0), AutosaveDue::In(AUTOSAVE_AFTER_EDIT_S));
+        assert_eq!(s.autosave_due(7, true, 50.0), AutosaveDue::Now(to.clone()));
+        s.autosave_failed(50.0);
+        assert_eq!(s.autosave_due(7, true, 51.0), AutosaveDue::In(1.0));
+        let blocked = dir.path().join("file-not-folder");
+        std::fs::write(&blocked, b"x").unwrap();
+        assert!(s.write_autosave(&study, &blocked.join("a.exoproj")).is_err());
+    }
+}
