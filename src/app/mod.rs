@@ -19,9 +19,12 @@ mod menus;
 mod panels;
 mod plots;
 mod preview;
+mod run_view;
 mod screen_view;
 mod session;
 mod sketch;
+mod subject_view;
+mod types_view;
 
 pub use dialogs::Dialogs;
 use dialogs::FilePurpose;
