@@ -78,6 +78,14 @@ impl CsvTable {
     }
 }
 
+/// Escapes text for XML and HTML.
+pub fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

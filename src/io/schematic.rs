@@ -29,13 +29,7 @@ impl Default for Style {
     }
 }
 
-/// Escapes text for XML.
-pub fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
+pub use crate::text::xml_escape;
 
 /// Greedy word wrap to lines of at most `width` characters.
 fn wrap(text: &str, width: usize) -> Vec<String> {
