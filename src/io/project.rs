@@ -484,13 +484,6 @@ pub fn save(doc: &Document, path: &Path) -> Result<(), ProjectError> {
     })
 }
 
-/// True for a joint column named by the joint alone (`hip`, `knee`): a thesis-style
-/// table. `hip_flexion_mean`, `hip_sd` or `hip_r` carry a statistic, a side or a plane
-/// that the importer reads by meaning instead.
-fn plain_joint_name(name: &str) -> bool {
-    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphabetic())
-}
-
 /// Loads a reference gait for a study: a thesis-style table
 /// (`gait_cycle_percent,<joint>_<unit>,…` with plain joint names) as it is, an `exolink-gait` file, or any lab
 /// file the importer reads (CSV, OpenSim `.mot`/`.sto`, C3D, GCD, spreadsheets) with its
@@ -505,19 +498,10 @@ pub fn load_gait_with(
     path: &Path,
     opts: &crate::gait::import::ImportOptions,
 ) -> Result<GaitSetting, crate::gait::import::ImportError> {
-    let is_csv = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    if is_csv
-        && *opts == crate::gait::import::ImportOptions::default()
-        && let Ok(text) = crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files")
-        && let Ok(gait) = Gait::from_csv(&text, &path.display().to_string())
-        && gait.joints.iter().all(|j| plain_joint_name(&j.name))
-    {
-        return Ok(GaitSetting { gait, report: None });
-    }
-    let (gait, report) = crate::gait::import::import_path(path, opts)?;
+    let r = crate::gait::import::read(path, opts)?;
     Ok(GaitSetting {
-        gait,
-        report: Some(report),
+        gait: r.gait,
+        report: r.report,
     })
 }
 
@@ -526,23 +510,13 @@ pub fn load_gait_with(
 /// column), or the one gait of any other gait file ([`load_gait`]), named by the
 /// file's stem.
 pub fn load_gait_cases(path: &Path) -> Result<Vec<crate::gait::set::GaitCase>, crate::gait::set::SetError> {
-    use crate::gait::import::{ImportOptions, MAX_GAIT_BYTES};
+    use crate::gait::import::{FileKind, ImportOptions, Source};
     use crate::gait::set::{GaitCase, SetFile, is_long_table, split_long_table};
-    let source = path.display().to_string();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    if ext == "json" || ext == "csv" || ext == "txt" {
-        let text = crate::files::read_text_capped(path, MAX_GAIT_BYTES, "gait files").map_err(|e| {
-            crate::gait::import::ImportError::Io {
-                path: source.clone(),
-                message: e.reason(),
-            }
-        })?;
-        if ext == "json" && text.contains("\"exolink-gait-set\"") {
-            // (is_gait_set_file's test, on the text already read)
-            let f = SetFile::parse(&text, &source)?;
+    let src = Source::open(path)?;
+    let opts = ImportOptions::default();
+    match src.kind {
+        FileKind::GaitSet => {
+            let f = SetFile::parse(src.text()?, &src.name)?;
             let dir = path.parent().unwrap_or(Path::new("."));
             let mut cases = Vec::new();
             for e in &f.gaits {
@@ -554,40 +528,34 @@ pub fn load_gait_cases(path: &Path) -> Result<Vec<crate::gait::set::GaitCase>, c
                 } else {
                     load_gait_cases(&inner)?
                 };
-                cases.extend(e.apply(read, &source)?);
+                cases.extend(e.apply(read, &src.name)?);
             }
             return Ok(cases);
         }
-        if ext != "json" && is_long_table(&text) {
-            return split_long_table(&text, &source, &ImportOptions::default());
+        FileKind::Table if matches!(src.ext.as_str(), "csv" | "txt") && src.text().is_ok_and(is_long_table) => {
+            return split_long_table(src.text()?, &src.name, &opts);
         }
-    }
-    if matches!(ext.as_str(), "xlsx" | "xlsm" | "xlsb" | "xls" | "ods") {
-        let opts = ImportOptions::default();
-        let bytes = crate::files::read_capped(path, MAX_GAIT_BYTES, "gait files").map_err(|e| {
-            crate::gait::import::ImportError::Io {
-                path: source.clone(),
-                message: e.reason(),
+        FileKind::Workbook | FileKind::TextNamedWorkbook => {
+            // A workbook of several groups (speeds, conditions) is one gait per group.
+            let groups = crate::gait::import::spreadsheet_groups(src.bytes(), &src.name, &opts).unwrap_or_default();
+            if groups.len() > 1 {
+                return groups
+                    .iter()
+                    .map(|g| {
+                        let one = ImportOptions {
+                            group: Some(g.clone()),
+                            ..opts.clone()
+                        };
+                        let (gait, _) =
+                            crate::gait::import::from_spreadsheet(src.bytes(), &format!("{} ({g})", src.name), &one)?;
+                        Ok(GaitCase::new(g, gait))
+                    })
+                    .collect();
             }
-        })?;
-        // A workbook of several groups (speeds, conditions) is one gait per group.
-        let groups = crate::gait::import::spreadsheet_groups(&bytes, &source, &opts).unwrap_or_default();
-        if groups.len() > 1 {
-            return groups
-                .iter()
-                .map(|g| {
-                    let one = ImportOptions {
-                        group: Some(g.clone()),
-                        ..opts.clone()
-                    };
-                    let (gait, _) = crate::gait::import::from_spreadsheet(&bytes, &format!("{source} ({g})"), &one)?;
-                    Ok(GaitCase::new(g, gait))
-                })
-                .collect();
         }
+        _ => {}
     }
-    let g = load_gait(path)?;
-    Ok(vec![GaitCase::new(&stem(path), g.gait)])
+    Ok(vec![GaitCase::new(&stem(path), src.gait(&opts)?.gait)])
 }
 
 /// Whether `path` is an `exolink-gait-set` file (a `.json` that says so).
@@ -605,13 +573,7 @@ fn stem(path: &Path) -> String {
 /// The subject data a gait file carries: an `exolink-gait` file written by
 /// `exolink gait import --thigh/--body-mass/--height` (other formats carry none).
 pub fn gait_file_subject(path: &Path) -> Option<crate::gait::import::SubjectData> {
-    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
-        return None;
-    }
-    let text = crate::files::read_text_capped(path, crate::gait::import::MAX_GAIT_BYTES, "gait files").ok()?;
-    let f = crate::gait::import::GaitFile::parse(&text, "gait").ok()?;
-    let s = f.subject;
-    (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)
+    crate::gait::import::Source::open(path).ok()?.subject()
 }
 
 /// `doc` with the gait of `path` ([`load_gait`]) and the subject data the file carries
@@ -631,9 +593,14 @@ pub fn with_gait_file_read(
 ) -> Result<(Document, Vec<String>), String> {
     let named = |m: String| format!("{}: {m}", path.display());
     let mut out = doc.clone();
-    out.gait = load_gait_with(path, opts).map_err(|e| e.to_string())?;
+    // One read: the gait and the subject it carries.
+    let read = crate::gait::import::read(path, opts).map_err(|e| e.to_string())?;
+    out.gait = GaitSetting {
+        gait: read.gait,
+        report: read.report,
+    };
     let mut taken = Vec::new();
-    let Some(s) = gait_file_subject(path) else {
+    let Some(s) = read.subject else {
         return Ok((out, taken));
     };
     if let Some(kg) = s.body_mass_kg {

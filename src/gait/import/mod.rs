@@ -10,9 +10,11 @@ use std::path::Path;
 mod across;
 mod gcd;
 pub mod grf;
+mod read;
 mod sheet;
 mod strides;
 pub use gcd::from_gcd;
+pub use read::{FileKind, GaitRead, Source, read};
 pub use sheet::{from_spreadsheet, sheet_names, spreadsheet_groups};
 use strides::{Averaged, lerp, mean_sd, outliers, periodic_curve, sample_stride};
 pub use strides::{KINEMATIC_STRIKE_ERROR, StrikeError, kinematic_heel_strikes};
@@ -1371,59 +1373,14 @@ pub fn from_c3d(bytes: &[u8], source: &str, opts: &ImportOptions) -> Result<(Gai
     finish(source, series, opts)
 }
 
-/// Imports a gait file by its extension: `.csv`/`.txt`, `.mot`/`.sto`, `.c3d`, `.gcd`
-/// (or any text starting `#!DST`), a spreadsheet (`.xlsx`, `.xlsm`, `.xlsb`, `.xls`,
+/// Imports a gait file by its kind: `.csv`/`.txt`, `.mot`/`.sto`, `.c3d`, `.gcd` (or
+/// any text starting `#!DST`), a spreadsheet (`.xlsx`, `.xlsm`, `.xlsb`, `.xls`,
 /// `.ods`; a text file under such a name, as OrthoTrak writes `.xls`, is read as the
-/// text table it is), or `.json` (an `exolink-gait` file). With
-/// [`ImportOptions::grf`], the heel strikes come from that force file.
+/// text table it is), or `.json` (an `exolink-gait` file), reading it once
+/// ([`Source`]). With [`ImportOptions::grf`], the heel strikes come from that force
+/// file.
 pub fn import_path(path: &Path, opts: &ImportOptions) -> Result<(Gait, ImportReport), ImportError> {
-    let io = |m: String| ImportError::Io {
-        path: path.display().to_string(),
-        message: m,
-    };
-    let bytes = crate::files::read_capped(path, MAX_GAIT_BYTES, "gait files").map_err(|e| io(e.reason()))?;
-    let name = path.display().to_string();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .unwrap_or_default();
-    let mut opts = opts.clone();
-    if let (Some(g), None) = (&opts.grf, &opts.strikes) {
-        let threshold = opts.contact_threshold_n.unwrap_or(grf::DEFAULT_THRESHOLD_N);
-        let f = grf::force_plate_strikes(g, opts.side, threshold)?;
-        opts.strikes = Some((f.describe(), f.strikes_s));
-    }
-    let opts = &opts;
-    match ext.as_str() {
-        "c3d" => from_c3d(&bytes, &name, opts),
-        "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" if is_workbook(&bytes) => from_spreadsheet(&bytes, &name, opts),
-        "xlsx" | "xlsm" | "xlsb" | "xls" | "ods" => {
-            let text = crate::files::text_of(bytes).map_err(|_| {
-                io(format!(
-                    "named .{ext} but neither a workbook (its first bytes are not those of a ZIP or an OLE file) nor UTF-8 text"
-                ))
-            })?;
-            let note = format!(
-                "`{name}` is text, not a workbook, whatever its .{ext} name says (OrthoTrak writes tab-separated text so): read as a text table"
-            );
-            match from_csv(&text, &name, opts) {
-                Ok((g, mut r)) => {
-                    r.warnings.insert(0, note);
-                    Ok((g, r))
-                }
-                Err(e) => Err(e.noted(&format!("{note}, and as a table it fails"))),
-            }
-        }
-        _ => {
-            let text = crate::files::text_of(bytes).map_err(|_| io("not UTF-8 text".into()))?;
-            match ext.as_str() {
-                "mot" | "sto" => from_opensim(&text, &name, opts),
-                "json" => exolink_gait(&text, &name),
-                _ if ext == "gcd" || text.trim_start().starts_with("#!DST") => from_gcd(&text, &name, opts),
-                _ => from_csv(&text, &name, opts),
-            }
-        }
-    }
+    Source::open(path)?.import(opts)
 }
 
 /// True for the first bytes of a workbook: a ZIP archive (`.xlsx`, `.xlsm`, `.xlsb`,
