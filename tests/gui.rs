@@ -686,7 +686,7 @@ fn wait_until(h: &mut Harness<'static, ExolinkApp>, what: &str, done: &dyn Fn(&H
 /// the survivor opened with its co-designed dimensions as one undo step.
 #[test]
 fn the_type_picker_runs_an_atlas_screen_and_opens_its_survivor() {
-    use exolink::io::screen::{ScreenDir, load_results};
+    use exolink::io::screen_folder::{ScreenDir, load_results};
     let dir = tempfile::tempdir().unwrap();
     let folder = dir.path().join("screen");
     // A small screen set up in the folder (two six-link legs, few generations, against

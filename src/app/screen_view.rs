@@ -7,7 +7,7 @@ use super::ExolinkApp;
 use super::atlas_view::ClassFilter;
 use super::jobs::Task;
 use super::sketch::{Sketch, draw_thumb};
-use crate::io::screen::{Event, FolderScreen, Results, ScreenDir, folder_screen, load_results};
+use crate::io::screen_folder::{Event, FolderScreen, Results, ScreenDir, folder_screen, load_results};
 use crate::linkage::design::Design;
 use crate::screen::{LegResult, ScreenSettings, leg_design};
 use crate::study::Command;
@@ -108,7 +108,8 @@ fn draw_ranking(results: Results) -> Task<HashMap<String, Sketch>> {
 /// Runs (or resumes) the screen in `dir` for `doc`, counting legs in `progress`.
 fn run_screen(dir: PathBuf, doc: crate::study::Document, progress: Arc<ScreenProgress>) -> Task<()> {
     Task::spawn("atlas screen", move |cancel, _| {
-        let requested = (!dir.join(crate::io::screen::MANIFEST).exists()).then(|| (doc, ScreenSettings::default()));
+        let requested =
+            (!dir.join(crate::io::screen_folder::MANIFEST).exists()).then(|| (doc, ScreenSettings::default()));
         let screen = ScreenDir::open(&dir, requested, None).map_err(|e| e.to_string())?;
         let on_event = |e: Event<'_>| match e {
             Event::Planned { legs, done } => {

@@ -7,5 +7,5 @@ pub mod export;
 pub mod parts;
 pub mod project;
 pub mod schematic;
-pub mod screen;
+pub mod screen_folder;
 pub mod screen_report;

@@ -7,7 +7,7 @@
 //! merged screen writes exactly what one run writes.
 
 use super::schematic::{Style, svg, xml_escape};
-use super::screen::{ScreenDir, ScreenDirError};
+use super::screen_folder::{ScreenDir, ScreenDirError};
 use crate::files::write_atomic;
 use crate::screen::{LegResult, MachineToBuild, best_per_class, change_percent, leg_design};
 use std::fmt::Write as _;

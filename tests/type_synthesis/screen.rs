@@ -547,7 +547,7 @@ fn a_merge_refuses_every_tampered_leg_file_by_name_and_the_reason() {
         let mut v = json_of(p);
         v["leg"]["best"]["objective_j"] = 1e-6.into();
         let forged: exolink::screen::LegResult = serde_json::from_value(v["leg"].clone()).unwrap();
-        v["checksum"] = exolink::io::screen::checksum(&forged).into();
+        v["checksum"] = exolink::io::screen_folder::checksum(&forged).into();
         std::fs::write(p, v.to_string()).unwrap();
     });
     assert!(

@@ -2,7 +2,7 @@
 //! gait, in one run or in shards merged afterwards.
 
 use super::*;
-use exolink::io::screen::{Event, ScreenDir, Summary};
+use exolink::io::screen_folder::{Event, ScreenDir, Summary};
 use exolink::screen::{ScreenSettings, Shard};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -131,17 +131,17 @@ impl ScreenArgs {
 /// the folder's screen resumed, where every option given must match it (and only those
 /// given are compared).
 pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
-    let has_manifest = a.out.join(exolink::io::screen::MANIFEST).exists();
+    let has_manifest = a.out.join(exolink::io::screen_folder::MANIFEST).exists();
     let dir = if has_manifest {
         // A shard's folder resumes as that shard unless --shard says otherwise.
-        let shard = a.shard.or(exolink::io::screen::folder_shard(&a.out)?);
+        let shard = a.shard.or(exolink::io::screen_folder::folder_shard(&a.out)?);
         let dir = ScreenDir::open(&a.out, None, shard)?;
         let wanted = a.over(&dir.settings);
         if wanted != dir.settings {
-            return Err(exolink::io::screen::ScreenDirError::Mismatch {
-                path: a.out.join(exolink::io::screen::MANIFEST),
+            return Err(exolink::io::screen_folder::ScreenDirError::Mismatch {
+                path: a.out.join(exolink::io::screen_folder::MANIFEST),
                 what: "settings",
-                message: exolink::io::screen::settings_difference(&dir.settings, &wanted),
+                message: exolink::io::screen_folder::settings_difference(&dir.settings, &wanted),
             }
             .into());
         }
@@ -158,7 +158,7 @@ pub(crate) fn atlas_screen(a: &ScreenArgs) -> Result<()> {
 
 /// `exolink atlas merge DIR… --out DIR`.
 pub(crate) fn atlas_merge(dirs: &[PathBuf], out: &Path, quiet: bool) -> Result<()> {
-    let dir = exolink::io::screen::merge(dirs, out)?;
+    let dir = exolink::io::screen_folder::merge(dirs, out)?;
     run_screen(&dir, None, quiet)
 }
 
