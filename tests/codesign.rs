@@ -646,3 +646,49 @@ fn d112_as_a_reference_is_measured_with_the_studys_subject_in_the_candidates_mod
     // A heavier subject costs the motor more on the same machine.
     assert!(r.same_model.energy_j > t.same_model.energy_j && r.same_model.peak_torque_nm > t.same_model.peak_torque_nm);
 }
+
+/// A project's co-design evaluation count is the run's stop, with no time budget: the
+/// command line's co-design of that project stops at the generation that reaches it,
+/// and two runs give the same front.
+#[test]
+fn a_projects_co_design_evaluation_count_stops_the_run_the_same_way_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut doc = exolink::study::Document::new(exolink::Design::thesis());
+    doc.settings.synthesis.codesign_evaluations = 30_000;
+    let s = doc.settings.pareto_settings(false, Vec::new());
+    assert_eq!((s.budget, s.evaluations), (None, Some(30_000)));
+    let project = dir.path().join("p.exoproj");
+    exolink::io::project::save(&doc, &project).unwrap();
+    let run = |k: usize| -> serde_json::Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_exolink"))
+            .args([
+                "pareto",
+                "--design",
+                project.to_str().unwrap(),
+                "--population",
+                "16",
+                "--json",
+                "--out",
+            ])
+            .arg(dir.path().join(format!("front{k}")))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (a, b) = (run(1), run(2));
+    let evaluations = a["evaluations"].as_u64().unwrap();
+    // The generation that reaches the count is finished (its offspring and repairs, a
+    // few hundred evaluations at most), and none after it.
+    assert!((30_000..30_500).contains(&evaluations), "{evaluations}");
+    assert_eq!(b["evaluations"], a["evaluations"]);
+    let figures = |v: &serde_json::Value| -> Vec<String> {
+        v["front"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| format!("{} {}", p["objective_j"], p["energy_j"]))
+            .collect()
+    };
+    assert_eq!(figures(&a), figures(&b));
+}

@@ -1048,10 +1048,10 @@ fn co_design_runs_from_the_run_menu_and_a_front_design_applies_as_one_step() {
     let mut h = harness(dir.path());
     h.run();
     let mut st = h.state().doc().settings.clone();
-    // A time budget: long enough to find feasible designs while the other GUI tests
-    // share the two cores (at 3 s the front came back empty in about one suite run of
-    // three).
-    st.synthesis.budget_s = 8.0;
+    // An evaluation count, not a time budget: the same front however loaded the
+    // machine (at a 3 s budget the front came back empty in about one suite run of
+    // three while the other GUI tests shared the two cores).
+    st.synthesis.codesign_evaluations = 60_000;
     h.state_mut().edit(exolink::study::Command::SetSettings(st), None);
     h.run();
     h.get_by_label("Run").click();

@@ -101,7 +101,6 @@ impl ExolinkApp {
             .map(|r| r.same_model)
             .filter(|_| doc.gait_set.is_single());
         let settings = ParetoSettings {
-            budget: Some(std::time::Duration::from_secs_f64(st.synthesis.budget_s)),
             // A plain front also holds designs at least as good as D112 where found.
             reference: if dominate { None } else { reference.clone() },
             gene_starts: co.problem.genes_of_gaits(&fits).into_iter().collect(),

@@ -31,6 +31,14 @@ impl ExolinkApp {
             let margin = egui::DragValue::new(xi).range(0.0..=100.0).suffix(" mm");
             drags.push(ui.add(margin).labelled_by(l.id));
             ui.end_row();
+            let why = "0: a co-design stops at the time budget. Otherwise it stops after the generation that \
+                       reaches this many evaluations, with no time budget: the same front on any machine.";
+            let l = ui.label("Co-design evaluations").on_hover_text(why);
+            let evals = egui::DragValue::new(&mut su.codesign_evaluations)
+                .range(0..=crate::study::MAX_CODESIGN_EVALUATIONS)
+                .speed(100.0);
+            drags.push(ui.add(evals).labelled_by(l.id).on_hover_text(why));
+            ui.end_row();
             let l = ui.label("Largest link (0 = none)");
             let link = egui::DragValue::new(&mut su.max_link_mm)
                 .range(0.0..=2000.0)

@@ -28,7 +28,8 @@ pub(crate) struct ParetoArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Time budget of the whole run — search, springs and writing the front (5 % of it) —
-    /// e.g. 60s, 10m; default: 60 s, none when --generations or --evaluations is given.
+    /// e.g. 60s, 10m; default: 60 s, none when --generations or --evaluations is given
+    /// or the project sets a co-design evaluation count.
     #[arg(long, value_parser = parse_duration)]
     budget: Option<std::time::Duration>,
     /// Stop after this many generations (also).
@@ -160,6 +161,12 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
     };
     let co = study.codesign(request).map_err(anyhow::Error::msg)?;
     let of_study = study.settings.pareto_settings(a.dominate.is_some(), starts);
+    // A project's evaluation limit holds unless the command line gives its own stop.
+    let evaluations = a.evaluations.map(|e| e as u64).or_else(|| {
+        of_study
+            .evaluations
+            .filter(|_| a.budget.is_none() && a.generations.is_none())
+    });
     let settings = ParetoSettings {
         gene_starts: co.problem.genes_of_gaits(&fits).into_iter().collect(),
         seed: a.seed.unwrap_or(of_study.seed),
@@ -168,11 +175,11 @@ pub(crate) fn pareto(a: &ParetoArgs) -> Result<()> {
         budget: a
             .budget
             .or_else(|| {
-                (a.generations.is_none() && a.evaluations.is_none()).then_some(std::time::Duration::from_secs(60))
+                (a.generations.is_none() && evaluations.is_none()).then_some(std::time::Duration::from_secs(60))
             })
             .map(|b| b.mul_f64(1.0 - WRITE_SHARE)),
         generations: a.generations,
-        evaluations: a.evaluations.map(|e| e as u64),
+        evaluations,
         tracking_starts: a.tracking_starts.unwrap_or(of_study.tracking_starts),
         // A plain front of D112's type also holds designs at least as good as D112
         // where the search finds them (D112's figures are of one gait).

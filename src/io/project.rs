@@ -121,6 +121,13 @@ pub struct SynthesisEntry {
     pub budget_s: f64,
     /// Largest link (mm), 0 = none.
     pub max_link_mm: f64,
+    /// Evaluations a co-design stops at (0 or absent: at the time budget).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub codesign_evaluations: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// The whole file.
@@ -263,6 +270,7 @@ impl ProjectFile {
                 seed: st.synthesis.seed,
                 budget_s: st.synthesis.budget_s,
                 max_link_mm: st.synthesis.max_link_mm,
+                codesign_evaluations: st.synthesis.codesign_evaluations,
             },
             hardware: st.hardware.clone(),
             gait_set: (!doc.gait_set.is_single()).then(|| GaitSetEntry {
@@ -356,6 +364,7 @@ impl ProjectFile {
                 seed: self.synthesis.seed,
                 max_link_mm: self.synthesis.max_link_mm,
                 method,
+                codesign_evaluations: self.synthesis.codesign_evaluations,
             },
             hardware: self.hardware.clone(),
         };

@@ -212,7 +212,14 @@ pub struct SynthesisSetting {
     pub max_link_mm: f64,
     /// The optimiser.
     pub method: crate::synthesis::Method,
+    /// A co-design stops after the generation that reaches this many evaluations, with
+    /// no time budget: the same front on any machine, however loaded. 0: it stops at the
+    /// time budget instead.
+    pub codesign_evaluations: u64,
 }
+
+/// The most evaluations a co-design of a study may be given.
+pub const MAX_CODESIGN_EVALUATIONS: u64 = 1_000_000_000;
 
 /// Analysis settings saved with the study.
 #[derive(Clone, Debug, PartialEq)]
@@ -247,6 +254,7 @@ impl Default for StudySettings {
                 seed: 1,
                 max_link_mm: 0.0,
                 method: crate::synthesis::Method::default(),
+                codesign_evaluations: 0,
             },
             hardware: Hardware::default(),
         }
@@ -305,6 +313,12 @@ impl StudySettings {
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return Err(format!("{name} must be {lo}–{hi}, got {}", crate::text::num(v)));
             }
+        }
+        if s.codesign_evaluations > MAX_CODESIGN_EVALUATIONS {
+            return Err(format!(
+                "co-design evaluations must be 0 (the time budget) to {MAX_CODESIGN_EVALUATIONS}, got {}",
+                s.codesign_evaluations
+            ));
         }
         self.hardware
             .check_buildable(LinkMaterial::default().width_mm)

@@ -36,14 +36,20 @@ impl StudySettings {
         }
     }
 
-    /// The run settings of a co-design of this study (its seed; the default population
-    /// and archive), starting from `starts`; a run that must dominate a reference gets
-    /// no tracking starts (the energy-hungry tracking designs mislead it). The budget
-    /// is the caller's: the app gives the study's, the command line its `--budget`.
+    /// The run settings of a co-design of this study (its seed, and its evaluation
+    /// limit or else its time budget; the default population and archive), starting
+    /// from `starts`; a run that must dominate a reference gets no tracking starts (the
+    /// energy-hungry tracking designs mislead it). The command line's `--budget`,
+    /// `--generations` and `--evaluations` override these.
     pub fn pareto_settings(&self, dominate: bool, starts: Vec<Vec<f64>>) -> ParetoSettings {
         let d = ParetoSettings::default();
+        let evaluations = (self.synthesis.codesign_evaluations > 0).then_some(self.synthesis.codesign_evaluations);
         ParetoSettings {
             seed: self.synthesis.seed,
+            evaluations,
+            budget: evaluations
+                .is_none()
+                .then(|| std::time::Duration::from_secs_f64(self.synthesis.budget_s)),
             starts,
             tracking_starts: if dominate { 0 } else { d.tracking_starts },
             ..d

@@ -34,6 +34,7 @@ fn study() -> Document {
     doc.settings.min_transmission_deg = 30.0;
     doc.settings.synthesis.seed = 42;
     doc.settings.synthesis.method = exolink::synthesis::Method::Genetic;
+    doc.settings.synthesis.codesign_evaluations = 5000;
     doc
 }
 
@@ -118,6 +119,11 @@ fn bad_fields_are_named_and_nothing_is_half_read() {
         ("\"method\": \"ga\"", "\"method\": \"simplex\"", "synthesis.method"),
         ("\"speed_fraction\": 0.5", "\"speed_fraction\": -1.0", "speed"),
         ("\"schema_version\": 1", "\"schema_version\": 7", "schema_version"),
+        (
+            "\"codesign_evaluations\": 5000",
+            "\"codesign_evaluations\": 5000000000000",
+            "co-design evaluations",
+        ),
     ];
     for (from, to, named) in cases {
         assert!(text.contains(from), "{from}");
