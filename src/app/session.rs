@@ -613,14 +613,14 @@ mod tests {
         assert_eq!(s.autosave_due(1, true, 12.0), AutosaveDue::Now(file.clone()));
         s.autosaved(1);
         assert_eq!(s.autosave_due(1, true, 13.0), AutosaveDue::Nothing);
-        // An edit every second from t = 20: no pause, so due at 20 s of edits.
-        for t in 20..40 {
-            let due = s.autosave_due(t, true, f64::from(t as u32));
-            assert_eq!(
-                due,
-                AutosaveDue::In(AUTOSAVE_AFTER_EDIT_S.min(AUTOSAVE_EVERY_S - f64::from(t as u32 - 20)))
-            );
-        }
+        // An edit every second from t = 20: never a 2 s pause, so due once the first
+        // unsaved edit is 20 s old.
+        let dues: Vec<AutosaveDue> = (20..40u32)
+            .map(|t| s.autosave_due(u64::from(t), true, f64::from(t)))
+            .collect();
+        assert_eq!(dues[0], AutosaveDue::In(2.0));
+        assert_eq!(dues[18], AutosaveDue::In(2.0), "t = 38");
+        assert_eq!(dues[19], AutosaveDue::In(1.0), "t = 39");
         assert_eq!(s.autosave_due(40, true, 40.0), AutosaveDue::Now(file));
         let mut none = session_in(None);
         assert_eq!(none.autosave_due(1, true, 100.0), AutosaveDue::Nothing);

@@ -47,7 +47,7 @@ pub(crate) fn springs(a: &SpringsArgs) -> Result<()> {
             smooth_per_s: (!a.step).then_some(THESIS_RELEASE_SHARPNESS),
         }
     };
-    let geometry = |o: &str| match (a.linear, study.roles.iter().find(|(_, n)| n == o).map(|(r, _)| *r)) {
+    let geometry = |o: &str| match (a.linear, study.role_of(o)) {
         (true, Some(Role::Hip)) => SpringGeometry::THESIS_HIP,
         (true, _) => SpringGeometry::THESIS_KNEE,
         (false, _) => SpringGeometry::Torsional,

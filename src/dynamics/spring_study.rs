@@ -186,6 +186,11 @@ impl SpringStudy {
         self.roles.iter().find(|(r, _)| *r == role).map(|(_, n)| n.as_str())
     }
 
+    /// The role the output named `name` drives, if any.
+    pub fn role_of(&self, name: &str) -> Option<Role> {
+        self.roles.iter().find(|(_, n)| n == name).map(|(r, _)| *r)
+    }
+
     /// The outputs that drive `roles`, in order; an error names a joint the linkage
     /// does not drive.
     pub fn role_outputs(&self, roles: &[Role]) -> Result<Vec<&str>, DynamicsError> {

@@ -1390,7 +1390,7 @@ pub fn is_workbook(bytes: &[u8]) -> bool {
 }
 
 /// An `exolink-gait` file and its stored report (or one saying so).
-fn exolink_gait(text: &str, name: &str) -> Result<(Gait, ImportReport), ImportError> {
+fn exolink_gait(text: &str, name: &str) -> Result<(Gait, ImportReport, SubjectData), ImportError> {
     let f = GaitFile::parse(text, name)?;
     let report = f.report.clone().unwrap_or(ImportReport {
         format: "exolink-gait".into(),
@@ -1409,7 +1409,7 @@ fn exolink_gait(text: &str, name: &str) -> Result<(Gait, ImportReport), ImportEr
         warnings: Vec::new(),
         sheet: None,
     });
-    Ok((f.to_gait(name)?, report))
+    Ok((f.to_gait(name)?, report, f.subject.clone()))
 }
 
 impl ImportError {

@@ -154,11 +154,20 @@ impl Source {
                 subject: None,
             });
         }
+        if self.kind == FileKind::ExolinkGait {
+            // One parse gives the gait and the subject.
+            let (gait, report, s) = exolink_gait(self.text()?, &self.name)?;
+            return Ok(GaitRead {
+                gait,
+                report: Some(report),
+                subject: carried(s),
+            });
+        }
         let (gait, report) = self.import(opts)?;
         Ok(GaitRead {
             gait,
             report: Some(report),
-            subject: self.subject(),
+            subject: None,
         })
     }
 
@@ -168,8 +177,7 @@ impl Source {
         if self.kind != FileKind::ExolinkGait {
             return None;
         }
-        let s = GaitFile::parse(self.text().ok()?, "gait").ok()?.subject;
-        (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)
+        carried(GaitFile::parse(self.text().ok()?, "gait").ok()?.subject)
     }
 
     /// The file imported by its kind, with the import report. With
@@ -200,11 +208,16 @@ impl Source {
                 }
             }
             FileKind::OpenSim => from_opensim(self.text()?, name, opts),
-            FileKind::ExolinkGait | FileKind::GaitSet => exolink_gait(self.text()?, name),
+            FileKind::ExolinkGait | FileKind::GaitSet => exolink_gait(self.text()?, name).map(|(g, r, _)| (g, r)),
             FileKind::Gcd => from_gcd(self.text()?, name, opts),
             FileKind::Table => from_csv(self.text()?, name, opts),
         }
     }
+}
+
+/// `s` where it holds any subject figure.
+fn carried(s: SubjectData) -> Option<SubjectData> {
+    (s.thigh_length_mm.is_some() || s.body_mass_kg.is_some() || s.height_m.is_some()).then_some(s)
 }
 
 /// Reads a gait file once for a study ([`Source::gait`]).
