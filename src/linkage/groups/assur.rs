@@ -57,7 +57,8 @@ pub struct AssurKind {
     pub name: &'static str,
     /// Its name with an article in sentences (`"a four-loop group"`).
     pub called: &'static str,
-    /// Links in a group of this kind (2 for the dyad, the atlas's plain case).
+    /// Links in a group of this kind (2 for the dyad, the atlas's plain case); 0 for a
+    /// kind that solves groups of several sizes (named by their size: "6-link group").
     pub links: usize,
     /// True when this kind's decomposition shape is `shape`.
     pub recognise: fn(&Shape) -> bool,

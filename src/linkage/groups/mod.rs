@@ -587,6 +587,7 @@ groups! {
     dyad::Dyad,
     triad::Triad,
     four_loop::FourLoop,
+    general::General,
     #[cfg(test)] law_of_cosines::CosineDyad,
 }
 

@@ -229,16 +229,18 @@ impl GroupClass {
 
     /// Its name in sheets and censuses (`"triad"`, `"6-link group"`).
     pub fn name(self) -> String {
-        self.kind()
-            .map_or_else(|| format!("{}-link group", self.links()), |k| k.name.to_string())
+        match self.kind() {
+            Some(k) if k.links > 0 => k.name.to_string(),
+            _ => format!("{}-link group", self.links()),
+        }
     }
 
     /// Its name with an article in sentences (`"a triad"`, `"a 6-link Assur group"`).
     pub fn called(self) -> String {
-        self.kind().map_or_else(
-            || format!("a {}-link Assur group", self.links()),
-            |k| k.called.to_string(),
-        )
+        match self.kind() {
+            Some(k) if k.links > 0 => k.called.to_string(),
+            _ => format!("a {}-link Assur group", self.links()),
+        }
     }
 }
 
