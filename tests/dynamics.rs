@@ -891,19 +891,26 @@ fn predictive_dynamics_stops_when_cancelled() {
 /// the user's leg attached, so the triad's link rates are right to round-off.
 #[test]
 fn energy_balances_on_a_triad_leg() {
-    energy_balances_on_the_six_link_leg_needing("1 triad");
+    energy_balances_on_the_leg_needing(6, "1 triad");
 }
 
 /// The same energy balance on the six-link leg solved by a class IV order-2 group.
 #[test]
 fn energy_balances_on_a_four_loop_leg() {
-    energy_balances_on_the_six_link_leg_needing("1 four-loop");
+    energy_balances_on_the_leg_needing(6, "1 four-loop");
 }
 
-fn energy_balances_on_the_six_link_leg_needing(needs: &str) {
+/// The same energy balance on the first eight-link leg solved by a six-link Assur
+/// group (the general solver's).
+#[test]
+fn energy_balances_on_a_leg_with_a_six_link_group() {
+    energy_balances_on_the_leg_needing(8, "1 6-link group");
+}
+
+fn energy_balances_on_the_leg_needing(links: usize, needs: &str) {
     use exolink::structure::atlas::{assignments, chains, compile::compile};
-    let chains = chains(6, false).unwrap();
-    let a = assignments(6)
+    let chains = chains(links, false).unwrap();
+    let a = assignments(links)
         .unwrap()
         .into_iter()
         .find(|a| a.needs() == needs)

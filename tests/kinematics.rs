@@ -664,6 +664,23 @@ mod triads {
             .collect()
     }
 
+    /// The eight-link legs with a six-link group (the general solver's), the first of
+    /// each chain, with dimensions that assemble.
+    fn general_legs() -> Vec<(exolink::Linkage, Vec<f64>)> {
+        let chains = chains(8, false).unwrap();
+        let mut seen = std::collections::BTreeSet::new();
+        assignments(8)
+            .unwrap()
+            .iter()
+            .filter(|a| a.needs() == "1 6-link group" && seen.insert(a.chain))
+            .map(|a| {
+                let lk = compile(&chains[a.chain], a).unwrap();
+                let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0).expect("assembling dimensions");
+                (lk, v)
+            })
+            .collect()
+    }
+
     /// Loop closure and finite differences: through the whole cycle (each position
     /// continued from the last) every link keeps its joint distances, and the triad's
     /// and the four-loop group's joint velocities and accelerations (from their 6×6 and
@@ -676,7 +693,24 @@ mod triads {
             legs.iter()
                 .any(|(lk, _)| lk.steps.iter().any(|s| s.kind() == "four-loop"))
         );
-        for (lk, v) in &legs {
+        closes_and_rates_match(&legs);
+    }
+
+    /// The same on the legs with a six-link group, whose joints' rates come from the
+    /// general group's closure rows (a 12×12 solve).
+    #[test]
+    fn legs_with_a_six_link_group_close_and_their_rates_match_finite_differences() {
+        let legs = general_legs();
+        assert!(legs.len() >= 5, "{} chains", legs.len());
+        assert!(
+            legs.iter()
+                .all(|(lk, _)| lk.steps.iter().any(|s| s.kind() == "general"))
+        );
+        closes_and_rates_match(&legs);
+    }
+
+    fn closes_and_rates_match(legs: &[(exolink::Linkage, Vec<f64>)]) {
+        for (lk, v) in legs {
             let p = lk.prepare(v).unwrap();
             let n = lk.joints.len();
             let mut pos = vec![Vec2::ZERO; n];
@@ -752,11 +786,21 @@ mod triads {
     /// close) may change how far from feasible it says a design is, never whether it is.
     #[test]
     fn a_relaxed_sweep_of_a_cut_leg_agrees_with_the_exact_sweep_on_feasibility() {
+        relaxed_agrees(cut_legs(true), 150);
+    }
+
+    /// The same for the legs with a six-link group.
+    #[test]
+    fn a_relaxed_sweep_of_a_leg_with_a_six_link_group_agrees_with_the_exact_sweep() {
+        relaxed_agrees(general_legs(), 40);
+    }
+
+    fn relaxed_agrees(legs: Vec<(exolink::Linkage, Vec<f64>)>, tries: usize) {
         let mut rng = exolink::rng::Rng::new(0x2545_f491_4f6c_dd1d);
         let mut rnd = || rng.uniform();
         let (mut feasible, mut infeasible, mut other_mode) = (0, 0, 0);
-        for (leg, (lk, v)) in cut_legs(true).into_iter().enumerate() {
-            for _ in 0..150 {
+        for (leg, (lk, v)) in legs.into_iter().enumerate() {
+            for _ in 0..tries {
                 let w: Vec<f64> = v.iter().map(|x| x * (1.0 + 0.3 * (rnd() - 0.5))).collect();
                 let Ok(p) = lk.prepare(&w) else { continue };
                 let (dx, dy): (Vec<f64>, Vec<f64>) = (0..720)

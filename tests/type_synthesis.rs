@@ -395,30 +395,21 @@ mod atlas_legs {
     use exolink::structure::atlas::{assignments, chains, compile::compile};
     use exolink::structure::{check_structure, find_assembling_values};
 
-    /// Every six- and eight-link leg that dyads, triads and four-loop groups solve becomes
-    /// a linkage: one
-    /// degree of freedom, every joint placed after what it needs, the thigh and shank
-    /// the links the assignment names, one configuration digit per group; legs needing
-    /// more are refused by name. Every dyad leg and every six-link leg gets
-    /// dimensions that assemble over the whole cycle (a random pose fitted, then swept),
-    /// and its links stay rigid as it moves.
+    /// Every six- and eight-link leg becomes a linkage: one degree of freedom, every
+    /// joint placed after what it needs, the thigh and shank the links the assignment
+    /// names, one configuration digit per group. Every dyad leg, every six-link leg and
+    /// every leg with a six-link group (the general solver's) gets dimensions that
+    /// assemble over the whole cycle (a random pose fitted, then swept), and its links
+    /// stay rigid as it moves.
     #[test]
-    fn every_leg_of_six_and_eight_links_without_larger_groups_compiles_and_assembles() {
+    fn every_leg_of_six_and_eight_links_compiles_and_assembles() {
         let mut compiled = [0usize; 2];
         for (slot, n) in [(0, 6), (1, 8)] {
             let chains = chains(n, false).unwrap();
             for (i, a) in assignments(n).unwrap().iter().enumerate() {
                 let g = &chains[a.chain];
-                let dyads_only = a.groups.iter().all(|x| x.class.solvable());
-                let lk = match compile(g, a) {
-                    Ok(lk) => lk,
-                    Err(e) => {
-                        assert!(!dyads_only, "{n}-link leg {i}: {e}");
-                        assert!(e.to_string().contains("not solve yet"), "{e}");
-                        continue;
-                    }
-                };
-                assert!(dyads_only);
+                assert!(a.groups.iter().all(|x| x.class.solvable()));
+                let lk = compile(g, a).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
                 compiled[slot] += 1;
                 check_structure(&lk).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
                 assert_eq!(lk.links.len() + 1, n);
@@ -434,11 +425,11 @@ mod atlas_legs {
                     leg.thigh_length.is_some(),
                     "{n}-link leg {i}: the thigh length is fixed"
                 );
-                // Dimensions for every dyad leg and the six-link legs (a random search
-                // for eight-link legs with larger groups takes minutes: not a unit
-                // test's job).
-                let larger = a.groups.iter().any(|x| !x.class.is_dyad());
-                if !larger || n == 6 {
+                // Dimensions for every dyad leg, the six-link legs and the legs with a
+                // six-link group (a random search for the eight-link legs with triads
+                // and four-loop groups takes minutes: not a unit test's job).
+                let cut = a.groups.iter().any(|x| !x.class.is_dyad() && x.class.links() < 6);
+                if !cut || n == 6 {
                     let v = find_assembling_values(&lk, 3, 20_000, 360, 1.0)
                         .unwrap_or_else(|| panic!("{n}-link leg {i}: no assembling dimensions"));
                     let p = lk.prepare(&v).unwrap();
@@ -456,8 +447,8 @@ mod atlas_legs {
                 }
             }
         }
-        // Dyads, triads and four-loop groups: 11 + 2 + 1 six-link legs, 182 + 73 + 33
-        // eight-link ones.
-        assert_eq!(compiled, [14, 288]);
+        // Dyads, triads and four-loop groups: 11 + 2 + 1 six-link legs; 182 + 73 + 33
+        // eight-link ones and 58 with a six-link group.
+        assert_eq!(compiled, [14, 346]);
     }
 }

@@ -445,19 +445,23 @@ impl Assignment {
 mod tests {
     use super::*;
 
-    /// The census's classes are the registered kinds and the groups none of them
-    /// solves, nothing else: the eight-link atlas holds every registered kind, and its
-    /// 58 legs with a six-link group are the unsolvable ones.
+    /// The census's classes are the registered kinds, the general one named by its
+    /// groups' size: the eight-link atlas holds every kind, its 58 legs with a six-link
+    /// group go to the general solver, and every leg is solvable.
     #[test]
-    fn the_census_classes_are_the_registered_kinds_and_the_larger_groups() {
+    fn the_census_classes_are_the_registered_kinds_and_every_leg_is_solvable() {
         let c = census(8).unwrap();
-        let mut want: Vec<String> = assur_kinds().iter().map(|k| k.name.to_string()).collect();
+        let mut want: Vec<String> = assur_kinds()
+            .iter()
+            .filter(|k| k.links > 0)
+            .map(|k| k.name.to_string())
+            .collect();
         want.push("6-link group".into());
         want.sort();
         assert_eq!(c.by_class.keys().cloned().collect::<Vec<_>>(), want);
         assert_eq!(c.by_class.values().sum::<usize>(), c.legs);
-        assert_eq!(c.solvable, c.legs - c.by_class["6-link group"]);
-        assert_eq!((c.legs, c.solvable), (346, 288));
+        assert_eq!(c.by_class["6-link group"], 58);
+        assert_eq!((c.legs, c.solvable), (346, 346));
         let six = census(6).unwrap();
         assert_eq!(six.solvable, six.legs, "every six-link leg is solvable");
     }
@@ -465,16 +469,28 @@ mod tests {
     /// A shape no registered kind recognises is a larger group, named by its size.
     #[test]
     fn an_unrecognised_shape_is_a_larger_group() {
+        // Five links cannot make an Assur group (3·5 is odd): no kind claims it.
         let odd = Shape {
-            links: 6,
-            inner_joints: 6,
+            links: 5,
+            inner_joints: 5,
             outer_joints: 3,
         };
         let c = GroupClass::of(&odd);
-        assert_eq!(c, GroupClass::Larger(6));
+        assert_eq!(c, GroupClass::Larger(5));
         assert!(!c.solvable() && !c.closed_form());
         assert_eq!(
             (c.name(), c.called()),
+            ("5-link group".into(), "a 5-link Assur group".into())
+        );
+        // Six links and more go to the general solver, named by their size.
+        let six = GroupClass::of(&Shape {
+            links: 6,
+            inner_joints: 6,
+            outer_joints: 3,
+        });
+        assert!(six.solvable() && !six.closed_form());
+        assert_eq!(
+            (six.name(), six.called()),
             ("6-link group".into(), "a 6-link Assur group".into())
         );
         let dyad = GroupClass::of(&Shape {

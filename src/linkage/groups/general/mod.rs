@@ -39,7 +39,7 @@ pub const MAX_LINKS: usize = 8;
 /// Most joints a general group places (its inner joints).
 pub const MAX_PLACED: usize = 10;
 /// Most known (outer) joints of a general group.
-pub const MAX_KNOWN: usize = 6;
+pub const MAX_KNOWN: usize = 8;
 /// Most joints on one link of a general group.
 pub const MAX_DEGREE: usize = 5;
 /// Assembly modes a general group can be set to, numbered in scan order at the first
@@ -209,4 +209,5 @@ fn cdiv(a: Vec2, b: Vec2) -> Option<Vec2> {
 use crate::geom::Vec2;
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests;

@@ -8,25 +8,21 @@ use super::{GeneralConst, MAX_ROWS, Topology};
 use crate::geom::Vec2;
 use std::f64::consts::TAU;
 
-/// One assembly: its joints (mm) and the sign of its closure's Jacobian determinant.
+/// One assembly: its joints (mm), placed and known.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Root {
     pub joints: Joints,
-    pub sign: f64,
 }
 
-/// Grid points per cut angle: `(fine, coarse)` for one, two and three cuts. One cut
-/// samples every half degree as the triad's scan does; two and three take coarser
-/// grids, as each cell's roots are found by Newton's method from the cell rather than
-/// bracketed.
-fn grid(cuts: usize, fine: bool) -> usize {
-    match (cuts, fine) {
-        (1, true) => 720,
-        (1, false) => 180,
-        (2, true) => 96,
-        (2, false) => 48,
-        (_, true) => 32,
-        (_, false) => 20,
+/// Grid points per cut angle for one, two and three cuts. One cut samples every half
+/// degree as the triad's scan does; two and three take coarser grids, as each cell's
+/// roots are found by Newton's method from the cell rather than bracketed. One grid for
+/// every use, so that a mode numbers the same assembly wherever it is read.
+fn grid(cuts: usize) -> usize {
+    match cuts {
+        1 => 720,
+        2 => 96,
+        _ => 32,
     }
 }
 
@@ -62,8 +58,8 @@ impl Scan<'_> {
 
     /// Every assembly, in scan order: by dyad branches, then by cut angles from
     /// [`start`] (so the order does not depend on the grid).
-    pub fn roots(&self, fine: bool) -> Vec<Root> {
-        let (cuts, n) = (self.plan.cuts, grid(self.plan.cuts, fine));
+    pub fn roots(&self) -> Vec<Root> {
+        let (cuts, n) = (self.plan.cuts, grid(self.plan.cuts));
         let mut roots: Vec<Root> = Vec::new();
         if cuts == 0 {
             if let Some(r) = self.open(&[], 0).and_then(|o| self.polish(o.joints)) {
@@ -133,12 +129,15 @@ impl Scan<'_> {
         roots
     }
 
-    /// The roots a grid cell holds on two or three cuts, where every residual changes
-    /// sign over its corners: by Newton's method on the cut angles from the cell's
-    /// middle where every corner closes its dyads; where some do not (a dyad stops
-    /// closing inside the cell: those corners take their nearest miss, whose residuals
-    /// go on continuously), by Newton's method on the closure from the corner nearest
-    /// to closing, if it misses by less than the cell could change.
+    /// The roots a grid cell holds on two or three cuts. Where every corner closes its
+    /// dyads and every residual changes sign over them, by Newton's method on the cut
+    /// angles from the cell's middle. Where some corners close and some do not (a dyad
+    /// folds inside the cell, and beside a fold the residuals change too fast for the
+    /// corners to bracket a root), by Newton's method on the closure from the closing
+    /// corner nearest to closing the group and from the other corner nearest to it.
+    /// Where none closes but the residuals of their nearest misses change sign, from the
+    /// corner that misses least, if it misses by less than the cell could change (a
+    /// stretch where the dyads close, too thin for the grid).
     fn cell_roots(
         &self,
         values: &[Option<Opened>],
@@ -149,6 +148,22 @@ impl Scan<'_> {
         let cuts = self.plan.cuts;
         let h = TAU / n as f64;
         let opened: Vec<&Opened> = corners.iter().filter_map(|&k| values[k].as_ref()).collect();
+        let off = |o: &&&Opened| o.miss + o.residuals[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let best = |closing: bool| {
+            opened
+                .iter()
+                .filter(|o| (o.miss == 0.0) == closing)
+                .min_by(|a, b| off(a).total_cmp(&off(b)))
+        };
+        let closing = opened.iter().filter(|o| o.miss == 0.0).count();
+        if closing > 0 && closing < corners.len() {
+            return [best(true), best(false)]
+                .into_iter()
+                .flatten()
+                .filter(|o| o.miss <= 4.0 * h * (1.0 + self.c.size))
+                .filter_map(|o| self.polish(o.joints))
+                .collect();
+        }
         let changes = !opened.is_empty()
             && (0..cuts).all(|i| {
                 let lo = opened.iter().map(|o| o.residuals[i]).fold(f64::INFINITY, f64::min);
@@ -158,14 +173,14 @@ impl Scan<'_> {
         if !changes {
             return Vec::new();
         }
-        if opened.len() == corners.len() && opened.iter().all(|o| o.miss == 0.0) {
-            return self.bracketed((angle(corners[0]), h), signs).into_iter().collect();
+        if closing == corners.len() {
+            // Beside a fold the residuals bend sharply, and Newton's method on the cut
+            // angles can leave the cell: the corner nearest closing is tried as well.
+            let from_corner = best(true).and_then(|o| self.polish(o.joints));
+            return self.bracketed((angle(corners[0]), h), signs).into_iter().chain(from_corner).collect();
         }
-        let off = |o: &Opened| o.miss + o.residuals[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        opened
-            .iter()
+        best(false)
             .filter(|o| o.miss <= 4.0 * h * (1.0 + self.c.size))
-            .min_by(|a, b| off(a).total_cmp(&off(b)))
             .and_then(|o| self.polish(o.joints))
             .into_iter()
             .collect()
@@ -190,6 +205,19 @@ impl Scan<'_> {
     fn one_cut(&self, values: &[Option<Opened>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
         let n = values.len();
         let mut out = self.stretch(values, (s0, h), signs);
+        // Beside a stretch where the dyads do not close, stretches too short for the
+        // grid: 32 finer samples on each step with an end that misses closing by less
+        // than the step could change.
+        let miss = |k: usize| values[k % n].as_ref().map_or(f64::INFINITY, |o| o.miss);
+        let near = 4.0 * h * (1.0 + self.c.size);
+        for k in 0..n {
+            let (a, b) = (miss(k), miss(k + 1));
+            if (a > 0.0 || b > 0.0) && a.min(b) <= near {
+                let x = s0 + h * k as f64;
+                let fine: Vec<Option<Opened>> = (0..=32).map(|i| self.relaxed(&[x + h * i as f64 / 32.0], signs)).collect();
+                out.extend(self.stretch(&fine, (x, h / 32.0), signs));
+            }
+        }
         // Each dyad's slack, and the least of them (where every dyad closes).
         for d in 0..=self.plan.dyads {
             let slack = |k: usize| values[k % n].as_ref().map_or(f64::NAN, |o| self.slack(o, d));
@@ -372,7 +400,8 @@ impl Scan<'_> {
     }
 
     /// Newton's method on the cut angles (finite-difference Jacobian) from `x`, steps at
-    /// most two grid cells; polished when the residuals vanish.
+    /// most two grid cells, halved where they leave the angles at which the dyads close;
+    /// polished when the residuals vanish.
     fn cut_newton(&self, mut x: [f64; MAX_CUTS], h: f64, signs: u32) -> Option<Root> {
         let cuts = self.plan.cuts;
         let done = 1e-10 * (1.0 + self.c.size);
@@ -403,18 +432,26 @@ impl Scan<'_> {
             rhs[..cuts].copy_from_slice(&f[..cuts]);
             let dx = Lu::new(jac, cuts)?.solve(&rhs);
             let big = dx[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let damp = if big > 2.0 * h { 2.0 * h / big } else { 1.0 };
-            for i in 0..cuts {
-                x[i] -= damp * dx[i];
+            let mut damp = if big > 2.0 * h { 2.0 * h / big } else { 1.0 };
+            let mut y = x;
+            for _ in 0..20 {
+                for i in 0..cuts {
+                    y[i] = x[i] - damp * dx[i];
+                }
+                if self.open(&y[..cuts], signs).is_some() {
+                    break;
+                }
+                damp *= 0.5;
             }
+            x = y;
         }
         None
     }
 
     /// Newton's method on the closure from `joints` (a few steps): the root it reaches.
     fn polish(&self, mut joints: Joints) -> Option<Root> {
-        let sign = closure::newton(self.t, self.c, &mut joints, 30)?;
-        Some(Root { joints, sign })
+        closure::newton(self.t, self.c, &mut joints, 30)?;
+        Some(Root { joints })
     }
 }
 
@@ -506,7 +543,7 @@ pub(super) fn follow(t: &Topology, c: &GeneralConst, (a0, a1): (&[Vec2], &[Vec2]
         let reach = (MAX_SPEED_RATIO * moved + SLACK * size).min(0.2 * size);
         let ok = closure::newton(t, c, &mut next, 12).is_some_and(|s| s == sign) && apart(t, &next, &pts) <= reach;
         if ok && to >= 1.0 {
-            return Some(Root { joints: next, sign });
+            return Some(Root { joints: next });
         }
         if ok {
             (at, pts) = (to, next);

@@ -93,7 +93,7 @@ impl General {
         plan(&self.topology)
     }
     /// Every assembly with the known joints of `p`.
-    fn roots(&self, c: &GeneralConst, p: &Joints, fine: bool) -> Vec<Root> {
+    fn roots(&self, c: &GeneralConst, p: &Joints) -> Vec<Root> {
         let Some(plan) = self.plan() else { return Vec::new() };
         let known = self.known_of(p);
         Scan {
@@ -102,7 +102,7 @@ impl General {
             plan: &plan,
             known: &known,
         }
-        .roots(fine)
+        .roots()
     }
     /// The largest distance (mm) between two known joints: what the group spans.
     fn span(&self, p: &Joints) -> f64 {
@@ -131,8 +131,9 @@ impl General {
     }
 }
 
-/// Where a placement failed: why, and the joints it came nearest with.
-type Failed = (GroupFailure, Joints);
+/// Where a placement failed: why, and the joints it came nearest with (boxed: failures
+/// are rare and the joints are large).
+type Failed = Box<(GroupFailure, Joints)>;
 
 impl General {
     fn failure(&self, p: &Joints, margin_mm: f64, singular: bool) -> GroupFailure {
@@ -165,23 +166,23 @@ impl General {
 
     /// One sample: followed from `before` (a closed pose with other known joints) where
     /// given, else assembly number `mode` of the scan.
-    fn sample(&self, c: &GeneralConst, p: &Joints, before: Option<&Joints>, fine: bool) -> Result<Root, Failed> {
+    fn sample(&self, c: &GeneralConst, p: &Joints, before: Option<&Joints>) -> Result<Root, Failed> {
         let t = &self.topology;
         if let Some(b) = before.filter(|b| closure::closes(t, c, b)) {
             let (a0, a1) = (self.known_of(b), self.known_of(p));
             if let Some(r) = scan::follow(t, c, (&a0, &a1), b) {
                 return Ok(r);
             }
-            return Err(self.ended(c, p, b, &self.roots(c, p, fine)));
+            return Err(self.ended(c, p, b, &self.roots(c, p)));
         }
-        let roots = self.roots(c, p, fine);
+        let roots = self.roots(c, p);
         match roots.get(self.mode) {
             Some(r) => Ok(*r),
             None if roots.is_empty() => {
                 let (q, miss) = scan::nearest_miss(t, c, &self.spread(c, p));
-                Err((self.failure(p, -miss, false), q))
+                Err(Box::new((self.failure(p, -miss, false), q)))
             }
-            None => Err((self.failure(p, 0.0, false), roots[roots.len() - 1].joints)),
+            None => Err(Box::new((self.failure(p, 0.0, false), roots[roots.len() - 1].joints))),
         }
     }
 
@@ -191,37 +192,37 @@ impl General {
     fn ended(&self, c: &GeneralConst, p: &Joints, b: &Joints, roots: &[Root]) -> Failed {
         let t = &self.topology;
         match scan::nearest(t, roots, b) {
-            Some(k) => (self.failure(p, -scan::apart(t, &roots[k].joints, b), true), roots[k].joints),
+            Some(k) => Box::new((self.failure(p, -scan::apart(t, &roots[k].joints, b), true), roots[k].joints)),
             None => {
                 let (q, miss) = scan::nearest_miss(t, c, &self.moved_to(b, p));
-                (self.failure(p, -miss, false), q)
+                Box::new((self.failure(p, -miss, false), q))
             }
         }
     }
 
-    /// Placement at one pose from the joints' previous positions in `p` (continued by
-    /// Newton's method where they are finite and it converges nearby, else the scan's
-    /// assembly nearest them), or by mode where they are not finite.
+    /// Placement at one pose from the joints' previous positions in `p` where they
+    /// nearly close the group with its known joints there (within a twentieth of its
+    /// size: a pose at a nearby crank position), continued by Newton's method where it
+    /// converges nearby, else the scan's assembly nearest them; by mode otherwise (the
+    /// previous positions are another design's, or none).
     fn place_from(&self, c: &GeneralConst, p: &Joints) -> Result<Root, Failed> {
         let t = &self.topology;
-        let finite = (0..t.placed()).all(|j| p[j].is_finite());
-        if finite {
+        let near = (0..t.placed()).all(|j| p[j].is_finite()) && closure::error(t, c, p) <= 0.05 * (1.0 + c.size);
+        if near {
             let mut q = *p;
-            if let Some(sign) = closure::newton(t, c, &mut q, 12)
-                && scan::apart(t, &q, p) <= 0.2 * (1.0 + c.size)
-            {
-                return Ok(Root { joints: q, sign });
+            if closure::newton(t, c, &mut q, 12).is_some() && scan::apart(t, &q, p) <= 0.2 * (1.0 + c.size) {
+                return Ok(Root { joints: q });
             }
-            let roots = self.roots(c, p, true);
+            let roots = self.roots(c, p);
             return match scan::nearest(t, &roots, p) {
                 Some(k) => Ok(roots[k]),
                 None => {
                     let (q, miss) = scan::nearest_miss(t, c, p);
-                    Err((self.failure(p, -miss, false), q))
+                    Err(Box::new((self.failure(p, -miss, false), q)))
                 }
             };
         }
-        self.sample(c, p, None, true)
+        self.sample(c, p, None)
     }
 
     fn rows_of<'a>(&self, io: &BatchIo<'a>) -> Vec<(&'a [f64], &'a [f64])> {
@@ -298,7 +299,7 @@ impl Group for General {
     fn place_after(&self, c: &GeneralConst, _dir: Vec2, pos: &mut [Vec2], before: &[Vec2]) -> Result<(), GroupFailure> {
         let (p, b) = (self.gather(pos), self.gather(before));
         let r = if closure::closes(&self.topology, c, &b) {
-            self.sample(c, &p, Some(&b), true)
+            self.sample(c, &p, Some(&b))
         } else {
             self.place_from(c, &p)
         }
@@ -311,7 +312,7 @@ impl Group for General {
         let mut before: Option<Joints> = None;
         for k in 0..io.n {
             let p = self.at_sample(&rows, k);
-            let r = self.sample(c, &p, before.as_ref(), true).map_err(|e| (k, e.0))?;
+            let r = self.sample(c, &p, before.as_ref()).map_err(|e| (k, e.0))?;
             self.write_sample(io, k, &r.joints);
             before = Some(r.joints);
         }
@@ -419,9 +420,9 @@ impl General {
                     let closed = closure::closes(t, c, &q);
                     (q, if closed { closure::margin(t, c, &q) } else { -miss }, closed)
                 }
-                _ => match self.sample(c, &p, before.as_ref().filter(|b| b.1).map(|b| &b.0), false) {
+                _ => match self.sample(c, &p, before.as_ref().filter(|b| b.1).map(|b| &b.0)) {
                     Ok(r) => (r.joints, closure::margin(t, c, &r.joints), true),
-                    Err((f, q)) => (q, f.margin_mm.min(0.0), false),
+                    Err(e) => (e.1, e.0.margin_mm.min(0.0), false),
                 },
             };
             open_run = if closed { 0 } else { open_run + 1 };
@@ -471,7 +472,7 @@ impl General {
             }
         }
         let c = self.consts(&fit.values);
-        let roots = self.roots(&c, &p, true);
+        let roots = self.roots(&c, &p);
         match scan::nearest(&t, &roots, &p) {
             Some(k) if k < MODES && scan::apart(&t, &roots[k].joints, &p) <= 1e-6 * (1.0 + c.size) => {
                 self.mode = k;

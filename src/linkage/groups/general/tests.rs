@@ -1,7 +1,8 @@
 //! The general solver against an independent one written here: every six-link Assur
 //! group class, enumerated from the counting conditions, with random shapes; the
 //! oracle solves each link as a rigid body (x, y, θ) by Newton's method from many
-//! random starts.
+//! random starts. Each group is drawn as a random pose whose link shapes it takes, so
+//! that pose is an assembly the solver must find.
 
 use super::closure::{self, Joints};
 use super::plan::plan;
@@ -20,7 +21,7 @@ fn assur_classes(n: usize) -> Vec<(Vec<(usize, usize)>, u32)> {
     let mut out = Vec::new();
     for outer in 1u32..1 << n {
         let o = outer.count_ones() as usize;
-        if 3 * n < 2 * o || (3 * n - 2 * o) % 2 != 0 {
+        if 3 * n < 2 * o || !(3 * n - 2 * o).is_multiple_of(2) {
             continue;
         }
         let i = (3 * n - 2 * o) / 2;
@@ -173,45 +174,47 @@ fn oracle(t: &Topology, c: &GeneralConst, known: &[Vec2], starts: usize, r: &mut
 /// Newton's method (with step limits) on the rigid-body equations; true when every
 /// equation holds to 1e-11 mm.
 fn rigid_newton(t: &Topology, local: &[Vec<Vec2>], known: &[Vec2], x: &mut [f64]) -> bool {
+    const N: usize = 3 * MAX_LINKS;
     let n = 3 * t.links();
-    let point = |x: &[f64], l: usize, k: usize| {
-        let rot = Vec2::from_angle(x[3 * l + 2]);
-        (Vec2::new(x[3 * l], x[3 * l + 1]) + cmul(rot, local[l][k]), cmul(rot.perp(), local[l][k]))
-    };
-    for _ in 0..60 {
-        // Rows: per joint end pair, 2 equations.
-        let mut f = vec![0.0; n];
-        let mut jac = vec![vec![0.0; n]; n];
-        let mut row = 0;
-        for j in 0..t.placed() + t.known() {
-            let ends: Vec<(usize, usize)> = (0..t.links())
+    // Each joint's ends: (link, place on it), two for a placed joint, one for a known.
+    let ends: Vec<Vec<(usize, usize)>> = (0..t.placed() + t.known())
+        .map(|j| {
+            (0..t.links())
                 .filter_map(|l| t.members(l).iter().position(|&m| m as usize == j).map(|k| (l, k)))
-                .collect();
-            let add = |f: &mut Vec<f64>, jac: &mut Vec<Vec<f64>>, (l, k): (usize, usize), s: f64, row: usize| {
-                let (q, dq) = point(x, l, k);
+                .collect()
+        })
+        .collect();
+    for _ in 0..60 {
+        let mut f = [0.0; N];
+        let mut jac = [[0.0; N]; N];
+        for (j, e) in ends.iter().enumerate() {
+            let row = 2 * j;
+            for (i, &(l, k)) in e.iter().enumerate() {
+                let s = if i == 0 { 1.0 } else { -1.0 };
+                let rot = Vec2::from_angle(x[3 * l + 2]);
+                let (q, dq) = (Vec2::new(x[3 * l], x[3 * l + 1]) + cmul(rot, local[l][k]), cmul(rot.perp(), local[l][k]));
                 f[row] += s * q.x;
                 f[row + 1] += s * q.y;
                 jac[row][3 * l] += s;
                 jac[row + 1][3 * l + 1] += s;
                 jac[row][3 * l + 2] += s * dq.x;
                 jac[row + 1][3 * l + 2] += s * dq.y;
-            };
-            if j < t.placed() {
-                add(&mut f, &mut jac, ends[0], 1.0, row);
-                add(&mut f, &mut jac, ends[1], -1.0, row);
-            } else {
-                add(&mut f, &mut jac, ends[0], 1.0, row);
+            }
+            if j >= t.placed() {
                 f[row] -= known[j - t.placed()].x;
                 f[row + 1] -= known[j - t.placed()].y;
             }
-            row += 2;
         }
-        let err = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = f[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if err < 1e-11 {
             return true;
         }
-        let Some(dx) = gauss(jac, f) else { return false };
-        let big = dx.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // A start that wanders off.
+        if err > 1e4 {
+            return false;
+        }
+        let Some(dx) = gauss(&mut jac, &mut f, n) else { return false };
+        let big = dx[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let s = if big > 50.0 { 50.0 / big } else { 1.0 };
         for (xi, d) in x.iter_mut().zip(dx) {
             *xi -= s * d;
@@ -220,8 +223,7 @@ fn rigid_newton(t: &Topology, local: &[Vec<Vec2>], known: &[Vec2], x: &mut [f64]
     false
 }
 
-fn gauss(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
+fn gauss<const N: usize>(a: &mut [[f64; N]; N], b: &mut [f64; N], n: usize) -> Option<[f64; N]> {
     for k in 0..n {
         let p = (k..n).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
         if a[p][k].abs() < 1e-14 {
@@ -237,7 +239,7 @@ fn gauss(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
             b[i] -= f * b[k];
         }
     }
-    let mut x = vec![0.0; n];
+    let mut x = [0.0; N];
     for i in (0..n).rev() {
         x[i] = (b[i] - (i + 1..n).map(|j| a[i][j] * x[j]).sum::<f64>()) / a[i][i];
     }
@@ -252,7 +254,7 @@ fn solver_roots(t: &Topology, c: &GeneralConst, known: &[Vec2]) -> Vec<Root> {
         plan: &plan,
         known,
     }
-    .roots(true)
+    .roots()
 }
 
 #[test]
@@ -273,7 +275,9 @@ fn every_six_link_assur_class_can_be_cut_open() {
 fn every_assembly_of_random_six_link_groups_is_the_oracles() {
     let classes = assur_classes(6);
     let mut r = Rng::new(20261224);
-    let groups: usize = std::env::var("GENERAL_GROUPS").ok().and_then(|v| v.parse().ok()).unwrap_or(1000);
+    // 200 groups per class here (about a minute); GENERAL_GROUPS=1000 for the full
+    // check (4.5 min on one core), GENERAL_STARTS for the oracle's starts.
+    let groups: usize = std::env::var("GENERAL_GROUPS").ok().and_then(|v| v.parse().ok()).unwrap_or(200);
     for (k, class) in classes.iter().enumerate() {
         let (mut same_count, mut missed_by_oracle, mut total) = (0, 0, 0);
         let clock = std::time::Instant::now();
@@ -282,7 +286,7 @@ fn every_assembly_of_random_six_link_groups_is_the_oracles() {
             let c = GeneralConst::new(&t, &values);
             let known = drawn[t.placed()..t.placed() + t.known()].to_vec();
             let roots = solver_roots(&t, &c, &known);
-            let starts: usize = std::env::var("GENERAL_STARTS").ok().and_then(|v| v.parse().ok()).unwrap_or(400);
+            let starts: usize = std::env::var("GENERAL_STARTS").ok().and_then(|v| v.parse().ok()).unwrap_or(250);
             let truth = oracle(&t, &c, &known, starts, &mut r);
             for q in &roots {
                 assert!(closure::closes(&t, &c, &q.joints), "class {k}: a root that does not close");
@@ -338,6 +342,20 @@ fn explain(t: &Topology, c: &GeneralConst, known: &[Vec2], o: &Joints, roots: &[
         eprintln!("  have: cut {:?} signs {s2}", p2);
     }
     let s0 = (known[1] - known[0]).angle();
+    if pl.cuts == 2 {
+        let h = std::f64::consts::TAU / 96.0;
+        let i1 = ((phis[0] - s0).rem_euclid(std::f64::consts::TAU) / h).floor();
+        let i2 = ((phis[1] - s0).rem_euclid(std::f64::consts::TAU) / h).floor();
+        eprintln!("  in cell at +({:.4}, {:.4}) of h", ((phis[0] - s0).rem_euclid(std::f64::consts::TAU) / h) - i1, ((phis[1] - s0).rem_euclid(std::f64::consts::TAU) / h) - i2);
+        for d1 in -1..=2 {
+            for d2 in -1..=2 {
+                let x = [s0 + h * (i1 + d1 as f64), s0 + h * (i2 + d2 as f64)];
+                let v = pl.open(t, c, known, &x, signs).map(|o| (o.residuals[0], o.residuals[1], o.miss, o.slack[0]));
+                eprintln!("   corner ({d1},{d2}): {v:?}");
+            }
+        }
+        return;
+    }
     let h = std::f64::consts::TAU / 720.0;
     let k0 = ((phis[0] - s0).rem_euclid(std::f64::consts::TAU) / h).floor();
     for dk in -2..=2 {
