@@ -189,7 +189,11 @@ fn no_code_outside_the_group_files_picks_a_group_kind_by_name() {
         .iter()
         .map(|k| k.name)
         .collect();
-    assert_eq!(names, ["dyad", "triad", "four-loop"], "the registered kinds");
+    assert_eq!(
+        names,
+        ["dyad", "triad", "four-loop", "general group"],
+        "the registered kinds"
+    );
     let groups = root.join("linkage").join("groups");
     let mut wrong = Vec::new();
     // This file is a test module as a whole.

@@ -2200,7 +2200,7 @@ fn an_empty_screen_folder_invites_a_run_and_a_cancelled_screen_says_how_to_resum
     h.run_steps(2);
     // Running: legs of the plan and how long, never the folder's old state.
     wait_until(&mut h, "the screen's progress", &|h| {
-        h.query_by_label_contains("of 302 legs").is_some()
+        h.query_by_label_contains("of 360 legs").is_some()
     });
     assert!(h.query_by_label_contains("No screen in this folder yet").is_none());
     h.get_by_label("Cancel screen").click();
@@ -2211,7 +2211,7 @@ fn an_empty_screen_folder_invites_a_run_and_a_cancelled_screen_says_how_to_resum
             .any(|t| t.text.contains("Screen cancelled after") && t.text.contains("Run screen resumes it"))
     });
     wait_until(&mut h, "the folder's state after the cancel", &|h| {
-        h.query_by_label_contains("of 302 legs: Run screen resumes it")
+        h.query_by_label_contains("of 360 legs: Run screen resumes it")
             .is_some()
     });
 }

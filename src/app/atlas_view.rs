@@ -50,7 +50,7 @@ impl ClassFilter {
             (ClassFilter::Dyads, "dyads only".to_string()),
         ];
         for (i, k) in assur_kinds().iter().enumerate() {
-            if k.links > 2 {
+            if k.links != 2 {
                 out.push((ClassFilter::Kind(i), format!("with {}", k.called)));
             }
         }
@@ -74,12 +74,11 @@ impl ClassFilter {
     /// True when a screened leg that needs `groups` (class names in solve order) is
     /// shown: it holds a group of the chosen kind.
     pub(super) fn keeps_screened(self, groups: &[String]) -> bool {
-        let has = |name: &str| groups.iter().any(|g| g == name);
-        let kind = |name: &str| assur_kinds().iter().find(|k| k.name == name);
+        let kind = |name: &str| assur_kinds().iter().find(|k| k.names(name));
         match self {
             ClassFilter::All => true,
             ClassFilter::Dyads => groups.iter().all(|g| kind(g).is_some_and(|k| k.links == 2)),
-            ClassFilter::Kind(i) => assur_kinds().get(i).is_some_and(|k| has(k.name)),
+            ClassFilter::Kind(i) => assur_kinds().get(i).is_some_and(|k| groups.iter().any(|g| k.names(g))),
             ClassFilter::Larger => groups.iter().any(|g| kind(g).is_none()),
         }
     }
@@ -171,7 +170,9 @@ impl ExolinkApp {
             ui.checkbox(&mut b.solvable_only, "solvable only");
         });
         ui.horizontal_wrapped(|ui| {
-            for (c, name) in ClassFilter::choices(true) {
+            // Every six- and eight-link leg is solvable (the general solver takes the
+            // six-link groups): no "larger groups" to filter for.
+            for (c, name) in ClassFilter::choices(false) {
                 ui.selectable_value(&mut b.class, c, name);
             }
         });

@@ -415,10 +415,10 @@ mod tests {
     fn the_plan_is_every_solvable_leg_and_shards_partition_it() {
         let s = ScreenSettings::default();
         let plan = s.legs().unwrap();
-        // The atlas census: 14 six-link legs, all solvable; 346 eight-link legs of
-        // which 58 need a six-link group exolink does not solve.
+        // The atlas census: 14 six-link legs and 346 eight-link legs, all solvable (58
+        // of them by the general solver's six-link groups).
         let by = |n: usize| plan.iter().filter(|id| id.links == n).count();
-        assert_eq!((by(6), by(8)), (14, 346 - 58));
+        assert_eq!((by(6), by(8)), (14, 346));
         for n in [1, 2, 3, 7, 300, 400] {
             let mut all: Vec<LegId> = (1..=n).flat_map(|k| Shard { k, n }.pick(&plan)).collect();
             let sizes: Vec<usize> = (1..=n).map(|k| Shard { k, n }.pick(&plan).len()).collect();
@@ -442,9 +442,6 @@ mod tests {
             ..ScreenSettings::default()
         };
         assert_eq!(only(&["8-7", "6-3", "8-7"]).legs().unwrap().len(), 2);
-        let six_link_group = assignments(8).unwrap().iter().position(|a| !a.solvable()).unwrap();
-        let err = only(&[&format!("8-{six_link_group}")]).legs().unwrap_err().to_string();
-        assert!(err.contains("not a solvable leg"), "{err}");
         assert!(
             only(&["8-99999"])
                 .legs()

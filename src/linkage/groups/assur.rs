@@ -71,6 +71,16 @@ pub struct AssurKind {
 }
 
 impl AssurKind {
+    /// True when `name` (a group's name in a sheet or a ranking) is a group of this
+    /// kind: its name, or for a kind of several sizes "N-link group".
+    pub fn names(&self, name: &str) -> bool {
+        name == self.name
+            || (self.links == 0
+                && name
+                    .strip_suffix("-link group")
+                    .is_some_and(|n| n.parse::<usize>().is_ok()))
+    }
+
     /// Its name in the plural with no article (`"four-loop groups"`).
     pub fn plural(&self) -> String {
         let bare = self.called.strip_prefix("a ").unwrap_or(self.called);

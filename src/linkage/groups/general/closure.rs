@@ -114,6 +114,23 @@ impl Lu {
         Some(Self { m, perm, n, sign })
     }
 
+    /// x with Aᵀ x = b (A = Pᵀ L U, so Uᵀ Lᵀ (P x) = b).
+    pub fn solve_transposed(&self, b: &[f64; MAX_ROWS]) -> [f64; MAX_ROWS] {
+        let n = self.n;
+        let mut w = [0.0; MAX_ROWS];
+        for i in 0..n {
+            w[i] = (b[i] - (0..i).map(|j| self.m[j][i] * w[j]).sum::<f64>()) / self.m[i][i];
+        }
+        for i in (0..n).rev() {
+            w[i] -= (i + 1..n).map(|j| self.m[j][i] * w[j]).sum::<f64>();
+        }
+        let mut x = [0.0; MAX_ROWS];
+        for i in 0..n {
+            x[self.perm[i]] = w[i];
+        }
+        x
+    }
+
     /// x with A x = b.
     pub fn solve(&self, b: &[f64; MAX_ROWS]) -> [f64; MAX_ROWS] {
         let n = self.n;
@@ -128,9 +145,12 @@ impl Lu {
     }
 }
 
-/// The largest row error (mm).
+/// The largest row error (mm); infinite where a joint is not a number (a pose not yet
+/// solved), which `f64::max` would skip.
 pub(super) fn error(t: &Topology, c: &GeneralConst, p: &Joints) -> f64 {
-    rows(t, c, p)[..t.rows()].iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    rows(t, c, p)[..t.rows()]
+        .iter()
+        .fold(0.0f64, |m, x| if x.is_nan() { f64::INFINITY } else { m.max(x.abs()) })
 }
 
 /// True when `p` closes the group to 1e-9 of its size.
@@ -168,8 +188,37 @@ pub(super) fn newton(t: &Topology, c: &GeneralConst, p: &mut Joints, iterations:
     }
 }
 
+/// The smallest singular value of the Jacobian at `p` by inverse iteration on JᵀJ
+/// (x ← J⁻¹J⁻ᵀx from a fixed start, each step an LU solve each way, until the growth
+/// settles to 1e-4, at most 40 steps): a fraction of [`sigma_min`]'s cost per sample.
+/// 0 where the Jacobian is singular.
+pub(super) fn sigma_min_fast(t: &Topology, c: &GeneralConst, p: &Joints) -> f64 {
+    let n = t.rows();
+    let Some(lu) = Lu::new(jacobian(t, c, p), n) else { return 0.0 };
+    let mut x = [0.0; MAX_ROWS];
+    for (i, v) in x.iter_mut().take(n).enumerate() {
+        *v = 1.0 + 0.1 * i as f64;
+    }
+    let mut grow = 0.0f64;
+    for _ in 0..40 {
+        let norm = x[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+        for v in x.iter_mut().take(n) {
+            *v /= norm;
+        }
+        x = lu.solve(&lu.solve_transposed(&x));
+        let before = grow;
+        grow = x[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if (grow - before).abs() <= 1e-4 * grow {
+            break;
+        }
+    }
+    if grow > 0.0 && grow.is_finite() { 1.0 / grow.sqrt() } else { 0.0 }
+}
+
 /// The smallest singular value of the Jacobian at `p` (one-sided Jacobi rotations on
-/// its columns until they are orthogonal to 1e-15).
+/// its columns until they are orthogonal to 1e-15): the reference the tests hold
+/// [`sigma_min_fast`] to.
+#[cfg(test)]
 pub(super) fn sigma_min(t: &Topology, c: &GeneralConst, p: &Joints) -> f64 {
     let n = t.rows();
     let mut a = jacobian(t, c, p);
@@ -283,5 +332,5 @@ pub(super) fn transmission(t: &Topology, c: &GeneralConst, p: &Joints) -> Option
 /// cautious where the group can move only one way.
 pub(super) fn margin(t: &Topology, c: &GeneralConst, p: &Joints) -> f64 {
     let shortest = (0..t.links()).map(|l| c.base(t, l)).fold(f64::INFINITY, f64::min);
-    sigma_min(t, c, p) * shortest / (2.0 * std::f64::consts::SQRT_2)
+    sigma_min_fast(t, c, p) * shortest / (2.0 * std::f64::consts::SQRT_2)
 }

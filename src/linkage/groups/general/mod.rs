@@ -7,22 +7,22 @@
 //! joints span its base line, and every further joint sits at a fixed length and angle
 //! from the first. The group closes where every link keeps its shape. Its closure is
 //! written in the placed joints' coordinates, one row per degree of freedom
-//! ([`closure`]): per link, the base line's length, and for each further joint the two
+//! (`closure.rs`): per link, the base line's length, and for each further joint the two
 //! coordinates of `p_k − p_0 − z_k·(p_1 − p_0)`, `z_k` the joint's place on the link as
 //! a complex number relative to the base line. The rows are square (an Assur group has
 //! as many as its joints have coordinates), keep each link's handedness (a ternary link
 //! is never mirrored), and are linear except for the base lengths.
 //!
 //! Every assembly at a pose is found by cutting the group open at one to three link
-//! angles ([`plan`]): with those angles set, the rest follows in closed form by dyads
+//! angles (`plan.rs`): with those angles set, the rest follows in closed form by dyads
 //! (two branches each), and the group closes where as many scalar residuals vanish. A
 //! scan over the cut angles on every branch brackets the roots, which Newton's method on
-//! the closure then polishes to rounding ([`scan`]). This generalises the one-angle cut
+//! the closure then polishes to rounding (`scan.rs`). This generalises the one-angle cut
 //! exolink's triad and four-loop solvers use; the homotopy continuation of Wampler
 //! ("Solving the kinematics of planar mechanisms", ASME J. Mech. Des. 121, 1999) would
 //! bound the count of assemblies rigorously, at the price of a polynomial formulation
 //! per group. Along the cycle one assembly is followed by Newton's method on the closure
-//! with the known joints moved in halved steps where needed ([`follow`]); the sign of
+//! with the known joints moved in halved steps where needed (`scan.rs`); the sign of
 //! the closure's Jacobian determinant changes exactly where the followed assembly meets
 //! another (a turning point), so a step across one is refused rather than taken onto
 //! another assembly.
@@ -61,6 +61,8 @@ pub struct Topology {
     known: u8,
     degree: [u8; MAX_LINKS],
     member: [[u8; MAX_DEGREE]; MAX_LINKS],
+    /// Each link's first closure row (see [`Topology::offset`]), and the count at the end.
+    offsets: [u8; MAX_LINKS + 1],
 }
 
 impl Topology {
@@ -81,6 +83,7 @@ impl Topology {
             known: known as u8,
             degree: [0; MAX_LINKS],
             member: [[0; MAX_DEGREE]; MAX_LINKS],
+            offsets: [0; MAX_LINKS + 1],
         };
         for (l, js) in links.iter().enumerate() {
             if !(2..=MAX_DEGREE).contains(&js.len()) {
@@ -96,6 +99,7 @@ impl Topology {
             for (k, &j) in js.iter().enumerate() {
                 t.member[l][k] = j as u8;
             }
+            t.offsets[l + 1] = t.offsets[l] + 2 * js.len() as u8 - 3;
         }
         for j in 0..placed + known {
             let on = t.links_of(j).count();
@@ -136,7 +140,7 @@ impl Topology {
     }
     /// The first closure row (and parameter) of link `l`: each link has 2·degree − 3.
     pub fn offset(&self, l: usize) -> usize {
-        (0..l).map(|k| 2 * self.degree[k] as usize - 3).sum()
+        self.offsets[l] as usize
     }
     /// Rows of the closure (and shape parameters): 2·degree − 3 per link.
     pub fn rows(&self) -> usize {

@@ -3,7 +3,7 @@
 //! move, and the nearest miss where the group cannot close.
 
 use super::closure::{self, Joints, Lu};
-use super::plan::{MAX_CUTS, Opened, Plan};
+use super::plan::{MAX_CUTS, MAX_DYADS, Opened, Plan};
 use super::{GeneralConst, MAX_ROWS, Topology};
 use crate::geom::Vec2;
 use std::f64::consts::TAU;
@@ -12,6 +12,26 @@ use std::f64::consts::TAU;
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Root {
     pub joints: Joints,
+}
+
+/// What the scan keeps of the group opened at a grid point: the residuals, the miss
+/// and each dyad's slack (see [`Opened`]), not the joints (reopened where a root is
+/// polished from the point).
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    residuals: [f64; MAX_CUTS],
+    miss: f64,
+    slack: [f64; MAX_DYADS],
+}
+
+impl From<Opened> for Node {
+    fn from(o: Opened) -> Self {
+        Node {
+            residuals: o.residuals,
+            miss: o.miss,
+            slack: o.slack,
+        }
+    }
 }
 
 /// Grid points per cut angle for one, two and three cuts. One cut samples every half
@@ -79,7 +99,9 @@ impl Scan<'_> {
             phis
         };
         for signs in 0..1u32 << self.plan.dyads {
-            let values: Vec<Option<Opened>> = (0..nodes).map(|k| self.relaxed(&angle(k)[..cuts], signs)).collect();
+            let values: Vec<Option<Node>> = (0..nodes)
+                .map(|k| self.relaxed(&angle(k)[..cuts], signs).map(Node::from))
+                .collect();
             let found = if cuts == 1 {
                 self.one_cut(&values, (s0, TAU / n as f64), signs)
             } else {
@@ -140,50 +162,60 @@ impl Scan<'_> {
     /// stretch where the dyads close, too thin for the grid).
     fn cell_roots(
         &self,
-        values: &[Option<Opened>],
+        values: &[Option<Node>],
         corners: &[usize],
         (angle, n): (&dyn Fn(usize) -> [f64; MAX_CUTS], usize),
         signs: u32,
     ) -> Vec<Root> {
         let cuts = self.plan.cuts;
         let h = TAU / n as f64;
-        let opened: Vec<&Opened> = corners.iter().filter_map(|&k| values[k].as_ref()).collect();
-        let off = |o: &&&Opened| o.miss + o.residuals[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let opened: Vec<(usize, &Node)> = corners.iter().filter_map(|&k| values[k].as_ref().map(|o| (k, o))).collect();
+        let off = |o: &Node| o.miss + o.residuals[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let best = |closing: bool| {
             opened
                 .iter()
-                .filter(|o| (o.miss == 0.0) == closing)
-                .min_by(|a, b| off(a).total_cmp(&off(b)))
+                .filter(|(_, o)| (o.miss == 0.0) == closing)
+                .min_by(|a, b| off(a.1).total_cmp(&off(b.1)))
+                .copied()
         };
-        let closing = opened.iter().filter(|o| o.miss == 0.0).count();
-        if closing > 0 && closing < corners.len() {
-            return [best(true), best(false)]
-                .into_iter()
+        let from = |(k, o): (usize, &Node)| {
+            (o.miss <= 4.0 * h * (1.0 + self.c.size))
+                .then(|| self.relaxed(&angle(k)[..cuts], signs).and_then(|q| self.polish(q.joints)))
                 .flatten()
-                .filter(|o| o.miss <= 4.0 * h * (1.0 + self.c.size))
-                .filter_map(|o| self.polish(o.joints))
-                .collect();
+        };
+        let closing = opened.iter().filter(|(_, o)| o.miss == 0.0).count();
+        if closing > 0 && closing < corners.len() {
+            return [best(true), best(false)].into_iter().flatten().filter_map(from).collect();
         }
-        let changes = !opened.is_empty()
-            && (0..cuts).all(|i| {
-                let lo = opened.iter().map(|o| o.residuals[i]).fold(f64::INFINITY, f64::min);
-                let hi = opened.iter().map(|o| o.residuals[i]).fold(f64::NEG_INFINITY, f64::max);
-                lo <= 0.0 && hi >= 0.0
-            });
+        // Each residual changes sign over the corners, or keeps it but comes within a
+        // tenth of what the cell could change of zero (its zero curve folds inside the
+        // cell: a close pair of roots, all corners on one side).
+        let reach = 0.1 * h * (1.0 + self.c.size);
+        let (mut changes, mut dip) = (!opened.is_empty(), false);
+        for i in 0..cuts {
+            let lo = opened.iter().map(|(_, o)| o.residuals[i]).fold(f64::INFINITY, f64::min);
+            let hi = opened.iter().map(|(_, o)| o.residuals[i]).fold(f64::NEG_INFINITY, f64::max);
+            if !(lo <= 0.0 && hi >= 0.0) {
+                let near = lo.abs().min(hi.abs()) <= reach;
+                changes &= near;
+                dip |= near;
+            }
+        }
         if !changes {
             return Vec::new();
+        }
+        if dip && closing == corners.len() {
+            let mut out: Vec<Root> = opened.iter().copied().filter_map(from).collect();
+            out.extend(self.bracketed((angle(corners[0]), h), signs));
+            return out;
         }
         if closing == corners.len() {
             // Beside a fold the residuals bend sharply, and Newton's method on the cut
             // angles can leave the cell: the corner nearest closing is tried as well.
-            let from_corner = best(true).and_then(|o| self.polish(o.joints));
+            let from_corner = best(true).and_then(from);
             return self.bracketed((angle(corners[0]), h), signs).into_iter().chain(from_corner).collect();
         }
-        best(false)
-            .filter(|o| o.miss <= 4.0 * h * (1.0 + self.c.size))
-            .and_then(|o| self.polish(o.joints))
-            .into_iter()
-            .collect()
+        best(false).and_then(from).into_iter().collect()
     }
 
     /// The root of a cell whose corners all open (lowest corner `a`, side `h`), by
@@ -202,7 +234,7 @@ impl Scan<'_> {
     /// opening or closing a stretch too short for the grid), the slack taken to its
     /// extreme by golden sections and, where that crosses zero, the stretches on either
     /// side of it searched up to their ends; and close pairs of roots by [`Scan::dips`].
-    fn one_cut(&self, values: &[Option<Opened>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
+    fn one_cut(&self, values: &[Option<Node>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
         let n = values.len();
         let mut out = self.stretch(values, (s0, h), signs);
         // Beside a stretch where the dyads do not close, stretches too short for the
@@ -214,7 +246,9 @@ impl Scan<'_> {
             let (a, b) = (miss(k), miss(k + 1));
             if (a > 0.0 || b > 0.0) && a.min(b) <= near {
                 let x = s0 + h * k as f64;
-                let fine: Vec<Option<Opened>> = (0..=32).map(|i| self.relaxed(&[x + h * i as f64 / 32.0], signs)).collect();
+                let fine: Vec<Option<Node>> = (0..=32)
+                    .map(|i| self.relaxed(&[x + h * i as f64 / 32.0], signs).map(Node::from))
+                    .collect();
                 out.extend(self.stretch(&fine, (x, h / 32.0), signs));
             }
         }
@@ -234,7 +268,7 @@ impl Scan<'_> {
     }
 
     /// Dyad `d`'s slack, or the least over the dyads for `d` past the last.
-    fn slack(&self, o: &Opened, d: usize) -> f64 {
+    fn slack(&self, o: &Node, d: usize) -> f64 {
         let all = &o.slack[..self.plan.dyads.min(o.slack.len())];
         all.get(d).copied().unwrap_or_else(|| all.iter().copied().fold(f64::INFINITY, f64::min))
     }
@@ -244,7 +278,7 @@ impl Scan<'_> {
     /// (the dyad folds twice between samples), the stretches on either side of it
     /// searched up to their ends.
     fn fold_pair(&self, x: f64, h: f64, (d, s): (usize, f64), signs: u32) -> Vec<Root> {
-        let g = |y: f64| self.relaxed(&[y], signs).map(|o| s * self.slack(&o, d));
+        let g = |y: f64| self.relaxed(&[y], signs).map(|o| s * self.slack(&Node::from(o), d));
         let Some((y, m)) = golden(&g, x - h, x + h) else { return Vec::new() };
         if m > 0.0 {
             return Vec::new();
@@ -265,7 +299,7 @@ impl Scan<'_> {
     /// The roots on samples `values` at `s0 + k·h` (the last one joined to the first when
     /// they go round the circle): sign changes of the residual between samples where the
     /// dyads close bisected, and between such a sample and the end of its stretch.
-    fn stretch(&self, values: &[Option<Opened>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
+    fn stretch(&self, values: &[Option<Node>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
         let n = values.len();
         let round = (h * n as f64 - TAU).abs() < 1e-9;
         let f = |k: usize| values[k % n].as_ref().filter(|o| o.miss == 0.0).map(|o| o.residuals[0]);
@@ -313,7 +347,7 @@ impl Scan<'_> {
     /// sample between two of the same sign (or beside the end of the stretch where the
     /// dyads close, found by bisection), f is minimised (golden sections) between them,
     /// and where it changes sign there both roots are bisected.
-    fn dips(&self, values: &[Option<Opened>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
+    fn dips(&self, values: &[Option<Node>], (s0, h): (f64, f64), signs: u32) -> Vec<Root> {
         let n = values.len();
         let f = |k: usize| values[k % n].as_ref().filter(|o| o.miss == 0.0).map(|o| o.residuals[0]);
         let mut out = Vec::new();
@@ -556,16 +590,18 @@ pub(super) fn follow(t: &Topology, c: &GeneralConst, (a0, a1): (&[Vec2], &[Vec2]
     }
 }
 
-/// The pose nearest to closing from `from` (Levenberg–Marquardt on the closure rows,
-/// known joints kept) and its largest row error (mm): where the group cannot close,
-/// joints that move continuously with the parameters.
-pub(super) fn nearest_miss(t: &Topology, c: &GeneralConst, from: &Joints) -> (Joints, f64) {
+/// The pose nearest to closing from `from` (at most `iterations` Levenberg–Marquardt
+/// steps on the closure rows, known joints kept, ending where a step gains less than
+/// 1e-6 of the squared error) and its largest row error (mm): where the group cannot
+/// close, joints that move continuously with the parameters. A warm start (the sample
+/// before's miss) needs few steps.
+pub(super) fn nearest_miss(t: &Topology, c: &GeneralConst, from: &Joints, iterations: usize) -> (Joints, f64) {
     let n = t.rows();
     let mut p = *from;
     let mut lambda = 1e-3;
     let cost = |p: &Joints| closure::rows(t, c, p)[..n].iter().map(|x| x * x).sum::<f64>();
     let mut now = cost(&p);
-    for _ in 0..40 {
+    for _ in 0..iterations {
         let (r, jac) = (closure::rows(t, c, &p), closure::jacobian(t, c, &p));
         let mut normal = [[0.0; MAX_ROWS]; MAX_ROWS];
         let mut g = [0.0; MAX_ROWS];
@@ -586,13 +622,16 @@ pub(super) fn nearest_miss(t: &Topology, c: &GeneralConst, from: &Joints) -> (Jo
             q[j] = p[j] - Vec2::new(dx[2 * j], dx[2 * j + 1]);
         }
         let next = cost(&q);
+        let gain = now - next;
         if next < now {
             (p, now) = (q, next);
             lambda *= 0.3;
         } else {
             lambda *= 10.0;
         }
-        if now <= 1e-26 * (1.0 + c.size).powi(2) || lambda > 1e12 {
+        // At rounding, stuck, or barely moving (a warm start from the sample before is
+        // already at its minimum).
+        if now <= 1e-26 * (1.0 + c.size).powi(2) || lambda > 1e12 || (gain > 0.0 && gain <= 1e-6 * now) {
             break;
         }
     }

@@ -179,7 +179,7 @@ impl General {
         match roots.get(self.mode) {
             Some(r) => Ok(*r),
             None if roots.is_empty() => {
-                let (q, miss) = scan::nearest_miss(t, c, &self.spread(c, p));
+                let (q, miss) = scan::nearest_miss(t, c, &self.spread(c, p), 40);
                 Err(Box::new((self.failure(p, -miss, false), q)))
             }
             None => Err(Box::new((self.failure(p, 0.0, false), roots[roots.len() - 1].joints))),
@@ -194,7 +194,7 @@ impl General {
         match scan::nearest(t, roots, b) {
             Some(k) => Box::new((self.failure(p, -scan::apart(t, &roots[k].joints, b), true), roots[k].joints)),
             None => {
-                let (q, miss) = scan::nearest_miss(t, c, &self.moved_to(b, p));
+                let (q, miss) = scan::nearest_miss(t, c, &self.moved_to(b, p), 12);
                 Box::new((self.failure(p, -miss, false), q))
             }
         }
@@ -217,7 +217,7 @@ impl General {
             return match scan::nearest(t, &roots, p) {
                 Some(k) => Ok(roots[k]),
                 None => {
-                    let (q, miss) = scan::nearest_miss(t, c, p);
+                    let (q, miss) = scan::nearest_miss(t, c, p, 40);
                     Err(Box::new((self.failure(p, -miss, false), q)))
                 }
             };
@@ -397,9 +397,10 @@ impl Group for General {
 }
 
 /// In a relaxed batch, a sample where the group cannot close is scanned again this
-/// often while it stays open (in between, the nearest miss is continued from the sample
-/// before), so an assembly that reappears is found within this many samples.
-const RESCAN: usize = 8;
+/// often while it stays open; in between, the nearest miss is continued from the sample
+/// before, which closes the group again where an assembly reappears beside it, and an
+/// assembly that reappears elsewhere is found within this many samples.
+const RESCAN: usize = 90;
 
 impl General {
     /// Every sample without failing (see [`Group::place_batch_relaxed`]): each closed
@@ -416,13 +417,15 @@ impl General {
             let p = self.at_sample(&rows, k);
             let (joints, m, closed) = match before {
                 Some((b, false)) if !open_run.is_multiple_of(RESCAN) => {
-                    let (q, miss) = scan::nearest_miss(t, c, &self.moved_to(&b, &p));
+                    let (q, miss) = scan::nearest_miss(t, c, &self.moved_to(&b, &p), 8);
                     let closed = closure::closes(t, c, &q);
                     (q, if closed { closure::margin(t, c, &q) } else { -miss }, closed)
                 }
+                // Where the followed assembly ended at another (a turning point), the
+                // batch goes on from that one: the group still closes.
                 _ => match self.sample(c, &p, before.as_ref().filter(|b| b.1).map(|b| &b.0)) {
                     Ok(r) => (r.joints, closure::margin(t, c, &r.joints), true),
-                    Err(e) => (e.1, e.0.margin_mm.min(0.0), false),
+                    Err(e) => (e.1, e.0.margin_mm.min(0.0), e.0.singular),
                 },
             };
             open_run = if closed { 0 } else { open_run + 1 };

@@ -368,3 +368,27 @@ fn explain(t: &Topology, c: &GeneralConst, known: &[Vec2], o: &Joints, roots: &[
         eprintln!("   f({d}) = {v:?}");
     }
 }
+
+/// The margin's fast smallest singular value (inverse iteration) against the Jacobi
+/// one, at random poses of every class: within 2 % at every one.
+#[test]
+fn the_fast_smallest_singular_value_is_the_jacobi_one() {
+    let classes = assur_classes(6);
+    let mut r = Rng::new(7);
+    let (mut close, mut total, mut worst) = (0, 0, 0.0f64);
+    for class in &classes {
+        for _ in 0..100 {
+            let (t, values, drawn) = random_group(class, 6, &mut r);
+            let c = GeneralConst::new(&t, &values);
+            let (fast, exact) = (closure::sigma_min_fast(&t, &c, &drawn), closure::sigma_min(&t, &c, &drawn));
+            let rel = (fast - exact) / exact;
+            worst = worst.max(rel);
+            total += 1;
+            if rel.abs() <= 0.02 {
+                close += 1;
+            }
+        }
+    }
+    eprintln!("{close} of {total} within 2 %, worst {:.2} % above", 100.0 * worst);
+    assert_eq!(close, total, "{close} of {total} within 2 %");
+}
