@@ -451,4 +451,62 @@ mod atlas_legs {
         // eight-link ones and 58 with a six-link group.
         assert_eq!(compiled, [14, 346]);
     }
+
+    /// Every one of the 12,595 ten-link legs compiles into a linkage with one
+    /// configuration digit per Assur group, its thigh and shank the links the
+    /// assignment names, and every joint placed after what it needs; the groups of six
+    /// and eight links by the general solver.
+    ///
+    /// With `EXOLINK_TEN_LINK_SAMPLE=K`, K legs of each class of the census (evenly
+    /// spaced through it) also get dimensions that assemble over the whole cycle (a
+    /// random pose fitted, then swept), each timed: the stratified sample the ten-link
+    /// screen is projected from. Minutes for the legs with an eight-link group.
+    #[test]
+    fn every_ten_link_leg_compiles() {
+        let chains = chains(10, false).unwrap();
+        let legs = assignments(10).unwrap();
+        assert_eq!(legs.len(), 12_595);
+        let mut by_class: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
+        for (i, a) in legs.iter().enumerate() {
+            assert!(a.solvable(), "10-link leg {i} needs {}", a.needs());
+            let lk = compile(&chains[a.chain], a).unwrap_or_else(|e| panic!("10-link leg {i}: {e}"));
+            check_structure(&lk).unwrap_or_else(|e| panic!("10-link leg {i}: {e}"));
+            assert_eq!(lk.links.len() + 1, 10);
+            assert_eq!(lk.configuration_code().len(), a.groups.len(), "10-link leg {i}");
+            assert!(lk.leg.is_some_and(|l| l.thigh_length.is_some()), "10-link leg {i}");
+            by_class.entry(a.needs()).or_default().push(i);
+        }
+        assert_eq!(by_class.len(), 8);
+        let per: usize = std::env::var("EXOLINK_TEN_LINK_SAMPLE")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        if per == 0 {
+            return;
+        }
+        let mut failed = Vec::new();
+        for (class, ids) in &by_class {
+            for s in 0..per.min(ids.len()) {
+                let i = ids[s * ids.len() / per.min(ids.len())];
+                let lk = compile(&chains[legs[i].chain], &legs[i]).unwrap();
+                let clock = std::time::Instant::now();
+                let found = find_assembling_values(&lk, 1, 2_000, 360, 1.0);
+                let ok = found
+                    .as_ref()
+                    .is_some_and(|v| exolink::linkage::sweep::sweep(&lk.prepare(v).unwrap(), 720).assembles());
+                eprintln!(
+                    "10-{i:<6} {class:<24} {:>8.1} s  {}",
+                    clock.elapsed().as_secs_f64(),
+                    if ok { "assembles" } else { "no dimensions" }
+                );
+                if !ok {
+                    failed.push(i);
+                }
+            }
+        }
+        assert!(
+            failed.is_empty(),
+            "ten-link legs without dimensions that assemble: {failed:?}"
+        );
+    }
 }

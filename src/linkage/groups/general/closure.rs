@@ -87,27 +87,46 @@ pub(super) struct Lu {
 impl Lu {
     /// `None` where a pivot is below 1e-13 of the largest entry (singular to rounding).
     pub fn new(mut m: [[f64; MAX_ROWS]; MAX_ROWS], n: usize) -> Option<Self> {
-        let scale = (0..n).flat_map(|i| m[i][..n].iter()).fold(0.0f64, |s, x| s.max(x.abs()));
+        let mut scale = 0.0f64;
+        for row in &m[..n] {
+            for x in &row[..n] {
+                scale = scale.max(x.abs());
+            }
+        }
         let mut perm = std::array::from_fn(|i| i);
         let mut sign = 1.0;
         for k in 0..n {
-            let piv = (k..n).max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs()))?;
+            let mut piv = k;
+            for i in k + 1..n {
+                if m[i][k].abs() > m[piv][k].abs() {
+                    piv = i;
+                }
+            }
             if !(m[piv][k].abs() > 1e-13 * scale) {
                 return None;
             }
             if piv != k {
-                m.swap(piv, k);
+                // Only the leading n columns: a whole row is mostly padding.
+                for j in 0..n {
+                    (m[piv][j], m[k][j]) = (m[k][j], m[piv][j]);
+                }
                 perm.swap(piv, k);
                 sign = -sign;
             }
             if m[k][k] < 0.0 {
                 sign = -sign;
             }
-            for i in k + 1..n {
-                let f = m[i][k] / m[k][k];
-                m[i][k] = f;
+            let pivot = m[k];
+            for row in &mut m[k + 1..n] {
+                // The Jacobian is sparse (at most six entries a row): most rows need
+                // no elimination.
+                if row[k] == 0.0 {
+                    continue;
+                }
+                let f = row[k] / pivot[k];
+                row[k] = f;
                 for j in k + 1..n {
-                    m[i][j] -= f * m[k][j];
+                    row[j] -= f * pivot[j];
                 }
             }
         }
@@ -160,18 +179,27 @@ pub(super) fn closes(t: &Topology, c: &GeneralConst, p: &Joints) -> bool {
 
 /// Newton's method on the closure from `p` (placed joints moved, known ones kept), at
 /// most `iterations` steps, each at most a fifth of the group's size per joint, until
-/// the rows are at rounding or stop shrinking. The sign of the Jacobian's determinant at
+/// the rows are at rounding or stop shrinking (or, still far from closing, stop halving
+/// in four steps). The sign of the Jacobian's determinant at
 /// the closed pose, or `None` when it does not converge to 1e-9 of the group's size or
 /// a step is singular.
 pub(super) fn newton(t: &Topology, c: &GeneralConst, p: &mut Joints, iterations: usize) -> Option<f64> {
     let (n, done) = (t.rows(), 1e-14 * (1.0 + c.size));
     let mut last = f64::INFINITY;
-    for _ in 0..iterations {
+    // The errors of the last four iterations: an iterate still far from closing that
+    // has not halved its error in four steps is wandering (there is no root near, or
+    // the start is past a fold), and is given up.
+    let mut recent = [f64::INFINITY; 4];
+    for i in 0..iterations {
         let r = rows(t, c, p);
         let err = r[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if err <= done || (err >= 0.5 * last && err <= 1e-9 * (1.0 + c.size)) {
             break;
         }
+        if i >= 8 && err > 0.5 * recent[i % 4] && err > 1e-3 * (1.0 + c.size) {
+            return None;
+        }
+        recent[i % 4] = err;
         last = err;
         let lu = Lu::new(jacobian(t, c, p), n)?;
         let dx = lu.solve(&r);

@@ -6,7 +6,18 @@ use super::closure::{self, Joints, Lu};
 use super::plan::{MAX_CUTS, MAX_DYADS, Opened, Plan};
 use super::{GeneralConst, MAX_ROWS, Topology};
 use crate::geom::Vec2;
+use std::cell::RefCell;
+use std::collections::HashMap;
 use std::f64::consts::TAU;
+
+/// A two- or three-cut grid of one branch combination: each point opened, the cut
+/// angles of a point, points per angle, and the roots polished from points so far.
+struct Grid<'a> {
+    values: &'a [Option<Node>],
+    angle: &'a dyn Fn(usize) -> [f64; MAX_CUTS],
+    n: usize,
+    memo: &'a RefCell<HashMap<usize, Option<Root>>>,
+}
 
 /// One assembly: its joints (mm), placed and known.
 #[derive(Clone, Copy, Debug)]
@@ -105,8 +116,11 @@ impl Scan<'_> {
             let found = if cuts == 1 {
                 self.one_cut(&values, (s0, TAU / n as f64), signs)
             } else {
+                // A grid point is a corner of 2^cuts cells: its polish is kept for each.
+                let memo = RefCell::new(HashMap::new());
+                let grid = Grid { values: &values, angle: &angle, n, memo: &memo };
                 (0..nodes)
-                    .flat_map(|cell| self.cell_roots(&values, &corners(cell, n, cuts)[..1 << cuts], (&angle, n), signs))
+                    .flat_map(|cell| self.cell_roots(&grid, &corners(cell, n, cuts)[..1 << cuts], signs))
                     .collect()
             };
             for r in found {
@@ -160,16 +174,11 @@ impl Scan<'_> {
     /// Where none closes but the residuals of their nearest misses change sign, from the
     /// corner that misses least, if it misses by less than the cell could change (a
     /// stretch where the dyads close, too thin for the grid).
-    fn cell_roots(
-        &self,
-        values: &[Option<Node>],
-        corners: &[usize],
-        (angle, n): (&dyn Fn(usize) -> [f64; MAX_CUTS], usize),
-        signs: u32,
-    ) -> Vec<Root> {
-        let cuts = self.plan.cuts;
-        let h = TAU / n as f64;
-        let opened: Vec<(usize, &Node)> = corners.iter().filter_map(|&k| values[k].as_ref().map(|o| (k, o))).collect();
+    fn cell_roots(&self, grid: &Grid, corners: &[usize], signs: u32) -> Vec<Root> {
+        let (cuts, angle) = (self.plan.cuts, grid.angle);
+        let h = TAU / grid.n as f64;
+        let opened: Vec<(usize, &Node)> =
+            corners.iter().filter_map(|&k| grid.values[k].as_ref().map(|o| (k, o))).collect();
         let off = |o: &Node| o.miss + o.residuals[..cuts].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let best = |closing: bool| {
             opened
@@ -179,9 +188,14 @@ impl Scan<'_> {
                 .copied()
         };
         let from = |(k, o): (usize, &Node)| {
-            (o.miss <= 4.0 * h * (1.0 + self.c.size))
+            if let Some(r) = grid.memo.borrow().get(&k) {
+                return *r;
+            }
+            let r = (o.miss <= 4.0 * h * (1.0 + self.c.size))
                 .then(|| self.relaxed(&angle(k)[..cuts], signs).and_then(|q| self.polish(q.joints)))
-                .flatten()
+                .flatten();
+            grid.memo.borrow_mut().insert(k, r);
+            r
         };
         let closing = opened.iter().filter(|(_, o)| o.miss == 0.0).count();
         if closing > 0 && closing < corners.len() {
