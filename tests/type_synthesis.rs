@@ -484,16 +484,17 @@ mod atlas_legs {
         if per == 0 {
             return;
         }
-        let mut failed = Vec::new();
+        let (mut failed, never) = (Vec::new(), std::sync::atomic::AtomicBool::new(false));
         for (class, ids) in &by_class {
             for s in 0..per.min(ids.len()) {
                 let i = ids[s * ids.len() / per.min(ids.len())];
-                let lk = compile(&chains[legs[i].chain], &legs[i]).unwrap();
                 let clock = std::time::Instant::now();
-                let found = find_assembling_values(&lk, 1, 2_000, 360, 1.0);
-                let ok = found
-                    .as_ref()
-                    .is_some_and(|v| exolink::linkage::sweep::sweep(&lk.prepare(v).unwrap(), 720).assembles());
+                // As `exolink atlas design --seed S` does it, for S = 1, 2, 3 in turn.
+                let id = exolink::structure::atlas::describe::LegId { links: 10, index: i };
+                let found = exolink::structure::atlas::describe::design(id, 1..=3, 20_000, &never);
+                let ok = found.is_ok_and(|d| {
+                    exolink::linkage::sweep::sweep(&d.linkage.prepare(&d.values).unwrap(), 720).assembles()
+                });
                 eprintln!(
                     "10-{i:<6} {class:<24} {:>8.1} s  {}",
                     clock.elapsed().as_secs_f64(),
