@@ -408,23 +408,8 @@ mod atlas_legs {
             let chains = chains(n, false).unwrap();
             for (i, a) in assignments(n).unwrap().iter().enumerate() {
                 let g = &chains[a.chain];
-                assert!(a.groups.iter().all(|x| x.class.solvable()));
-                let lk = compile(g, a).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
+                let lk = compiled_leg(g, a, n, i);
                 compiled[slot] += 1;
-                check_structure(&lk).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
-                assert_eq!(lk.links.len() + 1, n);
-                assert_eq!(lk.configuration_code().len(), a.groups.len());
-                let leg = lk.leg.expect("a leg");
-                let carries = |l: usize, v: usize| {
-                    let mut want: Vec<usize> = exolink::structure::atlas::graph::bits(g.neighbours(v)).collect();
-                    want.sort_unstable();
-                    lk.links[l].joints.len() == want.len()
-                };
-                assert!(carries(leg.thigh, a.thigh) && carries(leg.shank.unwrap(), a.shank));
-                assert!(
-                    leg.thigh_length.is_some(),
-                    "{n}-link leg {i}: the thigh length is fixed"
-                );
                 // Dimensions for every dyad leg, the six-link legs and the legs with a
                 // six-link group (a random search for the eight-link legs with triads
                 // and four-loop groups takes minutes: not a unit test's job).
@@ -452,6 +437,36 @@ mod atlas_legs {
         assert_eq!(compiled, [14, 346]);
     }
 
+    /// Leg `i` of `n` links compiled and checked: solvable, one degree of freedom with
+    /// every joint placed after what it needs, `n` links, one configuration digit per
+    /// group, the thigh and shank the links the assignment names, the thigh's length the
+    /// user's.
+    fn compiled_leg(
+        g: &exolink::structure::atlas::graph::Graph,
+        a: &exolink::structure::atlas::Assignment,
+        n: usize,
+        i: usize,
+    ) -> exolink::Linkage {
+        assert!(a.solvable(), "{n}-link leg {i} needs {}", a.needs());
+        let lk = compile(g, a).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
+        check_structure(&lk).unwrap_or_else(|e| panic!("{n}-link leg {i}: {e}"));
+        assert_eq!(lk.links.len() + 1, n);
+        assert_eq!(lk.configuration_code().len(), a.groups.len(), "{n}-link leg {i}");
+        let leg = lk.leg.expect("a leg");
+        let carries = |l: usize, v: usize| {
+            lk.links[l].joints.len() == exolink::structure::atlas::graph::bits(g.neighbours(v)).count()
+        };
+        assert!(
+            carries(leg.thigh, a.thigh) && carries(leg.shank.unwrap(), a.shank),
+            "{n}-link leg {i}"
+        );
+        assert!(
+            leg.thigh_length.is_some(),
+            "{n}-link leg {i}: the thigh length is fixed"
+        );
+        lk
+    }
+
     /// Every one of the 12,595 ten-link legs compiles into a linkage with one
     /// configuration digit per Assur group, its thigh and shank the links the
     /// assignment names, and every joint placed after what it needs; the groups of six
@@ -468,12 +483,7 @@ mod atlas_legs {
         assert_eq!(legs.len(), 12_595);
         let mut by_class: std::collections::BTreeMap<String, Vec<usize>> = Default::default();
         for (i, a) in legs.iter().enumerate() {
-            assert!(a.solvable(), "10-link leg {i} needs {}", a.needs());
-            let lk = compile(&chains[a.chain], a).unwrap_or_else(|e| panic!("10-link leg {i}: {e}"));
-            check_structure(&lk).unwrap_or_else(|e| panic!("10-link leg {i}: {e}"));
-            assert_eq!(lk.links.len() + 1, 10);
-            assert_eq!(lk.configuration_code().len(), a.groups.len(), "10-link leg {i}");
-            assert!(lk.leg.is_some_and(|l| l.thigh_length.is_some()), "10-link leg {i}");
+            compiled_leg(&chains[a.chain], a, 10, i);
             by_class.entry(a.needs()).or_default().push(i);
         }
         assert_eq!(by_class.len(), 8);
