@@ -1,6 +1,14 @@
 //! A small deterministic random-number generator (splitmix64): the same sequence on
 //! every platform and thread count, for reproducible searches.
 
+/// A seed for one part of the work, from the base seed and the part's coordinates
+/// (splitmix64 over each in turn): different parts get unrelated seeds.
+pub fn derive_seed(base: u64, parts: &[u64]) -> u64 {
+    parts.iter().fold(base, |acc, &p| {
+        Rng::new(acc ^ p.wrapping_mul(0x9E37_79B9_7F4A_7C15)).next_u64()
+    })
+}
+
 /// splitmix64: small, fast, and the same on every platform.
 #[derive(Clone, Debug)]
 pub struct Rng(u64);

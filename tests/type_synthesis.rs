@@ -437,6 +437,65 @@ mod atlas_legs {
         assert_eq!(compiled, [14, 346]);
     }
 
+    /// One pass of random poses gives dimensions to several assembly modes of each
+    /// six-link leg with a triad or four-loop group, each assembling over the whole
+    /// cycle in its own mode (swept at 1,440 positions, every joint rigid between two
+    /// of them); a cancelled pass gives none.
+    #[test]
+    fn one_pass_of_poses_gives_each_mode_of_a_cut_group_its_own_dimensions() {
+        use std::sync::atomic::AtomicBool;
+        let chains = chains(6, false).unwrap();
+        let mut legs = 0;
+        for (i, a) in assignments(6).unwrap().iter().enumerate() {
+            if a.groups.iter().all(|x| x.class.is_dyad()) {
+                continue;
+            }
+            legs += 1;
+            let lk = compiled_leg(&chains[a.chain], a, 6, i);
+            let modes = lk.configurations();
+            let each: Vec<exolink::Linkage> = modes.iter().map(|m| lk.with_configuration(m).unwrap()).collect();
+            let found =
+                exolink::structure::find_assembling_values_each(&each, 5, (2000, 360, 1.0), &AtomicBool::new(false));
+            assert_eq!(found.len(), modes.len());
+            let given: Vec<&String> = modes
+                .iter()
+                .zip(&found)
+                .filter(|(_, v)| v.is_some())
+                .map(|(m, _)| m)
+                .collect();
+            assert!(
+                given.len() >= 2,
+                "six-link leg {i}: only {given:?} of {modes:?} got dimensions"
+            );
+            for ((m, v), one) in modes.iter().zip(&found).zip(&each) {
+                let Some(v) = v else { continue };
+                let p = one.prepare(v).unwrap();
+                assert_eq!(&one.configuration_code(), m);
+                assert!(
+                    exolink::linkage::sweep::closes_at_every(&p, 1440),
+                    "six-link leg {i} mode {m}"
+                );
+                let (p0, p1) = (p.pose_at_phase(0.0).unwrap(), p.pose_at_phase(0.61).unwrap());
+                for l in &one.links {
+                    for (ai, &ja) in l.joints.iter().enumerate() {
+                        for &jb in &l.joints[ai + 1..] {
+                            let (d0, d1) = ((p0[ja] - p0[jb]).norm(), (p1[ja] - p1[jb]).norm());
+                            assert!(
+                                (d0 - d1).abs() < 1e-7 * (1.0 + d0),
+                                "leg {i} mode {m}: link {} is rigid",
+                                l.name
+                            );
+                        }
+                    }
+                }
+            }
+            let none =
+                exolink::structure::find_assembling_values_each(&each, 5, (2000, 360, 1.0), &AtomicBool::new(true));
+            assert!(none.iter().all(Option::is_none));
+        }
+        assert_eq!(legs, 3, "two triad legs and one four-loop leg of six links");
+    }
+
     /// Leg `i` of `n` links compiled and checked: solvable, one degree of freedom with
     /// every joint placed after what it needs, `n` links, one configuration digit per
     /// group, the thigh and shank the links the assignment names, the thigh's length the

@@ -28,7 +28,7 @@ pub(crate) struct ScreenArgs {
     /// Base seed (each leg, mode and round derives its own).
     #[arg(long)]
     seed: Option<u64>,
-    /// Random poses tried per assembly mode for dimensions that assemble.
+    /// Random poses tried for dimensions that assemble, per set of dyad branches (the modes of triad, four-loop and general groups share them)
     #[arg(long)]
     poses: Option<usize>,
     /// Population of each synthesis.

@@ -190,13 +190,19 @@ fn j_stage(
     s: &ScreenSettings,
     cancel: &AtomicBool,
 ) -> Result<Stage, ScreenError> {
+    let modes = lk.configurations();
+    let linkages = modes
+        .iter()
+        .map(|m| leg_linkage(id, m).map(|x| x.0))
+        .collect::<Result<Vec<_>, _>>()?;
+    let values = crate::structure::find_assembling_values_each(&linkages, leg_seed, (s.poses, 360, 1.0), cancel);
+    if cancel.load(Ordering::Relaxed) {
+        return Err(ScreenError::Cancelled);
+    }
     let mut alive = Vec::new();
-    for (m, mode) in lk.configurations().iter().enumerate() {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(ScreenError::Cancelled);
-        }
-        if let Some(c) = contender(id, mode, derive_seed(leg_seed, &[m as u64]), doc, reference, s)? {
-            alive.push(c);
+    for (mode, v) in modes.iter().zip(values) {
+        if let Some(v) = v {
+            alive.push(contender(id, mode, v, doc, reference)?);
         }
     }
     let assembled: Vec<String> = alive.iter().map(|c| c.mode.clone()).collect();
@@ -242,30 +248,25 @@ fn machines_of(
     }
 }
 
-/// Mode `mode` of leg `id` ready to synthesise, or `None` when no dimensions that
-/// assemble over the cycle turned up in `s.poses` random poses.
+/// Mode `mode` of leg `id` with dimensions `values` that assemble, ready to
+/// synthesise.
 fn contender(
     id: LegId,
     mode: &str,
-    seed: u64,
+    values: Vec<f64>,
     doc: &Document,
     reference: &Metrics,
-    s: &ScreenSettings,
-) -> Result<Option<Contender>, ScreenError> {
-    let (lk, _) = leg_linkage(id, mode)?;
-    let Some(values) = crate::structure::find_assembling_values(&lk, seed, s.poses, 360, 1.0) else {
-        return Ok(None);
-    };
+) -> Result<Contender, ScreenError> {
     let design = leg_design(id, mode, values.clone())?;
     let problem = Problem::new(&design, &doc.gait.gait, screen_limits(doc, &design, reference))
         .map_err(|e| ScreenError::Study(format!("leg {id} mode {mode}: {e}")))?;
-    Ok(Some(Contender {
+    Ok(Contender {
         mode: mode.to_string(),
         problem,
         values,
         feasible: false,
         objective_j: None,
-    }))
+    })
 }
 
 /// Successive halving over `alive`, which ends holding the one mode left (or none).

@@ -59,7 +59,8 @@ pub struct ScreenSettings {
     pub only: Vec<String>,
     /// Base seed; each leg, mode and round derives its own from it.
     pub seed: u64,
-    /// Random poses tried per mode for dimensions that assemble over the whole cycle.
+    /// Random poses tried for dimensions that assemble over the whole cycle, per set of
+    /// dyad branches: the modes of a leg's triad, four-loop and general groups share them.
     pub poses: usize,
     /// Population of each synthesis.
     pub population: usize,
@@ -221,13 +222,7 @@ impl Shard {
     }
 }
 
-/// A seed for one part of the work, from the base seed and the part's coordinates
-/// (splitmix64 over each in turn): different parts get unrelated seeds.
-pub fn derive_seed(base: u64, parts: &[u64]) -> u64 {
-    parts.iter().fold(base, |acc, &p| {
-        crate::rng::Rng::new(acc ^ p.wrapping_mul(0x9E37_79B9_7F4A_7C15)).next_u64()
-    })
-}
+pub use crate::rng::derive_seed;
 
 /// One mode's standing after a round of the halving.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

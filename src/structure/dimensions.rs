@@ -72,50 +72,11 @@ pub(super) fn search_assembling(
 ) -> Vec<Vec<f64>> {
     let mut found = Vec::new();
     let mut rng = crate::rng::Rng::new(seed);
-    let base: Vec<f64> = linkage
-        .params
-        .iter()
-        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
-        .collect();
-    'attempt: for _ in 0..tries {
-        let mut sampler = PoseSampler {
-            lk: linkage,
-            rng: &mut rng,
-            ranges,
-            pose: vec![Vec2::ZERO; linkage.joints.len()],
-        };
-        if !linkage.steps.iter().all(|s| s.sample_pose(&mut sampler)) {
-            continue 'attempt;
-        }
-        let pose = sampler.pose;
-        let Ok((fitted, values)) = linkage.fit_pose(&pose, &base) else {
+    for _ in 0..tries {
+        let Some(values) = fitted_pose(linkage, &mut rng, ranges) else {
             continue;
         };
-        if fitted.branch_code() != linkage.branch_code() {
-            continue;
-        }
-        let in_bounds = linkage
-            .params
-            .iter()
-            .zip(&values)
-            .all(|(p, &v)| v >= p.lower - 1e-9 && v <= p.upper + 1e-9);
-        if !in_bounds {
-            continue;
-        }
-        let Ok(p) = linkage.prepare(&values) else { continue };
-        // Groups that follow their mode by continuity (triads) must follow the same
-        // mode at four times the resolution too: near a turning point a coarse sweep can
-        // step onto another assembly and still come round. Their placement is costly,
-        // so a 72-position sweep weeds out most candidates first.
-        let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
-        if multimode && !crate::linkage::sweep::closes_at_every(&p, 72) {
-            continue;
-        }
-        let sw = sweep(&p, samples);
-        if sw.assembles()
-            && sw.min_margin_mm() >= margin_mm
-            && (!multimode || crate::linkage::sweep::closes_at_every(&p, 4 * samples))
-        {
+        if assembles_well(linkage, &values, samples, margin_mm) {
             found.push(values);
             if found.len() >= wanted {
                 break;
@@ -123,4 +84,91 @@ pub(super) fn search_assembling(
         }
     }
     found
+}
+
+/// [`find_assembling_values`] for each of `configurations` (one linkage in its
+/// configurations, e.g. from [`Linkage::with_configuration`]), drawing the poses once
+/// for all configurations that share their dyads' branches: a pose is drawn on those
+/// branches and fitted once, and its values are tried in each such configuration not
+/// yet given some (a triad or general group fits a pose in whichever mode is nearest,
+/// so each of its modes has the same chance from every pose). Up to `tries` poses per
+/// set of dyad branches; `None` for a configuration none of them assembled. Stops
+/// early, with what it has, once `cancel` is set.
+pub fn find_assembling_values_each(
+    configurations: &[Linkage],
+    seed: u64,
+    (tries, samples, margin_mm): (usize, usize, f64),
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Vec<Option<Vec<f64>>> {
+    let mut found: Vec<Option<Vec<f64>>> = vec![None; configurations.len()];
+    let codes: Vec<String> = configurations.iter().map(Linkage::branch_code).collect();
+    for (first, code) in codes.iter().enumerate() {
+        if codes[..first].contains(code) {
+            continue;
+        }
+        let mut rng = crate::rng::Rng::new(crate::rng::derive_seed(seed, &[first as u64]));
+        let share: Vec<usize> = (first..codes.len()).filter(|&k| codes[k] == *code).collect();
+        for _ in 0..tries {
+            if share.iter().all(|&k| found[k].is_some()) || cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                break;
+            }
+            let Some(values) = fitted_pose(&configurations[first], &mut rng, &COMPACT) else {
+                continue;
+            };
+            for &k in &share {
+                if found[k].is_none() && assembles_well(&configurations[k], &values, samples, margin_mm) {
+                    found[k] = Some(values.clone());
+                }
+            }
+        }
+    }
+    found
+}
+
+/// A random pose on `linkage`'s dyad branches read back into parameter values within
+/// its bounds, or `None` where the pose cannot be drawn or fitted.
+fn fitted_pose(linkage: &Linkage, rng: &mut crate::rng::Rng, ranges: &PoseRanges) -> Option<Vec<f64>> {
+    let base: Vec<f64> = linkage
+        .params
+        .iter()
+        .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
+        .collect();
+    let mut sampler = PoseSampler {
+        lk: linkage,
+        rng,
+        ranges,
+        pose: vec![Vec2::ZERO; linkage.joints.len()],
+    };
+    if !linkage.steps.iter().all(|s| s.sample_pose(&mut sampler)) {
+        return None;
+    }
+    let pose = sampler.pose;
+    let (fitted, values) = linkage.fit_pose(&pose, &base).ok()?;
+    if fitted.branch_code() != linkage.branch_code() {
+        return None;
+    }
+    let in_bounds = linkage
+        .params
+        .iter()
+        .zip(&values)
+        .all(|(p, &v)| v >= p.lower - 1e-9 && v <= p.upper + 1e-9);
+    in_bounds.then_some(values)
+}
+
+/// Whether `linkage` with `values` assembles at every one of `samples` crank positions
+/// with every dyad at least `margin_mm` from a singularity.
+fn assembles_well(linkage: &Linkage, values: &[f64], samples: usize, margin_mm: f64) -> bool {
+    let Ok(p) = linkage.prepare(values) else { return false };
+    // Groups that follow their mode by continuity (triads) must follow the same
+    // mode at four times the resolution too: near a turning point a coarse sweep can
+    // step onto another assembly and still come round. Their placement is costly,
+    // so a 72-position sweep weeds out most candidates first.
+    let multimode = linkage.steps.iter().any(|s| s.modes() > 2);
+    if multimode && !crate::linkage::sweep::closes_at_every(&p, 72) {
+        return false;
+    }
+    let sw = sweep(&p, samples);
+    sw.assembles()
+        && sw.min_margin_mm() >= margin_mm
+        && (!multimode || crate::linkage::sweep::closes_at_every(&p, 4 * samples))
 }

@@ -45,6 +45,48 @@ impl From<Opened> for Node {
     }
 }
 
+/// Scans this thread keeps, newest last: a scan is a pure function of the group's
+/// topology, shapes and known joints, so one asked again with exactly the same inputs
+/// (bit for bit) is answered from here. Synthesis asks twice per candidate — its
+/// feasibility sweep and its objective both start from the first pose — and finding
+/// dimensions asks once for each of three sweeps from the same pose.
+const REMEMBERED: usize = 8;
+
+/// What a scan was asked: the topology, the shapes' and known joints' bits.
+#[derive(PartialEq)]
+struct Asked {
+    t: Topology,
+    shapes: [u64; MAX_ROWS],
+    size: u64,
+    known: Vec<(u64, u64)>,
+}
+
+thread_local! {
+    static SCANS: RefCell<Vec<(Asked, Vec<Root>)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The roots `scan` gives for `t`, `c` and `known`, from this thread's recent scans
+/// where it asked the same before (see [`REMEMBERED`]).
+pub(super) fn remembered(t: &Topology, c: &GeneralConst, known: &[Vec2], scan: impl FnOnce() -> Vec<Root>) -> Vec<Root> {
+    let asked = Asked {
+        t: *t,
+        shapes: c.v.map(f64::to_bits),
+        size: c.size.to_bits(),
+        known: known.iter().map(|k| (k.x.to_bits(), k.y.to_bits())).collect(),
+    };
+    if let Some(r) = SCANS.with_borrow(|m| m.iter().find(|(a, _)| *a == asked).map(|(_, r)| r.clone())) {
+        return r;
+    }
+    let roots = scan();
+    SCANS.with_borrow_mut(|m| {
+        if m.len() == REMEMBERED {
+            m.remove(0);
+        }
+        m.push((asked, roots.clone()));
+    });
+    roots
+}
+
 /// Grid points per cut angle for one, two and three cuts. One cut samples every half
 /// degree as the triad's scan does; two and three take coarser grids, as each cell's
 /// roots are found by Newton's method from the cell rather than bracketed. One grid for

@@ -96,13 +96,15 @@ impl General {
     fn roots(&self, c: &GeneralConst, p: &Joints) -> Vec<Root> {
         let Some(plan) = self.plan() else { return Vec::new() };
         let known = self.known_of(p);
-        Scan {
-            t: &self.topology,
-            c,
-            plan: &plan,
-            known: &known,
-        }
-        .roots()
+        scan::remembered(&self.topology, c, &known, || {
+            Scan {
+                t: &self.topology,
+                c,
+                plan: &plan,
+                known: &known,
+            }
+            .roots()
+        })
     }
     /// The largest distance (mm) between two known joints: what the group spans.
     fn span(&self, p: &Joints) -> f64 {
