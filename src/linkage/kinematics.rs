@@ -399,12 +399,15 @@ impl<'a> Prepared<'a> {
 
     /// Joint positions at gait phase `phase`, as a fresh vector, with a named error.
     /// A linkage with groups that follow their assembly mode by continuity (triads) is
-    /// solved from phase 0 to `phase` in steps of at most 1 % of the cycle, so every
-    /// phase gets the mode continued from phase 0.
+    /// solved from phase 0 to `phase` in steps of at most a sweep's
+    /// ([`DEFAULT_SWEEP_SAMPLES`](crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES) per
+    /// cycle), so every phase gets the mode continued from phase 0 as a sweep continues
+    /// it: a longer step beside a near turning point can take the other assembly's side.
     pub fn pose_at_phase(&self, phase: f64) -> Result<Vec<Vec2>, KinematicsError> {
         let mut pos = vec![Vec2::ZERO; self.linkage.joints.len()];
         if self.follows {
-            let steps = (phase.abs() * 100.0).ceil().max(1.0) as usize;
+            let per_cycle = crate::linkage::sweep::DEFAULT_SWEEP_SAMPLES as f64;
+            let steps = (phase.abs() * per_cycle).ceil().max(1.0) as usize;
             for k in 0..steps {
                 let s = phase * k as f64 / steps as f64;
                 self.positions_at(self.crank_angle(s), &mut pos)

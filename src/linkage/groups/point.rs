@@ -162,11 +162,10 @@ impl Group for Point {
     }
     fn sample_pose(&self, s: &mut PoseSampler<'_>) -> bool {
         let p = &s.lk.params[self.length];
-        let l = if p.fixed {
-            p.lower
-        } else {
-            s.rng.range(s.ranges.point.0, s.ranges.point.1)
-        };
+        // A point on the crank turns with it all the way round: drawn as far out as
+        // the crank's own tip, so that what it drives can follow a whole revolution.
+        let range = if self.link == s.lk.crank().0 { s.ranges.crank } else { s.ranges.point };
+        let l = if p.fixed { p.lower } else { s.rng.range(range.0, range.1) };
         let a = self.angle.offset_rad
             + self.angle.param.map_or(0.0, |q| {
                 let spec = &s.lk.params[q];
