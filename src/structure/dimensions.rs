@@ -72,8 +72,9 @@ pub(super) fn search_assembling(
 ) -> Vec<Vec<f64>> {
     let mut found = Vec::new();
     let mut rng = crate::rng::Rng::new(seed);
+    let base = middle_values(linkage);
     for _ in 0..tries {
-        let Some(values) = fitted_pose(linkage, &mut rng, ranges) else {
+        let Some(values) = fitted_pose(linkage, &base, &mut rng, ranges) else {
             continue;
         };
         if assembles_well(linkage, &values, samples, margin_mm) {
@@ -108,11 +109,12 @@ pub fn find_assembling_values_each(
         }
         let mut rng = crate::rng::Rng::new(crate::rng::derive_seed(seed, &[first as u64]));
         let share: Vec<usize> = (first..codes.len()).filter(|&k| codes[k] == *code).collect();
+        let base = middle_values(&configurations[first]);
         for _ in 0..tries {
             if share.iter().all(|&k| found[k].is_some()) || cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 break;
             }
-            let Some(values) = fitted_pose(&configurations[first], &mut rng, &COMPACT) else {
+            let Some(values) = fitted_pose(&configurations[first], &base, &mut rng, &COMPACT) else {
                 continue;
             };
             for &k in &share {
@@ -125,14 +127,19 @@ pub fn find_assembling_values_each(
     found
 }
 
-/// A random pose on `linkage`'s dyad branches read back into parameter values within
-/// its bounds, or `None` where the pose cannot be drawn or fitted.
-fn fitted_pose(linkage: &Linkage, rng: &mut crate::rng::Rng, ranges: &PoseRanges) -> Option<Vec<f64>> {
-    let base: Vec<f64> = linkage
+/// Each parameter's fixed value, or the middle of its bounds: where a pose fit starts.
+fn middle_values(linkage: &Linkage) -> Vec<f64> {
+    linkage
         .params
         .iter()
         .map(|p| if p.fixed { p.lower } else { 0.5 * (p.lower + p.upper) })
-        .collect();
+        .collect()
+}
+
+/// A random pose on `linkage`'s dyad branches read back into parameter values within
+/// its bounds (the fit starting from `base`), or `None` where the pose cannot be drawn
+/// or fitted.
+fn fitted_pose(linkage: &Linkage, base: &[f64], rng: &mut crate::rng::Rng, ranges: &PoseRanges) -> Option<Vec<f64>> {
     let mut sampler = PoseSampler {
         lk: linkage,
         rng,
@@ -143,7 +150,7 @@ fn fitted_pose(linkage: &Linkage, rng: &mut crate::rng::Rng, ranges: &PoseRanges
         return None;
     }
     let pose = sampler.pose;
-    let (fitted, values) = linkage.fit_pose(&pose, &base).ok()?;
+    let (fitted, values) = linkage.fit_pose(&pose, base).ok()?;
     if fitted.branch_code() != linkage.branch_code() {
         return None;
     }

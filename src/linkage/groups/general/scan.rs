@@ -4,7 +4,7 @@
 
 use super::closure::{self, Joints, Lu};
 use super::plan::{MAX_CUTS, MAX_DYADS, Opened, Plan};
-use super::{GeneralConst, MAX_ROWS, Topology};
+use super::{GeneralConst, MAX_KNOWN, MAX_ROWS, Topology};
 use crate::geom::Vec2;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -58,7 +58,7 @@ struct Asked {
     t: Topology,
     shapes: [u64; MAX_ROWS],
     size: u64,
-    known: Vec<(u64, u64)>,
+    known: [(u64, u64); MAX_KNOWN],
 }
 
 thread_local! {
@@ -68,11 +68,15 @@ thread_local! {
 /// The roots `scan` gives for `t`, `c` and `known`, from this thread's recent scans
 /// where it asked the same before (see [`REMEMBERED`]).
 pub(super) fn remembered(t: &Topology, c: &GeneralConst, known: &[Vec2], scan: impl FnOnce() -> Vec<Root>) -> Vec<Root> {
+    let mut bits = [(0, 0); MAX_KNOWN];
+    for (b, k) in bits.iter_mut().zip(known) {
+        *b = (k.x.to_bits(), k.y.to_bits());
+    }
     let asked = Asked {
         t: *t,
         shapes: c.v.map(f64::to_bits),
         size: c.size.to_bits(),
-        known: known.iter().map(|k| (k.x.to_bits(), k.y.to_bits())).collect(),
+        known: bits,
     };
     if let Some(r) = SCANS.with_borrow(|m| m.iter().find(|(a, _)| *a == asked).map(|(_, r)| r.clone())) {
         return r;
